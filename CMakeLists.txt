@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.20)
+project(asr_server VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(ASR_WERROR "Treat warnings as errors" ON)
+option(ASR_BUILD_TESTS "Build the tests" ON)
+add_compile_options(-Wall -Wextra)
+if(ASR_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Threads REQUIRED)
+
+# ---- engine: algorithms and domain types (Eigen only) ----
+add_library(asr_engine STATIC
+  engine/geometry/pose.cpp
+  engine/scene/observation.cpp
+  engine/scene/object_type.cpp
+  engine/scene/environment.cpp
+  engine/ism/ism_model.cpp
+)
+target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(asr_engine PUBLIC Eigen3::Eigen)
+
+# ---- storage: SQLite schema, repositories, importers ----
+add_library(asr_storage STATIC
+  storage/sqlite.cpp
+  storage/database.cpp
+  storage/object_type_store.cpp
+  storage/scene_store.cpp
+  storage/model_store.cpp
+  storage/environment_store.cpp
+  storage/import/xml_lite.cpp
+  storage/import/text_numbers.cpp
+  storage/import/asr_ros_db.cpp
+  storage/import/object_metadata.cpp
+  storage/import/world_xml.cpp
+  storage/import/ros_map.cpp
+  storage/import/import_path.cpp
+)
+target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3)
+
+# ---- robot adapters: implementations of the engine's robot port ----
+add_library(asr_robot_adapters STATIC
+  robot_adapters/registry.cpp
+)
+target_link_libraries(asr_robot_adapters PUBLIC asr_engine)
+
+# ---- server: HTTP, JSON, problem+json, metrics ----
+# The spec is embedded in the binary so that GET /v1/openapi.yaml serves exactly the contract
+# it was built with.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api_spec/openapi.yaml)
+file(READ ${CMAKE_SOURCE_DIR}/api_spec/openapi.yaml ASR_OPENAPI_YAML)
+configure_file(server/openapi_spec.cpp.in ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp @ONLY)
+add_library(asr_server_lib STATIC
+  server/http_server.cpp
+  server/router.cpp
+  server/json_io.cpp
+  server/problem.cpp
+  server/metrics.cpp
+  server/codecs.cpp
+  server/handlers_system.cpp
+  server/handlers_catalog.cpp
+  server/handlers_import.cpp
+  server/app.cpp
+  server/config.cpp
+  ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp
+)
+target_link_libraries(asr_server_lib
+  PUBLIC asr_engine asr_storage asr_robot_adapters Boost::boost nlohmann_json::nlohmann_json
+         Threads::Threads)
+target_compile_definitions(asr_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
+
+add_executable(asr-server server/main.cpp)
+target_link_libraries(asr-server PRIVATE asr_server_lib)
+
+if(ASR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

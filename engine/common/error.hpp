@@ -1,0 +1,58 @@
+#pragma once
+// Typed errors of the ASR engine and the layers above it. Expected outcomes ("no scene
+// recognized", "no reachable view") are result values, never exceptions; these are for
+// misuse by a caller (InvalidArgument, NotFound, Conflict) and for failures of a resource
+// (StorageError). The HTTP edge maps each type to one status in one table.
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace asr {
+
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A caller-supplied value is invalid. `pointer` is a JSON pointer (RFC 6901) into the
+// request body when the value came from one, or a field name otherwise.
+class InvalidArgument : public Error {
+ public:
+  InvalidArgument(std::string pointer, const std::string& reason)
+      : Error(reason), pointer_(std::move(pointer)) {}
+  const std::string& pointer() const { return pointer_; }
+
+ private:
+  std::string pointer_;
+};
+
+// A named resource does not exist.
+class NotFound : public Error {
+ public:
+  NotFound(std::string kind, std::string name)
+      : Error(kind + " '" + name + "' not found"), kind_(std::move(kind)), name_(std::move(name)) {}
+  const std::string& kind() const { return kind_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  std::string kind_;
+  std::string name_;
+};
+
+// The request conflicts with the current state (duplicate name, missing prerequisite).
+class Conflict : public Error {
+ public:
+  using Error::Error;
+};
+
+// The database failed (I/O, corruption, constraint outside the caller's control).
+class StorageError : public Error {
+ public:
+  StorageError(int sqlite_code, const std::string& what) : Error(what), code_(sqlite_code) {}
+  int sqlite_code() const { return code_; }
+
+ private:
+  int code_;
+};
+
+}  // namespace asr

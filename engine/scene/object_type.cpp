@@ -1,0 +1,70 @@
+#include "engine/scene/object_type.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "engine/common/check.hpp"
+#include "engine/geometry/pose.hpp"
+#include "engine/scene/observation.hpp"
+
+namespace asr::scene {
+
+std::vector<Eigen::Vector3d> default_lines_of_sight() {
+  const Eigen::Vector3d axis(0.0, 0.0, -1.0);
+  const double a = geometry::deg_to_rad(30.0);
+  std::vector<Eigen::Vector3d> lines{axis};
+  for (double sx : {-1.0, 0.0, 1.0}) {
+    for (double sy : {-1.0, 0.0, 1.0}) {
+      if (sx == 0.0 && sy == 0.0) continue;
+      const Eigen::Quaterniond r = Eigen::AngleAxisd(sx * a, Eigen::Vector3d::UnitX()) *
+                                   Eigen::AngleAxisd(sy * a, Eigen::Vector3d::UnitY());
+      lines.push_back((r * axis).normalized());
+    }
+  }
+  return lines;
+}
+
+std::array<Eigen::Vector3d, 8> cube_corners(double h) {
+  std::array<Eigen::Vector3d, 8> c;
+  int i = 0;
+  for (double x : {-h, h}) {
+    for (double y : {-h, h}) {
+      for (double z : {-h, h}) c[i++] = Eigen::Vector3d(x, y, z);
+    }
+  }
+  return c;
+}
+
+std::vector<Eigen::Vector3d> ObjectTypeInfo::effective_lines_of_sight() const {
+  return lines_of_sight ? *lines_of_sight : default_lines_of_sight();
+}
+
+std::array<Eigen::Vector3d, 8> ObjectTypeInfo::effective_bounding_box(double half) const {
+  return bounding_box ? *bounding_box : cube_corners(half);
+}
+
+void validate_object_type(ObjectTypeInfo& info, const std::string& base) {
+  validate_identifier(info.type, base + "/type");
+  ASR_REQUIRE(info.type.find(kSubIsmMarker) == std::string::npos, base + "/type",
+              "object types must not contain '_sub' (reserved for sub-ISM names)");
+  if (info.lines_of_sight) {
+    auto& lines = *info.lines_of_sight;
+    ASR_REQUIRE(!lines.empty(), base + "/lines_of_sight", "must hold at least one line");
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const std::string p = base + "/lines_of_sight/" + std::to_string(i);
+      ASR_REQUIRE(lines[i].allFinite(), p, "must be finite");
+      ASR_REQUIRE(lines[i].norm() > 1e-9, p, "must not be a zero vector");
+      lines[i].normalize();
+    }
+  }
+  if (info.bounding_box) {
+    for (std::size_t i = 0; i < 8; ++i) {
+      ASR_REQUIRE((*info.bounding_box)[i].allFinite(),
+                  base + "/bounding_box/" + std::to_string(i), "must be finite");
+    }
+  }
+  ASR_REQUIRE(std::isfinite(info.detection_seconds) && info.detection_seconds > 0.0,
+              base + "/detection_seconds", "must be a finite number > 0");
+}
+
+}  // namespace asr::scene

@@ -1,0 +1,52 @@
+#pragma once
+// The ASR application behind the generic HTTP server: routes, error mapping, metrics.
+#include <atomic>
+#include <string>
+
+#include "server/http_server.hpp"
+#include "server/json_io.hpp"
+#include "server/metrics.hpp"
+#include "server/router.hpp"
+#include "storage/database.hpp"
+
+namespace asr::server {
+
+// Body limits per route family.
+constexpr std::size_t kDefaultBodyLimit = 1u << 20;     // 1 MiB
+constexpr std::size_t kDemonstrationBodyLimit = 64u << 20;
+constexpr std::size_t kEnvironmentBodyLimit = 16u << 20;
+constexpr std::size_t kImportBodyLimit = 64u << 20;
+
+class App {
+ public:
+  explicit App(storage::Database& db);
+  App(const App&) = delete;
+  App& operator=(const App&) = delete;
+
+  HttpResponse handle(const HttpRequest& req);
+  std::size_t body_limit(const std::string& method, const std::string& path) const {
+    return router_.body_limit(method, path);
+  }
+  void set_draining(bool d) { draining_.store(d); }
+  bool draining() const { return draining_.load(); }
+
+  Router& router() { return router_; }
+  Metrics& metrics() { return metrics_; }
+  storage::Database& db() { return db_; }
+
+ private:
+  storage::Database& db_;
+  Router router_;
+  Metrics metrics_;
+  std::atomic<bool> draining_{false};
+};
+
+HttpResponse json_response(int status, const json& body);
+HttpResponse no_content();
+
+// Route registration, one function per handler file.
+void register_system_routes(App& app);
+void register_catalog_routes(App& app);
+void register_import_routes(App& app);
+
+}  // namespace asr::server

@@ -1,0 +1,284 @@
+#include "server/codecs.hpp"
+
+#include "engine/common/error.hpp"
+
+namespace asr::server {
+
+Eigen::Vector3d read_vec3(const json& v, const std::string& ptr) {
+  const auto& a = as_array(v, ptr, 3);
+  if (a.size() != 3) throw InvalidArgument(ptr, "must be an array of 3 numbers");
+  return Eigen::Vector3d(as_number(a[0], ptr + "/0"), as_number(a[1], ptr + "/1"),
+                         as_number(a[2], ptr + "/2"));
+}
+
+json write_vec3(const Eigen::Vector3d& v) {
+  return json::array({finite_or_null(v.x()), finite_or_null(v.y()), finite_or_null(v.z())});
+}
+
+geometry::Pose read_pose(const json& v, const std::string& ptr) {
+  reject_unknown_fields(v, {"position", "orientation"}, ptr);
+  const Eigen::Vector3d p = read_vec3(require_field(v, "position", ptr), ptr + "/position");
+  const std::string qptr = ptr + "/orientation";
+  const auto& q = as_array(require_field(v, "orientation", ptr), qptr, 4);
+  if (q.size() != 4) throw InvalidArgument(qptr, "must be an array [w, x, y, z]");
+  auto quat = geometry::normalized_quaternion(as_number(q[0], qptr + "/0"), as_number(q[1], qptr + "/1"),
+                                              as_number(q[2], qptr + "/2"), as_number(q[3], qptr + "/3"));
+  if (!quat) throw InvalidArgument(qptr, "must not be a zero quaternion");
+  return geometry::Pose(p, *quat);
+}
+
+json write_pose(const geometry::Pose& p) {
+  const auto q = geometry::canonical(p.orientation);
+  return {{"position", write_vec3(p.position)},
+          {"orientation", json::array({finite_or_null(q.w()), finite_or_null(q.x()),
+                                       finite_or_null(q.y()), finite_or_null(q.z())})}};
+}
+
+scene::ObjectObservation read_observation(const json& v, const std::string& ptr) {
+  reject_unknown_fields(v, {"type", "id", "pose", "confidence", "weight"}, ptr);
+  scene::ObjectObservation o;
+  o.type = as_string(require_field(v, "type", ptr), ptr + "/type", 200);
+  if (const auto* id = optional_field(v, "id")) o.instance_id = as_string(*id, ptr + "/id", 200);
+  o.pose = read_pose(require_field(v, "pose", ptr), ptr + "/pose");
+  if (const auto* c = optional_field(v, "confidence")) o.confidence = as_number(*c, ptr + "/confidence");
+  if (const auto* w = optional_field(v, "weight")) o.weight = as_number(*w, ptr + "/weight");
+  scene::validate_observation(o, ptr);
+  return o;
+}
+
+json write_observation(const scene::ObjectObservation& o) {
+  return {{"type", o.type},
+          {"id", o.instance_id},
+          {"pose", write_pose(o.pose)},
+          {"confidence", finite_or_null(o.confidence)},
+          {"weight", finite_or_null(o.weight)}};
+}
+
+std::vector<scene::Snapshot> read_snapshots(const json& v, const std::string& ptr) {
+  const std::string sptr = ptr + "/snapshots";
+  const auto& arr = as_array(require_field(v, "snapshots", ptr), sptr, kMaxSnapshots);
+  if (arr.empty()) throw InvalidArgument(sptr, "must hold at least one snapshot");
+  std::vector<scene::Snapshot> out;
+  out.reserve(arr.size());
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const std::string p = pointer_append(sptr, i);
+    reject_unknown_fields(arr[i], {"objects"}, p);
+    const std::string optr = p + "/objects";
+    const auto& objs = as_array(require_field(arr[i], "objects", p), optr, kMaxObjectsPerSnapshot);
+    total += objs.size();
+    if (total > kMaxObservationsPerRequest) {
+      throw InvalidArgument(sptr, "more than 1000000 observations in one request");
+    }
+    scene::Snapshot s;
+    s.reserve(objs.size());
+    for (std::size_t k = 0; k < objs.size(); ++k) s.push_back(read_observation(objs[k], pointer_append(optr, k)));
+    scene::validate_snapshot(s, optr);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+json write_snapshots(const std::vector<scene::Snapshot>& snaps) {
+  json arr = json::array();
+  for (std::size_t i = 0; i < snaps.size(); ++i) {
+    json objs = json::array();
+    for (const auto& o : snaps[i]) objs.push_back(write_observation(o));
+    arr.push_back({{"index", i}, {"objects", std::move(objs)}});
+  }
+  return arr;
+}
+
+scene::ObjectTypeInfo read_object_type(const json& v, const std::string& type) {
+  reject_unknown_fields(
+      v, {"type", "lines_of_sight", "bounding_box", "detection_seconds", "mesh", "rotation_invariant"},
+      "");
+  scene::ObjectTypeInfo info;
+  info.type = type;
+  if (const auto* t = optional_field(v, "type")) {
+    if (as_string(*t, "/type", 200) != type) {
+      throw InvalidArgument("/type", "does not match the type in the path ('" + type + "')");
+    }
+  }
+  if (const auto* los = optional_field(v, "lines_of_sight")) {
+    const auto& arr = as_array(*los, "/lines_of_sight", kMaxLinesOfSight);
+    std::vector<Eigen::Vector3d> lines;
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      lines.push_back(read_vec3(arr[i], pointer_append("/lines_of_sight", i)));
+    }
+    info.lines_of_sight = std::move(lines);
+  }
+  if (const auto* box = optional_field(v, "bounding_box")) {
+    const auto& arr = as_array(*box, "/bounding_box", 8);
+    if (arr.size() != 8) throw InvalidArgument("/bounding_box", "must hold exactly 8 corners");
+    std::array<Eigen::Vector3d, 8> c;
+    for (std::size_t i = 0; i < 8; ++i) c[i] = read_vec3(arr[i], pointer_append("/bounding_box", i));
+    info.bounding_box = c;
+  }
+  if (const auto* d = optional_field(v, "detection_seconds")) {
+    info.detection_seconds = as_number(*d, "/detection_seconds");
+  }
+  if (const auto* m = optional_field(v, "mesh")) info.mesh = as_string(*m, "/mesh", 2000);
+  if (const auto* r = optional_field(v, "rotation_invariant")) {
+    info.rotation_invariant = as_bool(*r, "/rotation_invariant");
+  }
+  scene::validate_object_type(info, "");
+  return info;
+}
+
+json write_object_type(const scene::ObjectTypeInfo& info) {
+  json lines = json::array();
+  for (const auto& l : info.effective_lines_of_sight()) lines.push_back(write_vec3(l));
+  json box = json::array();
+  for (const auto& c : info.effective_bounding_box()) box.push_back(write_vec3(c));
+  return {{"type", info.type},
+          {"lines_of_sight", std::move(lines)},
+          {"lines_of_sight_default", !info.lines_of_sight.has_value()},
+          {"bounding_box", std::move(box)},
+          {"bounding_box_default", !info.bounding_box.has_value()},
+          {"detection_seconds", info.detection_seconds},
+          {"mesh", info.mesh},
+          {"rotation_invariant", info.rotation_invariant}};
+}
+
+json write_category(const storage::CategorySummary& s) {
+  return {{"name", s.name},
+          {"description", s.description},
+          {"created_at", s.created_at},
+          {"demonstration_count", s.demonstrations},
+          {"snapshot_count", s.snapshots},
+          {"observation_count", s.observations},
+          {"has_model", s.has_model},
+          {"model_source", s.has_model ? json(s.model_source) : json(nullptr)}};
+}
+
+json write_demonstration(const storage::DemonstrationSummary& s) {
+  return {{"id", s.id},
+          {"category", s.category},
+          {"source", s.source},
+          {"created_at", s.created_at},
+          {"snapshot_count", s.snapshots},
+          {"observation_count", s.observations}};
+}
+
+scene::Environment read_environment(const json& v, const std::string& name) {
+  reject_unknown_fields(v, {"name", "occupancy_grid", "furniture", "objects"}, "");
+  scene::Environment env;
+  env.name = name;
+  if (const auto* n = optional_field(v, "name")) {
+    if (as_string(*n, "/name", 200) != name) {
+      throw InvalidArgument("/name", "does not match the name in the path ('" + name + "')");
+    }
+  }
+  if (const auto* g = optional_field(v, "occupancy_grid")) {
+    const std::string p = "/occupancy_grid";
+    reject_unknown_fields(*g, {"resolution", "origin", "width", "height", "cells"}, p);
+    scene::OccupancyGrid grid;
+    grid.resolution_m = as_number(require_field(*g, "resolution", p), p + "/resolution");
+    const auto& origin = as_array(require_field(*g, "origin", p), p + "/origin", 2);
+    if (origin.size() != 2) throw InvalidArgument(p + "/origin", "must be [x, y]");
+    grid.origin_x_m = as_number(origin[0], p + "/origin/0");
+    grid.origin_y_m = as_number(origin[1], p + "/origin/1");
+    grid.width = static_cast<int>(as_integer(require_field(*g, "width", p), p + "/width", 1, 1 << 16));
+    grid.height =
+        static_cast<int>(as_integer(require_field(*g, "height", p), p + "/height", 1, 1 << 16));
+    const auto& cells = as_array(require_field(*g, "cells", p), p + "/cells", scene::kMaxGridCells);
+    grid.cells.resize(cells.size());
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const auto& c = cells[i];
+      if (!c.is_number_integer() || c.get<long long>() < -1 || c.get<long long>() > 100) {
+        throw InvalidArgument(pointer_append(p + "/cells", i), "must be an integer −1 or 0…100");
+      }
+      grid.cells[i] = static_cast<std::int8_t>(c.get<int>());
+    }
+    env.occupancy = std::move(grid);
+  }
+  if (const auto* f = optional_field(v, "furniture")) {
+    const auto& arr = as_array(*f, "/furniture", kMaxEnvironmentObjects);
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      const std::string p = pointer_append("/furniture", i);
+      reject_unknown_fields(arr[i], {"name", "pose", "half_extents"}, p);
+      scene::FurnitureBox b;
+      b.name = as_string(require_field(arr[i], "name", p), p + "/name", 200);
+      b.pose = read_pose(require_field(arr[i], "pose", p), p + "/pose");
+      b.half_extents_m = read_vec3(require_field(arr[i], "half_extents", p), p + "/half_extents");
+      env.furniture.push_back(std::move(b));
+    }
+  }
+  if (const auto* o = optional_field(v, "objects")) {
+    const auto& arr = as_array(*o, "/objects", kMaxEnvironmentObjects);
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      const std::string p = pointer_append("/objects", i);
+      reject_unknown_fields(arr[i], {"type", "id", "pose", "mesh"}, p);
+      scene::ObjectPlacement pl;
+      pl.type = as_string(require_field(arr[i], "type", p), p + "/type", 200);
+      if (const auto* id = optional_field(arr[i], "id")) pl.instance_id = as_string(*id, p + "/id", 200);
+      pl.pose = read_pose(require_field(arr[i], "pose", p), p + "/pose");
+      if (const auto* m = optional_field(arr[i], "mesh")) pl.mesh = as_string(*m, p + "/mesh", 2000);
+      env.objects.push_back(std::move(pl));
+    }
+  }
+  scene::validate_environment(env);
+  return env;
+}
+
+json write_environment(const scene::Environment& env, bool with_cells) {
+  json out = {{"name", env.name}};
+  if (env.occupancy) {
+    const auto& g = *env.occupancy;
+    json grid = {{"resolution", g.resolution_m},
+                 {"origin", json::array({g.origin_x_m, g.origin_y_m})},
+                 {"width", g.width},
+                 {"height", g.height}};
+    if (with_cells) {
+      json cells = json::array();
+      for (auto c : g.cells) cells.push_back(static_cast<int>(c));
+      grid["cells"] = std::move(cells);
+    }
+    out["occupancy_grid"] = std::move(grid);
+  } else {
+    out["occupancy_grid"] = nullptr;
+  }
+  json furniture = json::array();
+  for (const auto& f : env.furniture) {
+    furniture.push_back(
+        {{"name", f.name}, {"pose", write_pose(f.pose)}, {"half_extents", write_vec3(f.half_extents_m)}});
+  }
+  out["furniture"] = std::move(furniture);
+  json objects = json::array();
+  for (const auto& o : env.objects) {
+    objects.push_back({{"type", o.type}, {"id", o.instance_id}, {"pose", write_pose(o.pose)}, {"mesh", o.mesh}});
+  }
+  out["objects"] = std::move(objects);
+  return out;
+}
+
+json write_environment_summary(const storage::EnvironmentSummary& s) {
+  json grid = nullptr;
+  if (s.has_occupancy_grid) {
+    grid = {{"width", s.grid_width}, {"height", s.grid_height}, {"resolution", s.grid_resolution}};
+  }
+  return {{"name", s.name},
+          {"created_at", s.created_at},
+          {"occupancy_grid", std::move(grid)},
+          {"furniture_count", s.furniture},
+          {"object_count", s.objects}};
+}
+
+json write_import_report(const storage::ImportReport& r) {
+  return {{"kind", r.kind},
+          {"categories", r.categories},
+          {"object_types", r.object_types},
+          {"environments", r.environments},
+          {"skipped", r.skipped},
+          {"counts",
+           {{"categories", r.categories.size()},
+            {"snapshots", r.snapshots},
+            {"observations", r.observations},
+            {"isms", r.isms},
+            {"votes", r.votes},
+            {"object_types", r.object_types.size()},
+            {"environments", r.environments.size()}}}};
+}
+
+}  // namespace asr::server

@@ -1,0 +1,53 @@
+#pragma once
+// JSON ⇄ domain types for the catalog resources. Readers validate and name the JSON pointer
+// of every bad field; writers emit canonical values (quaternions with w ≥ 0).
+#include <string>
+#include <vector>
+
+#include "engine/geometry/pose.hpp"
+#include "engine/scene/environment.hpp"
+#include "engine/scene/object_type.hpp"
+#include "engine/scene/observation.hpp"
+#include "server/json_io.hpp"
+#include "storage/environment_store.hpp"
+#include "storage/import/importers.hpp"
+#include "storage/scene_store.hpp"
+
+namespace asr::server {
+
+// Array limits of request bodies.
+constexpr std::size_t kMaxSnapshots = 100000;
+constexpr std::size_t kMaxObjectsPerSnapshot = 1000;
+constexpr std::size_t kMaxObservationsPerRequest = 1000000;
+constexpr std::size_t kMaxLinesOfSight = 10000;
+constexpr std::size_t kMaxEnvironmentObjects = 100000;
+
+Eigen::Vector3d read_vec3(const json& v, const std::string& ptr);
+json write_vec3(const Eigen::Vector3d& v);
+// {"position":[x,y,z],"orientation":[w,x,y,z]}; the quaternion is normalized, a zero or
+// non-finite one is a 422.
+geometry::Pose read_pose(const json& v, const std::string& ptr);
+json write_pose(const geometry::Pose& p);
+
+scene::ObjectObservation read_observation(const json& v, const std::string& ptr);
+json write_observation(const scene::ObjectObservation& o);
+
+// {"snapshots":[{"objects":[...]}, ...]}
+std::vector<scene::Snapshot> read_snapshots(const json& v, const std::string& ptr);
+json write_snapshots(const std::vector<scene::Snapshot>& s);
+
+// PUT body of /v1/object-types/{type}.
+scene::ObjectTypeInfo read_object_type(const json& v, const std::string& type);
+json write_object_type(const scene::ObjectTypeInfo& info);
+
+json write_category(const storage::CategorySummary& s);
+json write_demonstration(const storage::DemonstrationSummary& s);
+
+// PUT body of /v1/environments/{name}.
+scene::Environment read_environment(const json& v, const std::string& name);
+json write_environment(const scene::Environment& env, bool with_cells);
+json write_environment_summary(const storage::EnvironmentSummary& s);
+
+json write_import_report(const storage::ImportReport& r);
+
+}  // namespace asr::server

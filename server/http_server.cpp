@@ -1,0 +1,321 @@
+#include "server/http_server.hpp"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <iostream>
+#include <optional>
+#include <thread>
+
+namespace asr::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+std::string percent_decode(const std::string& s, bool plus_is_space) {
+  std::string out;
+  out.reserve(s.size());
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '%' && i + 2 < s.size() && hex(s[i + 1]) >= 0 && hex(s[i + 2]) >= 0) {
+      out += static_cast<char>(hex(s[i + 1]) * 16 + hex(s[i + 2]));
+      i += 2;
+    } else if (plus_is_space && s[i] == '+') {
+      out += ' ';
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+namespace {
+void split_target(const std::string& target, HttpRequest& r) {
+  const auto q = target.find('?');
+  r.path = percent_decode(target.substr(0, q), false);
+  if (q == std::string::npos) return;
+  const std::string query = target.substr(q + 1);
+  std::size_t start = 0;
+  while (start <= query.size()) {
+    auto amp = query.find('&', start);
+    if (amp == std::string::npos) amp = query.size();
+    const std::string part = query.substr(start, amp - start);
+    if (!part.empty()) {
+      const auto eq = part.find('=');
+      r.query.emplace(percent_decode(part.substr(0, eq), true),
+                      eq == std::string::npos ? "" : percent_decode(part.substr(eq + 1), true));
+    }
+    start = amp + 1;
+  }
+}
+}  // namespace
+
+struct HttpServer::Impl {
+  HttpServerOptions opt;
+  Handler handler;
+  net::io_context ioc;
+  tcp::acceptor acceptor{ioc};
+  net::signal_set signals{ioc};
+  net::steady_timer drain_timer{ioc};
+  std::chrono::steady_clock::time_point drain_deadline;
+  std::atomic<bool> draining{false};
+  std::atomic<int> in_flight{0};
+  net::thread_pool workers;
+
+  Impl(HttpServerOptions o, Handler h)
+      : opt(std::move(o)), handler(std::move(h)), workers(std::max(1, opt.worker_threads)) {}
+  ~Impl() {
+    ioc.stop();
+    workers.join();
+  }
+
+  HttpResponse refusal(int status, const std::string& detail) {
+    HttpResponse r;
+    if (opt.error_response) {
+      r = opt.error_response(status, detail);
+    } else {
+      r.status = status;
+      r.content_type = "text/plain";
+      r.body = detail;
+    }
+    r.close_connection = true;
+    return r;
+  }
+
+  void do_accept();
+  void begin_stop();
+  void poll_drain();
+};
+
+namespace {
+
+class Connection : public std::enable_shared_from_this<Connection> {
+ public:
+  Connection(tcp::socket&& socket, HttpServer::Impl& srv) : stream_(std::move(socket)), srv_(srv) {}
+
+  void start() {
+    net::dispatch(stream_.get_executor(),
+                  beast::bind_front_handler(&Connection::read_header, shared_from_this()));
+  }
+
+ private:
+  void read_header() {
+    parser_.emplace();
+    parser_->header_limit(static_cast<std::uint32_t>(srv_.opt.header_limit));
+    parser_->body_limit(0);
+    stream_.expires_after(srv_.opt.read_timeout);
+    http::async_read_header(stream_, buffer_, *parser_,
+                            beast::bind_front_handler(&Connection::on_header, shared_from_this()));
+  }
+
+  void on_header(beast::error_code ec, std::size_t) {
+    if (ec == http::error::end_of_stream || ec == net::error::eof) return close();
+    if (ec == http::error::header_limit) {
+      return write(srv_.refusal(431, "request headers are larger than 8 KB"), 11, false);
+    }
+    if (ec == beast::error::timeout || ec == net::error::operation_aborted ||
+        ec == net::error::connection_reset) {
+      return close();
+    }
+    if (ec) return write(srv_.refusal(400, "malformed HTTP request: " + ec.message()), 11, false);
+    const auto& req = parser_->get();
+    version_ = req.version();
+    std::string target(req.target());
+    HttpRequest probe;
+    split_target(target, probe);
+    const std::string method(req.method_string());
+    const std::size_t limit =
+        srv_.opt.body_limit ? srv_.opt.body_limit(method, probe.path) : (1u << 20);
+    const auto length = parser_->content_length();
+    if (length && *length > limit) {
+      return write(srv_.refusal(413, "request body of " + std::to_string(*length) +
+                                         " bytes exceeds the limit of " + std::to_string(limit) +
+                                         " bytes for this route"),
+                   version_, false);
+    }
+    parser_->body_limit(limit);
+    if (beast::iequals(req[http::field::expect], "100-continue")) {
+      auto cont = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
+                                                                     version_);
+      http::async_write(stream_, *cont,
+                        [self = shared_from_this(), cont](beast::error_code wec, std::size_t) {
+                          if (wec) return self->close();
+                          self->read_body();
+                        });
+      return;
+    }
+    read_body();
+  }
+
+  void read_body() {
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&Connection::on_body, shared_from_this()));
+  }
+
+  void on_body(beast::error_code ec, std::size_t) {
+    if (ec == http::error::body_limit) {
+      return write(srv_.refusal(413, "request body exceeds the limit for this route"), version_,
+                   false);
+    }
+    if (ec == beast::error::timeout) {
+      return write(srv_.refusal(408, "request not received within the read deadline"), version_,
+                   false);
+    }
+    if (ec == http::error::end_of_stream || ec == net::error::eof ||
+        ec == net::error::connection_reset || ec == net::error::operation_aborted) {
+      return close();
+    }
+    if (ec) return write(srv_.refusal(400, "malformed HTTP request: " + ec.message()), version_, false);
+    auto msg = parser_->release();
+    HttpRequest r;
+    r.method = std::string(msg.method_string());
+    r.target = std::string(msg.target());
+    split_target(r.target, r);
+    for (const auto& f : msg) {
+      std::string name(f.name_string());
+      for (auto& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      r.headers[name] = std::string(f.value());
+    }
+    r.body = std::move(msg.body());
+    const bool keep_alive = msg.keep_alive();
+    if (srv_.draining.load()) {
+      return write(srv_.refusal(503, "the server is shutting down"), version_, false);
+    }
+    srv_.in_flight.fetch_add(1);
+    stream_.expires_never();
+    net::post(srv_.workers, [self = shared_from_this(), r = std::move(r), keep_alive]() mutable {
+      HttpResponse out;
+      try {
+        out = self->srv_.handler(r);
+      } catch (const std::exception& e) {
+        std::cerr << "asr-server: unhandled error for " << r.method << " " << r.path << ": "
+                  << e.what() << std::endl;
+        out = self->srv_.refusal(500, "internal error");
+      }
+      net::post(self->stream_.get_executor(), [self, out = std::move(out), keep_alive]() mutable {
+        self->srv_.in_flight.fetch_sub(1);
+        self->write(std::move(out), self->version_, keep_alive);
+      });
+    });
+  }
+
+  void write(HttpResponse out, unsigned version, bool keep_alive) {
+    auto res = std::make_shared<http::response<http::string_body>>(
+        static_cast<http::status>(out.status), version);
+    res->set(http::field::server, "asr-server");
+    res->set(http::field::content_type, out.content_type);
+    for (const auto& [k, v] : out.headers) res->set(k, v);
+    res->body() = std::move(out.body);
+    const bool close_after = out.close_connection || !keep_alive || srv_.draining.load();
+    res->keep_alive(!close_after);
+    res->prepare_payload();
+    stream_.expires_after(srv_.opt.read_timeout);
+    http::async_write(stream_, *res,
+                      [self = shared_from_this(), res, close_after](beast::error_code ec,
+                                                                    std::size_t) {
+                        if (ec || close_after) return self->close();
+                        self->read_header();
+                      });
+  }
+
+  void close() {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    stream_.socket().close(ec);
+  }
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  HttpServer::Impl& srv_;
+  unsigned version_ = 11;
+};
+
+}  // namespace
+
+void HttpServer::Impl::do_accept() {
+  acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
+    if (!acceptor.is_open()) return;
+    if (!ec) std::make_shared<Connection>(std::move(socket), *this)->start();
+    do_accept();
+  });
+}
+
+void HttpServer::Impl::begin_stop() {
+  if (draining.exchange(true)) return;
+  net::post(ioc, [this] {
+    beast::error_code ec;
+    acceptor.close(ec);
+    drain_deadline = std::chrono::steady_clock::now() + opt.shutdown_grace;
+    poll_drain();
+  });
+}
+
+void HttpServer::Impl::poll_drain() {
+  if (in_flight.load() == 0 || std::chrono::steady_clock::now() >= drain_deadline) {
+    ioc.stop();
+    return;
+  }
+  drain_timer.expires_after(std::chrono::milliseconds(20));
+  drain_timer.async_wait([this](beast::error_code) { poll_drain(); });
+}
+
+HttpServer::HttpServer(HttpServerOptions options, Handler handler)
+    : impl_(std::make_unique<Impl>(std::move(options), std::move(handler))) {}
+
+HttpServer::~HttpServer() = default;
+
+unsigned short HttpServer::start() {
+  auto& im = *impl_;
+  beast::error_code ec;
+  const auto address = net::ip::make_address(im.opt.host, ec);
+  if (ec) throw std::runtime_error("invalid host address '" + im.opt.host + "'");
+  const tcp::endpoint ep(address, im.opt.port);
+  im.acceptor.open(ep.protocol(), ec);
+  if (!ec) im.acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) im.acceptor.bind(ep, ec);
+  if (!ec) im.acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) {
+    throw std::runtime_error("cannot listen on " + im.opt.host + ":" +
+                             std::to_string(im.opt.port) + ": " + ec.message());
+  }
+  im.do_accept();
+  return im.acceptor.local_endpoint().port();
+}
+
+void HttpServer::run(bool handle_signals) {
+  auto& im = *impl_;
+  if (handle_signals) {
+    im.signals.add(SIGTERM);
+    im.signals.add(SIGINT);
+    im.signals.async_wait([this](beast::error_code ec, int) {
+      if (!ec) stop();
+    });
+  }
+  std::vector<std::thread> threads;
+  for (int i = 1; i < std::max(1, im.opt.io_threads); ++i) {
+    threads.emplace_back([&im] { im.ioc.run(); });
+  }
+  im.ioc.run();
+  for (auto& t : threads) t.join();
+  im.workers.join();
+}
+
+void HttpServer::stop() { impl_->begin_stop(); }
+
+bool HttpServer::draining() const { return impl_->draining.load(); }
+
+}  // namespace asr::server

@@ -1,0 +1,47 @@
+#pragma once
+// Reading JSON request bodies safely: media type, size and depth checks before parsing, and
+// typed field access that names the JSON pointer of every bad field.
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "server/http_server.hpp"
+
+namespace asr::server {
+
+using json = nlohmann::json;
+
+constexpr int kMaxJsonDepth = 64;
+
+// Depth of array/object nesting, scanning the text without parsing (strings are skipped).
+// Stops counting once `stop_at` is exceeded.
+int json_nesting_depth(std::string_view text, int stop_at);
+
+// Parses the body of a request that must carry application/json: 415 for another media
+// type, 400 for an empty or malformed body or nesting deeper than kMaxJsonDepth.
+json parse_json_body(const HttpRequest& req);
+// Same, but an empty body yields an empty object.
+json parse_optional_json_body(const HttpRequest& req);
+
+// "/a" + "b" → "/a/b" with RFC 6901 escaping.
+std::string pointer_append(const std::string& base, std::string_view key);
+std::string pointer_append(const std::string& base, std::size_t index);
+
+// Typed access; every failure is an InvalidArgument (→ 422) naming the pointer.
+const json& require_field(const json& obj, const char* key, const std::string& ptr);
+const json* optional_field(const json& obj, const char* key);
+void expect_object(const json& v, const std::string& ptr);
+// Fields not in `allowed` are an error, so that typos do not pass silently.
+void reject_unknown_fields(const json& obj, std::initializer_list<const char*> allowed,
+                           const std::string& ptr);
+std::string as_string(const json& v, const std::string& ptr, std::size_t max_len = 10000);
+double as_number(const json& v, const std::string& ptr);
+long long as_integer(const json& v, const std::string& ptr, long long min, long long max);
+bool as_bool(const json& v, const std::string& ptr);
+const json& as_array(const json& v, const std::string& ptr, std::size_t max_len);
+
+// A finite-number JSON value for output (nlohmann would print NaN as null).
+json finite_or_null(double v);
+
+}  // namespace asr::server

@@ -1,0 +1,73 @@
+#include "server/problem.hpp"
+
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "engine/common/error.hpp"
+
+namespace asr::server {
+
+namespace {
+struct Kind {
+  const char* slug;
+  const char* title;
+};
+Kind kind_for(int status) {
+  switch (status) {
+    case 400: return {"malformed-request", "Malformed request"};
+    case 404: return {"not-found", "Not found"};
+    case 405: return {"method-not-allowed", "Method not allowed"};
+    case 408: return {"request-timeout", "Request timeout"};
+    case 409: return {"conflict", "Conflict"};
+    case 413: return {"payload-too-large", "Payload too large"};
+    case 415: return {"unsupported-media-type", "Unsupported media type"};
+    case 422: return {"invalid-field", "Invalid field"};
+    case 431: return {"headers-too-large", "Request header fields too large"};
+    case 503: return {"unavailable", "Service unavailable"};
+    case 507: return {"insufficient-storage", "Insufficient storage"};
+    default: return {"internal-error", "Internal server error"};
+  }
+}
+}  // namespace
+
+HttpResponse problem(int status, const std::string& detail, const std::string& pointer,
+                     const std::string& instance) {
+  const Kind k = kind_for(status);
+  nlohmann::json j = {{"type", std::string("urn:asr:problem:") + k.slug},
+                      {"title", k.title},
+                      {"status", status},
+                      {"detail", detail}};
+  if (!pointer.empty()) j["pointer"] = pointer;
+  if (!instance.empty()) j["instance"] = instance;
+  HttpResponse r;
+  r.status = status;
+  r.content_type = "application/problem+json";
+  r.body = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return r;
+}
+
+HttpResponse problem_from_current_exception(const std::string& instance) {
+  try {
+    throw;
+  } catch (const HttpError& e) {
+    return problem(e.status(), e.detail(), e.pointer(), instance);
+  } catch (const InvalidArgument& e) {
+    return problem(422, e.what(), e.pointer(), instance);
+  } catch (const NotFound& e) {
+    return problem(404, e.what(), "", instance);
+  } catch (const Conflict& e) {
+    return problem(409, e.what(), "", instance);
+  } catch (const StorageError& e) {
+    // SQLITE_FULL (13) is the disk being full; SQLITE_BUSY (5) a lock held too long.
+    const int primary = e.sqlite_code() & 0xff;
+    if (primary == 13) return problem(507, "the database is full", "", instance);
+    if (primary == 5) return problem(503, "the database is busy; retry", "", instance);
+    std::cerr << "asr-server: storage error: " << e.what() << std::endl;
+    return problem(500, "storage error", "", instance);
+  } catch (const std::exception& e) {
+    std::cerr << "asr-server: internal error at " << instance << ": " << e.what() << std::endl;
+    return problem(500, "internal error", "", instance);
+  }
+}
+
+}  // namespace asr::server

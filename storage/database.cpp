@@ -1,0 +1,193 @@
+#include "storage/database.hpp"
+
+#include "engine/common/error.hpp"
+
+namespace asr::storage {
+
+namespace {
+
+// Version 1: object types, scene categories with demonstrations, ISM models, environments.
+constexpr const char* kSchemaV1 = R"SQL(
+CREATE TABLE object_types (
+  name TEXT PRIMARY KEY,
+  lines_of_sight BLOB,            -- packed doubles, 3 per line, object frame; NULL = default
+  bounding_box BLOB,              -- packed doubles, 24 (8 corners); NULL = default
+  detection_seconds REAL NOT NULL,
+  mesh TEXT NOT NULL DEFAULT '',
+  rotation_invariant INTEGER NOT NULL DEFAULT 0,
+  updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now'))
+);
+CREATE TABLE scene_categories (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  description TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now'))
+);
+CREATE TABLE demonstrations (
+  id INTEGER PRIMARY KEY,
+  category_id INTEGER NOT NULL REFERENCES scene_categories(id) ON DELETE CASCADE,
+  source TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now'))
+);
+CREATE INDEX demonstrations_by_category ON demonstrations(category_id);
+CREATE TABLE snapshots (
+  id INTEGER PRIMARY KEY,
+  demonstration_id INTEGER NOT NULL REFERENCES demonstrations(id) ON DELETE CASCADE,
+  idx INTEGER NOT NULL,
+  UNIQUE (demonstration_id, idx)
+);
+CREATE TABLE observations (
+  id INTEGER PRIMARY KEY,
+  snapshot_id INTEGER NOT NULL REFERENCES snapshots(id) ON DELETE CASCADE,
+  type TEXT NOT NULL,
+  instance_id TEXT NOT NULL,
+  px REAL NOT NULL, py REAL NOT NULL, pz REAL NOT NULL,
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  confidence REAL NOT NULL,
+  weight REAL NOT NULL,
+  UNIQUE (snapshot_id, type, instance_id)
+);
+CREATE TABLE ism_models (
+  id INTEGER PRIMARY KEY,
+  category_id INTEGER NOT NULL UNIQUE REFERENCES scene_categories(id) ON DELETE CASCADE,
+  root TEXT NOT NULL,
+  source TEXT NOT NULL,           -- 'imported' or 'learned'
+  parameters TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now'))
+);
+CREATE TABLE isms (
+  id INTEGER PRIMARY KEY,
+  model_id INTEGER NOT NULL REFERENCES ism_models(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  expected_max_weight INTEGER NOT NULL,
+  reference_type TEXT,
+  reference_id TEXT,
+  UNIQUE (model_id, name)
+);
+CREATE TABLE ism_votes (
+  id INTEGER PRIMARY KEY,
+  ism_id INTEGER NOT NULL REFERENCES isms(id) ON DELETE CASCADE,
+  type TEXT NOT NULL,
+  instance_id TEXT NOT NULL,
+  radius REAL NOT NULL,
+  o2r_dir_w REAL NOT NULL, o2r_dir_x REAL NOT NULL, o2r_dir_y REAL NOT NULL, o2r_dir_z REAL NOT NULL,
+  o2r_rot_w REAL NOT NULL, o2r_rot_x REAL NOT NULL, o2r_rot_y REAL NOT NULL, o2r_rot_z REAL NOT NULL,
+  r2o_dir_w REAL NOT NULL, r2o_dir_x REAL NOT NULL, r2o_dir_y REAL NOT NULL, r2o_dir_z REAL NOT NULL,
+  r2o_rot_w REAL NOT NULL, r2o_rot_x REAL NOT NULL, r2o_rot_y REAL NOT NULL, r2o_rot_z REAL NOT NULL,
+  snapshot_index INTEGER NOT NULL
+);
+CREATE INDEX ism_votes_by_ism ON ism_votes(ism_id);
+CREATE TABLE environments (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  grid_resolution REAL,
+  grid_origin_x REAL,
+  grid_origin_y REAL,
+  grid_width INTEGER,
+  grid_height INTEGER,
+  grid_cells BLOB,                -- int8 per cell, row-major from the origin; NULL = no grid
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now'))
+);
+CREATE TABLE environment_furniture (
+  id INTEGER PRIMARY KEY,
+  environment_id INTEGER NOT NULL REFERENCES environments(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  px REAL NOT NULL, py REAL NOT NULL, pz REAL NOT NULL,
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  hx REAL NOT NULL, hy REAL NOT NULL, hz REAL NOT NULL
+);
+CREATE TABLE environment_objects (
+  id INTEGER PRIMARY KEY,
+  environment_id INTEGER NOT NULL REFERENCES environments(id) ON DELETE CASCADE,
+  type TEXT NOT NULL,
+  instance_id TEXT NOT NULL,
+  px REAL NOT NULL, py REAL NOT NULL, pz REAL NOT NULL,
+  qw REAL NOT NULL, qx REAL NOT NULL, qy REAL NOT NULL, qz REAL NOT NULL,
+  mesh TEXT NOT NULL DEFAULT ''
+);
+)SQL";
+
+struct Migration {
+  int version;
+  const char* sql;
+};
+constexpr Migration kMigrations[] = {{1, kSchemaV1}};
+
+}  // namespace
+
+void configure_connection(Connection& c) {
+  c.exec("PRAGMA busy_timeout = 10000");
+  c.exec("PRAGMA foreign_keys = ON");
+  c.exec("PRAGMA synchronous = FULL");
+}
+
+Database::Database(std::string path) : path_(std::move(path)) {
+  auto c = open_connection();
+  // WAL is a property of the file; setting it once per open is cheap and idempotent.
+  std::string mode;
+  {
+    auto st = c->prepare("PRAGMA journal_mode = WAL");
+    st.step();
+    mode = st.column_text(0);
+  }
+  if (mode != "wal" && path_ != ":memory:") {
+    throw StorageError(0, "cannot switch '" + path_ + "' to WAL mode (got '" + mode + "')");
+  }
+  migrate(*c);
+  idle_.push_back(std::move(c));
+}
+
+std::unique_ptr<Connection> Database::open_connection() {
+  auto c = std::make_unique<Connection>(path_, Connection::Mode::ReadWriteCreate);
+  configure_connection(*c);
+  return c;
+}
+
+void Database::migrate(Connection& c) {
+  Transaction tx(c);
+  c.exec("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL)");
+  int current = 0;
+  {
+    auto st = c.prepare("SELECT MAX(version) FROM schema_version");
+    if (st.step() && !st.column_is_null(0)) current = static_cast<int>(st.column_int(0));
+  }
+  if (current > kSchemaVersion) {
+    throw StorageError(0, "database '" + path_ + "' has schema version " +
+                              std::to_string(current) + ", newer than this server (" +
+                              std::to_string(kSchemaVersion) + ")");
+  }
+  for (const auto& m : kMigrations) {
+    if (m.version <= current) continue;
+    c.exec(m.sql);
+    auto st = c.prepare("INSERT INTO schema_version(version) VALUES (?1)");
+    st.bind(1, m.version).run();
+  }
+  tx.commit();
+}
+
+int Database::schema_version() {
+  auto c = acquire();
+  auto st = c->prepare("SELECT MAX(version) FROM schema_version");
+  st.step();
+  return static_cast<int>(st.column_int(0));
+}
+
+Database::Lease Database::acquire() {
+  {
+    std::lock_guard lock(mutex_);
+    if (!idle_.empty()) {
+      auto c = std::move(idle_.back());
+      idle_.pop_back();
+      return Lease(this, std::move(c));
+    }
+  }
+  return Lease(this, open_connection());
+}
+
+Database::Lease::~Lease() {
+  if (!c_ || !db_) return;
+  std::lock_guard lock(db_->mutex_);
+  if (db_->idle_.size() < 16) db_->idle_.push_back(std::move(c_));
+}
+
+}  // namespace asr::storage

@@ -1,0 +1,199 @@
+#include "storage/sqlite.hpp"
+
+#include <sqlite3.h>
+
+#include <bit>
+#include <cstdio>
+#include <cstring>
+
+#include "engine/common/error.hpp"
+
+namespace asr::storage {
+
+namespace {
+[[noreturn]] void fail(sqlite3* db, int rc, const std::string& context) {
+  std::string msg = context + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc));
+  throw StorageError(rc, msg);
+}
+}  // namespace
+
+Connection::Connection(const std::string& path, Mode mode) {
+  int flags = SQLITE_OPEN_NOMUTEX | SQLITE_OPEN_URI;
+  std::string target = path;
+  switch (mode) {
+    case Mode::ReadWriteCreate: flags |= SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE; break;
+    case Mode::ReadOnly: flags |= SQLITE_OPEN_READONLY; break;
+    case Mode::Immutable: {
+      // Read a file we do not own (maybe on a read-only mount) without creating -wal/-shm.
+      flags |= SQLITE_OPEN_READONLY;
+      std::string escaped;
+      for (char ch : path) {
+        if (ch == '?' || ch == '#' || ch == '%') {
+          char buf[4];
+          std::snprintf(buf, sizeof buf, "%%%02X", static_cast<unsigned char>(ch));
+          escaped += buf;
+        } else {
+          escaped += ch;
+        }
+      }
+      target = "file:" + escaped + "?immutable=1";
+      break;
+    }
+  }
+  int rc = sqlite3_open_v2(target.c_str(), &db_, flags, nullptr);
+  if (rc != SQLITE_OK) {
+    std::string msg = "cannot open database '" + path + "': " +
+                      (db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc));
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw StorageError(rc, msg);
+  }
+  sqlite3_extended_result_codes(db_, 1);
+}
+
+Connection::~Connection() { sqlite3_close_v2(db_); }
+
+void Connection::exec(const std::string& sql) {
+  char* err = nullptr;
+  int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
+  if (rc != SQLITE_OK) {
+    std::string msg = err ? err : sqlite3_errstr(rc);
+    sqlite3_free(err);
+    throw StorageError(rc, "sql failed: " + msg);
+  }
+}
+
+Statement Connection::prepare(std::string_view sql) { return Statement(db_, sql); }
+
+std::int64_t Connection::last_insert_rowid() const { return sqlite3_last_insert_rowid(db_); }
+
+int Connection::changes() const { return sqlite3_changes(db_); }
+
+bool Connection::table_exists(const std::string& name) {
+  auto st = prepare("SELECT 1 FROM sqlite_master WHERE type='table' AND name=?1");
+  st.bind(1, name);
+  return st.step();
+}
+
+std::vector<std::string> Connection::column_names(const std::string& table) {
+  std::string quoted = "\"";
+  for (char ch : table) {
+    quoted += ch;
+    if (ch == '"') quoted += '"';
+  }
+  quoted += '"';
+  auto st = prepare("PRAGMA table_info(" + quoted + ")");
+  std::vector<std::string> out;
+  while (st.step()) out.push_back(st.column_text(1));
+  return out;
+}
+
+Statement::Statement(sqlite3* db, std::string_view sql) : db_(db) {
+  int rc = sqlite3_prepare_v2(db, sql.data(), static_cast<int>(sql.size()), &stmt_, nullptr);
+  if (rc != SQLITE_OK) fail(db, rc, "prepare '" + std::string(sql.substr(0, 80)) + "'");
+}
+
+Statement::~Statement() { sqlite3_finalize(stmt_); }
+
+Statement::Statement(Statement&& o) noexcept : db_(o.db_), stmt_(o.stmt_) { o.stmt_ = nullptr; }
+
+Statement& Statement::bind(int i, double v) {
+  int rc = sqlite3_bind_double(stmt_, i, v);
+  if (rc != SQLITE_OK) fail(db_, rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind(int i, std::int64_t v) {
+  int rc = sqlite3_bind_int64(stmt_, i, v);
+  if (rc != SQLITE_OK) fail(db_, rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind(int i, const std::string& v) {
+  int rc = sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  if (rc != SQLITE_OK) fail(db_, rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind_blob(int i, const void* data, std::size_t size) {
+  int rc = sqlite3_bind_blob64(stmt_, i, data, size, SQLITE_TRANSIENT);
+  if (rc != SQLITE_OK) fail(db_, rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind_null(int i) {
+  int rc = sqlite3_bind_null(stmt_, i);
+  if (rc != SQLITE_OK) fail(db_, rc, "bind");
+  return *this;
+}
+
+bool Statement::step() {
+  int rc = sqlite3_step(stmt_);
+  if (rc == SQLITE_ROW) return true;
+  if (rc == SQLITE_DONE) return false;
+  fail(db_, rc, "step");
+}
+
+void Statement::run() {
+  step();
+  reset();
+}
+
+void Statement::reset() {
+  sqlite3_reset(stmt_);
+  sqlite3_clear_bindings(stmt_);
+}
+
+double Statement::column_double(int i) const { return sqlite3_column_double(stmt_, i); }
+std::int64_t Statement::column_int(int i) const { return sqlite3_column_int64(stmt_, i); }
+std::string Statement::column_text(int i) const {
+  const unsigned char* t = sqlite3_column_text(stmt_, i);
+  if (!t) return {};
+  return std::string(reinterpret_cast<const char*>(t),
+                     static_cast<std::size_t>(sqlite3_column_bytes(stmt_, i)));
+}
+std::vector<unsigned char> Statement::column_blob(int i) const {
+  const void* p = sqlite3_column_blob(stmt_, i);
+  const int n = sqlite3_column_bytes(stmt_, i);
+  if (!p || n <= 0) return {};
+  const auto* b = static_cast<const unsigned char*>(p);
+  return std::vector<unsigned char>(b, b + n);
+}
+bool Statement::column_is_null(int i) const {
+  return sqlite3_column_type(stmt_, i) == SQLITE_NULL;
+}
+
+Transaction::Transaction(Connection& c, Kind kind) : c_(c) {
+  c_.exec(kind == Kind::Write ? "BEGIN IMMEDIATE" : "BEGIN DEFERRED");
+}
+
+Transaction::~Transaction() {
+  if (!done_) {
+    try {
+      c_.exec("ROLLBACK");
+    } catch (const StorageError&) {
+      // The transaction may already have been rolled back by SQLite (e.g. on SQLITE_FULL).
+    }
+  }
+}
+
+void Transaction::commit() {
+  c_.exec("COMMIT");
+  done_ = true;
+}
+
+static_assert(std::endian::native == std::endian::little, "blob packing assumes little-endian");
+
+std::vector<unsigned char> pack_doubles(const std::vector<double>& v) {
+  std::vector<unsigned char> out(v.size() * sizeof(double));
+  if (!v.empty()) std::memcpy(out.data(), v.data(), out.size());
+  return out;
+}
+
+std::vector<double> unpack_doubles(const std::vector<unsigned char>& b) {
+  std::vector<double> out(b.size() / sizeof(double));
+  if (!out.empty()) std::memcpy(out.data(), b.data(), out.size() * sizeof(double));
+  return out;
+}
+
+}  // namespace asr::storage

@@ -1,0 +1,48 @@
+# One Catch2 main, compiled once and linked into every test binary.
+find_package(Catch2 2 REQUIRED)
+add_library(asr_catch_main OBJECT support/catch_main.cpp)
+target_link_libraries(asr_catch_main PUBLIC Catch2::Catch2)
+
+# Paths the tests read: the shared asr-ros data (never copied into the project) and the
+# bundled spec.
+set(ASR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data/asr-ros" CACHE PATH "asr-ros reference data")
+set(ASR_TEST_DEFINES
+  ASR_SHARED_DATA="${ASR_SHARED_DATA}"
+  ASR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  ASR_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+add_executable(unit_engine
+  unit/engine/test_geometry.cpp
+  unit/engine/test_scene.cpp
+  unit/engine/test_ism_model.cpp
+)
+target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
+target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})
+add_test(NAME unit_engine COMMAND unit_engine)
+
+add_executable(unit_storage
+  support/temp_dir.cpp
+  unit/storage/test_database.cpp
+  unit/storage/test_stores.cpp
+  unit/storage/test_import.cpp
+)
+target_link_libraries(unit_storage PRIVATE asr_catch_main asr_storage SQLite::SQLite3)
+target_compile_definitions(unit_storage PRIVATE ${ASR_TEST_DEFINES})
+add_test(NAME unit_storage COMMAND unit_storage)
+
+add_executable(integration_http
+  support/temp_dir.cpp
+  support/http_client.cpp
+  support/test_server.cpp
+  contract/openapi_validator.cpp
+  integration/test_system.cpp
+  integration/test_catalog.cpp
+  integration/test_import.cpp
+  integration/test_bad_input.cpp
+)
+target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
+target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
+  ASR_SERVER_BIN="$<TARGET_FILE:asr-server>"
+  ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json")
+add_dependencies(integration_http asr-server)
+add_test(NAME integration_http COMMAND integration_http)

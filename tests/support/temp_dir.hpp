@@ -1,0 +1,23 @@
+#pragma once
+// A fresh directory under the system temp dir, removed with everything in it at scope exit.
+#include <string>
+
+namespace asr::test {
+
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+// ../shared/data/asr-ros/<relative>
+std::string shared_data(const std::string& relative);
+
+}  // namespace asr::test
