@@ -2,4 +2,1089 @@ openapi: 3.1.0
 info:
   title: ASR server
   version: 0.1.0
-paths: {}
+  summary: Active Scene Recognition over HTTP/JSON
+  description: |
+    Stores scene categories, their demonstrations and learned ISM-tree models, object type
+    metadata and environments, and imports the asr-ros formats.
+
+    Conventions used by every endpoint:
+    - A pose is `{"position":[x,y,z],"orientation":[w,x,y,z]}` in the world frame (metres).
+      Quaternions are normalized on input; a zero or non-finite quaternion is a 422. Output
+      quaternions have w ≥ 0.
+    - Angles are radians unless the field name ends in `_deg`.
+    - Field names are snake_case. Unknown fields in a request body are a 422, so that typos
+      do not pass silently.
+    - Errors are RFC 9457 `application/problem+json` documents; `pointer` is the JSON
+      pointer of the bad field in the request body (or the name of the bad query or path
+      parameter).
+    - Every write is one transaction: a request that fails stores nothing.
+  license:
+    name: BSD-3-Clause
+    url: https://opensource.org/licenses/BSD-3-Clause
+servers:
+  - url: http://127.0.0.1:8080
+    description: local server (`make run`)
+security: []
+tags:
+  - name: system
+    description: health, readiness, metrics and this document
+  - name: object-types
+    description: object type metadata (lines of sight, bounding box, detection time)
+  - name: scene-categories
+    description: scene categories and their demonstrations
+  - name: environments
+    description: rooms (occupancy grid, furniture, simulated object placements)
+  - name: imports
+    description: import of asr-ros files
+paths:
+  /livez:
+    get:
+      tags: [system]
+      operationId: getLivez
+      summary: Liveness
+      description: 200 while the process serves HTTP.
+      responses:
+        '200':
+          description: alive
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Status'
+              example: {status: ok}
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /readyz:
+    get:
+      tags: [system]
+      operationId: getReadyz
+      summary: Readiness
+      description: 200 when the database answers; 503 while the server drains on shutdown.
+      responses:
+        '200':
+          description: ready
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Status'
+              example: {status: ready}
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /metrics:
+    get:
+      tags: [system]
+      operationId: getMetrics
+      summary: Prometheus metrics
+      description: |
+        Prometheus text format: `asr_http_requests_total{route,method,status}` and the
+        histogram `asr_http_request_duration_seconds{route,method}`. `route` is the path
+        template (`/v1/scene-categories/{name}`), or `unmatched`.
+      responses:
+        '200':
+          description: metrics
+          content:
+            text/plain:
+              schema:
+                type: string
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/openapi.yaml:
+    get:
+      tags: [system]
+      operationId: getOpenApi
+      summary: This document
+      responses:
+        '200':
+          description: the OpenAPI document the server implements
+          content:
+            application/yaml:
+              schema:
+                type: string
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/object-types:
+    get:
+      tags: [object-types]
+      operationId: listObjectTypes
+      summary: List object types
+      responses:
+        '200':
+          description: all object types, by name
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [object_types]
+                properties:
+                  object_types:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/ObjectType'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/object-types/{type}:
+    parameters:
+      - $ref: '#/components/parameters/TypeName'
+    get:
+      tags: [object-types]
+      operationId: getObjectType
+      summary: Get an object type
+      description: Effective values; `*_default` says where a default was applied.
+      responses:
+        '200':
+          description: the object type
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ObjectType'
+        '404':
+          $ref: '#/components/responses/NotFound'
+    put:
+      tags: [object-types]
+      operationId: putObjectType
+      summary: Create or replace an object type
+      description: |
+        Omitted fields take their defaults: nine lines of sight around (0,0,−1), a cube of
+        half extent 0.05 m, 3.0 s detection time.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ObjectTypePut'
+            example:
+              lines_of_sight: [[0, 0, -1], [0, 0.5, -0.866]]
+              detection_seconds: 3.0
+      responses:
+        '200':
+          description: replaced
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ObjectType'
+        '201':
+          description: created
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ObjectType'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+    delete:
+      tags: [object-types]
+      operationId: deleteObjectType
+      summary: Delete an object type
+      responses:
+        '204':
+          description: deleted
+        '404':
+          $ref: '#/components/responses/NotFound'
+
+  /v1/scene-categories:
+    get:
+      tags: [scene-categories]
+      operationId: listSceneCategories
+      summary: List scene categories
+      responses:
+        '200':
+          description: all categories, by name
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [scene_categories]
+                properties:
+                  scene_categories:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/SceneCategory'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+    post:
+      tags: [scene-categories]
+      operationId: createSceneCategory
+      summary: Create a scene category
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SceneCategoryCreate'
+            example: {name: breakfast, description: a breakfast table}
+      responses:
+        '201':
+          description: created
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SceneCategory'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+  /v1/scene-categories/{name}:
+    parameters:
+      - $ref: '#/components/parameters/CategoryName'
+    get:
+      tags: [scene-categories]
+      operationId: getSceneCategory
+      summary: Get a scene category
+      responses:
+        '200':
+          description: the category
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SceneCategory'
+        '404':
+          $ref: '#/components/responses/NotFound'
+    delete:
+      tags: [scene-categories]
+      operationId: deleteSceneCategory
+      summary: Delete a scene category with its demonstrations and model
+      responses:
+        '204':
+          description: deleted
+        '404':
+          $ref: '#/components/responses/NotFound'
+  /v1/scene-categories/{name}/demonstrations:
+    parameters:
+      - $ref: '#/components/parameters/CategoryName'
+    get:
+      tags: [scene-categories]
+      operationId: listDemonstrations
+      summary: List the demonstrations of a category
+      responses:
+        '200':
+          description: demonstrations in the order they were added
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [demonstrations]
+                properties:
+                  demonstrations:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/DemonstrationSummary'
+        '404':
+          $ref: '#/components/responses/NotFound'
+    post:
+      tags: [scene-categories]
+      operationId: addDemonstration
+      summary: Add a demonstration (ordered snapshots)
+      description: |
+        At most one observation per (type, id) in a snapshot; at most 100,000 snapshots,
+        1,000 objects per snapshot and 1,000,000 observations per request; 64 MiB body.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/DemonstrationCreate'
+            example:
+              snapshots:
+                - objects:
+                    - type: Cup
+                      id: '1'
+                      pose: {position: [0.5, 0.1, 0.75], orientation: [1, 0, 0, 0]}
+                    - type: PlateDeep
+                      id: '1'
+                      pose: {position: [0.6, 0.0, 0.74], orientation: [1, 0, 0, 0]}
+      responses:
+        '201':
+          description: stored
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DemonstrationSummary'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+  /v1/scene-categories/{name}/demonstrations/{id}:
+    parameters:
+      - $ref: '#/components/parameters/CategoryName'
+      - name: id
+        in: path
+        required: true
+        description: demonstration id
+        schema:
+          type: integer
+          minimum: 1
+    get:
+      tags: [scene-categories]
+      operationId: getDemonstration
+      summary: Get a demonstration with its snapshots
+      responses:
+        '200':
+          description: the demonstration
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Demonstration'
+        '404':
+          $ref: '#/components/responses/NotFound'
+    delete:
+      tags: [scene-categories]
+      operationId: deleteDemonstration
+      summary: Delete a demonstration
+      responses:
+        '204':
+          description: deleted
+        '404':
+          $ref: '#/components/responses/NotFound'
+
+  /v1/environments:
+    get:
+      tags: [environments]
+      operationId: listEnvironments
+      summary: List environments
+      responses:
+        '200':
+          description: all environments, by name
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [environments]
+                properties:
+                  environments:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/EnvironmentSummary'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+  /v1/environments/{name}:
+    parameters:
+      - name: name
+        in: path
+        required: true
+        description: environment name
+        schema:
+          type: string
+    get:
+      tags: [environments]
+      operationId: getEnvironment
+      summary: Get an environment
+      parameters:
+        - name: cells
+          in: query
+          required: false
+          description: include the occupancy grid cells (default true)
+          schema:
+            type: boolean
+            default: true
+      responses:
+        '200':
+          description: the environment
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Environment'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '422':
+          $ref: '#/components/responses/Invalid'
+    put:
+      tags: [environments]
+      operationId: putEnvironment
+      summary: Create or replace an environment
+      description: The whole environment is replaced; 16 MiB body.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/EnvironmentPut'
+            example:
+              occupancy_grid: {resolution: 0.5, origin: [0, 0], width: 2, height: 2, cells: [0, 0, 100, -1]}
+              furniture:
+                - name: table
+                  pose: {position: [1, 1, 0.37], orientation: [1, 0, 0, 0]}
+                  half_extents: [0.6, 0.4, 0.37]
+              objects:
+                - type: Cup
+                  id: '1'
+                  pose: {position: [1, 1, 0.8], orientation: [1, 0, 0, 0]}
+      responses:
+        '200':
+          description: replaced
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/EnvironmentSummary'
+        '201':
+          description: created
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/EnvironmentSummary'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+    delete:
+      tags: [environments]
+      operationId: deleteEnvironment
+      summary: Delete an environment
+      responses:
+        '204':
+          description: deleted
+        '404':
+          $ref: '#/components/responses/NotFound'
+
+  /v1/imports:
+    post:
+      tags: [imports]
+      operationId: importFile
+      summary: Import an asr-ros file
+      description: |
+        The body is the file itself (64 MiB at most), in one transaction:
+        - `application/vnd.sqlite3` (or `application/x-sqlite3`, `application/octet-stream`):
+          an asr-ros ISM database, current or legacy schema. Recordings become scene
+          categories with one demonstration each; models become stored ISM trees, vote for
+          vote. A category that already exists is reported in `skipped` and left untouched,
+          unless `replace=true`.
+        - `application/xml`: a world file (object placements of the environment named by the
+          `environment` query parameter; other parts of that environment are kept) or
+          `bounding_box_corners.xml` (boxes of object types).
+        - `text/plain`: a `.nv.txt` lines-of-sight file for the object type named by `type`.
+
+        Importing the same file twice changes nothing the second time.
+      parameters:
+        - name: replace
+          in: query
+          required: false
+          description: replace categories that already exist (asr-ros databases)
+          schema:
+            type: boolean
+            default: false
+        - name: environment
+          in: query
+          required: false
+          description: environment receiving a world file's placements (required for worlds)
+          schema:
+            type: string
+        - name: type
+          in: query
+          required: false
+          description: object type of a `.nv.txt` file (required for text/plain)
+          schema:
+            type: string
+        - name: rotation_invariant
+          in: query
+          required: false
+          description: mark the type of a `.nv.txt` file rotation-invariant
+          schema:
+            type: boolean
+            default: false
+      requestBody:
+        required: true
+        content:
+          application/vnd.sqlite3:
+            schema:
+              type: string
+              format: binary
+          application/octet-stream:
+            schema:
+              type: string
+              format: binary
+          application/xml:
+            schema:
+              type: string
+          text/plain:
+            schema:
+              type: string
+      responses:
+        '200':
+          description: nothing new (everything already present)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ImportReport'
+        '201':
+          description: imported
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ImportReport'
+              example:
+                kind: asr_ros_database
+                categories: [scene_a, scene_b]
+                object_types: []
+                environments: []
+                skipped: []
+                counts: {categories: 2, snapshots: 40, observations: 180, isms: 2, votes: 180, object_types: 0, environments: 0}
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+
+components:
+  parameters:
+    TypeName:
+      name: type
+      in: path
+      required: true
+      description: object type name (no `_sub`)
+      schema:
+        type: string
+    CategoryName:
+      name: name
+      in: path
+      required: true
+      description: scene category name (no `_sub`)
+      schema:
+        type: string
+  headers:
+    Location:
+      description: path of the created resource
+      schema:
+        type: string
+  responses:
+    BadRequest:
+      description: malformed request (JSON syntax, nesting deeper than 64, empty body)
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    NotFound:
+      description: no such resource
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    Conflict:
+      description: conflicts with the current state (e.g. the name exists)
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    TooLarge:
+      description: body over the route's limit
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    UnsupportedMediaType:
+      description: wrong content type
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    Invalid:
+      description: a field is invalid; `pointer` names it
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          example:
+            type: 'urn:asr:problem:invalid-field'
+            title: Invalid field
+            status: 422
+            detail: must not be a zero quaternion
+            pointer: /snapshots/0/objects/1/pose/orientation
+    Unavailable:
+      description: the server is shutting down or the database is busy
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+  schemas:
+    Status:
+      type: object
+      required: [status]
+      properties:
+        status:
+          type: string
+    Problem:
+      type: object
+      description: RFC 9457 problem details
+      required: [type, title, status, detail]
+      properties:
+        type:
+          type: string
+          description: '`urn:asr:problem:<kind>`'
+        title:
+          type: string
+        status:
+          type: integer
+        detail:
+          type: string
+        pointer:
+          type: string
+          description: JSON pointer of the bad field, or the bad parameter's name
+        instance:
+          type: string
+    Vec3:
+      type: array
+      items:
+        type: number
+      minItems: 3
+      maxItems: 3
+    Pose:
+      type: object
+      required: [position, orientation]
+      additionalProperties: false
+      properties:
+        position:
+          $ref: '#/components/schemas/Vec3'
+        orientation:
+          type: array
+          description: unit quaternion [w, x, y, z]
+          items:
+            type: number
+          minItems: 4
+          maxItems: 4
+    ObjectObservation:
+      type: object
+      required: [type, pose]
+      additionalProperties: false
+      properties:
+        type:
+          type: string
+          minLength: 1
+          maxLength: 200
+        id:
+          type: string
+          description: instance id; "" = unknown (matches every id of the type)
+          maxLength: 200
+        pose:
+          $ref: '#/components/schemas/Pose'
+        confidence:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: detector confidence, informational
+        weight:
+          type: number
+          exclusiveMinimum: 0
+          description: weight in ISM scores (default 1)
+    ObjectObservationOut:
+      type: object
+      required: [type, id, pose, confidence, weight]
+      additionalProperties: false
+      properties:
+        type:
+          type: string
+        id:
+          type: string
+        pose:
+          $ref: '#/components/schemas/Pose'
+        confidence:
+          type: number
+        weight:
+          type: number
+    ObjectTypePut:
+      type: object
+      additionalProperties: false
+      properties:
+        type:
+          type: string
+          description: must equal the path's type if given
+        lines_of_sight:
+          type: [array, 'null']
+          description: unit vectors in the object frame (normalized on input); null = default
+          maxItems: 10000
+          items:
+            $ref: '#/components/schemas/Vec3'
+        bounding_box:
+          type: [array, 'null']
+          description: the 8 corners in the object frame; null = default cube
+          minItems: 8
+          maxItems: 8
+          items:
+            $ref: '#/components/schemas/Vec3'
+        detection_seconds:
+          type: number
+          exclusiveMinimum: 0
+          default: 3.0
+        mesh:
+          type: string
+        rotation_invariant:
+          type: boolean
+          default: false
+    ObjectType:
+      type: object
+      required: [type, lines_of_sight, lines_of_sight_default, bounding_box, bounding_box_default,
+                 detection_seconds, mesh, rotation_invariant]
+      additionalProperties: false
+      properties:
+        type:
+          type: string
+        lines_of_sight:
+          type: array
+          items:
+            $ref: '#/components/schemas/Vec3'
+        lines_of_sight_default:
+          type: boolean
+        bounding_box:
+          type: array
+          minItems: 8
+          maxItems: 8
+          items:
+            $ref: '#/components/schemas/Vec3'
+        bounding_box_default:
+          type: boolean
+        detection_seconds:
+          type: number
+        mesh:
+          type: string
+        rotation_invariant:
+          type: boolean
+    SceneCategoryCreate:
+      type: object
+      required: [name]
+      additionalProperties: false
+      properties:
+        name:
+          type: string
+          minLength: 1
+          maxLength: 200
+          description: unique; no `_sub`, `/` or control characters
+        description:
+          type: string
+    SceneCategory:
+      type: object
+      required: [name, description, created_at, demonstration_count, snapshot_count,
+                 observation_count, has_model, model_source]
+      additionalProperties: false
+      properties:
+        name:
+          type: string
+        description:
+          type: string
+        created_at:
+          type: string
+          format: date-time
+        demonstration_count:
+          type: integer
+          minimum: 0
+        snapshot_count:
+          type: integer
+          minimum: 0
+        observation_count:
+          type: integer
+          minimum: 0
+        has_model:
+          type: boolean
+        model_source:
+          type: [string, 'null']
+          enum: [imported, learned, null]
+    Snapshot:
+      type: object
+      required: [objects]
+      additionalProperties: false
+      properties:
+        objects:
+          type: array
+          maxItems: 1000
+          items:
+            $ref: '#/components/schemas/ObjectObservation'
+    DemonstrationCreate:
+      type: object
+      required: [snapshots]
+      additionalProperties: false
+      properties:
+        snapshots:
+          type: array
+          minItems: 1
+          maxItems: 100000
+          items:
+            $ref: '#/components/schemas/Snapshot'
+        source:
+          type: string
+          description: free text, e.g. where it was recorded (default "api")
+    DemonstrationSummary:
+      type: object
+      required: [id, category, source, created_at, snapshot_count, observation_count]
+      additionalProperties: false
+      properties:
+        id:
+          type: integer
+        category:
+          type: string
+        source:
+          type: string
+        created_at:
+          type: string
+          format: date-time
+        snapshot_count:
+          type: integer
+          minimum: 0
+        observation_count:
+          type: integer
+          minimum: 0
+    Demonstration:
+      type: object
+      required: [id, category, source, created_at, snapshot_count, observation_count, snapshots]
+      additionalProperties: false
+      properties:
+        id:
+          type: integer
+        category:
+          type: string
+        source:
+          type: string
+        created_at:
+          type: string
+          format: date-time
+        snapshot_count:
+          type: integer
+        observation_count:
+          type: integer
+        snapshots:
+          type: array
+          items:
+            type: object
+            required: [index, objects]
+            additionalProperties: false
+            properties:
+              index:
+                type: integer
+                minimum: 0
+              objects:
+                type: array
+                items:
+                  $ref: '#/components/schemas/ObjectObservationOut'
+    OccupancyGrid:
+      type: object
+      required: [resolution, origin, width, height, cells]
+      additionalProperties: false
+      description: |
+        ROS OccupancyGrid conventions: cells row-major from the origin (row 0 at the bottom,
+        the smallest y), values 0 (free) … 100 (occupied), −1 unknown.
+      properties:
+        resolution:
+          type: number
+          exclusiveMinimum: 0
+          description: metres per cell
+        origin:
+          type: array
+          description: world position [x, y] of the corner of cell (0, 0)
+          items:
+            type: number
+          minItems: 2
+          maxItems: 2
+        width:
+          type: integer
+          minimum: 1
+        height:
+          type: integer
+          minimum: 1
+        cells:
+          type: array
+          items:
+            type: integer
+            minimum: -1
+            maximum: 100
+    OccupancyGridInfo:
+      type: object
+      required: [resolution, origin, width, height]
+      additionalProperties: false
+      properties:
+        resolution:
+          type: number
+        origin:
+          type: array
+          items:
+            type: number
+          minItems: 2
+          maxItems: 2
+        width:
+          type: integer
+        height:
+          type: integer
+        cells:
+          type: array
+          items:
+            type: integer
+    Furniture:
+      type: object
+      required: [name, pose, half_extents]
+      additionalProperties: false
+      properties:
+        name:
+          type: string
+        pose:
+          $ref: '#/components/schemas/Pose'
+        half_extents:
+          $ref: '#/components/schemas/Vec3'
+    ObjectPlacement:
+      type: object
+      required: [type, pose]
+      additionalProperties: false
+      properties:
+        type:
+          type: string
+        id:
+          type: string
+        pose:
+          $ref: '#/components/schemas/Pose'
+        mesh:
+          type: string
+    EnvironmentPut:
+      type: object
+      additionalProperties: false
+      properties:
+        name:
+          type: string
+          description: must equal the path's name if given
+        occupancy_grid:
+          oneOf:
+            - $ref: '#/components/schemas/OccupancyGrid'
+            - type: 'null'
+        furniture:
+          type: array
+          items:
+            $ref: '#/components/schemas/Furniture'
+        objects:
+          type: array
+          description: true object placements, used by the simulated robot
+          items:
+            $ref: '#/components/schemas/ObjectPlacement'
+    Environment:
+      type: object
+      required: [name, occupancy_grid, furniture, objects]
+      additionalProperties: false
+      properties:
+        name:
+          type: string
+        occupancy_grid:
+          oneOf:
+            - $ref: '#/components/schemas/OccupancyGridInfo'
+            - type: 'null'
+        furniture:
+          type: array
+          items:
+            $ref: '#/components/schemas/Furniture'
+        objects:
+          type: array
+          items:
+            type: object
+            required: [type, id, pose, mesh]
+            additionalProperties: false
+            properties:
+              type:
+                type: string
+              id:
+                type: string
+              pose:
+                $ref: '#/components/schemas/Pose'
+              mesh:
+                type: string
+    EnvironmentSummary:
+      type: object
+      required: [name, created_at, occupancy_grid, furniture_count, object_count]
+      additionalProperties: false
+      properties:
+        name:
+          type: string
+        created_at:
+          type: string
+          format: date-time
+        occupancy_grid:
+          oneOf:
+            - type: object
+              required: [width, height, resolution]
+              additionalProperties: false
+              properties:
+                width:
+                  type: integer
+                height:
+                  type: integer
+                resolution:
+                  type: number
+            - type: 'null'
+        furniture_count:
+          type: integer
+          minimum: 0
+        object_count:
+          type: integer
+          minimum: 0
+    ImportReport:
+      type: object
+      required: [kind, categories, object_types, environments, skipped, counts]
+      additionalProperties: false
+      properties:
+        kind:
+          type: string
+          enum: [asr_ros_database, world, bounding_boxes, lines_of_sight, ros_map, mixed]
+        categories:
+          type: array
+          description: categories created (or replaced)
+          items:
+            type: string
+        object_types:
+          type: array
+          description: object types created or updated
+          items:
+            type: string
+        environments:
+          type: array
+          description: environments created or updated
+          items:
+            type: string
+        skipped:
+          type: array
+          description: categories already present and left untouched
+          items:
+            type: string
+        counts:
+          type: object
+          required: [categories, snapshots, observations, isms, votes, object_types, environments]
+          additionalProperties: false
+          properties:
+            categories:
+              type: integer
+            snapshots:
+              type: integer
+            observations:
+              type: integer
+            isms:
+              type: integer
+            votes:
+              type: integer
+            object_types:
+              type: integer
+            environments:
+              type: integer

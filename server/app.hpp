@@ -12,7 +12,7 @@
 namespace asr::server {
 
 // Body limits per route family.
-constexpr std::size_t kDefaultBodyLimit = 1u << 20;     // 1 MiB
+constexpr std::size_t kDefaultBodyLimit = 1u << 20;  // 1 MiB
 constexpr std::size_t kDemonstrationBodyLimit = 64u << 20;
 constexpr std::size_t kEnvironmentBodyLimit = 16u << 20;
 constexpr std::size_t kImportBodyLimit = 64u << 20;

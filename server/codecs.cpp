@@ -21,8 +21,9 @@ geometry::Pose read_pose(const json& v, const std::string& ptr) {
   const std::string qptr = ptr + "/orientation";
   const auto& q = as_array(require_field(v, "orientation", ptr), qptr, 4);
   if (q.size() != 4) throw InvalidArgument(qptr, "must be an array [w, x, y, z]");
-  auto quat = geometry::normalized_quaternion(as_number(q[0], qptr + "/0"), as_number(q[1], qptr + "/1"),
-                                              as_number(q[2], qptr + "/2"), as_number(q[3], qptr + "/3"));
+  auto quat =
+      geometry::normalized_quaternion(as_number(q[0], qptr + "/0"), as_number(q[1], qptr + "/1"),
+                                      as_number(q[2], qptr + "/2"), as_number(q[3], qptr + "/3"));
   if (!quat) throw InvalidArgument(qptr, "must not be a zero quaternion");
   return geometry::Pose(p, *quat);
 }
@@ -40,7 +41,8 @@ scene::ObjectObservation read_observation(const json& v, const std::string& ptr)
   o.type = as_string(require_field(v, "type", ptr), ptr + "/type", 200);
   if (const auto* id = optional_field(v, "id")) o.instance_id = as_string(*id, ptr + "/id", 200);
   o.pose = read_pose(require_field(v, "pose", ptr), ptr + "/pose");
-  if (const auto* c = optional_field(v, "confidence")) o.confidence = as_number(*c, ptr + "/confidence");
+  if (const auto* c = optional_field(v, "confidence"))
+    o.confidence = as_number(*c, ptr + "/confidence");
   if (const auto* w = optional_field(v, "weight")) o.weight = as_number(*w, ptr + "/weight");
   scene::validate_observation(o, ptr);
   return o;
@@ -72,7 +74,8 @@ std::vector<scene::Snapshot> read_snapshots(const json& v, const std::string& pt
     }
     scene::Snapshot s;
     s.reserve(objs.size());
-    for (std::size_t k = 0; k < objs.size(); ++k) s.push_back(read_observation(objs[k], pointer_append(optr, k)));
+    for (std::size_t k = 0; k < objs.size(); ++k)
+      s.push_back(read_observation(objs[k], pointer_append(optr, k)));
     scene::validate_snapshot(s, optr);
     out.push_back(std::move(s));
   }
@@ -91,7 +94,8 @@ json write_snapshots(const std::vector<scene::Snapshot>& snaps) {
 
 scene::ObjectTypeInfo read_object_type(const json& v, const std::string& type) {
   reject_unknown_fields(
-      v, {"type", "lines_of_sight", "bounding_box", "detection_seconds", "mesh", "rotation_invariant"},
+      v,
+      {"type", "lines_of_sight", "bounding_box", "detection_seconds", "mesh", "rotation_invariant"},
       "");
   scene::ObjectTypeInfo info;
   info.type = type;
@@ -112,7 +116,8 @@ scene::ObjectTypeInfo read_object_type(const json& v, const std::string& type) {
     const auto& arr = as_array(*box, "/bounding_box", 8);
     if (arr.size() != 8) throw InvalidArgument("/bounding_box", "must hold exactly 8 corners");
     std::array<Eigen::Vector3d, 8> c;
-    for (std::size_t i = 0; i < 8; ++i) c[i] = read_vec3(arr[i], pointer_append("/bounding_box", i));
+    for (std::size_t i = 0; i < 8; ++i)
+      c[i] = read_vec3(arr[i], pointer_append("/bounding_box", i));
     info.bounding_box = c;
   }
   if (const auto* d = optional_field(v, "detection_seconds")) {
@@ -179,7 +184,8 @@ scene::Environment read_environment(const json& v, const std::string& name) {
     if (origin.size() != 2) throw InvalidArgument(p + "/origin", "must be [x, y]");
     grid.origin_x_m = as_number(origin[0], p + "/origin/0");
     grid.origin_y_m = as_number(origin[1], p + "/origin/1");
-    grid.width = static_cast<int>(as_integer(require_field(*g, "width", p), p + "/width", 1, 1 << 16));
+    grid.width =
+        static_cast<int>(as_integer(require_field(*g, "width", p), p + "/width", 1, 1 << 16));
     grid.height =
         static_cast<int>(as_integer(require_field(*g, "height", p), p + "/height", 1, 1 << 16));
     const auto& cells = as_array(require_field(*g, "cells", p), p + "/cells", scene::kMaxGridCells);
@@ -212,9 +218,11 @@ scene::Environment read_environment(const json& v, const std::string& name) {
       reject_unknown_fields(arr[i], {"type", "id", "pose", "mesh"}, p);
       scene::ObjectPlacement pl;
       pl.type = as_string(require_field(arr[i], "type", p), p + "/type", 200);
-      if (const auto* id = optional_field(arr[i], "id")) pl.instance_id = as_string(*id, p + "/id", 200);
+      if (const auto* id = optional_field(arr[i], "id"))
+        pl.instance_id = as_string(*id, p + "/id", 200);
       pl.pose = read_pose(require_field(arr[i], "pose", p), p + "/pose");
-      if (const auto* m = optional_field(arr[i], "mesh")) pl.mesh = as_string(*m, p + "/mesh", 2000);
+      if (const auto* m = optional_field(arr[i], "mesh"))
+        pl.mesh = as_string(*m, p + "/mesh", 2000);
       env.objects.push_back(std::move(pl));
     }
   }
@@ -241,13 +249,15 @@ json write_environment(const scene::Environment& env, bool with_cells) {
   }
   json furniture = json::array();
   for (const auto& f : env.furniture) {
-    furniture.push_back(
-        {{"name", f.name}, {"pose", write_pose(f.pose)}, {"half_extents", write_vec3(f.half_extents_m)}});
+    furniture.push_back({{"name", f.name},
+                         {"pose", write_pose(f.pose)},
+                         {"half_extents", write_vec3(f.half_extents_m)}});
   }
   out["furniture"] = std::move(furniture);
   json objects = json::array();
   for (const auto& o : env.objects) {
-    objects.push_back({{"type", o.type}, {"id", o.instance_id}, {"pose", write_pose(o.pose)}, {"mesh", o.mesh}});
+    objects.push_back(
+        {{"type", o.type}, {"id", o.instance_id}, {"pose", write_pose(o.pose)}, {"mesh", o.mesh}});
   }
   out["objects"] = std::move(objects);
   return out;

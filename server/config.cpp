@@ -36,7 +36,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_PORT")) c.port = to_int(v, "ASR_PORT", 0, 65535);
   if (auto* v = env("ASR_IO_THREADS")) c.io_threads = to_int(v, "ASR_IO_THREADS", 1, 256);
   if (auto* v = env("ASR_WORKERS")) c.worker_threads = to_int(v, "ASR_WORKERS", 0, 256);
-  if (auto* v = env("ASR_READ_TIMEOUT_S")) c.read_timeout_s = to_int(v, "ASR_READ_TIMEOUT_S", 1, 3600);
+  if (auto* v = env("ASR_READ_TIMEOUT_S"))
+    c.read_timeout_s = to_int(v, "ASR_READ_TIMEOUT_S", 1, 3600);
   if (auto* v = env("ASR_SHUTDOWN_GRACE_S")) {
     c.shutdown_grace_s = to_int(v, "ASR_SHUTDOWN_GRACE_S", 0, 3600);
   }
@@ -46,14 +47,22 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
       return args[++i];
     };
-    if (a == "--db") c.db = value();
-    else if (a == "--host") c.host = value();
-    else if (a == "--port") c.port = to_int(value(), "--port", 0, 65535);
-    else if (a == "--io-threads") c.io_threads = to_int(value(), "--io-threads", 1, 256);
-    else if (a == "--workers") c.worker_threads = to_int(value(), "--workers", 0, 256);
-    else if (a == "--read-timeout") c.read_timeout_s = to_int(value(), "--read-timeout", 1, 3600);
-    else if (a == "--shutdown-grace") c.shutdown_grace_s = to_int(value(), "--shutdown-grace", 0, 3600);
-    else throw std::invalid_argument("unknown option '" + a + "' for serve");
+    if (a == "--db")
+      c.db = value();
+    else if (a == "--host")
+      c.host = value();
+    else if (a == "--port")
+      c.port = to_int(value(), "--port", 0, 65535);
+    else if (a == "--io-threads")
+      c.io_threads = to_int(value(), "--io-threads", 1, 256);
+    else if (a == "--workers")
+      c.worker_threads = to_int(value(), "--workers", 0, 256);
+    else if (a == "--read-timeout")
+      c.read_timeout_s = to_int(value(), "--read-timeout", 1, 3600);
+    else if (a == "--shutdown-grace")
+      c.shutdown_grace_s = to_int(value(), "--shutdown-grace", 0, 3600);
+    else
+      throw std::invalid_argument("unknown option '" + a + "' for serve");
   }
   return c;
 }
@@ -67,11 +76,16 @@ ImportConfig parse_import_args(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
       return args[++i];
     };
-    if (a == "--db") c.db = value();
-    else if (a == "--replace") c.replace = true;
-    else if (a == "--environment") c.environment = value();
-    else if (a.starts_with("--")) throw std::invalid_argument("unknown option '" + a + "' for import");
-    else c.files.push_back(a);
+    if (a == "--db")
+      c.db = value();
+    else if (a == "--replace")
+      c.replace = true;
+    else if (a == "--environment")
+      c.environment = value();
+    else if (a.starts_with("--"))
+      throw std::invalid_argument("unknown option '" + a + "' for import");
+    else
+      c.files.push_back(a);
   }
   if (c.files.empty()) throw std::invalid_argument("import needs at least one FILE");
   return c;

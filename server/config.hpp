@@ -7,13 +7,13 @@
 namespace asr::server {
 
 struct ServeConfig {
-  std::string db = "./asr.sqlite";   // ASR_DB
-  std::string host = "127.0.0.1";    // ASR_HOST
-  int port = 8080;                   // ASR_PORT (0 = any free port)
-  int io_threads = 2;                // ASR_IO_THREADS
-  int worker_threads = 0;            // ASR_WORKERS (0 = number of cores, at least 2)
-  int read_timeout_s = 30;           // ASR_READ_TIMEOUT_S
-  int shutdown_grace_s = 20;         // ASR_SHUTDOWN_GRACE_S
+  std::string db = "./asr.sqlite";  // ASR_DB
+  std::string host = "127.0.0.1";   // ASR_HOST
+  int port = 8080;                  // ASR_PORT (0 = any free port)
+  int io_threads = 2;               // ASR_IO_THREADS
+  int worker_threads = 0;           // ASR_WORKERS (0 = number of cores, at least 2)
+  int read_timeout_s = 30;          // ASR_READ_TIMEOUT_S
+  int shutdown_grace_s = 20;        // ASR_SHUTDOWN_GRACE_S
 };
 
 struct ImportConfig {

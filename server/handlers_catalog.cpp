@@ -97,7 +97,8 @@ void category_routes(App& app) {
     const std::string name = as_string(require_field(body, "name", ""), "/name", 200);
     scene::validate_category_name(name, "/name");
     std::string description;
-    if (const auto* d = optional_field(body, "description")) description = as_string(*d, "/description");
+    if (const auto* d = optional_field(body, "description"))
+      description = as_string(*d, "/description");
     auto c = app.db().acquire();
     Transaction tx(*c);
     storage::create_category(*c, name, description);
@@ -187,7 +188,8 @@ void environment_routes(App& app) {
   r.add("GET", "/v1/environments", [&app](const HttpRequest&, const PathParams&) {
     auto c = app.db().acquire();
     json arr = json::array();
-    for (const auto& e : storage::list_environments(*c)) arr.push_back(write_environment_summary(e));
+    for (const auto& e : storage::list_environments(*c))
+      arr.push_back(write_environment_summary(e));
     return json_response(200, {{"environments", std::move(arr)}});
   });
   r.add("GET", "/v1/environments/{name}", [&app](const HttpRequest& req, const PathParams& p) {

@@ -65,15 +65,19 @@ class TempFile {
 
 HttpResponse import_body(App& app, const HttpRequest& req) {
   const std::string mt = media_type(req);
-  static const char* kAccepted[] = {"application/vnd.sqlite3", "application/x-sqlite3",
-                                    "application/octet-stream", "application/xml", "text/xml",
+  static const char* kAccepted[] = {"application/vnd.sqlite3",
+                                    "application/x-sqlite3",
+                                    "application/octet-stream",
+                                    "application/xml",
+                                    "text/xml",
                                     "text/plain"};
   bool accepted = false;
   for (const char* a : kAccepted) accepted = accepted || mt == a;
   if (!accepted) {
-    throw HttpError(415, "send the file as application/vnd.sqlite3 (asr-ros database), "
-                         "application/xml (world or bounding boxes) or text/plain (.nv.txt); got '" +
-                             mt + "'");
+    throw HttpError(415,
+                    "send the file as application/vnd.sqlite3 (asr-ros database), "
+                    "application/xml (world or bounding boxes) or text/plain (.nv.txt); got '" +
+                        mt + "'");
   }
   if (req.body.empty()) throw InvalidArgument("/", "the import file is empty");
   storage::ImportOptions options;
@@ -87,7 +91,8 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
     kind = storage::detect_import_kind("", std::string_view(req.body).substr(0, 4096));
   }
   const bool xml_type = mt == "application/xml" || mt == "text/xml";
-  if ((kind == "world" || kind == "bounding_boxes") != xml_type && mt != "application/octet-stream") {
+  if ((kind == "world" || kind == "bounding_boxes") != xml_type &&
+      mt != "application/octet-stream") {
     throw InvalidArgument("/", "the body does not match its content type '" + mt + "'");
   }
   auto c = app.db().acquire();
@@ -105,10 +110,12 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
   } else if (kind == "lines_of_sight") {
     const auto* type = req.query_param("type");
     if (!type) throw InvalidArgument("type", "required query parameter for lines of sight");
-    report = storage::import_lines_of_sight(*c, *type, req.body, query_flag(req, "rotation_invariant"));
+    report =
+        storage::import_lines_of_sight(*c, *type, req.body, query_flag(req, "rotation_invariant"));
   } else {
-    throw InvalidArgument("/", "unknown import format: expected an asr-ros SQLite database, a "
-                               "world or bounding-box XML, or a .nv.txt lines-of-sight file");
+    throw InvalidArgument("/",
+                          "unknown import format: expected an asr-ros SQLite database, a "
+                          "world or bounding-box XML, or a .nv.txt lines-of-sight file");
   }
   const bool created_any =
       !report.categories.empty() || !report.object_types.empty() || !report.environments.empty();

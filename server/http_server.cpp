@@ -10,6 +10,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <thread>
 
@@ -105,6 +106,9 @@ namespace {
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
   Connection(tcp::socket&& socket, HttpServer::Impl& srv) : stream_(std::move(socket)), srv_(srv) {}
+  ~Connection() { release(); }
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
 
   void start() {
     net::dispatch(stream_.get_executor(),
@@ -115,7 +119,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void read_header() {
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_.opt.header_limit));
-    parser_->body_limit(0);
+    parser_->body_limit(std::numeric_limits<std::uint64_t>::max());  // checked after the header
     stream_.expires_after(srv_.opt.read_timeout);
     http::async_read_header(stream_, buffer_, *parser_,
                             beast::bind_front_handler(&Connection::on_header, shared_from_this()));
@@ -131,6 +135,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
       return close();
     }
     if (ec) return write(srv_.refusal(400, "malformed HTTP request: " + ec.message()), 11, false);
+    if (srv_.draining.load()) {
+      return write(srv_.refusal(503, "the server is shutting down"), parser_->get().version(),
+                   false);
+    }
+    // From its header on, a request counts as in flight: a drain lets it finish.
+    srv_.in_flight.fetch_add(1);
+    counted_ = true;
     const auto& req = parser_->get();
     version_ = req.version();
     std::string target(req.target());
@@ -148,8 +159,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     parser_->body_limit(limit);
     if (beast::iequals(req[http::field::expect], "100-continue")) {
-      auto cont = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
-                                                                     version_);
+      auto cont =
+          std::make_shared<http::response<http::empty_body>>(http::status::continue_, version_);
       http::async_write(stream_, *cont,
                         [self = shared_from_this(), cont](beast::error_code wec, std::size_t) {
                           if (wec) return self->close();
@@ -178,7 +189,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
         ec == net::error::connection_reset || ec == net::error::operation_aborted) {
       return close();
     }
-    if (ec) return write(srv_.refusal(400, "malformed HTTP request: " + ec.message()), version_, false);
+    if (ec)
+      return write(srv_.refusal(400, "malformed HTTP request: " + ec.message()), version_, false);
     auto msg = parser_->release();
     HttpRequest r;
     r.method = std::string(msg.method_string());
@@ -191,10 +203,6 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     r.body = std::move(msg.body());
     const bool keep_alive = msg.keep_alive();
-    if (srv_.draining.load()) {
-      return write(srv_.refusal(503, "the server is shutting down"), version_, false);
-    }
-    srv_.in_flight.fetch_add(1);
     stream_.expires_never();
     net::post(srv_.workers, [self = shared_from_this(), r = std::move(r), keep_alive]() mutable {
       HttpResponse out;
@@ -206,12 +214,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
         out = self->srv_.refusal(500, "internal error");
       }
       net::post(self->stream_.get_executor(), [self, out = std::move(out), keep_alive]() mutable {
-        self->srv_.in_flight.fetch_sub(1);
         self->write(std::move(out), self->version_, keep_alive);
       });
     });
   }
 
+  // The request leaves the in-flight count once its response is written, so that a drain
+  // waits for the bytes to leave, not only for the handler.
   void write(HttpResponse out, unsigned version, bool keep_alive) {
     auto res = std::make_shared<http::response<http::string_body>>(
         static_cast<http::status>(out.status), version);
@@ -223,18 +232,47 @@ class Connection : public std::enable_shared_from_this<Connection> {
     res->keep_alive(!close_after);
     res->prepare_payload();
     stream_.expires_after(srv_.opt.read_timeout);
-    http::async_write(stream_, *res,
-                      [self = shared_from_this(), res, close_after](beast::error_code ec,
-                                                                    std::size_t) {
-                        if (ec || close_after) return self->close();
-                        self->read_header();
-                      });
+    http::async_write(
+        stream_, *res,
+        [self = shared_from_this(), res, close_after](beast::error_code ec, std::size_t) {
+          self->release();
+          if (ec || close_after) return self->close();
+          self->read_header();
+        });
+  }
+
+  // Lingering close: stop sending, then read and discard what the client still sends (e.g.
+  // the rest of a body refused with 413) for a short while, so that the client reads our
+  // response instead of a connection reset.
+  void release() {
+    if (counted_) srv_.in_flight.fetch_sub(1);
+    counted_ = false;
   }
 
   void close() {
+    release();
     beast::error_code ec;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
-    stream_.socket().close(ec);
+    if (ec) {
+      stream_.socket().close(ec);
+      return;
+    }
+    stream_.expires_after(std::chrono::seconds(2));
+    drain_.resize(64 * 1024);
+    discard();
+  }
+
+  void discard() {
+    stream_.async_read_some(net::buffer(drain_),
+                            [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+                              self->discarded_ += n;
+                              if (ec || self->discarded_ > (256u << 20)) {
+                                beast::error_code ignored;
+                                self->stream_.socket().close(ignored);
+                                return;
+                              }
+                              self->discard();
+                            });
   }
 
   beast::tcp_stream stream_;
@@ -242,6 +280,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::optional<http::request_parser<http::string_body>> parser_;
   HttpServer::Impl& srv_;
   unsigned version_ = 11;
+  bool counted_ = false;
+  std::vector<char> drain_;
+  std::size_t discarded_ = 0;
 };
 
 }  // namespace
@@ -289,8 +330,8 @@ unsigned short HttpServer::start() {
   if (!ec) im.acceptor.bind(ep, ec);
   if (!ec) im.acceptor.listen(net::socket_base::max_listen_connections, ec);
   if (ec) {
-    throw std::runtime_error("cannot listen on " + im.opt.host + ":" +
-                             std::to_string(im.opt.port) + ": " + ec.message());
+    throw std::runtime_error("cannot listen on " + im.opt.host + ":" + std::to_string(im.opt.port) +
+                             ": " + ec.message());
   }
   im.do_accept();
   return im.acceptor.local_endpoint().port();
@@ -314,8 +355,12 @@ void HttpServer::run(bool handle_signals) {
   im.workers.join();
 }
 
-void HttpServer::stop() { impl_->begin_stop(); }
+void HttpServer::stop() {
+  impl_->begin_stop();
+}
 
-bool HttpServer::draining() const { return impl_->draining.load(); }
+bool HttpServer::draining() const {
+  return impl_->draining.load();
+}
 
 }  // namespace asr::server

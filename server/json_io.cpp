@@ -13,11 +13,14 @@ int json_nesting_depth(std::string_view t, int stop_at) {
   for (std::size_t i = 0; i < t.size(); ++i) {
     const char c = t[i];
     if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
       continue;
     }
-    if (c == '"') in_string = true;
+    if (c == '"')
+      in_string = true;
     else if (c == '[' || c == '{') {
       if (++depth > max_depth) {
         max_depth = depth;
@@ -41,8 +44,8 @@ bool is_json_media_type(const std::string& content_type) {
 
 json parse_json_body(const HttpRequest& req) {
   if (!is_json_media_type(req.header("content-type"))) {
-    throw HttpError(415, "the body must be application/json (got '" + req.header("content-type") +
-                             "')");
+    throw HttpError(415,
+                    "the body must be application/json (got '" + req.header("content-type") + "')");
   }
   if (req.body.find_first_not_of(" \t\r\n") == std::string::npos) {
     throw HttpError(400, "the request body is empty; a JSON document is required");
@@ -53,6 +56,9 @@ json parse_json_body(const HttpRequest& req) {
   try {
     return json::parse(req.body);
   } catch (const json::parse_error& e) {
+    throw HttpError(400, std::string("malformed JSON: ") + e.what());
+  } catch (const json::out_of_range& e) {
+    // A number literal outside the double range (e.g. 1e999) cannot be represented finitely.
     throw HttpError(400, std::string("malformed JSON: ") + e.what());
   }
 }
@@ -65,9 +71,12 @@ json parse_optional_json_body(const HttpRequest& req) {
 std::string pointer_append(const std::string& base, std::string_view key) {
   std::string out = base + "/";
   for (char c : key) {
-    if (c == '~') out += "~0";
-    else if (c == '/') out += "~1";
-    else out += c;
+    if (c == '~')
+      out += "~0";
+    else if (c == '/')
+      out += "~1";
+    else
+      out += c;
   }
   return out;
 }
@@ -123,7 +132,8 @@ double as_number(const json& v, const std::string& ptr) {
 long long as_integer(const json& v, const std::string& ptr, long long min, long long max) {
   if (v.is_number_integer()) {
     const long long n = v.get<long long>();
-    if (v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(max)) {
+    if (v.is_number_unsigned() &&
+        v.get<unsigned long long>() > static_cast<unsigned long long>(max)) {
       throw InvalidArgument(ptr, "must be at most " + std::to_string(max));
     }
     if (n < min || n > max) {
@@ -138,8 +148,8 @@ long long as_integer(const json& v, const std::string& ptr, long long min, long 
       return static_cast<long long>(d);
     }
   }
-  throw InvalidArgument(ptr, "must be an integer in " + std::to_string(min) + "…" +
-                                 std::to_string(max));
+  throw InvalidArgument(ptr,
+                        "must be an integer in " + std::to_string(min) + "…" + std::to_string(max));
 }
 
 bool as_bool(const json& v, const std::string& ptr) {
@@ -155,6 +165,8 @@ const json& as_array(const json& v, const std::string& ptr, std::size_t max_len)
   return v;
 }
 
-json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json finite_or_null(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
 
 }  // namespace asr::server

@@ -25,11 +25,14 @@ int serve(const asr::server::ServeConfig& cfg) {
                            : std::max(2, static_cast<int>(std::thread::hardware_concurrency()));
   opt.read_timeout = std::chrono::seconds(cfg.read_timeout_s);
   opt.shutdown_grace = std::chrono::seconds(cfg.shutdown_grace_s);
-  opt.body_limit = [&app](const std::string& m, const std::string& p) { return app.body_limit(m, p); };
+  opt.body_limit = [&app](const std::string& m, const std::string& p) {
+    return app.body_limit(m, p);
+  };
   opt.error_response = [](int status, const std::string& detail) {
     return asr::server::problem(status, detail);
   };
-  asr::server::HttpServer server(opt, [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
+  asr::server::HttpServer server(
+      opt, [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
   const unsigned short port = server.start();
   std::cout << "listening on " << cfg.host << ":" << port << std::endl;
   server.run(/*handle_signals=*/true);

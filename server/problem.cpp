@@ -14,18 +14,30 @@ struct Kind {
 };
 Kind kind_for(int status) {
   switch (status) {
-    case 400: return {"malformed-request", "Malformed request"};
-    case 404: return {"not-found", "Not found"};
-    case 405: return {"method-not-allowed", "Method not allowed"};
-    case 408: return {"request-timeout", "Request timeout"};
-    case 409: return {"conflict", "Conflict"};
-    case 413: return {"payload-too-large", "Payload too large"};
-    case 415: return {"unsupported-media-type", "Unsupported media type"};
-    case 422: return {"invalid-field", "Invalid field"};
-    case 431: return {"headers-too-large", "Request header fields too large"};
-    case 503: return {"unavailable", "Service unavailable"};
-    case 507: return {"insufficient-storage", "Insufficient storage"};
-    default: return {"internal-error", "Internal server error"};
+    case 400:
+      return {"malformed-request", "Malformed request"};
+    case 404:
+      return {"not-found", "Not found"};
+    case 405:
+      return {"method-not-allowed", "Method not allowed"};
+    case 408:
+      return {"request-timeout", "Request timeout"};
+    case 409:
+      return {"conflict", "Conflict"};
+    case 413:
+      return {"payload-too-large", "Payload too large"};
+    case 415:
+      return {"unsupported-media-type", "Unsupported media type"};
+    case 422:
+      return {"invalid-field", "Invalid field"};
+    case 431:
+      return {"headers-too-large", "Request header fields too large"};
+    case 503:
+      return {"unavailable", "Service unavailable"};
+    case 507:
+      return {"insufficient-storage", "Insufficient storage"};
+    default:
+      return {"internal-error", "Internal server error"};
   }
 }
 }  // namespace

@@ -152,9 +152,8 @@ void Database::migrate(Connection& c) {
     if (st.step() && !st.column_is_null(0)) current = static_cast<int>(st.column_int(0));
   }
   if (current > kSchemaVersion) {
-    throw StorageError(0, "database '" + path_ + "' has schema version " +
-                              std::to_string(current) + ", newer than this server (" +
-                              std::to_string(kSchemaVersion) + ")");
+    throw StorageError(0, "database '" + path_ + "' has schema version " + std::to_string(current) +
+                              ", newer than this server (" + std::to_string(kSchemaVersion) + ")");
   }
   for (const auto& m : kMigrations) {
     if (m.version <= current) continue;

@@ -44,7 +44,9 @@ bool put_environment(Connection& c, const scene::Environment& env) {
   for (const auto& f : env.furniture) {
     furn.bind(1, id).bind(2, f.name);
     bind_pose(furn, 3, f.pose);
-    furn.bind(10, f.half_extents_m.x()).bind(11, f.half_extents_m.y()).bind(12, f.half_extents_m.z());
+    furn.bind(10, f.half_extents_m.x())
+        .bind(11, f.half_extents_m.y())
+        .bind(12, f.half_extents_m.z());
     furn.run();
   }
   auto obj = c.prepare(
@@ -87,8 +89,8 @@ std::optional<scene::Environment> get_environment(Connection& c, const std::stri
     scene::FurnitureBox f;
     f.name = furn.column_text(0);
     f.pose = read_pose(furn, 1);
-    f.half_extents_m = Eigen::Vector3d(furn.column_double(8), furn.column_double(9),
-                                       furn.column_double(10));
+    f.half_extents_m =
+        Eigen::Vector3d(furn.column_double(8), furn.column_double(9), furn.column_double(10));
     env.furniture.push_back(std::move(f));
   }
   auto obj = c.prepare(

@@ -73,7 +73,8 @@ std::optional<ModelRecord> load_model(Connection& c, const std::string& category
     ism::Ism m;
     m.name = isms.column_text(1);
     m.expected_max_weight = static_cast<int>(isms.column_int(2));
-    if (!isms.column_is_null(3)) m.reference = ism::MemberKey{isms.column_text(3), isms.column_text(4)};
+    if (!isms.column_is_null(3))
+      m.reference = ism::MemberKey{isms.column_text(3), isms.column_text(4)};
     names[isms.column_int(0)] = m.name;
     rec.tree.isms.emplace(m.name, std::move(m));
   }
@@ -100,7 +101,8 @@ std::optional<ModelRecord> load_model(Connection& c, const std::string& category
 
 bool delete_model(Connection& c, const std::string& category) {
   auto st = c.prepare(
-      "DELETE FROM ism_models WHERE category_id = (SELECT id FROM scene_categories WHERE name = ?1)");
+      "DELETE FROM ism_models WHERE category_id = (SELECT id FROM scene_categories WHERE name = "
+      "?1)");
   st.bind(1, category).run();
   return c.changes() > 0;
 }

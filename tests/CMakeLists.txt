@@ -1,5 +1,6 @@
 # One Catch2 main, compiled once and linked into every test binary.
 find_package(Catch2 2 REQUIRED)
+include(Catch)
 add_library(asr_catch_main OBJECT support/catch_main.cpp)
 target_link_libraries(asr_catch_main PUBLIC Catch2::Catch2)
 
@@ -18,7 +19,7 @@ add_executable(unit_engine
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})
-add_test(NAME unit_engine COMMAND unit_engine)
+catch_discover_tests(unit_engine TEST_PREFIX "unit_engine: ")
 
 add_executable(unit_storage
   support/temp_dir.cpp
@@ -28,7 +29,7 @@ add_executable(unit_storage
 )
 target_link_libraries(unit_storage PRIVATE asr_catch_main asr_storage SQLite::SQLite3)
 target_compile_definitions(unit_storage PRIVATE ${ASR_TEST_DEFINES})
-add_test(NAME unit_storage COMMAND unit_storage)
+catch_discover_tests(unit_storage TEST_PREFIX "unit_storage: ")
 
 add_executable(integration_http
   support/temp_dir.cpp
@@ -45,4 +46,4 @@ target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
   ASR_SERVER_BIN="$<TARGET_FILE:asr-server>"
   ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json")
 add_dependencies(integration_http asr-server)
-add_test(NAME integration_http COMMAND integration_http)
+catch_discover_tests(integration_http TEST_PREFIX "integration: ")

@@ -6,13 +6,13 @@
 
 #include "engine/common/error.hpp"
 
-#define ASR_REQUIRE(cond, pointer, msg)                      \
-  do {                                                       \
+#define ASR_REQUIRE(cond, pointer, msg)                          \
+  do {                                                           \
     if (!(cond)) throw ::asr::InvalidArgument((pointer), (msg)); \
   } while (0)
 
-#define ASR_ASSERT(cond, msg)                                                           \
-  do {                                                                                  \
-    if (!(cond))                                                                        \
+#define ASR_ASSERT(cond, msg)                                                                \
+  do {                                                                                       \
+    if (!(cond))                                                                             \
       throw std::logic_error(std::string("invariant violated: ") + (msg) + " at " __FILE__); \
   } while (0)

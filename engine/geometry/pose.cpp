@@ -69,7 +69,9 @@ double wrap_angle(double a) {
   return r;
 }
 
-double planar_angle_distance(double a, double b) { return std::abs(wrap_angle(a - b)); }
+double planar_angle_distance(double a, double b) {
+  return std::abs(wrap_angle(a - b));
+}
 
 Eigen::Quaterniond from_euler_xyz_deg(double a_deg, double b_deg, double c_deg) {
   const Eigen::AngleAxisd rx(deg_to_rad(a_deg), Eigen::Vector3d::UnitX());

@@ -11,8 +11,12 @@ constexpr double kPoseEpsM = 1e-5;    // pose equality, positions (pose_eps_m)
 constexpr double kPoseEpsRad = 1e-5;  // pose equality, rotations (pose_eps_rad)
 constexpr double kMinQuaternionNorm = 1e-9;
 
-inline double deg_to_rad(double deg) { return deg * kPi / 180.0; }
-inline double rad_to_deg(double rad) { return rad * 180.0 / kPi; }
+inline double deg_to_rad(double deg) {
+  return deg * kPi / 180.0;
+}
+inline double rad_to_deg(double rad) {
+  return rad * 180.0 / kPi;
+}
 
 // Returns the normalized quaternion, or nullopt for a norm below 1e-9 or non-finite input.
 std::optional<Eigen::Quaterniond> normalized_quaternion(double w, double x, double y, double z);

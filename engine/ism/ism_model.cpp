@@ -75,8 +75,9 @@ void validate_tree(const IsmTree& tree) {
         ASR_REQUIRE(key.type != tree.root, kp, "the root cannot be a member (cycle)");
         ASR_REQUIRE(key.type != name, kp, "an ISM cannot be its own member (cycle)");
         auto [it, inserted] = parent.emplace(key.type, name);
-        ASR_REQUIRE(inserted || it->second == name, kp,
-                    "ISM '" + key.type + "' has two parents ('" + it->second + "', '" + name + "')");
+        ASR_REQUIRE(
+            inserted || it->second == name, kp,
+            "ISM '" + key.type + "' has two parents ('" + it->second + "', '" + name + "')");
       } else {
         ASR_REQUIRE(!key.type.empty(), kp, "member type must not be empty");
         ASR_REQUIRE(key.type.find("_sub") == std::string::npos, kp,

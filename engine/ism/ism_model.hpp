@@ -18,12 +18,12 @@ struct MemberKey {
 };
 
 struct Vote {
-  double radius = 0.0;  // |p_r − p_o|, metres
+  double radius = 0.0;                                          // |p_r − p_o|, metres
   Eigen::Quaterniond o2r_dir = Eigen::Quaterniond::Identity();  // objectToRefQuat
   Eigen::Quaterniond o2r_rot = Eigen::Quaterniond::Identity();  // objectToRefPoseQuat
   Eigen::Quaterniond r2o_dir = Eigen::Quaterniond::Identity();  // refToObjectQuat
   Eigen::Quaterniond r2o_rot = Eigen::Quaterniond::Identity();  // refToObjectPoseQuat
-  int snapshot_index = 0;  // asr-ros trackIndex
+  int snapshot_index = 0;                                       // asr-ros trackIndex
 
   // r = 0 and identity rotations: the reference voting for itself.
   bool is_self_vote(double tol = 1e-9) const;
@@ -37,7 +37,7 @@ struct Ism {
 };
 
 struct IsmTree {
-  std::string root;                // the category name
+  std::string root;                 // the category name
   std::map<std::string, Ism> isms;  // by name, the root included
 
   const Ism& root_ism() const;

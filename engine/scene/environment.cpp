@@ -19,14 +19,14 @@ void validate_environment(const Environment& env) {
   validate_identifier(env.name, "/name");
   if (env.occupancy) {
     const auto& g = *env.occupancy;
-    ASR_REQUIRE(std::isfinite(g.resolution_m) && g.resolution_m > 0.0,
-                "/occupancy_grid/resolution", "must be a finite number > 0");
+    ASR_REQUIRE(std::isfinite(g.resolution_m) && g.resolution_m > 0.0, "/occupancy_grid/resolution",
+                "must be a finite number > 0");
     ASR_REQUIRE(std::isfinite(g.origin_x_m) && std::isfinite(g.origin_y_m),
                 "/occupancy_grid/origin", "must be finite");
     ASR_REQUIRE(g.width > 0, "/occupancy_grid/width", "must be > 0");
     ASR_REQUIRE(g.height > 0, "/occupancy_grid/height", "must be > 0");
-    ASR_REQUIRE(static_cast<long long>(g.width) * g.height <= kMaxGridCells,
-                "/occupancy_grid", "grid has more than 16777216 cells");
+    ASR_REQUIRE(static_cast<long long>(g.width) * g.height <= kMaxGridCells, "/occupancy_grid",
+                "grid has more than 16777216 cells");
     ASR_REQUIRE(g.cells.size() == static_cast<std::size_t>(g.width) * g.height,
                 "/occupancy_grid/cells", "must hold width × height values");
     for (std::size_t i = 0; i < g.cells.size(); ++i) {

@@ -27,7 +27,7 @@ struct OccupancyGrid {
 
 struct FurnitureBox {
   std::string name;
-  geometry::Pose pose;            // centre of the box
+  geometry::Pose pose;  // centre of the box
   Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();
 };
 

@@ -10,18 +10,16 @@
 namespace asr::scene {
 
 std::vector<Eigen::Vector3d> default_lines_of_sight() {
+  // The axis, then its tilts about x, about y, and about both at once (Rx·Ry).
   const Eigen::Vector3d axis(0.0, 0.0, -1.0);
   const double a = geometry::deg_to_rad(30.0);
-  std::vector<Eigen::Vector3d> lines{axis};
-  for (double sx : {-1.0, 0.0, 1.0}) {
-    for (double sy : {-1.0, 0.0, 1.0}) {
-      if (sx == 0.0 && sy == 0.0) continue;
-      const Eigen::Quaterniond r = Eigen::AngleAxisd(sx * a, Eigen::Vector3d::UnitX()) *
-                                   Eigen::AngleAxisd(sy * a, Eigen::Vector3d::UnitY());
-      lines.push_back((r * axis).normalized());
-    }
-  }
-  return lines;
+  auto tilt = [&](double ax, double ay) {
+    const Eigen::Quaterniond r = Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()) *
+                                 Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY());
+    return Eigen::Vector3d((r * axis).normalized());
+  };
+  return {axis,       tilt(a, 0),  tilt(-a, 0), tilt(0, a),  tilt(0, -a),
+          tilt(a, a), tilt(a, -a), tilt(-a, a), tilt(-a, -a)};
 }
 
 std::array<Eigen::Vector3d, 8> cube_corners(double h) {
@@ -59,8 +57,8 @@ void validate_object_type(ObjectTypeInfo& info, const std::string& base) {
   }
   if (info.bounding_box) {
     for (std::size_t i = 0; i < 8; ++i) {
-      ASR_REQUIRE((*info.bounding_box)[i].allFinite(),
-                  base + "/bounding_box/" + std::to_string(i), "must be finite");
+      ASR_REQUIRE((*info.bounding_box)[i].allFinite(), base + "/bounding_box/" + std::to_string(i),
+                  "must be finite");
     }
   }
   ASR_REQUIRE(std::isfinite(info.detection_seconds) && info.detection_seconds > 0.0,

@@ -19,9 +19,9 @@ namespace {
 
 bool has_column(const std::vector<std::string>& cols, const std::string& name) {
   for (const auto& c : cols) {
-    if (c.size() == name.size() &&
-        std::equal(c.begin(), c.end(), name.begin(),
-                   [](char a, char b) { return std::tolower(a) == std::tolower(b); })) {
+    if (c.size() == name.size() && std::equal(c.begin(), c.end(), name.begin(), [](char a, char b) {
+          return std::tolower(a) == std::tolower(b);
+        })) {
       return true;
     }
   }
@@ -29,8 +29,9 @@ bool has_column(const std::vector<std::string>& cols, const std::string& name) {
 }
 
 Eigen::Quaterniond read_quaternion(const Statement& st, int first, const std::string& where) {
-  auto q = geometry::normalized_quaternion(st.column_double(first), st.column_double(first + 1),
-                                           st.column_double(first + 2), st.column_double(first + 3));
+  auto q =
+      geometry::normalized_quaternion(st.column_double(first), st.column_double(first + 1),
+                                      st.column_double(first + 2), st.column_double(first + 3));
   if (!q) throw InvalidArgument("/", "zero or non-finite quaternion in " + where);
   return *q;
 }
@@ -191,14 +192,16 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
   }
   if (!src->table_exists("recorded_patterns") || !src->table_exists("recorded_sets") ||
       !src->table_exists("recorded_objects")) {
-    throw InvalidArgument("/", "not an asr-ros ISM database (no recorded_patterns, "
-                               "recorded_sets and recorded_objects tables)");
+    throw InvalidArgument("/",
+                          "not an asr-ros ISM database (no recorded_patterns, "
+                          "recorded_sets and recorded_objects tables)");
   }
   const bool current = src->table_exists("recorded_poses");
   const bool legacy = !current && has_column(src->column_names("recorded_objects"), "setId");
   if (!current && !legacy) {
-    throw InvalidArgument("/", "unknown asr-ros schema: neither recorded_poses nor "
-                               "recorded_objects.setId");
+    throw InvalidArgument("/",
+                          "unknown asr-ros schema: neither recorded_poses nor "
+                          "recorded_objects.setId");
   }
   std::vector<Recording> recordings;
   std::map<std::string, ism::IsmTree> trees;

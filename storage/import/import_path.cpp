@@ -11,8 +11,10 @@ namespace asr::storage {
 namespace fs = std::filesystem;
 
 void ImportReport::add(const ImportReport& o) {
-  if (kind.empty()) kind = o.kind;
-  else if (kind != o.kind) kind = "mixed";
+  if (kind.empty())
+    kind = o.kind;
+  else if (kind != o.kind)
+    kind = "mixed";
   categories.insert(categories.end(), o.categories.begin(), o.categories.end());
   object_types.insert(object_types.end(), o.object_types.begin(), o.object_types.end());
   environments.insert(environments.end(), o.environments.begin(), o.environments.end());
@@ -43,7 +45,8 @@ std::string detect_import_kind(const std::string& file_name, std::string_view he
   return "";
 }
 
-ImportReport import_path(Connection& target, const std::string& path, const ImportOptions& options) {
+ImportReport import_path(Connection& target, const std::string& path,
+                         const ImportOptions& options) {
   if (fs::is_directory(path)) return import_objects_folder(target, path);
   const std::string name = fs::path(path).filename().string();
   std::string stem = name;
@@ -54,7 +57,8 @@ ImportReport import_path(Connection& target, const std::string& path, const Impo
   const std::string kind = detect_import_kind(name, read_head(path, 4096));
   if (kind == "asr_ros_database") return import_asr_ros_database(target, path, options);
   if (kind == "world") return import_world_xml(target, read_file(path, 64u << 20), environment);
-  if (kind == "bounding_boxes") return import_bounding_boxes_xml(target, read_file(path, 64u << 20));
+  if (kind == "bounding_boxes")
+    return import_bounding_boxes_xml(target, read_file(path, 64u << 20));
   if (kind == "ros_map") return import_ros_map(target, path, environment);
   if (kind == "lines_of_sight") {
     // `<Type>.nv.txt`, or `normals.nv.txt` inside the type's folder.
@@ -63,8 +67,10 @@ ImportReport import_path(Connection& target, const std::string& path, const Impo
     const bool invariant = fs::exists(fs::path(path).parent_path() / "rotation_invariant.ri.txt");
     return import_lines_of_sight(target, type, read_file(path, 1 << 20), invariant);
   }
-  throw InvalidArgument("/", "'" + path + "': unknown import format (expected an asr-ros SQLite "
-                             "database, a world or bounding-box XML, a .nv.txt or a map .yaml)");
+  throw InvalidArgument("/",
+                        "'" + path +
+                            "': unknown import format (expected an asr-ros SQLite "
+                            "database, a world or bounding-box XML, a .nv.txt or a map .yaml)");
 }
 
 }  // namespace asr::storage

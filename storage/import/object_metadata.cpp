@@ -67,7 +67,9 @@ std::vector<std::string> recognizer_group_order(const fs::path& folder) {
       for (const auto& f : db.children) {
         if (f.name != "objectDbRootFolder") continue;
         std::string p = f.text;
-        while (!p.empty() && (p.back() == '/' || std::isspace(static_cast<unsigned char>(p.back())))) p.pop_back();
+        while (!p.empty() &&
+               (p.back() == '/' || std::isspace(static_cast<unsigned char>(p.back()))))
+          p.pop_back();
         order.push_back(p.substr(p.find_last_of('/') + 1));
       }
     }
@@ -87,7 +89,8 @@ ImportReport import_objects_folder(Connection& target, const std::string& folder
   auto group_rank = [&](const fs::path& dir) {
     const std::string group = fs::relative(dir, folder).begin()->string();
     const auto it = std::find(group_order.begin(), group_order.end(), group);
-    return it == group_order.end() ? group_order.size() : static_cast<std::size_t>(it - group_order.begin());
+    return it == group_order.end() ? group_order.size()
+                                   : static_cast<std::size_t>(it - group_order.begin());
   };
   std::map<std::string, fs::path> chosen;  // type -> chosen .nv.txt file
   std::map<std::string, std::size_t> chosen_rank;
@@ -158,11 +161,12 @@ ImportReport import_bounding_boxes_xml(Connection& target, std::string_view text
     scene::validate_identifier(*type, "/type");
     const auto nums = parse_numbers(e.text, ",", where + " (" + *type + ")");
     if (nums.size() != 24) {
-      throw InvalidArgument("/", where + " (" + *type + "): expected 24 numbers, got " +
-                                     std::to_string(nums.size()));
+      throw InvalidArgument(
+          "/", where + " (" + *type + "): expected 24 numbers, got " + std::to_string(nums.size()));
     }
     std::array<Eigen::Vector3d, 8> c;
-    for (int k = 0; k < 8; ++k) c[k] = Eigen::Vector3d(nums[3 * k], nums[3 * k + 1], nums[3 * k + 2]);
+    for (int k = 0; k < 8; ++k)
+      c[k] = Eigen::Vector3d(nums[3 * k], nums[3 * k + 1], nums[3 * k + 2]);
     boxes.emplace_back(*type, c);
   }
   ImportReport r;

@@ -133,8 +133,8 @@ scene::OccupancyGrid load_ros_map(const std::string& yaml_path) {
   for (int r = 0; r < pgm.height; ++r) {
     const int grid_row = pgm.height - 1 - r;
     for (int c = 0; c < pgm.width; ++c) {
-      const double v = pgm.pixels[static_cast<std::size_t>(r) * pgm.width + c] /
-                       static_cast<double>(pgm.maxval);
+      const double v =
+          pgm.pixels[static_cast<std::size_t>(r) * pgm.width + c] / static_cast<double>(pgm.maxval);
       const double p = negate ? v : 1.0 - v;
       const std::int8_t cell = p > occupied ? 100 : (p < free_t ? 0 : -1);
       g.cells[static_cast<std::size_t>(grid_row) * pgm.width + c] = cell;

@@ -26,7 +26,8 @@ std::vector<double> parse_numbers(std::string_view text, std::string_view separa
     token.clear();
   };
   for (char c : text) {
-    if (std::isspace(static_cast<unsigned char>(c)) || separators.find(c) != std::string_view::npos) {
+    if (std::isspace(static_cast<unsigned char>(c)) ||
+        separators.find(c) != std::string_view::npos) {
       flush();
     } else {
       token += c;
@@ -43,8 +44,8 @@ std::string read_file(const std::string& path, std::size_t max_bytes) {
   ss << in.rdbuf();
   std::string s = ss.str();
   if (s.size() > max_bytes) {
-    throw InvalidArgument("/", "'" + path + "' is larger than " + std::to_string(max_bytes) +
-                                   " bytes");
+    throw InvalidArgument("/",
+                          "'" + path + "' is larger than " + std::to_string(max_bytes) + " bytes");
   }
   return s;
 }

@@ -27,8 +27,8 @@ std::vector<scene::ObjectPlacement> parse_world_xml(std::string_view text) {
     const auto* angles = e.attribute("angles");
     const std::string mode = angles ? *angles : "quaternion";
     const auto n = parse_numbers(e.text, ",", where + " (" + p.type + ")");
-    const Eigen::Vector3d pos = n.size() >= 3 ? Eigen::Vector3d(n[0], n[1], n[2])
-                                              : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d pos =
+        n.size() >= 3 ? Eigen::Vector3d(n[0], n[1], n[2]) : Eigen::Vector3d::Zero();
     if (mode == "quaternion") {
       if (n.size() != 7) {
         throw InvalidArgument("/", where + " (" + p.type + "): expected x,y,z,qw,qx,qy,qz");
@@ -42,8 +42,8 @@ std::vector<scene::ObjectPlacement> parse_world_xml(std::string_view text) {
       }
       p.pose = geometry::Pose(pos, geometry::from_euler_xyz_deg(n[3], n[4], n[5]));
     } else {
-      throw InvalidArgument("/", where + ": angles must be 'quaternion' or 'euler', got '" + mode +
-                                     "'");
+      throw InvalidArgument("/",
+                            where + ": angles must be 'quaternion' or 'euler', got '" + mode + "'");
     }
     out.push_back(std::move(p));
   }

@@ -73,12 +73,18 @@ class Parser {
       auto semi = raw.find(';', i);
       if (semi == std::string_view::npos) fail("unterminated entity");
       const auto ent = raw.substr(i + 1, semi - i - 1);
-      if (ent == "amp") out += '&';
-      else if (ent == "lt") out += '<';
-      else if (ent == "gt") out += '>';
-      else if (ent == "quot") out += '"';
-      else if (ent == "apos") out += '\'';
-      else fail("unknown entity '&" + std::string(ent) + ";'");
+      if (ent == "amp")
+        out += '&';
+      else if (ent == "lt")
+        out += '<';
+      else if (ent == "gt")
+        out += '>';
+      else if (ent == "quot")
+        out += '"';
+      else if (ent == "apos")
+        out += '\'';
+      else
+        fail("unknown entity '&" + std::string(ent) + ";'");
       i = semi;
     }
     return out;
@@ -142,6 +148,8 @@ class Parser {
 
 }  // namespace
 
-Element parse(std::string_view text) { return Parser(text).document(); }
+Element parse(std::string_view text) {
+  return Parser(text).document();
+}
 
 }  // namespace asr::storage::xml

@@ -1,1 +1,196 @@
-// placeholder
+#include <catch2/catch.hpp>
+
+#include "tests/support/test_server.hpp"
+
+using namespace asr::test;
+using nlohmann::json;
+
+namespace {
+const char* kGoodObject =
+    R"({"type":"Cup","id":"1","pose":{"position":[0,0,0],"orientation":[1,0,0,0]}})";
+
+std::string demo_with(const std::string& last_object) {
+  return std::string(R"({"snapshots":[{"objects":[)") + kGoodObject + "]},{\"objects\":[" +
+         kGoodObject + "," + last_object + "]}]}";
+}
+
+void expect_problem(const HttpResult& r, int status, const std::string& pointer = "") {
+  CHECK(r.status == status);
+  CHECK(r.content_type == "application/problem+json");
+  const auto j = r.json();
+  CHECK(j["status"] == status);
+  CHECK(j["detail"].is_string());
+  if (!pointer.empty()) CHECK(j.value("pointer", "") == pointer);
+}
+}  // namespace
+
+TEST_CASE("malformed JSON, NaN and Infinity literals are 400", "[http][bad-input]") {
+  TestServer s;
+  expect_problem(s.post_json("/v1/scene-categories", R"({"name": )"), 400);
+  expect_problem(s.post_json("/v1/scene-categories", R"({"name": "x",})"), 400);
+  expect_problem(s.post_json("/v1/scene-categories", ""), 400);
+  s.post_json("/v1/scene-categories", R"({"name":"c"})");
+  expect_problem(
+      s.post_json(
+          "/v1/scene-categories/c/demonstrations",
+          demo_with(R"({"type":"P","pose":{"position":[NaN,0,0],"orientation":[1,0,0,0]}})")),
+      400);
+  expect_problem(
+      s.post_json(
+          "/v1/scene-categories/c/demonstrations",
+          demo_with(R"({"type":"P","pose":{"position":[Infinity,0,0],"orientation":[1,0,0,0]}})")),
+      400);
+}
+
+TEST_CASE("number literals beyond the double range are 400, out-of-range values 422",
+          "[http][bad-input]") {
+  TestServer s;
+  s.post_json("/v1/scene-categories", R"({"name":"c"})");
+  auto r = s.post_json(
+      "/v1/scene-categories/c/demonstrations",
+      demo_with(R"({"type":"P","pose":{"position":[0,1e999,0],"orientation":[1,0,0,0]}})"));
+  expect_problem(r, 400);
+  CHECK(r.json()["detail"].get<std::string>().find("overflow") != std::string::npos);
+  expect_problem(
+      s.post_json(
+          "/v1/scene-categories/c/demonstrations",
+          demo_with(
+              R"({"type":"P","weight":-2,"pose":{"position":[0,1,0],"orientation":[1,0,0,0]}})")),
+      422, "/snapshots/1/objects/1/weight");
+  expect_problem(
+      s.post_json(
+          "/v1/scene-categories/c/demonstrations",
+          demo_with(
+              R"({"type":"P","confidence":1.5,"pose":{"position":[0,1,0],"orientation":[1,0,0,0]}})")),
+      422, "/snapshots/1/objects/1/confidence");
+}
+
+TEST_CASE("wrong types, missing and unknown fields are 422 with the JSON pointer",
+          "[http][bad-input]") {
+  TestServer s;
+  expect_problem(s.post_json("/v1/scene-categories", R"({"name": 5})"), 422, "/name");
+  expect_problem(s.post_json("/v1/scene-categories", R"({})"), 422, "/name");
+  expect_problem(s.post_json("/v1/scene-categories", R"([])"), 422, "/");
+  expect_problem(s.post_json("/v1/scene-categories", R"({"name":"x","colour":"red"})"), 422,
+                 "/colour");
+  expect_problem(s.post_json("/v1/scene-categories", R"({"name":"x_sub0"})"), 422, "/name");
+  s.post_json("/v1/scene-categories", R"({"name":"c"})");
+  expect_problem(
+      s.post_json("/v1/scene-categories/c/demonstrations",
+                  demo_with(R"({"type":"P","pose":{"position":[0,0,0],"orientation":[0,0,0,0]}})")),
+      422, "/snapshots/1/objects/1/pose/orientation");
+  expect_problem(
+      s.post_json("/v1/scene-categories/c/demonstrations",
+                  demo_with(R"({"type":"P","pose":{"position":[0,0],"orientation":[1,0,0,0]}})")),
+      422, "/snapshots/1/objects/1/pose/position");
+  expect_problem(s.post_json("/v1/scene-categories/c/demonstrations",
+                             demo_with(R"({"pose":{"position":[0,0,0],"orientation":[1,0,0,0]}})")),
+                 422, "/snapshots/1/objects/1/type");
+  expect_problem(s.post_json("/v1/scene-categories/c/demonstrations", demo_with(kGoodObject)), 422,
+                 "/snapshots/1/objects/1");  // duplicate (type, id) in a snapshot
+  expect_problem(s.post_json("/v1/scene-categories/c/demonstrations", R"({"snapshots":[]})"), 422,
+                 "/snapshots");
+  expect_problem(s.put_json("/v1/object-types/Cup", R"({"detection_seconds": -1})"), 422,
+                 "/detection_seconds");
+  expect_problem(s.put_json("/v1/object-types/Cup", R"({"lines_of_sight": [[0,0,0]]})"), 422,
+                 "/lines_of_sight/0");
+  expect_problem(s.put_json("/v1/object-types/Cup", R"({"bounding_box": [[0,0,0]]})"), 422,
+                 "/bounding_box");
+  expect_problem(
+      s.put_json(
+          "/v1/environments/lab",
+          R"({"occupancy_grid":{"resolution":0.1,"origin":[0,0],"width":2,"height":1,"cells":[0,101]}})"),
+      422, "/occupancy_grid/cells/1");
+  expect_problem(
+      s.put_json(
+          "/v1/environments/lab",
+          R"({"occupancy_grid":{"resolution":0,"origin":[0,0],"width":1,"height":1,"cells":[0]}})"),
+      422, "/occupancy_grid/resolution");
+}
+
+TEST_CASE("a failed request stores nothing", "[http][bad-input]") {
+  TestServer s;
+  s.post_json("/v1/scene-categories", R"({"name":"c"})");
+  // The bad observation is the last of the last snapshot: the first snapshot was valid.
+  auto r =
+      s.post_json("/v1/scene-categories/c/demonstrations",
+                  demo_with(R"({"type":"P","pose":{"position":[0,0,0],"orientation":[0,0,0,0]}})"));
+  CHECK(r.status == 422);
+  auto c = s.get("/v1/scene-categories/c").json();
+  CHECK(c["demonstration_count"] == 0);
+  CHECK(c["snapshot_count"] == 0);
+  CHECK(s.get("/v1/scene-categories/c/demonstrations").json()["demonstrations"].empty());
+  CHECK(s.put_json("/v1/environments/e", R"({"objects":[{"type":"A","pose":{}}]})").status == 422);
+  CHECK(s.get("/v1/environments/e").status == 404);
+}
+
+TEST_CASE("unknown category is 404, duplicate name 409", "[http][bad-input]") {
+  TestServer s;
+  expect_problem(s.get("/v1/scene-categories/none"), 404);
+  expect_problem(s.post_json("/v1/scene-categories/none/demonstrations", demo_with(kGoodObject)),
+                 404);
+  s.post_json("/v1/scene-categories", R"({"name":"c"})");
+  expect_problem(s.post_json("/v1/scene-categories", R"({"name":"c"})"), 409);
+}
+
+TEST_CASE("wrong content type is 415", "[http][bad-input]") {
+  TestServer s;
+  expect_problem(s.request("POST", "/v1/scene-categories", R"({"name":"c"})", "text/plain"), 415);
+  expect_problem(s.request("POST", "/v1/scene-categories", R"({"name":"c"})"), 415);
+  CHECK(s.request("POST", "/v1/scene-categories", R"({"name":"c"})",
+                  "application/json; charset=utf-8")
+            .status == 201);
+}
+
+TEST_CASE("a body over the route's limit is 413, and the server keeps serving",
+          "[http][bad-input]") {
+  TestServer s;
+  const std::string big = "{\"name\":\"" + std::string(2u << 20, 'x') + "\"}";
+  expect_problem(s.post_json("/v1/scene-categories", big), 413);
+  // Chunked upload without Content-Length: the limit is enforced while reading.
+  std::string raw =
+      "POST /v1/scene-categories HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "Transfer-Encoding: chunked\r\n\r\n";
+  const std::string chunk(1u << 16, 'y');
+  char size[16];
+  std::snprintf(size, sizeof size, "%zx\r\n", chunk.size());
+  for (int i = 0; i < 20; ++i) raw += size + chunk + "\r\n";
+  raw += "0\r\n\r\n";
+  const auto reply = raw_exchange(s.port(), raw);
+  CHECK(reply.rfind("HTTP/1.1 413", 0) == 0);
+  CHECK(s.get("/livez").status == 200);
+}
+
+TEST_CASE("10,000-deep nesting is a 400, not a crash", "[http][bad-input]") {
+  TestServer s;
+  const std::string deep = std::string(10000, '[') + std::string(10000, ']');
+  expect_problem(s.post_json("/v1/scene-categories", deep), 400);
+  const std::string deep_obj = [] {
+    std::string d;
+    for (int i = 0; i < 10000; ++i) d += "{\"a\":";
+    d += "1";
+    for (int i = 0; i < 10000; ++i) d += "}";
+    return d;
+  }();
+  expect_problem(s.put_json("/v1/environments/x", deep_obj), 400);
+  CHECK(s.get("/livez").status == 200);
+}
+
+TEST_CASE("headers over 8 KB are 431, garbage is 400, and the server survives",
+          "[http][bad-input]") {
+  TestServer s;
+  const std::string big_header =
+      "GET /livez HTTP/1.1\r\nHost: x\r\nX-Big: " + std::string(9000, 'h') + "\r\n\r\n";
+  CHECK(raw_exchange(s.port(), big_header).rfind("HTTP/1.1 431", 0) == 0);
+  const auto garbage = raw_exchange(s.port(), "NOT HTTP AT ALL\r\n\r\n");
+  CHECK(garbage.rfind("HTTP/1.1 400", 0) == 0);
+  // A client that connects and sends nothing does not block others.
+  asr::test::raw_exchange(s.port(), "", 200);
+  CHECK(s.get("/livez").status == 200);
+}
+
+TEST_CASE("path parameters that cannot be names are rejected", "[http][bad-input]") {
+  TestServer s;
+  expect_problem(s.put_json("/v1/object-types/Cup_sub1", "{}"), 422, "/type");
+  expect_problem(s.put_json("/v1/environments/a%0Ab", "{}"), 422, "name");
+}

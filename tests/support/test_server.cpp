@@ -1,1 +1,93 @@
-// placeholder
+#include "tests/support/test_server.hpp"
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+
+#include "tests/contract/openapi_validator.hpp"
+
+extern char** environ;
+
+namespace asr::test {
+
+TestServer::TestServer(std::vector<std::string> extra_args) : db_path_(dir_.file("asr.sqlite")) {
+  int out[2];
+  if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
+  std::vector<std::string> args = {ASR_SERVER_BIN, "serve", "--db", db_path_, "--port", "0"};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
+  posix_spawn_file_actions_addclose(&fa, out[0]);
+  const int rc = posix_spawn(&pid_, ASR_SERVER_BIN, &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  ::close(out[1]);
+  if (rc != 0) {
+    ::close(out[0]);
+    throw std::runtime_error("cannot start " + std::string(ASR_SERVER_BIN));
+  }
+  // Read "listening on HOST:PORT".
+  std::string line;
+  char c;
+  while (::read(out[0], &c, 1) == 1) {
+    if (c == '\n') break;
+    line += c;
+  }
+  ::close(out[0]);
+  const auto colon = line.rfind(':');
+  if (line.rfind("listening on ", 0) != 0 || colon == std::string::npos) {
+    kill_hard();
+    throw std::runtime_error("asr-server did not start: '" + line + "'");
+  }
+  port_ = static_cast<unsigned short>(std::stoi(line.substr(colon + 1)));
+}
+
+TestServer::~TestServer() {
+  if (pid_ > 0) kill_hard();
+}
+
+int TestServer::stop() {
+  if (pid_ <= 0) return -1;
+  ::kill(pid_, SIGTERM);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return WIFSIGNALED(status) ? -WTERMSIG(status) : -1;
+}
+
+void TestServer::kill_hard() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+void check_contract(const std::string& method, const std::string& target, const HttpResult& r) {
+  const std::string path = target.substr(0, target.find('?'));
+  const auto violations =
+      OpenApiValidator::instance().check(method, path, r.status, r.content_type, r.body);
+  for (const auto& v : violations) {
+    FAIL_CHECK("contract violation: " << v << "\n  body: " << r.body.substr(0, 400));
+  }
+}
+
+HttpResult TestServer::request(const std::string& method, const std::string& target,
+                               const std::string& body, const std::string& content_type,
+                               const std::vector<std::pair<std::string, std::string>>& headers) {
+  auto r = http_request(port_, method, target, body, content_type, headers);
+  check_contract(method, target, r);
+  return r;
+}
+
+}  // namespace asr::test

@@ -180,7 +180,8 @@ TEST_CASE("corrupt, truncated and foreign files are rejected and store nothing",
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"text.sqlite", "definitely not a database"},
       {"truncated.sqlite", story.substr(0, 40000)},
-      {"garbled.sqlite", [&] {
+      {"garbled.sqlite",
+       [&] {
          std::string s = story;
          for (std::size_t i = 4096; i < s.size(); i += 97) s[i] = static_cast<char>(s[i] ^ 0x5a);
          return s;
@@ -207,7 +208,8 @@ TEST_CASE("world files become environment object placements", "[import]") {
   auto c = db.acquire();
   const std::string xml = slurp(shared_data("worlds/story_1.xml"));
   std::size_t objects = 0;
-  for (auto p = xml.find("<Object "); p != std::string::npos; p = xml.find("<Object ", p + 1)) ++objects;
+  for (auto p = xml.find("<Object "); p != std::string::npos; p = xml.find("<Object ", p + 1))
+    ++objects;
   const auto r = import_world_xml(*c, xml, "story_1");
   CHECK(r.environments == std::vector<std::string>{"story_1"});
   auto env = get_environment(*c, "story_1");
@@ -232,8 +234,9 @@ TEST_CASE("euler world angles are degrees composed X*Y*Z", "[import]") {
   const auto& q = placements[0].pose.orientation;
   CHECK((q * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitZ()).norm() < 1e-9);
   CHECK(placements[0].pose.position.z() == 3.0);
-  CHECK_THROWS_AS(parse_world_xml("<Objects><Object type=\"A\" angles=\"euler\">1,2,3</Object></Objects>"),
-                  InvalidArgument);
+  CHECK_THROWS_AS(
+      parse_world_xml("<Objects><Object type=\"A\" angles=\"euler\">1,2,3</Object></Objects>"),
+      InvalidArgument);
   CHECK_THROWS_AS(parse_world_xml("<Objects><Object type=\"A\">1,2,3,0,0,0,0</Object></Objects>"),
                   InvalidArgument);  // zero quaternion
   CHECK_THROWS_AS(parse_world_xml("<Objects><Object type=\"A\">1,2,x,1,0,0,0</Object></Objects>"),
@@ -244,7 +247,8 @@ TEST_CASE("bounding boxes and lines of sight become object types", "[import]") {
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  const auto r = import_bounding_boxes_xml(*c, slurp(shared_data("worlds/bounding_box_corners.xml")));
+  const auto r =
+      import_bounding_boxes_xml(*c, slurp(shared_data("worlds/bounding_box_corners.xml")));
   CHECK(r.object_types == std::vector<std::string>{"CoffeeBox", "PlateDeep", "Cup"});
   auto plate = get_object_type(*c, "PlateDeep");
   REQUIRE(plate);
@@ -258,7 +262,8 @@ TEST_CASE("bounding boxes and lines of sight become object types", "[import]") {
   for (const auto& e : std::filesystem::recursive_directory_iterator(objects)) {
     if (!e.is_directory()) continue;
     for (const auto& f : std::filesystem::directory_iterator(e.path())) {
-      if (f.path().filename().string().ends_with(".nv.txt") && std::filesystem::file_size(f.path()) > 0) {
+      if (f.path().filename().string().ends_with(".nv.txt") &&
+          std::filesystem::file_size(f.path()) > 0) {
         dirs_with_nv.insert(e.path().filename().string());
         break;
       }
@@ -275,7 +280,8 @@ TEST_CASE("bounding boxes and lines of sight become object types", "[import]") {
   REQUIRE(cup->lines_of_sight);
   REQUIRE(cup->bounding_box);  // kept from the box import
   // Cup/Cup.nv.txt is preferred over Cup_gedeck_schrank_2.nv.txt.
-  const auto expected = parse_lines_of_sight(slurp(objects + "/segmentable_objects/Cup/Cup.nv.txt"));
+  const auto expected =
+      parse_lines_of_sight(slurp(objects + "/segmentable_objects/Cup/Cup.nv.txt"));
   CHECK(cup->lines_of_sight->size() == expected.size());
   CHECK(cup->rotation_invariant);
   for (const auto& l : *cup->lines_of_sight) CHECK(l.norm() == Approx(1.0));
@@ -309,7 +315,8 @@ TEST_CASE("the lab map loads with ROS conventions", "[import]") {
   CHECK(histogram[0] > 1000);
   CHECK(histogram[100] > 100);
   // Image row 0 is the top of the map: compare with the raw PGM pixel of the top-left corner.
-  const std::string pgm = slurp(shared_data("environment/map_labor_manual_rearranged_anteroom.pgm"));
+  const std::string pgm =
+      slurp(shared_data("environment/map_labor_manual_rearranged_anteroom.pgm"));
   const auto data_start = pgm.size() - 500u * 500u;
   const int top_left = static_cast<unsigned char>(pgm[data_start]);
   const double p = 1.0 - top_left / 255.0;
@@ -328,8 +335,10 @@ TEST_CASE("the lab map loads with ROS conventions", "[import]") {
 }
 
 TEST_CASE("import kinds are detected from name and content", "[import]") {
-  CHECK(detect_import_kind("x.bin", std::string("SQLite format 3\0rest", 20)) == "asr_ros_database");
-  CHECK(detect_import_kind("w.xml", "<Objects><Object type=\"Cup\" id=\"1\" angles=\"quaternion\">") == "world");
+  CHECK(detect_import_kind("x.bin", std::string("SQLite format 3\0rest", 20)) ==
+        "asr_ros_database");
+  CHECK(detect_import_kind(
+            "w.xml", "<Objects><Object type=\"Cup\" id=\"1\" angles=\"quaternion\">") == "world");
   CHECK(detect_import_kind("b.xml", "<Objects><Object type=\"Cup\">1 2 3") == "bounding_boxes");
   CHECK(detect_import_kind("Cup.nv.txt", "0,0,1") == "lines_of_sight");
   CHECK(detect_import_kind("map.yaml", "image: a.pgm") == "ros_map");
@@ -337,7 +346,8 @@ TEST_CASE("import kinds are detected from name and content", "[import]") {
 }
 
 TEST_CASE("the XML reader is strict", "[import]") {
-  const auto e = storage::xml::parse("<?xml version=\"1.0\"?><!-- c --><a x='1' y=\"&amp;\"><b/>t&lt;</a>");
+  const auto e =
+      storage::xml::parse("<?xml version=\"1.0\"?><!-- c --><a x='1' y=\"&amp;\"><b/>t&lt;</a>");
   CHECK(e.name == "a");
   CHECK(*e.attribute("y") == "&");
   CHECK(e.children.size() == 1);

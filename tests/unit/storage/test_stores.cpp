@@ -157,7 +157,9 @@ TEST_CASE("environments round-trip and replace", "[storage]") {
   g.cells = {0, 100, -1, 0, 50, 0};
   env.occupancy = g;
   env.furniture.push_back({"table", geometry::Pose(), Eigen::Vector3d(0.5, 0.4, 0.375)});
-  env.objects.push_back({"Cup", "1", geometry::Pose(Eigen::Vector3d(1, 2, 0.8), Eigen::Quaterniond::Identity()), "m"});
+  env.objects.push_back({"Cup", "1",
+                         geometry::Pose(Eigen::Vector3d(1, 2, 0.8), Eigen::Quaterniond::Identity()),
+                         "m"});
   CHECK(put_environment(*c, env));
   CHECK_FALSE(put_environment(*c, env));
   auto back = get_environment(*c, "lab");

@@ -1,0 +1,47 @@
+# The two commands of the README: `make run` and `make test`. Both install what they need.
+BUILD_DIR ?= build
+BUILD_TYPE ?= Release
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+DB ?= ./asr.sqlite
+HOST ?= 127.0.0.1
+PORT ?= 8080
+CONTRACT_DIR := tests/contract
+REDOCLY := $(CONTRACT_DIR)/node_modules/.bin/redocly
+
+.PHONY: deps build test run bench lint clean contract-tools spec demo-data format
+
+deps:
+	@bash scripts/install-deps.sh
+
+$(BUILD_DIR)/build.ninja:
+	cmake -S . -B $(BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DASR_WERROR=ON
+
+build: deps $(BUILD_DIR)/build.ninja
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+# Pinned npm tools for the contract (lint + bundling the spec to JSON for the validator).
+contract-tools: deps
+	@if [ ! -x $(REDOCLY) ]; then cd $(CONTRACT_DIR) && npm ci --no-audit --no-fund --loglevel=error; fi
+
+spec: contract-tools
+	$(REDOCLY) lint api_spec/openapi.yaml
+	$(REDOCLY) bundle api_spec/openapi.yaml --ext json -o $(BUILD_DIR)/openapi.json
+
+test: build spec
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+run: build
+	@bash scripts/run-demo.sh "$(BUILD_DIR)/bin/asr-server" "$(DB)" "$(HOST)" "$(PORT)"
+
+bench: build
+	@echo "No benchmarks yet: they arrive with recognition, prediction and NBV (docs/PERFORMANCE.md)."
+
+lint: contract-tools
+	$(REDOCLY) lint api_spec/openapi.yaml
+	clang-format --dry-run --Werror $$(git ls-files '*.cpp' '*.hpp')
+
+format:
+	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
+
+clean:
+	rm -rf $(BUILD_DIR)

@@ -1,0 +1,52 @@
+#pragma once
+// Runs the real asr-server binary on a temporary SQLite file and an ephemeral loopback port,
+// and checks every response of the tests against the OpenAPI contract.
+#include <string>
+#include <vector>
+
+#include "tests/support/http_client.hpp"
+#include "tests/support/temp_dir.hpp"
+
+namespace asr::test {
+
+class TestServer {
+ public:
+  // Starts `asr-server serve --db <dir>/asr.sqlite --port 0 <extra args>`.
+  explicit TestServer(std::vector<std::string> extra_args = {});
+  ~TestServer();
+  TestServer(const TestServer&) = delete;
+  TestServer& operator=(const TestServer&) = delete;
+
+  unsigned short port() const { return port_; }
+  const std::string& db_path() const { return db_path_; }
+  pid_t pid() const { return pid_; }
+
+  // Sends SIGTERM and waits; returns the exit status (or -signal).
+  int stop();
+  // Sends SIGKILL and waits.
+  void kill_hard();
+
+  // A request whose response must conform to the contract (violations fail the test).
+  HttpResult request(const std::string& method, const std::string& target,
+                     const std::string& body = "", const std::string& content_type = "",
+                     const std::vector<std::pair<std::string, std::string>>& headers = {});
+  HttpResult get(const std::string& target) { return request("GET", target); }
+  HttpResult post_json(const std::string& target, const std::string& json) {
+    return request("POST", target, json, "application/json");
+  }
+  HttpResult put_json(const std::string& target, const std::string& json) {
+    return request("PUT", target, json, "application/json");
+  }
+  HttpResult del(const std::string& target) { return request("DELETE", target); }
+
+ private:
+  TempDir dir_;
+  std::string db_path_;
+  pid_t pid_ = -1;
+  unsigned short port_ = 0;
+};
+
+// Contract check of one response (also used for requests sent without TestServer::request).
+void check_contract(const std::string& method, const std::string& target, const HttpResult& r);
+
+}  // namespace asr::test
