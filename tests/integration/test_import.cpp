@@ -11,12 +11,6 @@ using namespace asr::test;
 using nlohmann::json;
 
 namespace {
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 // Runs a command, returns (exit code, stdout).
 std::pair<int, std::string> run(const std::string& cmd) {
   FILE* p = ::popen(cmd.c_str(), "r");

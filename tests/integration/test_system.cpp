@@ -8,15 +8,6 @@
 
 using namespace asr::test;
 
-namespace {
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-}  // namespace
-
 TEST_CASE("health, readiness and the served spec", "[http][system]") {
   TestServer s;
   auto live = s.get("/livez");

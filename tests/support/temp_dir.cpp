@@ -3,6 +3,8 @@
 #include <stdlib.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace asr::test {
@@ -20,6 +22,13 @@ TempDir::~TempDir() {
 
 std::string shared_data(const std::string& relative) {
   return std::string(ASR_SHARED_DATA) + "/" + relative;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 }  // namespace asr::test

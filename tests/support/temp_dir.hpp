@@ -20,4 +20,7 @@ class TempDir {
 // ../shared/data/asr-ros/<relative>
 std::string shared_data(const std::string& relative);
 
+// The whole file as bytes ("" if it cannot be read).
+std::string slurp(const std::string& path);
+
 }  // namespace asr::test

@@ -17,6 +17,7 @@
 using namespace asr;
 using namespace asr::storage;
 using asr::test::shared_data;
+using asr::test::slurp;
 
 namespace {
 
@@ -31,13 +32,6 @@ long long source_count(const std::string& file, const std::string& sql) {
   auto st = src.prepare(sql);
   REQUIRE(st.step());
   return st.column_int(0);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 }  // namespace
