@@ -31,6 +31,9 @@ add_library(asr_engine STATIC
   engine/scene/object_type.cpp
   engine/scene/environment.cpp
   engine/ism/ism_model.cpp
+  engine/ism/vote_math.cpp
+  engine/ism/recognizer.cpp
+  engine/ism/trainer.cpp
 )
 target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(asr_engine PUBLIC Eigen3::Eigen)
@@ -75,6 +78,9 @@ add_library(asr_server_lib STATIC
   server/handlers_system.cpp
   server/handlers_catalog.cpp
   server/handlers_import.cpp
+  server/handlers_ism.cpp
+  server/codecs_ism.cpp
+  server/recognizer_cache.cpp
   server/app.cpp
   server/config.cpp
   ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp

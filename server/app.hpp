@@ -6,6 +6,7 @@
 #include "server/http_server.hpp"
 #include "server/json_io.hpp"
 #include "server/metrics.hpp"
+#include "server/recognizer_cache.hpp"
 #include "server/router.hpp"
 #include "storage/database.hpp"
 
@@ -32,12 +33,14 @@ class App {
 
   Router& router() { return router_; }
   Metrics& metrics() { return metrics_; }
+  RecognizerCache& recognizers() { return recognizers_; }
   storage::Database& db() { return db_; }
 
  private:
   storage::Database& db_;
   Router router_;
   Metrics metrics_;
+  RecognizerCache recognizers_;
   std::atomic<bool> draining_{false};
 };
 
@@ -48,5 +51,6 @@ HttpResponse no_content();
 void register_system_routes(App& app);
 void register_catalog_routes(App& app);
 void register_import_routes(App& app);
+void register_ism_routes(App& app);
 
 }  // namespace asr::server

@@ -22,5 +22,7 @@ void save_model(Connection& c, std::int64_t category_id, const ism::IsmTree& tre
                 const std::string& source, const std::string& parameters);
 std::optional<ModelRecord> load_model(Connection& c, const std::string& category);
 bool delete_model(Connection& c, const std::string& category);
+// The row id of the category's current model (a new id for every save): a cache key.
+std::optional<std::int64_t> model_version(Connection& c, const std::string& category);
 
 }  // namespace asr::storage

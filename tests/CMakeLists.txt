@@ -16,6 +16,7 @@ add_executable(unit_engine
   unit/engine/test_geometry.cpp
   unit/engine/test_scene.cpp
   unit/engine/test_ism_model.cpp
+  unit/engine/test_ism.cpp
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})

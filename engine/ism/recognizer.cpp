@@ -1,0 +1,539 @@
+#include "engine/ism/recognizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <tuple>
+#include <unordered_map>
+
+#include "engine/common/check.hpp"
+#include "engine/geometry/kernel.hpp"
+
+namespace asr::ism {
+
+namespace {
+
+using geometry::Pose;
+
+constexpr double kEarlyStopConfidence = 1.0 - 1e-6;  // ism.early_stop_confidence
+constexpr double kImprovementEps = 1e-12;  // an origin replaces the best only if better by more
+
+struct CompiledVote {
+  double radius;
+  Eigen::Quaterniond o2r_dir;
+  Eigen::Quaterniond o2r_rot;
+  Eigen::Quaterniond r2o_rot;
+  Eigen::Vector3d r2o_dir_x;  // R(r2o_dir)·e_x
+  Eigen::Vector3d r2o_rot_x;  // R(r2o_rot)·e_x
+  int snapshot_index;
+};
+
+struct CompiledMember {
+  MemberKey key;
+  int child = -1;  // index of the child ISM for a virtual member
+  std::vector<CompiledVote> votes;
+};
+
+struct CompiledIsm {
+  std::string name;
+  double expected_max_weight = 1.0;
+  std::vector<CompiledMember> members;  // sorted by key
+  std::unordered_map<std::string, std::vector<int>> members_by_type;
+  int parent = -1;
+  int height = 0;
+  std::map<MemberKey, int> leaf_occurrences;  // over the subtree rooted here
+};
+
+// One object the ISMs see: a real observation or the result of a child ISM.
+struct Input {
+  std::string type;
+  std::string id;
+  Pose pose;
+  Eigen::Vector3d x_axis;  // R(q)·e_x
+  double weight = 1.0;
+  double confidence = 1.0;
+  int real_index = -1;  // index in the caller's observations, -1 for virtual objects
+  int ism = -1;         // virtual: the ISM and result it stands for
+  int result = -1;
+};
+
+struct VotedPose {
+  Eigen::Vector3d p;
+  Eigen::Quaterniond q;
+  int member;
+  int source;
+  int vote;
+  double weight;
+};
+
+struct Support {
+  int member;
+  int source;
+  double score;
+};
+
+struct IsmResult {
+  Pose reference;
+  double confidence = 0.0;
+  double weight = 0.0;
+  int origin_member = -1;
+  int origin_source = -1;
+  int origin_snapshot = -1;
+  int origin_vote = -1;
+  double origin_weight = 0.0;
+  std::vector<Support> supports;
+};
+
+struct BinKey {
+  long long x, y, z;
+  bool operator==(const BinKey&) const = default;
+  auto operator<=>(const BinKey&) const = default;
+};
+struct BinKeyHash {
+  std::size_t operator()(const BinKey& k) const {
+    std::size_t h = static_cast<std::size_t>(k.x) * 73856093u;
+    h ^= static_cast<std::size_t>(k.y) * 19349663u;
+    h ^= static_cast<std::size_t>(k.z) * 83492791u;
+    return h;
+  }
+};
+
+// ⌊x/b + ½⌋, snapped to the nearest integer within 1e-6 (as the original discretizes).
+long long bin_index(double x, double b) {
+  const double t = x / b + 0.5;
+  const double r = std::round(t);
+  if (std::abs(t - r) < 1e-6) return static_cast<long long>(r);
+  return static_cast<long long>(std::floor(t));
+}
+
+bool pose_equal(const Pose& a, const Pose& b) {
+  return a.is_approx(b, geometry::kPoseEpsM, geometry::kPoseEpsRad);
+}
+
+}  // namespace
+
+void RecognitionParameters::validate() const {
+  ASR_REQUIRE(std::isfinite(bin_size_m) && bin_size_m > 0.0, "/bin_size", "must be a finite number > 0");
+  ASR_REQUIRE(std::isfinite(max_projection_angle_deg) && max_projection_angle_deg > 0.0 &&
+                  max_projection_angle_deg <= 180.0,
+              "/max_projection_angle_deg", "must be in (0, 180]");
+  ASR_REQUIRE(max_results_per_category >= 0, "/max_results_per_category", "must be ≥ 0");
+  ASR_REQUIRE(std::isfinite(min_confidence) && min_confidence >= 0.0 && min_confidence <= 1.0,
+              "/min_confidence", "must be in [0, 1]");
+}
+
+struct Recognizer::Impl {
+  IsmTree tree;
+  Compatibility compat;
+  std::vector<CompiledIsm> isms;  // evaluation order: ascending height, then name
+  int root = -1;
+
+  Impl(IsmTree t, Compatibility c) : tree(std::move(t)), compat(c) {
+    validate_tree(tree);
+    std::vector<std::string> names;
+    for (const auto& [name, m] : tree.isms) names.push_back(name);
+    std::stable_sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
+      return tree.height(a) < tree.height(b);
+    });
+    std::map<std::string, int> index;
+    for (std::size_t i = 0; i < names.size(); ++i) index[names[i]] = static_cast<int>(i);
+    isms.resize(names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      const Ism& src = tree.isms.at(names[i]);
+      CompiledIsm& m = isms[i];
+      m.name = src.name;
+      m.expected_max_weight = static_cast<double>(src.expected_max_weight);
+      m.height = tree.height(src.name);
+      for (const auto& [key, votes] : src.votes) {
+        CompiledMember cm;
+        cm.key = key;
+        if (tree.is_virtual(key)) cm.child = index.at(key.type);
+        for (const auto& v : votes) {
+          CompiledVote cv;
+          cv.radius = v.radius;
+          cv.o2r_dir = v.o2r_dir;
+          cv.o2r_rot = v.o2r_rot;
+          cv.r2o_rot = v.r2o_rot;
+          cv.r2o_dir_x = v.r2o_dir * Eigen::Vector3d::UnitX();
+          cv.r2o_rot_x = v.r2o_rot * Eigen::Vector3d::UnitX();
+          cv.snapshot_index = v.snapshot_index;
+          cm.votes.push_back(cv);
+        }
+        m.members.push_back(std::move(cm));
+      }
+      for (std::size_t k = 0; k < m.members.size(); ++k) {
+        m.members_by_type[m.members[k].key.type].push_back(static_cast<int>(k));
+        if (m.members[k].child >= 0) isms[m.members[k].child].parent = static_cast<int>(i);
+      }
+    }
+    root = index.at(tree.root);
+    // Leaf occurrences per subtree (children come first in evaluation order).
+    for (auto& m : isms) {
+      for (const auto& mem : m.members) {
+        if (mem.child < 0) {
+          ++m.leaf_occurrences[mem.key];
+        } else {
+          for (const auto& [k, n] : isms[mem.child].leaf_occurrences) m.leaf_occurrences[k] += n;
+        }
+      }
+    }
+  }
+
+  std::vector<IsmResult> evaluate(const CompiledIsm& m, const std::vector<Input>& inputs,
+                                  const RecognitionParameters& params,
+                                  RecognitionStats& stats) const;
+  SceneInstance build_instance(int ism, int result, const std::vector<std::vector<IsmResult>>& results,
+                               const std::vector<Input>& inputs,
+                               const std::vector<scene::ObjectObservation>& observations) const;
+};
+
+std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
+                                                  const std::vector<Input>& inputs,
+                                                  const RecognitionParameters& params,
+                                                  RecognitionStats& stats) const {
+  const bool asr_ros = compat == Compatibility::AsrRos;
+  const double b = params.bin_size_m;
+  const double rho2 = 0.75 * b * b;  // ρ = (√3/2)·b, the bin diagonal's half
+  const double alpha = geometry::deg_to_rad(params.max_projection_angle_deg);
+  const double cos_alpha = std::cos(alpha);
+  const double cos_half_alpha = std::cos(alpha / 2.0);
+  const double sigma = 0.735534 * b;
+  const double two_sigma2 = 2.0 * sigma * sigma;
+
+  // 1. Voting (§3.1).
+  std::vector<VotedPose> vps;
+  for (std::size_t s = 0; s < inputs.size(); ++s) {
+    const Input& in = inputs[s];
+    auto it = m.members_by_type.find(in.type);
+    if (it == m.members_by_type.end()) continue;
+    for (int k : it->second) {
+      const CompiledMember& mem = m.members[k];
+      if (!in.id.empty() && in.id != mem.key.instance_id) continue;
+      for (std::size_t v = 0; v < mem.votes.size(); ++v) {
+        const CompiledVote& cv = mem.votes[v];
+        VotedPose vp;
+        vp.p = in.pose.position + cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
+        vp.q = in.pose.orientation * cv.o2r_rot;
+        vp.member = k;
+        vp.source = static_cast<int>(s);
+        vp.vote = static_cast<int>(v);
+        vp.weight = in.weight;
+        vps.push_back(vp);
+      }
+    }
+  }
+  stats.votes_cast += vps.size();
+  if (vps.empty()) return {};
+
+  // Origin order within a bin.
+  std::sort(vps.begin(), vps.end(), [&](const VotedPose& a, const VotedPose& c) {
+    if (asr_ros && a.member != c.member) return a.member < c.member;
+    if (a.weight != c.weight) return a.weight > c.weight;
+    if (a.source != c.source) return a.source < c.source;
+    const int ta = m.members[a.member].votes[a.vote].snapshot_index;
+    const int tc = m.members[c.member].votes[c.vote].snapshot_index;
+    if (ta != tc) return ta < tc;
+    if (a.member != c.member) return a.member < c.member;
+    return a.vote < c.vote;
+  });
+
+  // 2. Accumulator over positions (§3.2).
+  std::unordered_map<BinKey, std::vector<int>, BinKeyHash> bins;
+  for (std::size_t i = 0; i < vps.size(); ++i) {
+    bins[BinKey{bin_index(vps[i].p.x(), b), bin_index(vps[i].p.y(), b), bin_index(vps[i].p.z(), b)}]
+        .push_back(static_cast<int>(i));
+  }
+  std::vector<BinKey> keys;
+  keys.reserve(bins.size());
+  for (const auto& [k, v] : bins) keys.push_back(k);
+  std::sort(keys.begin(), keys.end());
+  stats.bins += keys.size();
+
+  const std::size_t n_members = m.members.size();
+  std::vector<double> max_weight(n_members);
+  std::vector<char> member_used(n_members);
+  std::vector<char> source_used(inputs.size());
+  std::vector<int> neighbourhood;
+  std::vector<Support> candidates;
+  std::vector<IsmResult> results;
+
+  // 3. Each bin (§3.3).
+  for (const BinKey& key : keys) {
+    const std::vector<int>& bin = bins.at(key);
+    neighbourhood.clear();
+    for (long long dx = -1; dx <= 1; ++dx) {
+      for (long long dy = -1; dy <= 1; ++dy) {
+        for (long long dz = -1; dz <= 1; ++dz) {
+          auto it = bins.find(BinKey{key.x + dx, key.y + dy, key.z + dz});
+          if (it != bins.end()) neighbourhood.insert(neighbourhood.end(), it->second.begin(), it->second.end());
+        }
+      }
+    }
+    // Upper bound of any origin's confidence in this bin: its weight plus the best weight of
+    // every other member key nearby. Scores never exceed the source weight.
+    std::fill(max_weight.begin(), max_weight.end(), 0.0);
+    for (int u : neighbourhood) max_weight[vps[u].member] = std::max(max_weight[vps[u].member], vps[u].weight);
+    double total = 0.0;
+    for (double w : max_weight) total += w;
+    auto upper_bound = [&](const VotedPose& o) {
+      return (o.weight + total - max_weight[o.member]) / m.expected_max_weight;
+    };
+    double bin_bound = 0.0;
+    for (int o : bin) bin_bound = std::max(bin_bound, upper_bound(vps[o]));
+
+    IsmResult best;
+    bool have_best = false;
+    const VotedPose* previous = nullptr;
+    for (int oi : bin) {
+      const VotedPose& o = vps[oi];
+      if (previous && previous->member == o.member && (previous->p - o.p).norm() < geometry::kPoseEpsM &&
+          geometry::angular_distance(previous->q, o.q) < geometry::kPoseEpsRad) {
+        continue;  // the same origin again: the same result
+      }
+      previous = &o;
+      if (have_best && upper_bound(o) <= best.confidence + kImprovementEps) continue;
+      ++stats.origins_evaluated;
+      const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
+      candidates.clear();
+      for (int ui : neighbourhood) {
+        const VotedPose& u = vps[ui];
+        if (u.member == o.member || u.source == o.source) continue;
+        const double d2 = (u.p - o.p).squaredNorm();
+        if (asr_ros ? d2 >= rho2 : d2 > rho2) continue;
+        ++stats.support_tests;
+        const CompiledVote& v = m.members[u.member].votes[u.vote];
+        const Input& s = inputs[u.source];
+        const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
+        const double e2 = (s.pose.position - predicted).squaredNorm();
+        if (e2 > rho2) continue;
+        double angle;
+        if (asr_ros) {
+          const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
+          if (!(c > cos_alpha)) continue;
+          angle = std::acos(c);
+        } else {
+          const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
+          if (!(w > cos_half_alpha)) continue;
+          angle = 2.0 * std::acos(std::min(1.0, w));
+        }
+        double score = s.weight;
+        if (params.rater == Rater::Apo) {
+          score = s.weight - 1.0 + std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha);
+        }
+        candidates.push_back(Support{u.member, u.source, score});
+      }
+      // Assignment: one supporting vote per key, one key per source, greedy by score.
+      std::sort(candidates.begin(), candidates.end(), [](const Support& a, const Support& c) {
+        if (a.score != c.score) return a.score > c.score;
+        if (a.member != c.member) return a.member < c.member;
+        return a.source < c.source;
+      });
+      std::fill(member_used.begin(), member_used.end(), 0);
+      std::fill(source_used.begin(), source_used.end(), 0);
+      member_used[o.member] = 1;
+      source_used[o.source] = 1;
+      std::vector<Support> accepted;
+      for (const Support& c : candidates) {
+        if (member_used[c.member] || source_used[c.source]) continue;
+        member_used[c.member] = 1;
+        source_used[c.source] = 1;
+        accepted.push_back(c);
+      }
+      std::sort(accepted.begin(), accepted.end(),
+                [](const Support& a, const Support& c) { return a.member < c.member; });
+      double sum = o.weight;
+      for (const Support& a : accepted) sum += a.score;
+      const double confidence = sum / m.expected_max_weight;
+      if (!have_best || confidence > best.confidence + kImprovementEps) {
+        have_best = true;
+        best.reference = Pose(o.p, o.q);
+        best.confidence = confidence;
+        best.weight = sum;
+        best.origin_member = o.member;
+        best.origin_source = o.source;
+        best.origin_snapshot = m.members[o.member].votes[o.vote].snapshot_index;
+        best.origin_vote = o.vote;
+        best.origin_weight = o.weight;
+        best.supports = std::move(accepted);
+      }
+      if (best.confidence >= kEarlyStopConfidence || best.confidence >= bin_bound - kImprovementEps) break;
+    }
+    if (have_best && best.confidence > 0.0) results.push_back(std::move(best));
+  }
+
+  // 4. Results with equal reference poses merge, keeping the higher confidence (§3.5).
+  std::vector<int> order(results.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::sort(order.begin(), order.end(), [&](int a, int c) {
+    return results[a].reference.position.x() < results[c].reference.position.x();
+  });
+  std::vector<char> dropped(results.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (dropped[order[i]]) continue;
+    for (std::size_t j = i + 1; j < order.size(); ++j) {
+      const auto& a = results[order[i]];
+      const auto& c = results[order[j]];
+      if (c.reference.position.x() - a.reference.position.x() > geometry::kPoseEpsM) break;
+      if (dropped[order[j]] || !pose_equal(a.reference, c.reference)) continue;
+      const bool keep_first = a.confidence >= c.confidence;
+      dropped[keep_first ? order[j] : order[i]] = 1;
+      if (!keep_first) break;
+    }
+  }
+  std::vector<IsmResult> merged;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    if (!dropped[i]) merged.push_back(std::move(results[i]));
+  }
+  return merged;
+}
+
+SceneInstance Recognizer::Impl::build_instance(int ism, int result,
+                                               const std::vector<std::vector<IsmResult>>& results,
+                                               const std::vector<Input>& inputs,
+                                               const std::vector<scene::ObjectObservation>& observations) const {
+  const CompiledIsm& m = isms[ism];
+  const IsmResult& r = results[ism][result];
+  SceneInstance out;
+  out.category = m.name;
+  out.confidence = std::min(1.0, r.confidence);
+  out.weight = r.weight;
+  out.reference_pose = r.reference;
+  std::map<MemberKey, int> matched;
+  std::vector<char> seen(observations.size());
+  auto add = [&](int member, int source, double score) {
+    const Input& in = inputs[source];
+    if (in.real_index >= 0) {
+      const MemberKey& key = m.members[member].key;
+      ++matched[key];
+      if (!seen[in.real_index]) {
+        seen[in.real_index] = 1;
+        const auto& obs = observations[in.real_index];
+        out.objects.push_back(MatchedObject{key, obs.type, obs.instance_id, obs.pose, score, in.real_index});
+      }
+    } else {
+      SceneInstance sub = build_instance(in.ism, in.result, results, inputs, observations);
+      for (const auto& o : sub.objects) {
+        ++matched[o.key];
+        if (!seen[o.input_index]) {
+          seen[o.input_index] = 1;
+          out.objects.push_back(o);
+        }
+      }
+      out.sub_instances.push_back(std::move(sub));
+    }
+  };
+  add(r.origin_member, r.origin_source, r.origin_weight);
+  for (const auto& s : r.supports) add(s.member, s.source, s.score);
+  bool complete = true;
+  for (const auto& [key, n] : m.leaf_occurrences) {
+    const auto it = matched.find(key);
+    const int got = it == matched.end() ? 0 : it->second;
+    if (got < n) complete = false;
+    if (got == 0) out.missing.push_back(key);
+  }
+  out.complete = complete;
+  return out;
+}
+
+Recognizer::Recognizer(IsmTree tree, Compatibility compatibility)
+    : impl_(std::make_unique<Impl>(std::move(tree), compatibility)) {}
+Recognizer::~Recognizer() = default;
+Recognizer::Recognizer(Recognizer&&) noexcept = default;
+
+const IsmTree& Recognizer::tree() const { return impl_->tree; }
+Compatibility Recognizer::compatibility() const { return impl_->compat; }
+
+bool Recognizer::is_relevant(const std::vector<scene::ObjectObservation>& objects) const {
+  for (const auto& m : impl_->isms) {
+    for (const auto& o : objects) {
+      if (m.members_by_type.count(o.type)) return true;
+    }
+  }
+  return false;
+}
+
+std::vector<SceneInstance> Recognizer::recognize(const std::vector<scene::ObjectObservation>& objects,
+                                                 const RecognitionParameters& params,
+                                                 RecognitionStats* stats) const {
+  params.validate();
+  RecognitionStats local;
+  // Sources in a canonical order (type, id, then pose), so that the result does not depend
+  // on the order of the input (§3.8).
+  std::vector<std::size_t> order(objects.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const auto& x = objects[a];
+    const auto& y = objects[b];
+    if (x.type != y.type) return x.type < y.type;
+    if (x.instance_id != y.instance_id) return x.instance_id < y.instance_id;
+    for (int k = 0; k < 3; ++k) {
+      if (x.pose.position[k] != y.pose.position[k]) return x.pose.position[k] < y.pose.position[k];
+    }
+    return false;
+  });
+  std::vector<Input> inputs;
+  inputs.reserve(objects.size());
+  for (std::size_t i : order) {
+    const auto& o = objects[i];
+    Input in;
+    in.type = o.type;
+    in.id = o.instance_id;
+    in.pose = o.pose;
+    in.x_axis = o.pose.orientation * Eigen::Vector3d::UnitX();
+    in.weight = o.weight;
+    in.confidence = o.confidence;
+    in.real_index = static_cast<int>(i);
+    inputs.push_back(std::move(in));
+  }
+  const auto& isms = impl_->isms;
+  std::vector<std::vector<IsmResult>> results(isms.size());
+  for (std::size_t i = 0; i < isms.size(); ++i) {
+    results[i] = impl_->evaluate(isms[i], inputs, params, local);
+    if (isms[i].parent < 0) continue;
+    for (std::size_t r = 0; r < results[i].size(); ++r) {
+      const IsmResult& res = results[i][r];
+      Input v;
+      v.type = isms[i].name;
+      v.pose = res.reference;
+      v.x_axis = res.reference.orientation * Eigen::Vector3d::UnitX();
+      v.weight = res.weight;
+      v.confidence = std::min(1.0, res.confidence);
+      v.ism = static_cast<int>(i);
+      v.result = static_cast<int>(r);
+      inputs.push_back(std::move(v));
+    }
+  }
+  // Instances by confidence; equal confidences by the rank of their origin (source, snapshot
+  // index, member, vote), which does not depend on where the bin borders fall.
+  const int root = impl_->root;
+  const auto& root_results = results[root];
+  std::vector<int> ranked(root_results.size());
+  for (std::size_t r = 0; r < ranked.size(); ++r) ranked[r] = static_cast<int>(r);
+  std::sort(ranked.begin(), ranked.end(), [&](int a, int c) {
+    const auto& x = root_results[a];
+    const auto& y = root_results[c];
+    const double cx = std::min(1.0, x.confidence), cy = std::min(1.0, y.confidence);
+    if (cx != cy) return cx > cy;
+    return std::tie(x.origin_source, x.origin_snapshot, x.origin_member, x.origin_vote) <
+           std::tie(y.origin_source, y.origin_snapshot, y.origin_member, y.origin_vote);
+  });
+  std::vector<SceneInstance> out;
+  for (int r : ranked) {
+    if (std::min(1.0, root_results[r].confidence) < params.min_confidence) continue;
+    out.push_back(impl_->build_instance(root, r, results, inputs, objects));
+  }
+  if (params.max_results_per_category > 0 &&
+      out.size() > static_cast<std::size_t>(params.max_results_per_category)) {
+    out.resize(static_cast<std::size_t>(params.max_results_per_category));
+  }
+  if (stats) {
+    stats->votes_cast += local.votes_cast;
+    stats->bins += local.bins;
+    stats->origins_evaluated += local.origins_evaluated;
+    stats->support_tests += local.support_tests;
+  }
+  return out;
+}
+
+}  // namespace asr::ism

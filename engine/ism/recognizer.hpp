@@ -1,0 +1,91 @@
+#pragma once
+// Passive scene recognition with ISM trees (ALGORITHMS.md §3; seed §4.2): every observed
+// object votes for the reference poses of the ISMs it is a member of; a sparse hash grid over
+// positions groups the voted poses; each bin's best origin, supported by back-projection of the
+// other votes within the bin diagonal, becomes a result; results of sub-ISMs are virtual
+// objects of their parents, evaluated children first.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/pose.hpp"
+#include "engine/ism/ism_model.hpp"
+#include "engine/scene/observation.hpp"
+
+namespace asr::ism {
+
+enum class Rater { Simple, Apo };
+
+// How the back-projection compares orientations and orders origins.
+//  - Spec: ALGORITHMS.md §3.3 — ang(q_s, q̂) < α (the full rotation angle), neighbourhood
+//    |p_u − p_O| ≤ ρ, origins by weight, source, snapshot index.
+//  - AsrRos: as the original asr-ros library computes it, for models imported from asr-ros
+//    databases: the angle between the rotated x axes R(q_s)e_x and R(q̂)e_x, a strict
+//    neighbourhood |p_u − p_O| < ρ, origins grouped by member key first.
+enum class Compatibility { Spec, AsrRos };
+
+struct RecognitionParameters {
+  double bin_size_m = 0.10;
+  double max_projection_angle_deg = 30.0;
+  Rater rater = Rater::Apo;
+  int max_results_per_category = 0;  // 0 = all instances
+  double min_confidence = 0.0;       // acceptance threshold ε (0 returns every instance)
+
+  // Throws InvalidArgument naming the bad field.
+  void validate() const;
+};
+
+struct MatchedObject {
+  MemberKey key;       // the leaf member it was matched as
+  std::string type;    // the observation's type and id (the id may be more specific than the key's)
+  std::string instance_id;
+  geometry::Pose pose;
+  double score = 0.0;  // rater score (the origin counts its weight)
+  int input_index = -1;  // index into the recognize() input
+};
+
+struct SceneInstance {
+  std::string category;  // for sub-instances: the sub-ISM's name
+  double confidence = 0.0;  // in [0, 1]
+  double weight = 0.0;      // unnormalised W = c·E
+  geometry::Pose reference_pose;
+  std::vector<MatchedObject> objects;  // the real objects matched, over the whole subtree
+  std::vector<MemberKey> missing;      // leaf keys of the (sub)tree not matched
+  bool complete = false;               // every leaf occurrence matched
+  std::vector<SceneInstance> sub_instances;
+};
+
+struct RecognitionStats {
+  std::size_t votes_cast = 0;
+  std::size_t bins = 0;
+  std::size_t origins_evaluated = 0;
+  std::size_t support_tests = 0;
+};
+
+// A compiled ISM tree (flat vote arrays, evaluation order). Immutable and thread-safe after
+// construction.
+class Recognizer {
+ public:
+  // Throws InvalidArgument if the tree is invalid (validate_tree).
+  explicit Recognizer(IsmTree tree, Compatibility compatibility = Compatibility::Spec);
+  ~Recognizer();
+  Recognizer(Recognizer&&) noexcept;
+  Recognizer(const Recognizer&) = delete;
+  Recognizer& operator=(const Recognizer&) = delete;
+
+  const IsmTree& tree() const;
+  Compatibility compatibility() const;
+  // True if some member of the tree has the type of one of the objects.
+  bool is_relevant(const std::vector<scene::ObjectObservation>& objects) const;
+
+  // Instances of this category, by confidence descending (then reference position).
+  std::vector<SceneInstance> recognize(const std::vector<scene::ObjectObservation>& objects,
+                                       const RecognitionParameters& params,
+                                       RecognitionStats* stats = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace asr::ism

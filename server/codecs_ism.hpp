@@ -1,0 +1,22 @@
+#pragma once
+// JSON ⇄ ISM learning and recognition types.
+#include "engine/ism/recognizer.hpp"
+#include "engine/ism/trainer.hpp"
+#include "server/json_io.hpp"
+#include "storage/model_store.hpp"
+
+namespace asr::server {
+
+constexpr std::size_t kMaxRecognitionObjects = 10000;
+constexpr std::size_t kMaxCategoriesPerRequest = 1000;
+
+ism::TrainerParameters read_trainer_parameters(const json& body);
+json write_trainer_parameters(const ism::TrainerParameters& p);
+
+json write_model_summary(const std::string& category, const storage::ModelRecord& rec);
+
+// Recognition parameters from a request body (fields at the top level).
+ism::RecognitionParameters read_recognition_parameters(const json& body);
+json write_instance(const ism::SceneInstance& inst);
+
+}  // namespace asr::server
