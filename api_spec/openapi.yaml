@@ -32,6 +32,10 @@ tags:
     description: object type metadata (lines of sight, bounding box, detection time)
   - name: scene-categories
     description: scene categories and their demonstrations
+  - name: models
+    description: learned or imported ISM trees of the categories
+  - name: recognition
+    description: passive scene recognition
   - name: environments
     description: rooms (occupancy grid, furniture, simulated object placements)
   - name: imports
@@ -361,6 +365,113 @@ paths:
           description: deleted
         '404':
           $ref: '#/components/responses/NotFound'
+
+  /v1/scene-categories/{name}/model:
+    parameters:
+      - $ref: '#/components/parameters/CategoryName'
+    post:
+      tags: [models]
+      operationId: learnModel
+      summary: Learn the category's ISM tree from its stored demonstrations
+      description: |
+        Runs the heuristic trainer (ALGORITHMS.md §2) over all snapshots of all demonstrations
+        of the category, in order, and stores the tree in one transaction, replacing any model
+        (imported or learned) the category had. The body is optional; omitted parameters take
+        their defaults.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/TrainerParameters'
+            example: {use_clustering: true, max_angle_deviation_deg: 45}
+      responses:
+        '201':
+          description: learned and stored
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ModelSummary'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+    get:
+      tags: [models]
+      operationId: getModel
+      summary: Summary of the category's ISM tree
+      responses:
+        '200':
+          description: the model
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ModelSummary'
+        '404':
+          $ref: '#/components/responses/NotFound'
+    delete:
+      tags: [models]
+      operationId: deleteModel
+      summary: Delete the category's model (its demonstrations stay)
+      responses:
+        '204':
+          description: deleted
+        '404':
+          $ref: '#/components/responses/NotFound'
+
+  /v1/recognize:
+    post:
+      tags: [recognition]
+      operationId: recognize
+      summary: Passive scene recognition
+      description: |
+        Recognizes scene instances among the given objects with the ISM trees of the
+        categories (ALGORITHMS.md §3). Every instance is returned (acceptance threshold 0 by
+        default), sorted by confidence. Models imported from asr-ros are evaluated as the
+        original library does (orientation test on the rotated x axes); learned models as
+        ALGORITHMS.md specifies (docs/ALGORITHMS.md). 4 MiB body; at most 10,000 objects.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/RecognizeRequest'
+            example:
+              objects:
+                - type: Cup
+                  id: '016025054100'
+                  pose: {position: [0.69, -0.03, -0.60], orientation: [-0.718, 0.695, 0.017, 0.018]}
+              rater: simple
+      responses:
+        '200':
+          description: the instances found (possibly none)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RecognizeResponse'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
 
   /v1/environments:
     get:
@@ -886,6 +997,249 @@ components:
                 type: array
                 items:
                   $ref: '#/components/schemas/ObjectObservationOut'
+    TrainerParameters:
+      type: object
+      additionalProperties: false
+      properties:
+        use_clustering:
+          type: boolean
+          default: true
+          description: false learns one star ISM
+        static_break_ratio:
+          type: number
+          minimum: 0
+          maximum: 1
+          default: 0.01
+        together_ratio:
+          type: number
+          minimum: 0
+          maximum: 1
+          default: 0.9
+        max_angle_deviation_deg:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 180
+          default: 45
+        cluster_confidence_min:
+          type: number
+          minimum: 0
+          maximum: 1
+          default: 0.7
+        skips:
+          type: integer
+          minimum: 0
+          default: 0
+          description: train on every (skips+1)-th snapshot
+        reference_type:
+          type: string
+          description: object type to use as the reference of every ISM where present
+    ModelSummary:
+      type: object
+      required: [category, source, created_at, parameters, root, height, ism_count, vote_count, objects, isms]
+      additionalProperties: false
+      properties:
+        category:
+          type: string
+        source:
+          type: string
+          enum: [imported, learned]
+        created_at:
+          type: string
+          format: date-time
+        parameters:
+          description: the trainer parameters of a learned model; null for imported ones
+          oneOf:
+            - $ref: '#/components/schemas/TrainerParameters'
+            - type: 'null'
+        root:
+          type: string
+        height:
+          type: integer
+          minimum: 0
+        ism_count:
+          type: integer
+          minimum: 1
+        vote_count:
+          type: integer
+          minimum: 0
+        objects:
+          type: array
+          description: the leaf objects of the tree with their number of occurrences
+          items:
+            type: object
+            required: [type, id, occurrences]
+            additionalProperties: false
+            properties:
+              type:
+                type: string
+              id:
+                type: string
+              occurrences:
+                type: integer
+                minimum: 1
+        isms:
+          type: array
+          items:
+            type: object
+            required: [name, expected_max_weight, height, reference, members, vote_count]
+            additionalProperties: false
+            properties:
+              name:
+                type: string
+              expected_max_weight:
+                type: integer
+                minimum: 1
+              height:
+                type: integer
+                minimum: 0
+              reference:
+                oneOf:
+                  - type: object
+                    required: [type, id]
+                    additionalProperties: false
+                    properties:
+                      type:
+                        type: string
+                      id:
+                        type: string
+                  - type: 'null'
+              members:
+                type: array
+                items:
+                  type: object
+                  required: [type, id, virtual, vote_count]
+                  additionalProperties: false
+                  properties:
+                    type:
+                      type: string
+                    id:
+                      type: string
+                    virtual:
+                      type: boolean
+                      description: the member stands for a sub-ISM's reference
+                    vote_count:
+                      type: integer
+              vote_count:
+                type: integer
+    RecognizeRequest:
+      type: object
+      required: [objects]
+      additionalProperties: false
+      properties:
+        objects:
+          type: array
+          maxItems: 10000
+          items:
+            $ref: '#/components/schemas/ObjectObservation'
+        categories:
+          type: array
+          maxItems: 1000
+          description: categories to evaluate (default every category with a model)
+          items:
+            type: string
+        rater:
+          type: string
+          enum: [simple, apo]
+          default: apo
+        bin_size:
+          type: number
+          exclusiveMinimum: 0
+          default: 0.1
+          description: accumulator bin size in metres
+        max_projection_angle_deg:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 180
+          default: 30
+        max_results_per_category:
+          type: integer
+          minimum: 0
+          default: 0
+          description: 0 = every instance
+        min_confidence:
+          type: number
+          minimum: 0
+          maximum: 1
+          default: 0
+    SceneInstance:
+      type: object
+      required: [category, confidence, complete, reference_pose, objects, missing, sub_instances]
+      additionalProperties: false
+      properties:
+        category:
+          type: string
+          description: the category (for sub-instances, the sub-ISM's name)
+        confidence:
+          type: number
+          minimum: 0
+          maximum: 1
+        complete:
+          type: boolean
+          description: every leaf occurrence of the (sub)tree is matched
+        reference_pose:
+          $ref: '#/components/schemas/Pose'
+        objects:
+          type: array
+          description: the observed objects the instance consists of
+          items:
+            type: object
+            required: [type, id, pose, score]
+            additionalProperties: false
+            properties:
+              type:
+                type: string
+              id:
+                type: string
+              pose:
+                $ref: '#/components/schemas/Pose'
+              score:
+                type: number
+        missing:
+          type: array
+          description: objects of the (sub)tree that were not matched
+          items:
+            type: object
+            required: [type, id]
+            additionalProperties: false
+            properties:
+              type:
+                type: string
+              id:
+                type: string
+        sub_instances:
+          type: array
+          items:
+            $ref: '#/components/schemas/SceneInstance'
+    RecognizeResponse:
+      type: object
+      required: [instances, categories_evaluated, statistics, elapsed_ms]
+      additionalProperties: false
+      properties:
+        instances:
+          type: array
+          items:
+            $ref: '#/components/schemas/SceneInstance'
+        categories_evaluated:
+          type: array
+          description: categories with a member type among the objects
+          items:
+            type: string
+        statistics:
+          type: object
+          required: [votes_cast, bins, origins_evaluated, support_tests]
+          additionalProperties: false
+          properties:
+            votes_cast:
+              type: integer
+            bins:
+              type: integer
+            origins_evaluated:
+              type: integer
+            support_tests:
+              type: integer
+        elapsed_ms:
+          type: number
+          minimum: 0
     OccupancyGrid:
       type: object
       required: [resolution, origin, width, height, cells]

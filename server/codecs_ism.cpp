@@ -6,21 +6,28 @@
 namespace asr::server {
 
 ism::TrainerParameters read_trainer_parameters(const json& body) {
-  reject_unknown_fields(body, {"use_clustering", "static_break_ratio", "together_ratio", "max_angle_deviation_deg",
-                               "cluster_confidence_min", "skips", "reference_type"},
-                        "");
+  reject_unknown_fields(
+      body,
+      {"use_clustering", "static_break_ratio", "together_ratio", "max_angle_deviation_deg",
+       "cluster_confidence_min", "skips", "reference_type"},
+      "");
   ism::TrainerParameters p;
-  if (const auto* v = optional_field(body, "use_clustering")) p.use_clustering = as_bool(*v, "/use_clustering");
-  if (const auto* v = optional_field(body, "static_break_ratio")) p.static_break_ratio = as_number(*v, "/static_break_ratio");
-  if (const auto* v = optional_field(body, "together_ratio")) p.together_ratio = as_number(*v, "/together_ratio");
+  if (const auto* v = optional_field(body, "use_clustering"))
+    p.use_clustering = as_bool(*v, "/use_clustering");
+  if (const auto* v = optional_field(body, "static_break_ratio"))
+    p.static_break_ratio = as_number(*v, "/static_break_ratio");
+  if (const auto* v = optional_field(body, "together_ratio"))
+    p.together_ratio = as_number(*v, "/together_ratio");
   if (const auto* v = optional_field(body, "max_angle_deviation_deg")) {
     p.max_angle_deviation_deg = as_number(*v, "/max_angle_deviation_deg");
   }
   if (const auto* v = optional_field(body, "cluster_confidence_min")) {
     p.cluster_confidence_min = as_number(*v, "/cluster_confidence_min");
   }
-  if (const auto* v = optional_field(body, "skips")) p.skips = static_cast<int>(as_integer(*v, "/skips", 0, 100000));
-  if (const auto* v = optional_field(body, "reference_type")) p.reference_type = as_string(*v, "/reference_type", 200);
+  if (const auto* v = optional_field(body, "skips"))
+    p.skips = static_cast<int>(as_integer(*v, "/skips", 0, 100000));
+  if (const auto* v = optional_field(body, "reference_type"))
+    p.reference_type = as_string(*v, "/reference_type", 200);
   p.validate();
   return p;
 }
@@ -42,7 +49,10 @@ json write_model_summary(const std::string& category, const storage::ModelRecord
     json members = json::array();
     std::size_t votes = 0;
     for (const auto& [key, v] : m.votes) {
-      members.push_back({{"type", key.type}, {"id", key.instance_id}, {"virtual", t.is_virtual(key)}, {"vote_count", v.size()}});
+      members.push_back({{"type", key.type},
+                         {"id", key.instance_id},
+                         {"virtual", t.is_virtual(key)},
+                         {"vote_count", v.size()}});
       votes += v.size();
     }
     json ref = nullptr;
@@ -77,18 +87,23 @@ ism::RecognitionParameters read_recognition_parameters(const json& body) {
   ism::RecognitionParameters p;
   if (const auto* v = optional_field(body, "rater")) {
     const std::string r = as_string(*v, "/rater", 20);
-    if (r == "simple") p.rater = ism::Rater::Simple;
-    else if (r == "apo") p.rater = ism::Rater::Apo;
-    else throw InvalidArgument("/rater", "must be 'simple' or 'apo'");
+    if (r == "simple")
+      p.rater = ism::Rater::Simple;
+    else if (r == "apo")
+      p.rater = ism::Rater::Apo;
+    else
+      throw InvalidArgument("/rater", "must be 'simple' or 'apo'");
   }
   if (const auto* v = optional_field(body, "bin_size")) p.bin_size_m = as_number(*v, "/bin_size");
   if (const auto* v = optional_field(body, "max_projection_angle_deg")) {
     p.max_projection_angle_deg = as_number(*v, "/max_projection_angle_deg");
   }
   if (const auto* v = optional_field(body, "max_results_per_category")) {
-    p.max_results_per_category = static_cast<int>(as_integer(*v, "/max_results_per_category", 0, 1000000));
+    p.max_results_per_category =
+        static_cast<int>(as_integer(*v, "/max_results_per_category", 0, 1000000));
   }
-  if (const auto* v = optional_field(body, "min_confidence")) p.min_confidence = as_number(*v, "/min_confidence");
+  if (const auto* v = optional_field(body, "min_confidence"))
+    p.min_confidence = as_number(*v, "/min_confidence");
   p.validate();
   return p;
 }
@@ -96,18 +111,18 @@ ism::RecognitionParameters read_recognition_parameters(const json& body) {
 json write_instance(const ism::SceneInstance& inst) {
   json objects = json::array();
   for (const auto& o : inst.objects) {
-    objects.push_back({{"type", o.type}, {"id", o.instance_id}, {"pose", write_pose(o.pose)}, {"score", finite_or_null(o.score)}});
+    objects.push_back({{"type", o.type},
+                       {"id", o.instance_id},
+                       {"pose", write_pose(o.pose)},
+                       {"score", finite_or_null(o.score)}});
   }
   json missing = json::array();
   for (const auto& k : inst.missing) missing.push_back({{"type", k.type}, {"id", k.instance_id}});
   json subs = json::array();
   for (const auto& s : inst.sub_instances) subs.push_back(write_instance(s));
-  return {{"category", inst.category},
-          {"confidence", finite_or_null(inst.confidence)},
-          {"complete", inst.complete},
-          {"reference_pose", write_pose(inst.reference_pose)},
-          {"objects", std::move(objects)},
-          {"missing", std::move(missing)},
+  return {{"category", inst.category},       {"confidence", finite_or_null(inst.confidence)},
+          {"complete", inst.complete},       {"reference_pose", write_pose(inst.reference_pose)},
+          {"objects", std::move(objects)},   {"missing", std::move(missing)},
           {"sub_instances", std::move(subs)}};
 }
 

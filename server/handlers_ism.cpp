@@ -40,7 +40,8 @@ HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
   if (observations == 0) {
     throw Conflict("scene category '" + name +
                    "' has no demonstrations to learn from: POST snapshots to "
-                   "/v1/scene-categories/" + name + "/demonstrations first");
+                   "/v1/scene-categories/" +
+                   name + "/demonstrations first");
   }
   const ism::IsmTree tree = ism::learn_tree(demo, params);
   auto c = app.db().acquire();
@@ -56,13 +57,16 @@ HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
 
 HttpResponse recognize(App& app, const HttpRequest& req) {
   const json body = parse_json_body(req);
-  reject_unknown_fields(body, {"objects", "categories", "rater", "bin_size", "max_projection_angle_deg",
-                               "max_results_per_category", "min_confidence"},
+  reject_unknown_fields(body,
+                        {"objects", "categories", "rater", "bin_size", "max_projection_angle_deg",
+                         "max_results_per_category", "min_confidence"},
                         "");
-  const auto& arr = as_array(require_field(body, "objects", ""), "/objects", kMaxRecognitionObjects);
+  const auto& arr =
+      as_array(require_field(body, "objects", ""), "/objects", kMaxRecognitionObjects);
   std::vector<scene::ObjectObservation> objects;
   objects.reserve(arr.size());
-  for (std::size_t i = 0; i < arr.size(); ++i) objects.push_back(read_observation(arr[i], pointer_append("/objects", i)));
+  for (std::size_t i = 0; i < arr.size(); ++i)
+    objects.push_back(read_observation(arr[i], pointer_append("/objects", i)));
   const ism::RecognitionParameters params = read_recognition_parameters(body);
 
   std::vector<std::pair<std::string, std::shared_ptr<const ism::Recognizer>>> recognizers;
@@ -75,15 +79,16 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
         const std::string name = as_string(list[i], pointer_append("/categories", i), 200);
         auto r = app.recognizers().get(*c, name);
         if (!r) {
-          throw Conflict("scene category '" + name + "' has no model: POST /v1/scene-categories/" + name +
-                         "/model to learn one");
+          throw Conflict("scene category '" + name + "' has no model: POST /v1/scene-categories/" +
+                         name + "/model to learn one");
         }
         recognizers.emplace_back(name, std::move(r));
       }
     } else {
       for (const auto& s : storage::list_categories(*c)) {
         if (!s.has_model) continue;
-        if (auto r = app.recognizers().get(*c, s.name)) recognizers.emplace_back(s.name, std::move(r));
+        if (auto r = app.recognizers().get(*c, s.name))
+          recognizers.emplace_back(s.name, std::move(r));
       }
     }
   }
@@ -95,10 +100,13 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
     if (objects.empty() || !r->is_relevant(objects)) continue;
     evaluated.push_back(name);
     auto found = r->recognize(objects, params, &stats);
-    instances.insert(instances.end(), std::make_move_iterator(found.begin()), std::make_move_iterator(found.end()));
+    instances.insert(instances.end(), std::make_move_iterator(found.begin()),
+                     std::make_move_iterator(found.end()));
   }
   std::stable_sort(instances.begin(), instances.end(),
-                   [](const ism::SceneInstance& a, const ism::SceneInstance& b) { return a.confidence > b.confidence; });
+                   [](const ism::SceneInstance& a, const ism::SceneInstance& b) {
+                     return a.confidence > b.confidence;
+                   });
   const double elapsed =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   json out_instances = json::array();
@@ -118,22 +126,29 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
 void register_ism_routes(App& app) {
   auto& r = app.router();
   r.add("POST", "/v1/scene-categories/{name}/model",
-        [&app](const HttpRequest& req, const PathParams& p) { return learn(app, req, p.at("name")); });
-  r.add("GET", "/v1/scene-categories/{name}/model", [&app](const HttpRequest&, const PathParams& p) {
-    auto c = app.db().acquire();
-    Transaction tx(*c, Transaction::Kind::Read);
-    return json_response(200, write_model_summary(p.at("name"), require_model(*c, p.at("name"))));
-  });
-  r.add("DELETE", "/v1/scene-categories/{name}/model", [&app](const HttpRequest&, const PathParams& p) {
-    auto c = app.db().acquire();
-    Transaction tx(*c);
-    storage::require_category(*c, p.at("name"));
-    if (!storage::delete_model(*c, p.at("name"))) throw NotFound("model of scene category", p.at("name"));
-    tx.commit();
-    return no_content();
-  });
-  r.add("POST", "/v1/recognize", [&app](const HttpRequest& req, const PathParams&) { return recognize(app, req); },
-        4u << 20);
+        [&app](const HttpRequest& req, const PathParams& p) {
+          return learn(app, req, p.at("name"));
+        });
+  r.add("GET", "/v1/scene-categories/{name}/model",
+        [&app](const HttpRequest&, const PathParams& p) {
+          auto c = app.db().acquire();
+          Transaction tx(*c, Transaction::Kind::Read);
+          return json_response(200,
+                               write_model_summary(p.at("name"), require_model(*c, p.at("name"))));
+        });
+  r.add("DELETE", "/v1/scene-categories/{name}/model",
+        [&app](const HttpRequest&, const PathParams& p) {
+          auto c = app.db().acquire();
+          Transaction tx(*c);
+          storage::require_category(*c, p.at("name"));
+          if (!storage::delete_model(*c, p.at("name")))
+            throw NotFound("model of scene category", p.at("name"));
+          tx.commit();
+          return no_content();
+        });
+  r.add(
+      "POST", "/v1/recognize",
+      [&app](const HttpRequest& req, const PathParams&) { return recognize(app, req); }, 4u << 20);
 }
 
 }  // namespace asr::server

@@ -18,7 +18,8 @@ std::shared_ptr<const ism::Recognizer> RecognizerCache::get(storage::Connection&
   auto record = storage::load_model(c, category);
   if (!record) return nullptr;
   // Models imported from asr-ros are evaluated as the original library does (docs/ALGORITHMS.md).
-  const auto compat = record->source == "imported" ? ism::Compatibility::AsrRos : ism::Compatibility::Spec;
+  const auto compat =
+      record->source == "imported" ? ism::Compatibility::AsrRos : ism::Compatibility::Spec;
   auto rec = std::make_shared<const ism::Recognizer>(std::move(record->tree), compat);
   std::lock_guard lock(mutex_);
   entries_[category] = Entry{*version, rec};

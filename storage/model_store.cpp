@@ -109,7 +109,8 @@ bool delete_model(Connection& c, const std::string& category) {
 
 std::optional<std::int64_t> model_version(Connection& c, const std::string& category) {
   auto st = c.prepare(
-      "SELECT m.id FROM ism_models m JOIN scene_categories c ON c.id = m.category_id WHERE c.name = ?1");
+      "SELECT m.id FROM ism_models m JOIN scene_categories c ON c.id = m.category_id WHERE c.name "
+      "= ?1");
   st.bind(1, category);
   if (!st.step()) return std::nullopt;
   return st.column_int(0);

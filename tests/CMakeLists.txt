@@ -41,6 +41,7 @@ add_executable(integration_http
   integration/test_catalog.cpp
   integration/test_import.cpp
   integration/test_bad_input.cpp
+  integration/test_recognition.cpp
 )
 target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
 target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
@@ -48,3 +49,12 @@ target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
   ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json")
 add_dependencies(integration_http asr-server)
 catch_discover_tests(integration_http TEST_PREFIX "integration: ")
+
+# Engine components on the real asr-ros data (loaded through storage).
+add_executable(component_recognition
+  support/temp_dir.cpp
+  component/test_recognition_real.cpp
+)
+target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage)
+target_compile_definitions(component_recognition PRIVATE ${ASR_TEST_DEFINES})
+catch_discover_tests(component_recognition TEST_PREFIX "component: ")

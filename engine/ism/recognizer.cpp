@@ -114,7 +114,8 @@ bool pose_equal(const Pose& a, const Pose& b) {
 }  // namespace
 
 void RecognitionParameters::validate() const {
-  ASR_REQUIRE(std::isfinite(bin_size_m) && bin_size_m > 0.0, "/bin_size", "must be a finite number > 0");
+  ASR_REQUIRE(std::isfinite(bin_size_m) && bin_size_m > 0.0, "/bin_size",
+              "must be a finite number > 0");
   ASR_REQUIRE(std::isfinite(max_projection_angle_deg) && max_projection_angle_deg > 0.0 &&
                   max_projection_angle_deg <= 180.0,
               "/max_projection_angle_deg", "must be in (0, 180]");
@@ -183,7 +184,8 @@ struct Recognizer::Impl {
   std::vector<IsmResult> evaluate(const CompiledIsm& m, const std::vector<Input>& inputs,
                                   const RecognitionParameters& params,
                                   RecognitionStats& stats) const;
-  SceneInstance build_instance(int ism, int result, const std::vector<std::vector<IsmResult>>& results,
+  SceneInstance build_instance(int ism, int result,
+                               const std::vector<std::vector<IsmResult>>& results,
                                const std::vector<Input>& inputs,
                                const std::vector<scene::ObjectObservation>& observations) const;
 };
@@ -213,7 +215,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
       for (std::size_t v = 0; v < mem.votes.size(); ++v) {
         const CompiledVote& cv = mem.votes[v];
         VotedPose vp;
-        vp.p = in.pose.position + cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
+        vp.p = in.pose.position +
+               cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
         vp.q = in.pose.orientation * cv.o2r_rot;
         vp.member = k;
         vp.source = static_cast<int>(s);
@@ -266,14 +269,16 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
       for (long long dy = -1; dy <= 1; ++dy) {
         for (long long dz = -1; dz <= 1; ++dz) {
           auto it = bins.find(BinKey{key.x + dx, key.y + dy, key.z + dz});
-          if (it != bins.end()) neighbourhood.insert(neighbourhood.end(), it->second.begin(), it->second.end());
+          if (it != bins.end())
+            neighbourhood.insert(neighbourhood.end(), it->second.begin(), it->second.end());
         }
       }
     }
     // Upper bound of any origin's confidence in this bin: its weight plus the best weight of
     // every other member key nearby. Scores never exceed the source weight.
     std::fill(max_weight.begin(), max_weight.end(), 0.0);
-    for (int u : neighbourhood) max_weight[vps[u].member] = std::max(max_weight[vps[u].member], vps[u].weight);
+    for (int u : neighbourhood)
+      max_weight[vps[u].member] = std::max(max_weight[vps[u].member], vps[u].weight);
     double total = 0.0;
     for (double w : max_weight) total += w;
     auto upper_bound = [&](const VotedPose& o) {
@@ -287,7 +292,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     const VotedPose* previous = nullptr;
     for (int oi : bin) {
       const VotedPose& o = vps[oi];
-      if (previous && previous->member == o.member && (previous->p - o.p).norm() < geometry::kPoseEpsM &&
+      if (previous && previous->member == o.member &&
+          (previous->p - o.p).norm() < geometry::kPoseEpsM &&
           geometry::angular_distance(previous->q, o.q) < geometry::kPoseEpsRad) {
         continue;  // the same origin again: the same result
       }
@@ -319,7 +325,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
         }
         double score = s.weight;
         if (params.rater == Rater::Apo) {
-          score = s.weight - 1.0 + std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha);
+          score =
+              s.weight - 1.0 + std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha);
         }
         candidates.push_back(Support{u.member, u.source, score});
       }
@@ -357,7 +364,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
         best.origin_weight = o.weight;
         best.supports = std::move(accepted);
       }
-      if (best.confidence >= kEarlyStopConfidence || best.confidence >= bin_bound - kImprovementEps) break;
+      if (best.confidence >= kEarlyStopConfidence || best.confidence >= bin_bound - kImprovementEps)
+        break;
     }
     if (have_best && best.confidence > 0.0) results.push_back(std::move(best));
   }
@@ -388,10 +396,10 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
   return merged;
 }
 
-SceneInstance Recognizer::Impl::build_instance(int ism, int result,
-                                               const std::vector<std::vector<IsmResult>>& results,
-                                               const std::vector<Input>& inputs,
-                                               const std::vector<scene::ObjectObservation>& observations) const {
+SceneInstance Recognizer::Impl::build_instance(
+    int ism, int result, const std::vector<std::vector<IsmResult>>& results,
+    const std::vector<Input>& inputs,
+    const std::vector<scene::ObjectObservation>& observations) const {
   const CompiledIsm& m = isms[ism];
   const IsmResult& r = results[ism][result];
   SceneInstance out;
@@ -409,7 +417,8 @@ SceneInstance Recognizer::Impl::build_instance(int ism, int result,
       if (!seen[in.real_index]) {
         seen[in.real_index] = 1;
         const auto& obs = observations[in.real_index];
-        out.objects.push_back(MatchedObject{key, obs.type, obs.instance_id, obs.pose, score, in.real_index});
+        out.objects.push_back(
+            MatchedObject{key, obs.type, obs.instance_id, obs.pose, score, in.real_index});
       }
     } else {
       SceneInstance sub = build_instance(in.ism, in.result, results, inputs, observations);
@@ -441,8 +450,12 @@ Recognizer::Recognizer(IsmTree tree, Compatibility compatibility)
 Recognizer::~Recognizer() = default;
 Recognizer::Recognizer(Recognizer&&) noexcept = default;
 
-const IsmTree& Recognizer::tree() const { return impl_->tree; }
-Compatibility Recognizer::compatibility() const { return impl_->compat; }
+const IsmTree& Recognizer::tree() const {
+  return impl_->tree;
+}
+Compatibility Recognizer::compatibility() const {
+  return impl_->compat;
+}
 
 bool Recognizer::is_relevant(const std::vector<scene::ObjectObservation>& objects) const {
   for (const auto& m : impl_->isms) {
@@ -453,9 +466,9 @@ bool Recognizer::is_relevant(const std::vector<scene::ObjectObservation>& object
   return false;
 }
 
-std::vector<SceneInstance> Recognizer::recognize(const std::vector<scene::ObjectObservation>& objects,
-                                                 const RecognitionParameters& params,
-                                                 RecognitionStats* stats) const {
+std::vector<SceneInstance> Recognizer::recognize(
+    const std::vector<scene::ObjectObservation>& objects, const RecognitionParameters& params,
+    RecognitionStats* stats) const {
   params.validate();
   RecognitionStats local;
   // Sources in a canonical order (type, id, then pose), so that the result does not depend

@@ -36,16 +36,16 @@ struct RecognitionParameters {
 };
 
 struct MatchedObject {
-  MemberKey key;       // the leaf member it was matched as
-  std::string type;    // the observation's type and id (the id may be more specific than the key's)
+  MemberKey key;     // the leaf member it was matched as
+  std::string type;  // the observation's type and id (the id may be more specific than the key's)
   std::string instance_id;
   geometry::Pose pose;
-  double score = 0.0;  // rater score (the origin counts its weight)
+  double score = 0.0;    // rater score (the origin counts its weight)
   int input_index = -1;  // index into the recognize() input
 };
 
 struct SceneInstance {
-  std::string category;  // for sub-instances: the sub-ISM's name
+  std::string category;     // for sub-instances: the sub-ISM's name
   double confidence = 0.0;  // in [0, 1]
   double weight = 0.0;      // unnormalised W = c·E
   geometry::Pose reference_pose;

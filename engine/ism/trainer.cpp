@@ -39,7 +39,8 @@ void finish_track(Track& t, double weight_sum, int present) {
 
 std::vector<Track> build_tracks(const scene::Demonstration& demo, int skips) {
   std::vector<std::size_t> used;
-  for (std::size_t t = 0; t < demo.snapshots.size(); t += static_cast<std::size_t>(skips) + 1) used.push_back(t);
+  for (std::size_t t = 0; t < demo.snapshots.size(); t += static_cast<std::size_t>(skips) + 1)
+    used.push_back(t);
   std::map<MemberKey, Track> by_key;
   std::map<MemberKey, std::pair<double, int>> weights;
   for (std::size_t i = 0; i < used.size(); ++i) {
@@ -80,8 +81,9 @@ std::size_t choose_reference(const std::vector<Track>& tracks, const std::string
 }
 
 // Trains one ISM over `tracks` and returns it with the reference track's index.
-Ism train_ism(const std::string& name, const std::vector<Track>& tracks, const std::vector<int>& snapshot_index,
-              const std::string& reference_type, std::size_t* reference_out) {
+Ism train_ism(const std::string& name, const std::vector<Track>& tracks,
+              const std::vector<int>& snapshot_index, const std::string& reference_type,
+              std::size_t* reference_out) {
   const std::size_t r = choose_reference(tracks, reference_type);
   const Track& ref = tracks[r];
   Ism m;
@@ -119,7 +121,8 @@ PairRating rate_pair(const Track& a, const Track& b, std::size_t L, const Traine
   for (std::size_t t = 0; t < L; ++t) {
     if (a.poses[t] && b.poses[t]) common.push_back(t);
   }
-  if (common.empty() || static_cast<double>(common.size()) < p.together_ratio * static_cast<double>(L)) {
+  if (common.empty() ||
+      static_cast<double>(common.size()) < p.together_ratio * static_cast<double>(L)) {
     return out;
   }
   const double max_dev = geometry::deg_to_rad(p.max_angle_deviation_deg);
@@ -148,8 +151,9 @@ PairRating rate_pair(const Track& a, const Track& b, std::size_t L, const Traine
 }  // namespace
 
 void TrainerParameters::validate() const {
-  ASR_REQUIRE(std::isfinite(static_break_ratio) && static_break_ratio >= 0.0 && static_break_ratio <= 1.0,
-              "/static_break_ratio", "must be in [0, 1]");
+  ASR_REQUIRE(
+      std::isfinite(static_break_ratio) && static_break_ratio >= 0.0 && static_break_ratio <= 1.0,
+      "/static_break_ratio", "must be in [0, 1]");
   ASR_REQUIRE(std::isfinite(together_ratio) && together_ratio >= 0.0 && together_ratio <= 1.0,
               "/together_ratio", "must be in [0, 1]");
   ASR_REQUIRE(std::isfinite(max_angle_deviation_deg) && max_angle_deviation_deg > 0.0 &&
@@ -165,10 +169,13 @@ IsmTree learn_tree(const scene::Demonstration& demo, const TrainerParameters& pa
   params.validate();
   scene::validate_category_name(demo.category, "/category");
   std::vector<Track> tracks = build_tracks(demo, params.skips);
-  if (tracks.empty()) throw Conflict("scene category '" + demo.category + "' has no demonstrated objects to learn from");
+  if (tracks.empty())
+    throw Conflict("scene category '" + demo.category +
+                   "' has no demonstrated objects to learn from");
   const std::size_t L = tracks.front().poses.size();
   std::vector<int> snapshot_index(L);
-  for (std::size_t i = 0; i < L; ++i) snapshot_index[i] = static_cast<int>(i * (static_cast<std::size_t>(params.skips) + 1));
+  for (std::size_t i = 0; i < L; ++i)
+    snapshot_index[i] = static_cast<int>(i * (static_cast<std::size_t>(params.skips) + 1));
 
   IsmTree tree;
   tree.root = demo.category;
@@ -213,9 +220,11 @@ IsmTree learn_tree(const scene::Demonstration& demo, const TrainerParameters& pa
     tracks.erase(tracks.begin() + std::max(best_a, best_b));
     tracks.erase(tracks.begin() + std::min(best_a, best_b));
     tracks.push_back(std::move(virt));
-    std::sort(tracks.begin(), tracks.end(), [](const Track& x, const Track& y) { return x.key < y.key; });
+    std::sort(tracks.begin(), tracks.end(),
+              [](const Track& x, const Track& y) { return x.key < y.key; });
   }
-  tree.isms.emplace(demo.category, train_ism(demo.category, tracks, snapshot_index, params.reference_type, nullptr));
+  tree.isms.emplace(demo.category, train_ism(demo.category, tracks, snapshot_index,
+                                             params.reference_type, nullptr));
   validate_tree(tree);
   return tree;
 }

@@ -27,8 +27,8 @@ geometry::Pose voted_reference(const geometry::Pose& member, const Vote& v) {
 }
 
 geometry::Pose predicted_member(const geometry::Pose& reference, const Vote& v) {
-  const Eigen::Vector3d p = reference.position +
-                            v.radius * ((reference.orientation * v.r2o_dir) * Eigen::Vector3d::UnitX());
+  const Eigen::Vector3d p = reference.position + v.radius * ((reference.orientation * v.r2o_dir) *
+                                                             Eigen::Vector3d::UnitX());
   return geometry::Pose(p, reference.orientation * v.r2o_rot);
 }
 

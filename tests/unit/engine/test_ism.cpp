@@ -32,14 +32,16 @@ Pose jitter(const Pose& p, std::mt19937_64& rng, double pos, double rot) {
 
 // A table scene: `n` objects placed rigidly relative to a moving scene frame, with small
 // per-snapshot noise.
-scene::Demonstration rigid_demo(const std::string& category, int n, int snapshots, std::uint64_t seed) {
+scene::Demonstration rigid_demo(const std::string& category, int n, int snapshots,
+                                std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::vector<Pose> relative;
   for (int i = 0; i < n; ++i) relative.push_back(random_pose(rng, 0.4));
   scene::Demonstration d;
   d.category = category;
   for (int t = 0; t < snapshots; ++t) {
-    const Pose frame(Eigen::Vector3d(0.01 * t, 0.0, 0.0), Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * t, Eigen::Vector3d::UnitZ())));
+    const Pose frame(Eigen::Vector3d(0.01 * t, 0.0, 0.0),
+                     Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * t, Eigen::Vector3d::UnitZ())));
     scene::Snapshot s;
     for (int i = 0; i < n; ++i) {
       scene::ObjectObservation o;
@@ -53,13 +55,16 @@ scene::Demonstration rigid_demo(const std::string& category, int n, int snapshot
   return d;
 }
 
-std::vector<scene::ObjectObservation> transformed(const std::vector<scene::ObjectObservation>& in, const Pose& T) {
+std::vector<scene::ObjectObservation> transformed(const std::vector<scene::ObjectObservation>& in,
+                                                  const Pose& T) {
   auto out = in;
   for (auto& o : out) o.pose = T.compose(o.pose);
   return out;
 }
 
-double best(const std::vector<SceneInstance>& r) { return r.empty() ? 0.0 : r.front().confidence; }
+double best(const std::vector<SceneInstance>& r) {
+  return r.empty() ? 0.0 : r.front().confidence;
+}
 
 RecognitionParameters simple() {
   RecognitionParameters p;
@@ -84,11 +89,13 @@ TEST_CASE("votes reproduce the reference and back-project the member", "[ism][vo
   CHECK(self.is_self_vote());
 }
 
-TEST_CASE("a rigidly coupled pair forms the sub-ISM; the third object stays at the root", "[ism][learn]") {
+TEST_CASE("a rigidly coupled pair forms the sub-ISM; the third object stays at the root",
+          "[ism][learn]") {
   std::mt19937_64 rng(5);
   scene::Demonstration d;
   d.category = "scene";
-  const Pose rel(Eigen::Vector3d(0.2, 0.1, 0.0), Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ())));
+  const Pose rel(Eigen::Vector3d(0.2, 0.1, 0.0),
+                 Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ())));
   for (int t = 0; t < 30; ++t) {
     const Pose a = random_pose(rng, 1.0);
     scene::Snapshot s(3);
@@ -126,7 +133,8 @@ TEST_CASE("learning is deterministic and names sub-ISMs <category>_sub<k>", "[is
     CHECK(other.expected_max_weight == m.expected_max_weight);
     for (const auto& [key, votes] : m.votes) {
       REQUIRE(other.votes.at(key).size() == votes.size());
-      for (std::size_t i = 0; i < votes.size(); ++i) CHECK(other.votes.at(key)[i].radius == votes[i].radius);
+      for (std::size_t i = 0; i < votes.size(); ++i)
+        CHECK(other.votes.at(key)[i].radius == votes[i].radius);
       if (!a.is_virtual(key)) ++leaves;
     }
   }
@@ -170,7 +178,8 @@ TEST_CASE("training snapshots are recognized with confidence 1; a missing object
   }
 }
 
-TEST_CASE("recognition is invariant under rigid transforms and input order", "[ism][recognize][property]") {
+TEST_CASE("recognition is invariant under rigid transforms and input order",
+          "[ism][recognize][property]") {
   const auto d = rigid_demo("table", 5, 20, 9);
   const Recognizer r(learn_tree(d, {}));
   std::mt19937_64 rng(1234);
@@ -195,7 +204,8 @@ TEST_CASE("recognition is invariant under rigid transforms and input order", "[i
       CHECK(b.front().confidence == Approx(a.front().confidence).margin(tol));
       // The best reference pose moves with the input (APO tells hypotheses apart; the Simple
       // rater rates every hypothesis within the tolerances alike).
-      if (trial % 2 == 0 && rater == Rater::Apo) CHECK(b.front().reference_pose.is_approx(T.compose(a.front().reference_pose), 0.02, 0.05));
+      if (trial % 2 == 0 && rater == Rater::Apo)
+        CHECK(b.front().reference_pose.is_approx(T.compose(a.front().reference_pose), 0.02, 0.05));
       for (std::size_t i = 0; i < a.size(); ++i) {
         CHECK(c[i].confidence == a[i].confidence);
         CHECK(c[i].reference_pose.is_approx(a[i].reference_pose, 0.0, 0.0));

@@ -1,0 +1,240 @@
+// Learning and recognition on the real asr-ros recordings and models (../shared/data/asr-ros).
+#include <catch2/catch.hpp>
+#include <map>
+#include <random>
+#include <set>
+
+#include "engine/ism/recognizer.hpp"
+#include "engine/ism/trainer.hpp"
+#include "engine/ism/vote_math.hpp"
+#include "storage/database.hpp"
+#include "storage/import/importers.hpp"
+#include "storage/model_store.hpp"
+#include "storage/scene_store.hpp"
+#include "tests/support/temp_dir.hpp"
+
+using namespace asr;
+using namespace asr::ism;
+using asr::test::shared_data;
+
+namespace {
+
+struct Dataset {
+  std::map<std::string, scene::Demonstration> demos;
+  std::map<std::string, IsmTree> imported;
+};
+
+const Dataset& load(const std::string& relative) {
+  static std::map<std::string, Dataset> cache;
+  auto it = cache.find(relative);
+  if (it != cache.end()) return it->second;
+  test::TempDir dir;
+  storage::Database db(dir.file("asr.sqlite"));
+  auto c = db.acquire();
+  storage::import_asr_ros_database(*c, shared_data(relative), {});
+  Dataset d;
+  for (const auto& s : storage::list_categories(*c)) {
+    d.demos[s.name] = storage::load_category_demonstration(*c, s.name);
+    if (auto m = storage::load_model(*c, s.name)) d.imported[s.name] = m->tree;
+  }
+  return cache.emplace(relative, std::move(d)).first->second;
+}
+
+double best_of(const Recognizer& r, const scene::Snapshot& s, Rater rater) {
+  RecognitionParameters p;
+  p.rater = rater;
+  const auto res = r.recognize(s, p);
+  return res.empty() ? 0.0 : res.front().confidence;
+}
+
+scene::Snapshot without(const scene::Snapshot& s, const std::string& type) {
+  scene::Snapshot out;
+  for (const auto& o : s) {
+    if (o.type != type) out.push_back(o);
+  }
+  return out;
+}
+
+geometry::Pose random_transform(std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(-20.0, 20.0);
+  return geometry::Pose(Eigen::Vector3d(u(rng), u(rng), u(rng)),
+                        Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized());
+}
+
+}  // namespace
+
+TEST_CASE("breakfast_merge: learned models recognize every training snapshot with 1.0",
+          "[real][breakfast]") {
+  const auto& d = load("recordings/breakfast_merge.sqlite");
+  for (const std::string cat : {"scene_a", "scene_b"}) {
+    const auto& demo = d.demos.at(cat);
+    const Recognizer r(learn_tree(demo, {}));
+    const auto& root = r.tree().root_ism();
+    const auto leaves = r.tree().leaf_occurrences();
+    for (std::size_t t = 0; t < demo.snapshots.size(); ++t) {
+      CHECK(best_of(r, demo.snapshots[t], Rater::Simple) == Approx(1.0).margin(1e-6));
+      CHECK(best_of(r, demo.snapshots[t], Rater::Apo) == Approx(1.0).margin(1e-6));
+      // Removing one object lowers the confidence by its share w·n/E (Simple rater).
+      for (const auto& o : demo.snapshots[t]) {
+        const int n = leaves.at(MemberKey{o.type, o.instance_id});
+        const double expected = 1.0 - o.weight * n / root.expected_max_weight;
+        CHECK(best_of(r, without(demo.snapshots[t], o.type), Rater::Simple) ==
+              Approx(expected).margin(1e-6));
+      }
+    }
+  }
+}
+
+TEST_CASE("breakfast_merge: the other category's snapshots score low", "[real][breakfast]") {
+  const auto& d = load("recordings/breakfast_merge.sqlite");
+  const Recognizer a(learn_tree(d.demos.at("scene_a"), {}));
+  for (const auto& s : d.demos.at("scene_b").snapshots) {
+    CHECK(best_of(a, s, Rater::Simple) < 0.99);
+  }
+}
+
+TEST_CASE("breakfast_merge: stored votes are what the vote formulas give",
+          "[real][breakfast][votes]") {
+  // ALGORITHMS.md §14: every vote, recomputed from its trackIndex snapshot and the stored
+  // reference, matches radius and quaternions up to sign.
+  const auto& d = load("recordings/breakfast_merge.sqlite");
+  int checked = 0;
+  for (const auto& [cat, tree] : d.imported) {
+    const auto& demo = d.demos.at(cat);
+    const Ism& m = tree.root_ism();
+    REQUIRE(m.reference);
+    for (const auto& [key, votes] : m.votes) {
+      for (const auto& v : votes) {
+        const auto& snap = demo.snapshots.at(static_cast<std::size_t>(v.snapshot_index));
+        const scene::ObjectObservation* member = nullptr;
+        const scene::ObjectObservation* ref = nullptr;
+        for (const auto& o : snap) {
+          if (o.type == key.type && o.instance_id == key.instance_id) member = &o;
+          if (o.type == m.reference->type && o.instance_id == m.reference->instance_id) ref = &o;
+        }
+        REQUIRE(member);
+        REQUIRE(ref);
+        const Vote mine = make_vote(member->pose, ref->pose, v.snapshot_index);
+        CHECK(mine.radius == Approx(v.radius).margin(1e-6));
+        CHECK(geometry::angular_distance(mine.o2r_rot, v.o2r_rot) < 1e-5);
+        CHECK(geometry::angular_distance(mine.r2o_rot, v.r2o_rot) < 1e-5);
+        if (v.radius > 1e-6) {
+          // Directions are defined up to the twist about the direction itself.
+          const Eigen::Vector3d ex = Eigen::Vector3d::UnitX();
+          CHECK(((mine.o2r_dir * ex) - (v.o2r_dir * ex)).norm() < 1e-5);
+          CHECK(((mine.r2o_dir * ex) - (v.r2o_dir * ex)).norm() < 1e-5);
+        }
+        ++checked;
+      }
+    }
+  }
+  CHECK(checked == 180);
+}
+
+TEST_CASE("story_1: imported asr-ros models recognize full snapshots with 1.0", "[real][story_1]") {
+  const auto& d = load("recordings/story_1.sqlite");
+  REQUIRE(d.imported.size() == 4);
+  for (const auto& [cat, tree] : d.imported) {
+    const Recognizer r(tree, Compatibility::AsrRos);
+    const auto& demo = d.demos.at(cat);
+    for (std::size_t t = 0; t < demo.snapshots.size(); t += 25) {
+      INFO(cat << " snapshot " << t);
+      CHECK(best_of(r, demo.snapshots[t], Rater::Simple) == Approx(1.0).margin(1e-6));
+    }
+  }
+}
+
+TEST_CASE("story_1: learned trees recognize full snapshots with 1.0", "[real][story_1]") {
+  const auto& d = load("recordings/story_1.sqlite");
+  for (const auto& [cat, demo] : d.demos) {
+    const IsmTree tree = learn_tree(demo, {});
+    // Every object of the category is a leaf somewhere; sub-ISMs are named _sub<k>.
+    std::set<MemberKey> objects;
+    for (const auto& s : demo.snapshots) {
+      for (const auto& o : s) objects.insert({o.type, o.instance_id});
+    }
+    std::set<MemberKey> leaves;
+    for (const auto& [k, n] : tree.leaf_occurrences()) leaves.insert(k);
+    CHECK(leaves == objects);
+    for (const auto& [name, m] : tree.isms)
+      CHECK((name == cat || name.rfind(cat + "_sub", 0) == 0));
+    const Recognizer r(tree);
+    for (std::size_t t = 0; t < demo.snapshots.size(); t += 25) {
+      INFO(cat << " snapshot " << t);
+      CHECK(best_of(r, demo.snapshots[t], Rater::Simple) == Approx(1.0).margin(1e-6));
+      CHECK(best_of(r, demo.snapshots[t], Rater::Apo) == Approx(1.0).margin(1e-6));
+    }
+  }
+}
+
+TEST_CASE("story_1: dropping the Cup from the first Gedeck_Schrank_2 snapshot",
+          "[real][story_1][reference]") {
+  // Reference values measured with the original asr-ros library (simple rater, 0.1 m, 30°).
+  const auto& d = load("recordings/story_1.sqlite");
+  const auto input = without(d.demos.at("Gedeck_Schrank_2").snapshots.at(0), "Cup");
+  const Recognizer schrank(d.imported.at("Gedeck_Schrank_2"), Compatibility::AsrRos);
+  const Recognizer ende(d.imported.at("Gedeck_Ende"), Compatibility::AsrRos);
+  CHECK(best_of(schrank, input, Rater::Simple) == Approx(0.875).margin(1e-9));  // 14 of 16
+  CHECK(best_of(ende, input, Rater::Simple) == Approx(0.75).margin(1e-9));
+}
+
+TEST_CASE("story_1: confidences are invariant under rigid transforms",
+          "[real][story_1][property]") {
+  const auto& d = load("recordings/story_1.sqlite");
+  std::mt19937_64 rng(2024);
+  const auto& demo = d.demos.at("Gedeck_Schrank_2");
+  std::vector<std::pair<std::string, Recognizer>> recognizers;
+  for (const auto& [cat, tree] : d.imported)
+    recognizers.emplace_back(cat, Recognizer(tree, Compatibility::AsrRos));
+  for (int trial = 0; trial < 6; ++trial) {
+    auto input = demo.snapshots.at(static_cast<std::size_t>(trial) * 17);
+    if (trial % 2) input = without(input, "marker_3");
+    const auto T = random_transform(rng);
+    auto moved = input;
+    for (auto& o : moved) o.pose = T.compose(o.pose);
+    for (const auto& [cat, r] : recognizers) {
+      INFO(cat << " trial " << trial);
+      CHECK(best_of(r, moved, Rater::Simple) ==
+            Approx(best_of(r, input, Rater::Simple)).margin(1e-9));
+    }
+  }
+}
+
+TEST_CASE("legacy levels.sqlite: the 17-level chain recognizes its snapshots", "[real][levels]") {
+  const auto& d = load("recordings/legacy/levels.sqlite");
+  const auto& tree = d.imported.at("pattern0");
+  CHECK(tree.height() == 16);
+  const Recognizer r(tree, Compatibility::AsrRos);
+  const auto& demo = d.demos.at("pattern0");
+  for (std::size_t t : {0u, 199u, 399u}) {
+    CHECK(best_of(r, demo.snapshots[t], Rater::Simple) == Approx(1.0).margin(1e-6));
+  }
+}
+
+TEST_CASE("legacy experiment_2 and smacks_throne recognize their snapshots", "[real][legacy]") {
+  for (const std::string file :
+       {"recordings/legacy/experiment_2.sqlite", "recordings/legacy/smacks_throne.sqlite"}) {
+    const auto& d = load(file);
+    for (const auto& [cat, tree] : d.imported) {
+      const Recognizer imported(tree, Compatibility::AsrRos);
+      const Recognizer learned(learn_tree(d.demos.at(cat), {}));
+      const auto leaves = learned.tree().leaf_occurrences();
+      const double E = learned.tree().root_ism().expected_max_weight;
+      const auto& demo = d.demos.at(cat);
+      for (std::size_t t = 0; t < demo.snapshots.size(); t += 10) {
+        INFO(file << " " << cat << " " << t);
+        // The asr-ros E is a mean over snapshots, so the original caps at 1.0.
+        CHECK(best_of(imported, demo.snapshots[t], Rater::Simple) == Approx(1.0).margin(1e-6));
+        // Ours is the number of leaf occurrences: a snapshot lacking some object of the
+        // category scores the share of the objects it has.
+        double present = 0.0;
+        for (const auto& o : demo.snapshots[t])
+          present += leaves.at(MemberKey{o.type, o.instance_id});
+        CHECK(best_of(learned, demo.snapshots[t], Rater::Simple) ==
+              Approx(present / E).margin(1e-6));
+        CHECK(best_of(learned, demo.snapshots[t], Rater::Apo) == Approx(present / E).margin(1e-6));
+      }
+    }
+  }
+}
