@@ -97,3 +97,7 @@ if(ASR_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Benchmarks (make bench): tables on stdout, never asserted in tests.
+add_executable(bench_recognition bench/bench_recognition.cpp)
+target_link_libraries(bench_recognition PRIVATE asr_storage)

@@ -34,7 +34,7 @@ run: build
 	@bash scripts/run-demo.sh "$(BUILD_DIR)/bin/asr-server" "$(DB)" "$(HOST)" "$(PORT)"
 
 bench: build
-	@echo "No benchmarks yet: they arrive with recognition, prediction and NBV (docs/PERFORMANCE.md)."
+	$(BUILD_DIR)/bin/bench_recognition ../shared/data/asr-ros
 
 lint: contract-tools
 	$(REDOCLY) lint api_spec/openapi.yaml

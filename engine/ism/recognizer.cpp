@@ -205,6 +205,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
 
   // 1. Voting (§3.1).
   std::vector<VotedPose> vps;
+  // How many member keys each source can stand for here (> 1 only for wildcard ids).
+  std::vector<int> keys_of_source(inputs.size(), 0);
   for (std::size_t s = 0; s < inputs.size(); ++s) {
     const Input& in = inputs[s];
     auto it = m.members_by_type.find(in.type);
@@ -212,6 +214,7 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     for (int k : it->second) {
       const CompiledMember& mem = m.members[k];
       if (!in.id.empty() && in.id != mem.key.instance_id) continue;
+      ++keys_of_source[s];
       for (std::size_t v = 0; v < mem.votes.size(); ++v) {
         const CompiledVote& cv = mem.votes[v];
         VotedPose vp;
@@ -258,27 +261,78 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
   std::vector<char> member_used(n_members);
   std::vector<char> source_used(inputs.size());
   std::vector<int> neighbourhood;
+  // The neighbourhood grouped by member, then source: [group_begin, group_end) ranges.
+  struct Group {
+    int member;
+    int source;
+    double weight;
+    std::size_t begin, end;
+  };
+  std::vector<Group> groups;
+  std::vector<std::pair<std::size_t, std::size_t>> member_groups(n_members);  // range in groups
+  std::vector<int> member_order;
   std::vector<Support> candidates;
   std::vector<IsmResult> results;
+  const bool simple_rater = params.rater == Rater::Simple;
+  const bool exhaustive = params.exhaustive;
 
   // 3. Each bin (§3.3).
   for (const BinKey& key : keys) {
     const std::vector<int>& bin = bins.at(key);
     neighbourhood.clear();
-    for (long long dx = -1; dx <= 1; ++dx) {
-      for (long long dy = -1; dy <= 1; ++dy) {
-        for (long long dz = -1; dz <= 1; ++dz) {
-          auto it = bins.find(BinKey{key.x + dx, key.y + dy, key.z + dz});
-          if (it != bins.end())
-            neighbourhood.insert(neighbourhood.end(), it->second.begin(), it->second.end());
+    if (exhaustive) {
+      for (std::size_t i = 0; i < vps.size(); ++i) neighbourhood.push_back(static_cast<int>(i));
+    } else {
+      for (long long dx = -1; dx <= 1; ++dx) {
+        for (long long dy = -1; dy <= 1; ++dy) {
+          for (long long dz = -1; dz <= 1; ++dz) {
+            auto it = bins.find(BinKey{key.x + dx, key.y + dy, key.z + dz});
+            if (it != bins.end()) neighbourhood.insert(neighbourhood.end(), it->second.begin(), it->second.end());
+          }
         }
       }
     }
+    std::sort(neighbourhood.begin(), neighbourhood.end(), [&](int a, int c) {
+      if (vps[a].member != vps[c].member) return vps[a].member < vps[c].member;
+      if (vps[a].source != vps[c].source) return vps[a].source < vps[c].source;
+      return a < c;
+    });
+    groups.clear();
+    std::fill(max_weight.begin(), max_weight.end(), 0.0);
+    std::fill(member_groups.begin(), member_groups.end(), std::make_pair(std::size_t{0}, std::size_t{0}));
+    for (std::size_t i = 0; i < neighbourhood.size();) {
+      const VotedPose& first = vps[neighbourhood[i]];
+      std::size_t j = i + 1;
+      while (j < neighbourhood.size() && vps[neighbourhood[j]].member == first.member &&
+             vps[neighbourhood[j]].source == first.source) {
+        ++j;
+      }
+      if (groups.empty() || groups.back().member != first.member) {
+        member_groups[first.member].first = groups.size();
+      }
+      groups.push_back(Group{first.member, first.source, first.weight, i, j});
+      member_groups[first.member].second = groups.size();
+      max_weight[first.member] = std::max(max_weight[first.member], first.weight);
+      i = j;
+    }
+    // Within a member: heavier sources first (then by source), so that the best candidate is
+    // found early and lighter single-key sources can be skipped.
+    for (std::size_t k = 0; k < n_members; ++k) {
+      std::sort(groups.begin() + static_cast<long>(member_groups[k].first),
+                groups.begin() + static_cast<long>(member_groups[k].second), [](const Group& a, const Group& c) {
+                  if (a.weight != c.weight) return a.weight > c.weight;
+                  return a.source < c.source;
+                });
+    }
+    // Members by descending best weight: heavy keys first tighten the bound soonest.
+    member_order.clear();
+    for (std::size_t k = 0; k < n_members; ++k) {
+      if (member_groups[k].second > member_groups[k].first) member_order.push_back(static_cast<int>(k));
+    }
+    std::stable_sort(member_order.begin(), member_order.end(),
+                     [&](int a, int c) { return max_weight[a] > max_weight[c]; });
     // Upper bound of any origin's confidence in this bin: its weight plus the best weight of
     // every other member key nearby. Scores never exceed the source weight.
-    std::fill(max_weight.begin(), max_weight.end(), 0.0);
-    for (int u : neighbourhood)
-      max_weight[vps[u].member] = std::max(max_weight[vps[u].member], vps[u].weight);
     double total = 0.0;
     for (double w : max_weight) total += w;
     auto upper_bound = [&](const VotedPose& o) {
@@ -292,44 +346,74 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     const VotedPose* previous = nullptr;
     for (int oi : bin) {
       const VotedPose& o = vps[oi];
-      if (previous && previous->member == o.member &&
-          (previous->p - o.p).norm() < geometry::kPoseEpsM &&
+      if (previous && previous->member == o.member && (previous->p - o.p).norm() < geometry::kPoseEpsM &&
           geometry::angular_distance(previous->q, o.q) < geometry::kPoseEpsRad) {
         continue;  // the same origin again: the same result
       }
       previous = &o;
-      if (have_best && upper_bound(o) <= best.confidence + kImprovementEps) continue;
+      if (!exhaustive && have_best && upper_bound(o) <= best.confidence + kImprovementEps) continue;
       ++stats.origins_evaluated;
       const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
+      // Branch and bound: `optimistic` is what this origin could still reach if every key not
+      // yet examined contributed its best weight (an upper bound of the assignment below).
+      const double target = have_best ? (best.confidence + kImprovementEps) * m.expected_max_weight : -1.0;
+      double optimistic = o.weight + total - max_weight[o.member];
+      bool hopeless = false;
       candidates.clear();
-      for (int ui : neighbourhood) {
-        const VotedPose& u = vps[ui];
-        if (u.member == o.member || u.source == o.source) continue;
-        const double d2 = (u.p - o.p).squaredNorm();
-        if (asr_ros ? d2 >= rho2 : d2 > rho2) continue;
-        ++stats.support_tests;
-        const CompiledVote& v = m.members[u.member].votes[u.vote];
-        const Input& s = inputs[u.source];
-        const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
-        const double e2 = (s.pose.position - predicted).squaredNorm();
-        if (e2 > rho2) continue;
-        double angle;
-        if (asr_ros) {
-          const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
-          if (!(c > cos_alpha)) continue;
-          angle = std::acos(c);
-        } else {
-          const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
-          if (!(w > cos_half_alpha)) continue;
-          angle = 2.0 * std::acos(std::min(1.0, w));
+      for (int k : member_order) {
+        if (k == o.member) continue;
+        double best_k = 0.0;
+        // The best score of a supporting source that no other key can claim: lighter sources
+        // of this key cannot win the assignment against it (scores never exceed weights).
+        double claimed = -std::numeric_limits<double>::infinity();
+        for (std::size_t g = member_groups[k].first; g < member_groups[k].second; ++g) {
+          const Group& grp = groups[g];
+          if (grp.source == o.source) continue;
+          if (!exhaustive && keys_of_source[grp.source] == 1 &&
+              (grp.weight < claimed || (simple_rater && grp.weight <= claimed))) {
+            continue;
+          }
+          const Input& s = inputs[grp.source];
+          double best_g = -std::numeric_limits<double>::infinity();
+          for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
+            const VotedPose& u = vps[neighbourhood[idx]];
+            const double d2 = (u.p - o.p).squaredNorm();
+            if (asr_ros ? d2 >= rho2 : d2 > rho2) continue;
+            ++stats.support_tests;
+            const CompiledVote& v = m.members[k].votes[u.vote];
+            const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
+            const double e2 = (s.pose.position - predicted).squaredNorm();
+            if (e2 > rho2) continue;
+            double angle;
+            if (asr_ros) {
+              const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
+              if (!(c > cos_alpha)) continue;
+              angle = std::acos(c);
+            } else {
+              const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
+              if (!(w > cos_half_alpha)) continue;
+              angle = 2.0 * std::acos(std::min(1.0, w));
+            }
+            if (simple_rater) {
+              best_g = s.weight;
+              if (exhaustive) continue;
+              break;  // every supporting vote of this source scores the same
+            }
+            best_g = std::max(best_g, s.weight - 1.0 + std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha));
+          }
+          if (best_g > -std::numeric_limits<double>::infinity()) {
+            candidates.push_back(Support{k, grp.source, best_g});
+            best_k = std::max(best_k, best_g);
+            if (keys_of_source[grp.source] == 1) claimed = std::max(claimed, best_g);
+          }
         }
-        double score = s.weight;
-        if (params.rater == Rater::Apo) {
-          score =
-              s.weight - 1.0 + std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha);
+        optimistic += best_k - max_weight[k];
+        if (!exhaustive && optimistic <= target) {
+          hopeless = true;
+          break;
         }
-        candidates.push_back(Support{u.member, u.source, score});
       }
+      if (hopeless) continue;
       // Assignment: one supporting vote per key, one key per source, greedy by score.
       std::sort(candidates.begin(), candidates.end(), [](const Support& a, const Support& c) {
         if (a.score != c.score) return a.score > c.score;
@@ -364,8 +448,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
         best.origin_weight = o.weight;
         best.supports = std::move(accepted);
       }
-      if (best.confidence >= kEarlyStopConfidence || best.confidence >= bin_bound - kImprovementEps)
-        break;
+      if (best.confidence >= kEarlyStopConfidence) break;
+      if (!exhaustive && best.confidence >= bin_bound - kImprovementEps) break;
     }
     if (have_best && best.confidence > 0.0) results.push_back(std::move(best));
   }

@@ -30,6 +30,9 @@ struct RecognitionParameters {
   Rater rater = Rater::Apo;
   int max_results_per_category = 0;  // 0 = all instances
   double min_confidence = 0.0;       // acceptance threshold ε (0 returns every instance)
+  // Brute force, for tests and benchmarks: every voted pose is checked against every other
+  // (no accumulator neighbourhood, no bounds, no skipping). Gives the same instances.
+  bool exhaustive = false;
 
   // Throws InvalidArgument naming the bad field.
   void validate() const;

@@ -238,3 +238,39 @@ TEST_CASE("legacy experiment_2 and smacks_throne recognize their snapshots", "[r
     }
   }
 }
+
+TEST_CASE("the accumulator with its bounds gives what brute force gives", "[real][property][exhaustive]") {
+  // Every voted pose against every other, no neighbourhood, no bounds: the same instances.
+  const auto& b = load("recordings/breakfast_merge.sqlite");
+  const auto& s1 = load("recordings/story_1.sqlite");
+  std::vector<std::pair<Recognizer, scene::Snapshot>> cases;
+  for (const auto& [cat, tree] : b.imported) {
+    const auto& snap = b.demos.at(cat).snapshots.at(3);
+    cases.emplace_back(Recognizer(tree, Compatibility::AsrRos), without(snap, snap.front().type));
+    cases.emplace_back(Recognizer(learn_tree(b.demos.at(cat), {})), without(snap, snap.back().type));
+  }
+  {
+    const auto& snap = s1.demos.at("Gedeck_Schrank_2").snapshots.at(5);
+    cases.emplace_back(Recognizer(s1.imported.at("Gedeck_Schrank_2"), Compatibility::AsrRos), without(snap, "Cup"));
+    cases.emplace_back(Recognizer(learn_tree(s1.demos.at("Spuelkorb_3"), {})), snap);
+  }
+  for (auto& [r, input] : cases) {
+    for (auto rater : {Rater::Simple, Rater::Apo}) {
+      RecognitionParameters fast;
+      fast.rater = rater;
+      RecognitionParameters brute = fast;
+      brute.exhaustive = true;
+      ism::RecognitionStats fs, bs;
+      const auto a = r.recognize(input, fast, &fs);
+      const auto e = r.recognize(input, brute, &bs);
+      INFO(r.tree().root << (rater == Rater::Simple ? " simple" : " apo"));
+      REQUIRE(a.size() == e.size());
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        CHECK(a[i].confidence == Approx(e[i].confidence).margin(1e-12));
+        CHECK(a[i].reference_pose.is_approx(e[i].reference_pose, 1e-12, 1e-9));
+        CHECK(a[i].objects.size() == e[i].objects.size());
+      }
+      CHECK(fs.support_tests <= bs.support_tests);
+    }
+  }
+}
