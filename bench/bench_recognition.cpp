@@ -45,14 +45,16 @@ Timing run(const Case& c, bool exhaustive, int reps) {
       const auto res = r->recognize(c.input, p, &st);
       if (!res.empty()) best = std::max(best, res.front().confidence);
     }
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     t.votes = st.votes_cast;
     t.tests = st.support_tests;
     t.best = best;
   }
   std::sort(ms.begin(), ms.end());
   t.median_ms = ms[ms.size() / 2];
-  t.p95_ms = ms[std::min(ms.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(ms.size())))];
+  t.p95_ms =
+      ms[std::min(ms.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(ms.size())))];
   return t;
 }
 
@@ -61,40 +63,58 @@ Timing run(const Case& c, bool exhaustive, int reps) {
 int main(int argc, char** argv) {
   const std::string data = argc > 1 ? argv[1] : "../shared/data/asr-ros";
   const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 21;
-  const std::string db_path = (std::filesystem::temp_directory_path() / "asr-bench-recognition.sqlite").string();
+  const std::string db_path =
+      (std::filesystem::temp_directory_path() / "asr-bench-recognition.sqlite").string();
   std::filesystem::remove(db_path);
   storage::Database db(db_path);
   auto conn = db.acquire();
-  for (const char* f : {"/recordings/story_1.sqlite", "/recordings/breakfast_merge.sqlite", "/recordings/legacy/levels.sqlite"}) {
+  for (const char* f : {"/recordings/story_1.sqlite", "/recordings/breakfast_merge.sqlite",
+                        "/recordings/legacy/levels.sqlite"}) {
     storage::import_asr_ros_database(*conn, data + f, {});
   }
   std::map<std::string, std::unique_ptr<ism::Recognizer>> rec;
   std::map<std::string, scene::Demonstration> demo;
   for (const auto& s : storage::list_categories(*conn)) {
-    rec[s.name] = std::make_unique<ism::Recognizer>(storage::load_model(*conn, s.name)->tree, ism::Compatibility::AsrRos);
+    rec[s.name] = std::make_unique<ism::Recognizer>(storage::load_model(*conn, s.name)->tree,
+                                                    ism::Compatibility::AsrRos);
     demo[s.name] = storage::load_category_demonstration(*conn, s.name);
   }
-  const std::vector<const ism::Recognizer*> story = {rec["Gedeck_Ende"].get(), rec["Gedeck_Schrank_2"].get(),
+  const std::vector<const ism::Recognizer*> story = {rec["Gedeck_Ende"].get(),
+                                                     rec["Gedeck_Schrank_2"].get(),
                                                      rec["Spuelkorb_3"].get(), rec["gedeck"].get()};
   std::vector<Case> cases;
-  cases.push_back({"story_1 full snapshot (Gedeck_Ende #0) vs 4 trees", story, demo["Gedeck_Ende"].snapshots[0]});
-  cases.push_back({"story_1 full snapshot (Gedeck_Schrank_2 #0) vs 4 trees", story, demo["Gedeck_Schrank_2"].snapshots[0]});
+  cases.push_back({"story_1 full snapshot (Gedeck_Ende #0) vs 4 trees", story,
+                   demo["Gedeck_Ende"].snapshots[0]});
+  cases.push_back({"story_1 full snapshot (Gedeck_Schrank_2 #0) vs 4 trees", story,
+                   demo["Gedeck_Schrank_2"].snapshots[0]});
   for (std::size_t n : {2u, 4u, 6u}) {
-    scene::Snapshot partial(demo["Gedeck_Ende"].snapshots[0].begin(), demo["Gedeck_Ende"].snapshots[0].begin() + static_cast<long>(n));
-    cases.push_back({"story_1 partial, " + std::to_string(n) + " objects, vs 4 trees", story, partial});
+    scene::Snapshot partial(demo["Gedeck_Ende"].snapshots[0].begin(),
+                            demo["Gedeck_Ende"].snapshots[0].begin() + static_cast<long>(n));
+    cases.push_back(
+        {"story_1 partial, " + std::to_string(n) + " objects, vs 4 trees", story, partial});
   }
-  cases.push_back({"breakfast scene_a #0 vs 2 trees", {rec["scene_a"].get(), rec["scene_b"].get()}, demo["scene_a"].snapshots[0]});
-  cases.push_back({"levels: 18 objects, 17-level chain", {rec["pattern0"].get()}, demo["pattern0"].snapshots[0]});
+  cases.push_back({"breakfast scene_a #0 vs 2 trees",
+                   {rec["scene_a"].get(), rec["scene_b"].get()},
+                   demo["scene_a"].snapshots[0]});
+  cases.push_back({"levels: 18 objects, 17-level chain",
+                   {rec["pattern0"].get()},
+                   demo["pattern0"].snapshots[0]});
 
-  std::printf("Recognition latency (simple rater, bin 0.1 m, 30 deg; median/p95 of %d runs; brute force: 1 run)\n\n", reps);
-  std::printf("| case | votes cast | ours median ms | ours p95 ms | support tests | brute force ms | brute-force tests | speed-up | same best |\n");
+  std::printf(
+      "Recognition latency (simple rater, bin 0.1 m, 30 deg; median/p95 of %d runs; brute force: 1 "
+      "run)\n\n",
+      reps);
+  std::printf(
+      "| case | votes cast | ours median ms | ours p95 ms | support tests | brute force ms | "
+      "brute-force tests | speed-up | same best |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
   for (const auto& c : cases) {
     const Timing ours = run(c, false, reps);
     const Timing brute = run(c, true, 1);
-    std::printf("| %s | %zu | %.3f | %.3f | %zu | %.1f | %zu | %.0fx | %s |\n", c.name.c_str(), ours.votes,
-                ours.median_ms, ours.p95_ms, ours.tests, brute.median_ms, brute.tests,
-                brute.median_ms / std::max(1e-9, ours.median_ms), std::abs(ours.best - brute.best) < 1e-12 ? "yes" : "NO");
+    std::printf("| %s | %zu | %.3f | %.3f | %zu | %.1f | %zu | %.0fx | %s |\n", c.name.c_str(),
+                ours.votes, ours.median_ms, ours.p95_ms, ours.tests, brute.median_ms, brute.tests,
+                brute.median_ms / std::max(1e-9, ours.median_ms),
+                std::abs(ours.best - brute.best) < 1e-12 ? "yes" : "NO");
   }
   std::filesystem::remove(db_path);
   return 0;

@@ -244,32 +244,70 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     return a.vote < c.vote;
   });
 
-  // 2. Accumulator over positions (§3.2).
-  std::unordered_map<BinKey, std::vector<int>, BinKeyHash> bins;
-  for (std::size_t i = 0; i < vps.size(); ++i) {
-    bins[BinKey{bin_index(vps[i].p.x(), b), bin_index(vps[i].p.y(), b), bin_index(vps[i].p.z(), b)}]
-        .push_back(static_cast<int>(i));
-  }
-  std::vector<BinKey> keys;
-  keys.reserve(bins.size());
-  for (const auto& [k, v] : bins) keys.push_back(k);
-  std::sort(keys.begin(), keys.end());
-  stats.bins += keys.size();
-
-  const std::size_t n_members = m.members.size();
-  std::vector<double> max_weight(n_members);
-  std::vector<char> member_used(n_members);
-  std::vector<char> source_used(inputs.size());
-  std::vector<int> neighbourhood;
-  // The neighbourhood grouped by member, then source: [group_begin, group_end) ranges.
+  // 2. Accumulator over positions (§3.2). Each bin keeps its votes grouped by member, then
+  // by source (heavier sources first), computed once.
   struct Group {
     int member;
     int source;
     double weight;
-    std::size_t begin, end;
+    std::size_t begin, end;  // range in Bin::votes
   };
-  std::vector<Group> groups;
-  std::vector<std::pair<std::size_t, std::size_t>> member_groups(n_members);  // range in groups
+  struct MemberRange {
+    int member;
+    std::size_t begin, end;  // range in Bin::groups
+  };
+  struct Bin {
+    BinKey key;
+    std::vector<int> votes;    // origin order (the global sort order)
+    std::vector<int> grouped;  // by member, weight desc, source
+    std::vector<Group> groups;
+    std::vector<MemberRange> members;
+  };
+  std::unordered_map<BinKey, int, BinKeyHash> bin_of;
+  std::vector<Bin> bins;
+  for (std::size_t i = 0; i < vps.size(); ++i) {
+    const BinKey k{bin_index(vps[i].p.x(), b), bin_index(vps[i].p.y(), b),
+                   bin_index(vps[i].p.z(), b)};
+    auto [it, inserted] = bin_of.emplace(k, static_cast<int>(bins.size()));
+    if (inserted) bins.push_back(Bin{k, {}, {}, {}, {}});
+    bins[it->second].votes.push_back(static_cast<int>(i));
+  }
+  for (Bin& bin : bins) {
+    bin.grouped = bin.votes;
+    std::sort(bin.grouped.begin(), bin.grouped.end(), [&](int a, int c) {
+      if (vps[a].member != vps[c].member) return vps[a].member < vps[c].member;
+      if (vps[a].weight != vps[c].weight) return vps[a].weight > vps[c].weight;
+      if (vps[a].source != vps[c].source) return vps[a].source < vps[c].source;
+      return a < c;
+    });
+    for (std::size_t i = 0; i < bin.grouped.size();) {
+      const VotedPose& first = vps[bin.grouped[i]];
+      std::size_t j = i + 1;
+      while (j < bin.grouped.size() && vps[bin.grouped[j]].member == first.member &&
+             vps[bin.grouped[j]].source == first.source) {
+        ++j;
+      }
+      if (bin.members.empty() || bin.members.back().member != first.member) {
+        bin.members.push_back(MemberRange{first.member, bin.groups.size(), bin.groups.size()});
+      }
+      bin.groups.push_back(Group{first.member, first.source, first.weight, i, j});
+      bin.members.back().end = bin.groups.size();
+      i = j;
+    }
+  }
+  std::vector<int> order_of_bins(bins.size());
+  for (std::size_t i = 0; i < bins.size(); ++i) order_of_bins[i] = static_cast<int>(i);
+  std::sort(order_of_bins.begin(), order_of_bins.end(),
+            [&](int a, int c) { return bins[a].key < bins[c].key; });
+  stats.bins += bins.size();
+
+  const std::size_t n_members = m.members.size();
+  std::vector<double> max_weight(n_members, 0.0);
+  std::vector<char> member_used(n_members);
+  std::vector<char> source_used(inputs.size());
+  std::vector<int> neighbours;  // bin ids
+  // For each member, its ranges in the neighbour bins: (bin id, member range index).
+  std::vector<std::vector<std::pair<int, std::size_t>>> member_lists(n_members);
   std::vector<int> member_order;
   std::vector<Support> candidates;
   std::vector<IsmResult> results;
@@ -277,64 +315,45 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
   const bool exhaustive = params.exhaustive;
 
   // 3. Each bin (§3.3).
-  for (const BinKey& key : keys) {
-    const std::vector<int>& bin = bins.at(key);
-    neighbourhood.clear();
+  for (int bin_id : order_of_bins) {
+    const Bin& here = bins[bin_id];
+    const std::vector<int>& bin = here.votes;
+    neighbours.clear();
     if (exhaustive) {
-      for (std::size_t i = 0; i < vps.size(); ++i) neighbourhood.push_back(static_cast<int>(i));
+      for (std::size_t i = 0; i < bins.size(); ++i) neighbours.push_back(static_cast<int>(i));
     } else {
       for (long long dx = -1; dx <= 1; ++dx) {
         for (long long dy = -1; dy <= 1; ++dy) {
           for (long long dz = -1; dz <= 1; ++dz) {
-            auto it = bins.find(BinKey{key.x + dx, key.y + dy, key.z + dz});
-            if (it != bins.end()) neighbourhood.insert(neighbourhood.end(), it->second.begin(), it->second.end());
+            auto it = bin_of.find(BinKey{here.key.x + dx, here.key.y + dy, here.key.z + dz});
+            if (it != bin_of.end()) neighbours.push_back(it->second);
           }
         }
       }
     }
-    std::sort(neighbourhood.begin(), neighbourhood.end(), [&](int a, int c) {
-      if (vps[a].member != vps[c].member) return vps[a].member < vps[c].member;
-      if (vps[a].source != vps[c].source) return vps[a].source < vps[c].source;
-      return a < c;
-    });
-    groups.clear();
-    std::fill(max_weight.begin(), max_weight.end(), 0.0);
-    std::fill(member_groups.begin(), member_groups.end(), std::make_pair(std::size_t{0}, std::size_t{0}));
-    for (std::size_t i = 0; i < neighbourhood.size();) {
-      const VotedPose& first = vps[neighbourhood[i]];
-      std::size_t j = i + 1;
-      while (j < neighbourhood.size() && vps[neighbourhood[j]].member == first.member &&
-             vps[neighbourhood[j]].source == first.source) {
-        ++j;
-      }
-      if (groups.empty() || groups.back().member != first.member) {
-        member_groups[first.member].first = groups.size();
-      }
-      groups.push_back(Group{first.member, first.source, first.weight, i, j});
-      member_groups[first.member].second = groups.size();
-      max_weight[first.member] = std::max(max_weight[first.member], first.weight);
-      i = j;
+    for (int k : member_order) {
+      max_weight[k] = 0.0;
+      member_lists[k].clear();
     }
-    // Within a member: heavier sources first (then by source), so that the best candidate is
-    // found early and lighter single-key sources can be skipped.
-    for (std::size_t k = 0; k < n_members; ++k) {
-      std::sort(groups.begin() + static_cast<long>(member_groups[k].first),
-                groups.begin() + static_cast<long>(member_groups[k].second), [](const Group& a, const Group& c) {
-                  if (a.weight != c.weight) return a.weight > c.weight;
-                  return a.source < c.source;
-                });
+    member_order.clear();
+    for (int nb : neighbours) {
+      const Bin& other = bins[nb];
+      for (std::size_t r = 0; r < other.members.size(); ++r) {
+        const int k = other.members[r].member;
+        if (member_lists[k].empty()) member_order.push_back(k);
+        member_lists[k].emplace_back(nb, r);
+        max_weight[k] = std::max(max_weight[k], other.groups[other.members[r].begin].weight);
+      }
     }
     // Members by descending best weight: heavy keys first tighten the bound soonest.
-    member_order.clear();
-    for (std::size_t k = 0; k < n_members; ++k) {
-      if (member_groups[k].second > member_groups[k].first) member_order.push_back(static_cast<int>(k));
-    }
-    std::stable_sort(member_order.begin(), member_order.end(),
-                     [&](int a, int c) { return max_weight[a] > max_weight[c]; });
+    std::sort(member_order.begin(), member_order.end(), [&](int a, int c) {
+      if (max_weight[a] != max_weight[c]) return max_weight[a] > max_weight[c];
+      return a < c;
+    });
     // Upper bound of any origin's confidence in this bin: its weight plus the best weight of
     // every other member key nearby. Scores never exceed the source weight.
     double total = 0.0;
-    for (double w : max_weight) total += w;
+    for (int k : member_order) total += max_weight[k];
     auto upper_bound = [&](const VotedPose& o) {
       return (o.weight + total - max_weight[o.member]) / m.expected_max_weight;
     };
@@ -346,7 +365,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     const VotedPose* previous = nullptr;
     for (int oi : bin) {
       const VotedPose& o = vps[oi];
-      if (previous && previous->member == o.member && (previous->p - o.p).norm() < geometry::kPoseEpsM &&
+      if (previous && previous->member == o.member &&
+          (previous->p - o.p).norm() < geometry::kPoseEpsM &&
           geometry::angular_distance(previous->q, o.q) < geometry::kPoseEpsRad) {
         continue;  // the same origin again: the same result
       }
@@ -356,7 +376,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
       const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
       // Branch and bound: `optimistic` is what this origin could still reach if every key not
       // yet examined contributed its best weight (an upper bound of the assignment below).
-      const double target = have_best ? (best.confidence + kImprovementEps) * m.expected_max_weight : -1.0;
+      const double target =
+          have_best ? (best.confidence + kImprovementEps) * m.expected_max_weight : -1.0;
       double optimistic = o.weight + total - max_weight[o.member];
       bool hopeless = false;
       candidates.clear();
@@ -366,45 +387,50 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
         // The best score of a supporting source that no other key can claim: lighter sources
         // of this key cannot win the assignment against it (scores never exceed weights).
         double claimed = -std::numeric_limits<double>::infinity();
-        for (std::size_t g = member_groups[k].first; g < member_groups[k].second; ++g) {
-          const Group& grp = groups[g];
-          if (grp.source == o.source) continue;
-          if (!exhaustive && keys_of_source[grp.source] == 1 &&
-              (grp.weight < claimed || (simple_rater && grp.weight <= claimed))) {
-            continue;
-          }
-          const Input& s = inputs[grp.source];
-          double best_g = -std::numeric_limits<double>::infinity();
-          for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
-            const VotedPose& u = vps[neighbourhood[idx]];
-            const double d2 = (u.p - o.p).squaredNorm();
-            if (asr_ros ? d2 >= rho2 : d2 > rho2) continue;
-            ++stats.support_tests;
-            const CompiledVote& v = m.members[k].votes[u.vote];
-            const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
-            const double e2 = (s.pose.position - predicted).squaredNorm();
-            if (e2 > rho2) continue;
-            double angle;
-            if (asr_ros) {
-              const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
-              if (!(c > cos_alpha)) continue;
-              angle = std::acos(c);
-            } else {
-              const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
-              if (!(w > cos_half_alpha)) continue;
-              angle = 2.0 * std::acos(std::min(1.0, w));
+        for (const auto& [nb, r] : member_lists[k]) {
+          const Bin& other = bins[nb];
+          for (std::size_t g = other.members[r].begin; g < other.members[r].end; ++g) {
+            const Group& grp = other.groups[g];
+            if (grp.source == o.source) continue;
+            if (!exhaustive && keys_of_source[grp.source] == 1 &&
+                (grp.weight < claimed || (simple_rater && grp.weight <= claimed))) {
+              continue;
             }
-            if (simple_rater) {
-              best_g = s.weight;
-              if (exhaustive) continue;
-              break;  // every supporting vote of this source scores the same
+            const Input& s = inputs[grp.source];
+            double best_g = -std::numeric_limits<double>::infinity();
+            for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
+              const VotedPose& u = vps[other.grouped[idx]];
+              const double d2 = (u.p - o.p).squaredNorm();
+              if (asr_ros ? d2 >= rho2 : d2 > rho2) continue;
+              ++stats.support_tests;
+              const CompiledVote& v = m.members[k].votes[u.vote];
+              const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
+              const double e2 = (s.pose.position - predicted).squaredNorm();
+              if (e2 > rho2) continue;
+              double angle;
+              if (asr_ros) {
+                const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
+                if (!(c > cos_alpha)) continue;
+                angle = std::acos(c);
+              } else {
+                const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
+                if (!(w > cos_half_alpha)) continue;
+                angle = 2.0 * std::acos(std::min(1.0, w));
+              }
+              if (simple_rater) {
+                best_g = s.weight;
+                if (exhaustive) continue;
+                break;  // every supporting vote of this source scores the same
+              }
+              best_g = std::max(
+                  best_g, s.weight - 1.0 +
+                              std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha));
             }
-            best_g = std::max(best_g, s.weight - 1.0 + std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha));
-          }
-          if (best_g > -std::numeric_limits<double>::infinity()) {
-            candidates.push_back(Support{k, grp.source, best_g});
-            best_k = std::max(best_k, best_g);
-            if (keys_of_source[grp.source] == 1) claimed = std::max(claimed, best_g);
+            if (best_g > -std::numeric_limits<double>::infinity()) {
+              candidates.push_back(Support{k, grp.source, best_g});
+              best_k = std::max(best_k, best_g);
+              if (keys_of_source[grp.source] == 1) claimed = std::max(claimed, best_g);
+            }
           }
         }
         optimistic += best_k - max_weight[k];

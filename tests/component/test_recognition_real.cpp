@@ -239,7 +239,8 @@ TEST_CASE("legacy experiment_2 and smacks_throne recognize their snapshots", "[r
   }
 }
 
-TEST_CASE("the accumulator with its bounds gives what brute force gives", "[real][property][exhaustive]") {
+TEST_CASE("the accumulator with its bounds gives what brute force gives",
+          "[real][property][exhaustive]") {
   // Every voted pose against every other, no neighbourhood, no bounds: the same instances.
   const auto& b = load("recordings/breakfast_merge.sqlite");
   const auto& s1 = load("recordings/story_1.sqlite");
@@ -247,11 +248,13 @@ TEST_CASE("the accumulator with its bounds gives what brute force gives", "[real
   for (const auto& [cat, tree] : b.imported) {
     const auto& snap = b.demos.at(cat).snapshots.at(3);
     cases.emplace_back(Recognizer(tree, Compatibility::AsrRos), without(snap, snap.front().type));
-    cases.emplace_back(Recognizer(learn_tree(b.demos.at(cat), {})), without(snap, snap.back().type));
+    cases.emplace_back(Recognizer(learn_tree(b.demos.at(cat), {})),
+                       without(snap, snap.back().type));
   }
   {
     const auto& snap = s1.demos.at("Gedeck_Schrank_2").snapshots.at(5);
-    cases.emplace_back(Recognizer(s1.imported.at("Gedeck_Schrank_2"), Compatibility::AsrRos), without(snap, "Cup"));
+    cases.emplace_back(Recognizer(s1.imported.at("Gedeck_Schrank_2"), Compatibility::AsrRos),
+                       without(snap, "Cup"));
     cases.emplace_back(Recognizer(learn_tree(s1.demos.at("Spuelkorb_3"), {})), snap);
   }
   for (auto& [r, input] : cases) {
