@@ -36,6 +36,8 @@ tags:
     description: learned or imported ISM trees of the categories
   - name: recognition
     description: passive scene recognition
+  - name: prediction
+    description: object pose prediction and scene-model sampling
   - name: environments
     description: rooms (occupancy grid, furniture, simulated object placements)
   - name: imports
@@ -460,6 +462,55 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/RecognizeResponse'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+
+  /v1/predict:
+    post:
+      tags: [prediction]
+      operationId: predict
+      summary: Predict the poses of missing objects (one sampling round)
+      description: |
+        Takes either `objects` (recognized first, with the recognition parameters of
+        /v1/recognize) or `instances` (as /v1/recognize returns them). The partial instances
+        (those with missing objects) form the buffer; the m best per category are preselected,
+        `sample_size` of them are drawn with replacement in proportion to their confidence, and
+        the missing objects of every draw are predicted along the shortest ISM path
+        (ALGORITHMS.md §4–5): ⌈L_S/k_S⌉ predictions per draw and missing object by default
+        (L_S the demonstration length, k_S the draws of the category). The answer lists the
+        drawn instances and those that remain; sessions keep that buffer between rounds.
+        Same inputs and seed, same predictions.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PredictRequest'
+            example:
+              objects:
+                - type: Cup
+                  id: '016025054100'
+                  pose: {position: [0.69, -0.03, -0.60], orientation: [-0.718, 0.695, 0.017, 0.018]}
+              categories: [scene_a]
+              sample_size: 20
+              seed: 1
+      responses:
+        '200':
+          description: the predictions of this round (possibly none)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PredictResponse'
         '400':
           $ref: '#/components/responses/BadRequest'
         '404':
@@ -1163,9 +1214,12 @@ components:
           default: 0
     SceneInstance:
       type: object
-      required: [category, confidence, complete, reference_pose, objects, missing, sub_instances]
+      required: [id, category, confidence, complete, reference_pose, objects, missing, sub_instances]
       additionalProperties: false
       properties:
+        id:
+          type: string
+          description: value id — equal instances from different recognitions have equal ids
         category:
           type: string
           description: the category (for sub-instances, the sub-ISM's name)
@@ -1240,6 +1294,175 @@ components:
         elapsed_ms:
           type: number
           minimum: 0
+    InstanceInput:
+      type: object
+      description: an instance as /v1/recognize returns it (only these fields are used)
+      required: [category, confidence, reference_pose, missing]
+      additionalProperties: false
+      properties:
+        id:
+          type: string
+        category:
+          type: string
+        confidence:
+          type: number
+          minimum: 0
+          maximum: 1
+        complete:
+          type: boolean
+        reference_pose:
+          $ref: '#/components/schemas/Pose'
+        objects:
+          type: array
+          items:
+            type: object
+        missing:
+          type: array
+          items:
+            type: object
+            required: [type]
+            additionalProperties: false
+            properties:
+              type:
+                type: string
+              id:
+                type: string
+        sub_instances:
+          type: array
+          items:
+            type: object
+    PredictRequest:
+      type: object
+      additionalProperties: false
+      description: exactly one of `objects` and `instances`
+      properties:
+        objects:
+          type: array
+          maxItems: 10000
+          items:
+            $ref: '#/components/schemas/ObjectObservation'
+        instances:
+          type: array
+          maxItems: 10000
+          items:
+            $ref: '#/components/schemas/InstanceInput'
+        categories:
+          type: array
+          description: categories to recognize with (objects only; default every model)
+          items:
+            type: string
+        sample_size:
+          type: integer
+          minimum: 1
+          maximum: 100000
+          default: 20
+          description: n_r, the number of draws
+        predictions_per_object:
+          type: integer
+          minimum: 1
+          maximum: 100000
+          description: predictions per draw and missing object (default ⌈L_S/k_S⌉)
+        equal_per_category:
+          type: boolean
+          default: true
+          description: preselect the same number of instances per category
+        seed:
+          type: integer
+          minimum: 0
+          default: 1
+        rater:
+          type: string
+          enum: [simple, apo]
+        bin_size:
+          type: number
+          exclusiveMinimum: 0
+        max_projection_angle_deg:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 180
+        min_confidence:
+          type: number
+          minimum: 0
+          maximum: 1
+    Prediction:
+      type: object
+      required: [type, id, pose, category, instance_id, path_length, lines_of_sight]
+      additionalProperties: false
+      properties:
+        type:
+          type: string
+        id:
+          type: string
+        pose:
+          $ref: '#/components/schemas/Pose'
+        category:
+          type: string
+        instance_id:
+          type: string
+          description: the instance it was predicted from
+        path_length:
+          type: integer
+          minimum: 1
+          description: ISMs from the root to the one holding the object
+        lines_of_sight:
+          type: array
+          description: the type's lines of sight in world coordinates (defaults for unknown types)
+          items:
+            type: object
+            required: [direction, active]
+            additionalProperties: false
+            properties:
+              direction:
+                $ref: '#/components/schemas/Vec3'
+              active:
+                type: boolean
+    PredictResponse:
+      type: object
+      required: [predictions, sampled_instances, remaining_instances, compositions, recognition_ms, prediction_ms, elapsed_ms]
+      additionalProperties: false
+      properties:
+        predictions:
+          type: array
+          items:
+            $ref: '#/components/schemas/Prediction'
+        sampled_instances:
+          type: array
+          items:
+            type: object
+            required: [id, category, confidence, draws]
+            additionalProperties: false
+            properties:
+              id:
+                type: string
+              category:
+                type: string
+              confidence:
+                type: number
+              draws:
+                type: integer
+                minimum: 1
+        remaining_instances:
+          type: array
+          items:
+            type: object
+            required: [id, category, confidence]
+            additionalProperties: false
+            properties:
+              id:
+                type: string
+              category:
+                type: string
+              confidence:
+                type: number
+        compositions:
+          type: integer
+          description: pose compositions done (path length × predictions)
+        recognition_ms:
+          type: number
+        prediction_ms:
+          type: number
+        elapsed_ms:
+          type: number
     OccupancyGrid:
       type: object
       required: [resolution, origin, width, height, cells]

@@ -120,7 +120,8 @@ json write_instance(const ism::SceneInstance& inst) {
   for (const auto& k : inst.missing) missing.push_back({{"type", k.type}, {"id", k.instance_id}});
   json subs = json::array();
   for (const auto& s : inst.sub_instances) subs.push_back(write_instance(s));
-  return {{"category", inst.category},       {"confidence", finite_or_null(inst.confidence)},
+  return {{"id", inst.id},
+          {"category", inst.category},       {"confidence", finite_or_null(inst.confidence)},
           {"complete", inst.complete},       {"reference_pose", write_pose(inst.reference_pose)},
           {"objects", std::move(objects)},   {"missing", std::move(missing)},
           {"sub_instances", std::move(subs)}};

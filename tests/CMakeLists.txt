@@ -17,6 +17,7 @@ add_executable(unit_engine
   unit/engine/test_scene.cpp
   unit/engine/test_ism_model.cpp
   unit/engine/test_ism.cpp
+  unit/engine/test_prediction.cpp
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})
@@ -42,6 +43,7 @@ add_executable(integration_http
   integration/test_import.cpp
   integration/test_bad_input.cpp
   integration/test_recognition.cpp
+  integration/test_prediction.cpp
 )
 target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
 target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
@@ -53,7 +55,9 @@ catch_discover_tests(integration_http TEST_PREFIX "integration: ")
 # Engine components on the real asr-ros data (loaded through storage).
 add_executable(component_recognition
   support/temp_dir.cpp
+  support/real_data.cpp
   component/test_recognition_real.cpp
+  component/test_prediction_real.cpp
 )
 target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage)
 target_compile_definitions(component_recognition PRIVATE ${ASR_TEST_DEFINES})

@@ -113,6 +113,46 @@ bool pose_equal(const Pose& a, const Pose& b) {
 
 }  // namespace
 
+std::string instance_value_id(const SceneInstance& inst) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  auto mix = [&](const std::string& s) {
+    for (unsigned char c : s) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+    h ^= 0xff;
+    h *= 1099511628211ull;
+  };
+  auto rounded = [](double v) { return std::to_string(std::llround(v * 1e4)); };
+  auto mix_pose = [&](const Pose& p) {
+    const Eigen::Quaterniond q = geometry::canonical(p.orientation);
+    for (int k = 0; k < 3; ++k) mix(rounded(p.position[k]));
+    mix(rounded(q.w()));
+    mix(rounded(q.x()));
+    mix(rounded(q.y()));
+    mix(rounded(q.z()));
+  };
+  mix(inst.category);
+  mix_pose(inst.reference_pose);
+  std::vector<std::string> leaves;
+  for (const auto& o : inst.objects) {
+    std::string s = o.key.type + "\x1f" + o.key.instance_id;
+    const Eigen::Quaterniond q = geometry::canonical(o.pose.orientation);
+    for (int k = 0; k < 3; ++k) s += "," + rounded(o.pose.position[k]);
+    s += "," + rounded(q.w()) + "," + rounded(q.x()) + "," + rounded(q.y()) + "," + rounded(q.z());
+    leaves.push_back(std::move(s));
+  }
+  std::sort(leaves.begin(), leaves.end());
+  for (const auto& l : leaves) mix(l);
+  static const char* hex = "0123456789abcdef";
+  std::string out(16, '0');
+  for (int i = 15; i >= 0; --i) {
+    out[static_cast<std::size_t>(i)] = hex[h & 15];
+    h >>= 4;
+  }
+  return out;
+}
+
 void RecognitionParameters::validate() const {
   ASR_REQUIRE(std::isfinite(bin_size_m) && bin_size_m > 0.0, "/bin_size",
               "must be a finite number > 0");
@@ -552,6 +592,7 @@ SceneInstance Recognizer::Impl::build_instance(
     if (got == 0) out.missing.push_back(key);
   }
   out.complete = complete;
+  out.id = instance_value_id(out);
   return out;
 }
 

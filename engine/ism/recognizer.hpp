@@ -48,6 +48,10 @@ struct MatchedObject {
 };
 
 struct SceneInstance {
+  // Value id (ALGORITHMS.md §5.3): a hash of the category, the reference pose rounded to 1e-4
+  // (canonical quaternion) and the sorted matched leaf keys with their rounded poses. Equal
+  // instances from different recognitions have equal ids.
+  std::string id;
   std::string category;     // for sub-instances: the sub-ISM's name
   double confidence = 0.0;  // in [0, 1]
   double weight = 0.0;      // unnormalised W = c·E
@@ -67,6 +71,9 @@ struct RecognitionStats {
 
 // A compiled ISM tree (flat vote arrays, evaluation order). Immutable and thread-safe after
 // construction.
+// The value id of an instance from its parts (used by the recognizer; exposed for tests).
+std::string instance_value_id(const SceneInstance& instance);
+
 class Recognizer {
  public:
   // Throws InvalidArgument if the tree is invalid (validate_tree).

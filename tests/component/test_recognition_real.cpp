@@ -11,6 +11,7 @@
 #include "storage/import/importers.hpp"
 #include "storage/model_store.hpp"
 #include "storage/scene_store.hpp"
+#include "tests/support/real_data.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using namespace asr;
@@ -19,40 +20,15 @@ using asr::test::shared_data;
 
 namespace {
 
-struct Dataset {
-  std::map<std::string, scene::Demonstration> demos;
-  std::map<std::string, IsmTree> imported;
-};
+using asr::test::without;
 
-const Dataset& load(const std::string& relative) {
-  static std::map<std::string, Dataset> cache;
-  auto it = cache.find(relative);
-  if (it != cache.end()) return it->second;
-  test::TempDir dir;
-  storage::Database db(dir.file("asr.sqlite"));
-  auto c = db.acquire();
-  storage::import_asr_ros_database(*c, shared_data(relative), {});
-  Dataset d;
-  for (const auto& s : storage::list_categories(*c)) {
-    d.demos[s.name] = storage::load_category_demonstration(*c, s.name);
-    if (auto m = storage::load_model(*c, s.name)) d.imported[s.name] = m->tree;
-  }
-  return cache.emplace(relative, std::move(d)).first->second;
-}
+const asr::test::Dataset& load(const std::string& relative) { return asr::test::load_dataset(relative); }
 
 double best_of(const Recognizer& r, const scene::Snapshot& s, Rater rater) {
   RecognitionParameters p;
   p.rater = rater;
   const auto res = r.recognize(s, p);
   return res.empty() ? 0.0 : res.front().confidence;
-}
-
-scene::Snapshot without(const scene::Snapshot& s, const std::string& type) {
-  scene::Snapshot out;
-  for (const auto& o : s) {
-    if (o.type != type) out.push_back(o);
-  }
-  return out;
 }
 
 geometry::Pose random_transform(std::mt19937_64& rng) {
