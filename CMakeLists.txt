@@ -103,3 +103,5 @@ endif()
 # Benchmarks (make bench): tables on stdout, never asserted in tests.
 add_executable(bench_recognition bench/bench_recognition.cpp)
 target_link_libraries(bench_recognition PRIVATE asr_storage)
+add_executable(bench_prediction bench/bench_prediction.cpp)
+target_link_libraries(bench_prediction PRIVATE asr_storage)

@@ -121,9 +121,12 @@ json write_instance(const ism::SceneInstance& inst) {
   json subs = json::array();
   for (const auto& s : inst.sub_instances) subs.push_back(write_instance(s));
   return {{"id", inst.id},
-          {"category", inst.category},       {"confidence", finite_or_null(inst.confidence)},
-          {"complete", inst.complete},       {"reference_pose", write_pose(inst.reference_pose)},
-          {"objects", std::move(objects)},   {"missing", std::move(missing)},
+          {"category", inst.category},
+          {"confidence", finite_or_null(inst.confidence)},
+          {"complete", inst.complete},
+          {"reference_pose", write_pose(inst.reference_pose)},
+          {"objects", std::move(objects)},
+          {"missing", std::move(missing)},
           {"sub_instances", std::move(subs)}};
 }
 

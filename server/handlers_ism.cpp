@@ -7,11 +7,11 @@
 
 #include "engine/common/error.hpp"
 #include "engine/ism/trainer.hpp"
+#include "engine/prediction/scene_sampler.hpp"
 #include "server/app.hpp"
 #include "server/codecs.hpp"
 #include "server/codecs_ism.hpp"
 #include "server/problem.hpp"
-#include "engine/prediction/scene_sampler.hpp"
 #include "storage/model_store.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
@@ -72,8 +72,8 @@ ModelList select_models(App& app, const json& body) {
       const std::string name = as_string(list[i], pointer_append("/categories", i), 200);
       auto r = app.recognizers().get(*c, name);
       if (!r) {
-        throw Conflict("scene category '" + name + "' has no model: POST /v1/scene-categories/" + name +
-                       "/model to learn one");
+        throw Conflict("scene category '" + name + "' has no model: POST /v1/scene-categories/" +
+                       name + "/model to learn one");
       }
       models.emplace_back(name, std::move(r));
     }
@@ -87,27 +87,32 @@ ModelList select_models(App& app, const json& body) {
 }
 
 std::vector<scene::ObjectObservation> read_objects(const json& body) {
-  const auto& arr = as_array(require_field(body, "objects", ""), "/objects", kMaxRecognitionObjects);
+  const auto& arr =
+      as_array(require_field(body, "objects", ""), "/objects", kMaxRecognitionObjects);
   std::vector<scene::ObjectObservation> objects;
   objects.reserve(arr.size());
-  for (std::size_t i = 0; i < arr.size(); ++i) objects.push_back(read_observation(arr[i], pointer_append("/objects", i)));
+  for (std::size_t i = 0; i < arr.size(); ++i)
+    objects.push_back(read_observation(arr[i], pointer_append("/objects", i)));
   return objects;
 }
 
 // Recognition over the models; instances by confidence (stable over the model order).
-std::vector<ism::SceneInstance> run_recognition(const ModelList& models,
-                                                const std::vector<scene::ObjectObservation>& objects,
-                                                const ism::RecognitionParameters& params, ism::RecognitionStats& stats,
-                                                std::vector<std::string>* evaluated) {
+std::vector<ism::SceneInstance> run_recognition(
+    const ModelList& models, const std::vector<scene::ObjectObservation>& objects,
+    const ism::RecognitionParameters& params, ism::RecognitionStats& stats,
+    std::vector<std::string>* evaluated) {
   std::vector<ism::SceneInstance> instances;
   for (const auto& [name, r] : models) {
     if (objects.empty() || !r->recognizer.is_relevant(objects)) continue;
     if (evaluated) evaluated->push_back(name);
     auto found = r->recognizer.recognize(objects, params, &stats);
-    instances.insert(instances.end(), std::make_move_iterator(found.begin()), std::make_move_iterator(found.end()));
+    instances.insert(instances.end(), std::make_move_iterator(found.begin()),
+                     std::make_move_iterator(found.end()));
   }
   std::stable_sort(instances.begin(), instances.end(),
-                   [](const ism::SceneInstance& a, const ism::SceneInstance& b) { return a.confidence > b.confidence; });
+                   [](const ism::SceneInstance& a, const ism::SceneInstance& b) {
+                     return a.confidence > b.confidence;
+                   });
   return instances;
 }
 
@@ -117,8 +122,9 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 HttpResponse recognize(App& app, const HttpRequest& req) {
   const json body = parse_json_body(req);
-  reject_unknown_fields(body, {"objects", "categories", "rater", "bin_size", "max_projection_angle_deg",
-                               "max_results_per_category", "min_confidence"},
+  reject_unknown_fields(body,
+                        {"objects", "categories", "rater", "bin_size", "max_projection_angle_deg",
+                         "max_results_per_category", "min_confidence"},
                         "");
   const auto objects = read_objects(body);
   const ism::RecognitionParameters params = read_recognition_parameters(body);
@@ -141,8 +147,8 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
 }
 
 // Lines of sight of the predicted types (object frame): stored metadata, else the defaults.
-std::map<std::string, std::vector<Eigen::Vector3d>> lines_for(App& app,
-                                                              const std::vector<prediction::BufferedInstance>& buffer) {
+std::map<std::string, std::vector<Eigen::Vector3d>> lines_for(
+    App& app, const std::vector<prediction::BufferedInstance>& buffer) {
   std::map<std::string, std::vector<Eigen::Vector3d>> out;
   auto c = app.db().acquire();
   Transaction tx(*c, Transaction::Kind::Read);
@@ -158,27 +164,32 @@ std::map<std::string, std::vector<Eigen::Vector3d>> lines_for(App& app,
 
 HttpResponse predict(App& app, const HttpRequest& req) {
   const json body = parse_json_body(req);
-  reject_unknown_fields(body, {"objects", "instances", "categories", "sample_size", "predictions_per_object", "seed",
-                               "equal_per_category", "rater", "bin_size", "max_projection_angle_deg",
-                               "min_confidence"},
-                        "");
+  reject_unknown_fields(
+      body,
+      {"objects", "instances", "categories", "sample_size", "predictions_per_object", "seed",
+       "equal_per_category", "rater", "bin_size", "max_projection_angle_deg", "min_confidence"},
+      "");
   const bool has_objects = body.contains("objects");
   const bool has_instances = body.contains("instances");
   if (has_objects == has_instances) {
-    throw InvalidArgument(has_objects ? "/instances" : "/objects",
-                          "give either objects (recognized first) or instances, not both or neither");
+    throw InvalidArgument(
+        has_objects ? "/instances" : "/objects",
+        "give either objects (recognized first) or instances, not both or neither");
   }
   prediction::PredictionParameters pp;
   if (const auto* v = optional_field(body, "sample_size")) {
     pp.sample_size = static_cast<int>(as_integer(*v, "/sample_size", 1, 100000));
   }
   if (const auto* v = optional_field(body, "predictions_per_object")) {
-    pp.predictions_per_object = static_cast<int>(as_integer(*v, "/predictions_per_object", 1, 100000));
+    pp.predictions_per_object =
+        static_cast<int>(as_integer(*v, "/predictions_per_object", 1, 100000));
   }
   if (const auto* v = optional_field(body, "seed")) {
-    pp.seed = static_cast<std::uint64_t>(as_integer(*v, "/seed", 0, std::numeric_limits<long long>::max()));
+    pp.seed = static_cast<std::uint64_t>(
+        as_integer(*v, "/seed", 0, std::numeric_limits<long long>::max()));
   }
-  if (const auto* v = optional_field(body, "equal_per_category")) pp.equal_per_category = as_bool(*v, "/equal_per_category");
+  if (const auto* v = optional_field(body, "equal_per_category"))
+    pp.equal_per_category = as_bool(*v, "/equal_per_category");
   pp.validate();
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -197,7 +208,8 @@ HttpResponse predict(App& app, const HttpRequest& req) {
     recognition_ms = ms_since(t0);
     for (const auto& inst : instances) {
       if (inst.missing.empty()) continue;  // complete instances predict nothing
-      buffer.push_back({inst.id, inst.category, inst.confidence, inst.reference_pose, inst.missing});
+      buffer.push_back(
+          {inst.id, inst.category, inst.confidence, inst.reference_pose, inst.missing});
     }
   } else {
     const auto& arr = as_array(body.at("instances"), "/instances", kMaxRecognitionObjects);
@@ -205,20 +217,23 @@ HttpResponse predict(App& app, const HttpRequest& req) {
     Transaction tx(*c, Transaction::Kind::Read);
     for (std::size_t i = 0; i < arr.size(); ++i) {
       const std::string p = pointer_append("/instances", i);
-      reject_unknown_fields(arr[i], {"id", "category", "confidence", "complete", "reference_pose", "objects", "missing",
-                                     "sub_instances"},
+      reject_unknown_fields(arr[i],
+                            {"id", "category", "confidence", "complete", "reference_pose",
+                             "objects", "missing", "sub_instances"},
                             p);
       prediction::BufferedInstance inst;
       inst.category = as_string(require_field(arr[i], "category", p), p + "/category", 200);
       inst.confidence = as_number(require_field(arr[i], "confidence", p), p + "/confidence");
-      if (inst.confidence < 0.0 || inst.confidence > 1.0) throw InvalidArgument(p + "/confidence", "must be in [0, 1]");
+      if (inst.confidence < 0.0 || inst.confidence > 1.0)
+        throw InvalidArgument(p + "/confidence", "must be in [0, 1]");
       inst.reference = read_pose(require_field(arr[i], "reference_pose", p), p + "/reference_pose");
       const auto& missing = as_array(require_field(arr[i], "missing", p), p + "/missing", 10000);
       for (std::size_t k = 0; k < missing.size(); ++k) {
         const std::string mp = pointer_append(p + "/missing", k);
         reject_unknown_fields(missing[k], {"type", "id"}, mp);
         ism::MemberKey key{as_string(require_field(missing[k], "type", mp), mp + "/type", 200), ""};
-        if (const auto* id = optional_field(missing[k], "id")) key.instance_id = as_string(*id, mp + "/id", 200);
+        if (const auto* id = optional_field(missing[k], "id"))
+          key.instance_id = as_string(*id, mp + "/id", 200);
         inst.missing.push_back(std::move(key));
       }
       if (const auto* id = optional_field(arr[i], "id")) {
@@ -238,7 +253,8 @@ HttpResponse predict(App& app, const HttpRequest& req) {
     }
   }
   std::map<std::string, prediction::CategoryModel> models;
-  for (const auto& [name, m] : by_name) models[name] = prediction::CategoryModel{&m->predictor, m->demonstration_length};
+  for (const auto& [name, m] : by_name)
+    models[name] = prediction::CategoryModel{&m->predictor, m->demonstration_length};
   const auto lines = lines_for(app, buffer);
   const auto t1 = std::chrono::steady_clock::now();
   const auto round = prediction::predict_round(buffer, models, lines, pp);
@@ -247,7 +263,8 @@ HttpResponse predict(App& app, const HttpRequest& req) {
   json predictions = json::array();
   for (const auto& p : round.predictions) {
     json los = json::array();
-    for (const auto& l : p.lines_of_sight) los.push_back({{"direction", write_vec3(l.direction)}, {"active", l.active}});
+    for (const auto& l : p.lines_of_sight)
+      los.push_back({{"direction", write_vec3(l.direction)}, {"active", l.active}});
     predictions.push_back({{"type", p.type},
                            {"id", p.instance_id},
                            {"pose", write_pose(p.pose)},
@@ -258,11 +275,16 @@ HttpResponse predict(App& app, const HttpRequest& req) {
   }
   json sampled = json::array();
   for (const auto& [i, n] : round.drawn) {
-    sampled.push_back({{"id", buffer[i].id}, {"category", buffer[i].category}, {"confidence", buffer[i].confidence}, {"draws", n}});
+    sampled.push_back({{"id", buffer[i].id},
+                       {"category", buffer[i].category},
+                       {"confidence", buffer[i].confidence},
+                       {"draws", n}});
   }
   json remaining = json::array();
   for (std::size_t i : round.remaining) {
-    remaining.push_back({{"id", buffer[i].id}, {"category", buffer[i].category}, {"confidence", buffer[i].confidence}});
+    remaining.push_back({{"id", buffer[i].id},
+                         {"category", buffer[i].category},
+                         {"confidence", buffer[i].confidence}});
   }
   return json_response(200, {{"predictions", std::move(predictions)},
                              {"sampled_instances", std::move(sampled)},
@@ -302,8 +324,8 @@ void register_ism_routes(App& app) {
       "POST", "/v1/recognize",
       [&app](const HttpRequest& req, const PathParams&) { return recognize(app, req); }, 4u << 20);
   r.add(
-      "POST", "/v1/predict", [&app](const HttpRequest& req, const PathParams&) { return predict(app, req); },
-      4u << 20);
+      "POST", "/v1/predict",
+      [&app](const HttpRequest& req, const PathParams&) { return predict(app, req); }, 4u << 20);
 }
 
 }  // namespace asr::server

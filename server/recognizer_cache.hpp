@@ -15,7 +15,9 @@ namespace asr::server {
 
 struct CompiledModel {
   explicit CompiledModel(ism::Recognizer r, int demonstration_length)
-      : recognizer(std::move(r)), predictor(recognizer.tree()), demonstration_length(demonstration_length) {}
+      : recognizer(std::move(r)),
+        predictor(recognizer.tree()),
+        demonstration_length(demonstration_length) {}
   ism::Recognizer recognizer;
   prediction::PosePredictor predictor;  // refers to recognizer.tree()
   int demonstration_length;             // L_S

@@ -38,8 +38,9 @@ const std::vector<PathStep>* PosePredictor::path(const ism::MemberKey& key) cons
   return it == paths_.end() ? nullptr : &it->second;
 }
 
-void PosePredictor::predict(const geometry::Pose& root_reference, const ism::MemberKey& key, int n, Rng& rng,
-                            std::vector<geometry::Pose>& out, std::size_t* compositions) const {
+void PosePredictor::predict(const geometry::Pose& root_reference, const ism::MemberKey& key, int n,
+                            Rng& rng, std::vector<geometry::Pose>& out,
+                            std::size_t* compositions) const {
   const auto* p = path(key);
   if (!p || n <= 0) return;
   std::vector<const std::vector<ism::Vote>*> votes;

@@ -15,8 +15,8 @@
 namespace asr::prediction {
 
 struct PathStep {
-  std::string ism;           // m_i
-  ism::MemberKey followed;   // the virtual m_{i+1}, or the object itself in the last ISM
+  std::string ism;          // m_i
+  ism::MemberKey followed;  // the virtual m_{i+1}, or the object itself in the last ISM
 };
 
 class PosePredictor {

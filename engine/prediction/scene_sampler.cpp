@@ -9,9 +9,10 @@ namespace asr::prediction {
 
 void PredictionParameters::validate() const {
   ASR_REQUIRE(sample_size >= 1 && sample_size <= 100000, "/sample_size", "must be in 1…100000");
-  ASR_REQUIRE(std::isfinite(factor) && factor > 0.0 && factor <= 1000.0, "/factor", "must be in (0, 1000]");
-  ASR_REQUIRE(predictions_per_object >= 0 && predictions_per_object <= 100000, "/predictions_per_object",
-              "must be in 0…100000");
+  ASR_REQUIRE(std::isfinite(factor) && factor > 0.0 && factor <= 1000.0, "/factor",
+              "must be in (0, 1000]");
+  ASR_REQUIRE(predictions_per_object >= 0 && predictions_per_object <= 100000,
+              "/predictions_per_object", "must be in 0…100000");
 }
 
 SampleOutcome sample_instances(const std::vector<BufferedInstance>& buffer, int sample_size,
@@ -25,7 +26,8 @@ SampleOutcome sample_instances(const std::vector<BufferedInstance>& buffer, int 
   for (const auto& [cat, v] : by_category) m = std::min(m, v.size());
   for (auto& [cat, v] : by_category) {
     std::sort(v.begin(), v.end(), [&](std::size_t a, std::size_t b) {
-      if (buffer[a].confidence != buffer[b].confidence) return buffer[a].confidence > buffer[b].confidence;
+      if (buffer[a].confidence != buffer[b].confidence)
+        return buffer[a].confidence > buffer[b].confidence;
       return buffer[a].id < buffer[b].id;
     });
     const std::size_t keep = equal_per_category ? m : v.size();
@@ -42,7 +44,8 @@ SampleOutcome sample_instances(const std::vector<BufferedInstance>& buffer, int 
     std::size_t pick;
     if (sum > 0.0) {
       const double u = rng.uniform_real() * sum;
-      pick = static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin());
+      pick = static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), u) -
+                                      cumulative.begin());
       pick = std::min(pick, cumulative.size() - 1);
     } else {
       pick = static_cast<std::size_t>(rng.uniform_index(out.preselected.size()));
@@ -52,10 +55,10 @@ SampleOutcome sample_instances(const std::vector<BufferedInstance>& buffer, int 
   return out;
 }
 
-PredictionRound predict_round(const std::vector<BufferedInstance>& buffer,
-                              const std::map<std::string, CategoryModel>& models,
-                              const std::map<std::string, std::vector<Eigen::Vector3d>>& lines_by_type,
-                              const PredictionParameters& params) {
+PredictionRound predict_round(
+    const std::vector<BufferedInstance>& buffer, const std::map<std::string, CategoryModel>& models,
+    const std::map<std::string, std::vector<Eigen::Vector3d>>& lines_by_type,
+    const PredictionParameters& params) {
   params.validate();
   PredictionRound round;
   std::vector<BufferedInstance> candidates;
@@ -66,7 +69,8 @@ PredictionRound predict_round(const std::vector<BufferedInstance>& buffer,
     candidate_index.push_back(i);
   }
   Rng rng(params.seed);
-  const SampleOutcome s = sample_instances(candidates, params.sample_size, params.equal_per_category, rng);
+  const SampleOutcome s =
+      sample_instances(candidates, params.sample_size, params.equal_per_category, rng);
   // k_S: draws per category.
   std::map<std::string, int> draws_per_category;
   std::map<std::size_t, int> times;
@@ -86,9 +90,10 @@ PredictionRound predict_round(const std::vector<BufferedInstance>& buffer,
     const BufferedInstance& inst = candidates[c];
     const CategoryModel& model = models.at(inst.category);
     const int k = draws_per_category[inst.category];
-    const int n = params.predictions_per_object > 0
-                      ? params.predictions_per_object
-                      : static_cast<int>(std::ceil(params.factor * model.demonstration_length / k - 1e-12));
+    const int n =
+        params.predictions_per_object > 0
+            ? params.predictions_per_object
+            : static_cast<int>(std::ceil(params.factor * model.demonstration_length / k - 1e-12));
     for (const auto& key : inst.missing) {
       const auto* path = model.predictor->path(key);
       if (!path) continue;
@@ -104,7 +109,8 @@ PredictionRound predict_round(const std::vector<BufferedInstance>& buffer,
         p.source_instance = inst.id;
         p.path_length = static_cast<int>(path->size());
         if (lit != lines_by_type.end()) {
-          for (const auto& l : lit->second) p.lines_of_sight.push_back(LineOfSight{(pose.orientation * l).normalized(), true});
+          for (const auto& l : lit->second)
+            p.lines_of_sight.push_back(LineOfSight{(pose.orientation * l).normalized(), true});
         }
         round.predictions.push_back(std::move(p));
       }

@@ -14,7 +14,7 @@
 namespace asr::prediction {
 
 struct BufferedInstance {
-  std::string id;        // value id (ism::SceneInstance::id)
+  std::string id;  // value id (ism::SceneInstance::id)
   std::string category;
   double confidence = 0.0;
   geometry::Pose reference;
@@ -22,10 +22,10 @@ struct BufferedInstance {
 };
 
 struct PredictionParameters {
-  int sample_size = 20;             // n_r
-  bool equal_per_category = true;   // preselection of m per category
-  double factor = 1.0;              // g in n_P = ⌈g·L_S/k_S⌉
-  int predictions_per_object = 0;   // > 0 overrides n_P per draw and missing object
+  int sample_size = 20;            // n_r
+  bool equal_per_category = true;  // preselection of m per category
+  double factor = 1.0;             // g in n_P = ⌈g·L_S/k_S⌉
+  int predictions_per_object = 0;  // > 0 overrides n_P per draw and missing object
   std::uint64_t seed = 1;
 
   void validate() const;  // InvalidArgument naming the field
@@ -70,9 +70,9 @@ struct PredictionRound {
 // One round: sample, then predict every draw's missing objects with fresh draws (§4.3–4.5).
 // Instances without missing objects are not candidates. `lines_by_type` holds object-frame
 // lines of sight (types without an entry get none).
-PredictionRound predict_round(const std::vector<BufferedInstance>& buffer,
-                              const std::map<std::string, CategoryModel>& models,
-                              const std::map<std::string, std::vector<Eigen::Vector3d>>& lines_by_type,
-                              const PredictionParameters& params);
+PredictionRound predict_round(
+    const std::vector<BufferedInstance>& buffer, const std::map<std::string, CategoryModel>& models,
+    const std::map<std::string, std::vector<Eigen::Vector3d>>& lines_by_type,
+    const PredictionParameters& params);
 
 }  // namespace asr::prediction

@@ -18,13 +18,14 @@ namespace {
 std::vector<BufferedInstance> buffer_of(const std::vector<ism::SceneInstance>& instances) {
   std::vector<BufferedInstance> out;
   for (const auto& i : instances) {
-    if (!i.missing.empty()) out.push_back({i.id, i.category, i.confidence, i.reference_pose, i.missing});
+    if (!i.missing.empty())
+      out.push_back({i.id, i.category, i.confidence, i.reference_pose, i.missing});
   }
   return out;
 }
 
-PredictionRound round_for(const ism::Recognizer& r, const PosePredictor& p, const scene::Snapshot& input, int L,
-                          std::uint64_t seed = 1) {
+PredictionRound round_for(const ism::Recognizer& r, const PosePredictor& p,
+                          const scene::Snapshot& input, int L, std::uint64_t seed = 1) {
   ism::RecognitionParameters rp;
   const auto buffer = buffer_of(r.recognize(input, rp));
   PredictionParameters pp;
@@ -34,7 +35,8 @@ PredictionRound round_for(const ism::Recognizer& r, const PosePredictor& p, cons
 
 }  // namespace
 
-TEST_CASE("breakfast scene_a: 3 of 4 objects predict the fourth where it was", "[real][prediction]") {
+TEST_CASE("breakfast scene_a: 3 of 4 objects predict the fourth where it was",
+          "[real][prediction]") {
   const auto& d = load_dataset("recordings/breakfast_merge.sqlite");
   const auto& demo = d.demos.at("scene_a");
   for (int learned = 0; learned < 2; ++learned) {
@@ -44,7 +46,8 @@ TEST_CASE("breakfast scene_a: 3 of 4 objects predict the fourth where it was", "
     for (std::size_t t = 0; t < demo.snapshots.size(); t += 3) {
       for (const auto& target : demo.snapshots[t]) {
         INFO((learned ? "learned" : "imported") << " snapshot " << t << " missing " << target.type);
-        const auto round = round_for(r, p, without(demo.snapshots[t], target.type), static_cast<int>(demo.snapshots.size()));
+        const auto round = round_for(r, p, without(demo.snapshots[t], target.type),
+                                     static_cast<int>(demo.snapshots.size()));
         double best_pos = 1e9;
         bool close = false;
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -52,7 +55,8 @@ TEST_CASE("breakfast scene_a: 3 of 4 objects predict the fourth where it was", "
         for (const auto& pr : round.predictions) {
           if (pr.type != target.type) continue;
           const double dp = (pr.pose.position - target.pose.position).norm();
-          const double da = geometry::angular_distance(pr.pose.orientation, target.pose.orientation);
+          const double da =
+              geometry::angular_distance(pr.pose.orientation, target.pose.orientation);
           best_pos = std::min(best_pos, dp);
           close = close || (dp < 0.02 && da < geometry::deg_to_rad(5.0));
           mean += pr.pose.position;
@@ -66,7 +70,8 @@ TEST_CASE("breakfast scene_a: 3 of 4 objects predict the fourth where it was", "
   }
 }
 
-TEST_CASE("smacks_throne: PlateDeep alone predicts CupPdV at a demonstrated relative pose", "[real][prediction]") {
+TEST_CASE("smacks_throne: PlateDeep alone predicts CupPdV at a demonstrated relative pose",
+          "[real][prediction]") {
   const auto& d = load_dataset("recordings/legacy/smacks_throne.sqlite");
   const auto& demo = d.demos.at("test");
   const ism::Recognizer r(d.imported.at("test"), ism::Compatibility::AsrRos);
@@ -100,7 +105,8 @@ TEST_CASE("smacks_throne: PlateDeep alone predicts CupPdV at a demonstrated rela
   }
 }
 
-TEST_CASE("levels chain: the deepest leaf is predicted along the whole chain, linearly", "[real][prediction]") {
+TEST_CASE("levels chain: the deepest leaf is predicted along the whole chain, linearly",
+          "[real][prediction]") {
   const auto& d = load_dataset("recordings/legacy/levels.sqlite");
   const auto& tree = d.imported.at("pattern0");
   const PosePredictor p(tree);
@@ -125,7 +131,8 @@ TEST_CASE("levels chain: the deepest leaf is predicted along the whole chain, li
   }
 }
 
-TEST_CASE("predictions move with a rigid transform of the instances (same seed)", "[real][prediction][property]") {
+TEST_CASE("predictions move with a rigid transform of the instances (same seed)",
+          "[real][prediction][property]") {
   const auto& d = load_dataset("recordings/breakfast_merge.sqlite");
   const auto& demo = d.demos.at("scene_b");
   const ism::Recognizer r(ism::learn_tree(demo, {}));
@@ -136,7 +143,8 @@ TEST_CASE("predictions move with a rigid transform of the instances (same seed)"
   std::uniform_real_distribution<double> u(-5, 5);
   std::normal_distribution<double> n(0, 1);
   for (int trial = 0; trial < 10; ++trial) {
-    const geometry::Pose T(Eigen::Vector3d(u(g), u(g), u(g)), Eigen::Quaterniond(n(g), n(g), n(g), n(g)).normalized());
+    const geometry::Pose T(Eigen::Vector3d(u(g), u(g), u(g)),
+                           Eigen::Quaterniond(n(g), n(g), n(g), n(g)).normalized());
     auto moved = buffer;
     for (auto& b : moved) b.reference = T.compose(b.reference);
     const std::map<std::string, CategoryModel> models = {{"scene_b", {&p, 20}}};

@@ -22,7 +22,9 @@ namespace {
 
 using asr::test::without;
 
-const asr::test::Dataset& load(const std::string& relative) { return asr::test::load_dataset(relative); }
+const asr::test::Dataset& load(const std::string& relative) {
+  return asr::test::load_dataset(relative);
+}
 
 double best_of(const Recognizer& r, const scene::Snapshot& s, Rater rater) {
   RecognitionParameters p;

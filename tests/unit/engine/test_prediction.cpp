@@ -15,10 +15,13 @@ using ism::MemberKey;
 
 namespace {
 
-ism::Vote vote_between(const Pose& member, const Pose& ref, int t) { return ism::make_vote(member, ref, t); }
+ism::Vote vote_between(const Pose& member, const Pose& ref, int t) {
+  return ism::make_vote(member, ref, t);
+}
 
 Pose pose_at(double x, double y, double z, double yaw) {
-  return Pose(Eigen::Vector3d(x, y, z), Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())));
+  return Pose(Eigen::Vector3d(x, y, z),
+              Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())));
 }
 
 // root has Cup directly and (deep) via sub_a → sub_b; also Plate at depth 3.
@@ -90,7 +93,8 @@ TEST_CASE("star ISM: every prediction is T_F composed with a stored vote", "[pre
   CHECK(compositions == 200);
   for (const auto& pred : out) {
     bool match = false;
-    for (const auto& rel : demonstrated) match = match || pred.is_approx(T_F.compose(rel), 1e-9, 1e-9);
+    for (const auto& rel : demonstrated)
+      match = match || pred.is_approx(T_F.compose(rel), 1e-9, 1e-9);
     CHECK(match);
   }
 }
@@ -98,7 +102,8 @@ TEST_CASE("star ISM: every prediction is T_F composed with a stored vote", "[pre
 TEST_CASE("sampling draws in proportion to confidence (chi-square)", "[prediction][sampling]") {
   const std::vector<double> c = {0.1, 0.2, 0.3, 0.15, 0.25};
   std::vector<BufferedInstance> buffer;
-  for (std::size_t i = 0; i < c.size(); ++i) buffer.push_back(instance("i" + std::to_string(i), "A", c[i]));
+  for (std::size_t i = 0; i < c.size(); ++i)
+    buffer.push_back(instance("i" + std::to_string(i), "A", c[i]));
   Rng rng(42);
   const int n = 100000;
   const auto s = sample_instances(buffer, n, true, rng);
@@ -120,8 +125,9 @@ TEST_CASE("sampling draws in proportion to confidence (chi-square)", "[predictio
 }
 
 TEST_CASE("preselection keeps the m best per category", "[prediction][sampling]") {
-  std::vector<BufferedInstance> buffer = {instance("a1", "A", 0.9), instance("a2", "A", 0.5), instance("a3", "A", 0.7),
-                                          instance("b1", "B", 0.1), instance("b2", "B", 0.8)};
+  std::vector<BufferedInstance> buffer = {instance("a1", "A", 0.9), instance("a2", "A", 0.5),
+                                          instance("a3", "A", 0.7), instance("b1", "B", 0.1),
+                                          instance("b2", "B", 0.8)};
   Rng rng(1);
   const auto s = sample_instances(buffer, 10, true, rng);
   std::set<std::string> kept;
@@ -131,12 +137,14 @@ TEST_CASE("preselection keeps the m best per category", "[prediction][sampling]"
   CHECK(all.preselected.size() == 5);
 }
 
-TEST_CASE("a round removes the drawn instances; the next round uses the rest", "[prediction][sampling]") {
+TEST_CASE("a round removes the drawn instances; the next round uses the rest",
+          "[prediction][sampling]") {
   const auto tree = branching_tree();
   const PosePredictor p(tree);
   std::map<std::string, CategoryModel> models = {{"s", {&p, 12}}};
   std::vector<BufferedInstance> buffer;
-  for (int i = 0; i < 30; ++i) buffer.push_back(instance("id" + std::to_string(i), "s", 0.1 + 0.01 * i));
+  for (int i = 0; i < 30; ++i)
+    buffer.push_back(instance("id" + std::to_string(i), "s", 0.1 + 0.01 * i));
   PredictionParameters params;
   params.sample_size = 5;
   const auto r1 = predict_round(buffer, models, {}, params);
@@ -162,11 +170,13 @@ TEST_CASE("a round removes the drawn instances; the next round uses the rest", "
   }
 }
 
-TEST_CASE("rounds are deterministic; empty and complete buffers give no predictions", "[prediction]") {
+TEST_CASE("rounds are deterministic; empty and complete buffers give no predictions",
+          "[prediction]") {
   const auto tree = branching_tree();
   const PosePredictor p(tree);
   std::map<std::string, CategoryModel> models = {{"s", {&p, 10}}};
-  std::vector<BufferedInstance> buffer = {instance("a", "s", 0.4, {{"Plate", ""}, {"Fork", ""}}), instance("b", "s", 0.6)};
+  std::vector<BufferedInstance> buffer = {instance("a", "s", 0.4, {{"Plate", ""}, {"Fork", ""}}),
+                                          instance("b", "s", 0.6)};
   PredictionParameters params;
   params.seed = 99;
   const auto a = predict_round(buffer, models, {{"Plate", {Eigen::Vector3d(0, 0, -1)}}}, params);
@@ -179,7 +189,8 @@ TEST_CASE("rounds are deterministic; empty and complete buffers give no predicti
       REQUIRE(a.predictions[i].lines_of_sight.size() == 1);
       CHECK(a.predictions[i].lines_of_sight[0].active);
       CHECK((a.predictions[i].lines_of_sight[0].direction -
-             a.predictions[i].pose.orientation * Eigen::Vector3d(0, 0, -1)).norm() < 1e-12);
+             a.predictions[i].pose.orientation * Eigen::Vector3d(0, 0, -1))
+                .norm() < 1e-12);
     }
   }
   CHECK(predict_round({}, models, {}, params).predictions.empty());
