@@ -36,6 +36,8 @@ add_library(asr_engine STATIC
   engine/ism/trainer.cpp
   engine/prediction/pose_predictor.cpp
   engine/prediction/scene_sampler.cpp
+  engine/robot/robot_model.cpp
+  engine/nbv/planner.cpp
 )
 target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(asr_engine PUBLIC Eigen3::Eigen)

@@ -18,6 +18,7 @@ add_executable(unit_engine
   unit/engine/test_ism_model.cpp
   unit/engine/test_ism.cpp
   unit/engine/test_prediction.cpp
+  unit/engine/test_nbv.cpp
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})

@@ -1,0 +1,602 @@
+#include "engine/nbv/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <unordered_map>
+
+#include "engine/common/check.hpp"
+#include "engine/geometry/kernel.hpp"
+
+namespace asr::nbv {
+
+using geometry::angle_between;
+using geometry::kernel;
+using geometry::kPi;
+using geometry::Pose;
+
+bool Frustum::contains(const Eigen::Vector3d& x) const {
+  if (x.x() < ncp_m || x.x() > fcp_m) return false;
+  return std::abs(x.y()) <= x.x() * std::tan(fovx_rad / 2) && std::abs(x.z()) <= x.x() * std::tan(fovy_rad / 2);
+}
+
+void NbvParameters::validate() const {
+  auto finite = [](double v) { return std::isfinite(v); };
+  ASR_REQUIRE(finite(frustum.fovx_rad) && frustum.fovx_rad > 0 && frustum.fovx_rad < kPi, "/parameters/fovx_deg",
+              "must be in (0, 180)");
+  ASR_REQUIRE(finite(frustum.fovy_rad) && frustum.fovy_rad > 0 && frustum.fovy_rad < kPi, "/parameters/fovy_deg",
+              "must be in (0, 180)");
+  ASR_REQUIRE(finite(frustum.ncp_m) && frustum.ncp_m >= 0, "/parameters/ncp_m", "must be ≥ 0");
+  ASR_REQUIRE(finite(frustum.fcp_m) && frustum.fcp_m > frustum.ncp_m, "/parameters/fcp_m", "must be > ncp_m");
+  ASR_REQUIRE(finite(normal_angle_rad) && normal_angle_rad > 0, "/parameters/normal_angle_deg", "must be > 0");
+  ASR_REQUIRE(finite(update_angle_rad) && update_angle_rad > 0, "/parameters/update_angle_deg", "must be > 0");
+  for (auto [w, name] : {std::pair{w_utility, "w_utility"}, {w_base, "w_base"}, {w_pan, "w_pan"}, {w_tilt, "w_tilt"},
+                         {w_rot, "w_rot"}, {w_recog, "w_recog"}}) {
+    ASR_REQUIRE(finite(w) && w >= 0, std::string("/parameters/") + name, "must be a finite weight ≥ 0");
+  }
+  ASR_REQUIRE(normalizer() > 0, "/parameters/w_utility", "the weights must not all be 0");
+  ASR_REQUIRE(finite(sigma_m) && sigma_m > 0, "/parameters/sigma_m", "must be > 0");
+  ASR_REQUIRE(finite(hex_radius_m) && hex_radius_m > 0, "/parameters/hex_radius_m", "must be > 0");
+  ASR_REQUIRE(finite(min_hex_radius_m) && min_hex_radius_m > 0, "/parameters/min_hex_radius_m", "must be > 0");
+  ASR_REQUIRE(orientation_samples >= 1 && orientation_samples <= 100000, "/parameters/orientation_samples",
+              "must be in 1…100000");
+  ASR_REQUIRE(finite(rating_epsilon) && rating_epsilon >= 0, "/parameters/rating_epsilon", "must be ≥ 0");
+  ASR_REQUIRE(max_iterations >= 1 && max_iterations <= 100, "/parameters/max_iterations", "must be in 1…100");
+  ASR_REQUIRE(occupancy_threshold >= 0 && occupancy_threshold <= 100, "/parameters/occupancy_threshold",
+              "must be in 0…100");
+  ASR_REQUIRE(finite(min_utility) && min_utility >= 0, "/parameters/min_utility", "must be ≥ 0");
+  ASR_REQUIRE(finite(deactivated_ratio_remove) && deactivated_ratio_remove > 0 && deactivated_ratio_remove <= 1,
+              "/parameters/deactivated_ratio_remove", "must be in (0, 1]");
+  ASR_REQUIRE(finite(robot_radius_m) && robot_radius_m >= 0 && finite(inflation_m) && inflation_m >= robot_radius_m,
+              "/parameters/inflation_m", "must be ≥ robot_radius_m ≥ 0");
+  for (const auto& [type, t] : detection_seconds) {
+    ASR_REQUIRE(finite(t) && t > 0, "/parameters/detection_seconds/" + type, "must be > 0");
+  }
+  robot.validate();
+}
+
+// ---- cost grid ----
+
+namespace {
+
+// 1-D squared Euclidean distance transform (Felzenszwalb & Huttenlocher).
+void edt_1d(const std::vector<double>& f, std::vector<double>& d, std::vector<int>& v, std::vector<double>& z) {
+  const int n = static_cast<int>(f.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  int k = 0;
+  v[0] = 0;
+  z[0] = -inf;
+  z[1] = inf;
+  for (int q = 1; q < n; ++q) {
+    if (f[q] == inf) continue;
+    if (f[v[k]] == inf) {
+      v[k] = q;
+      continue;
+    }
+    double s;
+    for (;;) {
+      s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k]);
+      if (s > z[k] || k == 0) break;
+      --k;
+    }
+    if (s <= z[k] && k == 0) {
+      v[0] = q;
+      z[0] = -inf;
+      z[1] = inf;
+      continue;
+    }
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = inf;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[k + 1] < q) ++k;
+    d[q] = f[v[k]] == inf ? inf : (q - v[k]) * (q - v[k]) + f[v[k]];
+  }
+}
+
+}  // namespace
+
+CostGrid::CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold, double robot_radius_m,
+                   double inflation_m)
+    : grid_(occupancy) {
+  const int w = grid_.width, h = grid_.height;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> dist(static_cast<std::size_t>(w) * h, inf);
+  for (std::size_t i = 0; i < dist.size(); ++i) {
+    if (occupancy.cells[i] > obstacle_threshold) dist[i] = 0.0;
+  }
+  const int n = std::max(w, h);
+  std::vector<double> f(static_cast<std::size_t>(n)), d(static_cast<std::size_t>(n)), z(static_cast<std::size_t>(n) + 1);
+  std::vector<int> v(static_cast<std::size_t>(n));
+  for (int x = 0; x < w; ++x) {
+    f.resize(h);
+    d.resize(h);
+    for (int y = 0; y < h; ++y) f[y] = dist[static_cast<std::size_t>(y) * w + x];
+    edt_1d(f, d, v, z);
+    for (int y = 0; y < h; ++y) dist[static_cast<std::size_t>(y) * w + x] = d[y];
+  }
+  for (int y = 0; y < h; ++y) {
+    f.resize(w);
+    d.resize(w);
+    for (int x = 0; x < w; ++x) f[x] = dist[static_cast<std::size_t>(y) * w + x];
+    edt_1d(f, d, v, z);
+    for (int x = 0; x < w; ++x) dist[static_cast<std::size_t>(y) * w + x] = d[x];
+  }
+  for (std::size_t i = 0; i < dist.size(); ++i) {
+    const int original = occupancy.cells[i];
+    if (original < 0) {
+      grid_.cells[i] = -1;
+      continue;
+    }
+    const double meters = std::sqrt(dist[i]) * grid_.resolution_m;
+    if (original > obstacle_threshold || meters <= robot_radius_m) {
+      grid_.cells[i] = 100;
+    } else if (meters < inflation_m) {
+      const double t = (meters - robot_radius_m) / std::max(1e-12, inflation_m - robot_radius_m);
+      grid_.cells[i] = static_cast<std::int8_t>(std::clamp(std::lround(99.0 - 98.0 * t), 1L, 99L));
+    } else {
+      grid_.cells[i] = 0;
+    }
+  }
+}
+
+int CostGrid::value_at(double x, double y) const {
+  const auto v = grid_.value_at(x, y);
+  return v ? *v : -1;
+}
+
+// ---- geometry of views ----
+
+namespace {
+
+struct ViewGeometry {
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d R;  // view → world
+  Eigen::Vector3d axis;
+  Eigen::Vector3d left, right;  // camera centres
+};
+
+ViewGeometry view_geometry(const Pose& view, double baseline) {
+  ViewGeometry g;
+  g.centre = view.position;
+  g.R = view.orientation.toRotationMatrix();
+  g.axis = g.R.col(0);
+  g.left = g.centre + g.R.col(1) * (baseline / 2);
+  g.right = g.centre - g.R.col(1) * (baseline / 2);
+  return g;
+}
+
+bool in_view(const ViewGeometry& g, const Eigen::Vector3d& o, const NbvParameters& p) {
+  const bool l = p.frustum.contains(g.R.transpose() * (o - g.left));
+  if (p.frustum_mode == FrustumMode::Left) return l;
+  const bool r = p.frustum.contains(g.R.transpose() * (o - g.right));
+  switch (p.frustum_mode) {
+    case FrustumMode::Intersection: return l && r;
+    case FrustumMode::Right: return r;
+    case FrustumMode::Union: return l || r;
+    case FrustumMode::Left: break;
+  }
+  return l;
+}
+
+// u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
+double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
+  const Eigen::Vector3d d = pr.position - g.centre;
+  const double ua = kernel(angle_between(g.axis, d), std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2);
+  if (ua <= 0) return 0.0;
+  const double best_depth = (p.frustum.ncp_m + p.frustum.fcp_m) / 2;
+  const double ud = kernel(std::abs(g.axis.dot(d) - best_depth), (p.frustum.fcp_m - p.frustum.ncp_m) / 2);
+  if (ud <= 0) return 0.0;
+  double un = 0.0;
+  const Eigen::Vector3d to_camera = -d;
+  for (std::size_t i = 0; i < pr.lines.size(); ++i) {
+    if (pr.active[i]) un = std::max(un, kernel(angle_between(to_camera, pr.lines[i]), p.normal_angle_rad));
+  }
+  if (un <= 0) return 0.0;
+  if (!in_view(g, pr.position, p)) return 0.0;
+  return ua * ud * un;
+}
+
+double tau_of(const NbvParameters& p, const std::string& type) {
+  auto it = p.detection_seconds.find(type);
+  return it == p.detection_seconds.end() ? 3.0 : it->second;
+}
+
+}  // namespace
+
+int invalidate(std::vector<NbvPrediction>& predictions, const Pose& view, const std::vector<std::string>& types,
+               const NbvParameters& params) {
+  const std::set<std::string> searched(types.begin(), types.end());
+  const ViewGeometry g = view_geometry(view, params.robot.stereo_baseline_m);
+  int count = 0;
+  for (auto& pr : predictions) {
+    if (!searched.count(pr.type) || !in_view(g, pr.position, params)) continue;
+    const Eigen::Vector3d to_camera = g.centre - pr.position;
+    for (std::size_t i = 0; i < pr.lines.size(); ++i) {
+      if (pr.active[i] && angle_between(to_camera, pr.lines[i]) < params.update_angle_rad) {
+        pr.active[i] = 0;
+        ++count;
+      }
+    }
+  }
+  return count;
+}
+
+std::vector<Eigen::Quaterniond> spiral_orientations(int samples, double tilt_min, double tilt_max) {
+  std::vector<Eigen::Quaterniond> out;
+  const double golden = kPi * (3.0 - std::sqrt(5.0));
+  const double N = samples;
+  for (int k = 0; k < samples; ++k) {
+    const double z = 1.0 - 1.0 / N - 2.0 * k / N;
+    const double lambda = k * golden;
+    const double rxy = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const double el = std::asin(z);
+    if (el < tilt_min - 1e-12 || el > tilt_max + 1e-12) continue;
+    const double az = std::atan2(rxy * std::sin(lambda), rxy * std::cos(lambda));
+    out.push_back(Eigen::Quaterniond(Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) *
+                                     Eigen::AngleAxisd(-el, Eigen::Vector3d::UnitY())));
+  }
+  return out;
+}
+
+// ---- object-set choice (§6.7) ----
+
+namespace {
+double reward(const std::vector<std::size_t>& s, const std::vector<double>& utility, const std::vector<double>& tau,
+              double tau_sum, double u_max, double movement, const NbvParameters& p) {
+  double u = 0.0, t = 0.0;
+  for (auto i : s) {
+    u += utility[i];
+    t += tau[i];
+  }
+  const double i_rec = tau_sum > 0 ? 1.0 - t / tau_sum : 1.0;
+  return (p.w_utility * u / u_max + movement + p.w_recog * i_rec) / p.normalizer();
+}
+}  // namespace
+
+SubsetChoice choose_object_set(const std::vector<std::string>& types, const std::vector<double>& utility,
+                               const std::vector<double>& tau, double u_max, double movement, const NbvParameters& p) {
+  SubsetChoice out;
+  double tau_sum = 0.0;
+  for (double t : tau) tau_sum += t;
+  std::vector<std::pair<double, std::size_t>> gains;  // (g_t, index) for U_t > 0
+  for (std::size_t i = 0; i < types.size(); ++i) {
+    if (utility[i] <= 0) continue;
+    const double g = p.w_utility * utility[i] / u_max - (tau_sum > 0 ? p.w_recog * tau[i] / tau_sum : 0.0);
+    gains.emplace_back(g, i);
+  }
+  if (gains.empty()) return out;
+  std::sort(gains.begin(), gains.end(), [&](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first > b.first;
+    return types[a.second] < types[b.second];
+  });
+  for (const auto& [g, i] : gains) {
+    if (g > 0) out.chosen.push_back(i);
+  }
+  if (out.chosen.empty()) out.chosen.push_back(gains.front().second);
+  std::sort(out.chosen.begin(), out.chosen.end());
+  out.rating = reward(out.chosen, utility, tau, tau_sum, u_max, movement, p);
+  return out;
+}
+
+SubsetChoice choose_object_set_brute_force(const std::vector<std::string>& types, const std::vector<double>& utility,
+                                           const std::vector<double>& tau, double u_max, double movement,
+                                           const NbvParameters& p) {
+  SubsetChoice best;
+  double tau_sum = 0.0;
+  for (double t : tau) tau_sum += t;
+  const std::size_t n = types.size();
+  bool have = false;
+  for (std::size_t mask = 1; mask < (std::size_t{1} << n); ++mask) {
+    std::vector<std::size_t> s;
+    double u = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (mask & (std::size_t{1} << i)) {
+        s.push_back(i);
+        u += utility[i];
+      }
+    }
+    if (u <= 0) continue;
+    const double r = reward(s, utility, tau, tau_sum, u_max, movement, p);
+    if (!have || r > best.rating) {
+      have = true;
+      best.rating = r;
+      best.chosen = s;
+    }
+  }
+  return best;
+}
+
+// ---- planning (§6.8–6.9) ----
+
+namespace {
+
+struct Candidate {
+  Eigen::Vector2d xy;
+  int orientation = -1;  // index into the kept orientations; -1 = the previous best's own
+  Eigen::Quaterniond q;
+  std::vector<double> utility;  // per type
+  double total = 0.0;
+};
+
+struct Rated {
+  Candidate cand;
+  robot::RobotConfiguration config;
+  robot::InverseCosts costs;
+  SubsetChoice choice;
+};
+
+// Predictions bucketed on xy cells of size `cell` for range queries.
+class PredictionIndex {
+ public:
+  PredictionIndex(const std::vector<NbvPrediction>& preds, double cell) : preds_(preds), cell_(cell) {
+    for (std::size_t i = 0; i < preds.size(); ++i) cells_[key(preds[i].position.x(), preds[i].position.y())].push_back(static_cast<int>(i));
+  }
+  template <class F>
+  void within(const Eigen::Vector3d& c, double radius, F&& f) const {
+    const long long cx = static_cast<long long>(std::floor(c.x() / cell_));
+    const long long cy = static_cast<long long>(std::floor(c.y() / cell_));
+    const long long reach = static_cast<long long>(std::ceil(radius / cell_));
+    const double r2 = radius * radius;
+    for (long long dx = -reach; dx <= reach; ++dx) {
+      for (long long dy = -reach; dy <= reach; ++dy) {
+        auto it = cells_.find(pack(cx + dx, cy + dy));
+        if (it == cells_.end()) continue;
+        for (int i : it->second) {
+          if ((preds_[i].position - c).squaredNorm() <= r2) f(i);
+        }
+      }
+    }
+  }
+
+ private:
+  static std::uint64_t pack(long long x, long long y) {
+    return (static_cast<std::uint64_t>(x + (1ll << 31)) << 32) ^ static_cast<std::uint64_t>(y + (1ll << 31));
+  }
+  std::uint64_t key(double x, double y) const {
+    return pack(static_cast<long long>(std::floor(x / cell_)), static_cast<long long>(std::floor(y / cell_)));
+  }
+  const std::vector<NbvPrediction>& preds_;
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+};
+
+}  // namespace
+
+NbvResult plan(const NbvRequest& request) {
+  const NbvParameters& p = request.parameters;
+  p.validate();
+  ASR_REQUIRE(!request.predictions.empty(), "/predictions", "must hold at least one prediction");
+  NbvResult result;
+
+  // §6.2: earlier views count against the cloud; objects with most lines gone drop out.
+  std::vector<NbvPrediction> preds = request.predictions;
+  for (const auto& uv : request.used_views) invalidate(preds, uv.view, uv.object_types, p);
+  std::map<std::pair<std::string, std::string>, std::pair<int, int>> lines;  // (deactivated, total)
+  for (const auto& pr : preds) {
+    auto& c = lines[{pr.type, pr.instance_id}];
+    c.second += static_cast<int>(pr.lines.size());
+    for (char a : pr.active) c.first += a ? 0 : 1;
+  }
+  std::vector<NbvPrediction> active;
+  for (auto& pr : preds) {
+    const auto& c = lines[{pr.type, pr.instance_id}];
+    if (c.second > 0 && c.first >= p.deactivated_ratio_remove * c.second) continue;
+    if (std::none_of(pr.active.begin(), pr.active.end(), [](char a) { return a != 0; })) continue;
+    active.push_back(std::move(pr));
+  }
+  result.predictions_used = active.size();
+  if (active.empty()) {
+    result.reason = "no_active_predictions";
+    return result;
+  }
+  std::vector<std::string> types;
+  for (const auto& pr : active) types.push_back(pr.type);
+  std::sort(types.begin(), types.end());
+  types.erase(std::unique(types.begin(), types.end()), types.end());
+  std::map<std::string, std::size_t> type_index;
+  for (std::size_t i = 0; i < types.size(); ++i) type_index[types[i]] = i;
+  std::vector<double> tau;
+  for (const auto& t : types) tau.push_back(tau_of(p, t));
+  std::vector<std::size_t> pred_type(active.size());
+  for (std::size_t i = 0; i < active.size(); ++i) pred_type[i] = type_index[active[i].type];
+
+  const double h = p.robot.head_height_m;
+  const double fcp = p.frustum.fcp_m;
+  const double reach = fcp + p.robot.stereo_baseline_m;
+  const PredictionIndex index(active, std::max(0.25, reach));
+  const auto orientations = spiral_orientations(p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad);
+  if (orientations.empty()) {
+    result.reason = "no_orientation_within_tilt_limits";
+    return result;
+  }
+  // Orientation axes bucketed by azimuth/elevation for the 10° cone of u_a.
+  const double cone = std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2;
+  std::vector<Eigen::Vector3d> axes;
+  for (const auto& q : orientations) axes.push_back(q * Eigen::Vector3d::UnitX());
+  const double cos_cone = std::cos(cone);
+
+  const Pose current_view = robot::view_pose(p.robot, request.current);
+  const Eigen::Vector2d a0 = current_view.position.head<2>();
+  // R0: the active predictions' xy bounding box grown by fcp, within the map.
+  Eigen::Vector2d lo(std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  for (const auto& pr : active) {
+    lo = lo.cwiseMin(pr.position.head<2>());
+    hi = hi.cwiseMax(pr.position.head<2>());
+  }
+  lo.array() -= fcp;
+  hi.array() += fcp;
+  if (request.cost_grid) {
+    lo = lo.cwiseMax(Eigen::Vector2d(request.cost_grid->min_x(), request.cost_grid->min_y()));
+    hi = hi.cwiseMin(Eigen::Vector2d(request.cost_grid->max_x(), request.cost_grid->max_y()));
+  }
+  if ((hi.array() < lo.array()).any()) {
+    result.reason = "predictions_outside_map";
+    return result;
+  }
+  double L = 0.0;
+  for (const Eigen::Vector2d& corner : {lo, hi, Eigen::Vector2d(lo.x(), hi.y()), Eigen::Vector2d(hi.x(), lo.y())}) {
+    L = std::max(L, (corner - a0).cwiseAbs().maxCoeff());
+  }
+  double r = p.hex_radius_m;
+  Eigen::Vector2d a = a0;
+
+  auto position_ok = [&](const Eigen::Vector2d& xy) {
+    if (request.cost_grid) {
+      const int v = request.cost_grid->value_at(xy.x(), xy.y());
+      if (v < 0 || v > p.occupancy_threshold) return false;
+    }
+    bool near = false;
+    index.within(Eigen::Vector3d(xy.x(), xy.y(), h), fcp, [&](int) { near = true; });
+    return near;
+  };
+  auto rate_position = [&](const Eigen::Vector2d& xy, std::vector<Candidate>& out, std::size_t& evaluated) {
+    const Eigen::Vector3d c(xy.x(), xy.y(), h);
+    std::unordered_map<int, std::vector<double>> per_orientation;
+    index.within(c, reach, [&](int i) {
+      const Eigen::Vector3d d = (active[i].position - c).normalized();
+      for (std::size_t k = 0; k < axes.size(); ++k) {
+        if (axes[k].dot(d) <= cos_cone) continue;  // u_a = 0 outside the cone
+        const ViewGeometry g = view_geometry(Pose(c, orientations[k]), p.robot.stereo_baseline_m);
+        const double u = utility(g, active[i], p);
+        if (u <= 0) continue;
+        auto& v = per_orientation[static_cast<int>(k)];
+        if (v.empty()) v.assign(types.size(), 0.0);
+        v[pred_type[i]] += u;
+      }
+    });
+    evaluated += axes.size();
+    std::vector<int> keys;
+    for (const auto& [k, v] : per_orientation) keys.push_back(k);
+    std::sort(keys.begin(), keys.end());
+    for (int k : keys) {
+      Candidate cand;
+      cand.xy = xy;
+      cand.orientation = k;
+      cand.q = orientations[k];
+      cand.utility = per_orientation[k];
+      for (double u : cand.utility) cand.total += u;
+      out.push_back(std::move(cand));
+    }
+  };
+  auto rerate = [&](const Candidate& prev) {
+    Candidate cand = prev;
+    cand.utility.assign(types.size(), 0.0);
+    cand.total = 0.0;
+    const Eigen::Vector3d c(prev.xy.x(), prev.xy.y(), h);
+    const ViewGeometry g = view_geometry(Pose(c, prev.q), p.robot.stereo_baseline_m);
+    index.within(c, reach, [&](int i) { cand.utility[pred_type[i]] += utility(g, active[i], p); });
+    for (double u : cand.utility) cand.total += u;
+    return cand;
+  };
+
+  std::optional<Rated> previous;
+  std::optional<Rated> best_overall;
+  int step = 0;
+  for (; step < p.max_iterations; ++step) {
+    // Candidate positions: the alignment point and the top/bottom corners of a pointy-top
+    // hexagonal tiling with circumradius r, one hexagon centred on a.
+    std::vector<Eigen::Vector2d> positions;
+    auto inside = [&](const Eigen::Vector2d& xy) {
+      if ((xy - a).cwiseAbs().maxCoeff() > L + 1e-12) return false;
+      if (step == 0 && ((xy.array() < lo.array()).any() || (xy.array() > hi.array()).any())) return false;
+      if (request.cost_grid && (xy.x() < request.cost_grid->min_x() || xy.y() < request.cost_grid->min_y() ||
+                                xy.x() > request.cost_grid->max_x() || xy.y() > request.cost_grid->max_y())) {
+        return false;
+      }
+      return true;
+    };
+    if (inside(a) && position_ok(a)) positions.push_back(a);
+    const double dx = std::sqrt(3.0) * r, dy = 1.5 * r;
+    const long long nj = static_cast<long long>(std::ceil(L / dy)) + 1;
+    const long long ni = static_cast<long long>(std::ceil(L / dx)) + 1;
+    for (long long j = -nj; j <= nj; ++j) {
+      const double shift = (j % 2 != 0) ? dx / 2 : 0.0;
+      for (long long i = -ni; i <= ni; ++i) {
+        const Eigen::Vector2d centre(a.x() + i * dx + shift, a.y() + j * dy);
+        for (double sign : {1.0, -1.0}) {
+          const Eigen::Vector2d corner(centre.x(), centre.y() + sign * r);
+          if (inside(corner) && position_ok(corner)) positions.push_back(corner);
+        }
+      }
+    }
+    // Pass 1: utilities, U_max.
+    std::vector<Candidate> candidates;
+    for (const auto& xy : positions) rate_position(xy, candidates, result.candidates_evaluated);
+    if (previous) {
+      Candidate prev = rerate(previous->cand);
+      if (prev.total > 0) candidates.push_back(std::move(prev));
+    }
+    if (candidates.empty()) {
+      if (step == 0) {
+        result.reason = "no_view_with_utility";
+        return result;
+      }
+      break;
+    }
+    double u_max = 0.0;
+    for (const auto& c : candidates) u_max = std::max(u_max, c.total);
+    // Pass 2: IK, costs, object set, reward.
+    std::optional<Rated> best;
+    for (const auto& cand : candidates) {
+      const Pose view(Eigen::Vector3d(cand.xy.x(), cand.xy.y(), h), cand.q);
+      const auto config = robot::inverse_kinematics(p.robot, view, request.current);
+      if (!config) continue;
+      if (request.cost_grid) {
+        const int v = request.cost_grid->value_at(config->x, config->y);
+        if (v < 0 || v > p.occupancy_threshold) continue;
+      }
+      robot::InverseCosts costs = robot::movement_costs(p.robot, request.current, *config, p.sigma_m, p.w_pan, p.w_tilt);
+      const double movement = p.w_base * costs.base_translation + costs.ptu + p.w_rot * costs.base_rotation;
+      SubsetChoice choice = choose_object_set(types, cand.utility, tau, u_max, movement, p);
+      if (choice.chosen.empty()) continue;
+      if (!best || choice.rating > best->choice.rating) best = Rated{cand, *config, costs, std::move(choice)};
+    }
+    if (!best) {
+      if (step == 0) {
+        result.reason = "no_reachable_view";
+        return result;
+      }
+      break;
+    }
+    result.utility_max = u_max;
+    const bool converged = previous && std::abs(best->choice.rating - previous->choice.rating) < p.rating_epsilon;
+    previous = best;
+    best_overall = best;
+    if (converged || step + 1 >= p.max_iterations || r / 2 < p.min_hex_radius_m) {
+      ++step;
+      break;
+    }
+    a = best->cand.xy;
+    L /= 2;
+    r /= 2;
+  }
+  result.iterations = step;
+  const Rated& b = *best_overall;
+  double tau_sum = 0.0, tau_chosen = 0.0, u = 0.0;
+  for (double t : tau) tau_sum += t;
+  for (auto i : b.choice.chosen) {
+    tau_chosen += tau[i];
+    u += b.cand.utility[i];
+    result.object_types.push_back(types[i]);
+  }
+  result.view = Pose(Eigen::Vector3d(b.cand.xy.x(), b.cand.xy.y(), h), b.cand.q);
+  result.configuration = b.config;
+  result.costs = b.costs;
+  result.costs.recognition = tau_sum > 0 ? 1.0 - tau_chosen / tau_sum : 1.0;
+  result.utility = u;
+  result.rating = b.choice.rating;
+  if (u < p.min_utility) {
+    result.reason = "utility_below_minimum";
+    return result;
+  }
+  result.found = true;
+  return result;
+}
+
+}  // namespace asr::nbv

@@ -1,0 +1,129 @@
+#pragma once
+// Next-best-view estimation (ALGORITHMS.md §6; seed §4.6, Algorithms 22–25): candidate views on
+// a hexagonal grid of camera positions × golden-angle spiral orientations, rated by the
+// utility of the predicted object poses they see against the inverse costs of reaching them,
+// refined iteratively around the best; the object set to search is chosen exactly per view.
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/pose.hpp"
+#include "engine/robot/robot_model.hpp"
+#include "engine/scene/environment.hpp"
+
+namespace asr::nbv {
+
+enum class FrustumMode { Intersection, Left, Right, Union };
+
+struct Frustum {
+  double fovx_rad = geometry::deg_to_rad(30.0);
+  double fovy_rad = geometry::deg_to_rad(20.0);
+  double ncp_m = 0.4;
+  double fcp_m = 1.5;
+  // x in a camera's view frame (x forward, y left, z up) lies inside.
+  bool contains(const Eigen::Vector3d& x) const;
+};
+
+// A predicted object pose with its lines of sight (world frame) and their active flags.
+struct NbvPrediction {
+  std::string type;
+  std::string instance_id;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> lines;  // unit, world frame
+  std::vector<char> active;            // one flag per line
+};
+
+struct UsedView {
+  geometry::Pose view;
+  std::vector<std::string> object_types;
+};
+
+struct NbvParameters {
+  Frustum frustum;
+  FrustumMode frustum_mode = FrustumMode::Intersection;
+  double normal_angle_rad = geometry::deg_to_rad(45.0);  // u_n threshold
+  double update_angle_rad = geometry::deg_to_rad(45.0);  // invalidation threshold
+  double w_utility = 60, w_base = 135, w_pan = 1, w_tilt = 1, w_rot = 10, w_recog = 10;
+  double sigma_m = 2.0;
+  double hex_radius_m = 0.15;
+  double min_hex_radius_m = 0.01;
+  int orientation_samples = 384;
+  double rating_epsilon = 0.01;
+  int max_iterations = 20;
+  int occupancy_threshold = 40;
+  double min_utility = 0.1;
+  double deactivated_ratio_remove = 0.8;
+  double robot_radius_m = 0.38, inflation_m = 0.65;
+  robot::RobotDescription robot = robot::RobotDescription::mild();
+  std::map<std::string, double> detection_seconds;  // τ_t per type (default 3 s)
+
+  double normalizer() const { return w_utility + w_base + std::min(w_pan, w_tilt) + w_rot + w_recog; }
+  void validate() const;  // InvalidArgument naming the field (pointers under /parameters)
+};
+
+// The occupancy grid inflated for the robot footprint (§6.8): cells within the robot radius of
+// an obstacle are 100, falling linearly from 99 to 1 out to the inflation radius; unknown −1.
+class CostGrid {
+ public:
+  CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold, double robot_radius_m, double inflation_m);
+  // −1 outside the map or unknown.
+  int value_at(double x, double y) const;
+  double min_x() const { return grid_.origin_x_m; }
+  double min_y() const { return grid_.origin_y_m; }
+  double max_x() const { return grid_.origin_x_m + grid_.width * grid_.resolution_m; }
+  double max_y() const { return grid_.origin_y_m + grid_.height * grid_.resolution_m; }
+
+ private:
+  scene::OccupancyGrid grid_;
+};
+
+struct NbvRequest {
+  std::vector<NbvPrediction> predictions;
+  robot::RobotConfiguration current;
+  const CostGrid* cost_grid = nullptr;  // optional
+  std::vector<UsedView> used_views;
+  NbvParameters parameters;
+};
+
+struct NbvResult {
+  bool found = false;
+  std::string reason;  // when not found
+  geometry::Pose view;
+  robot::RobotConfiguration configuration;
+  std::vector<std::string> object_types;  // S*
+  double utility = 0.0;                   // U(S*, V*), unnormalised
+  double utility_max = 0.0;               // U_max of the last step
+  double rating = 0.0;                    // r ∈ [0, 1]
+  robot::InverseCosts costs;
+  int iterations = 0;
+  std::size_t candidates_evaluated = 0;
+  std::size_t predictions_used = 0;  // after the prefilter
+};
+
+NbvResult plan(const NbvRequest& request);
+
+// Deactivates the active lines of the predictions of `types` inside `view`'s frustum that point
+// towards the camera within the update angle (§6.10). Returns the number deactivated.
+int invalidate(std::vector<NbvPrediction>& predictions, const geometry::Pose& view,
+               const std::vector<std::string>& types, const NbvParameters& params);
+
+// The golden-angle spiral orientations kept within the tilt limits (§6.8).
+std::vector<Eigen::Quaterniond> spiral_orientations(int samples, double tilt_min_rad, double tilt_max_rad);
+
+// Exact object-set choice (§6.7) for one view: per-type utilities U_t (types in `types` order,
+// sorted by name), their detection times, U_max and the movement part M of the reward
+// numerator. Returns the chosen indices and the reward r; empty if no type has U_t > 0.
+struct SubsetChoice {
+  std::vector<std::size_t> chosen;
+  double rating = 0.0;
+};
+SubsetChoice choose_object_set(const std::vector<std::string>& types, const std::vector<double>& utility,
+                               const std::vector<double>& detection_seconds, double u_max, double movement,
+                               const NbvParameters& params);
+// Brute-force reference: every non-empty subset with U(S) > 0.
+SubsetChoice choose_object_set_brute_force(const std::vector<std::string>& types, const std::vector<double>& utility,
+                                           const std::vector<double>& detection_seconds, double u_max,
+                                           double movement, const NbvParameters& params);
+
+}  // namespace asr::nbv

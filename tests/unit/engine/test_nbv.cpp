@@ -1,0 +1,227 @@
+#include <catch2/catch.hpp>
+#include <random>
+
+#include "engine/common/error.hpp"
+#include "engine/nbv/planner.hpp"
+#include "engine/robot/robot_model.hpp"
+#include "engine/scene/object_type.hpp"
+
+using namespace asr;
+using namespace asr::nbv;
+using geometry::deg_to_rad;
+using geometry::Pose;
+using robot::RobotConfiguration;
+
+namespace {
+
+// A cluster of `n` predictions of `type` around `centre` whose default lines of sight face
+// the direction `facing` (world), σ = 2 cm.
+std::vector<NbvPrediction> cluster(const std::string& type, const Eigen::Vector3d& centre, const Eigen::Vector3d& facing,
+                                   int n, std::uint64_t seed, double sigma = 0.02) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, sigma);
+  // Object frame: default lines around (0,0,-1); rotate so that -z points along `facing`.
+  const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), facing.normalized());
+  std::vector<NbvPrediction> out;
+  for (int i = 0; i < n; ++i) {
+    NbvPrediction p;
+    p.type = type;
+    p.instance_id = "";
+    p.position = centre + Eigen::Vector3d(g(rng), g(rng), g(rng));
+    for (const auto& l : scene::default_lines_of_sight()) {
+      p.lines.push_back(q * l);
+      p.active.push_back(1);
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+NbvRequest request_at(const RobotConfiguration& c, std::vector<NbvPrediction> preds) {
+  NbvRequest r;
+  r.current = c;
+  r.predictions = std::move(preds);
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("217 of 384 spiral orientations lie within −45°…25° tilt", "[nbv]") {
+  const auto q = spiral_orientations(384, deg_to_rad(-45), deg_to_rad(25));
+  CHECK(q.size() == 217);
+  for (const auto& o : q) {
+    const Eigen::Vector3d x = o * Eigen::Vector3d::UnitX();
+    CHECK(std::asin(x.z()) >= deg_to_rad(-45) - 1e-9);
+    CHECK(std::asin(x.z()) <= deg_to_rad(25) + 1e-9);
+    CHECK(std::abs((o * Eigen::Vector3d::UnitY()).z()) < 1e-12);  // no roll
+  }
+}
+
+TEST_CASE("IK round trip: configuration → view → IK → the same view", "[nbv][robot]") {
+  const auto robot = robot::RobotDescription::mild();
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 2000; ++i) {
+    RobotConfiguration c{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), robot.pan_max_rad * u(rng),
+                         robot.tilt_min_rad + (robot.tilt_max_rad - robot.tilt_min_rad) * (0.5 + 0.5 * u(rng))};
+    const Pose view = robot::view_pose(robot, c);
+    RobotConfiguration from{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0, 0};
+    const auto ik = robot::inverse_kinematics(robot, view, from);
+    REQUIRE(ik);
+    CHECK(ik->pan >= robot.pan_min_rad - 1e-12);
+    CHECK(ik->pan <= robot.pan_max_rad + 1e-12);
+    const Pose back = robot::view_pose(robot, *ik);
+    CHECK((back.position - view.position).norm() < 1e-3);
+    CHECK(geometry::angular_distance(back.orientation, view.orientation) < deg_to_rad(0.1));
+  }
+  // A view tilted beyond the limits is unreachable.
+  const Pose down(Eigen::Vector3d(0, 0, 1.41), Eigen::Quaterniond(Eigen::AngleAxisd(deg_to_rad(60), Eigen::Vector3d::UnitY())));
+  CHECK_FALSE(robot::inverse_kinematics(robot, down, {}));
+}
+
+TEST_CASE("IK picks the fastest base yaw: no pan value on a 0.1° grid turns less", "[nbv][robot]") {
+  const auto robot = robot::RobotDescription::mild();
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 200; ++i) {
+    RobotConfiguration target{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0.3 * u(rng), 0.2 * u(rng)};
+    const Pose view = robot::view_pose(robot, target);
+    RobotConfiguration from{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0, 0};
+    const auto ik = robot::inverse_kinematics(robot, view, from);
+    REQUIRE(ik);
+    const double chosen = robot::base_rotation_angle(from, *ik);
+    const Eigen::Vector3d v = view.orientation * Eigen::Vector3d::UnitX();
+    const double az = std::atan2(v.y(), v.x());
+    for (double pan = robot.pan_min_rad; pan <= robot.pan_max_rad; pan += deg_to_rad(0.1)) {
+      RobotConfiguration alt = *ik;
+      alt.theta = geometry::wrap_angle(az - pan);
+      CHECK(robot::base_rotation_angle(from, alt) >= chosen - 1e-9);
+    }
+  }
+}
+
+TEST_CASE("exact object-set choice equals brute force", "[nbv][property]") {
+  NbvParameters p;
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int trial = 0; trial < 10000; ++trial) {
+    const int n = 1 + static_cast<int>(rng() % 10);
+    std::vector<std::string> types;
+    std::vector<double> util, tau;
+    double total = 0;
+    for (int i = 0; i < n; ++i) {
+      types.push_back("t" + std::to_string(i));
+      util.push_back(u(rng) < 0.2 ? 0.0 : 5 * u(rng));
+      tau.push_back(0.5 + 5 * u(rng));
+      total += util.back();
+    }
+    if (total <= 0) continue;
+    const double u_max = total * (1 + u(rng));
+    const double movement = 150 * u(rng);
+    const auto exact = choose_object_set(types, util, tau, u_max, movement, p);
+    const auto brute = choose_object_set_brute_force(types, util, tau, u_max, movement, p);
+    REQUIRE(!exact.chosen.empty());
+    CHECK(std::abs(exact.rating - brute.rating) <= 1e-12);
+    CHECK(exact.rating >= 0.0);
+    CHECK(exact.rating <= 1.0);
+  }
+}
+
+TEST_CASE("one tight cluster 2 m ahead: the view sees it and searches its type", "[nbv]") {
+  const RobotConfiguration start{0, 0, 0, 0, 0};
+  const Eigen::Vector3d centre(2.0, 0.0, 0.75);
+  auto req = request_at(start, cluster("Cup", centre, Eigen::Vector3d(-1, 0, 0.3), 40, 1));
+  const auto res = plan(req);
+  REQUIRE(res.found);
+  CHECK(res.object_types == std::vector<std::string>{"Cup"});
+  CHECK(res.utility >= 0.1);
+  CHECK(res.rating > 0.0);
+  CHECK(res.rating <= 1.0);
+  const auto& robot = req.parameters.robot;
+  CHECK(res.configuration.pan >= robot.pan_min_rad - 1e-12);
+  CHECK(res.configuration.pan <= robot.pan_max_rad + 1e-12);
+  CHECK(res.configuration.tilt >= robot.tilt_min_rad - 1e-12);
+  CHECK(res.configuration.tilt <= robot.tilt_max_rad + 1e-12);
+  // The stereo frustum (both cameras) contains the cluster centre.
+  const Pose left = robot::left_camera_pose(robot, res.view), right = robot::right_camera_pose(robot, res.view);
+  CHECK(req.parameters.frustum.contains(left.inverse().transform_point(centre)));
+  CHECK(req.parameters.frustum.contains(right.inverse().transform_point(centre)));
+  // Deterministic.
+  const auto again = plan(req);
+  CHECK(again.view.is_approx(res.view, 0.0, 0.0));
+  CHECK(again.rating == res.rating);
+}
+
+TEST_CASE("two clusters: the nearer wins unless the farther has much more utility", "[nbv]") {
+  const RobotConfiguration start{0, 0, 0, 0, 0};
+  const Eigen::Vector3d near(1.8, 0.5, 0.75), far(-3.5, 2.5, 0.75);
+  auto preds = cluster("Cup", near, Eigen::Vector3d(-1, -0.3, 0.3), 10, 2);
+  auto far_preds = cluster("Plate", far, Eigen::Vector3d(1, -0.5, 0.3), 10, 3);
+  preds.insert(preds.end(), far_preds.begin(), far_preds.end());
+  const auto res = plan(request_at(start, preds));
+  REQUIRE(res.found);
+  CHECK(res.object_types == std::vector<std::string>{"Cup"});
+  // Far cluster much denser (utility sums over its predictions).
+  // A farther (but not far: driving 4 m costs more than any utility gain with σ = 2 m) and
+  // much denser cluster behind the robot against two near predictions.
+  const Eigen::Vector3d behind(-2.6, 0.8, 0.75);
+  auto preds2 = cluster("Cup", near, Eigen::Vector3d(-1, -0.3, 0.3), 1, 4);
+  auto dense = cluster("Plate", behind, Eigen::Vector3d(1, -0.3, 0.3), 400, 5);
+  preds2.insert(preds2.end(), dense.begin(), dense.end());
+  const auto res2 = plan(request_at(start, preds2));
+  REQUIRE(res2.found);
+  CHECK(res2.object_types == std::vector<std::string>{"Plate"});
+}
+
+TEST_CASE("invalidation: exactly the lines in the frustum within 45°, of the searched types", "[nbv]") {
+  NbvParameters p;
+  const Pose view(Eigen::Vector3d(0, 0, 1.41), Eigen::Quaterniond(Eigen::AngleAxisd(deg_to_rad(30), Eigen::Vector3d::UnitY())));
+  const Eigen::Vector3d inside = view.transform_point(Eigen::Vector3d(0.9, 0, 0));
+  const Eigen::Vector3d outside = view.transform_point(Eigen::Vector3d(2.5, 0, 0));
+  auto preds = cluster("Cup", inside, view.position - inside, 1, 1, 0.0);
+  auto other = cluster("Plate", inside, view.position - inside, 1, 1, 0.0);
+  auto far = cluster("Cup", outside, view.position - outside, 1, 1, 0.0);
+  preds.insert(preds.end(), other.begin(), other.end());
+  preds.insert(preds.end(), far.begin(), far.end());
+  // Expected: lines of the Cup inside within 45° of the direction to the camera.
+  int expected = 0;
+  for (const auto& l : preds[0].lines) expected += geometry::angle_between(view.position - inside, l) < p.update_angle_rad;
+  CHECK(expected > 0);
+  const int n = invalidate(preds, view, {"Cup"}, p);
+  CHECK(n == expected);
+  CHECK(std::all_of(preds[1].active.begin(), preds[1].active.end(), [](char a) { return a; }));  // other type
+  CHECK(std::all_of(preds[2].active.begin(), preds[2].active.end(), [](char a) { return a; }));  // outside
+  CHECK(invalidate(preds, view, {"Cup"}, p) == 0);  // a repeat deactivates nothing
+}
+
+TEST_CASE("NBV after invalidating its own view moves on, and eventually finds nothing", "[nbv]") {
+  const RobotConfiguration start{0, 0, 0, 0, 0};
+  auto req = request_at(start, cluster("Cup", Eigen::Vector3d(2.0, 0.2, 0.8), Eigen::Vector3d(-1, 0, 0.2), 20, 9, 0.05));
+  std::vector<Pose> views;
+  bool ended = false;
+  for (int round = 0; round < 60 && !ended; ++round) {
+    const auto res = plan(req);
+    if (!res.found) {
+      ended = true;
+      break;
+    }
+    for (const auto& v : views) CHECK_FALSE(v.is_approx(res.view, 1e-9, 1e-9));
+    views.push_back(res.view);
+    const int n = invalidate(req.predictions, res.view, res.object_types, req.parameters);
+    if (n == 0) ended = true;
+  }
+  CHECK(ended);
+  CHECK(views.size() >= 1);
+}
+
+TEST_CASE("NBV rejects bad input", "[nbv]") {
+  NbvRequest req = request_at({}, {});
+  CHECK_THROWS_AS(plan(req), InvalidArgument);
+  req = request_at({}, cluster("Cup", Eigen::Vector3d(2, 0, 0.8), Eigen::Vector3d(-1, 0, 0), 3, 1));
+  req.parameters.robot.tilt_min_rad = deg_to_rad(30);
+  req.parameters.robot.tilt_max_rad = deg_to_rad(-30);
+  CHECK_THROWS_AS(plan(req), InvalidArgument);
+  req.parameters = {};
+  req.parameters.frustum.fovx_rad = 0;
+  CHECK_THROWS_AS(plan(req), InvalidArgument);
+}
