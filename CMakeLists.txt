@@ -83,6 +83,8 @@ add_library(asr_server_lib STATIC
   server/handlers_catalog.cpp
   server/handlers_import.cpp
   server/handlers_ism.cpp
+  server/handlers_nbv.cpp
+  server/cost_grid_cache.cpp
   server/codecs_ism.cpp
   server/recognizer_cache.cpp
   server/app.cpp

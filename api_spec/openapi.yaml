@@ -38,6 +38,8 @@ tags:
     description: passive scene recognition
   - name: prediction
     description: object pose prediction and scene-model sampling
+  - name: next-best-view
+    description: next-best-view estimation and line-of-sight invalidation
   - name: environments
     description: rooms (occupancy grid, furniture, simulated object placements)
   - name: imports
@@ -517,6 +519,92 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+
+  /v1/next-best-view:
+    post:
+      tags: [next-best-view]
+      operationId: nextBestView
+      summary: The next best view onto a cloud of predicted object poses
+      description: |
+        Rates candidate views (hexagonal grid of camera positions × spiral orientations within
+        the tilt limits, refined iteratively around the best) by the utility of the predictions
+        they see against the inverse costs of reaching them (ALGORITHMS.md §6), and chooses
+        the object types to search there exactly. `used_views` count against the cloud
+        first; objects with ≥ 80 % of their lines deactivated drop out. With `environment`,
+        its occupancy grid (inflated for the robot) prunes camera and base positions. No view
+        with utility above the minimum is `found: false` with a `reason`, not an error.
+        Angles in `robot` are radians; parameters ending in `_deg` are degrees.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/NbvRequest'
+            example:
+              predictions:
+                - type: Cup
+                  id: ''
+                  pose: {position: [2.0, 0.0, 0.75], orientation: [1, 0, 0, 0]}
+                  lines_of_sight: [{direction: [-1, 0, 0.3], active: true}]
+              robot: {x: 0, y: 0, theta: 0, pan: 0, tilt: 0}
+      responses:
+        '200':
+          description: the best view, or found false with the reason
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/NbvResponse'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+  /v1/next-best-view/invalidate:
+    post:
+      tags: [next-best-view]
+      operationId: invalidateLinesOfSight
+      summary: Deactivate the lines of sight a failed detection ruled out
+      description: |
+        For the predictions of `object_types` inside the frustum of the reached `view` (or of
+        the view of `configuration`), deactivates every active line of sight pointing towards
+        the camera within the update angle (45° by default; ALGORITHMS.md §6.10). Returns the
+        predictions with their updated flags and the number deactivated.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/InvalidateRequest'
+      responses:
+        '200':
+          description: the updated predictions
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [deactivated, predictions]
+                additionalProperties: false
+                properties:
+                  deactivated:
+                    type: integer
+                    minimum: 0
+                  predictions:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/NbvPrediction'
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':
@@ -1463,6 +1551,212 @@ components:
           type: number
         elapsed_ms:
           type: number
+    RobotConfiguration:
+      type: object
+      required: [x, y, theta]
+      additionalProperties: false
+      properties:
+        x:
+          type: number
+          description: base x, metres
+        y:
+          type: number
+        theta:
+          type: number
+          description: base yaw, radians
+        pan:
+          type: number
+          default: 0
+          description: radians, positive turns the head counter-clockwise
+        tilt:
+          type: number
+          default: 0
+          description: radians, positive looks up
+    NbvPrediction:
+      type: object
+      required: [type, pose]
+      additionalProperties: false
+      description: a prediction as /v1/predict returns it
+      properties:
+        type:
+          type: string
+        id:
+          type: string
+        pose:
+          $ref: '#/components/schemas/Pose'
+        category:
+          type: string
+        instance_id:
+          type: string
+        path_length:
+          type: integer
+        lines_of_sight:
+          type: array
+          description: world-frame lines with active flags (default the type's lines, all active)
+          items:
+            type: object
+            required: [direction]
+            additionalProperties: false
+            properties:
+              direction:
+                $ref: '#/components/schemas/Vec3'
+              active:
+                type: boolean
+                default: true
+    NbvParameters:
+      type: object
+      additionalProperties: false
+      properties:
+        fovx_deg: {type: number, default: 30}
+        fovy_deg: {type: number, default: 20}
+        ncp_m: {type: number, default: 0.4}
+        fcp_m: {type: number, default: 1.5}
+        frustum_mode:
+          type: string
+          enum: [intersection, left, right, union]
+          default: intersection
+        normal_angle_deg: {type: number, default: 45}
+        update_angle_deg: {type: number, default: 45}
+        w_utility: {type: number, default: 60}
+        w_base: {type: number, default: 135}
+        w_pan: {type: number, default: 1}
+        w_tilt: {type: number, default: 1}
+        w_rot: {type: number, default: 10}
+        w_recog: {type: number, default: 10}
+        sigma_m: {type: number, default: 2.0}
+        hex_radius_m: {type: number, default: 0.15}
+        min_hex_radius_m: {type: number, default: 0.01}
+        orientation_samples: {type: integer, default: 384}
+        rating_epsilon: {type: number, default: 0.01}
+        max_iterations: {type: integer, default: 20}
+        occupancy_threshold: {type: integer, default: 40}
+        min_utility: {type: number, default: 0.1}
+        deactivated_ratio_remove: {type: number, default: 0.8}
+        pan_min_deg: {type: number, default: -20}
+        pan_max_deg: {type: number, default: 20}
+        tilt_min_deg: {type: number, default: -45}
+        tilt_max_deg: {type: number, default: 25}
+        detection_seconds:
+          type: object
+          description: detection time per type (default the object type's, else 3 s)
+          additionalProperties:
+            type: number
+    NbvRequest:
+      type: object
+      required: [predictions, robot]
+      additionalProperties: false
+      properties:
+        predictions:
+          type: array
+          minItems: 1
+          maxItems: 200000
+          items:
+            $ref: '#/components/schemas/NbvPrediction'
+        robot:
+          $ref: '#/components/schemas/RobotConfiguration'
+        environment:
+          type: string
+          description: environment whose occupancy grid prunes positions
+        used_views:
+          type: array
+          items:
+            type: object
+            required: [pose, object_types]
+            additionalProperties: false
+            properties:
+              pose:
+                $ref: '#/components/schemas/Pose'
+              object_types:
+                type: array
+                items:
+                  type: string
+        parameters:
+          $ref: '#/components/schemas/NbvParameters'
+    NbvResponse:
+      type: object
+      required: [found, reason, view, configuration, object_types, utility, utility_max, rating, inverse_costs,
+                 iterations, candidates_evaluated, predictions_used, elapsed_ms]
+      additionalProperties: false
+      properties:
+        found:
+          type: boolean
+        reason:
+          type: [string, 'null']
+          description: why no view was found (null when found)
+        view:
+          oneOf:
+            - type: object
+              required: [pose, frustum, left_camera, right_camera]
+              additionalProperties: false
+              properties:
+                pose:
+                  $ref: '#/components/schemas/Pose'
+                frustum:
+                  type: object
+                  required: [fovx_deg, fovy_deg, ncp_m, fcp_m]
+                  additionalProperties: false
+                  properties:
+                    fovx_deg: {type: number}
+                    fovy_deg: {type: number}
+                    ncp_m: {type: number}
+                    fcp_m: {type: number}
+                left_camera:
+                  $ref: '#/components/schemas/Pose'
+                right_camera:
+                  $ref: '#/components/schemas/Pose'
+            - type: 'null'
+        configuration:
+          oneOf:
+            - $ref: '#/components/schemas/RobotConfiguration'
+            - type: 'null'
+        object_types:
+          type: array
+          items:
+            type: string
+        utility:
+          type: number
+        utility_max:
+          type: number
+        rating:
+          type: number
+          minimum: 0
+          maximum: 1
+        inverse_costs:
+          type: object
+          required: [base_translation, base_rotation, ptu, recognition]
+          additionalProperties: false
+          properties:
+            base_translation: {type: number}
+            base_rotation: {type: number}
+            ptu: {type: number}
+            recognition: {type: number}
+        iterations:
+          type: integer
+        candidates_evaluated:
+          type: integer
+        predictions_used:
+          type: integer
+        elapsed_ms:
+          type: number
+    InvalidateRequest:
+      type: object
+      required: [predictions, object_types]
+      additionalProperties: false
+      properties:
+        predictions:
+          type: array
+          items:
+            $ref: '#/components/schemas/NbvPrediction'
+        view:
+          $ref: '#/components/schemas/Pose'
+        configuration:
+          $ref: '#/components/schemas/RobotConfiguration'
+        object_types:
+          type: array
+          items:
+            type: string
+        parameters:
+          $ref: '#/components/schemas/NbvParameters'
     OccupancyGrid:
       type: object
       required: [resolution, origin, width, height, cells]

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <string>
 
+#include "server/cost_grid_cache.hpp"
 #include "server/http_server.hpp"
 #include "server/json_io.hpp"
 #include "server/metrics.hpp"
@@ -34,6 +35,7 @@ class App {
   Router& router() { return router_; }
   Metrics& metrics() { return metrics_; }
   RecognizerCache& recognizers() { return recognizers_; }
+  CostGridCache& cost_grids() { return cost_grids_; }
   storage::Database& db() { return db_; }
 
  private:
@@ -41,6 +43,7 @@ class App {
   Router router_;
   Metrics metrics_;
   RecognizerCache recognizers_;
+  CostGridCache cost_grids_;
   std::atomic<bool> draining_{false};
 };
 
@@ -52,5 +55,6 @@ void register_system_routes(App& app);
 void register_catalog_routes(App& app);
 void register_import_routes(App& app);
 void register_ism_routes(App& app);
+void register_nbv_routes(App& app);
 
 }  // namespace asr::server

@@ -23,6 +23,13 @@ bool environment_exists(Connection& c, const std::string& name) {
   return st.step();
 }
 
+std::optional<std::int64_t> environment_version(Connection& c, const std::string& name) {
+  auto st = c.prepare("SELECT id FROM environments WHERE name = ?1");
+  st.bind(1, name);
+  if (!st.step()) return std::nullopt;
+  return st.column_int(0);
+}
+
 bool put_environment(Connection& c, const scene::Environment& env) {
   const bool created = !delete_environment(c, env.name);
   auto ins = c.prepare(

@@ -27,5 +27,7 @@ std::optional<scene::Environment> get_environment(Connection& c, const std::stri
 std::vector<EnvironmentSummary> list_environments(Connection& c);
 bool delete_environment(Connection& c, const std::string& name);
 bool environment_exists(Connection& c, const std::string& name);
+// The row id of the environment (a new id for every put): a cache key.
+std::optional<std::int64_t> environment_version(Connection& c, const std::string& name);
 
 }  // namespace asr::storage

@@ -18,37 +18,51 @@ using geometry::Pose;
 
 bool Frustum::contains(const Eigen::Vector3d& x) const {
   if (x.x() < ncp_m || x.x() > fcp_m) return false;
-  return std::abs(x.y()) <= x.x() * std::tan(fovx_rad / 2) && std::abs(x.z()) <= x.x() * std::tan(fovy_rad / 2);
+  return std::abs(x.y()) <= x.x() * std::tan(fovx_rad / 2) &&
+         std::abs(x.z()) <= x.x() * std::tan(fovy_rad / 2);
 }
 
 void NbvParameters::validate() const {
   auto finite = [](double v) { return std::isfinite(v); };
-  ASR_REQUIRE(finite(frustum.fovx_rad) && frustum.fovx_rad > 0 && frustum.fovx_rad < kPi, "/parameters/fovx_deg",
-              "must be in (0, 180)");
-  ASR_REQUIRE(finite(frustum.fovy_rad) && frustum.fovy_rad > 0 && frustum.fovy_rad < kPi, "/parameters/fovy_deg",
-              "must be in (0, 180)");
+  ASR_REQUIRE(finite(frustum.fovx_rad) && frustum.fovx_rad > 0 && frustum.fovx_rad < kPi,
+              "/parameters/fovx_deg", "must be in (0, 180)");
+  ASR_REQUIRE(finite(frustum.fovy_rad) && frustum.fovy_rad > 0 && frustum.fovy_rad < kPi,
+              "/parameters/fovy_deg", "must be in (0, 180)");
   ASR_REQUIRE(finite(frustum.ncp_m) && frustum.ncp_m >= 0, "/parameters/ncp_m", "must be ≥ 0");
-  ASR_REQUIRE(finite(frustum.fcp_m) && frustum.fcp_m > frustum.ncp_m, "/parameters/fcp_m", "must be > ncp_m");
-  ASR_REQUIRE(finite(normal_angle_rad) && normal_angle_rad > 0, "/parameters/normal_angle_deg", "must be > 0");
-  ASR_REQUIRE(finite(update_angle_rad) && update_angle_rad > 0, "/parameters/update_angle_deg", "must be > 0");
-  for (auto [w, name] : {std::pair{w_utility, "w_utility"}, {w_base, "w_base"}, {w_pan, "w_pan"}, {w_tilt, "w_tilt"},
-                         {w_rot, "w_rot"}, {w_recog, "w_recog"}}) {
-    ASR_REQUIRE(finite(w) && w >= 0, std::string("/parameters/") + name, "must be a finite weight ≥ 0");
+  ASR_REQUIRE(finite(frustum.fcp_m) && frustum.fcp_m > frustum.ncp_m, "/parameters/fcp_m",
+              "must be > ncp_m");
+  ASR_REQUIRE(finite(normal_angle_rad) && normal_angle_rad > 0, "/parameters/normal_angle_deg",
+              "must be > 0");
+  ASR_REQUIRE(finite(update_angle_rad) && update_angle_rad > 0, "/parameters/update_angle_deg",
+              "must be > 0");
+  for (auto [w, name] : {std::pair{w_utility, "w_utility"},
+                         {w_base, "w_base"},
+                         {w_pan, "w_pan"},
+                         {w_tilt, "w_tilt"},
+                         {w_rot, "w_rot"},
+                         {w_recog, "w_recog"}}) {
+    ASR_REQUIRE(finite(w) && w >= 0, std::string("/parameters/") + name,
+                "must be a finite weight ≥ 0");
   }
   ASR_REQUIRE(normalizer() > 0, "/parameters/w_utility", "the weights must not all be 0");
   ASR_REQUIRE(finite(sigma_m) && sigma_m > 0, "/parameters/sigma_m", "must be > 0");
   ASR_REQUIRE(finite(hex_radius_m) && hex_radius_m > 0, "/parameters/hex_radius_m", "must be > 0");
-  ASR_REQUIRE(finite(min_hex_radius_m) && min_hex_radius_m > 0, "/parameters/min_hex_radius_m", "must be > 0");
-  ASR_REQUIRE(orientation_samples >= 1 && orientation_samples <= 100000, "/parameters/orientation_samples",
-              "must be in 1…100000");
-  ASR_REQUIRE(finite(rating_epsilon) && rating_epsilon >= 0, "/parameters/rating_epsilon", "must be ≥ 0");
-  ASR_REQUIRE(max_iterations >= 1 && max_iterations <= 100, "/parameters/max_iterations", "must be in 1…100");
-  ASR_REQUIRE(occupancy_threshold >= 0 && occupancy_threshold <= 100, "/parameters/occupancy_threshold",
-              "must be in 0…100");
+  ASR_REQUIRE(finite(min_hex_radius_m) && min_hex_radius_m > 0, "/parameters/min_hex_radius_m",
+              "must be > 0");
+  ASR_REQUIRE(orientation_samples >= 1 && orientation_samples <= 100000,
+              "/parameters/orientation_samples", "must be in 1…100000");
+  ASR_REQUIRE(finite(rating_epsilon) && rating_epsilon >= 0, "/parameters/rating_epsilon",
+              "must be ≥ 0");
+  ASR_REQUIRE(max_iterations >= 1 && max_iterations <= 100, "/parameters/max_iterations",
+              "must be in 1…100");
+  ASR_REQUIRE(occupancy_threshold >= 0 && occupancy_threshold <= 100,
+              "/parameters/occupancy_threshold", "must be in 0…100");
   ASR_REQUIRE(finite(min_utility) && min_utility >= 0, "/parameters/min_utility", "must be ≥ 0");
-  ASR_REQUIRE(finite(deactivated_ratio_remove) && deactivated_ratio_remove > 0 && deactivated_ratio_remove <= 1,
+  ASR_REQUIRE(finite(deactivated_ratio_remove) && deactivated_ratio_remove > 0 &&
+                  deactivated_ratio_remove <= 1,
               "/parameters/deactivated_ratio_remove", "must be in (0, 1]");
-  ASR_REQUIRE(finite(robot_radius_m) && robot_radius_m >= 0 && finite(inflation_m) && inflation_m >= robot_radius_m,
+  ASR_REQUIRE(finite(robot_radius_m) && robot_radius_m >= 0 && finite(inflation_m) &&
+                  inflation_m >= robot_radius_m,
               "/parameters/inflation_m", "must be ≥ robot_radius_m ≥ 0");
   for (const auto& [type, t] : detection_seconds) {
     ASR_REQUIRE(finite(t) && t > 0, "/parameters/detection_seconds/" + type, "must be > 0");
@@ -61,7 +75,8 @@ void NbvParameters::validate() const {
 namespace {
 
 // 1-D squared Euclidean distance transform (Felzenszwalb & Huttenlocher).
-void edt_1d(const std::vector<double>& f, std::vector<double>& d, std::vector<int>& v, std::vector<double>& z) {
+void edt_1d(const std::vector<double>& f, std::vector<double>& d, std::vector<int>& v,
+            std::vector<double>& z) {
   const int n = static_cast<int>(f.size());
   const double inf = std::numeric_limits<double>::infinity();
   int k = 0;
@@ -100,8 +115,8 @@ void edt_1d(const std::vector<double>& f, std::vector<double>& d, std::vector<in
 
 }  // namespace
 
-CostGrid::CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold, double robot_radius_m,
-                   double inflation_m)
+CostGrid::CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold,
+                   double robot_radius_m, double inflation_m)
     : grid_(occupancy) {
   const int w = grid_.width, h = grid_.height;
   const double inf = std::numeric_limits<double>::infinity();
@@ -110,7 +125,8 @@ CostGrid::CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold
     if (occupancy.cells[i] > obstacle_threshold) dist[i] = 0.0;
   }
   const int n = std::max(w, h);
-  std::vector<double> f(static_cast<std::size_t>(n)), d(static_cast<std::size_t>(n)), z(static_cast<std::size_t>(n) + 1);
+  std::vector<double> f(static_cast<std::size_t>(n)), d(static_cast<std::size_t>(n)),
+      z(static_cast<std::size_t>(n) + 1);
   std::vector<int> v(static_cast<std::size_t>(n));
   for (int x = 0; x < w; ++x) {
     f.resize(h);
@@ -175,10 +191,14 @@ bool in_view(const ViewGeometry& g, const Eigen::Vector3d& o, const NbvParameter
   if (p.frustum_mode == FrustumMode::Left) return l;
   const bool r = p.frustum.contains(g.R.transpose() * (o - g.right));
   switch (p.frustum_mode) {
-    case FrustumMode::Intersection: return l && r;
-    case FrustumMode::Right: return r;
-    case FrustumMode::Union: return l || r;
-    case FrustumMode::Left: break;
+    case FrustumMode::Intersection:
+      return l && r;
+    case FrustumMode::Right:
+      return r;
+    case FrustumMode::Union:
+      return l || r;
+    case FrustumMode::Left:
+      break;
   }
   return l;
 }
@@ -186,15 +206,18 @@ bool in_view(const ViewGeometry& g, const Eigen::Vector3d& o, const NbvParameter
 // u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
 double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
   const Eigen::Vector3d d = pr.position - g.centre;
-  const double ua = kernel(angle_between(g.axis, d), std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2);
+  const double ua =
+      kernel(angle_between(g.axis, d), std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2);
   if (ua <= 0) return 0.0;
   const double best_depth = (p.frustum.ncp_m + p.frustum.fcp_m) / 2;
-  const double ud = kernel(std::abs(g.axis.dot(d) - best_depth), (p.frustum.fcp_m - p.frustum.ncp_m) / 2);
+  const double ud =
+      kernel(std::abs(g.axis.dot(d) - best_depth), (p.frustum.fcp_m - p.frustum.ncp_m) / 2);
   if (ud <= 0) return 0.0;
   double un = 0.0;
   const Eigen::Vector3d to_camera = -d;
   for (std::size_t i = 0; i < pr.lines.size(); ++i) {
-    if (pr.active[i]) un = std::max(un, kernel(angle_between(to_camera, pr.lines[i]), p.normal_angle_rad));
+    if (pr.active[i])
+      un = std::max(un, kernel(angle_between(to_camera, pr.lines[i]), p.normal_angle_rad));
   }
   if (un <= 0) return 0.0;
   if (!in_view(g, pr.position, p)) return 0.0;
@@ -208,8 +231,8 @@ double tau_of(const NbvParameters& p, const std::string& type) {
 
 }  // namespace
 
-int invalidate(std::vector<NbvPrediction>& predictions, const Pose& view, const std::vector<std::string>& types,
-               const NbvParameters& params) {
+int invalidate(std::vector<NbvPrediction>& predictions, const Pose& view,
+               const std::vector<std::string>& types, const NbvParameters& params) {
   const std::set<std::string> searched(types.begin(), types.end());
   const ViewGeometry g = view_geometry(view, params.robot.stereo_baseline_m);
   int count = 0;
@@ -246,8 +269,9 @@ std::vector<Eigen::Quaterniond> spiral_orientations(int samples, double tilt_min
 // ---- object-set choice (§6.7) ----
 
 namespace {
-double reward(const std::vector<std::size_t>& s, const std::vector<double>& utility, const std::vector<double>& tau,
-              double tau_sum, double u_max, double movement, const NbvParameters& p) {
+double reward(const std::vector<std::size_t>& s, const std::vector<double>& utility,
+              const std::vector<double>& tau, double tau_sum, double u_max, double movement,
+              const NbvParameters& p) {
   double u = 0.0, t = 0.0;
   for (auto i : s) {
     u += utility[i];
@@ -258,15 +282,17 @@ double reward(const std::vector<std::size_t>& s, const std::vector<double>& util
 }
 }  // namespace
 
-SubsetChoice choose_object_set(const std::vector<std::string>& types, const std::vector<double>& utility,
-                               const std::vector<double>& tau, double u_max, double movement, const NbvParameters& p) {
+SubsetChoice choose_object_set(const std::vector<std::string>& types,
+                               const std::vector<double>& utility, const std::vector<double>& tau,
+                               double u_max, double movement, const NbvParameters& p) {
   SubsetChoice out;
   double tau_sum = 0.0;
   for (double t : tau) tau_sum += t;
   std::vector<std::pair<double, std::size_t>> gains;  // (g_t, index) for U_t > 0
   for (std::size_t i = 0; i < types.size(); ++i) {
     if (utility[i] <= 0) continue;
-    const double g = p.w_utility * utility[i] / u_max - (tau_sum > 0 ? p.w_recog * tau[i] / tau_sum : 0.0);
+    const double g =
+        p.w_utility * utility[i] / u_max - (tau_sum > 0 ? p.w_recog * tau[i] / tau_sum : 0.0);
     gains.emplace_back(g, i);
   }
   if (gains.empty()) return out;
@@ -283,9 +309,10 @@ SubsetChoice choose_object_set(const std::vector<std::string>& types, const std:
   return out;
 }
 
-SubsetChoice choose_object_set_brute_force(const std::vector<std::string>& types, const std::vector<double>& utility,
-                                           const std::vector<double>& tau, double u_max, double movement,
-                                           const NbvParameters& p) {
+SubsetChoice choose_object_set_brute_force(const std::vector<std::string>& types,
+                                           const std::vector<double>& utility,
+                                           const std::vector<double>& tau, double u_max,
+                                           double movement, const NbvParameters& p) {
   SubsetChoice best;
   double tau_sum = 0.0;
   for (double t : tau) tau_sum += t;
@@ -333,8 +360,10 @@ struct Rated {
 // Predictions bucketed on xy cells of size `cell` for range queries.
 class PredictionIndex {
  public:
-  PredictionIndex(const std::vector<NbvPrediction>& preds, double cell) : preds_(preds), cell_(cell) {
-    for (std::size_t i = 0; i < preds.size(); ++i) cells_[key(preds[i].position.x(), preds[i].position.y())].push_back(static_cast<int>(i));
+  PredictionIndex(const std::vector<NbvPrediction>& preds, double cell)
+      : preds_(preds), cell_(cell) {
+    for (std::size_t i = 0; i < preds.size(); ++i)
+      cells_[key(preds[i].position.x(), preds[i].position.y())].push_back(static_cast<int>(i));
   }
   template <class F>
   void within(const Eigen::Vector3d& c, double radius, F&& f) const {
@@ -355,10 +384,12 @@ class PredictionIndex {
 
  private:
   static std::uint64_t pack(long long x, long long y) {
-    return (static_cast<std::uint64_t>(x + (1ll << 31)) << 32) ^ static_cast<std::uint64_t>(y + (1ll << 31));
+    return (static_cast<std::uint64_t>(x + (1ll << 31)) << 32) ^
+           static_cast<std::uint64_t>(y + (1ll << 31));
   }
   std::uint64_t key(double x, double y) const {
-    return pack(static_cast<long long>(std::floor(x / cell_)), static_cast<long long>(std::floor(y / cell_)));
+    return pack(static_cast<long long>(std::floor(x / cell_)),
+                static_cast<long long>(std::floor(y / cell_)));
   }
   const std::vector<NbvPrediction>& preds_;
   double cell_;
@@ -409,7 +440,8 @@ NbvResult plan(const NbvRequest& request) {
   const double fcp = p.frustum.fcp_m;
   const double reach = fcp + p.robot.stereo_baseline_m;
   const PredictionIndex index(active, std::max(0.25, reach));
-  const auto orientations = spiral_orientations(p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad);
+  const auto orientations =
+      spiral_orientations(p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad);
   if (orientations.empty()) {
     result.reason = "no_orientation_within_tilt_limits";
     return result;
@@ -423,7 +455,8 @@ NbvResult plan(const NbvRequest& request) {
   const Pose current_view = robot::view_pose(p.robot, request.current);
   const Eigen::Vector2d a0 = current_view.position.head<2>();
   // R0: the active predictions' xy bounding box grown by fcp, within the map.
-  Eigen::Vector2d lo(std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity());
+  Eigen::Vector2d lo(std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::infinity());
   Eigen::Vector2d hi = -lo;
   for (const auto& pr : active) {
     lo = lo.cwiseMin(pr.position.head<2>());
@@ -440,7 +473,8 @@ NbvResult plan(const NbvRequest& request) {
     return result;
   }
   double L = 0.0;
-  for (const Eigen::Vector2d& corner : {lo, hi, Eigen::Vector2d(lo.x(), hi.y()), Eigen::Vector2d(hi.x(), lo.y())}) {
+  for (const Eigen::Vector2d& corner :
+       {lo, hi, Eigen::Vector2d(lo.x(), hi.y()), Eigen::Vector2d(hi.x(), lo.y())}) {
     L = std::max(L, (corner - a0).cwiseAbs().maxCoeff());
   }
   double r = p.hex_radius_m;
@@ -455,7 +489,8 @@ NbvResult plan(const NbvRequest& request) {
     index.within(Eigen::Vector3d(xy.x(), xy.y(), h), fcp, [&](int) { near = true; });
     return near;
   };
-  auto rate_position = [&](const Eigen::Vector2d& xy, std::vector<Candidate>& out, std::size_t& evaluated) {
+  auto rate_position = [&](const Eigen::Vector2d& xy, std::vector<Candidate>& out,
+                           std::size_t& evaluated) {
     const Eigen::Vector3d c(xy.x(), xy.y(), h);
     std::unordered_map<int, std::vector<double>> per_orientation;
     index.within(c, reach, [&](int i) {
@@ -504,9 +539,11 @@ NbvResult plan(const NbvRequest& request) {
     std::vector<Eigen::Vector2d> positions;
     auto inside = [&](const Eigen::Vector2d& xy) {
       if ((xy - a).cwiseAbs().maxCoeff() > L + 1e-12) return false;
-      if (step == 0 && ((xy.array() < lo.array()).any() || (xy.array() > hi.array()).any())) return false;
-      if (request.cost_grid && (xy.x() < request.cost_grid->min_x() || xy.y() < request.cost_grid->min_y() ||
-                                xy.x() > request.cost_grid->max_x() || xy.y() > request.cost_grid->max_y())) {
+      if (step == 0 && ((xy.array() < lo.array()).any() || (xy.array() > hi.array()).any()))
+        return false;
+      if (request.cost_grid &&
+          (xy.x() < request.cost_grid->min_x() || xy.y() < request.cost_grid->min_y() ||
+           xy.x() > request.cost_grid->max_x() || xy.y() > request.cost_grid->max_y())) {
         return false;
       }
       return true;
@@ -551,11 +588,14 @@ NbvResult plan(const NbvRequest& request) {
         const int v = request.cost_grid->value_at(config->x, config->y);
         if (v < 0 || v > p.occupancy_threshold) continue;
       }
-      robot::InverseCosts costs = robot::movement_costs(p.robot, request.current, *config, p.sigma_m, p.w_pan, p.w_tilt);
-      const double movement = p.w_base * costs.base_translation + costs.ptu + p.w_rot * costs.base_rotation;
+      robot::InverseCosts costs =
+          robot::movement_costs(p.robot, request.current, *config, p.sigma_m, p.w_pan, p.w_tilt);
+      const double movement =
+          p.w_base * costs.base_translation + costs.ptu + p.w_rot * costs.base_rotation;
       SubsetChoice choice = choose_object_set(types, cand.utility, tau, u_max, movement, p);
       if (choice.chosen.empty()) continue;
-      if (!best || choice.rating > best->choice.rating) best = Rated{cand, *config, costs, std::move(choice)};
+      if (!best || choice.rating > best->choice.rating)
+        best = Rated{cand, *config, costs, std::move(choice)};
     }
     if (!best) {
       if (step == 0) {
@@ -565,7 +605,8 @@ NbvResult plan(const NbvRequest& request) {
       break;
     }
     result.utility_max = u_max;
-    const bool converged = previous && std::abs(best->choice.rating - previous->choice.rating) < p.rating_epsilon;
+    const bool converged =
+        previous && std::abs(best->choice.rating - previous->choice.rating) < p.rating_epsilon;
     previous = best;
     best_overall = best;
     if (converged || step + 1 >= p.max_iterations || r / 2 < p.min_hex_radius_m) {

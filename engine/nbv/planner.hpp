@@ -58,7 +58,9 @@ struct NbvParameters {
   robot::RobotDescription robot = robot::RobotDescription::mild();
   std::map<std::string, double> detection_seconds;  // τ_t per type (default 3 s)
 
-  double normalizer() const { return w_utility + w_base + std::min(w_pan, w_tilt) + w_rot + w_recog; }
+  double normalizer() const {
+    return w_utility + w_base + std::min(w_pan, w_tilt) + w_rot + w_recog;
+  }
   void validate() const;  // InvalidArgument naming the field (pointers under /parameters)
 };
 
@@ -66,7 +68,8 @@ struct NbvParameters {
 // an obstacle are 100, falling linearly from 99 to 1 out to the inflation radius; unknown −1.
 class CostGrid {
  public:
-  CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold, double robot_radius_m, double inflation_m);
+  CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold, double robot_radius_m,
+           double inflation_m);
   // −1 outside the map or unknown.
   int value_at(double x, double y) const;
   double min_x() const { return grid_.origin_x_m; }
@@ -109,7 +112,8 @@ int invalidate(std::vector<NbvPrediction>& predictions, const geometry::Pose& vi
                const std::vector<std::string>& types, const NbvParameters& params);
 
 // The golden-angle spiral orientations kept within the tilt limits (§6.8).
-std::vector<Eigen::Quaterniond> spiral_orientations(int samples, double tilt_min_rad, double tilt_max_rad);
+std::vector<Eigen::Quaterniond> spiral_orientations(int samples, double tilt_min_rad,
+                                                    double tilt_max_rad);
 
 // Exact object-set choice (§6.7) for one view: per-type utilities U_t (types in `types` order,
 // sorted by name), their detection times, U_max and the movement part M of the reward
@@ -118,12 +122,15 @@ struct SubsetChoice {
   std::vector<std::size_t> chosen;
   double rating = 0.0;
 };
-SubsetChoice choose_object_set(const std::vector<std::string>& types, const std::vector<double>& utility,
-                               const std::vector<double>& detection_seconds, double u_max, double movement,
-                               const NbvParameters& params);
+SubsetChoice choose_object_set(const std::vector<std::string>& types,
+                               const std::vector<double>& utility,
+                               const std::vector<double>& detection_seconds, double u_max,
+                               double movement, const NbvParameters& params);
 // Brute-force reference: every non-empty subset with U(S) > 0.
-SubsetChoice choose_object_set_brute_force(const std::vector<std::string>& types, const std::vector<double>& utility,
-                                           const std::vector<double>& detection_seconds, double u_max,
-                                           double movement, const NbvParameters& params);
+SubsetChoice choose_object_set_brute_force(const std::vector<std::string>& types,
+                                           const std::vector<double>& utility,
+                                           const std::vector<double>& detection_seconds,
+                                           double u_max, double movement,
+                                           const NbvParameters& params);
 
 }  // namespace asr::nbv

@@ -26,41 +26,49 @@ RobotDescription RobotDescription::mild() {
   r.camera_forward_m = 0.0;
   r.camera_up_m = 0.0;
   r.pan_axis_offset_m = Eigen::Vector2d::Zero();  // URDF: (0, −0.011)
-  r.view_distance_m = 0.95;                        // (0.4 + 1.5) / 2
+  r.view_distance_m = 0.95;                       // (0.4 + 1.5) / 2
   return r;
 }
 
 void RobotDescription::validate() const {
   auto finite = [](double v) { return std::isfinite(v); };
-  ASR_REQUIRE(finite(pan_min_rad) && finite(pan_max_rad) && pan_min_rad <= pan_max_rad, "/robot_model/pan_min_deg",
-              "pan limits must be finite with min ≤ max");
+  ASR_REQUIRE(finite(pan_min_rad) && finite(pan_max_rad) && pan_min_rad <= pan_max_rad,
+              "/robot_model/pan_min_deg", "pan limits must be finite with min ≤ max");
   ASR_REQUIRE(finite(tilt_min_rad) && finite(tilt_max_rad) && tilt_min_rad <= tilt_max_rad,
               "/robot_model/tilt_min_deg", "tilt limits must be finite with min ≤ max");
-  ASR_REQUIRE(tilt_min_rad >= -geometry::kPi / 2 && tilt_max_rad <= geometry::kPi / 2, "/robot_model/tilt_max_deg",
-              "tilt limits must lie within ±90°");
-  ASR_REQUIRE(finite(head_height_m) && head_height_m > 0, "/robot_model/head_height_m", "must be > 0");
-  ASR_REQUIRE(finite(stereo_baseline_m) && stereo_baseline_m >= 0, "/robot_model/stereo_baseline_m", "must be ≥ 0");
-  ASR_REQUIRE(finite(camera_forward_m) && finite(camera_up_m), "/robot_model/camera_offset_m", "must be finite");
+  ASR_REQUIRE(tilt_min_rad >= -geometry::kPi / 2 && tilt_max_rad <= geometry::kPi / 2,
+              "/robot_model/tilt_max_deg", "tilt limits must lie within ±90°");
+  ASR_REQUIRE(finite(head_height_m) && head_height_m > 0, "/robot_model/head_height_m",
+              "must be > 0");
+  ASR_REQUIRE(finite(stereo_baseline_m) && stereo_baseline_m >= 0, "/robot_model/stereo_baseline_m",
+              "must be ≥ 0");
+  ASR_REQUIRE(finite(camera_forward_m) && finite(camera_up_m), "/robot_model/camera_offset_m",
+              "must be finite");
   ASR_REQUIRE(pan_axis_offset_m.allFinite(), "/robot_model/pan_axis_offset_m", "must be finite");
-  ASR_REQUIRE(finite(view_distance_m) && view_distance_m > 0, "/robot_model/view_distance_m", "must be > 0");
+  ASR_REQUIRE(finite(view_distance_m) && view_distance_m > 0, "/robot_model/view_distance_m",
+              "must be > 0");
 }
 
 Pose view_pose(const RobotDescription& r, const RobotConfiguration& c) {
   const double psi = c.theta + c.pan;
-  const Eigen::Vector2d t = Eigen::Vector2d(c.x, c.y) + Eigen::Rotation2Dd(c.theta) * r.pan_axis_offset_m;
+  const Eigen::Vector2d t =
+      Eigen::Vector2d(c.x, c.y) + Eigen::Rotation2Dd(c.theta) * r.pan_axis_offset_m;
   const double a = r.camera_forward_m, b = r.camera_up_m;
-  const Eigen::Vector3d local(a * std::cos(c.tilt) - b * std::sin(c.tilt), 0.0, a * std::sin(c.tilt) + b * std::cos(c.tilt));
+  const Eigen::Vector3d local(a * std::cos(c.tilt) - b * std::sin(c.tilt), 0.0,
+                              a * std::sin(c.tilt) + b * std::cos(c.tilt));
   const Eigen::Quaterniond yaw(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
   const Eigen::Vector3d p = Eigen::Vector3d(t.x(), t.y(), r.head_height_m) + yaw * local;
   return Pose(p, yaw * Eigen::Quaterniond(Eigen::AngleAxisd(-c.tilt, Eigen::Vector3d::UnitY())));
 }
 
 Pose left_camera_pose(const RobotDescription& r, const Pose& view) {
-  return view.compose(Pose(Eigen::Vector3d(0, r.stereo_baseline_m / 2, 0), Eigen::Quaterniond::Identity()));
+  return view.compose(
+      Pose(Eigen::Vector3d(0, r.stereo_baseline_m / 2, 0), Eigen::Quaterniond::Identity()));
 }
 
 Pose right_camera_pose(const RobotDescription& r, const Pose& view) {
-  return view.compose(Pose(Eigen::Vector3d(0, -r.stereo_baseline_m / 2, 0), Eigen::Quaterniond::Identity()));
+  return view.compose(
+      Pose(Eigen::Vector3d(0, -r.stereo_baseline_m / 2, 0), Eigen::Quaterniond::Identity()));
 }
 
 namespace {
@@ -109,7 +117,8 @@ std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r, 
   const Eigen::Vector2d from(current.x, current.y);
   const Eigen::Vector2d delta = head->tilt_axis_xy - from;
   const double eta = delta.norm() > 1e-3 ? std::atan2(delta.y(), delta.x()) : current.theta;
-  const double theta = wrap_angle(closest_in_arc(head->azimuth - r.pan_max_rad, head->azimuth - r.pan_min_rad, eta));
+  const double theta =
+      wrap_angle(closest_in_arc(head->azimuth - r.pan_max_rad, head->azimuth - r.pan_min_rad, eta));
   RobotConfiguration c;
   c.theta = theta;
   c.pan = std::clamp(wrap_angle(head->azimuth - theta), r.pan_min_rad, r.pan_max_rad);
@@ -127,7 +136,8 @@ std::optional<RobotConfiguration> correct_ptu(const RobotDescription& r, const P
   RobotConfiguration c = reached;
   const Eigen::Vector3d v = view.orientation * Eigen::Vector3d::UnitX();
   const Eigen::Vector3d C = view.position + r.view_distance_m * v;
-  const Eigen::Vector2d t = Eigen::Vector2d(c.x, c.y) + Eigen::Rotation2Dd(c.theta) * r.pan_axis_offset_m;
+  const Eigen::Vector2d t =
+      Eigen::Vector2d(c.x, c.y) + Eigen::Rotation2Dd(c.theta) * r.pan_axis_offset_m;
   const Eigen::Vector2d to_c = C.head<2>() - t;
   const double pan = wrap_angle(std::atan2(to_c.y(), to_c.x()) - c.theta);
   if (pan < r.pan_min_rad - 1e-9 || pan > r.pan_max_rad + 1e-9) return std::nullopt;
@@ -143,16 +153,19 @@ double base_rotation_angle(const RobotConfiguration& from, const RobotConfigurat
   return planar_angle_distance(from.theta, eta) + planar_angle_distance(eta, to.theta);
 }
 
-InverseCosts movement_costs(const RobotDescription& r, const RobotConfiguration& from, const RobotConfiguration& to,
-                            double sigma_m, double w_pan, double w_tilt) {
+InverseCosts movement_costs(const RobotDescription& r, const RobotConfiguration& from,
+                            const RobotConfiguration& to, double sigma_m, double w_pan,
+                            double w_tilt) {
   InverseCosts c;
   const double D = std::hypot(to.x - from.x, to.y - from.y);
   c.base_translation = std::exp(-D * D / (2.0 * sigma_m * sigma_m));
   c.base_rotation = 1.0 - base_rotation_angle(from, to) / (2.0 * geometry::kPi);
   const double pan_range = r.pan_max_rad - r.pan_min_rad;
   const double tilt_range = r.tilt_max_rad - r.tilt_min_rad;
-  const double pan_term = pan_range > 0 ? w_pan * (1.0 - std::abs(to.pan - from.pan) / pan_range) : w_pan;
-  const double tilt_term = tilt_range > 0 ? w_tilt * (1.0 - std::abs(to.tilt - from.tilt) / tilt_range) : w_tilt;
+  const double pan_term =
+      pan_range > 0 ? w_pan * (1.0 - std::abs(to.pan - from.pan) / pan_range) : w_pan;
+  const double tilt_term =
+      tilt_range > 0 ? w_tilt * (1.0 - std::abs(to.tilt - from.tilt) / tilt_range) : w_tilt;
   c.ptu = std::max(0.0, std::min(pan_term, tilt_term));
   return c;
 }

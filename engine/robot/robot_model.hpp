@@ -19,13 +19,13 @@ struct RobotConfiguration {
 // Numbers of the kinematic chain. `mild()` takes them from asr-ros mild.urdf and applies the
 // simulated-head decisions of ALGORITHMS.md §7.2 (camera centre on the axis intersection).
 struct RobotDescription {
-  double pan_min_rad, pan_max_rad;    // planning limits
+  double pan_min_rad, pan_max_rad;  // planning limits
   double tilt_min_rad, tilt_max_rad;
-  double head_height_m;               // h: tilt-axis (camera) height
-  double stereo_baseline_m;           // B
+  double head_height_m;                  // h: tilt-axis (camera) height
+  double stereo_baseline_m;              // B
   double camera_forward_m, camera_up_m;  // (a, b): camera offset from the tilt axis
-  Eigen::Vector2d pan_axis_offset_m;  // pan axis in the base frame
-  double view_distance_m;             // d: distance to the view centre, (ncp + fcp)/2
+  Eigen::Vector2d pan_axis_offset_m;     // pan axis in the base frame
+  double view_distance_m;                // d: distance to the view centre, (ncp + fcp)/2
 
   static RobotDescription mild();
   // Throws InvalidArgument naming the bad field (pointers under /robot_model).
@@ -41,7 +41,8 @@ geometry::Pose right_camera_pose(const RobotDescription& r, const geometry::Pose
 // The configuration that looks at the view centre of `view` from distance d and is fastest
 // to reach from `current` (pan/yaw redundancy solved exactly, §7.3). nullopt if the view is
 // unreachable (tilt outside the limits).
-std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r, const geometry::Pose& view,
+std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r,
+                                                     const geometry::Pose& view,
                                                      const RobotConfiguration& current);
 
 // Re-solves pan and tilt with the base fixed so that the camera looks at `view`'s centre.
@@ -58,7 +59,8 @@ struct InverseCosts {
 // Turn-drive-turn rotation Θ from `from` to `to` (§6.5).
 double base_rotation_angle(const RobotConfiguration& from, const RobotConfiguration& to);
 // The movement terms of §6.5 (recognition left 0).
-InverseCosts movement_costs(const RobotDescription& r, const RobotConfiguration& from, const RobotConfiguration& to,
-                            double sigma_m, double w_pan, double w_tilt);
+InverseCosts movement_costs(const RobotDescription& r, const RobotConfiguration& from,
+                            const RobotConfiguration& to, double sigma_m, double w_pan,
+                            double w_tilt);
 
 }  // namespace asr::robot

@@ -16,12 +16,14 @@ namespace {
 
 // A cluster of `n` predictions of `type` around `centre` whose default lines of sight face
 // the direction `facing` (world), σ = 2 cm.
-std::vector<NbvPrediction> cluster(const std::string& type, const Eigen::Vector3d& centre, const Eigen::Vector3d& facing,
-                                   int n, std::uint64_t seed, double sigma = 0.02) {
+std::vector<NbvPrediction> cluster(const std::string& type, const Eigen::Vector3d& centre,
+                                   const Eigen::Vector3d& facing, int n, std::uint64_t seed,
+                                   double sigma = 0.02) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0, sigma);
   // Object frame: default lines around (0,0,-1); rotate so that -z points along `facing`.
-  const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), facing.normalized());
+  const Eigen::Quaterniond q =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), facing.normalized());
   std::vector<NbvPrediction> out;
   for (int i = 0; i < n; ++i) {
     NbvPrediction p;
@@ -62,8 +64,9 @@ TEST_CASE("IK round trip: configuration → view → IK → the same view", "[nb
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < 2000; ++i) {
-    RobotConfiguration c{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), robot.pan_max_rad * u(rng),
-                         robot.tilt_min_rad + (robot.tilt_max_rad - robot.tilt_min_rad) * (0.5 + 0.5 * u(rng))};
+    RobotConfiguration c{
+        3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), robot.pan_max_rad * u(rng),
+        robot.tilt_min_rad + (robot.tilt_max_rad - robot.tilt_min_rad) * (0.5 + 0.5 * u(rng))};
     const Pose view = robot::view_pose(robot, c);
     RobotConfiguration from{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0, 0};
     const auto ik = robot::inverse_kinematics(robot, view, from);
@@ -75,7 +78,8 @@ TEST_CASE("IK round trip: configuration → view → IK → the same view", "[nb
     CHECK(geometry::angular_distance(back.orientation, view.orientation) < deg_to_rad(0.1));
   }
   // A view tilted beyond the limits is unreachable.
-  const Pose down(Eigen::Vector3d(0, 0, 1.41), Eigen::Quaterniond(Eigen::AngleAxisd(deg_to_rad(60), Eigen::Vector3d::UnitY())));
+  const Pose down(Eigen::Vector3d(0, 0, 1.41),
+                  Eigen::Quaterniond(Eigen::AngleAxisd(deg_to_rad(60), Eigen::Vector3d::UnitY())));
   CHECK_FALSE(robot::inverse_kinematics(robot, down, {}));
 }
 
@@ -84,7 +88,8 @@ TEST_CASE("IK picks the fastest base yaw: no pan value on a 0.1° grid turns les
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < 200; ++i) {
-    RobotConfiguration target{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0.3 * u(rng), 0.2 * u(rng)};
+    RobotConfiguration target{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0.3 * u(rng),
+                              0.2 * u(rng)};
     const Pose view = robot::view_pose(robot, target);
     RobotConfiguration from{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0, 0};
     const auto ik = robot::inverse_kinematics(robot, view, from);
@@ -143,7 +148,8 @@ TEST_CASE("one tight cluster 2 m ahead: the view sees it and searches its type",
   CHECK(res.configuration.tilt >= robot.tilt_min_rad - 1e-12);
   CHECK(res.configuration.tilt <= robot.tilt_max_rad + 1e-12);
   // The stereo frustum (both cameras) contains the cluster centre.
-  const Pose left = robot::left_camera_pose(robot, res.view), right = robot::right_camera_pose(robot, res.view);
+  const Pose left = robot::left_camera_pose(robot, res.view),
+             right = robot::right_camera_pose(robot, res.view);
   CHECK(req.parameters.frustum.contains(left.inverse().transform_point(centre)));
   CHECK(req.parameters.frustum.contains(right.inverse().transform_point(centre)));
   // Deterministic.
@@ -173,9 +179,11 @@ TEST_CASE("two clusters: the nearer wins unless the farther has much more utilit
   CHECK(res2.object_types == std::vector<std::string>{"Plate"});
 }
 
-TEST_CASE("invalidation: exactly the lines in the frustum within 45°, of the searched types", "[nbv]") {
+TEST_CASE("invalidation: exactly the lines in the frustum within 45°, of the searched types",
+          "[nbv]") {
   NbvParameters p;
-  const Pose view(Eigen::Vector3d(0, 0, 1.41), Eigen::Quaterniond(Eigen::AngleAxisd(deg_to_rad(30), Eigen::Vector3d::UnitY())));
+  const Pose view(Eigen::Vector3d(0, 0, 1.41),
+                  Eigen::Quaterniond(Eigen::AngleAxisd(deg_to_rad(30), Eigen::Vector3d::UnitY())));
   const Eigen::Vector3d inside = view.transform_point(Eigen::Vector3d(0.9, 0, 0));
   const Eigen::Vector3d outside = view.transform_point(Eigen::Vector3d(2.5, 0, 0));
   auto preds = cluster("Cup", inside, view.position - inside, 1, 1, 0.0);
@@ -185,18 +193,22 @@ TEST_CASE("invalidation: exactly the lines in the frustum within 45°, of the se
   preds.insert(preds.end(), far.begin(), far.end());
   // Expected: lines of the Cup inside within 45° of the direction to the camera.
   int expected = 0;
-  for (const auto& l : preds[0].lines) expected += geometry::angle_between(view.position - inside, l) < p.update_angle_rad;
+  for (const auto& l : preds[0].lines)
+    expected += geometry::angle_between(view.position - inside, l) < p.update_angle_rad;
   CHECK(expected > 0);
   const int n = invalidate(preds, view, {"Cup"}, p);
   CHECK(n == expected);
-  CHECK(std::all_of(preds[1].active.begin(), preds[1].active.end(), [](char a) { return a; }));  // other type
-  CHECK(std::all_of(preds[2].active.begin(), preds[2].active.end(), [](char a) { return a; }));  // outside
+  CHECK(std::all_of(preds[1].active.begin(), preds[1].active.end(),
+                    [](char a) { return a; }));  // other type
+  CHECK(std::all_of(preds[2].active.begin(), preds[2].active.end(),
+                    [](char a) { return a; }));     // outside
   CHECK(invalidate(preds, view, {"Cup"}, p) == 0);  // a repeat deactivates nothing
 }
 
 TEST_CASE("NBV after invalidating its own view moves on, and eventually finds nothing", "[nbv]") {
   const RobotConfiguration start{0, 0, 0, 0, 0};
-  auto req = request_at(start, cluster("Cup", Eigen::Vector3d(2.0, 0.2, 0.8), Eigen::Vector3d(-1, 0, 0.2), 20, 9, 0.05));
+  auto req = request_at(start, cluster("Cup", Eigen::Vector3d(2.0, 0.2, 0.8),
+                                       Eigen::Vector3d(-1, 0, 0.2), 20, 9, 0.05));
   std::vector<Pose> views;
   bool ended = false;
   for (int round = 0; round < 60 && !ended; ++round) {
