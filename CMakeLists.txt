@@ -40,7 +40,7 @@ add_library(asr_engine STATIC
   engine/nbv/planner.cpp
 )
 target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(asr_engine PUBLIC Eigen3::Eigen)
+target_link_libraries(asr_engine PUBLIC Eigen3::Eigen Threads::Threads)
 
 # ---- storage: SQLite schema, repositories, importers ----
 add_library(asr_storage STATIC
@@ -109,3 +109,5 @@ add_executable(bench_recognition bench/bench_recognition.cpp)
 target_link_libraries(bench_recognition PRIVATE asr_storage)
 add_executable(bench_prediction bench/bench_prediction.cpp)
 target_link_libraries(bench_prediction PRIVATE asr_storage)
+add_executable(bench_nbv bench/bench_nbv.cpp)
+target_link_libraries(bench_nbv PRIVATE asr_storage)

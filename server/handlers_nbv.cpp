@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 
 #include "engine/common/error.hpp"
 #include "engine/nbv/planner.hpp"
@@ -244,6 +245,7 @@ HttpResponse next_best_view(App& app, const HttpRequest& req) {
     }
   }
   fill_detection_seconds(app, r.predictions, r.parameters);
+  r.parameters.threads = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
   std::shared_ptr<const nbv::CostGrid> grid;
   if (const auto* env = optional_field(body, "environment")) {
     grid = app.cost_grids().get(app.db(), as_string(*env, "/environment", 200), r.parameters);

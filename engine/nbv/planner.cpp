@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <thread>
 #include <unordered_map>
 
 #include "engine/common/check.hpp"
@@ -446,11 +447,70 @@ NbvResult plan(const NbvRequest& request) {
     result.reason = "no_orientation_within_tilt_limits";
     return result;
   }
-  // Orientation axes bucketed by azimuth/elevation for the 10° cone of u_a.
+  // Orientation frames, and a direction lookup: for 2°×2° cells of (elevation, azimuth), the
+  // orientations whose axis may lie within the u_a cone of a direction in the cell.
   const double cone = std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2;
-  std::vector<Eigen::Vector3d> axes;
-  for (const auto& q : orientations) axes.push_back(q * Eigen::Vector3d::UnitX());
   const double cos_cone = std::cos(cone);
+  std::vector<Eigen::Vector3d> axes, ys, zs;
+  for (const auto& q : orientations) {
+    const Eigen::Matrix3d R = q.toRotationMatrix();
+    axes.push_back(R.col(0));
+    ys.push_back(R.col(1));
+    zs.push_back(R.col(2));
+  }
+  constexpr int kElCells = 90, kAzCells = 180;
+  const double cell = kPi / kElCells;  // 2°
+  std::vector<std::vector<int>> lookup(static_cast<std::size_t>(kElCells) * kAzCells);
+  {
+    const double margin = cone + cell;  // the cell's half-diagonal is below one cell size
+    const double cos_margin = std::cos(std::min(kPi, margin));
+    for (int e = 0; e < kElCells; ++e) {
+      for (int a = 0; a < kAzCells; ++a) {
+        const double el = -kPi / 2 + (e + 0.5) * cell, az = -kPi + (a + 0.5) * cell;
+        const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                                  std::sin(el));
+        for (std::size_t k = 0; k < axes.size(); ++k) {
+          if (axes[k].dot(dir) > cos_margin)
+            lookup[static_cast<std::size_t>(e) * kAzCells + a].push_back(static_cast<int>(k));
+        }
+      }
+    }
+  }
+  auto cell_of = [&](const Eigen::Vector3d& dn) {
+    const int e =
+        std::clamp(static_cast<int>((std::asin(std::clamp(dn.z(), -1.0, 1.0)) + kPi / 2) / cell), 0,
+                   kElCells - 1);
+    const int a =
+        std::clamp(static_cast<int>((std::atan2(dn.y(), dn.x()) + kPi) / cell), 0, kAzCells - 1);
+    return static_cast<std::size_t>(e) * kAzCells + a;
+  };
+  const double best_depth = (p.frustum.ncp_m + p.frustum.fcp_m) / 2;
+  const double depth_range = (p.frustum.fcp_m - p.frustum.ncp_m) / 2;
+  const double tan_x = std::tan(p.frustum.fovx_rad / 2), tan_y = std::tan(p.frustum.fovy_rad / 2);
+  const double half_b = p.robot.stereo_baseline_m / 2;
+  const double cos_normal = std::cos(p.normal_angle_rad);
+  // Inside the frustum of a camera offset by `s` along the view y axis (§6.3).
+  auto camera_sees = [&](double depth, double lateral, double vertical, double s) {
+    const double y = lateral - s;  // the camera frame is the view frame shifted along y
+    return depth >= p.frustum.ncp_m && depth <= p.frustum.fcp_m && std::abs(y) <= depth * tan_x &&
+           std::abs(vertical) <= depth * tan_y;
+  };
+  auto stereo_sees = [&](double depth, double lateral, double vertical) {
+    const bool l = camera_sees(depth, lateral, vertical, half_b);
+    if (p.frustum_mode == FrustumMode::Left) return l;
+    const bool r = camera_sees(depth, lateral, vertical, -half_b);
+    switch (p.frustum_mode) {
+      case FrustumMode::Intersection:
+        return l && r;
+      case FrustumMode::Right:
+        return r;
+      case FrustumMode::Union:
+        return l || r;
+      case FrustumMode::Left:
+        break;
+    }
+    return l;
+  };
 
   const Pose current_view = robot::view_pose(p.robot, request.current);
   const Eigen::Vector2d a0 = current_view.position.head<2>();
@@ -489,34 +549,58 @@ NbvResult plan(const NbvRequest& request) {
     index.within(Eigen::Vector3d(xy.x(), xy.y(), h), fcp, [&](int) { near = true; });
     return near;
   };
+  // Utilities of every orientation at one camera position (§6.4), the same values as
+  // utility() but sharing the per-prediction work (u_n, direction) across orientations.
+  struct Scratch {
+    std::vector<double> acc;  // orientation × type
+    std::vector<char> touched;
+  };
   auto rate_position = [&](const Eigen::Vector2d& xy, std::vector<Candidate>& out,
-                           std::size_t& evaluated) {
+                           std::size_t& evaluated, Scratch& scratch) {
+    auto& acc = scratch.acc;
+    auto& touched = scratch.touched;
+    touched.resize(axes.size());
     const Eigen::Vector3d c(xy.x(), xy.y(), h);
-    std::unordered_map<int, std::vector<double>> per_orientation;
+    acc.assign(axes.size() * types.size(), 0.0);
+    std::fill(touched.begin(), touched.end(), 0);
     index.within(c, reach, [&](int i) {
-      const Eigen::Vector3d d = (active[i].position - c).normalized();
-      for (std::size_t k = 0; k < axes.size(); ++k) {
-        if (axes[k].dot(d) <= cos_cone) continue;  // u_a = 0 outside the cone
-        const ViewGeometry g = view_geometry(Pose(c, orientations[k]), p.robot.stereo_baseline_m);
-        const double u = utility(g, active[i], p);
-        if (u <= 0) continue;
-        auto& v = per_orientation[static_cast<int>(k)];
-        if (v.empty()) v.assign(types.size(), 0.0);
-        v[pred_type[i]] += u;
+      const NbvPrediction& pr = active[i];
+      const Eigen::Vector3d d = pr.position - c;
+      const double dist = d.norm();
+      if (dist < 1e-12) return;
+      const Eigen::Vector3d dn = d / dist;
+      // u_n: the best active line towards the camera.
+      double best_dot = -2.0;
+      for (std::size_t l = 0; l < pr.lines.size(); ++l) {
+        if (pr.active[l]) best_dot = std::max(best_dot, -dn.dot(pr.lines[l]));
+      }
+      if (!(best_dot > cos_normal)) return;
+      const double un = kernel(std::acos(std::min(1.0, best_dot)), p.normal_angle_rad);
+      if (un <= 0) return;
+      for (int k : lookup[cell_of(dn)]) {
+        const double cos_a = axes[k].dot(dn);
+        if (!(cos_a > cos_cone)) continue;
+        const double ua = kernel(std::acos(std::min(1.0, cos_a)), cone);
+        if (ua <= 0) continue;
+        const double depth = axes[k].dot(d);
+        const double ud = kernel(std::abs(depth - best_depth), depth_range);
+        if (ud <= 0) continue;
+        if (!stereo_sees(depth, ys[k].dot(d), zs[k].dot(d))) continue;
+        acc[static_cast<std::size_t>(k) * types.size() + pred_type[i]] += ua * ud * un;
+        touched[k] = 1;
       }
     });
     evaluated += axes.size();
-    std::vector<int> keys;
-    for (const auto& [k, v] : per_orientation) keys.push_back(k);
-    std::sort(keys.begin(), keys.end());
-    for (int k : keys) {
+    for (std::size_t k = 0; k < axes.size(); ++k) {
+      if (!touched[k]) continue;
       Candidate cand;
       cand.xy = xy;
-      cand.orientation = k;
+      cand.orientation = static_cast<int>(k);
       cand.q = orientations[k];
-      cand.utility = per_orientation[k];
+      cand.utility.assign(acc.begin() + static_cast<long>(k * types.size()),
+                          acc.begin() + static_cast<long>((k + 1) * types.size()));
       for (double u : cand.utility) cand.total += u;
-      out.push_back(std::move(cand));
+      if (cand.total > 0) out.push_back(std::move(cand));
     }
   };
   auto rerate = [&](const Candidate& prev) {
@@ -564,11 +648,36 @@ NbvResult plan(const NbvRequest& request) {
     }
     // Pass 1: utilities, U_max.
     std::vector<Candidate> candidates;
-    for (const auto& xy : positions) rate_position(xy, candidates, result.candidates_evaluated);
+    {
+      // Positions are rated in parallel chunks and merged in position order, so the result
+      // does not depend on the thread count.
+      const std::size_t threads = std::max<std::size_t>(
+          1, std::min<std::size_t>(static_cast<std::size_t>(std::max(1, p.threads)),
+                                   positions.size() / 64 + 1));
+      std::vector<std::vector<Candidate>> parts(threads);
+      std::vector<std::size_t> counts(threads, 0);
+      auto work = [&](std::size_t t) {
+        Scratch scratch;
+        const std::size_t begin = positions.size() * t / threads,
+                          end = positions.size() * (t + 1) / threads;
+        for (std::size_t i = begin; i < end; ++i)
+          rate_position(positions[i], parts[t], counts[t], scratch);
+      };
+      std::vector<std::thread> pool;
+      for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work, t);
+      work(0);
+      for (auto& th : pool) th.join();
+      for (std::size_t t = 0; t < threads; ++t) {
+        result.candidates_evaluated += counts[t];
+        candidates.insert(candidates.end(), std::make_move_iterator(parts[t].begin()),
+                          std::make_move_iterator(parts[t].end()));
+      }
+    }
     if (previous) {
       Candidate prev = rerate(previous->cand);
       if (prev.total > 0) candidates.push_back(std::move(prev));
     }
+    const std::size_t grid_candidates = candidates.size();
     if (candidates.empty()) {
       if (step == 0) {
         result.reason = "no_view_with_utility";
@@ -576,11 +685,20 @@ NbvResult plan(const NbvRequest& request) {
       }
       break;
     }
+    for (const auto& extra : request.extra_views) {
+      Candidate e;
+      e.xy = extra.position.head<2>();
+      e.q = extra.orientation;
+      candidates.push_back(rerate(e));
+    }
     double u_max = 0.0;
     for (const auto& c : candidates) u_max = std::max(u_max, c.total);
     // Pass 2: IK, costs, object set, reward.
     std::optional<Rated> best;
-    for (const auto& cand : candidates) {
+    result.extra_ratings.assign(request.extra_views.size(), 0.0);
+    for (std::size_t ci = 0; ci < candidates.size(); ++ci) {
+      const Candidate& cand = candidates[ci];
+      if (cand.total <= 0) continue;
       const Pose view(Eigen::Vector3d(cand.xy.x(), cand.xy.y(), h), cand.q);
       const auto config = robot::inverse_kinematics(p.robot, view, request.current);
       if (!config) continue;
@@ -594,6 +712,10 @@ NbvResult plan(const NbvRequest& request) {
           p.w_base * costs.base_translation + costs.ptu + p.w_rot * costs.base_rotation;
       SubsetChoice choice = choose_object_set(types, cand.utility, tau, u_max, movement, p);
       if (choice.chosen.empty()) continue;
+      if (ci >= grid_candidates) {
+        result.extra_ratings[ci - grid_candidates] = choice.rating;
+        continue;
+      }
       if (!best || choice.rating > best->choice.rating)
         best = Rated{cand, *config, costs, std::move(choice)};
     }

@@ -57,6 +57,7 @@ struct NbvParameters {
   double robot_radius_m = 0.38, inflation_m = 0.65;
   robot::RobotDescription robot = robot::RobotDescription::mild();
   std::map<std::string, double> detection_seconds;  // τ_t per type (default 3 s)
+  int threads = 1;  // candidate rating threads; the result does not depend on it
 
   double normalizer() const {
     return w_utility + w_base + std::min(w_pan, w_tilt) + w_rot + w_recog;
@@ -87,6 +88,8 @@ struct NbvRequest {
   const CostGrid* cost_grid = nullptr;  // optional
   std::vector<UsedView> used_views;
   NbvParameters parameters;
+  // Views rated in every step besides the grid (benchmarks compare a given view this way).
+  std::vector<geometry::Pose> extra_views;
 };
 
 struct NbvResult {
@@ -101,7 +104,8 @@ struct NbvResult {
   robot::InverseCosts costs;
   int iterations = 0;
   std::size_t candidates_evaluated = 0;
-  std::size_t predictions_used = 0;  // after the prefilter
+  std::size_t predictions_used = 0;   // after the prefilter
+  std::vector<double> extra_ratings;  // r of each extra view in the last step (0 if unrated)
 };
 
 NbvResult plan(const NbvRequest& request);

@@ -237,3 +237,21 @@ TEST_CASE("NBV rejects bad input", "[nbv]") {
   req.parameters.frustum.fovx_rad = 0;
   CHECK_THROWS_AS(plan(req), InvalidArgument);
 }
+
+TEST_CASE("NBV results do not depend on the thread count", "[nbv]") {
+  auto preds =
+      cluster("Cup", Eigen::Vector3d(2.0, 0.5, 0.8), Eigen::Vector3d(-1, -0.2, 0.3), 60, 11, 0.1);
+  auto more =
+      cluster("Plate", Eigen::Vector3d(1.0, -2.0, 0.7), Eigen::Vector3d(-0.3, 1, 0.3), 60, 12, 0.1);
+  preds.insert(preds.end(), more.begin(), more.end());
+  NbvRequest one = request_at({0.2, 0.1, 0.3, 0, 0}, preds);
+  NbvRequest three = one;
+  three.parameters.threads = 3;
+  const auto a = plan(one), b = plan(three);
+  REQUIRE(a.found);
+  CHECK(b.found);
+  CHECK(a.view.is_approx(b.view, 0.0, 0.0));
+  CHECK(a.rating == b.rating);
+  CHECK(a.object_types == b.object_types);
+  CHECK(a.candidates_evaluated == b.candidates_evaluated);
+}

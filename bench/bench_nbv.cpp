@@ -1,0 +1,135 @@
+// Next-best-view planning time and quality on the performance scenario of the original
+// asr-ros NBV calculator, against an exhaustive baseline in the same run.
+// Usage: bench_nbv [SHARED_DATA_DIR] [repetitions] [exhaustive_hex_radius_m]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/nbv/planner.hpp"
+#include "storage/import/importers.hpp"
+#include "storage/import/text_numbers.hpp"
+
+using namespace asr;
+
+namespace {
+
+struct Case {
+  std::string name;
+  int clusters;
+  int per_cluster;
+  int types;
+  double original_s;  // the original's time per first call on this machine kind (issue), 0 = n/a
+};
+
+std::vector<nbv::NbvPrediction> scenario(const Case& c,
+                                         const std::vector<Eigen::Vector3d>& lines_object,
+                                         std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gx(0, 0.1), gz(0, 0.01);
+  const Eigen::Quaterniond q = geometry::from_euler_xyz_deg(-90, 100, 0);
+  std::vector<nbv::NbvPrediction> out;
+  for (int k = 0; k < c.clusters; ++k) {
+    const Eigen::Vector3d centre(3.10 + 0.866 * k, 21.79 - 0.5 * k, 1.32);
+    for (int i = 0; i < c.per_cluster; ++i) {
+      nbv::NbvPrediction p;
+      p.type = c.types == 1 ? "Smacks" : "Type" + std::to_string(k % c.types);
+      p.position = centre + Eigen::Vector3d(gx(rng), gx(rng), gz(rng));
+      for (const auto& l : lines_object) {
+        p.lines.push_back(q * l);
+        p.active.push_back(1);
+      }
+      out.push_back(std::move(p));
+    }
+  }
+  return out;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string data = argc > 1 ? argv[1] : "../shared/data/asr-ros";
+  const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
+  const double exhaustive_r = argc > 3 ? std::atof(argv[3]) : 0.05;
+  const auto lines = storage::parse_lines_of_sight(
+      storage::read_file(data + "/objects/textured_objects/Smacks/normals.nv.txt", 1 << 20));
+  scene::OccupancyGrid free_map;
+  free_map.resolution_m = 0.05;
+  free_map.width = 782;   // 39.1 m
+  free_map.height = 487;  // 24.35 m
+  free_map.cells.assign(static_cast<std::size_t>(free_map.width) * free_map.height, 0);
+  nbv::NbvParameters defaults;
+  const nbv::CostGrid grid(free_map, defaults.occupancy_threshold, defaults.robot_radius_m,
+                           defaults.inflation_m);
+  robot::RobotConfiguration start;
+  start.x = 1.64;
+  start.y = 22.73;
+  start.theta = geometry::deg_to_rad(-30.8);
+
+  const std::vector<Case> cases = {
+      {"1 cluster x 50", 1, 50, 1, 0.62},       {"1 cluster x 400", 1, 400, 1, 1.2},
+      {"5 clusters x 200", 5, 200, 1, 3.7},     {"10 clusters x 400", 10, 400, 1, 8.8},
+      {"15 clusters x 400", 15, 400, 1, 12.4},  {"5 types, 5 x 400", 5, 400, 5, 0},
+      {"10 types, 10 x 1000", 10, 1000, 10, 0},
+  };
+  std::printf(
+      "NBV first call: ours (median of %d) vs the original asr-ros calculator and an exhaustive "
+      "baseline\n",
+      reps);
+  std::printf(
+      "(exhaustive: one step over the whole reachable area at hex radius %.3f m, all 217 "
+      "orientations;\n",
+      exhaustive_r);
+  std::printf(
+      " quality = our view's reward / the exhaustive best, both under the exhaustive step's "
+      "normaliser)\n\n");
+  std::printf(
+      "| case | predictions | ours ms | iterations | candidates | original s | vs original | "
+      "exhaustive ms | exhaustive candidates | speed-up vs exhaustive | quality |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::vector<double> qualities;
+  for (const auto& c : cases) {
+    nbv::NbvRequest req;
+    req.predictions = scenario(c, lines, 1);
+    req.current = start;
+    req.cost_grid = &grid;
+    req.parameters.threads = 2;  // as the original was measured
+    std::vector<double> times;
+    nbv::NbvResult ours;
+    for (int i = 0; i < reps; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      ours = nbv::plan(req);
+      times.push_back(ms_since(t0));
+    }
+    std::sort(times.begin(), times.end());
+    const double ours_ms = times[times.size() / 2];
+    nbv::NbvRequest ex = req;
+    ex.parameters.max_iterations = 1;
+    ex.parameters.hex_radius_m = exhaustive_r;
+    if (ours.found) ex.extra_views = {ours.view};
+    const auto t1 = std::chrono::steady_clock::now();
+    const nbv::NbvResult best = nbv::plan(ex);
+    const double ex_ms = ms_since(t1);
+    const double quality =
+        (ours.found && best.rating > 0) ? best.extra_ratings.at(0) / best.rating : 0.0;
+    qualities.push_back(quality);
+    char original[32] = "n/a", ratio[32] = "n/a";
+    if (c.original_s > 0) {
+      std::snprintf(original, sizeof original, "%.2f", c.original_s);
+      std::snprintf(ratio, sizeof ratio, "%.0fx", c.original_s * 1000.0 / ours_ms);
+    }
+    std::printf("| %s | %zu | %.1f | %d | %zu | %s | %s | %.0f | %zu | %.0fx | %.3f |\n",
+                c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations,
+                ours.candidates_evaluated, original, ratio, ex_ms, best.candidates_evaluated,
+                ex_ms / ours_ms, quality);
+  }
+  std::sort(qualities.begin(), qualities.end());
+  std::printf("\nmedian quality ratio: %.3f\n", qualities[qualities.size() / 2]);
+  return 0;
+}
