@@ -575,12 +575,12 @@ NbvResult plan(const NbvRequest& request) {
         if (pr.active[l]) best_dot = std::max(best_dot, -dn.dot(pr.lines[l]));
       }
       if (!(best_dot > cos_normal)) return;
-      const double un = kernel(std::acos(std::min(1.0, best_dot)), p.normal_angle_rad);
+      const double un = geometry::kernel_of_cos(best_dot, p.normal_angle_rad);
       if (un <= 0) return;
       for (int k : lookup[cell_of(dn)]) {
         const double cos_a = axes[k].dot(dn);
         if (!(cos_a > cos_cone)) continue;
-        const double ua = kernel(std::acos(std::min(1.0, cos_a)), cone);
+        const double ua = geometry::kernel_of_cos(cos_a, cone);
         if (ua <= 0) continue;
         const double depth = axes[k].dot(d);
         const double ud = kernel(std::abs(depth - best_depth), depth_range);

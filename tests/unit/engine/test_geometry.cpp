@@ -113,3 +113,14 @@ TEST_CASE("world-file Euler angles compose X*Y*Z", "[geometry]") {
   const auto q = from_euler_xyz_deg(90, 0, 90);
   CHECK((q * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitZ()).norm() < 1e-12);
 }
+
+TEST_CASE("kernel from the cosine equals the kernel of the angle", "[geometry]") {
+  for (double max_deg : {10.0, 45.0, 60.0, 33.3}) {
+    const double m = deg_to_rad(max_deg);
+    for (double a = 0.0; a < deg_to_rad(90.0); a += 0.0037) {
+      CHECK(kernel_of_cos(std::cos(a), m) == Approx(kernel(a, m)).margin(1e-9));
+    }
+  }
+  CHECK(kernel_of_cos(1.0, deg_to_rad(10.0)) == Approx(1.0));
+  CHECK(kernel_of_cos(-1.0, deg_to_rad(10.0)) == 0.0);
+}
