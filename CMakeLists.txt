@@ -38,6 +38,7 @@ add_library(asr_engine STATIC
   engine/prediction/scene_sampler.cpp
   engine/robot/robot_model.cpp
   engine/nbv/planner.cpp
+  engine/search/world_model.cpp
 )
 target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(asr_engine PUBLIC Eigen3::Eigen Threads::Threads)
@@ -63,6 +64,7 @@ target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3)
 # ---- robot adapters: implementations of the engine's robot port ----
 add_library(asr_robot_adapters STATIC
   robot_adapters/registry.cpp
+  robot_adapters/sim/sim_robot.cpp
 )
 target_link_libraries(asr_robot_adapters PUBLIC asr_engine)
 

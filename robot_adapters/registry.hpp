@@ -1,7 +1,7 @@
 #pragma once
 // The robot adapters this build provides, by name (the session resource picks one).
 // The simulated MILD ("sim") and the HTTP bridge ("http") implement the engine's robot port;
-// they arrive with the ASR session issue.
+// the HTTP bridge arrives with the real-robot issue; sessions drive them through the port.
 #include <string>
 #include <vector>
 

@@ -19,6 +19,7 @@ add_executable(unit_engine
   unit/engine/test_ism.cpp
   unit/engine/test_prediction.cpp
   unit/engine/test_nbv.cpp
+  unit/engine/test_world_model.cpp
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})
@@ -60,7 +61,14 @@ add_executable(component_recognition
   support/real_data.cpp
   component/test_recognition_real.cpp
   component/test_prediction_real.cpp
+  component/test_sim_real.cpp
 )
-target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage)
+target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage asr_robot_adapters)
 target_compile_definitions(component_recognition PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(component_recognition TEST_PREFIX "component: ")
+
+add_executable(unit_robot_adapters
+  unit/robot_adapters/test_sim_robot.cpp
+)
+target_link_libraries(unit_robot_adapters PRIVATE asr_catch_main asr_robot_adapters)
+catch_discover_tests(unit_robot_adapters TEST_PREFIX "unit_robot_adapters: ")

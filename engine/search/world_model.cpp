@@ -1,0 +1,96 @@
+#include "engine/search/world_model.hpp"
+
+#include <algorithm>
+#include <set>
+
+namespace asr::search {
+
+void WorldModel::expect_from(const scene::Demonstration& demo) {
+  for (const auto& snapshot : demo.snapshots) {
+    std::map<ism::MemberKey, int> here;
+    for (const auto& o : snapshot) ++here[ism::MemberKey{o.type, o.instance_id}];
+    for (const auto& [key, n] : here) expected_[key] = std::max(expected_[key], n);
+  }
+}
+
+bool WorldModel::add_detection(const scene::ObjectObservation& d) {
+  const ism::MemberKey key{d.type, d.instance_id};
+  auto& hyps = hypotheses_[key];
+  const int before = found_count(key);
+  Hypothesis* nearest = nullptr;
+  double best = params_.instance_separation_m;
+  for (auto& h : hyps) {
+    const double dist = (h.pose.position - d.pose.position).norm();
+    if (dist <= best) {
+      best = dist;
+      nearest = &h;
+    }
+  }
+  if (nearest) {
+    // Running mean: positions averaged, quaternions sign-aligned, averaged, normalised.
+    const double n = nearest->count;
+    Eigen::Quaterniond q = d.pose.orientation;
+    if (q.coeffs().dot(nearest->pose.orientation.coeffs()) < 0) q.coeffs() *= -1.0;
+    const Eigen::Vector3d p = (nearest->pose.position * n + d.pose.position) / (n + 1);
+    Eigen::Quaterniond mean;
+    mean.coeffs() = (nearest->pose.orientation.coeffs() * n + q.coeffs()) / (n + 1);
+    nearest->pose = geometry::Pose(p, mean.normalized());
+    ++nearest->count;
+  } else {
+    hyps.push_back(Hypothesis{d.pose, 1});
+  }
+  return found_count(key) > before;
+}
+
+int WorldModel::found_count(const ism::MemberKey& key) const {
+  auto it = hypotheses_.find(key);
+  if (it == hypotheses_.end()) return 0;
+  return static_cast<int>(
+      std::count_if(it->second.begin(), it->second.end(),
+                    [&](const Hypothesis& h) { return h.count >= params_.min_count; }));
+}
+
+std::vector<scene::ObjectObservation> WorldModel::found_objects() const {
+  std::vector<scene::ObjectObservation> out;
+  for (const auto& [key, hyps] : hypotheses_) {
+    for (const auto& h : hyps) {
+      if (h.count < params_.min_count) continue;
+      scene::ObjectObservation o;
+      o.type = key.type;
+      o.instance_id = key.instance_id;
+      o.pose = h.pose;
+      out.push_back(std::move(o));
+    }
+  }
+  return out;
+}
+
+std::map<ism::MemberKey, int> WorldModel::missing() const {
+  std::map<ism::MemberKey, int> out;
+  for (const auto& [key, n] : expected_) {
+    const int found = found_count(key);
+    if (found < n) out[key] = n - found;
+  }
+  return out;
+}
+
+std::vector<std::string> WorldModel::not_yet_searched(const geometry::Pose& view,
+                                                      const std::vector<std::string>& types) const {
+  std::set<std::string> done;
+  const Eigen::Vector3d axis = view.orientation * Eigen::Vector3d::UnitX();
+  for (const auto& vp : viewports_) {
+    if ((vp.view.position - view.position).norm() >= params_.viewport_filter_m) continue;
+    if (geometry::angle_between(vp.view.orientation * Eigen::Vector3d::UnitX(), axis) >=
+        params_.viewport_filter_rad) {
+      continue;
+    }
+    done.insert(vp.searched_types.begin(), vp.searched_types.end());
+  }
+  std::vector<std::string> out;
+  for (const auto& t : types) {
+    if (!done.count(t)) out.push_back(t);
+  }
+  return out;
+}
+
+}  // namespace asr::search

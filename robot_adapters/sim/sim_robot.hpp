@@ -1,0 +1,63 @@
+#pragma once
+// The simulated MILD (ALGORITHMS.md §11): kinematics from the robot model, a timing model for
+// base and PTU moves and for detection, and fake detection of the environment's true object
+// placements (all box corners inside a camera frustum and a line of sight facing the camera).
+// Deterministic for a seed; simulated time only (it never sleeps).
+#include <map>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/nbv/planner.hpp"
+#include "engine/scene/environment.hpp"
+#include "engine/scene/object_type.hpp"
+#include "engine/search/robot_port.hpp"
+
+namespace asr::robot_adapters {
+
+struct SimOptions {
+  robot::RobotDescription robot = robot::RobotDescription::mild();
+  nbv::Frustum frustum;
+  nbv::FrustumMode frustum_mode = nbv::FrustumMode::Union;  // sim.frustum_mode
+  double base_speed_m_s = 0.35;
+  double base_rot_speed_rad_s = 1.0;
+  double ptu_speed_rad_s = 1.0;
+  double detection_setup_s = 2.0;
+  double normal_rating_min = 0.2;
+  double normal_max_angle_rad = geometry::deg_to_rad(90.0);
+  int occupancy_threshold = 40;  // a goal cell above this cost fails the move
+  double pos_noise_m = 0.0;
+  double rot_noise_rad = 0.0;
+  double dropout = 0.0;
+  std::uint64_t seed = 1;
+};
+
+class SimRobot final : public search::RobotPort {
+ public:
+  // `types` gives boxes, lines of sight and detection times (types absent use the defaults);
+  // `cost_grid` (optional) makes moves to occupied cells fail.
+  SimRobot(std::vector<scene::ObjectPlacement> world,
+           std::map<std::string, scene::ObjectTypeInfo> types, SimOptions options,
+           const robot::RobotConfiguration& start, const nbv::CostGrid* cost_grid = nullptr);
+
+  search::RobotState state() override;
+  search::MoveResult move_to(const robot::RobotConfiguration& goal) override;
+  search::DetectionResult detect(const std::vector<std::string>& types) override;
+
+  // Robot time of a move from `from` to `to` (§11.1).
+  double move_seconds(const robot::RobotConfiguration& from,
+                      const robot::RobotConfiguration& to) const;
+  // Whether the placement would be detected from the current configuration (no noise).
+  bool visible(const scene::ObjectPlacement& object) const;
+
+ private:
+  std::vector<scene::ObjectPlacement> world_;
+  std::map<std::string, scene::ObjectTypeInfo> types_;
+  SimOptions options_;
+  robot::RobotConfiguration current_;
+  const nbv::CostGrid* cost_grid_;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace asr::robot_adapters

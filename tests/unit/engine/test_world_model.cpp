@@ -1,0 +1,73 @@
+#include <catch2/catch.hpp>
+
+#include "engine/search/world_model.hpp"
+
+using namespace asr;
+using namespace asr::search;
+using geometry::Pose;
+
+namespace {
+scene::ObjectObservation at(const std::string& type, double x, double y = 0.0) {
+  scene::ObjectObservation o;
+  o.type = type;
+  o.instance_id = "1";
+  o.pose = Pose(Eigen::Vector3d(x, y, 0.8), Eigen::Quaterniond::Identity());
+  return o;
+}
+Pose view_at(double x, double yaw_deg) {
+  return Pose(Eigen::Vector3d(x, 0, 1.41),
+              Eigen::Quaterniond(
+                  Eigen::AngleAxisd(geometry::deg_to_rad(yaw_deg), Eigen::Vector3d::UnitZ())));
+}
+}  // namespace
+
+TEST_CASE("detections 5 cm apart merge; 15 cm apart stay two hypotheses", "[world_model]") {
+  WorldModel wm;
+  CHECK(wm.add_detection(at("Cup", 0.0)));
+  CHECK_FALSE(wm.add_detection(at("Cup", 0.05)));  // merged: nothing new
+  CHECK(wm.found_count({"Cup", "1"}) == 1);
+  const auto found = wm.found_objects();
+  REQUIRE(found.size() == 1);
+  CHECK(found[0].pose.position.x() == Approx(0.025));  // running mean
+  CHECK(wm.add_detection(at("Cup", 0.2)));             // 15 cm from the mean
+  CHECK(wm.found_count({"Cup", "1"}) == 2);
+  // Quaternions of either sign average correctly.
+  WorldModel q;
+  auto a = at("Plate", 0.0);
+  auto b = at("Plate", 0.01);
+  b.pose.orientation = Eigen::Quaterniond(-1, 0, 0, 0);
+  q.add_detection(a);
+  q.add_detection(b);
+  CHECK(geometry::angular_distance(q.found_objects()[0].pose.orientation,
+                                   Eigen::Quaterniond::Identity()) < 1e-9);
+}
+
+TEST_CASE("missing = expected − found, expected from the most crowded snapshot", "[world_model]") {
+  scene::Demonstration d;
+  d.category = "c";
+  d.snapshots.push_back({at("Cup", 0), at("Plate", 1)});
+  auto second = at("Cup", 2);
+  second.instance_id = "2";
+  d.snapshots.push_back({at("Cup", 0), second});
+  WorldModel wm;
+  wm.expect_from(d);
+  CHECK(wm.expected().size() == 3);
+  CHECK(wm.missing().size() == 3);
+  wm.add_detection(at("Cup", 5));
+  CHECK(wm.missing().size() == 2);
+  CHECK(wm.missing().count({"Cup", "1"}) == 0);
+  CHECK_FALSE(wm.all_found());
+  wm.add_detection(second);
+  wm.add_detection(at("Plate", 7));
+  CHECK(wm.all_found());
+}
+
+TEST_CASE("viewport filter: 0.2 m / 10° away filters, 0.3 m does not", "[world_model]") {
+  WorldModel wm;
+  wm.record_viewport(Viewport{view_at(0, 0), {"Cup", "Plate"}, {}, 0.0, {}});
+  CHECK(wm.not_yet_searched(view_at(0.2, 10), {"Cup", "Knife"}) ==
+        std::vector<std::string>{"Knife"});
+  CHECK(wm.not_yet_searched(view_at(0.3, 0), {"Cup", "Knife"}) ==
+        std::vector<std::string>{"Cup", "Knife"});
+  CHECK(wm.not_yet_searched(view_at(0.1, 20), {"Cup"}) == std::vector<std::string>{"Cup"});
+}
