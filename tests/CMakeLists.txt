@@ -62,6 +62,7 @@ add_executable(component_recognition
   component/test_recognition_real.cpp
   component/test_prediction_real.cpp
   component/test_sim_real.cpp
+  component/test_session_real.cpp
 )
 target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage asr_robot_adapters)
 target_compile_definitions(component_recognition PRIVATE ${ASR_TEST_DEFINES})

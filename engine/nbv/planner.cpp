@@ -232,6 +232,19 @@ double tau_of(const NbvParameters& p, const std::string& type) {
 
 }  // namespace
 
+std::vector<NbvPrediction> remove_invalidated(std::vector<NbvPrediction> predictions,
+                                              double ratio) {
+  std::vector<NbvPrediction> kept;
+  for (auto& pr : predictions) {
+    const auto inactive = std::count(pr.active.begin(), pr.active.end(), 0);
+    if (pr.active.empty() ||
+        static_cast<double>(inactive) >= ratio * static_cast<double>(pr.active.size()))
+      continue;
+    kept.push_back(std::move(pr));
+  }
+  return kept;
+}
+
 int invalidate(std::vector<NbvPrediction>& predictions, const Pose& view,
                const std::vector<std::string>& types, const NbvParameters& params) {
   const std::set<std::string> searched(types.begin(), types.end());
@@ -408,19 +421,8 @@ NbvResult plan(const NbvRequest& request) {
   // §6.2: earlier views count against the cloud; objects with most lines gone drop out.
   std::vector<NbvPrediction> preds = request.predictions;
   for (const auto& uv : request.used_views) invalidate(preds, uv.view, uv.object_types, p);
-  std::map<std::pair<std::string, std::string>, std::pair<int, int>> lines;  // (deactivated, total)
-  for (const auto& pr : preds) {
-    auto& c = lines[{pr.type, pr.instance_id}];
-    c.second += static_cast<int>(pr.lines.size());
-    for (char a : pr.active) c.first += a ? 0 : 1;
-  }
-  std::vector<NbvPrediction> active;
-  for (auto& pr : preds) {
-    const auto& c = lines[{pr.type, pr.instance_id}];
-    if (c.second > 0 && c.first >= p.deactivated_ratio_remove * c.second) continue;
-    if (std::none_of(pr.active.begin(), pr.active.end(), [](char a) { return a != 0; })) continue;
-    active.push_back(std::move(pr));
-  }
+  std::vector<NbvPrediction> active =
+      remove_invalidated(std::move(preds), p.deactivated_ratio_remove);
   result.predictions_used = active.size();
   if (active.empty()) {
     result.reason = "no_active_predictions";

@@ -115,6 +115,10 @@ NbvResult plan(const NbvRequest& request);
 int invalidate(std::vector<NbvPrediction>& predictions, const geometry::Pose& view,
                const std::vector<std::string>& types, const NbvParameters& params);
 
+// Drops every prediction with at least `ratio` of its lines of sight deactivated (or none at
+// all): an object hypothesis nobody can confirm any more (§6.2, nbv.deactivated_ratio_remove).
+std::vector<NbvPrediction> remove_invalidated(std::vector<NbvPrediction> predictions, double ratio);
+
 // The golden-angle spiral orientations kept within the tilt limits (§6.8).
 std::vector<Eigen::Quaterniond> spiral_orientations(int samples, double tilt_min_rad,
                                                     double tilt_max_rad);

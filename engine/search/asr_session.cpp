@@ -1,0 +1,532 @@
+#include "engine/search/asr_session.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/scene/object_type.hpp"
+
+namespace asr::search {
+
+using geometry::Pose;
+
+const char* state_name(State s) {
+  switch (s) {
+    case State::ObjectSearchInit:
+      return "OBJECT_SEARCH_INIT";
+    case State::InitialDetection:
+      return "INITIAL_DETECTION";
+    case State::DirectSearch:
+      return "DIRECT_SEARCH";
+    case State::SceneRecognition:
+      return "SCENE_RECOGNITION";
+    case State::ObjectPosePrediction:
+      return "OBJECT_POSE_PREDICTION";
+    case State::NbvSetPointCloud:
+      return "NBV_SET_POINT_CLOUD";
+    case State::NextBestViewCalc:
+      return "NEXT_BEST_VIEW_CALC";
+    case State::MoveRobotToView:
+      return "MOVE_ROBOT_TO_VIEW";
+    case State::ObjectDetection:
+      return "OBJECT_DETECTION";
+    case State::UpdatePosePredictions:
+      return "UPDATE_POSE_PREDICTIONS";
+    case State::Finished:
+      return "FINISHED";
+  }
+  return "?";
+}
+
+const char* outcome_name(Outcome o) {
+  switch (o) {
+    case Outcome::None:
+      return "none";
+    case Outcome::FoundAllObjects:
+      return "found_all_objects";
+    case Outcome::FoundAllRequiredScenes:
+      return "found_all_required_scenes";
+    case Outcome::NoPredictionsLeft:
+      return "no_predictions_left";
+    case Outcome::NowhereLeftToSearch:
+      return "nowhere_left_to_search";
+    case Outcome::LimitReached:
+      return "limit_reached";
+    case Outcome::Aborted:
+      return "aborted";
+  }
+  return "?";
+}
+
+AsrSession::AsrSession(std::vector<CategoryModel> models, SessionConfig config, RobotPort& robot)
+    : models_(std::move(models)),
+      config_(std::move(config)),
+      robot_(robot),
+      world_(config_.world_model) {
+  std::sort(models_.begin(), models_.end(),
+            [](const auto& a, const auto& b) { return a.name < b.name; });
+}
+
+void AsrSession::emit(const std::string& kind, const std::string& message) {
+  SessionEvent e;
+  e.id = static_cast<int>(events_.size()) + 1;
+  e.kind = kind;
+  e.from_state = state_name(state_);
+  e.message = message;
+  events_.push_back(std::move(e));
+}
+
+void AsrSession::finish(Outcome o, const std::string& reason) {
+  outcome_ = o;
+  reason_ = reason;
+  emit("outcome", std::string(outcome_name(o)) + (reason.empty() ? "" : ": " + reason));
+}
+
+void AsrSession::cancel(const std::string& reason) {
+  if (state_ == State::Finished) return;
+  finish(Outcome::Aborted, reason);
+  state_ = State::Finished;
+}
+
+bool AsrSession::limit_hit() {
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  if (stats_.views >= config_.limits.max_views) {
+    finish(Outcome::LimitReached, "max_views");
+  } else if (stats_.robot_seconds >= config_.limits.max_robot_seconds) {
+    finish(Outcome::LimitReached, "max_robot_time");
+  } else if (wall >= config_.limits.max_wall_seconds) {
+    finish(Outcome::LimitReached, "max_wall_time");
+  } else {
+    return false;
+  }
+  return true;
+}
+
+bool AsrSession::step() {
+  if (state_ == State::Finished) return false;
+  if (steps_ == 0) started_ = std::chrono::steady_clock::now();
+  if (++steps_ > config_.limits.max_steps) {
+    finish(Outcome::LimitReached, "max_steps");
+    state_ = State::Finished;
+    return false;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const State from = state_;
+  State next = State::Finished;
+  switch (state_) {
+    case State::ObjectSearchInit:
+      next = init();
+      break;
+    case State::InitialDetection:
+      next = initial_detection();
+      break;
+    case State::DirectSearch:
+      next = direct_search();
+      break;
+    case State::SceneRecognition:
+      next = scene_recognition();
+      break;
+    case State::ObjectPosePrediction:
+      next = object_pose_prediction();
+      break;
+    case State::NbvSetPointCloud:
+      next = nbv_set_point_cloud();
+      break;
+    case State::NextBestViewCalc:
+      next = next_best_view_calc();
+      break;
+    case State::MoveRobotToView:
+      next = move_robot_to_view();
+      break;
+    case State::ObjectDetection:
+      next = object_detection();
+      break;
+    case State::UpdatePosePredictions:
+      next = update_pose_predictions();
+      break;
+    case State::Finished:
+      break;
+  }
+  if (outcome_ != Outcome::None) next = State::Finished;
+  stats_.compute_ms[state_name(from)] +=
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  SessionEvent e;
+  e.id = static_cast<int>(events_.size()) + 1;
+  e.kind = "transition";
+  e.from_state = state_name(from);
+  e.to_state = state_name(next);
+  events_.push_back(std::move(e));
+  state_ = next;
+  return state_ != State::Finished;
+}
+
+std::vector<std::string> AsrSession::missing_types() const {
+  std::set<std::string> t;
+  for (const auto& [key, n] : world_.missing()) t.insert(key.type);
+  return {t.begin(), t.end()};
+}
+
+std::vector<nbv::UsedView> AsrSession::used_views() const {
+  std::vector<nbv::UsedView> out;
+  for (const auto& v : world_.viewports()) out.push_back({v.view, v.searched_types});
+  return out;
+}
+
+nbv::NbvPrediction AsrSession::to_nbv(const std::string& type, const std::string& id,
+                                      const Pose& pose) const {
+  nbv::NbvPrediction p;
+  p.type = type;
+  p.instance_id = id;
+  p.position = pose.position;
+  auto it = config_.lines_by_type.find(type);
+  const auto lines =
+      it != config_.lines_by_type.end() ? it->second : scene::default_lines_of_sight();
+  for (const auto& l : lines) {
+    p.lines.push_back((pose.orientation * l).normalized());
+    p.active.push_back(1);
+  }
+  return p;
+}
+
+State AsrSession::init() {
+  for (const auto& m : models_) {
+    if (m.demonstration) world_.expect_from(*m.demonstration);
+    scenes_[m.name] = SceneStatus{m.name, 0.0, false, false, std::nullopt};
+  }
+  const auto s = robot_.state();
+  emit("robot", "robot at (" + std::to_string(s.configuration.x) + ", " +
+                    std::to_string(s.configuration.y) + ")");
+  if (config_.mode == SearchMode::Direct || !config_.initial_detection) return State::DirectSearch;
+  return State::InitialDetection;
+}
+
+bool AsrSession::detect_here(const std::vector<std::string>& types) {
+  const auto s = robot_.state();
+  const DetectionResult d = robot_.detect(types);
+  stats_.robot_seconds += d.seconds;
+  ++stats_.views;
+  Viewport vp{s.view, types, s.configuration, stats_.robot_seconds, {}};
+  bool found_new = false;
+  // The consumer's range check (§11.2): within 0.4 m of the optical axis and near the frustum.
+  const Pose left_inv = robot::left_camera_pose(config_.nbv.robot, s.view).inverse();
+  std::string message;
+  for (const auto& obj : d.objects) {
+    const Eigen::Vector3d x = left_inv.transform_point(obj.pose.position);
+    if (!(std::abs(x.y()) < 0.4 && std::abs(x.z()) < 0.4 &&
+          x.x() > 0.9 * config_.nbv.frustum.ncp_m && x.x() < 1.1 * config_.nbv.frustum.fcp_m)) {
+      continue;
+    }
+    scene::ObjectObservation o;
+    o.type = obj.type;
+    o.instance_id = obj.instance_id;
+    o.pose = obj.pose;
+    o.confidence = obj.confidence;
+    if (world_.add_detection(o)) found_new = true;
+    vp.found_types.push_back(obj.type);
+    message += (message.empty() ? "" : ", ") + obj.type + ":" + obj.instance_id;
+  }
+  world_.record_viewport(std::move(vp));
+  emit("detection", "searched " + std::to_string(types.size()) + " types, found [" + message + "]");
+  return found_new;
+}
+
+State AsrSession::initial_detection() {
+  if (limit_hit()) return State::Finished;
+  if (detect_here(missing_types())) return State::SceneRecognition;
+  if (config_.mode == SearchMode::Indirect) {
+    finish(Outcome::Aborted, "no_initial_objects");
+    return State::Finished;
+  }
+  return State::DirectSearch;
+}
+
+State AsrSession::scene_recognition() {
+  const auto found = world_.found_objects();
+  const auto missing = world_.missing();
+  buffer_.clear();
+  std::string message;
+  for (const auto& m : models_) {
+    auto& status = scenes_[m.name];
+    status = SceneStatus{m.name, 0.0, false, false, std::nullopt};
+    // all_found: every leaf key of the category is found.
+    bool all = true;
+    for (const auto& [key, n] : m.recognizer->tree().leaf_occurrences()) {
+      if (world_.found_count(key) == 0) all = false;
+    }
+    status.all_found = all;
+    if (!m.recognizer->is_relevant(found)) continue;
+    const auto instances = m.recognizer->recognize(found, config_.recognition);
+    if (!instances.empty()) {
+      status.best = instances.front();
+      status.confidence = instances.front().confidence;
+      status.instance_complete = instances.front().complete;
+    }
+    for (const auto& inst : instances) {
+      if (used_instances_.count(inst.id)) continue;
+      std::vector<ism::MemberKey> still;
+      for (const auto& k : inst.missing) {
+        if (missing.count(k)) still.push_back(k);
+      }
+      if (still.empty()) continue;
+      buffer_.push_back({inst.id, inst.category, inst.confidence, inst.reference_pose, still});
+    }
+    message += (message.empty() ? "" : ", ") + m.name + "=" + std::to_string(status.confidence);
+  }
+  emit("recognition", message + "; buffer " + std::to_string(buffer_.size()));
+  if (world_.all_found()) {
+    finish(Outcome::FoundAllObjects, "");
+    return State::Finished;
+  }
+  if (!config_.required_scenes.empty()) {
+    bool all = true;
+    for (const auto& group : config_.required_scenes) {
+      bool one = false;
+      for (const auto& c : group.categories) {
+        auto it = scenes_.find(c);
+        one = one || (it != scenes_.end() && it->second.all_found &&
+                      it->second.confidence >= group.min_confidence);
+      }
+      all = all && one;
+    }
+    if (all) {
+      finish(Outcome::FoundAllRequiredScenes, "");
+      return State::Finished;
+    }
+  }
+  if (config_.mode == SearchMode::Direct) return State::DirectSearch;
+  return State::ObjectPosePrediction;
+}
+
+State AsrSession::object_pose_prediction() {
+  cloud_.clear();
+  if (!buffer_.empty()) {
+    std::map<std::string, prediction::CategoryModel> models;
+    for (const auto& m : models_) {
+      const int L = m.demonstration ? static_cast<int>(m.demonstration->snapshots.size()) : 1;
+      models[m.name] = prediction::CategoryModel{m.predictor, std::max(1, L)};
+    }
+    prediction::PredictionParameters p = config_.prediction;
+    p.seed = config_.seed + 7919 * (++round_);
+    const auto round = prediction::predict_round(buffer_, models, {}, p);
+    std::vector<prediction::BufferedInstance> rest;
+    for (auto i : round.remaining) rest.push_back(buffer_[i]);
+    for (const auto& [i, n] : round.drawn) used_instances_.insert(buffer_[i].id);
+    buffer_ = std::move(rest);
+    for (const auto& pr : round.predictions)
+      cloud_.push_back(to_nbv(pr.type, pr.instance_id, pr.pose));
+    emit("prediction", std::to_string(round.predictions.size()) + " predictions from " +
+                           std::to_string(round.drawn.size()) + " instances");
+  }
+  if (cloud_.empty()) {
+    if (config_.mode == SearchMode::Indirect) {
+      finish(Outcome::NoPredictionsLeft, "");
+      return State::Finished;
+    }
+    return State::DirectSearch;
+  }
+  return State::NbvSetPointCloud;
+}
+
+State AsrSession::nbv_set_point_cloud() {
+  // §6.2: earlier views count against the new cloud; mostly invalidated objects drop out.
+  for (const auto& v : world_.viewports())
+    nbv::invalidate(cloud_, v.view, v.searched_types, config_.nbv);
+  cloud_ = nbv::remove_invalidated(std::move(cloud_), config_.nbv.deactivated_ratio_remove);
+  return cloud_.empty() ? State::ObjectPosePrediction : State::NextBestViewCalc;
+}
+
+State AsrSession::next_best_view_calc() {
+  nbv::NbvRequest req;
+  req.predictions = cloud_;
+  req.current = robot_.state().configuration;
+  req.cost_grid = config_.cost_grid;
+  req.parameters = config_.nbv;
+  nbv::NbvResult res = nbv::plan(req);
+  if (!res.found || res.utility < config_.nbv.min_utility) return State::ObjectPosePrediction;
+  const auto remaining = world_.not_yet_searched(res.view, res.object_types);
+  emit("view", "planned view with utility " + std::to_string(res.utility));
+  planned_ = res;
+  visiting_for_direct_ = false;
+  if (remaining.empty()) {
+    reached_view_.reset();
+    return State::UpdatePosePredictions;
+  }
+  planned_->object_types = remaining;
+  return State::MoveRobotToView;
+}
+
+State AsrSession::move_robot_to_view() {
+  if (limit_hit()) return State::Finished;
+  const auto before = robot_.state().configuration;
+  const MoveResult m = robot_.move_to(planned_->configuration);
+  stats_.robot_seconds += m.seconds;
+  stats_.distance_m += std::hypot(m.configuration.x - before.x, m.configuration.y - before.y);
+  reached_view_ = robot_.state().view;
+  if (!m.reached) {
+    world_.record_viewport(Viewport{*reached_view_, {}, m.configuration, stats_.robot_seconds, {}});
+    emit("view", "move failed: " + m.error);
+    return visiting_for_direct_ ? State::DirectSearch : State::UpdatePosePredictions;
+  }
+  return State::ObjectDetection;
+}
+
+State AsrSession::object_detection() {
+  if (limit_hit()) return State::Finished;
+  if (detect_here(planned_->object_types)) return State::SceneRecognition;
+  return visiting_for_direct_ ? State::DirectSearch : State::UpdatePosePredictions;
+}
+
+State AsrSession::update_pose_predictions() {
+  int n = 0;
+  if (reached_view_)
+    n = nbv::invalidate(cloud_, *reached_view_, planned_->object_types, config_.nbv);
+  if (n == 0) n = nbv::invalidate(cloud_, planned_->view, planned_->object_types, config_.nbv);
+  return n > 0 ? State::NextBestViewCalc : State::ObjectPosePrediction;
+}
+
+State AsrSession::direct_search() {
+  const auto missing = world_.missing();
+  if (missing.empty()) return State::SceneRecognition;
+  // §9.1 informed: the demonstrated poses of the missing objects as a pseudo cloud.
+  if (!informed_exhausted_ && config_.mode != SearchMode::Direct) {
+    std::vector<nbv::NbvPrediction> pseudo;
+    for (const auto& m : models_) {
+      if (!m.demonstration) continue;
+      std::map<ism::MemberKey, std::vector<Pose>> poses;
+      for (const auto& s : m.demonstration->snapshots) {
+        for (const auto& o : s) {
+          if (missing.count({o.type, o.instance_id}))
+            poses[{o.type, o.instance_id}].push_back(o.pose);
+        }
+      }
+      for (const auto& [key, list] : poses) {
+        const std::size_t stride = std::max<std::size_t>(
+            1, list.size() / static_cast<std::size_t>(config_.max_demo_poses));
+        for (std::size_t i = 0; i < list.size(); i += stride)
+          pseudo.push_back(to_nbv(key.type, key.instance_id, list[i]));
+      }
+    }
+    if (!pseudo.empty()) {
+      nbv::NbvRequest req;
+      req.predictions = std::move(pseudo);
+      req.current = robot_.state().configuration;
+      req.cost_grid = config_.cost_grid;
+      req.used_views = used_views();
+      req.parameters = config_.nbv;
+      const nbv::NbvResult res = nbv::plan(req);
+      if (res.found && res.utility >= config_.nbv.min_utility) {
+        const auto types = world_.not_yet_searched(res.view, res.object_types);
+        if (!types.empty()) {
+          planned_ = res;
+          planned_->object_types = types;
+          visiting_for_direct_ = true;
+          emit("view", "informed direct search view");
+          return State::MoveRobotToView;
+        }
+      }
+    }
+    informed_exhausted_ = true;
+  }
+  // §9.2 uninformed: an even coverage of the free space.
+  if (auto v = next_uninformed_view()) {
+    const auto config =
+        robot::inverse_kinematics(config_.nbv.robot, v->first, robot_.state().configuration);
+    if (config) {
+      nbv::NbvResult planned;
+      planned.found = true;
+      planned.view = v->first;
+      planned.configuration = *config;
+      planned.object_types = v->second;
+      planned_ = planned;
+      visiting_for_direct_ = true;
+      emit("view", "uninformed direct search view");
+      return State::MoveRobotToView;
+    }
+  }
+  finish(Outcome::NowhereLeftToSearch, "");
+  return State::Finished;
+}
+
+std::optional<std::pair<Pose, std::vector<std::string>>> AsrSession::next_uninformed_view() {
+  const double h = config_.nbv.robot.head_height_m;
+  if (!uninformed_ready_) {
+    uninformed_ready_ = true;
+    std::vector<Eigen::Vector2d> positions;
+    if (config_.cost_grid) {
+      const auto* g = config_.cost_grid;
+      for (double x = g->min_x() + config_.direct_grid_spacing_m / 2; x < g->max_x();
+           x += config_.direct_grid_spacing_m) {
+        for (double y = g->min_y() + config_.direct_grid_spacing_m / 2; y < g->max_y();
+             y += config_.direct_grid_spacing_m) {
+          const int v = g->value_at(x, y);
+          if (v >= 0 && v <= config_.nbv.occupancy_threshold) positions.emplace_back(x, y);
+        }
+      }
+    } else {
+      // Without a map: a 4 m square around the start.
+      const auto s = robot_.state().configuration;
+      for (double dx = -2; dx <= 2; dx += config_.direct_grid_spacing_m) {
+        for (double dy = -2; dy <= 2; dy += config_.direct_grid_spacing_m)
+          positions.emplace_back(s.x + dx, s.y + dy);
+      }
+    }
+    // Tour: nearest neighbour from the robot, then 2-opt.
+    const auto s = robot_.state().configuration;
+    std::vector<Eigen::Vector2d> tour;
+    Eigen::Vector2d cur(s.x, s.y);
+    std::vector<char> used(positions.size());
+    for (std::size_t k = 0; k < positions.size(); ++k) {
+      std::size_t best = 0;
+      double bd = 1e300;
+      for (std::size_t i = 0; i < positions.size(); ++i) {
+        if (used[i]) continue;
+        const double d = (positions[i] - cur).norm();
+        if (d < bd) {
+          bd = d;
+          best = i;
+        }
+      }
+      used[best] = 1;
+      tour.push_back(positions[best]);
+      cur = positions[best];
+    }
+    for (bool improved = true; improved && tour.size() > 3;) {
+      improved = false;
+      for (std::size_t i = 0; i + 2 < tour.size(); ++i) {
+        for (std::size_t j = i + 2; j + 1 < tour.size(); ++j) {
+          const double before = (tour[i] - tour[i + 1]).norm() + (tour[j] - tour[j + 1]).norm();
+          const double after = (tour[i] - tour[j]).norm() + (tour[i + 1] - tour[j + 1]).norm();
+          if (after < before - 1e-9) {
+            std::reverse(tour.begin() + static_cast<long>(i) + 1,
+                         tour.begin() + static_cast<long>(j) + 1);
+            improved = true;
+          }
+        }
+      }
+    }
+    // Views per position: 12 azimuths × elevations {−40, −20, 0, 20}°, serpentine.
+    const std::vector<double> elevations = {-40, -20, 0, 20};
+    for (std::size_t p = 0; p < tour.size(); ++p) {
+      for (int a = 0; a < 12; ++a) {
+        for (std::size_t e = 0; e < elevations.size(); ++e) {
+          const double el =
+              geometry::deg_to_rad(a % 2 ? elevations[elevations.size() - 1 - e] : elevations[e]);
+          const double az = geometry::deg_to_rad(30.0 * a);
+          uninformed_views_.push_back(
+              Pose(Eigen::Vector3d(tour[p].x(), tour[p].y(), h),
+                   Eigen::Quaterniond(Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) *
+                                      Eigen::AngleAxisd(-el, Eigen::Vector3d::UnitY()))));
+        }
+      }
+    }
+  }
+  const auto types = missing_types();
+  while (uninformed_next_ < uninformed_views_.size()) {
+    const Pose v = uninformed_views_[uninformed_next_++];
+    const auto remaining = world_.not_yet_searched(v, types);
+    if (!remaining.empty()) return std::make_pair(v, remaining);
+  }
+  return std::nullopt;
+}
+
+}  // namespace asr::search

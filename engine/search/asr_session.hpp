@@ -1,0 +1,176 @@
+#pragma once
+// The ASR state machine (ALGORITHMS.md §10; seed §4.1): direct search until objects are found,
+// then scene recognition → pose prediction → next-best-view → move → detect → invalidate, in a
+// step-driven loop (one transition per step, each emitting an event) until all objects are
+// found, the required scenes are, nothing is left, or a limit ends it.
+#include <chrono>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "engine/ism/recognizer.hpp"
+#include "engine/nbv/planner.hpp"
+#include "engine/prediction/scene_sampler.hpp"
+#include "engine/search/robot_port.hpp"
+#include "engine/search/world_model.hpp"
+
+namespace asr::search {
+
+enum class SearchMode { Combined, Indirect, Direct };
+
+enum class State {
+  ObjectSearchInit,
+  InitialDetection,
+  DirectSearch,
+  SceneRecognition,
+  ObjectPosePrediction,
+  NbvSetPointCloud,
+  NextBestViewCalc,
+  MoveRobotToView,
+  ObjectDetection,
+  UpdatePosePredictions,
+  Finished,
+};
+const char* state_name(State s);
+
+enum class Outcome {
+  None,
+  FoundAllObjects,
+  FoundAllRequiredScenes,
+  NoPredictionsLeft,
+  NowhereLeftToSearch,
+  LimitReached,
+  Aborted,
+};
+const char* outcome_name(Outcome o);
+
+// A group is satisfied iff one of its categories is complete with confidence ≥ min (§10.3).
+struct RequiredScene {
+  std::vector<std::string> categories;
+  double min_confidence = 0.0;
+};
+
+struct SessionLimits {
+  int max_views = 200;
+  double max_robot_seconds = 7200.0;
+  double max_wall_seconds = 1800.0;
+  int max_steps = 100000;  // a safety net; every run terminates long before
+};
+
+struct CategoryModel {
+  std::string name;
+  const ism::Recognizer* recognizer = nullptr;
+  const prediction::PosePredictor* predictor = nullptr;
+  const scene::Demonstration* demonstration = nullptr;
+};
+
+struct SessionConfig {
+  SearchMode mode = SearchMode::Combined;
+  bool initial_detection = true;
+  SessionLimits limits;
+  std::vector<RequiredScene> required_scenes;
+  std::uint64_t seed = 1;
+  ism::RecognitionParameters recognition;
+  prediction::PredictionParameters prediction;
+  nbv::NbvParameters nbv;
+  WorldModelParameters world_model;
+  std::map<std::string, std::vector<Eigen::Vector3d>>
+      lines_by_type;  // object frame; default lines otherwise
+  const nbv::CostGrid* cost_grid = nullptr;
+  double direct_grid_spacing_m = 1.0;
+  int max_demo_poses = 200;
+};
+
+struct SessionEvent {
+  int id = 0;
+  std::string kind;  // transition | view | detection | recognition | outcome
+  std::string from_state;
+  std::string to_state;
+  std::string message;
+};
+
+struct SessionStatistics {
+  int views = 0;
+  double robot_seconds = 0.0;
+  double distance_m = 0.0;
+  std::map<std::string, double> compute_ms;  // per state
+};
+
+struct SceneStatus {
+  std::string category;
+  double confidence = 0.0;
+  bool all_found = false;
+  bool instance_complete = false;
+  std::optional<ism::SceneInstance> best;
+};
+
+class AsrSession {
+ public:
+  AsrSession(std::vector<CategoryModel> models, SessionConfig config, RobotPort& robot);
+
+  // One transition. Returns false once the session has finished.
+  bool step();
+  void cancel(const std::string& reason = "cancelled");
+
+  State state() const { return state_; }
+  Outcome outcome() const { return outcome_; }
+  const std::string& reason() const { return reason_; }
+  const std::vector<SessionEvent>& events() const { return events_; }
+  const WorldModel& world_model() const { return world_; }
+  const std::map<std::string, SceneStatus>& scenes() const { return scenes_; }
+  const SessionStatistics& statistics() const { return stats_; }
+  std::size_t predictions() const { return cloud_.size(); }
+  int steps() const { return steps_; }
+
+ private:
+  State init();
+  State initial_detection();
+  State direct_search();
+  State scene_recognition();
+  State object_pose_prediction();
+  State nbv_set_point_cloud();
+  State next_best_view_calc();
+  State move_robot_to_view();
+  State object_detection();
+  State update_pose_predictions();
+
+  void finish(Outcome o, const std::string& reason);
+  void emit(const std::string& kind, const std::string& message);
+  bool limit_hit();
+  std::vector<std::string> missing_types() const;
+  // Detects `types` at the current pose, records the viewport, merges; true if a key became found.
+  bool detect_here(const std::vector<std::string>& types);
+  std::vector<nbv::UsedView> used_views() const;
+  nbv::NbvPrediction to_nbv(const std::string& type, const std::string& id,
+                            const geometry::Pose& pose) const;
+  std::optional<std::pair<geometry::Pose, std::vector<std::string>>> next_uninformed_view();
+
+  std::vector<CategoryModel> models_;
+  SessionConfig config_;
+  RobotPort& robot_;
+  State state_ = State::ObjectSearchInit;
+  Outcome outcome_ = Outcome::None;
+  std::string reason_;
+  std::vector<SessionEvent> events_;
+  WorldModel world_;
+  std::map<std::string, SceneStatus> scenes_;
+  SessionStatistics stats_;
+  int steps_ = 0;
+  std::chrono::steady_clock::time_point started_;
+
+  std::vector<prediction::BufferedInstance> buffer_;
+  std::set<std::string> used_instances_;
+  std::uint64_t round_ = 0;
+  std::vector<nbv::NbvPrediction> cloud_;
+  std::optional<nbv::NbvResult> planned_;  // the view being visited
+  bool visiting_for_direct_ = false;
+  std::optional<geometry::Pose> reached_view_;
+  bool informed_exhausted_ = false;
+  bool uninformed_ready_ = false;
+  std::vector<geometry::Pose> uninformed_views_;
+  std::size_t uninformed_next_ = 0;
+};
+
+}  // namespace asr::search
