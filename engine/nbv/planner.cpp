@@ -188,20 +188,8 @@ ViewGeometry view_geometry(const Pose& view, double baseline) {
 }
 
 bool in_view(const ViewGeometry& g, const Eigen::Vector3d& o, const NbvParameters& p) {
-  const bool l = p.frustum.contains(g.R.transpose() * (o - g.left));
-  if (p.frustum_mode == FrustumMode::Left) return l;
-  const bool r = p.frustum.contains(g.R.transpose() * (o - g.right));
-  switch (p.frustum_mode) {
-    case FrustumMode::Intersection:
-      return l && r;
-    case FrustumMode::Right:
-      return r;
-    case FrustumMode::Union:
-      return l || r;
-    case FrustumMode::Left:
-      break;
-  }
-  return l;
+  return seen_by(p.frustum_mode, p.frustum.contains(g.R.transpose() * (o - g.left)),
+                 p.frustum.contains(g.R.transpose() * (o - g.right)));
 }
 
 // u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
@@ -498,20 +486,8 @@ NbvResult plan(const NbvRequest& request) {
            std::abs(vertical) <= depth * tan_y;
   };
   auto stereo_sees = [&](double depth, double lateral, double vertical) {
-    const bool l = camera_sees(depth, lateral, vertical, half_b);
-    if (p.frustum_mode == FrustumMode::Left) return l;
-    const bool r = camera_sees(depth, lateral, vertical, -half_b);
-    switch (p.frustum_mode) {
-      case FrustumMode::Intersection:
-        return l && r;
-      case FrustumMode::Right:
-        return r;
-      case FrustumMode::Union:
-        return l || r;
-      case FrustumMode::Left:
-        break;
-    }
-    return l;
+    return seen_by(p.frustum_mode, camera_sees(depth, lateral, vertical, half_b),
+                   camera_sees(depth, lateral, vertical, -half_b));
   };
 
   const Pose current_view = robot::view_pose(p.robot, request.current);

@@ -16,6 +16,21 @@ namespace asr::nbv {
 
 enum class FrustumMode { Intersection, Left, Right, Union };
 
+// Whether a point seen (or not) by the left and right cameras counts as seen in this mode.
+inline bool seen_by(FrustumMode mode, bool left, bool right) {
+  switch (mode) {
+    case FrustumMode::Intersection:
+      return left && right;
+    case FrustumMode::Left:
+      return left;
+    case FrustumMode::Right:
+      return right;
+    case FrustumMode::Union:
+      return left || right;
+  }
+  return left && right;
+}
+
 struct Frustum {
   double fovx_rad = geometry::deg_to_rad(30.0);
   double fovy_rad = geometry::deg_to_rad(20.0);

@@ -93,19 +93,8 @@ bool SimRobot::visible(const scene::ObjectPlacement& object) const {
     }
     return best > options_.normal_rating_min;
   };
-  const bool l = passes(robot::left_camera_pose(options_.robot, view));
-  const bool r = passes(robot::right_camera_pose(options_.robot, view));
-  switch (options_.frustum_mode) {
-    case nbv::FrustumMode::Union:
-      return l || r;
-    case nbv::FrustumMode::Intersection:
-      return l && r;
-    case nbv::FrustumMode::Left:
-      return l;
-    case nbv::FrustumMode::Right:
-      return r;
-  }
-  return l || r;
+  return nbv::seen_by(options_.frustum_mode, passes(robot::left_camera_pose(options_.robot, view)),
+                      passes(robot::right_camera_pose(options_.robot, view)));
 }
 
 search::DetectionResult SimRobot::detect(const std::vector<std::string>& types) {
