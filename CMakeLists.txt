@@ -52,6 +52,7 @@ add_library(asr_storage STATIC
   storage/scene_store.cpp
   storage/model_store.cpp
   storage/environment_store.cpp
+  storage/session_store.cpp
   storage/import/xml_lite.cpp
   storage/import/text_numbers.cpp
   storage/import/asr_ros_db.cpp
@@ -88,6 +89,8 @@ add_library(asr_server_lib STATIC
   server/handlers_ism.cpp
   server/handlers_nbv.cpp
   server/cost_grid_cache.cpp
+  server/session_manager.cpp
+  server/handlers_sessions.cpp
   server/codecs_ism.cpp
   server/recognizer_cache.cpp
   server/app.cpp

@@ -40,6 +40,8 @@ tags:
     description: object pose prediction and scene-model sampling
   - name: next-best-view
     description: next-best-view estimation and line-of-sight invalidation
+  - name: sessions
+    description: ASR sessions driving a robot through the search
   - name: environments
     description: rooms (occupancy grid, furniture, simulated object placements)
   - name: imports
@@ -612,6 +614,211 @@ paths:
         '422':
           $ref: '#/components/responses/Invalid'
 
+  /v1/sessions:
+    get:
+      tags: [sessions]
+      operationId: listSessions
+      summary: List ASR sessions
+      responses:
+        '200':
+          description: all sessions, oldest first
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [sessions]
+                properties:
+                  sessions:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/SessionListItem'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+    post:
+      tags: [sessions]
+      operationId: createSession
+      summary: Create an ASR session
+      description: |
+        A session searches the environment for the objects of its categories with a robot
+        adapter — today the simulated MILD (`adapter: sim`), which detects the environment's
+        object placements (ALGORITHMS.md §10–11). It starts idle: `step` advances it one
+        transition, `run` drives it to an outcome in the background. Every step is written to
+        the database; after a restart a session continues where it was (it is rebuilt by
+        replaying its steps with the same seed).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SessionRequest'
+            example:
+              environment: story_1
+              categories: [Gedeck_Ende, gedeck, Gedeck_Schrank_2, Spuelkorb_3]
+              robot: {adapter: sim, start: {x: -1.1, y: -0.34, theta: 1.92, pan: 0, tilt: -0.61}}
+              required_scenes: [{categories: [Gedeck_Ende, gedeck, Gedeck_Schrank_2, Spuelkorb_3], min_confidence: 0.85}]
+              limits: {max_views: 200}
+              seed: 1
+      responses:
+        '201':
+          description: created
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Session'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+  /v1/sessions/{id}:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      tags: [sessions]
+      operationId: getSession
+      summary: State, found objects, scenes, views and statistics of a session
+      responses:
+        '200':
+          description: the session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Session'
+        '404':
+          $ref: '#/components/responses/NotFound'
+    delete:
+      tags: [sessions]
+      operationId: deleteSession
+      summary: Stop and delete a session with its events
+      responses:
+        '204':
+          description: deleted
+        '404':
+          $ref: '#/components/responses/NotFound'
+  /v1/sessions/{id}/step:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    post:
+      tags: [sessions]
+      operationId: stepSession
+      summary: One transition of the state machine
+      responses:
+        '200':
+          description: the session after the step
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Session'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+  /v1/sessions/{id}/run:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    post:
+      tags: [sessions]
+      operationId: runSession
+      summary: Run the session to its outcome in the background
+      responses:
+        '202':
+          description: running; follow it with GET or the events
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Session'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+  /v1/sessions/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    post:
+      tags: [sessions]
+      operationId: cancelSession
+      summary: Stop a session (outcome aborted, reason cancelled)
+      responses:
+        '200':
+          description: the cancelled session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Session'
+        '404':
+          $ref: '#/components/responses/NotFound'
+  /v1/sessions/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    get:
+      tags: [sessions]
+      operationId: sessionEvents
+      summary: The session's events (every transition, view, detection, recognition, outcome)
+      description: |
+        With `Accept: text/event-stream`: server-sent events after `Last-Event-ID` (or
+        `after`), each with its `id:`; the response waits up to a second for news and then
+        ends, and an EventSource reconnects with `Last-Event-ID`, so it gets exactly the events
+        it missed. Otherwise a JSON page of the events after `after`.
+      parameters:
+        - name: after
+          in: query
+          required: false
+          description: return events with a larger id
+          schema:
+            type: integer
+            minimum: 0
+            default: 0
+        - name: limit
+          in: query
+          required: false
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 10000
+            default: 1000
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: the last event the client has (event streams)
+          schema:
+            type: string
+      responses:
+        '200':
+          description: events in order
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [events, next_after, finished]
+                additionalProperties: false
+                properties:
+                  events:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/SessionEvent'
+                  next_after:
+                    type: integer
+                  finished:
+                    type: boolean
+            text/event-stream:
+              schema:
+                type: string
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '422':
+          $ref: '#/components/responses/Invalid'
+
   /v1/environments:
     get:
       tags: [environments]
@@ -823,6 +1030,13 @@ components:
       in: path
       required: true
       description: scene category name (no `_sub`)
+      schema:
+        type: string
+    SessionId:
+      name: id
+      in: path
+      required: true
+      description: session id
       schema:
         type: string
   headers:
@@ -1757,6 +1971,172 @@ components:
             type: string
         parameters:
           $ref: '#/components/schemas/NbvParameters'
+    SessionRequest:
+      type: object
+      required: [environment, robot]
+      additionalProperties: false
+      properties:
+        environment:
+          type: string
+          description: the environment (its object placements are what the simulator detects; its map prunes)
+        categories:
+          type: array
+          description: scene categories to decide on (default every category with a model)
+          items:
+            type: string
+        robot:
+          type: object
+          required: [adapter, start]
+          additionalProperties: false
+          properties:
+            adapter:
+              type: string
+              enum: [sim]
+            start:
+              $ref: '#/components/schemas/RobotConfiguration'
+        mode:
+          type: string
+          enum: [combined, indirect, direct]
+          default: combined
+        limits:
+          type: object
+          additionalProperties: false
+          properties:
+            max_views: {type: integer, minimum: 0, default: 200}
+            max_robot_seconds: {type: number, minimum: 0, default: 7200}
+            max_wall_seconds: {type: number, minimum: 0, default: 1800}
+        required_scenes:
+          type: array
+          description: success predicate, AND over the groups; a group holds if one of its categories is complete with at least min_confidence
+          items:
+            type: object
+            additionalProperties: false
+            properties:
+              category: {type: string}
+              categories:
+                type: array
+                items: {type: string}
+              min_confidence: {type: number, minimum: 0, maximum: 1}
+        seed:
+          type: integer
+          minimum: 0
+          default: 1
+        rater:
+          type: string
+          enum: [simple, apo]
+          default: apo
+        sample_size:
+          type: integer
+          minimum: 1
+          default: 20
+        initial_detection:
+          type: boolean
+          default: true
+    SessionListItem:
+      type: object
+      required: [id, state, outcome, steps, created_at, updated_at]
+      additionalProperties: false
+      properties:
+        id: {type: string}
+        state: {type: string}
+        outcome: {type: [string, 'null']}
+        steps: {type: integer}
+        created_at: {type: string}
+        updated_at: {type: string}
+    Session:
+      type: object
+      required: [id, state, outcome, reason, running, steps, found_objects, instances, views, predictions, statistics, request]
+      additionalProperties: false
+      properties:
+        id:
+          type: string
+        state:
+          type: string
+          enum: [OBJECT_SEARCH_INIT, INITIAL_DETECTION, DIRECT_SEARCH, SCENE_RECOGNITION, OBJECT_POSE_PREDICTION,
+                 NBV_SET_POINT_CLOUD, NEXT_BEST_VIEW_CALC, MOVE_ROBOT_TO_VIEW, OBJECT_DETECTION,
+                 UPDATE_POSE_PREDICTIONS, FINISHED]
+        outcome:
+          type: [string, 'null']
+          enum: [found_all_objects, found_all_required_scenes, no_predictions_left, nowhere_left_to_search,
+                 limit_reached, aborted, null]
+        reason:
+          type: [string, 'null']
+          description: e.g. the limit that ended it, or why it was aborted
+        running:
+          type: boolean
+        steps:
+          type: integer
+        found_objects:
+          type: array
+          items:
+            $ref: '#/components/schemas/ObjectObservationOut'
+        instances:
+          type: object
+          description: per category, its best instance of the last recognition
+          additionalProperties:
+            type: object
+            required: [confidence, all_found, instance_complete, best]
+            additionalProperties: false
+            properties:
+              confidence: {type: number}
+              all_found: {type: boolean}
+              instance_complete: {type: boolean}
+              best:
+                oneOf:
+                  - type: object
+                    required: [id, confidence, reference_pose]
+                    additionalProperties: false
+                    properties:
+                      id: {type: string}
+                      confidence: {type: number}
+                      reference_pose:
+                        $ref: '#/components/schemas/Pose'
+                  - type: 'null'
+        views:
+          type: array
+          items:
+            type: object
+            required: [pose, searched_types, found_types, robot_seconds]
+            additionalProperties: false
+            properties:
+              pose:
+                $ref: '#/components/schemas/Pose'
+              searched_types:
+                type: array
+                items: {type: string}
+              found_types:
+                type: array
+                items: {type: string}
+              robot_seconds: {type: number}
+        predictions:
+          type: integer
+          description: predictions in the current cloud
+        statistics:
+          type: object
+          required: [views, robot_seconds, distance_m, compute_ms]
+          additionalProperties: false
+          properties:
+            views: {type: integer}
+            robot_seconds: {type: number}
+            distance_m: {type: number}
+            compute_ms:
+              type: object
+              additionalProperties: {type: number}
+        request:
+          $ref: '#/components/schemas/SessionRequest'
+    SessionEvent:
+      type: object
+      required: [id, kind, from_state, to_state, message, created_at]
+      additionalProperties: false
+      properties:
+        id: {type: integer}
+        kind:
+          type: string
+          enum: [transition, robot, view, detection, recognition, prediction, outcome]
+        from_state: {type: string}
+        to_state: {type: string}
+        message: {type: string}
+        created_at: {type: string}
     OccupancyGrid:
       type: object
       required: [resolution, origin, width, height, cells]

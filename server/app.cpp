@@ -27,6 +27,7 @@ App::App(storage::Database& db) : db_(db) {
   register_import_routes(*this);
   register_ism_routes(*this);
   register_nbv_routes(*this);
+  register_session_routes(*this);
 }
 
 HttpResponse App::handle(const HttpRequest& req) {

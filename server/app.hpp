@@ -9,6 +9,7 @@
 #include "server/metrics.hpp"
 #include "server/recognizer_cache.hpp"
 #include "server/router.hpp"
+#include "server/session_manager.hpp"
 #include "storage/database.hpp"
 
 namespace asr::server {
@@ -36,6 +37,7 @@ class App {
   Metrics& metrics() { return metrics_; }
   RecognizerCache& recognizers() { return recognizers_; }
   CostGridCache& cost_grids() { return cost_grids_; }
+  SessionManager& sessions() { return sessions_; }
   storage::Database& db() { return db_; }
 
  private:
@@ -44,6 +46,7 @@ class App {
   Metrics metrics_;
   RecognizerCache recognizers_;
   CostGridCache cost_grids_;
+  SessionManager sessions_{*this};  // last: its running sessions stop first
   std::atomic<bool> draining_{false};
 };
 
@@ -56,5 +59,6 @@ void register_catalog_routes(App& app);
 void register_import_routes(App& app);
 void register_ism_routes(App& app);
 void register_nbv_routes(App& app);
+void register_session_routes(App& app);
 
 }  // namespace asr::server

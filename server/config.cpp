@@ -111,7 +111,8 @@ import    Imports files into the database, each in one transaction. The kind is 
           Categories already present are skipped unless --replace.
 
 Environment: ASR_DB (default ./asr.sqlite), ASR_HOST (127.0.0.1), ASR_PORT (8080),
-  ASR_IO_THREADS (2), ASR_WORKERS (cores), ASR_READ_TIMEOUT_S (30), ASR_SHUTDOWN_GRACE_S (20).
+  ASR_IO_THREADS (2), ASR_WORKERS (2 x cores, at least 4), ASR_READ_TIMEOUT_S (30),
+  ASR_SHUTDOWN_GRACE_S (20).
 )";
 }
 

@@ -22,7 +22,7 @@ int serve(const asr::server::ServeConfig& cfg) {
   opt.io_threads = cfg.io_threads;
   opt.worker_threads = cfg.worker_threads > 0
                            ? cfg.worker_threads
-                           : std::max(2, static_cast<int>(std::thread::hardware_concurrency()));
+                           : std::max(4, 2 * static_cast<int>(std::thread::hardware_concurrency()));
   opt.read_timeout = std::chrono::seconds(cfg.read_timeout_s);
   opt.shutdown_grace = std::chrono::seconds(cfg.shutdown_grace_s);
   opt.body_limit = [&app](const std::string& m, const std::string& p) {

@@ -107,11 +107,37 @@ CREATE TABLE environment_objects (
 );
 )SQL";
 
+// Version 2: ASR sessions (the request they were created with, the steps taken) and their
+// append-only events.
+constexpr const char* kSchemaV2 = R"SQL(
+CREATE TABLE sessions (
+  id TEXT PRIMARY KEY,
+  request TEXT NOT NULL,
+  steps INTEGER NOT NULL DEFAULT 0,
+  state TEXT NOT NULL,
+  outcome TEXT,
+  reason TEXT NOT NULL DEFAULT '',
+  summary TEXT NOT NULL DEFAULT '{}',
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now')),
+  updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now'))
+);
+CREATE TABLE session_events (
+  session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  id INTEGER NOT NULL,
+  kind TEXT NOT NULL,
+  from_state TEXT NOT NULL,
+  to_state TEXT NOT NULL,
+  message TEXT NOT NULL,
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now')),
+  PRIMARY KEY (session_id, id)
+);
+)SQL";
+
 struct Migration {
   int version;
   const char* sql;
 };
-constexpr Migration kMigrations[] = {{1, kSchemaV1}};
+constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}};
 
 }  // namespace
 

@@ -11,7 +11,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 
 class Database {
  public:

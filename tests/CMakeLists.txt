@@ -47,6 +47,7 @@ add_executable(integration_http
   integration/test_recognition.cpp
   integration/test_prediction.cpp
   integration/test_nbv.cpp
+  integration/test_sessions.cpp
 )
 target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
 target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}

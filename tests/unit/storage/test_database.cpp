@@ -37,7 +37,7 @@ TEST_CASE("reopening does not re-run migrations", "[storage]") {
   auto c = db.acquire();
   auto st = c->prepare("SELECT COUNT(*) FROM schema_version");
   REQUIRE(st.step());
-  CHECK(st.column_int(0) == 1);
+  CHECK(st.column_int(0) == kSchemaVersion);  // one row per migration
 }
 
 TEST_CASE("a database from a newer server is refused", "[storage]") {

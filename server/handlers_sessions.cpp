@@ -1,0 +1,89 @@
+// ASR sessions: /v1/sessions and their step/run/cancel/events sub-resources.
+#include "engine/common/error.hpp"
+#include "server/app.hpp"
+#include "server/problem.hpp"
+
+namespace asr::server {
+
+namespace {
+
+int query_int(const HttpRequest& req, const char* key, int fallback, int min, int max) {
+  const auto* v = req.query_param(key);
+  if (!v) return fallback;
+  try {
+    std::size_t used = 0;
+    const int n = std::stoi(*v, &used);
+    if (used == v->size() && n >= min && n <= max) return n;
+  } catch (const std::exception&) {
+  }
+  throw InvalidArgument(key,
+                        "must be an integer in " + std::to_string(min) + "…" + std::to_string(max));
+}
+
+HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
+  const bool sse = req.header("accept").find("text/event-stream") != std::string::npos;
+  int after = query_int(req, "after", 0, 0, 1 << 30);
+  if (sse && !req.header("last-event-id").empty()) {
+    try {
+      after = std::stoi(req.header("last-event-id"));
+    } catch (const std::exception&) {
+      throw InvalidArgument("Last-Event-ID", "must be an event id");
+    }
+  }
+  const int limit = query_int(req, "limit", 1000, 1, 10000);
+  bool finished = false;
+  const json list = app.sessions().events(id, after, limit, sse ? 1000 : 0, &finished);
+  if (!sse) {
+    const int next = list.empty() ? after : list.back()["id"].get<int>();
+    return json_response(200, {{"events", list}, {"next_after", next}, {"finished", finished}});
+  }
+  // Server-sent events: what is there (waiting up to a second for news), then the client
+  // reconnects with Last-Event-ID and gets exactly what it missed.
+  HttpResponse r;
+  r.content_type = "text/event-stream";
+  r.headers.emplace_back("Cache-Control", "no-cache");
+  r.body = finished && list.empty() ? "retry: 60000\n\n" : "retry: 500\n\n";
+  for (const auto& e : list) {
+    r.body += "id: " + std::to_string(e["id"].get<int>()) +
+              "\nevent: " + e["kind"].get<std::string>() + "\ndata: " + e.dump() + "\n\n";
+  }
+  return r;
+}
+
+}  // namespace
+
+void register_session_routes(App& app) {
+  auto& r = app.router();
+  r.add("POST", "/v1/sessions", [&app](const HttpRequest& req, const PathParams&) {
+    auto out = app.sessions().create(parse_json_body(req));
+    auto res = json_response(201, out);
+    res.headers.emplace_back("Location", "/v1/sessions/" + out["id"].get<std::string>());
+    return res;
+  });
+  r.add("GET", "/v1/sessions", [&app](const HttpRequest&, const PathParams&) {
+    return json_response(200, app.sessions().list());
+  });
+  r.add("GET", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
+    return json_response(200, app.sessions().summary(p.at("id")));
+  });
+  r.add("DELETE", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
+    app.sessions().remove(p.at("id"));
+    return no_content();
+  });
+  r.add("POST", "/v1/sessions/{id}/step", [&app](const HttpRequest&, const PathParams& p) {
+    return json_response(200, app.sessions().step(p.at("id")));
+  });
+  r.add("POST", "/v1/sessions/{id}/run", [&app](const HttpRequest&, const PathParams& p) {
+    auto res = json_response(202, app.sessions().run(p.at("id")));
+    res.headers.emplace_back("Location", "/v1/sessions/" + p.at("id"));
+    return res;
+  });
+  r.add("POST", "/v1/sessions/{id}/cancel", [&app](const HttpRequest&, const PathParams& p) {
+    return json_response(200, app.sessions().cancel(p.at("id")));
+  });
+  r.add("GET", "/v1/sessions/{id}/events", [&app](const HttpRequest& req, const PathParams& p) {
+    return events(app, req, p.at("id"));
+  });
+}
+
+}  // namespace asr::server

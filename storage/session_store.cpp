@@ -1,0 +1,100 @@
+#include "storage/session_store.hpp"
+
+namespace asr::storage {
+
+namespace {
+constexpr const char* kColumns =
+    "id, request, steps, state, outcome, reason, summary, created_at, updated_at";
+SessionRow read_row(const Statement& st) {
+  SessionRow r;
+  r.id = st.column_text(0);
+  r.request = st.column_text(1);
+  r.steps = static_cast<int>(st.column_int(2));
+  r.state = st.column_text(3);
+  if (!st.column_is_null(4)) r.outcome = st.column_text(4);
+  r.reason = st.column_text(5);
+  r.summary = st.column_text(6);
+  r.created_at = st.column_text(7);
+  r.updated_at = st.column_text(8);
+  return r;
+}
+}  // namespace
+
+void insert_session(Connection& c, const SessionRow& row) {
+  auto st = c.prepare(
+      "INSERT INTO sessions(id, request, steps, state, summary) VALUES (?1, ?2, ?3, ?4, ?5)");
+  st.bind(1, row.id)
+      .bind(2, row.request)
+      .bind(3, row.steps)
+      .bind(4, row.state)
+      .bind(5, row.summary)
+      .run();
+}
+
+void update_session(Connection& c, const SessionRow& row,
+                    const std::vector<SessionEventRow>& events) {
+  auto st = c.prepare(
+      "UPDATE sessions SET steps = ?2, state = ?3, outcome = ?4, reason = ?5, summary = ?6, "
+      "updated_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?1");
+  st.bind(1, row.id).bind(2, row.steps).bind(3, row.state);
+  if (row.outcome) {
+    st.bind(4, *row.outcome);
+  } else {
+    st.bind_null(4);
+  }
+  st.bind(5, row.reason).bind(6, row.summary).run();
+  auto ev = c.prepare(
+      "INSERT OR IGNORE INTO session_events(session_id, id, kind, from_state, to_state, message) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  for (const auto& e : events) {
+    ev.bind(1, row.id)
+        .bind(2, e.id)
+        .bind(3, e.kind)
+        .bind(4, e.from_state)
+        .bind(5, e.to_state)
+        .bind(6, e.message)
+        .run();
+  }
+}
+
+std::optional<SessionRow> get_session(Connection& c, const std::string& id) {
+  auto st = c.prepare(std::string("SELECT ") + kColumns + " FROM sessions WHERE id = ?1");
+  st.bind(1, id);
+  if (!st.step()) return std::nullopt;
+  return read_row(st);
+}
+
+std::vector<SessionRow> list_sessions(Connection& c) {
+  auto st = c.prepare(std::string("SELECT ") + kColumns + " FROM sessions ORDER BY created_at, id");
+  std::vector<SessionRow> out;
+  while (st.step()) out.push_back(read_row(st));
+  return out;
+}
+
+bool delete_session(Connection& c, const std::string& id) {
+  auto st = c.prepare("DELETE FROM sessions WHERE id = ?1");
+  st.bind(1, id).run();
+  return c.changes() > 0;
+}
+
+std::vector<SessionEventRow> session_events(Connection& c, const std::string& id, int after,
+                                            int limit) {
+  auto st = c.prepare(
+      "SELECT id, kind, from_state, to_state, message, created_at FROM session_events "
+      "WHERE session_id = ?1 AND id > ?2 ORDER BY id LIMIT ?3");
+  st.bind(1, id).bind(2, after).bind(3, limit);
+  std::vector<SessionEventRow> out;
+  while (st.step()) {
+    SessionEventRow e;
+    e.id = static_cast<int>(st.column_int(0));
+    e.kind = st.column_text(1);
+    e.from_state = st.column_text(2);
+    e.to_state = st.column_text(3);
+    e.message = st.column_text(4);
+    e.created_at = st.column_text(5);
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+}  // namespace asr::storage

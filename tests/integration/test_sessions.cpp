@@ -1,0 +1,145 @@
+#include <signal.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
+#include "tests/support/test_server.hpp"
+
+using namespace asr::test;
+using nlohmann::json;
+
+namespace {
+
+// A database with story_1: recordings and models, the world, the lab map and the metadata.
+std::string story_db(const TempDir& dir) {
+  const std::string db = dir.file("story.sqlite");
+  const std::string bin = ASR_SERVER_BIN;
+  const std::string cmd =
+      bin + " import --db " + db + " " + shared_data("recordings/story_1.sqlite") + " " +
+      shared_data("worlds/bounding_box_corners.xml") + " " + shared_data("objects") +
+      " > /dev/null && " + bin + " import --db " + db + " --environment story_1 " +
+      shared_data("worlds/story_1.xml") + " " +
+      shared_data("environment/map_labor_manual_rearranged_anteroom.yaml") + " > /dev/null";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  return db;
+}
+
+json request(int max_views) {
+  return {
+      {"environment", "story_1"},
+      {"robot",
+       {{"adapter", "sim"},
+        {"start", {{"x", -1.1}, {"y", -0.34}, {"theta", 1.9199}, {"pan", 0}, {"tilt", -0.6109}}}}},
+      {"rater", "simple"},
+      {"limits", {{"max_views", max_views}}},
+      {"seed", 3}};
+}
+
+json run_to_end(TestServer& s, const std::string& id) {
+  auto r = s.request("POST", "/v1/sessions/" + id + "/run");
+  REQUIRE(r.status == 202);
+  for (int i = 0; i < 600; ++i) {
+    auto g = s.get("/v1/sessions/" + id);
+    REQUIRE(g.status == 200);
+    if (g.json()["state"] == "FINISHED" && g.json()["running"] == false) return g.json();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  FAIL("session did not finish");
+  return {};
+}
+
+}  // namespace
+
+TEST_CASE("sessions: create, step, run to an outcome, events in order", "[http][sessions]") {
+  TempDir dir;
+  TestServer s({"--db", story_db(dir)});
+  auto c = s.post_json("/v1/sessions", request(12).dump());
+  REQUIRE(c.status == 201);
+  const std::string id = c.json()["id"];
+  CHECK(c.header("location") == "/v1/sessions/" + id);
+  CHECK(c.json()["state"] == "OBJECT_SEARCH_INIT");
+  CHECK(c.json()["outcome"].is_null());
+  auto st = s.request("POST", "/v1/sessions/" + id + "/step");
+  REQUIRE(st.status == 200);
+  CHECK(st.json()["state"] == "INITIAL_DETECTION");
+  CHECK(st.json()["steps"] == 1);
+  const auto done = run_to_end(s, id);
+  CHECK(!done["outcome"].is_null());
+  CHECK(done["statistics"]["views"].get<int>() <= 12);
+  CHECK(!done["found_objects"].empty());
+  CHECK(s.request("POST", "/v1/sessions/" + id + "/step").status == 409);
+  CHECK(s.request("POST", "/v1/sessions/" + id + "/run").status == 409);
+  // Events: consecutive ids, every transition; the last is the outcome.
+  auto page = s.get("/v1/sessions/" + id + "/events?after=0&limit=10000").json();
+  const auto& events = page["events"];
+  REQUIRE(!events.empty());
+  int transitions = 0;
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    CHECK(events[i]["id"] == static_cast<int>(i) + 1);
+    transitions += events[i]["kind"] == "transition";
+  }
+  CHECK(transitions == done["steps"].get<int>());
+  CHECK(page["finished"] == true);
+  // SSE with Last-Event-ID replays exactly the events after it.
+  auto sse = s.request("GET", "/v1/sessions/" + id + "/events?limit=5", "", "",
+                       {{"Accept", "text/event-stream"}, {"Last-Event-ID", "4"}});
+  REQUIRE(sse.status == 200);
+  CHECK(sse.content_type == "text/event-stream");
+  for (int k = 5; k <= 9; ++k)
+    CHECK(sse.body.find("id: " + std::to_string(k) + "\n") != std::string::npos);
+  CHECK(sse.body.find("id: 4\n") == std::string::npos);
+  CHECK(sse.body.find("id: 10\n") == std::string::npos);
+  CHECK(s.get("/v1/sessions").json()["sessions"].size() == 1);
+  CHECK(s.del("/v1/sessions/" + id).status == 204);
+  CHECK(s.get("/v1/sessions/" + id).status == 404);
+}
+
+TEST_CASE("sessions survive SIGKILL: a restarted server continues to the same outcome",
+          "[http][sessions]") {
+  TempDir dir;
+  const std::string db = story_db(dir);
+  std::string id;
+  {
+    TestServer s({"--db", db});
+    id = s.post_json("/v1/sessions", request(10).dump()).json()["id"];
+    for (int i = 0; i < 15; ++i)
+      REQUIRE(s.request("POST", "/v1/sessions/" + id + "/step").status == 200);
+    s.kill_hard();
+  }
+  TestServer s({"--db", db});
+  auto after = s.get("/v1/sessions/" + id);
+  REQUIRE(after.status == 200);
+  CHECK(after.json()["steps"] == 15);
+  const auto resumed = run_to_end(s, id);
+  const std::string ref = s.post_json("/v1/sessions", request(10).dump()).json()["id"];
+  const auto reference = run_to_end(s, ref);
+  CHECK(resumed["outcome"] == reference["outcome"]);
+  CHECK(resumed["steps"] == reference["steps"]);
+  CHECK(resumed["found_objects"] == reference["found_objects"]);
+  CHECK(resumed["statistics"]["views"] == reference["statistics"]["views"]);
+}
+
+TEST_CASE("sessions: bad requests", "[http][sessions]") {
+  TempDir dir;
+  TestServer s({"--db", story_db(dir)});
+  json r = request(5);
+  r["environment"] = "nope";
+  CHECK(s.post_json("/v1/sessions", r.dump()).status == 404);
+  r = request(5);
+  r["categories"] = {"nope"};
+  CHECK(s.post_json("/v1/sessions", r.dump()).status == 404);
+  r = request(5);
+  r["robot"]["adapter"] = "http";
+  CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot/adapter");
+  r = request(5);
+  r.erase("robot");
+  CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot");
+  r = request(5);
+  r["mode"] = "sideways";
+  CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/mode");
+  CHECK(s.get("/v1/sessions/unknown").status == 404);
+  CHECK(s.request("POST", "/v1/sessions/unknown/step").status == 404);
+  CHECK(s.get("/v1/sessions").json()["sessions"].empty());  // nothing stored by the failures
+}
