@@ -37,6 +37,7 @@ bench: build
 	$(BUILD_DIR)/bin/bench_recognition ../shared/data/asr-ros
 	$(BUILD_DIR)/bin/bench_prediction ../shared/data/asr-ros
 	$(BUILD_DIR)/bin/bench_nbv ../shared/data/asr-ros
+	$(BUILD_DIR)/bin/bench_sessions ../shared/data/asr-ros
 
 lint: contract-tools
 	$(REDOCLY) lint api_spec/openapi.yaml

@@ -690,6 +690,11 @@ NbvResult plan(const NbvRequest& request) {
           p.w_base * costs.base_translation + costs.ptu + p.w_rot * costs.base_rotation;
       SubsetChoice choice = choose_object_set(types, cand.utility, tau, u_max, movement, p);
       if (choice.chosen.empty()) continue;
+      // Only views whose searched set reaches the minimum utility compete (§6.11): a cheap view
+      // that sees next to nothing must not hide a worthwhile one.
+      double chosen_utility = 0.0;
+      for (auto i : choice.chosen) chosen_utility += cand.utility[i];
+      if (chosen_utility < p.min_utility && ci < grid_candidates) continue;
       if (ci >= grid_candidates) {
         result.extra_ratings[ci - grid_candidates] = choice.rating;
         continue;

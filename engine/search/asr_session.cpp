@@ -167,7 +167,7 @@ std::vector<std::string> AsrSession::missing_types() const {
 }
 
 std::vector<nbv::UsedView> AsrSession::used_views() const {
-  std::vector<nbv::UsedView> out;
+  std::vector<nbv::UsedView> out = filtered_views_;
   for (const auto& v : world_.viewports()) out.push_back({v.view, v.searched_types});
   return out;
 }
@@ -414,9 +414,23 @@ State AsrSession::direct_search() {
       req.used_views = used_views();
       req.parameters = config_.nbv;
       const nbv::NbvResult res = nbv::plan(req);
+      if (!res.found || res.utility < config_.nbv.min_utility) {
+        emit("view", "informed search: no view (" +
+                         (res.found ? std::string("utility below minimum") : res.reason) + ", " +
+                         std::to_string(res.predictions_used) + " of " +
+                         std::to_string(req.predictions.size()) + " demonstrated poses left)");
+      }
       if (res.found && res.utility >= config_.nbv.min_utility) {
         const auto types = world_.not_yet_searched(res.view, res.object_types);
-        if (!types.empty()) {
+        // Types the viewport filter drops were searched from (almost) here: count this view
+        // against them too, so that the planner moves on (§6.11).
+        std::vector<std::string> dropped;
+        for (const auto& t : res.object_types) {
+          if (std::find(types.begin(), types.end(), t) == types.end()) dropped.push_back(t);
+        }
+        if (!dropped.empty()) filtered_views_.push_back({res.view, dropped});
+        if (types.empty()) return State::DirectSearch;  // plan again with the view counted
+        {
           planned_ = res;
           planned_->object_types = types;
           visiting_for_direct_ = true;
@@ -426,6 +440,7 @@ State AsrSession::direct_search() {
       }
     }
     informed_exhausted_ = true;
+    emit("view", "informed direct search exhausted");
   }
   // §9.2 uninformed: an even coverage of the free space.
   if (auto v = next_uninformed_view()) {

@@ -168,6 +168,7 @@ class AsrSession {
   bool visiting_for_direct_ = false;
   std::optional<geometry::Pose> reached_view_;
   bool informed_exhausted_ = false;
+  std::vector<nbv::UsedView> filtered_views_;  // planned views whose types the filter dropped
   bool uninformed_ready_ = false;
   std::vector<geometry::Pose> uninformed_views_;
   std::size_t uninformed_next_ = 0;

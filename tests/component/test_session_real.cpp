@@ -172,3 +172,24 @@ TEST_CASE("each limit ends the run as limit_reached with that limit as reason", 
   CHECK(d.outcome == search::Outcome::LimitReached);
   CHECK(d.views == 5);
 }
+
+TEST_CASE("story_1_all_in_schrank: the cupboard setting is found (found_all_required_scenes)",
+          "[real][session]") {
+  // ALGORITHMS.md §14 §10: requiring {Gedeck_Schrank_2 ≥ 0.85}.
+  const World w = load_world("worlds/story_1_all_in_schrank.xml", true);
+  const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
+                                        geometry::deg_to_rad(-35)};
+  const auto r = run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined,
+                             {{{"Gedeck_Schrank_2"}, 0.85}}, 200);
+  INFO("outcome " << search::outcome_name(r.outcome) << " after " << r.views << " views");
+  CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
+  CHECK(r.views < 200);
+  for (const auto& f : r.found) {
+    double best = 1e9;
+    for (const auto& o : w.objects) {
+      if (o.type == f.type && o.instance_id == f.instance_id)
+        best = std::min(best, (o.pose.position - f.pose.position).norm());
+    }
+    CHECK(best < 0.05);
+  }
+}
