@@ -8,7 +8,7 @@ PORT ?= 8080
 CONTRACT_DIR := tests/contract
 REDOCLY := $(CONTRACT_DIR)/node_modules/.bin/redocly
 
-.PHONY: deps build test run bench lint clean contract-tools spec demo-data format
+.PHONY: deps build test run demo bench lint clean contract-tools spec format
 
 deps:
 	@bash scripts/install-deps.sh
@@ -32,6 +32,10 @@ test: build spec
 
 run: build
 	@bash scripts/run-demo.sh "$(BUILD_DIR)/bin/asr-server" "$(DB)" "$(HOST)" "$(PORT)"
+
+# In a second terminal while `make run` serves: a session in the story_1 world, with progress.
+demo:
+	@bash scripts/demo.sh "http://$(HOST):$(PORT)"
 
 bench: build
 	$(BUILD_DIR)/bin/bench_recognition ../shared/data/asr-ros
