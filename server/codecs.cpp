@@ -35,6 +35,21 @@ json write_pose(const geometry::Pose& p) {
                                        finite_or_null(q.y()), finite_or_null(q.z())})}};
 }
 
+robot::RobotConfiguration read_robot_configuration(const json& v, const std::string& ptr) {
+  reject_unknown_fields(v, {"x", "y", "theta", "pan", "tilt"}, ptr);
+  robot::RobotConfiguration c;
+  c.x = as_number(require_field(v, "x", ptr), ptr + "/x");
+  c.y = as_number(require_field(v, "y", ptr), ptr + "/y");
+  c.theta = as_number(require_field(v, "theta", ptr), ptr + "/theta");
+  if (const auto* p = optional_field(v, "pan")) c.pan = as_number(*p, ptr + "/pan");
+  if (const auto* t = optional_field(v, "tilt")) c.tilt = as_number(*t, ptr + "/tilt");
+  return c;
+}
+
+json write_robot_configuration(const robot::RobotConfiguration& c) {
+  return {{"x", c.x}, {"y", c.y}, {"theta", c.theta}, {"pan", c.pan}, {"tilt", c.tilt}};
+}
+
 scene::ObjectObservation read_observation(const json& v, const std::string& ptr) {
   reject_unknown_fields(v, {"type", "id", "pose", "confidence", "weight"}, ptr);
   scene::ObjectObservation o;

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "engine/geometry/pose.hpp"
+#include "engine/robot/robot_model.hpp"
 #include "engine/scene/environment.hpp"
 #include "engine/scene/object_type.hpp"
 #include "engine/scene/observation.hpp"
@@ -28,6 +29,10 @@ json write_vec3(const Eigen::Vector3d& v);
 // non-finite one is a 422.
 geometry::Pose read_pose(const json& v, const std::string& ptr);
 json write_pose(const geometry::Pose& p);
+
+// {"x","y","theta","pan","tilt"} in metres and radians; pan and tilt default to 0.
+robot::RobotConfiguration read_robot_configuration(const json& v, const std::string& ptr);
+json write_robot_configuration(const robot::RobotConfiguration& c);
 
 scene::ObjectObservation read_observation(const json& v, const std::string& ptr);
 json write_observation(const scene::ObjectObservation& o);

@@ -24,21 +24,6 @@ using storage::Transaction;
 
 constexpr std::size_t kMaxPredictions = 200000;
 
-robot::RobotConfiguration read_configuration(const json& v, const std::string& ptr) {
-  reject_unknown_fields(v, {"x", "y", "theta", "pan", "tilt"}, ptr);
-  robot::RobotConfiguration c;
-  c.x = as_number(require_field(v, "x", ptr), ptr + "/x");
-  c.y = as_number(require_field(v, "y", ptr), ptr + "/y");
-  c.theta = as_number(require_field(v, "theta", ptr), ptr + "/theta");
-  if (const auto* p = optional_field(v, "pan")) c.pan = as_number(*p, ptr + "/pan");
-  if (const auto* t = optional_field(v, "tilt")) c.tilt = as_number(*t, ptr + "/tilt");
-  return c;
-}
-
-json write_configuration(const robot::RobotConfiguration& c) {
-  return {{"x", c.x}, {"y", c.y}, {"theta", c.theta}, {"pan", c.pan}, {"tilt", c.tilt}};
-}
-
 nbv::NbvParameters read_parameters(const json& body) {
   nbv::NbvParameters p;
   const json* v = optional_field(body, "parameters");
@@ -229,7 +214,7 @@ HttpResponse next_best_view(App& app, const HttpRequest& req) {
   r.predictions = read_predictions(app, body);
   if (r.predictions.empty())
     throw InvalidArgument("/predictions", "must hold at least one prediction");
-  r.current = read_configuration(require_field(body, "robot", ""), "/robot");
+  r.current = read_robot_configuration(require_field(body, "robot", ""), "/robot");
   if (const auto* uv = optional_field(body, "used_views")) {
     const auto& arr = as_array(*uv, "/used_views", 100000);
     for (std::size_t i = 0; i < arr.size(); ++i) {
@@ -259,7 +244,7 @@ HttpResponse next_best_view(App& app, const HttpRequest& req) {
               {"predictions_used", res.predictions_used}};
   const bool has_view = res.iterations > 0;
   out["view"] = has_view ? write_view(r.parameters, res.view) : json(nullptr);
-  out["configuration"] = has_view ? write_configuration(res.configuration) : json(nullptr);
+  out["configuration"] = has_view ? write_robot_configuration(res.configuration) : json(nullptr);
   out["object_types"] = res.object_types;
   out["utility"] = res.utility;
   out["utility_max"] = res.utility_max;
@@ -283,7 +268,7 @@ HttpResponse invalidate(App& app, const HttpRequest& req) {
   if (const auto* v = optional_field(body, "view")) {
     view = read_pose(*v, "/view");
   } else if (const auto* c = optional_field(body, "configuration")) {
-    view = robot::view_pose(p.robot, read_configuration(*c, "/configuration"));
+    view = robot::view_pose(p.robot, read_robot_configuration(*c, "/configuration"));
   } else {
     throw InvalidArgument("/view", "give the reached view (pose) or the robot configuration");
   }

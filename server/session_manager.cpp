@@ -17,17 +17,6 @@ namespace {
 
 using storage::Transaction;
 
-robot::RobotConfiguration read_start(const json& v, const std::string& ptr) {
-  reject_unknown_fields(v, {"x", "y", "theta", "pan", "tilt"}, ptr);
-  robot::RobotConfiguration c;
-  c.x = as_number(require_field(v, "x", ptr), ptr + "/x");
-  c.y = as_number(require_field(v, "y", ptr), ptr + "/y");
-  c.theta = as_number(require_field(v, "theta", ptr), ptr + "/theta");
-  if (const auto* p = optional_field(v, "pan")) c.pan = as_number(*p, ptr + "/pan");
-  if (const auto* t = optional_field(v, "tilt")) c.tilt = as_number(*t, ptr + "/tilt");
-  return c;
-}
-
 search::SessionConfig read_config(const json& r) {
   search::SessionConfig cfg;
   if (const auto* m = optional_field(r, "mode")) {
@@ -132,7 +121,8 @@ std::shared_ptr<LiveSession> SessionManager::build(const std::string& id, const 
       as_string(require_field(robot, "adapter", "/robot"), "/robot/adapter", 20);
   if (adapter != "sim")
     throw InvalidArgument("/robot/adapter", "only the simulated robot ('sim') is available");
-  const auto start = read_start(require_field(robot, "start", "/robot"), "/robot/start");
+  const auto start =
+      read_robot_configuration(require_field(robot, "start", "/robot"), "/robot/start");
 
   std::map<std::string, scene::ObjectTypeInfo> types;
   std::vector<search::CategoryModel> models;

@@ -94,6 +94,18 @@ Run run_session(const std::string& recordings, const World& w,
           session.world_model().found_objects()};
 }
 
+// Every reported object lies within 5 cm of where the world placed it.
+void check_found_where_placed(const Run& r, const World& w) {
+  for (const auto& f : r.found) {
+    double best = 1e9;
+    for (const auto& o : w.objects) {
+      if (o.type == f.type && o.instance_id == f.instance_id)
+        best = std::min(best, (o.pose.position - f.pose.position).norm());
+    }
+    CHECK(best < 0.05);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("story_1: a combined session runs to an outcome; reported objects are where they are",
@@ -114,14 +126,7 @@ TEST_CASE("story_1: a combined session runs to an outcome; reported objects are 
   if (r.outcome == search::Outcome::LimitReached) CHECK(r.reason == "max_views");
   CHECK(r.views <= 200);
   CHECK(r.found.size() >= 8);  // the 7 in view at the start, then more by searching
-  for (const auto& f : r.found) {
-    double best = 1e9;
-    for (const auto& o : w.objects) {
-      if (o.type == f.type && o.instance_id == f.instance_id)
-        best = std::min(best, (o.pose.position - f.pose.position).norm());
-    }
-    CHECK(best < 0.05);
-  }
+  check_found_where_placed(r, w);
 }
 
 TEST_CASE("a scene in view at the start: found_all_objects after one detection",
@@ -184,12 +189,5 @@ TEST_CASE("story_1_all_in_schrank: the cupboard setting is found (found_all_requ
   INFO("outcome " << search::outcome_name(r.outcome) << " after " << r.views << " views");
   CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
   CHECK(r.views < 200);
-  for (const auto& f : r.found) {
-    double best = 1e9;
-    for (const auto& o : w.objects) {
-      if (o.type == f.type && o.instance_id == f.instance_id)
-        best = std::min(best, (o.pose.position - f.pose.position).norm());
-    }
-    CHECK(best < 0.05);
-  }
+  check_found_where_placed(r, w);
 }
