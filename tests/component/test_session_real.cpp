@@ -52,7 +52,8 @@ struct Run {
 
 Run run_session(const std::string& recordings, const World& w,
                 const robot::RobotConfiguration& start, search::SearchMode mode,
-                std::vector<search::RequiredScene> required, int max_views) {
+                std::vector<search::RequiredScene> required, int max_views,
+                double max_robot_seconds = 7200.0) {
   const auto& data = test::load_dataset(recordings);
   std::vector<std::unique_ptr<ism::Recognizer>> recognizers;
   std::vector<std::unique_ptr<prediction::PosePredictor>> predictors;
@@ -70,6 +71,7 @@ Run run_session(const std::string& recordings, const World& w,
   cfg.recognition.rater = ism::Rater::Simple;
   cfg.required_scenes = std::move(required);
   cfg.limits.max_views = max_views;
+  cfg.limits.max_robot_seconds = max_robot_seconds;
   cfg.limits.max_wall_seconds = 600;
   for (const auto& [type, info] : w.types) {
     if (info.lines_of_sight) cfg.lines_by_type[type] = *info.lines_of_sight;
@@ -189,5 +191,23 @@ TEST_CASE("story_1_all_in_schrank: the cupboard setting is found (found_all_requ
   INFO("outcome " << search::outcome_name(r.outcome) << " after " << r.views << " views");
   CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
   CHECK(r.views < 200);
+  check_found_where_placed(r, w);
+}
+
+TEST_CASE("an object absent from the world: combined search ends with nowhere_left_to_search",
+          "[real][session]") {
+  // ALGORITHMS.md §14 §10: with limits high enough, the run ends by itself.
+  World w = load_world("worlds/story_1_all_in_schrank.xml", true);
+  w.objects.erase(std::remove_if(w.objects.begin(), w.objects.end(),
+                                 [](const auto& o) { return o.type == "marker_1"; }),
+                  w.objects.end());
+  const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
+                                        geometry::deg_to_rad(-35)};
+  const auto r = run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined,
+                             {}, 100000, 1e9);
+  INFO("outcome " << search::outcome_name(r.outcome) << " " << r.reason << " after " << r.views
+                  << " views");
+  CHECK(r.outcome == search::Outcome::NowhereLeftToSearch);
+  CHECK(r.found.size() == w.objects.size());  // everything that is there was found
   check_found_where_placed(r, w);
 }
