@@ -6,6 +6,7 @@
 #include "engine/common/error.hpp"
 #include "server/app.hpp"
 #include "server/codecs.hpp"
+#include "server/codecs_ism.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
@@ -64,15 +65,7 @@ search::SessionConfig read_config(const json& r) {
   }
   if (const auto* s = optional_field(r, "seed"))
     cfg.seed = static_cast<std::uint64_t>(as_integer(*s, "/seed", 0, 1ll << 62));
-  if (const auto* v = optional_field(r, "rater")) {
-    const std::string rater = as_string(*v, "/rater", 20);
-    if (rater == "simple")
-      cfg.recognition.rater = ism::Rater::Simple;
-    else if (rater == "apo")
-      cfg.recognition.rater = ism::Rater::Apo;
-    else
-      throw InvalidArgument("/rater", "must be simple or apo");
-  }
+  cfg.recognition = read_recognition_parameters(r);  // "rater" (other fields are not accepted here)
   if (const auto* v = optional_field(r, "sample_size"))
     cfg.prediction.sample_size = static_cast<int>(as_integer(*v, "/sample_size", 1, 100000));
   if (const auto* v = optional_field(r, "initial_detection"))
