@@ -39,6 +39,7 @@ add_library(asr_engine STATIC
   engine/robot/robot_model.cpp
   engine/nbv/planner.cpp
   engine/search/world_model.cpp
+  engine/search/coverage_search.cpp
   engine/search/asr_session.cpp
 )
 target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})

@@ -64,10 +64,7 @@ int main(int argc, char** argv) {
       cfg.limits.max_views = max_views;
       cfg.recognition.rater = ism::Rater::Simple;
       cfg.required_scenes = {{{"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2", "Spuelkorb_3"}, 0.85}};
-      for (const auto& [type, info] : types) {
-        if (info.lines_of_sight) cfg.lines_by_type[type] = *info.lines_of_sight;
-        cfg.nbv.detection_seconds[type] = info.detection_seconds;
-      }
+      search::apply_object_types(cfg, types);
       const nbv::CostGrid grid(map, cfg.nbv.occupancy_threshold, cfg.nbv.robot_radius_m,
                                cfg.nbv.inflation_m);
       cfg.cost_grid = &grid;

@@ -163,10 +163,7 @@ std::shared_ptr<LiveSession> SessionManager::build(const std::string& id, const 
                               "'" + cat + "' is not one of the session's categories");
     }
   }
-  for (const auto& [type, info] : types) {
-    if (info.lines_of_sight) cfg.lines_by_type[type] = *info.lines_of_sight;
-    cfg.nbv.detection_seconds[type] = info.detection_seconds;
-  }
+  search::apply_object_types(cfg, types);
   cfg.nbv.threads = 1;  // sessions run side by side on the worker pool
   robot_adapters::SimOptions sim;
   sim.seed = cfg.seed;

@@ -20,6 +20,7 @@ add_executable(unit_engine
   unit/engine/test_prediction.cpp
   unit/engine/test_nbv.cpp
   unit/engine/test_world_model.cpp
+  unit/engine/test_coverage_search.cpp
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})

@@ -118,7 +118,7 @@ void edt_1d(const std::vector<double>& f, std::vector<double>& d, std::vector<in
 
 CostGrid::CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold,
                    double robot_radius_m, double inflation_m)
-    : grid_(occupancy) {
+    : occupancy_(occupancy), grid_(occupancy) {
   const int w = grid_.width, h = grid_.height;
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> dist(static_cast<std::size_t>(w) * h, inf);
@@ -163,6 +163,11 @@ CostGrid::CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold
 
 int CostGrid::value_at(double x, double y) const {
   const auto v = grid_.value_at(x, y);
+  return v ? *v : -1;
+}
+
+int CostGrid::occupancy_at(double x, double y) const {
+  const auto v = occupancy_.value_at(x, y);
   return v ? *v : -1;
 }
 

@@ -88,12 +88,16 @@ class CostGrid {
            double inflation_m);
   // −1 outside the map or unknown.
   int value_at(double x, double y) const;
+  // The occupancy value the grid was built from (0…100, −1 unknown or outside the map).
+  int occupancy_at(double x, double y) const;
+  const scene::OccupancyGrid& occupancy() const { return occupancy_; }
   double min_x() const { return grid_.origin_x_m; }
   double min_y() const { return grid_.origin_y_m; }
   double max_x() const { return grid_.origin_x_m + grid_.width * grid_.resolution_m; }
   double max_y() const { return grid_.origin_y_m + grid_.height * grid_.resolution_m; }
 
  private:
+  scene::OccupancyGrid occupancy_;
   scene::OccupancyGrid grid_;
 };
 

@@ -1,7 +1,9 @@
 #include "engine/search/asr_session.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 #include "engine/scene/object_type.hpp"
 
@@ -55,6 +57,25 @@ const char* outcome_name(Outcome o) {
       return "aborted";
   }
   return "?";
+}
+
+void apply_object_types(SessionConfig& config,
+                        const std::map<std::string, scene::ObjectTypeInfo>& types) {
+  for (const auto& [type, info] : types) {
+    if (info.lines_of_sight) config.lines_by_type[type] = *info.lines_of_sight;
+    config.nbv.detection_seconds[type] = info.detection_seconds;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    for (const auto& c : info.effective_bounding_box()) {
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
+    std::array<double, 3> half = {(hi.x() - lo.x()) / 2, (hi.y() - lo.y()) / 2,
+                                  (hi.z() - lo.z()) / 2};
+    std::sort(half.begin(), half.end());
+    // The middle half extent (a flat plate fits lying down), at most the default box's: objects
+    // are rarely seen with their widest side across the narrow vertical field of view.
+    config.direct.margin_by_type[type] = std::min(half[1], scene::kDefaultBoxHalfExtentM);
+  }
 }
 
 AsrSession::AsrSession(std::vector<CategoryModel> models, SessionConfig config, RobotPort& robot)
@@ -442,106 +463,55 @@ State AsrSession::direct_search() {
     informed_exhausted_ = true;
     emit("view", "informed direct search exhausted");
   }
-  // §9.2 uninformed: an even coverage of the free space.
-  if (auto v = next_uninformed_view()) {
+  // §9.2 uninformed: views covering the places objects can lie, most new coverage per second.
+  while (auto v = next_uninformed_view()) {
     const auto config =
-        robot::inverse_kinematics(config_.nbv.robot, v->first, robot_.state().configuration);
-    if (config) {
-      nbv::NbvResult planned;
-      planned.found = true;
-      planned.view = v->first;
-      planned.configuration = *config;
-      planned.object_types = v->second;
-      planned_ = planned;
-      visiting_for_direct_ = true;
-      emit("view", "uninformed direct search view");
-      return State::MoveRobotToView;
-    }
+        robot::inverse_kinematics(config_.nbv.robot, v->view, robot_.state().configuration);
+    if (!config) continue;
+    nbv::NbvResult planned;
+    planned.found = true;
+    planned.view = v->view;
+    planned.configuration = *config;
+    planned.object_types = v->types;
+    planned_ = planned;
+    visiting_for_direct_ = true;
+    emit("view", "uninformed direct search view covering " + std::to_string(v->gain) +
+                     " unsearched (place, type) pairs; " + std::to_string(coverage_->views_left()) +
+                     " candidate views left");
+    return State::MoveRobotToView;
   }
   finish(Outcome::NowhereLeftToSearch, "");
   return State::Finished;
 }
 
-std::optional<std::pair<Pose, std::vector<std::string>>> AsrSession::next_uninformed_view() {
-  const double h = config_.nbv.robot.head_height_m;
-  if (!uninformed_ready_) {
-    uninformed_ready_ = true;
-    std::vector<Eigen::Vector2d> positions;
-    if (config_.cost_grid) {
-      const auto* g = config_.cost_grid;
-      for (double x = g->min_x() + config_.direct_grid_spacing_m / 2; x < g->max_x();
-           x += config_.direct_grid_spacing_m) {
-        for (double y = g->min_y() + config_.direct_grid_spacing_m / 2; y < g->max_y();
-             y += config_.direct_grid_spacing_m) {
-          const int v = g->value_at(x, y);
-          if (v >= 0 && v <= config_.nbv.occupancy_threshold) positions.emplace_back(x, y);
-        }
-      }
-    } else {
-      // Without a map: a 4 m square around the start.
-      const auto s = robot_.state().configuration;
-      for (double dx = -2; dx <= 2; dx += config_.direct_grid_spacing_m) {
-        for (double dy = -2; dy <= 2; dy += config_.direct_grid_spacing_m)
-          positions.emplace_back(s.x + dx, s.y + dy);
-      }
-    }
-    // Tour: nearest neighbour from the robot, then 2-opt.
-    const auto s = robot_.state().configuration;
-    std::vector<Eigen::Vector2d> tour;
-    Eigen::Vector2d cur(s.x, s.y);
-    std::vector<char> used(positions.size());
-    for (std::size_t k = 0; k < positions.size(); ++k) {
-      std::size_t best = 0;
-      double bd = 1e300;
-      for (std::size_t i = 0; i < positions.size(); ++i) {
-        if (used[i]) continue;
-        const double d = (positions[i] - cur).norm();
-        if (d < bd) {
-          bd = d;
-          best = i;
-        }
-      }
-      used[best] = 1;
-      tour.push_back(positions[best]);
-      cur = positions[best];
-    }
-    for (bool improved = true; improved && tour.size() > 3;) {
-      improved = false;
-      for (std::size_t i = 0; i + 2 < tour.size(); ++i) {
-        for (std::size_t j = i + 2; j + 1 < tour.size(); ++j) {
-          const double before = (tour[i] - tour[i + 1]).norm() + (tour[j] - tour[j + 1]).norm();
-          const double after = (tour[i] - tour[j]).norm() + (tour[i + 1] - tour[j + 1]).norm();
-          if (after < before - 1e-9) {
-            std::reverse(tour.begin() + static_cast<long>(i) + 1,
-                         tour.begin() + static_cast<long>(j) + 1);
-            improved = true;
-          }
+std::optional<CoverageView> AsrSession::next_uninformed_view() {
+  if (!coverage_) {
+    std::set<std::string> types;
+    double z_min = std::numeric_limits<double>::infinity();
+    double z_max = -z_min;
+    for (const auto& m : models_) {
+      for (const auto& [key, n] : m.recognizer->tree().leaf_occurrences()) types.insert(key.type);
+      if (!m.demonstration) continue;
+      for (const auto& snapshot : m.demonstration->snapshots) {
+        for (const auto& o : snapshot) {
+          z_min = std::min(z_min, o.pose.position.z());
+          z_max = std::max(z_max, o.pose.position.z());
         }
       }
     }
-    // Views per position: 12 azimuths × elevations {−40, −20, 0, 20}°, serpentine.
-    const std::vector<double> elevations = {-40, -20, 0, 20};
-    for (std::size_t p = 0; p < tour.size(); ++p) {
-      for (int a = 0; a < 12; ++a) {
-        for (std::size_t e = 0; e < elevations.size(); ++e) {
-          const double el =
-              geometry::deg_to_rad(a % 2 ? elevations[elevations.size() - 1 - e] : elevations[e]);
-          const double az = geometry::deg_to_rad(30.0 * a);
-          uninformed_views_.push_back(
-              Pose(Eigen::Vector3d(tour[p].x(), tour[p].y(), h),
-                   Eigen::Quaterniond(Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) *
-                                      Eigen::AngleAxisd(-el, Eigen::Vector3d::UnitY()))));
-        }
-      }
-    }
+    for (const auto& [key, n] : world_.expected()) types.insert(key.type);
+    coverage_.emplace(config_.direct, config_.nbv, config_.cost_grid, robot_.state().configuration,
+                      std::vector<std::string>(types.begin(), types.end()), z_min, z_max);
+    emit("view", "uninformed search: " + std::to_string(coverage_->view_count()) +
+                     " candidate views from " + std::to_string(coverage_->positions().size()) +
+                     " positions over " + std::to_string(coverage_->target_count()) +
+                     " target points");
   }
-  const auto types = missing_types();
-  while (uninformed_next_ < uninformed_views_.size()) {
-    const Pose v = uninformed_views_[uninformed_next_++];
-    const auto remaining = world_.not_yet_searched(v, types);
-    if (!remaining.empty()) return std::make_pair(v, remaining);
-  }
-  return std::nullopt;
+  // Every viewport visited so far counts as searched for its types.
+  const auto& vps = world_.viewports();
+  for (; coverage_recorded_ < vps.size(); ++coverage_recorded_)
+    coverage_->record(vps[coverage_recorded_].view, vps[coverage_recorded_].searched_types);
+  return coverage_->next(missing_types(), robot_.state().configuration);
 }
 
 }  // namespace asr::search

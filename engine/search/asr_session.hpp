@@ -13,6 +13,8 @@
 #include "engine/ism/recognizer.hpp"
 #include "engine/nbv/planner.hpp"
 #include "engine/prediction/scene_sampler.hpp"
+#include "engine/scene/object_type.hpp"
+#include "engine/search/coverage_search.hpp"
 #include "engine/search/robot_port.hpp"
 #include "engine/search/world_model.hpp"
 
@@ -79,9 +81,14 @@ struct SessionConfig {
   std::map<std::string, std::vector<Eigen::Vector3d>>
       lines_by_type;  // object frame; default lines otherwise
   const nbv::CostGrid* cost_grid = nullptr;
-  double direct_grid_spacing_m = 1.0;
-  int max_demo_poses = 200;
+  CoverageParameters direct;  // uninformed search (§9.2)
+  int max_demo_poses = 200;   // informed search: demonstrated poses per key (§9.1)
 };
+
+// Fills the per-type settings from object metadata: lines of sight, detection time and the
+// uninformed search's margin (the middle half extent of the bounding box).
+void apply_object_types(SessionConfig& config,
+                        const std::map<std::string, scene::ObjectTypeInfo>& types);
 
 struct SessionEvent {
   int id = 0;
@@ -145,7 +152,7 @@ class AsrSession {
   std::vector<nbv::UsedView> used_views() const;
   nbv::NbvPrediction to_nbv(const std::string& type, const std::string& id,
                             const geometry::Pose& pose) const;
-  std::optional<std::pair<geometry::Pose, std::vector<std::string>>> next_uninformed_view();
+  std::optional<CoverageView> next_uninformed_view();
 
   std::vector<CategoryModel> models_;
   SessionConfig config_;
@@ -169,9 +176,8 @@ class AsrSession {
   std::optional<geometry::Pose> reached_view_;
   bool informed_exhausted_ = false;
   std::vector<nbv::UsedView> filtered_views_;  // planned views whose types the filter dropped
-  bool uninformed_ready_ = false;
-  std::vector<geometry::Pose> uninformed_views_;
-  std::size_t uninformed_next_ = 0;
+  std::optional<CoverageSearch> coverage_;     // built on first use
+  std::size_t coverage_recorded_ = 0;          // viewports already counted in it
 };
 
 }  // namespace asr::search

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <iostream>
+#include <set>
 
 #include "engine/ism/recognizer.hpp"
 #include "engine/ism/trainer.hpp"
@@ -50,33 +51,46 @@ struct Run {
   std::vector<scene::ObjectObservation> found;
 };
 
+struct RunOptions {
+  std::vector<search::RequiredScene> required;
+  int max_views = 200;
+  double max_robot_seconds = 7200.0;
+  std::uint64_t seed = 1;
+  ism::Rater rater = ism::Rater::Simple;
+  std::set<std::string> categories;  // empty: all
+  // Demonstrations moved by this offset (a world moved the same way keeps its meaning).
+  Eigen::Vector3d demo_offset = Eigen::Vector3d::Zero();
+};
+
 Run run_session(const std::string& recordings, const World& w,
                 const robot::RobotConfiguration& start, search::SearchMode mode,
-                std::vector<search::RequiredScene> required, int max_views,
-                double max_robot_seconds = 7200.0) {
+                const RunOptions& opt) {
   const auto& data = test::load_dataset(recordings);
   std::vector<std::unique_ptr<ism::Recognizer>> recognizers;
   std::vector<std::unique_ptr<prediction::PosePredictor>> predictors;
+  std::vector<std::unique_ptr<scene::Demonstration>> demos;
   std::vector<search::CategoryModel> models;
   for (const auto& [name, tree] : data.imported) {
+    if (!opt.categories.empty() && !opt.categories.count(name)) continue;
     recognizers.push_back(std::make_unique<ism::Recognizer>(tree, ism::Compatibility::AsrRos));
     predictors.push_back(std::make_unique<prediction::PosePredictor>(recognizers.back()->tree()));
-    models.push_back(
-        {name, recognizers.back().get(), predictors.back().get(), &data.demos.at(name)});
+    demos.push_back(std::make_unique<scene::Demonstration>(data.demos.at(name)));
+    for (auto& snapshot : demos.back()->snapshots) {
+      for (auto& o : snapshot) o.pose.position += opt.demo_offset;
+    }
+    models.push_back({name, recognizers.back().get(), predictors.back().get(), demos.back().get()});
   }
   search::SessionConfig cfg;
+  cfg.seed = opt.seed;
   cfg.mode = mode;
   // The original ran ASR with the Simple rater (its ROS node passed the rater type as the
   // self-vote-check flag); story 1's predicate (one of four at 0.85) is calibrated on it.
-  cfg.recognition.rater = ism::Rater::Simple;
-  cfg.required_scenes = std::move(required);
-  cfg.limits.max_views = max_views;
-  cfg.limits.max_robot_seconds = max_robot_seconds;
+  cfg.recognition.rater = opt.rater;
+  cfg.required_scenes = opt.required;
+  cfg.limits.max_views = opt.max_views;
+  cfg.limits.max_robot_seconds = opt.max_robot_seconds;
   cfg.limits.max_wall_seconds = 600;
-  for (const auto& [type, info] : w.types) {
-    if (info.lines_of_sight) cfg.lines_by_type[type] = *info.lines_of_sight;
-    cfg.nbv.detection_seconds[type] = info.detection_seconds;
-  }
+  search::apply_object_types(cfg, w.types);
   std::optional<nbv::CostGrid> grid;
   if (w.map) {
     grid.emplace(*w.map, cfg.nbv.occupancy_threshold, cfg.nbv.robot_radius_m, cfg.nbv.inflation_m);
@@ -110,25 +124,55 @@ void check_found_where_placed(const Run& r, const World& w) {
 
 }  // namespace
 
-TEST_CASE("story_1: a combined session runs to an outcome; reported objects are where they are",
-          "[real][session]") {
-  // Known gap (see the issue note): with the default limits the session does not yet reach
-  // found_all_objects / found_all_required_scenes in this world; it spends its views on the
-  // ~470 weak partial instances of the first recognition.
+const robot::RobotConfiguration kStory1Start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
+                                             geometry::deg_to_rad(-35)};
+const std::vector<search::RequiredScene> kStory1Predicate = {
+    {{"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2", "Spuelkorb_3"}, 0.85}};
+
+std::string describe(const Run& r) {
+  return std::string(search::outcome_name(r.outcome)) + (r.reason.empty() ? "" : " " + r.reason) +
+         " after " + std::to_string(r.views) + " views, " + std::to_string(r.found.size()) +
+         " objects";
+}
+
+TEST_CASE("story_1: a combined session succeeds within the default limits", "[real][session]") {
+  // The knife lies in the dish basket and the second plate at no demonstrated place: no
+  // category can reach 0.85 (gedeck stops at 13/16), so success means finding all 11 objects,
+  // the last one by uninformed search. Two seeds and both raters.
   const World w = load_world("worlds/story_1.xml", true);
-  const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
-                                        geometry::deg_to_rad(-35)};
-  const auto r =
-      run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined,
-                  {{{"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2", "Spuelkorb_3"}, 0.85}}, 200);
-  INFO("outcome " << search::outcome_name(r.outcome) << " " << r.reason << " after " << r.views
-                  << " views, " << r.found.size() << " objects");
-  CHECK(r.outcome != search::Outcome::None);
-  CHECK(r.outcome != search::Outcome::Aborted);
-  if (r.outcome == search::Outcome::LimitReached) CHECK(r.reason == "max_views");
-  CHECK(r.views <= 200);
-  CHECK(r.found.size() >= 8);  // the 7 in view at the start, then more by searching
-  check_found_where_placed(r, w);
+  for (const auto& [seed, rater] : {std::pair{std::uint64_t{1}, ism::Rater::Simple},
+                                    std::pair{std::uint64_t{2}, ism::Rater::Apo}}) {
+    RunOptions opt;
+    opt.required = kStory1Predicate;
+    opt.seed = seed;
+    opt.rater = rater;
+    const auto r = run_session("recordings/story_1.sqlite", w, kStory1Start,
+                               search::SearchMode::Combined, opt);
+    INFO("seed " << seed << ": " << describe(r));
+    CHECK((r.outcome == search::Outcome::FoundAllObjects ||
+           r.outcome == search::Outcome::FoundAllRequiredScenes));
+    CHECK(r.views <= 200);
+    CHECK(r.found.size() == w.objects.size());
+    check_found_where_placed(r, w);
+  }
+}
+
+TEST_CASE("story_1: uninformed direct search alone needs more views than combined search",
+          "[real][session]") {
+  const World w = load_world("worlds/story_1.xml", true);
+  RunOptions opt;
+  opt.max_views = 1000;
+  opt.max_robot_seconds = 1e9;
+  const auto combined =
+      run_session("recordings/story_1.sqlite", w, kStory1Start, search::SearchMode::Combined, opt);
+  const auto direct =
+      run_session("recordings/story_1.sqlite", w, kStory1Start, search::SearchMode::Direct, opt);
+  INFO("combined: " << describe(combined) << "; direct: " << describe(direct));
+  REQUIRE(combined.outcome == search::Outcome::FoundAllObjects);
+  // Direct search either gives up without everything or needs more views for it.
+  CHECK((direct.found.size() < combined.found.size() || direct.views > combined.views));
+  CHECK(direct.outcome != search::Outcome::None);
+  check_found_where_placed(direct, w);
 }
 
 TEST_CASE("a scene in view at the start: found_all_objects after one detection",
@@ -169,13 +213,16 @@ TEST_CASE("each limit ends the run as limit_reached with that limit as reason", 
   const World w = load_world("worlds/story_1.xml", true);
   const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
                                         geometry::deg_to_rad(-35)};
+  RunOptions opt;
+  opt.max_views = 3;
   const auto r =
-      run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, {}, 3);
+      run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
   CHECK(r.outcome == search::Outcome::LimitReached);
   CHECK(r.reason == "max_views");
   CHECK(r.views == 3);
+  opt.max_views = 5;
   const auto d =
-      run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Direct, {}, 5);
+      run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Direct, opt);
   CHECK(d.outcome == search::Outcome::LimitReached);
   CHECK(d.views == 5);
 }
@@ -186,8 +233,10 @@ TEST_CASE("story_1_all_in_schrank: the cupboard setting is found (found_all_requ
   const World w = load_world("worlds/story_1_all_in_schrank.xml", true);
   const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
                                         geometry::deg_to_rad(-35)};
-  const auto r = run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined,
-                             {{{"Gedeck_Schrank_2"}, 0.85}}, 200);
+  RunOptions opt;
+  opt.required = {{{"Gedeck_Schrank_2"}, 0.85}};
+  const auto r =
+      run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
   INFO("outcome " << search::outcome_name(r.outcome) << " after " << r.views << " views");
   CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
   CHECK(r.views < 200);
@@ -203,11 +252,72 @@ TEST_CASE("an object absent from the world: combined search ends with nowhere_le
                   w.objects.end());
   const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
                                         geometry::deg_to_rad(-35)};
-  const auto r = run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined,
-                             {}, 100000, 1e9);
+  RunOptions opt;
+  opt.max_views = 100000;
+  opt.max_robot_seconds = 1e9;
+  const auto r =
+      run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
   INFO("outcome " << search::outcome_name(r.outcome) << " " << r.reason << " after " << r.views
                   << " views");
   CHECK(r.outcome == search::Outcome::NowhereLeftToSearch);
   CHECK(r.found.size() == w.objects.size());  // everything that is there was found
   check_found_where_placed(r, w);
+}
+
+TEST_CASE("story_1 without the cup (in every category): the run ends by itself",
+          "[real][session]") {
+  // ALGORITHMS.md §10.3: every category misses an object, so no outcome but exhaustion fits.
+  World w = load_world("worlds/story_1.xml", true);
+  w.objects.erase(std::remove_if(w.objects.begin(), w.objects.end(),
+                                 [](const auto& o) { return o.type == "Cup"; }),
+                  w.objects.end());
+  RunOptions opt;
+  opt.required = kStory1Predicate;
+  opt.max_views = 100000;
+  opt.max_robot_seconds = 1e9;
+  const auto r =
+      run_session("recordings/story_1.sqlite", w, kStory1Start, search::SearchMode::Combined, opt);
+  INFO(describe(r));
+  CHECK(r.outcome == search::Outcome::NowhereLeftToSearch);
+  for (const auto& f : r.found) CHECK(f.type != "Cup");
+  check_found_where_placed(r, w);
+  // The indirect-only mode ends with no_predictions_left instead.
+  opt.max_views = 100000;
+  const auto i =
+      run_session("recordings/story_1.sqlite", w, kStory1Start, search::SearchMode::Indirect, opt);
+  INFO(describe(i));
+  CHECK(i.outcome == search::Outcome::NoPredictionsLeft);
+}
+
+TEST_CASE("breakfast worlds: every placed object is found", "[real][session]") {
+  // The breakfast recordings and worlds are in the sensor frame (camera at the origin, x ahead,
+  // z up): both are lifted by the MILD's head height so that the robot at the origin looks from
+  // where the recording camera stood.
+  const Eigen::Vector3d lift(0, 0, robot::RobotDescription::mild().head_height_m);
+  // Tilted so that the robot sees part of the scene where the recording camera stood.
+  const robot::RobotConfiguration start{0, 0, 0, 0, geometry::deg_to_rad(-30)};
+  for (const auto& [world, category] : {std::pair{"worlds/scene_a_correct.xml", "scene_a"},
+                                        std::pair{"worlds/scene_b_correct.xml", "scene_b"}}) {
+    World w = load_world(world, false);
+    for (auto& o : w.objects) o.pose.position += lift;
+    RunOptions opt;
+    opt.demo_offset = lift;
+    opt.rater = ism::Rater::Apo;
+    // Both categories: the other scene's objects are missing, so the predicate ends the run.
+    opt.required = {{{category}, 0.85}};
+    const auto r = run_session("recordings/breakfast_merge.sqlite", w, start,
+                               search::SearchMode::Combined, opt);
+    INFO(world << ": " << describe(r));
+    CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
+    CHECK(r.found.size() == w.objects.size());
+    check_found_where_placed(r, w);
+    // Its own category alone: found_all_objects.
+    opt.categories = {category};
+    opt.required.clear();
+    const auto own = run_session("recordings/breakfast_merge.sqlite", w, start,
+                                 search::SearchMode::Combined, opt);
+    INFO(describe(own));
+    CHECK(own.outcome == search::Outcome::FoundAllObjects);
+    check_found_where_placed(own, w);
+  }
 }

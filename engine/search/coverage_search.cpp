@@ -1,0 +1,363 @@
+#include "engine/search/coverage_search.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <queue>
+
+namespace asr::search {
+
+using geometry::Pose;
+
+namespace {
+
+enum class Cell : char { Other, Source, Blocked };
+
+}  // namespace
+
+CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv,
+                               const nbv::CostGrid* grid, const robot::RobotConfiguration& start,
+                               std::vector<std::string> types, double z_min, double z_max)
+    : params_(std::move(params)), nbv_(std::move(nbv)), types_(std::move(types)) {
+  std::sort(types_.begin(), types_.end());
+  types_.erase(std::unique(types_.begin(), types_.end()), types_.end());
+  params_.facing_sectors = std::clamp(params_.facing_sectors, 1, 32);
+  for (const auto& t : types_) {
+    const auto it = params_.margin_by_type.find(t);
+    margins_.push_back(it != params_.margin_by_type.end() ? it->second : params_.object_margin_m);
+  }
+  const double min_margin = margins_.empty() ? params_.object_margin_m
+                                             : *std::min_element(margins_.begin(), margins_.end());
+  min_margin_ = static_cast<float>(std::max(0.0, min_margin));
+  first_look_ = static_cast<int>(std::lround(params_.first_look_weight * params_.facing_sectors));
+  all_sectors_ = params_.facing_sectors == 32 ? ~std::uint32_t{0}
+                                              : (std::uint32_t{1} << params_.facing_sectors) - 1;
+
+  double lo = z_min - params_.height_margin_m, hi = z_max + params_.height_margin_m;
+  if (!(lo <= hi)) {
+    lo = 0.5;
+    hi = 1.5;
+  }
+  const double hstep = std::max(params_.height_step_m, 1e-3);
+  for (double z = lo; z <= hi + 1e-9; z += hstep) heights_.push_back(z);
+
+  const int thr = nbv_.occupancy_threshold;
+  const double s = std::max(params_.target_spacing_m, 1e-3);
+  const double sp = std::max(params_.grid_spacing_m, 1e-3);
+  auto standable = [&](double x, double y) {
+    const int v = grid->value_at(x, y);
+    return v >= 0 && v <= thr;
+  };
+  auto free = [&](double x, double y) {
+    const int v = grid->occupancy_at(x, y);
+    return v >= 0 && v <= thr;
+  };
+
+  // Robot positions.
+  if (!params_.positions.empty()) {
+    for (const auto& p : params_.positions) {
+      if (!grid || standable(p.x(), p.y())) positions_.push_back(p);
+    }
+  } else if (grid) {
+    // Standable cells in raster order on a fine lattice, each kept unless a kept position lies
+    // within the spacing: every standable region gets positions, narrow corridors included.
+    const double step = std::min(0.05, sp / 4);
+    const double bx = grid->min_x(), by = grid->min_y();
+    const int bw = static_cast<int>((grid->max_x() - bx) / sp) + 1;
+    std::map<std::pair<int, int>, std::vector<Eigen::Vector2d>> near;
+    for (double y = by + step / 2; y < grid->max_y(); y += step) {
+      for (double x = bx + step / 2; x < grid->max_x(); x += step) {
+        if (!standable(x, y)) continue;
+        const int i = static_cast<int>((x - bx) / sp), j = static_cast<int>((y - by) / sp);
+        bool close = false;
+        for (int dj = -1; dj <= 1 && !close; ++dj) {
+          for (int di = -1; di <= 1 && !close; ++di) {
+            const auto it = near.find({i + di, j + dj});
+            if (it == near.end()) continue;
+            for (const auto& q : it->second)
+              close = close || (q - Eigen::Vector2d(x, y)).norm() < sp;
+          }
+        }
+        if (close) continue;
+        positions_.emplace_back(x, y);
+        near[{i, j}].emplace_back(x, y);
+      }
+    }
+    (void)bw;
+  } else {
+    const double half = params_.no_map_half_size_m;
+    for (double dx = -half; dx <= half + 1e-9; dx += sp) {
+      for (double dy = -half; dy <= half + 1e-9; dy += sp)
+        positions_.emplace_back(start.x + dx, start.y + dy);
+    }
+  }
+
+  // Target columns.
+  if (grid) {
+    const double x0 = grid->min_x(), y0 = grid->min_y();
+    const int W = std::max(1, static_cast<int>(std::ceil((grid->max_x() - x0) / s)));
+    const int H = std::max(1, static_cast<int>(std::ceil((grid->max_y() - y0) / s)));
+    std::vector<Cell> cls(static_cast<std::size_t>(W) * H, Cell::Other);
+    // A lattice cell is blocked if any occupied map cell lies in it (thin walls included).
+    const auto& occ = grid->occupancy();
+    for (int r = 0; r < occ.height; ++r) {
+      for (int c = 0; c < occ.width; ++c) {
+        if (occ.cells[static_cast<std::size_t>(r) * occ.width + c] <= thr) continue;
+        const double x = occ.origin_x_m + (c + 0.5) * occ.resolution_m;
+        const double y = occ.origin_y_m + (r + 0.5) * occ.resolution_m;
+        const int i = std::clamp(static_cast<int>((x - x0) / s), 0, W - 1);
+        const int j = std::clamp(static_cast<int>((y - y0) / s), 0, H - 1);
+        cls[static_cast<std::size_t>(j) * W + i] = Cell::Blocked;
+      }
+    }
+    // Sources: the free space (or, with every_cell, the standable space).
+    for (int j = 0; j < H; ++j) {
+      for (int i = 0; i < W; ++i) {
+        auto& k = cls[static_cast<std::size_t>(j) * W + i];
+        if (k == Cell::Blocked) continue;
+        const double x = x0 + (i + 0.5) * s, y = y0 + (j + 0.5) * s;
+        if (params_.every_cell ? standable(x, y) : free(x, y)) k = Cell::Source;
+      }
+    }
+    // Distances from the sources through cells that are not blocked (8-connected).
+    const double inf = std::numeric_limits<double>::infinity();
+    std::vector<double> dist(cls.size(), inf);
+    using Item = std::pair<double, std::size_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    for (std::size_t k = 0; k < cls.size(); ++k) {
+      if (cls[k] == Cell::Source) {
+        dist[k] = 0.0;
+        queue.emplace(0.0, k);
+      }
+    }
+    while (!queue.empty()) {
+      const auto [d, k] = queue.top();
+      queue.pop();
+      if (d > dist[k] || cls[k] == Cell::Blocked) continue;
+      const int i = static_cast<int>(k % W), j = static_cast<int>(k / W);
+      for (int dj = -1; dj <= 1; ++dj) {
+        for (int di = -1; di <= 1; ++di) {
+          if ((di == 0 && dj == 0) || i + di < 0 || i + di >= W || j + dj < 0 || j + dj >= H)
+            continue;
+          const std::size_t n = static_cast<std::size_t>(j + dj) * W + (i + di);
+          const double nd = d + s * ((di != 0 && dj != 0) ? std::sqrt(2.0) : 1.0);
+          if (nd <= params_.target_depth_m + 1e-9 && nd < dist[n]) {
+            dist[n] = nd;
+            queue.emplace(nd, n);
+          }
+        }
+      }
+    }
+    for (std::size_t k = 0; k < cls.size(); ++k) {
+      if (cls[k] != Cell::Source && dist[k] < inf) {
+        columns_.emplace_back(x0 + (static_cast<double>(k % W) + 0.5) * s,
+                              y0 + (static_cast<double>(k / W) + 0.5) * s);
+      }
+    }
+  } else {
+    const double half = params_.no_map_half_size_m + nbv_.frustum.fcp_m;
+    for (double dx = -half; dx <= half + 1e-9; dx += s) {
+      for (double dy = -half; dy <= half + 1e-9; dy += s)
+        columns_.emplace_back(start.x + dx, start.y + dy);
+    }
+  }
+
+  // Buckets of columns.
+  if (!columns_.empty()) {
+    Eigen::Vector2d lo2 = columns_.front(), hi2 = columns_.front();
+    for (const auto& c : columns_) {
+      lo2 = lo2.cwiseMin(c);
+      hi2 = hi2.cwiseMax(c);
+    }
+    bucket_origin_ = lo2;
+    bucket_w_ = static_cast<int>((hi2.x() - lo2.x()) / bucket_m_) + 1;
+    bucket_h_ = static_cast<int>((hi2.y() - lo2.y()) / bucket_m_) + 1;
+    buckets_.assign(static_cast<std::size_t>(bucket_w_) * bucket_h_, {});
+    for (std::size_t k = 0; k < columns_.size(); ++k) {
+      const int i = static_cast<int>((columns_[k].x() - lo2.x()) / bucket_m_);
+      const int j = static_cast<int>((columns_[k].y() - lo2.y()) / bucket_m_);
+      buckets_[static_cast<std::size_t>(j) * bucket_w_ + i].push_back(
+          static_cast<std::uint32_t>(k));
+    }
+  }
+  searched_.assign(target_count() * types_.size(), 0);
+
+  // Candidate views: every position × azimuth × elevation that is reachable and sees a target.
+  const int n_az = std::max(1, static_cast<int>(std::lround(360.0 / params_.azimuth_step_deg)));
+  const double h = nbv_.robot.head_height_m;
+  for (const auto& p : positions_) {
+    for (int a = 0; a < n_az; ++a) {
+      const double az = geometry::deg_to_rad(params_.azimuth_step_deg * a);
+      for (double el_deg : params_.elevations_deg) {
+        const double el = geometry::deg_to_rad(el_deg);
+        const Pose view(Eigen::Vector3d(p.x(), p.y(), h),
+                        Eigen::Quaterniond(Eigen::AngleAxisd(az, Eigen::Vector3d::UnitZ()) *
+                                           Eigen::AngleAxisd(-el, Eigen::Vector3d::UnitY())));
+        if (!robot::inverse_kinematics(nbv_.robot, view, {p.x(), p.y(), az, 0.0, 0.0})) continue;
+        auto covered = targets_in(view);
+        if (covered.empty()) continue;
+        views_.push_back({view, std::move(covered), false});
+      }
+    }
+  }
+}
+
+std::vector<CoverageSearch::Look> CoverageSearch::targets_in(const Pose& view) const {
+  std::vector<Look> out;
+  if (columns_.empty()) return out;
+  const Pose left = robot::left_camera_pose(nbv_.robot, view);
+  const Pose right = robot::right_camera_pose(nbv_.robot, view);
+  const Eigen::Matrix3d lt = left.orientation.toRotationMatrix().transpose();
+  const Eigen::Matrix3d rt = right.orientation.toRotationMatrix().transpose();
+  const double reach = nbv_.frustum.fcp_m + nbv_.robot.stereo_baseline_m;
+  const Eigen::Vector2d c = view.position.head<2>();
+  const int i0 = std::max(0, static_cast<int>((c.x() - reach - bucket_origin_.x()) / bucket_m_));
+  const int i1 =
+      std::min(bucket_w_ - 1, static_cast<int>((c.x() + reach - bucket_origin_.x()) / bucket_m_));
+  const int j0 = std::max(0, static_cast<int>((c.y() - reach - bucket_origin_.y()) / bucket_m_));
+  const int j1 =
+      std::min(bucket_h_ - 1, static_cast<int>((c.y() + reach - bucket_origin_.y()) / bucket_m_));
+  // The distance from a point (camera frame) to the frustum's border; negative outside.
+  const auto& f = nbv_.frustum;
+  const double tx = std::tan(f.fovx_rad / 2), ty = std::tan(f.fovy_rad / 2);
+  const double cx = std::cos(f.fovx_rad / 2), cy = std::cos(f.fovy_rad / 2);
+  auto room = [&](const Eigen::Vector3d& x) {
+    return std::min({x.x() - f.ncp_m, f.fcp_m - x.x(), (x.x() * tx - std::abs(x.y())) * cx,
+                     (x.x() * ty - std::abs(x.z())) * cy});
+  };
+  const std::size_t nh = heights_.size();
+  const int ns = params_.facing_sectors;
+  const double sector = 2.0 * geometry::kPi / ns;
+  const double cover = geometry::deg_to_rad(params_.facing_cover_deg);
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      for (std::uint32_t col : buckets_[static_cast<std::size_t>(j) * bucket_w_ + i]) {
+        if ((columns_[col] - c).norm() > reach) continue;
+        // The facing sectors a look from the camera's side covers.
+        const Eigen::Vector2d to_camera = c - columns_[col];
+        const double phi = std::atan2(to_camera.y(), to_camera.x());
+        std::uint32_t sectors = 0;
+        for (int q = 0; q < ns; ++q) {
+          if (geometry::planar_angle_distance(phi, (q + 0.5) * sector) <= cover + 1e-12)
+            sectors |= std::uint32_t{1} << q;
+        }
+        if (sectors == 0) continue;
+        for (std::size_t k = 0; k < nh; ++k) {
+          const Eigen::Vector3d p(columns_[col].x(), columns_[col].y(), heights_[k]);
+          const double l = room(lt * (p - left.position));
+          const double r = room(rt * (p - right.position));
+          double both = std::min(l, r);
+          if (nbv_.frustum_mode == nbv::FrustumMode::Union) both = std::max(l, r);
+          if (nbv_.frustum_mode == nbv::FrustumMode::Left) both = l;
+          if (nbv_.frustum_mode == nbv::FrustumMode::Right) both = r;
+          if (both >= min_margin_) {
+            out.push_back(
+                {static_cast<std::uint32_t>(col * nh + k), sectors, static_cast<float>(both)});
+          }
+        }
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(),
+            [](const Look& a, const Look& b) { return a.target < b.target; });
+  return out;
+}
+
+std::vector<std::size_t> CoverageSearch::type_indices(const std::vector<std::string>& types) const {
+  std::vector<std::size_t> out;
+  for (const auto& t : types) {
+    const auto it = std::lower_bound(types_.begin(), types_.end(), t);
+    if (it != types_.end() && *it == t)
+      out.push_back(static_cast<std::size_t>(it - types_.begin()));
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+void CoverageSearch::record(const Pose& view, const std::vector<std::string>& types) {
+  const auto idx = type_indices(types);
+  if (idx.empty()) return;
+  const std::size_t nt = types_.size();
+  for (const Look& l : targets_in(view)) {
+    for (std::size_t b : idx) {
+      if (l.room >= margins_[b]) searched_[l.target * nt + b] |= l.sectors;
+    }
+  }
+}
+
+double CoverageSearch::move_seconds(const robot::RobotConfiguration& from,
+                                    const robot::RobotConfiguration& to) const {
+  const double d = std::hypot(to.x - from.x, to.y - from.y);
+  const double base = d / params_.base_speed_m_s +
+                      robot::base_rotation_angle(from, to) / params_.base_rot_speed_rad_s;
+  const double ptu = std::max(std::abs(to.pan - from.pan), std::abs(to.tilt - from.tilt)) /
+                     params_.ptu_speed_rad_s;
+  return std::max(base, ptu);
+}
+
+std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>& missing,
+                                                 const robot::RobotConfiguration& current) {
+  const auto idx = type_indices(missing);
+  if (idx.empty()) return std::nullopt;
+  const std::size_t nt = types_.size();
+  std::vector<char> open(idx.size()), best_open(idx.size());
+  std::size_t best = views_.size();
+  double best_score = -1.0;
+  std::int64_t best_gain = 0;
+  for (std::size_t i = 0; i < views_.size(); ++i) {
+    auto& v = views_[i];
+    if (v.done) continue;
+    std::int64_t gain = 0;
+    std::fill(open.begin(), open.end(), 0);
+    for (const Look& l : v.covered) {
+      for (std::size_t k = 0; k < idx.size(); ++k) {
+        if (l.room < margins_[idx[k]]) continue;
+        const std::uint32_t before = searched_[l.target * nt + idx[k]];
+        const int n = std::popcount(l.sectors & ~before);
+        // Most objects are detectable from most sides: a first look weighs more than the
+        // further sectors it covers.
+        gain += n + (before == 0 ? first_look_ : 0);
+        open[k] = open[k] || n > 0;
+      }
+    }
+    if (gain == 0) continue;
+    const auto config = robot::inverse_kinematics(nbv_.robot, v.view, current);
+    if (!config) {
+      v.done = true;
+      continue;
+    }
+    double detect = params_.detection_setup_s;
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      if (!open[k]) continue;
+      const auto it = nbv_.detection_seconds.find(types_[idx[k]]);
+      detect += it != nbv_.detection_seconds.end() ? it->second : params_.default_detection_s;
+    }
+    const double score =
+        static_cast<double>(gain) / (params_.move_weight * move_seconds(current, *config) + detect);
+    if (score > best_score) {
+      best_score = score;
+      best = i;
+      best_gain = gain;
+      best_open = open;
+    }
+  }
+  if (best == views_.size()) return std::nullopt;
+  views_[best].done = true;
+  CoverageView out;
+  out.view = views_[best].view;
+  out.gain = best_gain;
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    if (best_open[k]) out.types.push_back(types_[idx[k]]);
+  }
+  return out;
+}
+
+std::size_t CoverageSearch::views_left() const {
+  return static_cast<std::size_t>(
+      std::count_if(views_.begin(), views_.end(), [](const Candidate& c) { return !c.done; }));
+}
+
+}  // namespace asr::search

@@ -1,0 +1,118 @@
+#pragma once
+// Uninformed direct search (ALGORITHMS.md §9.2; docs/ALGORITHMS.md "Uninformed search as
+// built"): the candidate views are robot positions on a grid over the standable space × PTU
+// poses (azimuths × elevations). They cover *target points*: the places an object can lie,
+// i.e. the cells the map does not mark free (furniture, shelves) next to the free space, at
+// the heights the demonstrations show. An object there may face any horizontal direction, so
+// a target is searched once looks from around it cover every facing sector. Views are taken
+// greedily by the (target, missing type, sector) triples they newly cover per second of robot
+// time; every viewport the
+// session visits, informed or not, counts as searched for its types. The search is exhausted
+// when no view covers an unsearched pair.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/pose.hpp"
+#include "engine/nbv/planner.hpp"
+#include "engine/robot/robot_model.hpp"
+
+namespace asr::search {
+
+struct CoverageParameters {
+  double grid_spacing_m = 0.75;    // direct.grid_spacing_m: robot positions
+  double azimuth_step_deg = 30.0;  // direct.azimuth_step_deg
+  std::vector<double> elevations_deg = {-40.0, -20.0, 0.0, 20.0};  // direct.elevations_deg
+  std::vector<Eigen::Vector2d> positions;  // robot positions given by the scenario; empty: grid
+  double target_spacing_m = 0.1;           // lattice of target points
+  double target_depth_m = 0.6;             // how far targets reach into the space not mapped free
+  // false: targets are the cells the map does not mark free (furniture, unknown) within
+  // target_depth_m of free space; true: every cell the robot cannot stand on within
+  // target_depth_m of where it can (for maps that show furniture as free space).
+  bool every_cell = false;
+  // A target counts as seen for a type when the frustum leaves this much room around it: the
+  // type's margin (the middle half extent of its box, so that a flat plate fits lying down),
+  // else the default.
+  double object_margin_m = 0.05;
+  std::map<std::string, double> margin_by_type;
+  // An object faces an unknown horizontal direction: a look from azimuth φ (target → camera)
+  // covers the facing sectors whose centre lies within facing_cover_deg of φ. A target is
+  // searched for a type once all its sectors are covered (or no view can cover the rest).
+  int facing_sectors = 8;
+  double facing_cover_deg = 60.0;
+  double first_look_weight = 1.0;   // a target's first look also gains this × facing_sectors
+  double height_step_m = 0.15;      // target heights: the demonstrated z range …
+  double height_margin_m = 0.15;    // … widened by this margin
+  double no_map_half_size_m = 2.0;  // without a map: positions in this square around the start
+  // Planning estimates of robot time (the MILD's defaults, ALGORITHMS.md §11.1).
+  double base_speed_m_s = 0.35;
+  double base_rot_speed_rad_s = 1.0;
+  double ptu_speed_rad_s = 1.0;
+  double detection_setup_s = 2.0;
+  double default_detection_s = 3.0;
+  double move_weight = 1.0;  // weight of the move time against the detection time in the order
+};
+
+struct CoverageView {
+  geometry::Pose view;
+  std::vector<std::string> types;  // the missing types it can still find, by name
+  std::int64_t gain = 0;           // (target, type, facing sector) triples it newly covers
+};
+
+class CoverageSearch {
+ public:
+  // `types`: every type the run may search; `z_min`/`z_max`: the demonstrated height range.
+  CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv, const nbv::CostGrid* grid,
+                 const robot::RobotConfiguration& start, std::vector<std::string> types,
+                 double z_min, double z_max);
+
+  // Counts a visited viewport: the targets in its frustum are searched for `types`.
+  void record(const geometry::Pose& view, const std::vector<std::string>& types);
+  // The best unused view for the `missing` types from `current`; nullopt when no view covers a
+  // target not yet searched for one of them.
+  std::optional<CoverageView> next(const std::vector<std::string>& missing,
+                                   const robot::RobotConfiguration& current);
+
+  std::size_t target_count() const { return columns_.size() * heights_.size(); }
+  std::size_t view_count() const { return views_.size(); }
+  std::size_t views_left() const;
+  const std::vector<Eigen::Vector2d>& positions() const { return positions_; }
+
+ private:
+  struct Look {
+    std::uint32_t target;
+    std::uint32_t sectors;  // facing sectors this look covers
+    float room;             // distance from the target to the frustum's border
+  };
+  struct Candidate {
+    geometry::Pose view;
+    std::vector<Look> covered;
+    bool done = false;  // taken or unreachable
+  };
+  std::vector<Look> targets_in(const geometry::Pose& view) const;
+  std::vector<std::size_t> type_indices(const std::vector<std::string>& types) const;
+  double move_seconds(const robot::RobotConfiguration& from,
+                      const robot::RobotConfiguration& to) const;
+
+  CoverageParameters params_;
+  nbv::NbvParameters nbv_;
+  std::vector<std::string> types_;  // sorted
+  std::vector<double> margins_;     // per type
+  std::uint32_t all_sectors_ = 0;
+  float min_margin_ = 0.0f;
+  int first_look_ = 0;
+  std::vector<Eigen::Vector2d> positions_;
+  std::vector<Eigen::Vector2d> columns_;  // target xy
+  std::vector<double> heights_;
+  // Columns bucketed on a coarse grid for frustum queries.
+  double bucket_m_ = 0.5;
+  Eigen::Vector2d bucket_origin_ = Eigen::Vector2d::Zero();
+  int bucket_w_ = 0, bucket_h_ = 0;
+  std::vector<std::vector<std::uint32_t>> buckets_;
+  std::vector<std::uint32_t> searched_;  // covered facing sectors per target × type
+  std::vector<Candidate> views_;
+};
+
+}  // namespace asr::search
