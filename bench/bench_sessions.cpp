@@ -85,6 +85,54 @@ int main(int argc, char** argv) {
                   placements.size(), st.views, st.robot_seconds, st.distance_m, secs);
     }
   }
+  // The breakfast worlds (sensor frame, no map): world and demonstrations lifted by the head
+  // height so that the robot at the origin stands where the recording camera did.
+  storage::import_asr_ros_database(*c, data + "/recordings/breakfast_merge.sqlite", {});
+  const double lift = robot::RobotDescription::mild().head_height_m;
+  std::vector<std::unique_ptr<ism::Recognizer>> b_recognizers;
+  std::vector<std::unique_ptr<prediction::PosePredictor>> b_predictors;
+  std::vector<std::unique_ptr<scene::Demonstration>> b_demos;
+  std::vector<search::CategoryModel> b_models;
+  for (const char* name : {"scene_a", "scene_b"}) {
+    b_recognizers.push_back(std::make_unique<ism::Recognizer>(storage::load_model(*c, name)->tree,
+                                                              ism::Compatibility::AsrRos));
+    b_predictors.push_back(
+        std::make_unique<prediction::PosePredictor>(b_recognizers.back()->tree()));
+    b_demos.push_back(
+        std::make_unique<scene::Demonstration>(storage::load_category_demonstration(*c, name)));
+    for (auto& snapshot : b_demos.back()->snapshots) {
+      for (auto& o : snapshot) o.pose.position.z() += lift;
+    }
+    b_models.push_back(
+        {name, b_recognizers.back().get(), b_predictors.back().get(), b_demos.back().get()});
+  }
+  for (const auto& [world, category] :
+       {std::pair{"scene_a_correct.xml", "scene_a"}, std::pair{"scene_b_correct.xml", "scene_b"}}) {
+    auto placements =
+        storage::parse_world_xml(storage::read_file(data + "/worlds/" + world, 1 << 20));
+    for (auto& o : placements) o.pose.position.z() += lift;
+    for (auto mode : {search::SearchMode::Combined, search::SearchMode::Direct}) {
+      search::SessionConfig cfg;
+      cfg.mode = mode;
+      cfg.limits.max_views = max_views;
+      cfg.required_scenes = {{{category}, 0.85}};
+      search::apply_object_types(cfg, types);
+      const robot::RobotConfiguration start{0, 0, 0, 0, geometry::deg_to_rad(-30)};
+      robot_adapters::SimRobot sim(placements, types, {}, start, nullptr);
+      search::AsrSession session(b_models, cfg, sim);
+      const auto t0 = std::chrono::steady_clock::now();
+      while (session.step()) {
+      }
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const auto& st = session.statistics();
+      std::printf("| %s (apo) | %s | %s%s%s | %zu/%zu | %d | %.0f | %.1f | %.2f |\n", world,
+                  mode == search::SearchMode::Combined ? "combined" : "direct",
+                  search::outcome_name(session.outcome()), session.reason().empty() ? "" : " ",
+                  session.reason().c_str(), session.world_model().found_objects().size(),
+                  placements.size(), st.views, st.robot_seconds, st.distance_m, secs);
+    }
+  }
   std::filesystem::remove(db_path);
   return 0;
 }
