@@ -19,6 +19,58 @@
 
 using namespace asr;
 
+namespace {
+
+// The categories' models and demonstrations (moved up by `lift`), owned together.
+struct Models {
+  std::vector<std::unique_ptr<ism::Recognizer>> recognizers;
+  std::vector<std::unique_ptr<prediction::PosePredictor>> predictors;
+  std::vector<std::unique_ptr<scene::Demonstration>> demos;
+  std::vector<search::CategoryModel> categories;
+};
+
+void load_models(storage::Connection& c, const std::vector<std::string>& names, double lift,
+                 Models& m) {
+  for (const auto& name : names) {
+    m.recognizers.push_back(std::make_unique<ism::Recognizer>(storage::load_model(c, name)->tree,
+                                                              ism::Compatibility::AsrRos));
+    m.predictors.push_back(
+        std::make_unique<prediction::PosePredictor>(m.recognizers.back()->tree()));
+    m.demos.push_back(
+        std::make_unique<scene::Demonstration>(storage::load_category_demonstration(c, name)));
+    for (auto& snapshot : m.demos.back()->snapshots) {
+      for (auto& o : snapshot) o.pose.position.z() += lift;
+    }
+    m.categories.push_back(
+        {name, m.recognizers.back().get(), m.predictors.back().get(), m.demos.back().get()});
+  }
+}
+
+// Runs one session per mode (combined, direct) and prints a table row for each.
+void run_modes(const std::string& label, const Models& models, search::SessionConfig cfg,
+               const std::vector<scene::ObjectPlacement>& placements,
+               const std::map<std::string, scene::ObjectTypeInfo>& types,
+               const robot::RobotConfiguration& start) {
+  for (auto mode : {search::SearchMode::Combined, search::SearchMode::Direct}) {
+    cfg.mode = mode;
+    robot_adapters::SimRobot sim(placements, types, {}, start, cfg.cost_grid);
+    search::AsrSession session(models.categories, cfg, sim);
+    const auto t0 = std::chrono::steady_clock::now();
+    while (session.step()) {
+    }
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto& st = session.statistics();
+    std::printf("| %s | %s | %s%s%s | %zu/%zu | %d | %.0f | %.1f | %.2f |\n", label.c_str(),
+                mode == search::SearchMode::Combined ? "combined" : "direct",
+                search::outcome_name(session.outcome()), session.reason().empty() ? "" : " ",
+                session.reason().c_str(), session.world_model().found_objects().size(),
+                placements.size(), st.views, st.robot_seconds, st.distance_m, secs);
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   const std::string data = argc > 1 ? argv[1] : "../shared/data/asr-ros";
   const int max_views = argc > 2 ? std::atoi(argv[2]) : 200;
@@ -35,19 +87,10 @@ int main(int argc, char** argv) {
       storage::load_ros_map(data + "/environment/map_labor_manual_rearranged_anteroom.yaml");
   std::map<std::string, scene::ObjectTypeInfo> types;
   for (const auto& t : storage::list_object_types(*c)) types[t.type] = t;
-  std::vector<std::unique_ptr<ism::Recognizer>> recognizers;
-  std::vector<std::unique_ptr<prediction::PosePredictor>> predictors;
-  std::vector<std::unique_ptr<scene::Demonstration>> demos;
-  std::vector<search::CategoryModel> models;
-  for (const auto& s : storage::list_categories(*c)) {
-    recognizers.push_back(std::make_unique<ism::Recognizer>(storage::load_model(*c, s.name)->tree,
-                                                            ism::Compatibility::AsrRos));
-    predictors.push_back(std::make_unique<prediction::PosePredictor>(recognizers.back()->tree()));
-    demos.push_back(
-        std::make_unique<scene::Demonstration>(storage::load_category_demonstration(*c, s.name)));
-    models.push_back(
-        {s.name, recognizers.back().get(), predictors.back().get(), demos.back().get()});
-  }
+  std::vector<std::string> story_1;
+  for (const auto& s : storage::list_categories(*c)) story_1.push_back(s.name);
+  Models models;
+  load_models(*c, story_1, 0.0, models);
   std::printf(
       "ASR sessions with the simulated MILD (story_1 models, simple rater, seed 1, max %d "
       "views)\n\n",
@@ -55,83 +98,39 @@ int main(int argc, char** argv) {
   std::printf(
       "| world | mode | outcome | found | views | robot s | distance m | compute s "
       "|\n|---|---|---|---:|---:|---:|---:|---:|\n");
-  for (const char* world : {"story_1.xml", "story_1_all_in_schrank.xml"}) {
-    const auto placements =
-        storage::parse_world_xml(storage::read_file(data + "/worlds/" + world, 1 << 20));
-    for (auto mode : {search::SearchMode::Combined, search::SearchMode::Direct}) {
-      search::SessionConfig cfg;
-      cfg.mode = mode;
-      cfg.limits.max_views = max_views;
-      cfg.recognition.rater = ism::Rater::Simple;
-      cfg.required_scenes = {{{"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2", "Spuelkorb_3"}, 0.85}};
-      search::apply_object_types(cfg, types);
-      const nbv::CostGrid grid(map, cfg.nbv.occupancy_threshold, cfg.nbv.robot_radius_m,
-                               cfg.nbv.inflation_m);
-      cfg.cost_grid = &grid;
-      const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
-                                            geometry::deg_to_rad(-35)};
-      robot_adapters::SimRobot sim(placements, types, {}, start, &grid);
-      search::AsrSession session(models, cfg, sim);
-      const auto t0 = std::chrono::steady_clock::now();
-      while (session.step()) {
-      }
-      const double secs =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const auto& st = session.statistics();
-      std::printf("| %s | %s | %s%s%s | %zu/%zu | %d | %.0f | %.1f | %.2f |\n", world,
-                  mode == search::SearchMode::Combined ? "combined" : "direct",
-                  search::outcome_name(session.outcome()), session.reason().empty() ? "" : " ",
-                  session.reason().c_str(), session.world_model().found_objects().size(),
-                  placements.size(), st.views, st.robot_seconds, st.distance_m, secs);
+  search::SessionConfig base;
+  base.limits.max_views = max_views;
+  search::apply_object_types(base, types);
+  const nbv::CostGrid grid(map, base.nbv.occupancy_threshold, base.nbv.robot_radius_m,
+                           base.nbv.inflation_m);
+  {
+    search::SessionConfig cfg = base;
+    cfg.recognition.rater = ism::Rater::Simple;
+    cfg.required_scenes = {{{"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2", "Spuelkorb_3"}, 0.85}};
+    cfg.cost_grid = &grid;
+    const robot::RobotConfiguration start{-1.1, -0.34, geometry::deg_to_rad(110), 0,
+                                          geometry::deg_to_rad(-35)};
+    for (const char* world : {"story_1.xml", "story_1_all_in_schrank.xml"}) {
+      const auto placements =
+          storage::parse_world_xml(storage::read_file(data + "/worlds/" + world, 1 << 20));
+      run_modes(world, models, cfg, placements, types, start);
     }
   }
   // The breakfast worlds (sensor frame, no map): world and demonstrations lifted by the head
   // height so that the robot at the origin stands where the recording camera did.
   storage::import_asr_ros_database(*c, data + "/recordings/breakfast_merge.sqlite", {});
   const double lift = robot::RobotDescription::mild().head_height_m;
-  std::vector<std::unique_ptr<ism::Recognizer>> b_recognizers;
-  std::vector<std::unique_ptr<prediction::PosePredictor>> b_predictors;
-  std::vector<std::unique_ptr<scene::Demonstration>> b_demos;
-  std::vector<search::CategoryModel> b_models;
-  for (const char* name : {"scene_a", "scene_b"}) {
-    b_recognizers.push_back(std::make_unique<ism::Recognizer>(storage::load_model(*c, name)->tree,
-                                                              ism::Compatibility::AsrRos));
-    b_predictors.push_back(
-        std::make_unique<prediction::PosePredictor>(b_recognizers.back()->tree()));
-    b_demos.push_back(
-        std::make_unique<scene::Demonstration>(storage::load_category_demonstration(*c, name)));
-    for (auto& snapshot : b_demos.back()->snapshots) {
-      for (auto& o : snapshot) o.pose.position.z() += lift;
-    }
-    b_models.push_back(
-        {name, b_recognizers.back().get(), b_predictors.back().get(), b_demos.back().get()});
-  }
+  Models breakfast;
+  load_models(*c, {"scene_a", "scene_b"}, lift, breakfast);
   for (const auto& [world, category] :
        {std::pair{"scene_a_correct.xml", "scene_a"}, std::pair{"scene_b_correct.xml", "scene_b"}}) {
     auto placements =
         storage::parse_world_xml(storage::read_file(data + "/worlds/" + world, 1 << 20));
     for (auto& o : placements) o.pose.position.z() += lift;
-    for (auto mode : {search::SearchMode::Combined, search::SearchMode::Direct}) {
-      search::SessionConfig cfg;
-      cfg.mode = mode;
-      cfg.limits.max_views = max_views;
-      cfg.required_scenes = {{{category}, 0.85}};
-      search::apply_object_types(cfg, types);
-      const robot::RobotConfiguration start{0, 0, 0, 0, geometry::deg_to_rad(-30)};
-      robot_adapters::SimRobot sim(placements, types, {}, start, nullptr);
-      search::AsrSession session(b_models, cfg, sim);
-      const auto t0 = std::chrono::steady_clock::now();
-      while (session.step()) {
-      }
-      const double secs =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const auto& st = session.statistics();
-      std::printf("| %s (apo) | %s | %s%s%s | %zu/%zu | %d | %.0f | %.1f | %.2f |\n", world,
-                  mode == search::SearchMode::Combined ? "combined" : "direct",
-                  search::outcome_name(session.outcome()), session.reason().empty() ? "" : " ",
-                  session.reason().c_str(), session.world_model().found_objects().size(),
-                  placements.size(), st.views, st.robot_seconds, st.distance_m, secs);
-    }
+    search::SessionConfig cfg = base;
+    cfg.required_scenes = {{{category}, 0.85}};
+    run_modes(std::string(world) + " (apo)", breakfast, cfg, placements, types,
+              {0, 0, 0, 0, geometry::deg_to_rad(-30)});
   }
   std::filesystem::remove(db_path);
   return 0;

@@ -65,7 +65,6 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
     // within the spacing: every standable region gets positions, narrow corridors included.
     const double step = std::min(0.05, sp / 4);
     const double bx = grid->min_x(), by = grid->min_y();
-    const int bw = static_cast<int>((grid->max_x() - bx) / sp) + 1;
     std::map<std::pair<int, int>, std::vector<Eigen::Vector2d>> near;
     for (double y = by + step / 2; y < grid->max_y(); y += step) {
       for (double x = bx + step / 2; x < grid->max_x(); x += step) {
@@ -85,7 +84,6 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
         near[{i, j}].emplace_back(x, y);
       }
     }
-    (void)bw;
   } else {
     const double half = params_.no_map_half_size_m;
     for (double dx = -half; dx <= half + 1e-9; dx += sp) {
