@@ -61,12 +61,12 @@ add_library(asr_storage STATIC
   storage/import/world_xml.cpp
   storage/import/ros_map.cpp
   storage/import/import_path.cpp
+  storage/import/seed.cpp
 )
 target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3)
 
 # ---- robot adapters: implementations of the engine's robot port ----
 add_library(asr_robot_adapters STATIC
-  robot_adapters/registry.cpp
   robot_adapters/sim/sim_robot.cpp
 )
 target_link_libraries(asr_robot_adapters PUBLIC asr_engine)

@@ -33,15 +33,18 @@ test: build spec
 run: build
 	@bash scripts/run-demo.sh "$(BUILD_DIR)/bin/asr-server" "$(DB)" "$(HOST)" "$(PORT)"
 
-# In a second terminal while `make run` serves: a session in the story_1 world, with progress.
+# In a second terminal while `make run` serves: an ASR session in a bundled world, with progress
+# and a summary; exits non-zero unless the session succeeds. `make demo WORLD=story_1`.
+WORLD ?= story_1_all_in_schrank
+SEED ?= 1
 demo:
-	@bash scripts/demo.sh "http://$(HOST):$(PORT)"
+	@python3 scripts/demo.py --server "http://$(HOST):$(PORT)" --world "$(WORLD)" --seed "$(SEED)"
 
 bench: build
-	$(BUILD_DIR)/bin/bench_recognition ../shared/data/asr-ros
-	$(BUILD_DIR)/bin/bench_prediction ../shared/data/asr-ros
-	$(BUILD_DIR)/bin/bench_nbv ../shared/data/asr-ros
-	$(BUILD_DIR)/bin/bench_sessions ../shared/data/asr-ros
+	$(BUILD_DIR)/bin/bench_recognition data
+	$(BUILD_DIR)/bin/bench_prediction data
+	$(BUILD_DIR)/bin/bench_nbv data
+	$(BUILD_DIR)/bin/bench_sessions data
 
 lint: contract-tools
 	$(REDOCLY) lint api_spec/openapi.yaml

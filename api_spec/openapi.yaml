@@ -154,8 +154,10 @@ paths:
       operationId: putObjectType
       summary: Create or replace an object type
       description: |
-        Omitted fields take their defaults: nine lines of sight around (0,0,−1), a cube of
-        half extent 0.05 m, 3.0 s detection time.
+        A full replacement: omitted fields (and fields given as null) take their defaults — nine
+        lines of sight around (0,0,−1), a cube of half extent 0.05 m, 3.0 s detection time, no
+        mesh, not rotation invariant — even if the type had other values before (e.g. imported
+        ones). To change one field and keep the others, use PATCH.
       requestBody:
         required: true
         content:
@@ -183,6 +185,43 @@ paths:
                 $ref: '#/components/schemas/ObjectType'
         '400':
           $ref: '#/components/responses/BadRequest'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
+    patch:
+      tags: [object-types]
+      operationId: patchObjectType
+      summary: Change some fields of an object type
+      description: |
+        A JSON merge patch (RFC 7396): the fields the body names replace the stored ones, a field
+        given as null goes back to its default, every other field is kept. The type must exist.
+      requestBody:
+        required: true
+        content:
+          application/merge-patch+json:
+            schema:
+              $ref: '#/components/schemas/ObjectTypePut'
+            example:
+              detection_seconds: 2.0
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ObjectTypePut'
+            example:
+              detection_seconds: 2.0
+      responses:
+        '200':
+          description: the object type after the change
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ObjectType'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':
@@ -942,7 +981,8 @@ paths:
           `bounding_box_corners.xml` (boxes of object types).
         - `text/plain`: a `.nv.txt` lines-of-sight file for the object type named by `type`.
 
-        Importing the same file twice changes nothing the second time.
+        Importing the same file twice changes nothing the second time: categories already present
+        come back in `skipped` (200, nothing created).
       parameters:
         - name: replace
           in: query
@@ -957,6 +997,17 @@ paths:
           description: environment receiving a world file's placements (required for worlds)
           schema:
             type: string
+        - name: offset
+          in: query
+          required: false
+          description: >-
+            `x,y,z` in metres (each within ±1000), added to every recorded position of an asr-ros
+            database and every placement of a world file: moves a recording made in another
+            frame (e.g. the camera's) into the map frame. Model votes are relative and unchanged.
+          schema:
+            type: string
+            pattern: '^[^,]+,[^,]+,[^,]+$'
+          example: '0,0,1.41'
         - name: type
           in: query
           required: false
@@ -1199,13 +1250,13 @@ components:
           items:
             $ref: '#/components/schemas/Vec3'
         detection_seconds:
-          type: number
+          type: [number, 'null']
           exclusiveMinimum: 0
           default: 3.0
         mesh:
-          type: string
+          type: [string, 'null']
         rotation_invariant:
-          type: boolean
+          type: [boolean, 'null']
           default: false
     ObjectType:
       type: object
@@ -2045,7 +2096,8 @@ components:
         updated_at: {type: string}
     Session:
       type: object
-      required: [id, state, outcome, reason, running, steps, found_objects, instances, views, predictions, statistics, request]
+      required: [id, state, outcome, reason, running, steps, found_objects, missing_objects, required_scenes,
+                 instances, views, predictions, statistics, request]
       additionalProperties: false
       properties:
         id:
@@ -2070,6 +2122,51 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/ObjectObservationOut'
+        missing_objects:
+          type: array
+          description: >-
+            objects of the session's categories not found yet (`count` of the key still
+            missing); empty when the session ended with found_all_objects
+          items:
+            type: object
+            required: [type, id, count]
+            additionalProperties: false
+            properties:
+              type: {type: string}
+              id: {type: string}
+              count: {type: integer, minimum: 1}
+        required_scenes:
+          type: array
+          description: >-
+            each group of the request's `required_scenes` with whether it is met (one of its
+            categories has all objects found and a confidence ≥ `min_confidence`) and, when not,
+            how far its best category is from it; a session that ended with `limit_reached` says
+            here which predicate was missed and by how much
+          items:
+            type: object
+            required: [categories, min_confidence, met, best, confidence_short_by]
+            additionalProperties: false
+            properties:
+              categories:
+                type: array
+                items: {type: string}
+              min_confidence: {type: number}
+              met: {type: boolean}
+              best:
+                description: the group's category closest to meeting it (null before any recognition)
+                oneOf:
+                  - type: object
+                    required: [category, confidence, all_found]
+                    additionalProperties: false
+                    properties:
+                      category: {type: string}
+                      confidence: {type: number}
+                      all_found: {type: boolean}
+                  - type: 'null'
+              confidence_short_by:
+                type: number
+                minimum: 0
+                description: min_confidence minus the best confidence, at least 0
         instances:
           type: object
           description: per category, its best instance of the last recognition

@@ -54,11 +54,12 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string data = argc > 1 ? argv[1] : "../shared/data/asr-ros";
+  // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
+  const std::string data_dir = argc > 1 ? argv[1] : "data";
   const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
   const double exhaustive_r = argc > 3 ? std::atof(argv[3]) : 0.05;
-  const auto lines = storage::parse_lines_of_sight(
-      storage::read_file(data + "/objects/textured_objects/Smacks/normals.nv.txt", 1 << 20));
+  const auto lines = storage::parse_lines_of_sight(storage::read_file(
+      data_dir + "/asr-ros-objects/textured_objects/Smacks/normals.nv.txt", 1 << 20));
   scene::OccupancyGrid free_map;
   free_map.resolution_m = 0.05;
   free_map.width = 782;   // 39.1 m

@@ -23,7 +23,9 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string data = argc > 1 ? argv[1] : "../shared/data/asr-ros";
+  // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
+  const std::string data_dir = argc > 1 ? argv[1] : "data";
+  const std::string data = data_dir + "/asr-ros";
   const std::string db_path =
       (std::filesystem::temp_directory_path() / "asr-bench-prediction.sqlite").string();
   std::filesystem::remove(db_path);

@@ -61,7 +61,9 @@ Timing run(const Case& c, bool exhaustive, int reps) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string data = argc > 1 ? argv[1] : "../shared/data/asr-ros";
+  // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
+  const std::string data_dir = argc > 1 ? argv[1] : "data";
+  const std::string data = data_dir + "/asr-ros";
   const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 21;
   const std::string db_path =
       (std::filesystem::temp_directory_path() / "asr-bench-recognition.sqlite").string();

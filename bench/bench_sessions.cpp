@@ -72,7 +72,9 @@ void run_modes(const std::string& label, const Models& models, search::SessionCo
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string data = argc > 1 ? argv[1] : "../shared/data/asr-ros";
+  // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
+  const std::string data_dir = argc > 1 ? argv[1] : "data";
+  const std::string data = data_dir + "/asr-ros";
   const int max_views = argc > 2 ? std::atoi(argv[2]) : 200;
   const std::string db_path =
       (std::filesystem::temp_directory_path() / "asr-bench-sessions.sqlite").string();
@@ -82,7 +84,7 @@ int main(int argc, char** argv) {
   storage::import_asr_ros_database(*c, data + "/recordings/story_1.sqlite", {});
   storage::import_bounding_boxes_xml(
       *c, storage::read_file(data + "/worlds/bounding_box_corners.xml", 1 << 20));
-  storage::import_objects_folder(*c, data + "/objects");
+  storage::import_objects_folder(*c, data_dir + "/asr-ros-objects");
   const auto map =
       storage::load_ros_map(data + "/environment/map_labor_manual_rearranged_anteroom.yaml");
   std::map<std::string, scene::ObjectTypeInfo> types;

@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   cmake ninja-build make g++ pkg-config
   libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev catch2
-  sqlite3 curl python3 nodejs npm
+  sqlite3 curl jq python3 nodejs npm
 )
 
 missing=()

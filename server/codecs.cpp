@@ -108,39 +108,60 @@ json write_snapshots(const std::vector<scene::Snapshot>& snaps) {
 }
 
 scene::ObjectTypeInfo read_object_type(const json& v, const std::string& type) {
+  scene::ObjectTypeInfo info;
+  info.type = type;
+  return patch_object_type(v, std::move(info));
+}
+
+scene::ObjectTypeInfo patch_object_type(const json& v, scene::ObjectTypeInfo info) {
+  expect_object(v, "");
   reject_unknown_fields(
       v,
       {"type", "lines_of_sight", "bounding_box", "detection_seconds", "mesh", "rotation_invariant"},
       "");
-  scene::ObjectTypeInfo info;
-  info.type = type;
-  if (const auto* t = optional_field(v, "type")) {
-    if (as_string(*t, "/type", 200) != type) {
-      throw InvalidArgument("/type", "does not match the type in the path ('" + type + "')");
+  // A field given as null goes back to its default (JSON merge patch, RFC 7396).
+  const scene::ObjectTypeInfo defaults;
+  auto field = [&v](const char* name) -> const json* {
+    auto it = v.find(name);
+    return it == v.end() ? nullptr : &*it;
+  };
+  if (const auto* t = field("type")) {
+    if (!t->is_null() && as_string(*t, "/type", 200) != info.type) {
+      throw InvalidArgument("/type", "does not match the type in the path ('" + info.type + "')");
     }
   }
-  if (const auto* los = optional_field(v, "lines_of_sight")) {
-    const auto& arr = as_array(*los, "/lines_of_sight", kMaxLinesOfSight);
-    std::vector<Eigen::Vector3d> lines;
-    for (std::size_t i = 0; i < arr.size(); ++i) {
-      lines.push_back(read_vec3(arr[i], pointer_append("/lines_of_sight", i)));
+  if (const auto* los = field("lines_of_sight")) {
+    if (los->is_null()) {
+      info.lines_of_sight.reset();
+    } else {
+      const auto& arr = as_array(*los, "/lines_of_sight", kMaxLinesOfSight);
+      std::vector<Eigen::Vector3d> lines;
+      for (std::size_t i = 0; i < arr.size(); ++i) {
+        lines.push_back(read_vec3(arr[i], pointer_append("/lines_of_sight", i)));
+      }
+      info.lines_of_sight = std::move(lines);
     }
-    info.lines_of_sight = std::move(lines);
   }
-  if (const auto* box = optional_field(v, "bounding_box")) {
-    const auto& arr = as_array(*box, "/bounding_box", 8);
-    if (arr.size() != 8) throw InvalidArgument("/bounding_box", "must hold exactly 8 corners");
-    std::array<Eigen::Vector3d, 8> c;
-    for (std::size_t i = 0; i < 8; ++i)
-      c[i] = read_vec3(arr[i], pointer_append("/bounding_box", i));
-    info.bounding_box = c;
+  if (const auto* box = field("bounding_box")) {
+    if (box->is_null()) {
+      info.bounding_box.reset();
+    } else {
+      const auto& arr = as_array(*box, "/bounding_box", 8);
+      if (arr.size() != 8) throw InvalidArgument("/bounding_box", "must hold exactly 8 corners");
+      std::array<Eigen::Vector3d, 8> c;
+      for (std::size_t i = 0; i < 8; ++i)
+        c[i] = read_vec3(arr[i], pointer_append("/bounding_box", i));
+      info.bounding_box = c;
+    }
   }
-  if (const auto* d = optional_field(v, "detection_seconds")) {
-    info.detection_seconds = as_number(*d, "/detection_seconds");
+  if (const auto* d = field("detection_seconds")) {
+    info.detection_seconds =
+        d->is_null() ? defaults.detection_seconds : as_number(*d, "/detection_seconds");
   }
-  if (const auto* m = optional_field(v, "mesh")) info.mesh = as_string(*m, "/mesh", 2000);
-  if (const auto* r = optional_field(v, "rotation_invariant")) {
-    info.rotation_invariant = as_bool(*r, "/rotation_invariant");
+  if (const auto* m = field("mesh")) info.mesh = m->is_null() ? "" : as_string(*m, "/mesh", 2000);
+  if (const auto* r = field("rotation_invariant")) {
+    info.rotation_invariant =
+        r->is_null() ? defaults.rotation_invariant : as_bool(*r, "/rotation_invariant");
   }
   scene::validate_object_type(info, "");
   return info;

@@ -42,7 +42,11 @@ std::vector<scene::Snapshot> read_snapshots(const json& v, const std::string& pt
 json write_snapshots(const std::vector<scene::Snapshot>& s);
 
 // PUT body of /v1/object-types/{type}.
+// PUT body: a full replacement; fields it does not name (or gives as null) take their defaults.
 scene::ObjectTypeInfo read_object_type(const json& v, const std::string& type);
+// PATCH body (JSON merge patch, RFC 7396): the fields it names replace those of `info`, a field
+// given as null goes back to its default, the others are kept.
+scene::ObjectTypeInfo patch_object_type(const json& v, scene::ObjectTypeInfo info);
 json write_object_type(const scene::ObjectTypeInfo& info);
 
 json write_category(const storage::CategorySummary& s);

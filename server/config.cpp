@@ -1,7 +1,12 @@
 #include "server/config.hpp"
 
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
+
+#include "engine/common/error.hpp"
 
 namespace asr::server {
 
@@ -82,6 +87,8 @@ ImportConfig parse_import_args(const std::vector<std::string>& args) {
       c.replace = true;
     else if (a == "--environment")
       c.environment = value();
+    else if (a == "--offset")
+      c.offset = value();
     else if (a.starts_with("--"))
       throw std::invalid_argument("unknown option '" + a + "' for import");
     else
@@ -91,29 +98,127 @@ ImportConfig parse_import_args(const std::vector<std::string>& args) {
   return c;
 }
 
-std::string usage() {
-  return R"(asr-server — Active Scene Recognition over HTTP/JSON
+SeedConfig parse_seed_args(const std::vector<std::string>& args) {
+  SeedConfig c;
+  if (auto* v = env("ASR_DB")) c.db = v;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--db") {
+      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
+      c.db = args[++i];
+    } else if (a == "--force") {
+      c.force = true;
+    } else if (a.starts_with("--")) {
+      throw std::invalid_argument("unknown option '" + a + "' for seed");
+    } else if (c.manifest.empty()) {
+      c.manifest = a;
+    } else {
+      throw std::invalid_argument("seed takes one MANIFEST (got '" + c.manifest + "' and '" + a +
+                                  "')");
+    }
+  }
+  if (c.manifest.empty()) throw std::invalid_argument("seed needs a MANIFEST");
+  return c;
+}
 
-Usage:
-  asr-server serve [--db PATH] [--host HOST] [--port PORT] [--io-threads N] [--workers N]
+storage::ImportOptions import_options(const ImportConfig& config) {
+  storage::ImportOptions o;
+  o.replace = config.replace;
+  o.environment = config.environment;
+  if (!config.offset.empty()) {
+    try {
+      o.offset = storage::parse_offset(config.offset, "--offset");
+    } catch (const InvalidArgument& e) {
+      throw std::invalid_argument(e.what());
+    }
+  }
+  return o;
+}
+
+std::vector<storage::SeedStep> read_seed_manifest(const std::string& manifest_path) {
+  namespace fs = std::filesystem;
+  std::ifstream in(manifest_path);
+  if (!in) throw std::invalid_argument("cannot read the manifest '" + manifest_path + "'");
+  const fs::path base = fs::path(manifest_path).parent_path();
+  std::vector<storage::SeedStep> steps;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const std::string where = manifest_path + ":" + std::to_string(number) + ": ";
+    std::istringstream words(line);
+    std::vector<std::string> args;
+    for (std::string w; words >> w;) args.push_back(w);
+    if (args.empty() || args[0].starts_with("#")) continue;
+    try {
+      for (const auto& a : args) {
+        if (a == "--db") throw std::invalid_argument("--db has no place in a manifest");
+      }
+      ImportConfig c = parse_import_args(args);
+      storage::SeedStep step{import_options(c), {}};
+      for (const auto& f : c.files) {
+        const fs::path p = base / f;
+        if (!fs::exists(p)) throw std::invalid_argument("'" + p.string() + "' does not exist");
+        step.paths.push_back(p.string());
+      }
+      steps.push_back(std::move(step));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + e.what());
+    }
+  }
+  return steps;
+}
+
+namespace {
+
+constexpr const char* kServeUsage =
+    R"(  asr-server serve [--db PATH] [--host HOST] [--port PORT] [--io-threads N] [--workers N]
                    [--read-timeout S] [--shutdown-grace S]
-  asr-server import [--db PATH] [--replace] [--environment NAME] FILE...
-  asr-server --help | --version
+      Serves the API (see /v1/openapi.yaml). --port 0 picks a free port. Prints
+      "listening on HOST:PORT" once ready. SIGTERM/SIGINT drain in-flight requests and
+      exit 0.
+)";
 
-serve     Serves the API (see /v1/openapi.yaml). --port 0 picks a free port. Prints
-          "listening on HOST:PORT" once ready. SIGTERM/SIGINT drain in-flight requests and
-          exit 0.
-import    Imports files into the database, each in one transaction. The kind is taken from
-          the name and content: asr-ros ISM databases (.sqlite, current or legacy schema),
-          world XML (object placements -> environment named --environment or the file stem),
-          bounding_box_corners.xml, .nv.txt lines of sight, an asr-ros objects/ folder, and
-          ROS map_server maps (.yaml + image -> environment occupancy grid).
-          Categories already present are skipped unless --replace.
+constexpr const char* kImportUsage =
+    R"(  asr-server import [--db PATH] [--replace] [--environment NAME] [--offset X,Y,Z] FILE...
+      Imports files into the database, each in one transaction. The kind is taken from
+      the name and content: asr-ros ISM databases (.sqlite, current or legacy schema),
+      world XML (object placements -> environment named --environment or the file stem),
+      bounding_box_corners.xml, .nv.txt lines of sight, an asr-ros objects/ folder, and
+      ROS map_server maps (.yaml + image -> environment occupancy grid).
+      Categories already present are skipped (and listed) unless --replace.
+      --offset X,Y,Z (metres) is added to every recorded and placed position: it moves a
+      recording and its world from the frame they were recorded in into the map frame.
+)";
 
+constexpr const char* kSeedUsage = R"(  asr-server seed [--db PATH] [--force] MANIFEST
+      Imports every file MANIFEST lists (one import per line:
+      "[--environment NAME] [--offset X,Y,Z] FILE...", the arguments of `import`, paths
+      relative to the manifest) if the database holds
+      no scene categories yet; otherwise says so and changes nothing (--force imports
+      anyway). All or nothing: the imports run on a copy that replaces the database only
+      when all succeeded. `make run` seeds with data/demo-data.txt.
+)";
+
+constexpr const char* kEnvironmentUsage = R"(
 Environment: ASR_DB (default ./asr.sqlite), ASR_HOST (127.0.0.1), ASR_PORT (8080),
   ASR_IO_THREADS (2), ASR_WORKERS (2 x cores, at least 4), ASR_READ_TIMEOUT_S (30),
-  ASR_SHUTDOWN_GRACE_S (20).
+  ASR_SHUTDOWN_GRACE_S (20). Flags override them.
 )";
+
+}  // namespace
+
+std::string usage() {
+  return std::string("asr-server — Active Scene Recognition over HTTP/JSON\n\nUsage:\n") +
+         kServeUsage + kImportUsage + kSeedUsage +
+         "  asr-server --help | --version | COMMAND --help\n" + kEnvironmentUsage;
+}
+
+std::string command_usage(const std::string& command) {
+  const char* text = command == "serve"    ? kServeUsage
+                     : command == "import" ? kImportUsage
+                     : command == "seed"   ? kSeedUsage
+                                           : nullptr;
+  if (!text) return "";
+  return std::string("Usage:\n") + text + kEnvironmentUsage;
 }
 
 }  // namespace asr::server

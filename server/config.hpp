@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "storage/import/seed.hpp"
+
 namespace asr::server {
 
 struct ServeConfig {
@@ -11,7 +13,7 @@ struct ServeConfig {
   std::string host = "127.0.0.1";   // ASR_HOST
   int port = 8080;                  // ASR_PORT (0 = any free port)
   int io_threads = 2;               // ASR_IO_THREADS
-  int worker_threads = 0;           // ASR_WORKERS (0 = number of cores, at least 2)
+  int worker_threads = 0;           // ASR_WORKERS (0 = 2 × cores, at least 4)
   int read_timeout_s = 30;          // ASR_READ_TIMEOUT_S
   int shutdown_grace_s = 20;        // ASR_SHUTDOWN_GRACE_S
 };
@@ -20,13 +22,32 @@ struct ImportConfig {
   std::string db = "./asr.sqlite";
   bool replace = false;
   std::string environment;
+  std::string offset;  // "x,y,z" (storage::parse_offset); "" = none
   std::vector<std::string> files;
+};
+
+struct SeedConfig {
+  std::string db = "./asr.sqlite";
+  bool force = false;    // import even when the database already holds scene categories
+  std::string manifest;  // see storage/import/seed.hpp
 };
 
 // Throw std::invalid_argument with a message for the user on a bad flag or value.
 ServeConfig parse_serve_args(const std::vector<std::string>& args);
 ImportConfig parse_import_args(const std::vector<std::string>& args);
+SeedConfig parse_seed_args(const std::vector<std::string>& args);
 
+// The options an import command line asks for (throws std::invalid_argument for a bad offset).
+storage::ImportOptions import_options(const ImportConfig& config);
+
+// A seed manifest: one import per line, written as the arguments of `asr-server import`
+// ("[--environment NAME] [--offset X,Y,Z] [--replace] FILE..."), paths relative to the manifest's
+// folder; blank lines and lines starting with # are skipped. Throws std::invalid_argument naming
+// MANIFEST:LINE for a malformed line or a file that does not exist.
+std::vector<storage::SeedStep> read_seed_manifest(const std::string& manifest_path);
+
+// The whole program's usage, and one command's ("" if there is no such command).
 std::string usage();
+std::string command_usage(const std::string& command);
 
 }  // namespace asr::server

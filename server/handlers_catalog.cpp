@@ -72,6 +72,18 @@ void object_type_routes(App& app) {
     if (was_new) res.headers.emplace_back("Location", "/v1/object-types/" + url_segment(type));
     return res;
   });
+  // PATCH changes only the fields the body names (RFC 7396 merge patch); PUT replaces the type.
+  r.add("PATCH", "/v1/object-types/{type}", [&app](const HttpRequest& req, const PathParams& p) {
+    const json body = parse_json_body(req);
+    auto c = app.db().acquire();
+    Transaction tx(*c);
+    auto current = storage::get_object_type(*c, p.at("type"));
+    if (!current) throw NotFound("object type", p.at("type"));
+    const auto info = patch_object_type(body, std::move(*current));
+    storage::put_object_type(*c, info);
+    tx.commit();
+    return json_response(200, write_object_type(info));
+  });
   r.add("DELETE", "/v1/object-types/{type}", [&app](const HttpRequest&, const PathParams& p) {
     auto c = app.db().acquire();
     Transaction tx(*c);

@@ -83,6 +83,8 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
   storage::ImportOptions options;
   options.replace = query_flag(req, "replace");
   if (const auto* e = req.query_param("environment")) options.environment = *e;
+  if (const auto* o = req.query_param("offset"))
+    options.offset = storage::parse_offset(*o, "offset");
 
   std::string kind;
   if (mt == "text/plain") {
@@ -104,7 +106,7 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
     if (options.environment.empty()) {
       throw InvalidArgument("environment", "required query parameter for world files");
     }
-    report = storage::import_world_xml(*c, req.body, options.environment);
+    report = storage::import_world_xml(*c, req.body, options.environment, options.offset);
   } else if (kind == "bounding_boxes") {
     report = storage::import_bounding_boxes_xml(*c, req.body);
   } else if (kind == "lines_of_sight") {

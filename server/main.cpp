@@ -10,6 +10,7 @@
 #include "server/problem.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
+#include "storage/import/seed.hpp"
 
 namespace {
 
@@ -40,31 +41,57 @@ int serve(const asr::server::ServeConfig& cfg) {
   return 0;
 }
 
+void print_report(const std::string& path, const asr::storage::ImportReport& r) {
+  std::cout << path << ": " << r.kind << ": " << r.categories.size() << " categories, "
+            << r.snapshots << " snapshots, " << r.observations << " observations, " << r.isms
+            << " ISMs, " << r.votes << " votes, " << r.object_types.size() << " object types, "
+            << r.environments.size() << " environments";
+  if (!r.skipped.empty()) {
+    std::cout << "; already present (skipped):";
+    for (const auto& s : r.skipped) std::cout << " " << s;
+  }
+  std::cout << std::endl;
+}
+
 int import_files(const asr::server::ImportConfig& cfg) {
+  const auto opt = asr::server::import_options(cfg);  // before the database file is created
   asr::storage::Database db(cfg.db);
   auto c = db.acquire();
-  asr::storage::ImportOptions opt;
-  opt.replace = cfg.replace;
-  opt.environment = cfg.environment;
   int failures = 0;
   for (const auto& f : cfg.files) {
     try {
-      const auto r = asr::storage::import_path(*c, f, opt);
-      std::cout << f << ": " << r.kind << ": " << r.categories.size() << " categories, "
-                << r.snapshots << " snapshots, " << r.observations << " observations, " << r.isms
-                << " ISMs, " << r.votes << " votes, " << r.object_types.size() << " object types, "
-                << r.environments.size() << " environments";
-      if (!r.skipped.empty()) {
-        std::cout << "; already present (skipped):";
-        for (const auto& s : r.skipped) std::cout << " " << s;
-      }
-      std::cout << std::endl;
+      print_report(f, asr::storage::import_path(*c, f, opt));
     } catch (const asr::Error& e) {
       std::cerr << f << ": import failed, nothing stored: " << e.what() << std::endl;
       ++failures;
     }
   }
   return failures == 0 ? 0 : 1;
+}
+
+int seed(const asr::server::SeedConfig& cfg) {
+  std::vector<asr::storage::SeedStep> steps;
+  try {
+    steps = asr::server::read_seed_manifest(cfg.manifest);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "seed: " << e.what() << std::endl;
+    return 1;
+  }
+  asr::storage::SeedResult r;
+  try {
+    r = asr::storage::seed_database(cfg.db, steps, cfg.force);
+  } catch (const asr::Error& e) {
+    std::cerr << "seed: failed, " << cfg.db << " is unchanged: " << e.what() << std::endl;
+    return 1;
+  }
+  if (r.outcome == asr::storage::SeedOutcome::AlreadySeeded) {
+    std::cout << "seed: " << cfg.db << " already holds " << r.categories_before
+              << " scene categories; nothing imported (--force imports anyway)" << std::endl;
+    return 0;
+  }
+  for (const auto& [path, report] : r.reports) print_report(path, report);
+  std::cout << "seed: " << cfg.db << " seeded from " << cfg.manifest << std::endl;
+  return 0;
 }
 
 }  // namespace
@@ -81,9 +108,17 @@ int main(int argc, char** argv) {
   }
   const std::string command = args[0];
   args.erase(args.begin());
+  const std::string help = asr::server::command_usage(command);
+  for (const auto& a : args) {
+    if (!help.empty() && (a == "--help" || a == "-h")) {
+      std::cout << help;
+      return 0;
+    }
+  }
   try {
     if (command == "serve") return serve(asr::server::parse_serve_args(args));
     if (command == "import") return import_files(asr::server::parse_import_args(args));
+    if (command == "seed") return seed(asr::server::parse_seed_args(args));
     std::cerr << "asr-server: unknown command '" << command << "'\n\n" << asr::server::usage();
     return 2;
   } catch (const std::invalid_argument& e) {

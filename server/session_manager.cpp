@@ -223,7 +223,8 @@ void SessionManager::persist(LiveSession& s) {
   const auto& ev = s.session->events();
   std::vector<storage::SessionEventRow> rows;
   for (std::size_t i = s.persisted_events; i < ev.size(); ++i) {
-    rows.push_back({ev[i].id, ev[i].kind, ev[i].from_state, ev[i].to_state, ev[i].message, ""});
+    rows.push_back({ev[i].id, search::event_kind_name(ev[i].kind), ev[i].from_state, ev[i].to_state,
+                    ev[i].message, ""});
   }
   storage::SessionRow row;
   row.id = s.id;
@@ -271,6 +272,21 @@ json SessionManager::summary_of(LiveSession& s) {
                      {"found_types", v.found_types},
                      {"robot_seconds", v.robot_seconds}});
   }
+  json required = json::array();
+  for (const auto& g : sess.required_scenes()) {
+    required.push_back(
+        {{"categories", g.group.categories},
+         {"min_confidence", g.group.min_confidence},
+         {"met", g.met},
+         {"best", g.best_category.empty() ? json(nullptr)
+                                          : json{{"category", g.best_category},
+                                                 {"confidence", g.best_confidence},
+                                                 {"all_found", g.best_all_found}}},
+         {"confidence_short_by", std::max(0.0, g.group.min_confidence - g.best_confidence)}});
+  }
+  json missing = json::array();
+  for (const auto& [key, n] : sess.world_model().missing())
+    missing.push_back({{"type", key.type}, {"id", key.instance_id}, {"count", n}});
   const auto& st = sess.statistics();
   json compute = json::object();
   for (const auto& [k, v] : st.compute_ms) compute[k] = v;
@@ -282,6 +298,8 @@ json SessionManager::summary_of(LiveSession& s) {
           {"running", s.running.load()},
           {"steps", sess.steps()},
           {"found_objects", std::move(found)},
+          {"missing_objects", std::move(missing)},
+          {"required_scenes", std::move(required)},
           {"instances", std::move(scenes)},
           {"views", std::move(views)},
           {"predictions", sess.predictions()},

@@ -204,6 +204,15 @@ void Transaction::commit() {
 
 static_assert(std::endian::native == std::endian::little, "blob packing assumes little-endian");
 
+void backup_database(Connection& source, const std::string& dest_path) {
+  Connection dest(dest_path);
+  sqlite3_backup* b = sqlite3_backup_init(dest.raw(), "main", source.raw(), "main");
+  if (!b) fail(dest.raw(), sqlite3_errcode(dest.raw()), "backup to '" + dest_path + "'");
+  const int rc = sqlite3_backup_step(b, -1);
+  sqlite3_backup_finish(b);
+  if (rc != SQLITE_DONE) fail(dest.raw(), rc, "backup to '" + dest_path + "'");
+}
+
 std::vector<unsigned char> pack_doubles(const std::vector<double>& v) {
   std::vector<unsigned char> out(v.size() * sizeof(double));
   if (!v.empty()) std::memcpy(out.data(), v.data(), out.size());

@@ -84,6 +84,10 @@ class Transaction {
   bool done_ = false;
 };
 
+// Copies the whole database of `source` into a new file at `dest_path` (SQLite's online backup:
+// a consistent snapshot, including what is still in the source's write-ahead log).
+void backup_database(Connection& source, const std::string& dest_path);
+
 // Packs doubles into a little-endian blob and back (for fixed-size vectors such as lines of
 // sight and box corners).
 std::vector<unsigned char> pack_doubles(const std::vector<double>& v);

@@ -4,11 +4,11 @@ include(Catch)
 add_library(asr_catch_main OBJECT support/catch_main.cpp)
 target_link_libraries(asr_catch_main PUBLIC Catch2::Catch2)
 
-# Paths the tests read: the shared asr-ros data (never copied into the project) and the
-# bundled spec.
-set(ASR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data/asr-ros" CACHE PATH "asr-ros reference data")
+# Paths the tests read: the data vendored in the repository (data/asr-ros, data/asr-ros-objects)
+# and the bundled spec. ASR_DATA_DIR may point at another folder of the same layout.
+set(ASR_DATA_DIR "${CMAKE_SOURCE_DIR}/data" CACHE PATH "folder holding asr-ros/ and asr-ros-objects/")
 set(ASR_TEST_DEFINES
-  ASR_SHARED_DATA="${ASR_SHARED_DATA}"
+  ASR_DATA_DIR="${ASR_DATA_DIR}"
   ASR_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   ASR_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
@@ -40,6 +40,7 @@ add_executable(integration_http
   support/temp_dir.cpp
   support/http_client.cpp
   support/test_server.cpp
+  support/command.cpp
   contract/openapi_validator.cpp
   integration/test_system.cpp
   integration/test_catalog.cpp
@@ -49,6 +50,7 @@ add_executable(integration_http
   integration/test_prediction.cpp
   integration/test_nbv.cpp
   integration/test_sessions.cpp
+  integration/test_cli.cpp
 )
 target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
 target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
@@ -75,3 +77,11 @@ add_executable(unit_robot_adapters
 )
 target_link_libraries(unit_robot_adapters PRIVATE asr_catch_main asr_robot_adapters)
 catch_discover_tests(unit_robot_adapters TEST_PREFIX "unit_robot_adapters: ")
+
+# Checks of the repository itself (self-contained, licenses beside the data).
+add_executable(repository_checks
+  repository/test_self_contained.cpp
+)
+target_link_libraries(repository_checks PRIVATE asr_catch_main)
+target_compile_definitions(repository_checks PRIVATE ${ASR_TEST_DEFINES})
+catch_discover_tests(repository_checks TEST_PREFIX "repository: ")

@@ -604,9 +604,6 @@ Recognizer::Recognizer(Recognizer&&) noexcept = default;
 const IsmTree& Recognizer::tree() const {
   return impl_->tree;
 }
-Compatibility Recognizer::compatibility() const {
-  return impl_->compat;
-}
 
 bool Recognizer::is_relevant(const std::vector<scene::ObjectObservation>& objects) const {
   for (const auto& m : impl_->isms) {

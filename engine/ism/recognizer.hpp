@@ -84,7 +84,6 @@ class Recognizer {
   Recognizer& operator=(const Recognizer&) = delete;
 
   const IsmTree& tree() const;
-  Compatibility compatibility() const;
   // True if some member of the tree has the type of one of the objects.
   bool is_relevant(const std::vector<scene::ObjectObservation>& objects) const;
 

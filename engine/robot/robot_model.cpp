@@ -129,23 +129,6 @@ std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r, 
   return c;
 }
 
-std::optional<RobotConfiguration> correct_ptu(const RobotDescription& r, const Pose& view,
-                                              const RobotConfiguration& reached) {
-  const auto head = solve_head(r, view);
-  if (!head) return std::nullopt;
-  RobotConfiguration c = reached;
-  const Eigen::Vector3d v = view.orientation * Eigen::Vector3d::UnitX();
-  const Eigen::Vector3d C = view.position + r.view_distance_m * v;
-  const Eigen::Vector2d t =
-      Eigen::Vector2d(c.x, c.y) + Eigen::Rotation2Dd(c.theta) * r.pan_axis_offset_m;
-  const Eigen::Vector2d to_c = C.head<2>() - t;
-  const double pan = wrap_angle(std::atan2(to_c.y(), to_c.x()) - c.theta);
-  if (pan < r.pan_min_rad - 1e-9 || pan > r.pan_max_rad + 1e-9) return std::nullopt;
-  c.pan = std::clamp(pan, r.pan_min_rad, r.pan_max_rad);
-  c.tilt = head->tilt;
-  return c;
-}
-
 double base_rotation_angle(const RobotConfiguration& from, const RobotConfiguration& to) {
   const double D = std::hypot(to.x - from.x, to.y - from.y);
   if (D < 1e-3) return planar_angle_distance(from.theta, to.theta);

@@ -45,10 +45,6 @@ std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r,
                                                      const geometry::Pose& view,
                                                      const RobotConfiguration& current);
 
-// Re-solves pan and tilt with the base fixed so that the camera looks at `view`'s centre.
-std::optional<RobotConfiguration> correct_ptu(const RobotDescription& r, const geometry::Pose& view,
-                                              const RobotConfiguration& reached);
-
 struct InverseCosts {
   double base_translation = 0.0;  // i_B ∈ (0, 1]
   double base_rotation = 0.0;     // i_R ∈ [0, 1]

@@ -59,6 +59,26 @@ const char* outcome_name(Outcome o) {
   return "?";
 }
 
+const char* event_kind_name(EventKind k) {
+  switch (k) {
+    case EventKind::Transition:
+      return "transition";
+    case EventKind::Robot:
+      return "robot";
+    case EventKind::Detection:
+      return "detection";
+    case EventKind::Recognition:
+      return "recognition";
+    case EventKind::Prediction:
+      return "prediction";
+    case EventKind::View:
+      return "view";
+    case EventKind::Outcome:
+      return "outcome";
+  }
+  return "?";
+}
+
 void apply_object_types(SessionConfig& config,
                         const std::map<std::string, scene::ObjectTypeInfo>& types) {
   for (const auto& [type, info] : types) {
@@ -87,7 +107,7 @@ AsrSession::AsrSession(std::vector<CategoryModel> models, SessionConfig config, 
             [](const auto& a, const auto& b) { return a.name < b.name; });
 }
 
-void AsrSession::emit(const std::string& kind, const std::string& message) {
+void AsrSession::emit(EventKind kind, const std::string& message) {
   SessionEvent e;
   e.id = static_cast<int>(events_.size()) + 1;
   e.kind = kind;
@@ -99,7 +119,7 @@ void AsrSession::emit(const std::string& kind, const std::string& message) {
 void AsrSession::finish(Outcome o, const std::string& reason) {
   outcome_ = o;
   reason_ = reason;
-  emit("outcome", std::string(outcome_name(o)) + (reason.empty() ? "" : ": " + reason));
+  emit(EventKind::Outcome, std::string(outcome_name(o)) + (reason.empty() ? "" : ": " + reason));
 }
 
 void AsrSession::cancel(const std::string& reason) {
@@ -173,7 +193,7 @@ bool AsrSession::step() {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   SessionEvent e;
   e.id = static_cast<int>(events_.size()) + 1;
-  e.kind = "transition";
+  e.kind = EventKind::Transition;
   e.from_state = state_name(from);
   e.to_state = state_name(next);
   events_.push_back(std::move(e));
@@ -215,8 +235,8 @@ State AsrSession::init() {
     scenes_[m.name] = SceneStatus{m.name, 0.0, false, false, std::nullopt};
   }
   const auto s = robot_.state();
-  emit("robot", "robot at (" + std::to_string(s.configuration.x) + ", " +
-                    std::to_string(s.configuration.y) + ")");
+  emit(EventKind::Robot, "robot at (" + std::to_string(s.configuration.x) + ", " +
+                             std::to_string(s.configuration.y) + ")");
   if (config_.mode == SearchMode::Direct || !config_.initial_detection) return State::DirectSearch;
   return State::InitialDetection;
 }
@@ -247,7 +267,8 @@ bool AsrSession::detect_here(const std::vector<std::string>& types) {
     message += (message.empty() ? "" : ", ") + obj.type + ":" + obj.instance_id;
   }
   world_.record_viewport(std::move(vp));
-  emit("detection", "searched " + std::to_string(types.size()) + " types, found [" + message + "]");
+  emit(EventKind::Detection,
+       "searched " + std::to_string(types.size()) + " types, found [" + message + "]");
   return found_new;
 }
 
@@ -293,29 +314,39 @@ State AsrSession::scene_recognition() {
     }
     message += (message.empty() ? "" : ", ") + m.name + "=" + std::to_string(status.confidence);
   }
-  emit("recognition", message + "; buffer " + std::to_string(buffer_.size()));
+  emit(EventKind::Recognition, message + "; buffer " + std::to_string(buffer_.size()));
   if (world_.all_found()) {
     finish(Outcome::FoundAllObjects, "");
     return State::Finished;
   }
   if (!config_.required_scenes.empty()) {
-    bool all = true;
-    for (const auto& group : config_.required_scenes) {
-      bool one = false;
-      for (const auto& c : group.categories) {
-        auto it = scenes_.find(c);
-        one = one || (it != scenes_.end() && it->second.all_found &&
-                      it->second.confidence >= group.min_confidence);
-      }
-      all = all && one;
-    }
-    if (all) {
+    const auto groups = required_scenes();
+    if (std::all_of(groups.begin(), groups.end(), [](const auto& g) { return g.met; })) {
       finish(Outcome::FoundAllRequiredScenes, "");
       return State::Finished;
     }
   }
   if (config_.mode == SearchMode::Direct) return State::DirectSearch;
   return State::ObjectPosePrediction;
+}
+
+std::vector<RequiredSceneStatus> AsrSession::required_scenes() const {
+  std::vector<RequiredSceneStatus> out;
+  for (const auto& group : config_.required_scenes) {
+    RequiredSceneStatus st{group, false, "", 0.0, false};
+    for (const auto& c : group.categories) {
+      auto it = scenes_.find(c);
+      if (it == scenes_.end()) continue;
+      const SceneStatus& sc = it->second;
+      const bool met = sc.all_found && sc.confidence >= group.min_confidence;
+      // A met category wins; otherwise the one with the higher confidence.
+      const bool better = st.best_category.empty() || (met && !st.met) ||
+                          (met == st.met && sc.confidence > st.best_confidence);
+      if (better) st = {group, met, c, sc.confidence, sc.all_found};
+    }
+    out.push_back(std::move(st));
+  }
+  return out;
 }
 
 State AsrSession::object_pose_prediction() {
@@ -335,8 +366,8 @@ State AsrSession::object_pose_prediction() {
     buffer_ = std::move(rest);
     for (const auto& pr : round.predictions)
       cloud_.push_back(to_nbv(pr.type, pr.instance_id, pr.pose));
-    emit("prediction", std::to_string(round.predictions.size()) + " predictions from " +
-                           std::to_string(round.drawn.size()) + " instances");
+    emit(EventKind::Prediction, std::to_string(round.predictions.size()) + " predictions from " +
+                                    std::to_string(round.drawn.size()) + " instances");
   }
   if (cloud_.empty()) {
     if (config_.mode == SearchMode::Indirect) {
@@ -365,7 +396,7 @@ State AsrSession::next_best_view_calc() {
   nbv::NbvResult res = nbv::plan(req);
   if (!res.found || res.utility < config_.nbv.min_utility) return State::ObjectPosePrediction;
   const auto remaining = world_.not_yet_searched(res.view, res.object_types);
-  emit("view", "planned view with utility " + std::to_string(res.utility));
+  emit(EventKind::View, "planned view with utility " + std::to_string(res.utility));
   planned_ = res;
   visiting_for_direct_ = false;
   if (remaining.empty()) {
@@ -385,7 +416,7 @@ State AsrSession::move_robot_to_view() {
   reached_view_ = robot_.state().view;
   if (!m.reached) {
     world_.record_viewport(Viewport{*reached_view_, {}, m.configuration, stats_.robot_seconds, {}});
-    emit("view", "move failed: " + m.error);
+    emit(EventKind::View, "move failed: " + m.error);
     return visiting_for_direct_ ? State::DirectSearch : State::UpdatePosePredictions;
   }
   return State::ObjectDetection;
@@ -436,10 +467,11 @@ State AsrSession::direct_search() {
       req.parameters = config_.nbv;
       const nbv::NbvResult res = nbv::plan(req);
       if (!res.found || res.utility < config_.nbv.min_utility) {
-        emit("view", "informed search: no view (" +
-                         (res.found ? std::string("utility below minimum") : res.reason) + ", " +
-                         std::to_string(res.predictions_used) + " of " +
-                         std::to_string(req.predictions.size()) + " demonstrated poses left)");
+        emit(EventKind::View, "informed search: no view (" +
+                                  (res.found ? std::string("utility below minimum") : res.reason) +
+                                  ", " + std::to_string(res.predictions_used) + " of " +
+                                  std::to_string(req.predictions.size()) +
+                                  " demonstrated poses left)");
       }
       if (res.found && res.utility >= config_.nbv.min_utility) {
         const auto types = world_.not_yet_searched(res.view, res.object_types);
@@ -455,13 +487,13 @@ State AsrSession::direct_search() {
           planned_ = res;
           planned_->object_types = types;
           visiting_for_direct_ = true;
-          emit("view", "informed direct search view");
+          emit(EventKind::View, "informed direct search view");
           return State::MoveRobotToView;
         }
       }
     }
     informed_exhausted_ = true;
-    emit("view", "informed direct search exhausted");
+    emit(EventKind::View, "informed direct search exhausted");
   }
   // §9.2 uninformed: views covering the places objects can lie, most new coverage per second.
   while (auto v = next_uninformed_view()) {
@@ -475,9 +507,9 @@ State AsrSession::direct_search() {
     planned.object_types = v->types;
     planned_ = planned;
     visiting_for_direct_ = true;
-    emit("view", "uninformed direct search view covering " + std::to_string(v->gain) +
-                     " unsearched (place, type) pairs; " + std::to_string(coverage_->views_left()) +
-                     " candidate views left");
+    emit(EventKind::View, "uninformed direct search view covering " + std::to_string(v->gain) +
+                              " unsearched (place, type) pairs; " +
+                              std::to_string(coverage_->views_left()) + " candidate views left");
     return State::MoveRobotToView;
   }
   finish(Outcome::NowhereLeftToSearch, "");
@@ -502,10 +534,10 @@ std::optional<CoverageView> AsrSession::next_uninformed_view() {
     for (const auto& [key, n] : world_.expected()) types.insert(key.type);
     coverage_.emplace(config_.direct, config_.nbv, config_.cost_grid, robot_.state().configuration,
                       std::vector<std::string>(types.begin(), types.end()), z_min, z_max);
-    emit("view", "uninformed search: " + std::to_string(coverage_->view_count()) +
-                     " candidate views from " + std::to_string(coverage_->positions().size()) +
-                     " positions over " + std::to_string(coverage_->target_count()) +
-                     " target points");
+    emit(EventKind::View, "uninformed search: " + std::to_string(coverage_->view_count()) +
+                              " candidate views from " +
+                              std::to_string(coverage_->positions().size()) + " positions over " +
+                              std::to_string(coverage_->target_count()) + " target points");
   }
   // Every viewport visited so far counts as searched for its types.
   const auto& vps = world_.viewports();

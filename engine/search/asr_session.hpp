@@ -54,6 +54,15 @@ struct RequiredScene {
   double min_confidence = 0.0;
 };
 
+// How far a run is from one required group: the group's category closest to satisfying it.
+struct RequiredSceneStatus {
+  RequiredScene group;
+  bool met = false;
+  std::string best_category;     // "" before any recognition of the group's categories
+  double best_confidence = 0.0;  // of best_category's best instance
+  bool best_all_found = false;   // every object of best_category is found
+};
+
 struct SessionLimits {
   int max_views = 200;
   double max_robot_seconds = 7200.0;
@@ -90,9 +99,21 @@ struct SessionConfig {
 void apply_object_types(SessionConfig& config,
                         const std::map<std::string, scene::ObjectTypeInfo>& types);
 
+// What an event reports. Every step emits one Transition; the others say what the step did.
+enum class EventKind {
+  Transition,   // from_state -> to_state
+  Robot,        // the robot's configuration at the start
+  Detection,    // the types searched at a view and what was found
+  Recognition,  // confidences per category and the size of the partial-instance buffer
+  Prediction,   // a round of pose predictions
+  View,         // a view planned, visited, or given up (NBV or direct search)
+  Outcome,      // how the session ended
+};
+const char* event_kind_name(EventKind k);
+
 struct SessionEvent {
   int id = 0;
-  std::string kind;  // transition | view | detection | recognition | outcome
+  EventKind kind = EventKind::Transition;
   std::string from_state;
   std::string to_state;
   std::string message;
@@ -129,6 +150,8 @@ class AsrSession {
   const std::map<std::string, SceneStatus>& scenes() const { return scenes_; }
   const SessionStatistics& statistics() const { return stats_; }
   std::size_t predictions() const { return cloud_.size(); }
+  // Each required group with whether it is met and, if not, by how much it is missed.
+  std::vector<RequiredSceneStatus> required_scenes() const;
   int steps() const { return steps_; }
 
  private:
@@ -144,7 +167,7 @@ class AsrSession {
   State update_pose_predictions();
 
   void finish(Outcome o, const std::string& reason);
-  void emit(const std::string& kind, const std::string& message);
+  void emit(EventKind kind, const std::string& message);
   bool limit_hit();
   std::vector<std::string> missing_types() const;
   // Detects `types` at the current pose, records the viewport, merges; true if a key became found.

@@ -211,6 +211,11 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
   } catch (const StorageError& e) {
     throw InvalidArgument("/", std::string("unreadable asr-ros database: ") + e.what());
   }
+  for (auto& r : recordings) {
+    for (auto& snapshot : r.snapshots) {
+      for (auto& o : snapshot) o.pose.position += options.offset;
+    }
+  }
 
   ImportReport report;
   report.kind = "asr_ros_database";

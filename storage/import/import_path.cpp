@@ -1,4 +1,5 @@
 // Dispatch of an import file by its kind (name and first bytes).
+#include <cmath>
 #include <filesystem>
 
 #include "engine/common/error.hpp"
@@ -23,6 +24,20 @@ void ImportReport::add(const ImportReport& o) {
   observations += o.observations;
   isms += o.isms;
   votes += o.votes;
+}
+
+Eigen::Vector3d parse_offset(std::string_view text, const std::string& name) {
+  std::vector<double> v;
+  try {
+    v = parse_numbers(text, ",", name);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(name, e.what());
+  }
+  if (v.size() != 3) throw InvalidArgument(name, name + " must be three numbers x,y,z (metres)");
+  for (double x : v) {
+    if (std::abs(x) > 1000.0) throw InvalidArgument(name, name + " must lie within ±1000 m");
+  }
+  return {v[0], v[1], v[2]};
 }
 
 std::string detect_import_kind(const std::string& file_name, std::string_view head) {
@@ -56,10 +71,11 @@ ImportReport import_path(Connection& target, const std::string& path,
   const std::string environment = options.environment.empty() ? stem : options.environment;
   const std::string kind = detect_import_kind(name, read_head(path, 4096));
   if (kind == "asr_ros_database") return import_asr_ros_database(target, path, options);
-  if (kind == "world") return import_world_xml(target, read_file(path, 64u << 20), environment);
+  if (kind == "world")
+    return import_world_xml(target, read_file(path, 64u << 20), environment, options.offset);
   if (kind == "bounding_boxes")
     return import_bounding_boxes_xml(target, read_file(path, 64u << 20));
-  if (kind == "ros_map") return import_ros_map(target, path, environment);
+  if (kind == "ros_map") return import_ros_map(target, path, environment, options.offset);
   if (kind == "lines_of_sight") {
     // `<Type>.nv.txt`, or `normals.nv.txt` inside the type's folder.
     std::string type = name.substr(0, name.size() - std::string(".nv.txt").size());

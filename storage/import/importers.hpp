@@ -40,7 +40,15 @@ struct ImportOptions {
   bool replace = false;  // asr-ros databases: replace existing categories
   // Environment name for world files and maps; empty = derived from the file name.
   std::string environment;
+  // Added to every recorded and placed position (metres): moves a recording and its world from
+  // the frame they were recorded in (e.g. the camera's) into the robot's map frame. Model votes
+  // are relative poses and stay as they are; a map's origin moves by (x, y).
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
 };
+
+// "x,y,z" in metres, each within ±1000 (the text form of ImportOptions::offset on the command
+// line and in the HTTP query). Throws InvalidArgument(name, ...) otherwise.
+Eigen::Vector3d parse_offset(std::string_view text, const std::string& name);
 
 // The kind of an import file, from its name and first bytes; "" if unknown.
 std::string detect_import_kind(const std::string& file_name, std::string_view head);
@@ -52,7 +60,8 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
 // World XML (<Objects><Object type id mesh angles>…</Object></Objects>).
 std::vector<scene::ObjectPlacement> parse_world_xml(std::string_view text);
 ImportReport import_world_xml(Connection& target, std::string_view text,
-                              const std::string& environment);
+                              const std::string& environment,
+                              const Eigen::Vector3d& offset = Eigen::Vector3d::Zero());
 
 // bounding_box_corners.xml (<Objects><Object type="T">24 numbers</Object>…</Objects>).
 ImportReport import_bounding_boxes_xml(Connection& target, std::string_view text);
@@ -68,7 +77,8 @@ ImportReport import_objects_folder(Connection& target, const std::string& folder
 // ROS map_server map (.yaml + the image it names, PGM P5/P2).
 scene::OccupancyGrid load_ros_map(const std::string& yaml_path);
 ImportReport import_ros_map(Connection& target, const std::string& yaml_path,
-                            const std::string& environment);
+                            const std::string& environment,
+                            const Eigen::Vector3d& offset = Eigen::Vector3d::Zero());
 
 // Imports one file or folder by its detected kind (used by `asr-server import`).
 ImportReport import_path(Connection& target, const std::string& path, const ImportOptions& options);

@@ -145,9 +145,11 @@ scene::OccupancyGrid load_ros_map(const std::string& yaml_path) {
 }
 
 ImportReport import_ros_map(Connection& target, const std::string& yaml_path,
-                            const std::string& environment) {
+                            const std::string& environment, const Eigen::Vector3d& offset) {
   scene::validate_identifier(environment, "/environment");
   auto grid = load_ros_map(yaml_path);
+  grid.origin_x_m += offset.x();
+  grid.origin_y_m += offset.y();
   Transaction tx(target);
   auto env = get_environment(target, environment).value_or(scene::Environment{});
   env.name = environment;

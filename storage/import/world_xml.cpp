@@ -51,9 +51,10 @@ std::vector<scene::ObjectPlacement> parse_world_xml(std::string_view text) {
 }
 
 ImportReport import_world_xml(Connection& target, std::string_view text,
-                              const std::string& environment) {
+                              const std::string& environment, const Eigen::Vector3d& offset) {
   scene::validate_identifier(environment, "/environment");
   auto objects = parse_world_xml(text);
+  for (auto& o : objects) o.pose.position += offset;
   Transaction tx(target);
   auto env = get_environment(target, environment).value_or(scene::Environment{});
   env.name = environment;

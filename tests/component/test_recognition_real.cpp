@@ -1,4 +1,4 @@
-// Learning and recognition on the real asr-ros recordings and models (../shared/data/asr-ros).
+// Learning and recognition on the real asr-ros recordings and models (data/asr-ros).
 #include <catch2/catch.hpp>
 #include <map>
 #include <random>
@@ -16,7 +16,7 @@
 
 using namespace asr;
 using namespace asr::ism;
-using asr::test::shared_data;
+using asr::test::asr_ros_data;
 
 namespace {
 

@@ -17,7 +17,8 @@
 #include "tests/support/temp_dir.hpp"
 
 using namespace asr;
-using asr::test::shared_data;
+using asr::test::asr_ros_data;
+using asr::test::asr_ros_objects;
 
 namespace {
 
@@ -31,16 +32,16 @@ World load_world(const std::string& world_xml, bool with_map) {
   test::TempDir dir;
   storage::Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  storage::import_world_xml(*c, storage::read_file(shared_data(world_xml), 1 << 20), "w");
+  storage::import_world_xml(*c, storage::read_file(asr_ros_data(world_xml), 1 << 20), "w");
   storage::import_bounding_boxes_xml(
-      *c, storage::read_file(shared_data("worlds/bounding_box_corners.xml"), 1 << 20));
-  storage::import_objects_folder(*c, shared_data("objects"));
+      *c, storage::read_file(asr_ros_data("worlds/bounding_box_corners.xml"), 1 << 20));
+  storage::import_objects_folder(*c, asr_ros_objects());
   World w;
   w.objects = storage::get_environment(*c, "w")->objects;
   for (const auto& t : storage::list_object_types(*c)) w.types[t.type] = t;
   if (with_map)
-    w.map =
-        storage::load_ros_map(shared_data("environment/map_labor_manual_rearranged_anteroom.yaml"));
+    w.map = storage::load_ros_map(
+        asr_ros_data("environment/map_labor_manual_rearranged_anteroom.yaml"));
   return w;
 }
 
@@ -102,8 +103,9 @@ Run run_session(const std::string& recordings, const World& w,
   }
   if (std::getenv("ASR_SESSION_TRACE")) {
     for (const auto& e : session.events()) {
-      if (e.kind != "transition")
-        std::cerr << e.id << " " << e.kind << " " << e.from_state << " " << e.message << "\n";
+      if (e.kind != search::EventKind::Transition)
+        std::cerr << e.id << " " << search::event_kind_name(e.kind) << " " << e.from_state << " "
+                  << e.message << "\n";
     }
   }
   return {session.outcome(), session.reason(), session.statistics().views,
@@ -204,7 +206,7 @@ TEST_CASE("a scene in view at the start: found_all_objects after one detection",
   int transitions = 0;
   for (std::size_t i = 0; i < session.events().size(); ++i) {
     CHECK(session.events()[i].id == static_cast<int>(i) + 1);
-    transitions += session.events()[i].kind == "transition";
+    transitions += session.events()[i].kind == search::EventKind::Transition;
   }
   CHECK(transitions == session.steps());
 }

@@ -10,18 +10,19 @@
 #include "tests/support/temp_dir.hpp"
 
 using namespace asr;
-using asr::test::shared_data;
+using asr::test::asr_ros_data;
+using asr::test::asr_ros_objects;
 
 TEST_CASE("story_1 world: looking at the Cup from around it detects it where it is",
           "[real][sim]") {
   test::TempDir dir;
   storage::Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  storage::import_world_xml(*c, storage::read_file(shared_data("worlds/story_1.xml"), 1 << 20),
+  storage::import_world_xml(*c, storage::read_file(asr_ros_data("worlds/story_1.xml"), 1 << 20),
                             "story_1");
   storage::import_bounding_boxes_xml(
-      *c, storage::read_file(shared_data("worlds/bounding_box_corners.xml"), 1 << 20));
-  storage::import_objects_folder(*c, shared_data("objects"));
+      *c, storage::read_file(asr_ros_data("worlds/bounding_box_corners.xml"), 1 << 20));
+  storage::import_objects_folder(*c, asr_ros_objects());
   const auto env = storage::get_environment(*c, "story_1");
   REQUIRE(env);
   std::map<std::string, scene::ObjectTypeInfo> types;

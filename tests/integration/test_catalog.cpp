@@ -99,6 +99,47 @@ TEST_CASE("object types: defaults, replace, delete", "[http][catalog]") {
   CHECK(s.get("/v1/object-types/Cup").status == 404);
 }
 
+TEST_CASE("object types: PATCH keeps what the body does not name, PUT replaces all",
+          "[http][catalog]") {
+  TestServer s;
+  // An imported box and lines of sight, as `asr-server seed` leaves them.
+  REQUIRE(s.request("POST", "/v1/imports", slurp(asr_ros_data("worlds/bounding_box_corners.xml")),
+                    "application/xml")
+              .status == 201);
+  const json before = s.get("/v1/object-types/Cup").json();
+  REQUIRE(before["bounding_box_default"] == false);
+
+  auto patched = s.request("PATCH", "/v1/object-types/Cup", R"({"detection_seconds": 1.5})",
+                           "application/merge-patch+json");
+  REQUIRE(patched.status == 200);
+  json expected = before;
+  expected["detection_seconds"] = 1.5;
+  CHECK(patched.json() == expected);  // only the named field changed
+  CHECK(s.get("/v1/object-types/Cup").json() == expected);
+  // null resets one field to its default; application/json is accepted too.
+  auto reset =
+      s.request("PATCH", "/v1/object-types/Cup", R"({"bounding_box": null})", "application/json");
+  REQUIRE(reset.status == 200);
+  CHECK(reset.json()["bounding_box_default"] == true);
+  CHECK(reset.json()["detection_seconds"] == 1.5);
+  // A bad patch changes nothing and names the field.
+  auto bad = s.request("PATCH", "/v1/object-types/Cup", R"({"detection_seconds": -1, "mesh": "x"})",
+                       "application/merge-patch+json");
+  CHECK(bad.status == 422);
+  CHECK(bad.json()["pointer"] == "/detection_seconds");
+  CHECK(s.get("/v1/object-types/Cup").json() == reset.json());
+  CHECK(s.request("PATCH", "/v1/object-types/Nope", "{}", "application/merge-patch+json").status ==
+        404);
+  // PUT is a full replacement: the imported box is gone with a body that does not name it.
+  REQUIRE(s.request("POST", "/v1/imports", slurp(asr_ros_data("worlds/bounding_box_corners.xml")),
+                    "application/xml")
+              .status == 201);
+  auto put = s.put_json("/v1/object-types/Cup", R"({"detection_seconds": 2.0})");
+  REQUIRE(put.status == 200);
+  CHECK(put.json()["bounding_box_default"] == true);
+  CHECK(put.json()["detection_seconds"] == 2.0);
+}
+
 TEST_CASE("environments: put, get with and without cells, replace, delete", "[http][catalog]") {
   TestServer s;
   const json env = {{"occupancy_grid",

@@ -101,7 +101,7 @@ TEST_CASE("the lab map prunes: no returned position in an occupied or unknown ce
           "[http][nbv]") {
   TempDir dir;
   const std::string db = dir.file("lab.sqlite");
-  const std::string yaml = shared_data("environment/map_labor_manual_rearranged_anteroom.yaml");
+  const std::string yaml = asr_ros_data("environment/map_labor_manual_rearranged_anteroom.yaml");
   REQUIRE(std::system((std::string(ASR_SERVER_BIN) + " import --db " + db + " --environment lab " +
                        yaml + " > /dev/null")
                           .c_str()) == 0);

@@ -31,7 +31,7 @@ double distance(const json& a, const json& b) {
 TEST_CASE("predict from objects: the missing object is predicted where it was",
           "[http][prediction]") {
   TestServer s;
-  REQUIRE(s.request("POST", "/v1/imports", slurp(shared_data("recordings/breakfast_merge.sqlite")),
+  REQUIRE(s.request("POST", "/v1/imports", slurp(asr_ros_data("recordings/breakfast_merge.sqlite")),
                     "application/vnd.sqlite3")
               .status == 201);
   json objects = first_snapshot(s, "scene_a");
@@ -61,7 +61,7 @@ TEST_CASE("predict from objects: the missing object is predicted where it was",
 TEST_CASE("predict from instances; complete instances predict nothing; errors",
           "[http][prediction]") {
   TestServer s;
-  REQUIRE(s.request("POST", "/v1/imports", slurp(shared_data("recordings/breakfast_merge.sqlite")),
+  REQUIRE(s.request("POST", "/v1/imports", slurp(asr_ros_data("recordings/breakfast_merge.sqlite")),
                     "application/vnd.sqlite3")
               .status == 201);
   json objects = first_snapshot(s, "scene_b");

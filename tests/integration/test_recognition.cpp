@@ -34,7 +34,7 @@ double best_for(const json& response, const std::string& category) {
 }
 
 void import_breakfast(TestServer& s) {
-  REQUIRE(s.request("POST", "/v1/imports", slurp(shared_data("recordings/breakfast_merge.sqlite")),
+  REQUIRE(s.request("POST", "/v1/imports", slurp(asr_ros_data("recordings/breakfast_merge.sqlite")),
                     "application/vnd.sqlite3")
               .status == 201);
 }

@@ -17,11 +17,11 @@ std::string story_db(const TempDir& dir) {
   const std::string db = dir.file("story.sqlite");
   const std::string bin = ASR_SERVER_BIN;
   const std::string cmd =
-      bin + " import --db " + db + " " + shared_data("recordings/story_1.sqlite") + " " +
-      shared_data("worlds/bounding_box_corners.xml") + " " + shared_data("objects") +
+      bin + " import --db " + db + " " + asr_ros_data("recordings/story_1.sqlite") + " " +
+      asr_ros_data("worlds/bounding_box_corners.xml") + " " + asr_ros_objects() +
       " > /dev/null && " + bin + " import --db " + db + " --environment story_1 " +
-      shared_data("worlds/story_1.xml") + " " +
-      shared_data("environment/map_labor_manual_rearranged_anteroom.yaml") + " > /dev/null";
+      asr_ros_data("worlds/story_1.xml") + " " +
+      asr_ros_data("environment/map_labor_manual_rearranged_anteroom.yaml") + " > /dev/null";
   REQUIRE(std::system(cmd.c_str()) == 0);
   return db;
 }
@@ -142,4 +142,47 @@ TEST_CASE("sessions: bad requests", "[http][sessions]") {
   CHECK(s.get("/v1/sessions/unknown").status == 404);
   CHECK(s.request("POST", "/v1/sessions/unknown/step").status == 404);
   CHECK(s.get("/v1/sessions").json()["sessions"].empty());  // nothing stored by the failures
+}
+
+TEST_CASE("sessions: a run that hits a limit says which predicate it missed and by how much",
+          "[http][sessions]") {
+  TempDir dir;
+  TestServer s({"--db", story_db(dir)});
+  const std::vector<std::string> group = {"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2",
+                                          "Spuelkorb_3"};
+  json r = request(4);
+  r["required_scenes"] = {{{"categories", group}, {"min_confidence", 0.85}}};
+  const std::string id = s.post_json("/v1/sessions", r.dump()).json()["id"];
+  // Before any recognition: the group is not met and has no best category yet.
+  auto fresh = s.get("/v1/sessions/" + id).json();
+  REQUIRE(fresh["required_scenes"].size() == 1);
+  CHECK(fresh["required_scenes"][0]["met"] == false);
+  CHECK(fresh["required_scenes"][0]["best"].is_null());
+  const auto done = run_to_end(s, id);
+  REQUIRE(done["outcome"] == "limit_reached");
+  CHECK(done["reason"] == "max_views");
+  const auto& g = done["required_scenes"][0];
+  CHECK(g["met"] == false);
+  CHECK(g["min_confidence"] == 0.85);
+  CHECK(g["categories"] == json(group));
+  REQUIRE(g["best"].is_object());
+  // The best category is the group's highest confidence, as in `instances`.
+  double highest = 0.0;
+  for (const auto& c : group)
+    highest = std::max(highest, done["instances"][c]["confidence"].get<double>());
+  CHECK(g["best"]["confidence"].get<double>() == Approx(highest));
+  CHECK(done["instances"][g["best"]["category"].get<std::string>()]["confidence"] ==
+        g["best"]["confidence"]);
+  CHECK(g["confidence_short_by"].get<double>() ==
+        Approx(std::max(0.0, 0.85 - highest)).margin(1e-12));
+  // Unmet although confident enough means objects are missing.
+  CHECK((g["confidence_short_by"].get<double>() > 0 || g["best"]["all_found"] == false));
+  // What is missing and what was found are disjoint.
+  REQUIRE(!done["missing_objects"].empty());
+  for (const auto& m : done["missing_objects"]) {
+    CHECK(m["count"].get<int>() >= 1);
+    for (const auto& f : done["found_objects"]) {
+      if (f["type"] == m["type"] && f["id"] == m["id"]) CHECK(m["count"].get<int>() >= 1);
+    }
+  }
 }

@@ -51,7 +51,7 @@ TEST_CASE("SIGTERM drains an in-flight request, then exits 0 and keeps the data"
           "[http][system]") {
   TempDir dir;
   const std::string file = dir.file("drain.sqlite");
-  const std::string db = slurp(shared_data("recordings/legacy/levels.sqlite"));
+  const std::string db = slurp(asr_ros_data("recordings/legacy/levels.sqlite"));
   HttpResult result;
   {
     TestServer s({"--db", file});

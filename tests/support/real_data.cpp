@@ -15,7 +15,7 @@ const Dataset& load_dataset(const std::string& relative) {
   TempDir dir;
   storage::Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  storage::import_asr_ros_database(*c, shared_data(relative), {});
+  storage::import_asr_ros_database(*c, asr_ros_data(relative), {});
   Dataset d;
   for (const auto& s : storage::list_categories(*c)) {
     d.demos[s.name] = storage::load_category_demonstration(*c, s.name);

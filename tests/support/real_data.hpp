@@ -13,7 +13,7 @@ struct Dataset {
   std::map<std::string, ism::IsmTree> imported;
 };
 
-// ../shared/data/asr-ros/<relative> (an asr-ros database), cached.
+// data/asr-ros/<relative> (an asr-ros database), cached.
 const Dataset& load_dataset(const std::string& relative);
 
 scene::Snapshot without(const scene::Snapshot& s, const std::string& type);

@@ -20,8 +20,13 @@ TempDir::~TempDir() {
   std::filesystem::remove_all(path_, ec);
 }
 
-std::string shared_data(const std::string& relative) {
-  return std::string(ASR_SHARED_DATA) + "/" + relative;
+std::string asr_ros_data(const std::string& relative) {
+  return std::string(ASR_DATA_DIR) + "/asr-ros/" + relative;
+}
+
+std::string asr_ros_objects(const std::string& relative) {
+  const std::string base = std::string(ASR_DATA_DIR) + "/asr-ros-objects";
+  return relative.empty() ? base : base + "/" + relative;
 }
 
 std::string slurp(const std::string& path) {

@@ -17,8 +17,11 @@ class TempDir {
   std::string path_;
 };
 
-// ../shared/data/asr-ros/<relative>
-std::string shared_data(const std::string& relative);
+// data/asr-ros/<relative>: the vendored asr-ros recordings, worlds, map and robot parameters.
+std::string asr_ros_data(const std::string& relative);
+
+// data/asr-ros-objects[/<relative>]: the vendored asr-ros object metadata (GPL, a separate folder).
+std::string asr_ros_objects(const std::string& relative = "");
 
 // The whole file as bytes ("" if it cannot be read).
 std::string slurp(const std::string& path);

@@ -16,7 +16,8 @@
 
 using namespace asr;
 using namespace asr::storage;
-using asr::test::shared_data;
+using asr::test::asr_ros_data;
+using asr::test::asr_ros_objects;
 using asr::test::slurp;
 
 namespace {
@@ -40,7 +41,7 @@ TEST_CASE("story_1.sqlite imports with the documented counts", "[import]") {
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  const auto r = import_asr_ros_database(*c, shared_data("recordings/story_1.sqlite"), {});
+  const auto r = import_asr_ros_database(*c, asr_ros_data("recordings/story_1.sqlite"), {});
   CHECK(r.kind == "asr_ros_database");
   CHECK(r.categories.size() == 4);
   CHECK(r.snapshots == 552);
@@ -73,7 +74,7 @@ TEST_CASE("breakfast_merge.sqlite imports observation for observation", "[import
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  const std::string file = shared_data("recordings/breakfast_merge.sqlite");
+  const std::string file = asr_ros_data("recordings/breakfast_merge.sqlite");
   const auto r = import_asr_ros_database(*c, file, {});
   CHECK(r.categories == std::vector<std::string>{"scene_a", "scene_b"});
   CHECK(r.snapshots == 40);
@@ -107,7 +108,7 @@ TEST_CASE("legacy databases import with the source's counts", "[import]") {
       test::TempDir dir;
       Database db(dir.file("asr.sqlite"));
       auto c = db.acquire();
-      const std::string file = shared_data("recordings/legacy/" + name + ".sqlite");
+      const std::string file = asr_ros_data("recordings/legacy/" + name + ".sqlite");
       const auto r = import_asr_ros_database(*c, file, {});
       CHECK(r.snapshots == source_count(file, "SELECT COUNT(*) FROM recorded_sets"));
       CHECK(r.observations == source_count(file, "SELECT COUNT(*) FROM recorded_objects"));
@@ -125,7 +126,7 @@ TEST_CASE("levels.sqlite is an 18-object, 17-level chain", "[import]") {
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  import_asr_ros_database(*c, shared_data("recordings/legacy/levels.sqlite"), {});
+  import_asr_ros_database(*c, asr_ros_data("recordings/legacy/levels.sqlite"), {});
   const auto model = load_model(*c, "pattern0");
   REQUIRE(model);
   CHECK(model->tree.isms.size() == 17);
@@ -139,7 +140,7 @@ TEST_CASE("re-importing skips present categories; replace rebuilds without dupli
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  const std::string file = shared_data("recordings/breakfast_merge.sqlite");
+  const std::string file = asr_ros_data("recordings/breakfast_merge.sqlite");
   import_asr_ros_database(*c, file, {});
   const auto again = import_asr_ros_database(*c, file, {});
   CHECK(again.categories.empty());
@@ -159,7 +160,7 @@ TEST_CASE("office2016 has recordings only", "[import]") {
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  const auto r = import_asr_ros_database(*c, shared_data("recordings/office2016.sqlite"), {});
+  const auto r = import_asr_ros_database(*c, asr_ros_data("recordings/office2016.sqlite"), {});
   CHECK(r.categories == std::vector<std::string>{"office2016"});
   CHECK(r.snapshots == 51);
   CHECK(r.isms == 0);
@@ -170,7 +171,7 @@ TEST_CASE("corrupt, truncated and foreign files are rejected and store nothing",
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  const std::string story = slurp(shared_data("recordings/story_1.sqlite"));
+  const std::string story = slurp(asr_ros_data("recordings/story_1.sqlite"));
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"text.sqlite", "definitely not a database"},
       {"truncated.sqlite", story.substr(0, 40000)},
@@ -200,7 +201,7 @@ TEST_CASE("world files become environment object placements", "[import]") {
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
-  const std::string xml = slurp(shared_data("worlds/story_1.xml"));
+  const std::string xml = slurp(asr_ros_data("worlds/story_1.xml"));
   std::size_t objects = 0;
   for (auto p = xml.find("<Object "); p != std::string::npos; p = xml.find("<Object ", p + 1))
     ++objects;
@@ -242,7 +243,7 @@ TEST_CASE("bounding boxes and lines of sight become object types", "[import]") {
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
   const auto r =
-      import_bounding_boxes_xml(*c, slurp(shared_data("worlds/bounding_box_corners.xml")));
+      import_bounding_boxes_xml(*c, slurp(asr_ros_data("worlds/bounding_box_corners.xml")));
   CHECK(r.object_types == std::vector<std::string>{"CoffeeBox", "PlateDeep", "Cup"});
   auto plate = get_object_type(*c, "PlateDeep");
   REQUIRE(plate);
@@ -250,7 +251,7 @@ TEST_CASE("bounding boxes and lines of sight become object types", "[import]") {
   CHECK((*plate->bounding_box)[0].x() == Approx(-0.15990952118519242));
   CHECK_FALSE(plate->lines_of_sight.has_value());
 
-  const std::string objects = shared_data("objects");
+  const std::string objects = asr_ros_objects();
   const auto lr = import_objects_folder(*c, objects);
   std::set<std::string> dirs_with_nv;
   for (const auto& e : std::filesystem::recursive_directory_iterator(objects)) {
@@ -296,7 +297,7 @@ TEST_CASE("lines-of-sight text format", "[import]") {
 }
 
 TEST_CASE("the lab map loads with ROS conventions", "[import]") {
-  const std::string yaml = shared_data("environment/map_labor_manual_rearranged_anteroom.yaml");
+  const std::string yaml = asr_ros_data("environment/map_labor_manual_rearranged_anteroom.yaml");
   const auto g = load_ros_map(yaml);
   CHECK(g.width == 500);
   CHECK(g.height == 500);
@@ -310,7 +311,7 @@ TEST_CASE("the lab map loads with ROS conventions", "[import]") {
   CHECK(histogram[100] > 100);
   // Image row 0 is the top of the map: compare with the raw PGM pixel of the top-left corner.
   const std::string pgm =
-      slurp(shared_data("environment/map_labor_manual_rearranged_anteroom.pgm"));
+      slurp(asr_ros_data("environment/map_labor_manual_rearranged_anteroom.pgm"));
   const auto data_start = pgm.size() - 500u * 500u;
   const int top_left = static_cast<unsigned char>(pgm[data_start]);
   const double p = 1.0 - top_left / 255.0;
@@ -321,7 +322,7 @@ TEST_CASE("the lab map loads with ROS conventions", "[import]") {
   Database db(dir.file("asr.sqlite"));
   auto c = db.acquire();
   import_ros_map(*c, yaml, "lab");
-  import_world_xml(*c, slurp(shared_data("worlds/story_1.xml")), "lab");
+  import_world_xml(*c, slurp(asr_ros_data("worlds/story_1.xml")), "lab");
   auto env = get_environment(*c, "lab");
   REQUIRE(env);
   CHECK(env->occupancy.has_value());  // kept when the world was added

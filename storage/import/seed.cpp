@@ -1,0 +1,68 @@
+#include "storage/import/seed.hpp"
+
+#include <filesystem>
+
+#include "engine/common/error.hpp"
+#include "storage/database.hpp"
+#include "storage/scene_store.hpp"
+
+namespace asr::storage {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Removes `path` and its SQLite side files (-wal, -shm, -journal).
+void remove_database_files(const std::string& path) {
+  std::error_code ec;
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(path + suffix, ec);
+}
+
+int count_categories(Database& db) {
+  auto c = db.acquire();
+  return static_cast<int>(list_categories(*c).size());
+}
+
+}  // namespace
+
+SeedResult seed_database(const std::string& db_path, const std::vector<SeedStep>& steps,
+                         bool force) {
+  SeedResult result;
+  const bool existed = fs::exists(db_path);
+  const std::string staging = db_path + ".seeding";
+  remove_database_files(staging);  // left over from an interrupted run
+  if (existed) {
+    Database db(db_path);
+    result.categories_before = count_categories(db);
+    if (result.categories_before > 0 && !force) return result;
+    auto c = db.acquire();
+    backup_database(*c, staging);
+  }  // the last connection closes here: SQLite checkpoints and removes the -wal file
+  if (existed && fs::exists(db_path + "-wal")) {
+    remove_database_files(staging);
+    throw StorageError(0, "'" + db_path + "' is open in another process (a running server?)");
+  }
+  try {
+    {
+      Database db(staging);
+      auto c = db.acquire();
+      for (const auto& step : steps) {
+        for (const auto& p : step.paths) {
+          try {
+            result.reports.emplace_back(p, import_path(*c, p, step.options));
+          } catch (const std::exception& e) {
+            throw Error("'" + p + "': " + e.what());
+          }
+        }
+      }
+    }
+    fs::rename(staging, db_path);
+  } catch (...) {
+    remove_database_files(staging);
+    throw;
+  }
+  result.outcome = SeedOutcome::Seeded;
+  return result;
+}
+
+}  // namespace asr::storage
