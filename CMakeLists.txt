@@ -34,6 +34,7 @@ add_library(asr_engine STATIC
   engine/ism/vote_math.cpp
   engine/ism/recognizer.cpp
   engine/ism/trainer.cpp
+  engine/ism/orientation_stability.cpp
   engine/prediction/pose_predictor.cpp
   engine/prediction/scene_sampler.cpp
   engine/robot/robot_model.cpp
@@ -106,6 +107,10 @@ target_compile_definitions(asr_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
 add_executable(asr-server server/main.cpp)
 target_link_libraries(asr-server PRIVATE asr_server_lib)
 
+# The session scenarios of the bundled worlds, shared by the benchmark and the component test.
+add_library(asr_session_matrix STATIC tests/support/session_matrix.cpp)
+target_link_libraries(asr_session_matrix PUBLIC asr_storage asr_robot_adapters)
+
 if(ASR_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -120,3 +125,7 @@ add_executable(bench_nbv bench/bench_nbv.cpp)
 target_link_libraries(bench_nbv PRIVATE asr_storage)
 add_executable(bench_sessions bench/bench_sessions.cpp)
 target_link_libraries(bench_sessions PRIVATE asr_storage asr_robot_adapters)
+add_executable(bench_session_matrix bench/bench_session_matrix.cpp)
+target_link_libraries(bench_session_matrix PRIVATE asr_session_matrix)
+add_executable(bench_prediction_accuracy bench/bench_prediction_accuracy.cpp)
+target_link_libraries(bench_prediction_accuracy PRIVATE asr_storage)

@@ -43,8 +43,10 @@ demo:
 bench: build
 	$(BUILD_DIR)/bin/bench_recognition data
 	$(BUILD_DIR)/bin/bench_prediction data
+	$(BUILD_DIR)/bin/bench_prediction_accuracy data
 	$(BUILD_DIR)/bin/bench_nbv data
 	$(BUILD_DIR)/bin/bench_sessions data
+	$(BUILD_DIR)/bin/bench_session_matrix data
 
 lint: contract-tools
 	$(REDOCLY) lint api_spec/openapi.yaml

@@ -1437,6 +1437,53 @@ components:
         reference_type:
           type: string
           description: object type to use as the reference of every ISM where present
+        reference_rule:
+          type: string
+          enum: [stable_orientation, original]
+          default: stable_orientation
+          description: >-
+            stable_orientation (ours): the reference of an ISM is chosen among the objects whose
+            orientation relative to the others is stable (spread ≤ stable_orientation_deg) and that
+            are not rotation-invariant, by the original rule (highest presence, smallest movement);
+            original: the original rule alone (ALGORITHMS.md §2.1)
+        stable_orientation_deg:
+          type: number
+          minimum: 0
+          maximum: 180
+          default: 20
+        orientation_breaks:
+          type: boolean
+          default: true
+          description: >-
+            the pair heuristic also counts a break when a pair's relative orientation turns by more
+            than max_angle_deviation_deg (ours; false: direction breaks only, as the original)
+        unfold_flips:
+          type: boolean
+          default: false
+          description: >-
+            map orientations detected flipped by about 180° (against a stable partner) back onto
+            the majority before learning
+    TrackReport:
+      type: object
+      required: [type, id, orientation_spread_deg, flips, unfolded, rotation_invariant]
+      additionalProperties: false
+      properties:
+        type: {type: string}
+        id: {type: string}
+        orientation_spread_deg:
+          type: [number, 'null']
+          description: >-
+            median over the partners of the 90th-percentile angle between the object's relative
+            orientation and its medoid; null without a partner
+        flips:
+          type: integer
+          minimum: 0
+          description: snapshots whose orientation is flipped by about 180°
+        unfolded:
+          type: integer
+          minimum: 0
+          description: of those, mapped back before learning (unfold_flips)
+        rotation_invariant: {type: boolean}
     ModelSummary:
       type: object
       required: [category, source, created_at, parameters, root, height, ism_count, vote_count, objects, isms]
@@ -1481,6 +1528,11 @@ components:
               occurrences:
                 type: integer
                 minimum: 1
+        tracks:
+          type: array
+          description: only in the answer to learning — what the trainer measured per object
+          items:
+            $ref: '#/components/schemas/TrackReport'
         isms:
           type: array
           items:

@@ -29,7 +29,6 @@ PRESETS = {
         "categories": STORY_CATEGORIES,
         "required_scenes": [{"category": "Gedeck_Schrank_2", "min_confidence": 0.85}],
         "start": LAB_START,
-        "rater": "simple",  # the original's rater, on which the story_1 predicates are calibrated
     },
     "story_1": {
         "about": "a place setting on the table, its knife in the dish basket, a second plate "
@@ -37,7 +36,6 @@ PRESETS = {
         "categories": STORY_CATEGORIES,
         "required_scenes": [],
         "start": LAB_START,
-        "rater": "simple",
     },
     "scene_a": {
         "about": "the breakfast scene_a at its demonstrated poses",
@@ -83,7 +81,6 @@ def session_request(world, preset, seed, rater, max_views):
             "robot": {"adapter": "sim", "start": preset["start"]}, "seed": seed}
     if preset["required_scenes"]:
         body["required_scenes"] = preset["required_scenes"]
-    rater = rater or preset.get("rater")
     if rater:
         body["rater"] = rater
     if max_views:
@@ -145,7 +142,7 @@ def main():
     ap.add_argument("--world", default="story_1_all_in_schrank", choices=sorted(PRESETS))
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--rater", choices=["simple", "apo"],
-                    help="scene rater (default: the world's preset, else the server's)")
+                    help="scene rater (default: the server's)")
     ap.add_argument("--max-views", type=int, help="view limit (default: the server's)")
     args = ap.parse_args()
     base = args.server.rstrip("/")

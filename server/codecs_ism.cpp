@@ -1,5 +1,7 @@
 #include "server/codecs_ism.hpp"
 
+#include <cmath>
+
 #include "engine/common/error.hpp"
 #include "server/codecs.hpp"
 
@@ -9,7 +11,8 @@ ism::TrainerParameters read_trainer_parameters(const json& body) {
   reject_unknown_fields(
       body,
       {"use_clustering", "static_break_ratio", "together_ratio", "max_angle_deviation_deg",
-       "cluster_confidence_min", "skips", "reference_type"},
+       "cluster_confidence_min", "skips", "reference_type", "reference_rule",
+       "stable_orientation_deg", "orientation_breaks", "unfold_flips"},
       "");
   ism::TrainerParameters p;
   if (const auto* v = optional_field(body, "use_clustering"))
@@ -28,6 +31,21 @@ ism::TrainerParameters read_trainer_parameters(const json& body) {
     p.skips = static_cast<int>(as_integer(*v, "/skips", 0, 100000));
   if (const auto* v = optional_field(body, "reference_type"))
     p.reference_type = as_string(*v, "/reference_type", 200);
+  if (const auto* v = optional_field(body, "reference_rule")) {
+    const std::string rule = as_string(*v, "/reference_rule", 40);
+    if (rule == "stable_orientation")
+      p.reference_rule = ism::ReferenceRule::StableOrientation;
+    else if (rule == "original")
+      p.reference_rule = ism::ReferenceRule::Original;
+    else
+      throw InvalidArgument("/reference_rule", "must be stable_orientation or original");
+  }
+  if (const auto* v = optional_field(body, "stable_orientation_deg"))
+    p.stable_orientation_deg = as_number(*v, "/stable_orientation_deg");
+  if (const auto* v = optional_field(body, "orientation_breaks"))
+    p.orientation_breaks = as_bool(*v, "/orientation_breaks");
+  if (const auto* v = optional_field(body, "unfold_flips"))
+    p.unfold_flips = as_bool(*v, "/unfold_flips");
   p.validate();
   return p;
 }
@@ -39,7 +57,27 @@ json write_trainer_parameters(const ism::TrainerParameters& p) {
           {"max_angle_deviation_deg", p.max_angle_deviation_deg},
           {"cluster_confidence_min", p.cluster_confidence_min},
           {"skips", p.skips},
-          {"reference_type", p.reference_type}};
+          {"reference_type", p.reference_type},
+          {"reference_rule",
+           p.reference_rule == ism::ReferenceRule::Original ? "original" : "stable_orientation"},
+          {"stable_orientation_deg", p.stable_orientation_deg},
+          {"orientation_breaks", p.orientation_breaks},
+          {"unfold_flips", p.unfold_flips}};
+}
+
+json write_track_reports(const std::vector<ism::TrackReport>& report) {
+  json out = json::array();
+  for (const auto& r : report) {
+    out.push_back(
+        {{"type", r.key.type},
+         {"id", r.key.instance_id},
+         {"orientation_spread_deg",
+          std::isfinite(r.orientation_spread_deg) ? json(r.orientation_spread_deg) : json(nullptr)},
+         {"flips", r.flips},
+         {"unfolded", r.unfolded},
+         {"rotation_invariant", r.rotation_invariant}});
+  }
+  return out;
 }
 
 json write_model_summary(const std::string& category, const storage::ModelRecord& rec) {

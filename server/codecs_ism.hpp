@@ -12,6 +12,8 @@ constexpr std::size_t kMaxCategoriesPerRequest = 1000;
 
 ism::TrainerParameters read_trainer_parameters(const json& body);
 json write_trainer_parameters(const ism::TrainerParameters& p);
+// What learning measured per object (the POST …/model answer's "tracks").
+json write_track_reports(const std::vector<ism::TrackReport>& report);
 
 json write_model_summary(const std::string& category, const storage::ModelRecord& rec);
 

@@ -29,15 +29,21 @@ storage::ModelRecord require_model(storage::Connection& c, const std::string& ca
   return std::move(*rec);
 }
 
+std::vector<std::string> rotation_invariant_types(App& app) {
+  auto c = app.db().acquire();
+  return storage::rotation_invariant_types(*c);
+}
+
 HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
   const json body = parse_optional_json_body(req);
-  const ism::TrainerParameters params = read_trainer_parameters(body);
+  ism::TrainerParameters params = read_trainer_parameters(body);
   scene::Demonstration demo;
   {
     auto c = app.db().acquire();
     Transaction tx(*c, Transaction::Kind::Read);
     storage::require_category(*c, name);
     demo = storage::load_category_demonstration(*c, name);
+    params.rotation_invariant_types = storage::rotation_invariant_types(*c);
   }
   std::size_t observations = 0;
   for (const auto& s : demo.snapshots) observations += s.size();
@@ -47,14 +53,17 @@ HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
                    "/v1/scene-categories/" +
                    name + "/demonstrations first");
   }
-  const ism::IsmTree tree = ism::learn_tree(demo, params);
+  std::vector<ism::TrackReport> report;
+  const ism::IsmTree tree = ism::learn_tree(demo, params, &report);
   auto c = app.db().acquire();
   Transaction tx(*c);
   const auto cat = storage::require_category(*c, name);
   storage::save_model(*c, cat, tree, "learned", write_trainer_parameters(params).dump());
   const auto rec = require_model(*c, name);
   tx.commit();
-  auto res = json_response(201, write_model_summary(name, rec));
+  json summary = write_model_summary(name, rec);
+  summary["tracks"] = write_track_reports(report);
+  auto res = json_response(201, summary);
   res.headers.emplace_back("Location", req.path);
   return res;
 }
@@ -127,7 +136,8 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
                          "max_results_per_category", "min_confidence"},
                         "");
   const auto objects = read_objects(body);
-  const ism::RecognitionParameters params = read_recognition_parameters(body);
+  ism::RecognitionParameters params = read_recognition_parameters(body);
+  params.rotation_invariant_types = rotation_invariant_types(app);
   const ModelList models = select_models(app, body);
   const auto t0 = std::chrono::steady_clock::now();
   ism::RecognitionStats stats;
@@ -200,7 +210,8 @@ HttpResponse predict(App& app, const HttpRequest& req) {
     json recognition = body;
     recognition.erase("sample_size");
     const auto objects = read_objects(body);
-    const ism::RecognitionParameters rp = read_recognition_parameters(recognition);
+    ism::RecognitionParameters rp = read_recognition_parameters(recognition);
+    rp.rotation_invariant_types = rotation_invariant_types(app);
     const ModelList models = select_models(app, body);
     for (const auto& [name, m] : models) by_name[name] = m;
     ism::RecognitionStats stats;

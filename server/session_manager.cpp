@@ -153,6 +153,7 @@ std::shared_ptr<LiveSession> SessionManager::build(const std::string& id, const 
       models.push_back({n, &m->recognizer, &m->predictor, s->demonstrations.back().get()});
     }
     for (const auto& t : storage::list_object_types(*c)) types[t.type] = t;
+    cfg.recognition.rotation_invariant_types = storage::rotation_invariant_types(*c);
   }
   for (const auto& g : cfg.required_scenes) {
     for (const auto& cat : g.categories) {

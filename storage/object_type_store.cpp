@@ -1,5 +1,7 @@
 #include "storage/object_type_store.hpp"
 
+#include <algorithm>
+
 namespace asr::storage {
 
 namespace {
@@ -119,6 +121,14 @@ bool upsert_bounding_box(Connection& c, const std::string& type,
   info->bounding_box = corners;
   put_object_type(c, *info);
   return created;
+}
+
+std::vector<std::string> rotation_invariant_types(Connection& c) {
+  auto st = c.prepare("SELECT name FROM object_types WHERE rotation_invariant != 0 ORDER BY name");
+  std::vector<std::string> out;
+  while (st.step()) out.push_back(st.column_text(0));
+  std::sort(out.begin(), out.end());  // byte order, whatever the collation
+  return out;
 }
 
 }  // namespace asr::storage

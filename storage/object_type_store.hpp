@@ -14,6 +14,8 @@ bool put_object_type(Connection& c, const scene::ObjectTypeInfo& info);
 std::optional<scene::ObjectTypeInfo> get_object_type(Connection& c, const std::string& type);
 std::vector<scene::ObjectTypeInfo> list_object_types(Connection& c);
 bool delete_object_type(Connection& c, const std::string& type);
+// The names of the rotation-invariant types, sorted (what the trainer and the recognizer take).
+std::vector<std::string> rotation_invariant_types(Connection& c);
 
 // Importer helpers: set one field, creating the type with defaults if it is new.
 // Return true if the type was new.

@@ -21,6 +21,7 @@ add_executable(unit_engine
   unit/engine/test_nbv.cpp
   unit/engine/test_world_model.cpp
   unit/engine/test_coverage_search.cpp
+  unit/engine/test_orientation.cpp
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})
@@ -67,8 +68,10 @@ add_executable(component_recognition
   component/test_prediction_real.cpp
   component/test_sim_real.cpp
   component/test_session_real.cpp
+  component/test_session_matrix.cpp
 )
-target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage asr_robot_adapters)
+target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage asr_robot_adapters
+  asr_session_matrix)
 target_compile_definitions(component_recognition PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(component_recognition TEST_PREFIX "component: ")
 

@@ -26,6 +26,7 @@ struct CompiledVote {
   Eigen::Quaterniond r2o_rot;
   Eigen::Vector3d r2o_dir_x;  // R(r2o_dir)·e_x
   Eigen::Vector3d r2o_rot_x;  // R(r2o_rot)·e_x
+  Eigen::Vector3d r2o_rot_y;  // R(r2o_rot)·e_y
   int snapshot_index;
 };
 
@@ -50,7 +51,8 @@ struct Input {
   std::string type;
   std::string id;
   Pose pose;
-  Eigen::Vector3d x_axis;  // R(q)·e_x
+  Eigen::Vector3d x_axis;                                   // R(q)·e_x
+  Eigen::Vector3d symmetry_axis = Eigen::Vector3d::Zero();  // R(q)·e_y if rotation-invariant
   double weight = 1.0;
   double confidence = 1.0;
   int real_index = -1;  // index in the caller's observations, -1 for virtual objects
@@ -65,6 +67,9 @@ struct VotedPose {
   int source;
   int vote;
   double weight;
+  // A copy of a rotation-invariant source's vote turned about the source's symmetry axis: it
+  // only finds the source as a supporter of nearby origins and is never an origin itself.
+  bool ring = false;
 };
 
 struct Support {
@@ -162,6 +167,8 @@ void RecognitionParameters::validate() const {
   ASR_REQUIRE(max_results_per_category >= 0, "/max_results_per_category", "must be ≥ 0");
   ASR_REQUIRE(std::isfinite(min_confidence) && min_confidence >= 0.0 && min_confidence <= 1.0,
               "/min_confidence", "must be in [0, 1]");
+  ASR_REQUIRE(std::is_sorted(rotation_invariant_types.begin(), rotation_invariant_types.end()),
+              "/rotation_invariant_types", "must be sorted");
 }
 
 struct Recognizer::Impl {
@@ -198,6 +205,7 @@ struct Recognizer::Impl {
           cv.r2o_rot = v.r2o_rot;
           cv.r2o_dir_x = v.r2o_dir * Eigen::Vector3d::UnitX();
           cv.r2o_rot_x = v.r2o_rot * Eigen::Vector3d::UnitX();
+          cv.r2o_rot_y = v.r2o_rot * Eigen::Vector3d::UnitY();
           cv.snapshot_index = v.snapshot_index;
           cm.votes.push_back(cv);
         }
@@ -229,6 +237,27 @@ struct Recognizer::Impl {
                                const std::vector<Input>& inputs,
                                const std::vector<scene::ObjectObservation>& observations) const;
 };
+
+// The copies of a rotation-invariant source's voted pose for the other twists about its symmetry
+// axis, spaced so that neighbouring copies lie at most ρ/2 apart: one of them lands within the
+// neighbourhood of the origin the source's true twist points to.
+void add_ring(const Input& in, const CompiledVote& cv, const VotedPose& vp, double rho2,
+              std::vector<VotedPose>& out) {
+  const Eigen::Vector3d dir = cv.o2r_dir * Eigen::Vector3d::UnitX();  // object frame
+  const double across = cv.radius * dir.cross(scene::kSymmetryAxis).norm();
+  const int n = std::clamp(
+      static_cast<int>(std::ceil(4.0 * geometry::kPi * across / std::sqrt(rho2))), 1, 720);
+  for (int j = 1; j < n; ++j) {
+    const Eigen::Quaterniond twisted =
+        in.pose.orientation *
+        Eigen::Quaterniond(Eigen::AngleAxisd(2.0 * geometry::kPi * j / n, scene::kSymmetryAxis));
+    VotedPose copy = vp;
+    copy.p = in.pose.position + cv.radius * ((twisted * cv.o2r_dir) * Eigen::Vector3d::UnitX());
+    copy.q = twisted * cv.o2r_rot;
+    copy.ring = true;
+    out.push_back(copy);
+  }
+}
 
 std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
                                                   const std::vector<Input>& inputs,
@@ -266,14 +295,16 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
         vp.vote = static_cast<int>(v);
         vp.weight = in.weight;
         vps.push_back(vp);
+        if (in.symmetry_axis.squaredNorm() > 0) add_ring(in, cv, vp, rho2, vps);
       }
     }
   }
   stats.votes_cast += vps.size();
   if (vps.empty()) return {};
 
-  // Origin order within a bin.
+  // Origin order within a bin (ring copies last: they are no origins).
   std::sort(vps.begin(), vps.end(), [&](const VotedPose& a, const VotedPose& c) {
+    if (a.ring != c.ring) return c.ring;
     if (asr_ros && a.member != c.member) return a.member < c.member;
     if (a.weight != c.weight) return a.weight > c.weight;
     if (a.source != c.source) return a.source < c.source;
@@ -405,6 +436,7 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     const VotedPose* previous = nullptr;
     for (int oi : bin) {
       const VotedPose& o = vps[oi];
+      if (o.ring) break;  // the rest of the bin are ring copies
       if (previous && previous->member == o.member &&
           (previous->p - o.p).norm() < geometry::kPoseEpsM &&
           geometry::angular_distance(previous->q, o.q) < geometry::kPoseEpsRad) {
@@ -450,6 +482,11 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
               double angle;
               if (asr_ros) {
                 const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
+                if (!(c > cos_alpha)) continue;
+                angle = std::acos(c);
+              } else if (s.symmetry_axis.squaredNorm() > 0) {
+                // A rotation-invariant object: only its symmetry axis carries information.
+                const double c = std::clamp((R_o * v.r2o_rot_y).dot(s.symmetry_axis), -1.0, 1.0);
                 if (!(c > cos_alpha)) continue;
                 angle = std::acos(c);
               } else {
@@ -642,6 +679,11 @@ std::vector<SceneInstance> Recognizer::recognize(
     in.id = o.instance_id;
     in.pose = o.pose;
     in.x_axis = o.pose.orientation * Eigen::Vector3d::UnitX();
+    // Rotation invariance applies to learned models; imported ones are evaluated as asr-ros does.
+    if (impl_->compat == Compatibility::Spec &&
+        std::binary_search(params.rotation_invariant_types.begin(),
+                           params.rotation_invariant_types.end(), o.type))
+      in.symmetry_axis = o.pose.orientation * scene::kSymmetryAxis;
     in.weight = o.weight;
     in.confidence = o.confidence;
     in.real_index = static_cast<int>(i);

@@ -10,6 +10,7 @@
 
 #include "engine/geometry/pose.hpp"
 #include "engine/ism/ism_model.hpp"
+#include "engine/scene/object_type.hpp"
 #include "engine/scene/observation.hpp"
 
 namespace asr::ism {
@@ -30,6 +31,9 @@ struct RecognitionParameters {
   Rater rater = Rater::Apo;
   int max_results_per_category = 0;  // 0 = all instances
   double min_confidence = 0.0;       // acceptance threshold ε (0 returns every instance)
+  // Types symmetric about their y axis (scene::kSymmetryAxis), sorted: for learned models the
+  // back-projection compares only their axis, so a match holds at any rotation about it.
+  std::vector<std::string> rotation_invariant_types;
   // Brute force, for tests and benchmarks: every voted pose is checked against every other
   // (no accumulator neighbourhood, no bounds, no skipping). Gives the same instances.
   bool exhaustive = false;

@@ -17,12 +17,6 @@ using geometry::kernel;
 using geometry::kPi;
 using geometry::Pose;
 
-bool Frustum::contains(const Eigen::Vector3d& x) const {
-  if (x.x() < ncp_m || x.x() > fcp_m) return false;
-  return std::abs(x.y()) <= x.x() * std::tan(fovx_rad / 2) &&
-         std::abs(x.z()) <= x.x() * std::tan(fovy_rad / 2);
-}
-
 void NbvParameters::validate() const {
   auto finite = [](double v) { return std::isfinite(v); };
   ASR_REQUIRE(finite(frustum.fovx_rad) && frustum.fovx_rad > 0 && frustum.fovx_rad < kPi,
@@ -192,9 +186,13 @@ ViewGeometry view_geometry(const Pose& view, double baseline) {
   return g;
 }
 
-bool in_view(const ViewGeometry& g, const Eigen::Vector3d& o, const NbvParameters& p) {
-  return seen_by(p.frustum_mode, p.frustum.contains(g.R.transpose() * (o - g.left)),
-                 p.frustum.contains(g.R.transpose() * (o - g.right)));
+// The prediction (its whole box) inside the frusta the mode asks for.
+bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
+  const FrustumPlanes planes(p.frustum);
+  const Eigen::Vector3d centre = pr.position + pr.box_offset;
+  const Eigen::Matrix3d box = g.R.transpose() * pr.box_half_axes;
+  return seen_by(p.frustum_mode, planes.room(g.R.transpose() * (centre - g.left), box) >= 0,
+                 planes.room(g.R.transpose() * (centre - g.right), box) >= 0);
 }
 
 // u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
@@ -214,7 +212,7 @@ double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParamete
       un = std::max(un, kernel(angle_between(to_camera, pr.lines[i]), p.normal_angle_rad));
   }
   if (un <= 0) return 0.0;
-  if (!in_view(g, pr.position, p)) return 0.0;
+  if (!in_view(g, pr, p)) return 0.0;
   return ua * ud * un;
 }
 
@@ -224,6 +222,25 @@ double tau_of(const NbvParameters& p, const std::string& type) {
 }
 
 }  // namespace
+
+NbvPrediction make_prediction(const std::string& type, const std::string& instance_id,
+                              const Pose& pose, const std::vector<Eigen::Vector3d>& lines,
+                              const scene::OrientedBox* box) {
+  NbvPrediction p;
+  p.type = type;
+  p.instance_id = instance_id;
+  p.position = pose.position;
+  for (const auto& l : lines) {
+    p.lines.push_back((pose.orientation * l).normalized());
+    p.active.push_back(1);
+  }
+  if (box) {
+    const Eigen::Matrix3d R = pose.orientation.toRotationMatrix();
+    p.box_offset = R * box->center;
+    p.box_half_axes = R * box->half_axes;
+  }
+  return p;
+}
 
 std::vector<NbvPrediction> remove_invalidated(std::vector<NbvPrediction> predictions,
                                               double ratio) {
@@ -244,7 +261,7 @@ int invalidate(std::vector<NbvPrediction>& predictions, const Pose& view,
   const ViewGeometry g = view_geometry(view, params.robot.stereo_baseline_m);
   int count = 0;
   for (auto& pr : predictions) {
-    if (!searched.count(pr.type) || !in_view(g, pr.position, params)) continue;
+    if (!searched.count(pr.type) || !in_view(g, pr, params)) continue;
     const Eigen::Vector3d to_camera = g.centre - pr.position;
     for (std::size_t i = 0; i < pr.lines.size(); ++i) {
       if (pr.active[i] && angle_between(to_camera, pr.lines[i]) < params.update_angle_rad) {
@@ -481,18 +498,14 @@ NbvResult plan(const NbvRequest& request) {
   };
   const double best_depth = (p.frustum.ncp_m + p.frustum.fcp_m) / 2;
   const double depth_range = (p.frustum.fcp_m - p.frustum.ncp_m) / 2;
-  const double tan_x = std::tan(p.frustum.fovx_rad / 2), tan_y = std::tan(p.frustum.fovy_rad / 2);
   const double half_b = p.robot.stereo_baseline_m / 2;
   const double cos_normal = std::cos(p.normal_angle_rad);
-  // Inside the frustum of a camera offset by `s` along the view y axis (§6.3).
-  auto camera_sees = [&](double depth, double lateral, double vertical, double s) {
-    const double y = lateral - s;  // the camera frame is the view frame shifted along y
-    return depth >= p.frustum.ncp_m && depth <= p.frustum.fcp_m && std::abs(y) <= depth * tan_x &&
-           std::abs(vertical) <= depth * tan_y;
-  };
-  auto stereo_sees = [&](double depth, double lateral, double vertical) {
-    return seen_by(p.frustum_mode, camera_sees(depth, lateral, vertical, half_b),
-                   camera_sees(depth, lateral, vertical, -half_b));
+  const FrustumPlanes planes(p.frustum);
+  // Inside the frusta of the cameras at ±B/2 along the view y axis (§6.3): the camera frames are
+  // the view frame shifted along y. `x` is the box centre in the view frame, `box` its half axes.
+  auto stereo_sees = [&](const Eigen::Vector3d& x, const Eigen::Matrix3d& box) {
+    return seen_by(p.frustum_mode, planes.room(x - Eigen::Vector3d(0, half_b, 0), box) >= 0,
+                   planes.room(x + Eigen::Vector3d(0, half_b, 0), box) >= 0);
   };
 
   const Pose current_view = robot::view_pose(p.robot, request.current);
@@ -568,7 +581,13 @@ NbvResult plan(const NbvRequest& request) {
         const double depth = axes[k].dot(d);
         const double ud = kernel(std::abs(depth - best_depth), depth_range);
         if (ud <= 0) continue;
-        if (!stereo_sees(depth, ys[k].dot(d), zs[k].dot(d))) continue;
+        const Eigen::Vector3d db = d + pr.box_offset;
+        Eigen::Matrix3d box;
+        box.row(0) = axes[k].transpose() * pr.box_half_axes;
+        box.row(1) = ys[k].transpose() * pr.box_half_axes;
+        box.row(2) = zs[k].transpose() * pr.box_half_axes;
+        if (!stereo_sees(Eigen::Vector3d(axes[k].dot(db), ys[k].dot(db), zs[k].dot(db)), box))
+          continue;
         acc[static_cast<std::size_t>(k) * types.size() + pred_type[i]] += ua * ud * un;
         touched[k] = 1;
       }

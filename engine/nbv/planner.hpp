@@ -3,6 +3,8 @@
 // a hexagonal grid of camera positions × golden-angle spiral orientations, rated by the
 // utility of the predicted object poses they see against the inverse costs of reaching them,
 // refined iteratively around the best; the object set to search is chosen exactly per view.
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <optional>
 #include <string>
@@ -11,6 +13,7 @@
 #include "engine/geometry/pose.hpp"
 #include "engine/robot/robot_model.hpp"
 #include "engine/scene/environment.hpp"
+#include "engine/scene/object_type.hpp"
 
 namespace asr::nbv {
 
@@ -36,9 +39,52 @@ struct Frustum {
   double fovy_rad = geometry::deg_to_rad(20.0);
   double ncp_m = 0.4;
   double fcp_m = 1.5;
-  // x in a camera's view frame (x forward, y left, z up) lies inside.
-  bool contains(const Eigen::Vector3d& x) const;
+  // See FrustumPlanes::room (which computes the trigonometry once for many tests).
+  double room(const Eigen::Vector3d& x,
+              const Eigen::Matrix3d& half_axes = Eigen::Matrix3d::Zero()) const;
+  // x lies inside with at least `margin` to every border (a sphere of that radius fits).
+  bool contains(const Eigen::Vector3d& x, double margin = 0.0) const { return room(x) >= margin; }
 };
+
+// The six planes of a frustum, for repeated tests. The one frustum test of the project: the
+// planner, the invalidation, the coverage search and the simulator all use it.
+class FrustumPlanes {
+ public:
+  explicit FrustumPlanes(const Frustum& f)
+      : ncp_(f.ncp_m),
+        fcp_(f.fcp_m),
+        sx_(std::sin(f.fovx_rad / 2)),
+        cx_(std::cos(f.fovx_rad / 2)),
+        sy_(std::sin(f.fovy_rad / 2)),
+        cy_(std::cos(f.fovy_rad / 2)) {}
+  // How far x (in a camera's view frame: x forward, y left, z up) lies inside: the smallest
+  // distance to the near and far planes and to the four side planes; negative outside. With
+  // `half_axes` (a box centred at x, its half-edge vectors as columns, same frame) each plane's
+  // distance is reduced by the box's extent along the plane's normal, so room ≥ 0 iff the whole
+  // box is inside.
+  double room(const Eigen::Vector3d& x,
+              const Eigen::Matrix3d& half_axes = Eigen::Matrix3d::Zero()) const {
+    // Extent of the box along the inward normal n of a plane: Σ_k |n·b_k|.
+    auto extent = [&half_axes](double nx, double ny, double nz) {
+      return (nx * half_axes.row(0) + ny * half_axes.row(1) + nz * half_axes.row(2))
+          .cwiseAbs()
+          .sum();
+    };
+    const double depth_extent = half_axes.row(0).cwiseAbs().sum();
+    return std::min({x.x() - ncp_ - depth_extent, fcp_ - x.x() - depth_extent,
+                     x.x() * sx_ - x.y() * cx_ - extent(sx_, -cx_, 0),
+                     x.x() * sx_ + x.y() * cx_ - extent(sx_, cx_, 0),
+                     x.x() * sy_ - x.z() * cy_ - extent(sy_, 0, -cy_),
+                     x.x() * sy_ + x.z() * cy_ - extent(sy_, 0, cy_)});
+  }
+
+ private:
+  double ncp_, fcp_, sx_, cx_, sy_, cy_;
+};
+
+inline double Frustum::room(const Eigen::Vector3d& x, const Eigen::Matrix3d& half_axes) const {
+  return FrustumPlanes(*this).room(x, half_axes);
+}
 
 // A predicted object pose with its lines of sight (world frame) and their active flags.
 struct NbvPrediction {
@@ -47,7 +93,20 @@ struct NbvPrediction {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> lines;  // unit, world frame
   std::vector<char> active;            // one flag per line
+  // Ours: the object's bounding box at the predicted pose (world frame): its centre's offset
+  // from `position` and its half-edge vectors. A view counts the prediction as inside its
+  // frustum only if the whole box is (what the detector needs to see it); zero = a point, the
+  // seed's test.
+  Eigen::Vector3d box_offset = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d box_half_axes = Eigen::Matrix3d::Zero();
 };
+
+// A prediction of `type` at `pose`, with the type's lines of sight (object frame) and bounding
+// box (object frame; nullptr = a point) turned into the world frame, all lines active.
+NbvPrediction make_prediction(const std::string& type, const std::string& instance_id,
+                              const geometry::Pose& pose,
+                              const std::vector<Eigen::Vector3d>& lines_object_frame,
+                              const scene::OrientedBox* box_object_frame);
 
 struct UsedView {
   geometry::Pose view;

@@ -1,6 +1,8 @@
 #include "engine/scene/object_type.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 #include "engine/common/check.hpp"
@@ -31,6 +33,28 @@ std::array<Eigen::Vector3d, 8> cube_corners(double h) {
     }
   }
   return c;
+}
+
+OrientedBox oriented_box(const std::array<Eigen::Vector3d, 8>& corners) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& c : corners) mean += c;
+  mean /= 8.0;
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& c : corners) scatter += (c - mean) * (c - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  OrientedBox box;
+  box.center = mean;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d axis = eig.eigenvectors().col(k);
+    double lo = 0.0, hi = 0.0;
+    for (const auto& c : corners) {
+      lo = std::min(lo, axis.dot(c - mean));
+      hi = std::max(hi, axis.dot(c - mean));
+    }
+    box.center += axis * (lo + hi) / 2;  // centred between the extreme corners
+    box.half_axes.col(k) = axis * (hi - lo) / 2;
+  }
+  return box;
 }
 
 std::vector<Eigen::Vector3d> ObjectTypeInfo::effective_lines_of_sight() const {

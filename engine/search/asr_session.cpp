@@ -95,6 +95,7 @@ void apply_object_types(SessionConfig& config,
     // The middle half extent (a flat plate fits lying down), at most the default box's: objects
     // are rarely seen with their widest side across the narrow vertical field of view.
     config.direct.margin_by_type[type] = std::min(half[1], scene::kDefaultBoxHalfExtentM);
+    config.boxes_by_type[type] = scene::oriented_box(info.effective_bounding_box());
   }
 }
 
@@ -215,18 +216,13 @@ std::vector<nbv::UsedView> AsrSession::used_views() const {
 
 nbv::NbvPrediction AsrSession::to_nbv(const std::string& type, const std::string& id,
                                       const Pose& pose) const {
-  nbv::NbvPrediction p;
-  p.type = type;
-  p.instance_id = id;
-  p.position = pose.position;
   auto it = config_.lines_by_type.find(type);
   const auto lines =
       it != config_.lines_by_type.end() ? it->second : scene::default_lines_of_sight();
-  for (const auto& l : lines) {
-    p.lines.push_back((pose.orientation * l).normalized());
-    p.active.push_back(1);
-  }
-  return p;
+  const auto box = config_.boxes_by_type.find(type);
+  return nbv::make_prediction(
+      type, id, pose, lines,
+      config_.box_visibility && box != config_.boxes_by_type.end() ? &box->second : nullptr);
 }
 
 State AsrSession::init() {
@@ -305,6 +301,7 @@ State AsrSession::scene_recognition() {
     }
     for (const auto& inst : instances) {
       if (used_instances_.count(inst.id)) continue;
+      if (config_.drop_contradicted_instances && contradicted_by_found(inst, missing)) continue;
       std::vector<ism::MemberKey> still;
       for (const auto& k : inst.missing) {
         if (missing.count(k)) still.push_back(k);
@@ -328,6 +325,18 @@ State AsrSession::scene_recognition() {
   }
   if (config_.mode == SearchMode::Direct) return State::DirectSearch;
   return State::ObjectPosePrediction;
+}
+
+bool contradicted_by_found(const ism::SceneInstance& instance,
+                           const std::map<ism::MemberKey, int>& still_missing) {
+  for (const auto& key : instance.missing) {
+    if (still_missing.count(key)) continue;  // not found yet: the instance may be right
+    const bool matched_elsewhere =
+        std::any_of(instance.objects.begin(), instance.objects.end(),
+                    [&key](const ism::MatchedObject& o) { return o.key == key; });
+    if (!matched_elsewhere) return true;
+  }
+  return false;
 }
 
 std::vector<RequiredSceneStatus> AsrSession::required_scenes() const {
@@ -394,7 +403,12 @@ State AsrSession::next_best_view_calc() {
   req.cost_grid = config_.cost_grid;
   req.parameters = config_.nbv;
   nbv::NbvResult res = nbv::plan(req);
-  if (!res.found || res.utility < config_.nbv.min_utility) return State::ObjectPosePrediction;
+  if (!res.found || res.utility < config_.nbv.min_utility) {
+    emit(EventKind::View, res.found ? "no next best view: best utility " +
+                                          std::to_string(res.utility) + " below the minimum"
+                                    : "no next best view: " + res.reason);
+    return State::ObjectPosePrediction;
+  }
   const auto remaining = world_.not_yet_searched(res.view, res.object_types);
   emit(EventKind::View, "planned view with utility " + std::to_string(res.utility));
   planned_ = res;

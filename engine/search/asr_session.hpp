@@ -88,14 +88,29 @@ struct SessionConfig {
   nbv::NbvParameters nbv;
   WorldModelParameters world_model;
   std::map<std::string, std::vector<Eigen::Vector3d>>
-      lines_by_type;  // object frame; default lines otherwise
+      lines_by_type;                                        // object frame; default lines otherwise
+  std::map<std::string, scene::OrientedBox> boxes_by_type;  // object frame
+  // Ours: a view counts a prediction as seen only if the object's whole box at the predicted pose
+  // is in its frustum (nbv::NbvPrediction::box_half_axes). Off by default: measured in
+  // bench_session_matrix, it helps the cupboard world and hurts story_1 (docs/PERFORMANCE.md).
+  bool box_visibility = false;
   const nbv::CostGrid* cost_grid = nullptr;
   CoverageParameters direct;  // uninformed search (§9.2)
-  int max_demo_poses = 200;   // informed search: demonstrated poses per key (§9.1)
+  // Ours: partial instances contradicted by the found objects do not enter the buffer (see
+  // contradicted_by_found). false keeps every partial instance, as the seed does.
+  bool drop_contradicted_instances = true;
+  int max_demo_poses = 200;  // informed search: demonstrated poses per key (§9.1)
 };
 
-// Fills the per-type settings from object metadata: lines of sight, detection time and the
-// uninformed search's margin (the middle half extent of the bounding box).
+// Whether a partial instance leaves unmatched an object that the world model has found as often
+// as it expects it (it is not in `still_missing`) without matching it anywhere else in its tree:
+// the instance then puts that object where it is not, so its reference pose, from which the other
+// missing objects would be predicted, is contradicted by what was seen.
+bool contradicted_by_found(const ism::SceneInstance& instance,
+                           const std::map<ism::MemberKey, int>& still_missing);
+
+// Fills the per-type settings from object metadata: lines of sight, bounding box, detection time
+// and the uninformed search's margin (the middle half extent of the bounding box).
 void apply_object_types(SessionConfig& config,
                         const std::map<std::string, scene::ObjectTypeInfo>& types);
 

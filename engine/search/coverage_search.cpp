@@ -218,13 +218,8 @@ std::vector<CoverageSearch::Look> CoverageSearch::targets_in(const Pose& view) c
   const int j1 =
       std::min(bucket_h_ - 1, static_cast<int>((c.y() + reach - bucket_origin_.y()) / bucket_m_));
   // The distance from a point (camera frame) to the frustum's border; negative outside.
-  const auto& f = nbv_.frustum;
-  const double tx = std::tan(f.fovx_rad / 2), ty = std::tan(f.fovy_rad / 2);
-  const double cx = std::cos(f.fovx_rad / 2), cy = std::cos(f.fovy_rad / 2);
-  auto room = [&](const Eigen::Vector3d& x) {
-    return std::min({x.x() - f.ncp_m, f.fcp_m - x.x(), (x.x() * tx - std::abs(x.y())) * cx,
-                     (x.x() * ty - std::abs(x.z())) * cy});
-  };
+  const nbv::FrustumPlanes planes(nbv_.frustum);
+  auto room = [&planes](const Eigen::Vector3d& x) { return planes.room(x); };
   const std::size_t nh = heights_.size();
   const int ns = params_.facing_sectors;
   const double sector = 2.0 * geometry::kPi / ns;

@@ -237,6 +237,7 @@ TEST_CASE("story_1_all_in_schrank: the cupboard setting is found (found_all_requ
                                         geometry::deg_to_rad(-35)};
   RunOptions opt;
   opt.required = {{{"Gedeck_Schrank_2"}, 0.85}};
+  opt.rater = search::SessionConfig{}.recognition.rater;  // the default (APO)
   const auto r =
       run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
   INFO("outcome " << search::outcome_name(r.outcome) << " after " << r.views << " views");

@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <Eigen/Geometry>
 
 #include "tests/support/test_server.hpp"
 
@@ -162,4 +163,60 @@ TEST_CASE("model endpoints: 409 without demonstrations, 404s, delete, bad parame
   auto r =
       s.post_json("/v1/recognize", json{{"objects", snaps[0]}, {"categories", {"scene_a"}}}.dump());
   CHECK(best_for(r.json(), "scene_a") == Approx(1.0).margin(1e-6));
+}
+
+TEST_CASE("learning reports each object's orientation stability and honours rotation invariance",
+          "[http][recognition]") {
+  TestServer s;
+  import_breakfast(s);
+  // Cup and PlateDeep are rotation-invariant (as in the asr-ros object database).
+  for (const char* t : {"Cup", "PlateDeep"}) {
+    REQUIRE(s.put_json(std::string("/v1/object-types/") + t, R"({"rotation_invariant": true})")
+                .status == 201);
+  }
+  auto learned = s.post_json("/v1/scene-categories/scene_a/model", "{}");
+  REQUIRE(learned.status == 201);
+  const auto m = learned.json();
+  CHECK(m["parameters"]["reference_rule"] == "stable_orientation");
+  CHECK(m["parameters"]["unfold_flips"] == false);
+  REQUIRE(m["tracks"].size() == 4);
+  for (const auto& t : m["tracks"]) {
+    INFO(t.dump());
+    const bool invariant = t["type"] == "Cup" || t["type"] == "PlateDeep";
+    CHECK(t["rotation_invariant"] == invariant);
+    CHECK(t["flips"] == 0);  // the breakfast recording has no flipping object
+    CHECK(t["orientation_spread_deg"].get<double>() < 20.0);
+  }
+  // An ISM is referenced on a rotation-invariant object only if all its members are such
+  // objects; the stored model has no report.
+  auto invariant = [](const json& type) { return type == "Cup" || type == "PlateDeep"; };
+  for (const auto& i : m["isms"]) {
+    bool all_invariant = true;
+    for (const auto& member : i["members"]) all_invariant = all_invariant && invariant(member["type"]);
+    INFO(i.dump());
+    if (!all_invariant) CHECK_FALSE(invariant(i["reference"]["type"]));
+  }
+  CHECK_FALSE(s.get("/v1/scene-categories/scene_a/model").json().contains("tracks"));
+  // A training snapshot with the cup turned about its axis is still recognized completely.
+  auto snap = snapshots_of(s, "scene_a")[4];
+  for (auto& o : snap) {
+    if (o["type"] != "Cup") continue;
+    const auto& q = o["pose"]["orientation"];
+    const Eigen::Quaterniond turned =
+        Eigen::Quaterniond(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(),
+                           q[3].get<double>()) *
+        Eigen::Quaterniond(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitY()));
+    o["pose"]["orientation"] = {turned.w(), turned.x(), turned.y(), turned.z()};
+  }
+  auto r = s.post_json("/v1/recognize",
+                       json{{"objects", snap}, {"categories", {"scene_a"}}, {"rater", "simple"}}.dump());
+  REQUIRE(r.status == 200);
+  CHECK(best_for(r.json(), "scene_a") == Approx(1.0).margin(1e-6));
+  // The original rule can still be asked for; a bad rule names the field.
+  auto orig = s.post_json("/v1/scene-categories/scene_a/model", R"({"reference_rule": "original"})");
+  REQUIRE(orig.status == 201);
+  CHECK(orig.json()["parameters"]["reference_rule"] == "original");
+  auto bad = s.post_json("/v1/scene-categories/scene_a/model", R"({"reference_rule": "best"})");
+  CHECK(bad.status == 422);
+  CHECK(bad.json()["pointer"] == "/reference_rule");
 }

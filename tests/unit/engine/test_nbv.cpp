@@ -255,3 +255,59 @@ TEST_CASE("NBV results do not depend on the thread count", "[nbv]") {
   CHECK(a.object_types == b.object_types);
   CHECK(a.candidates_evaluated == b.candidates_evaluated);
 }
+
+TEST_CASE("frustum room with a box is ≥ 0 exactly when all eight corners are inside",
+          "[nbv][property]") {
+  // The plane-support test against the plain corner test, on random boxes near the borders.
+  const Frustum f;
+  const FrustumPlanes planes(f);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> depth(0.2, 1.8), side(-0.5, 0.5), half(0.0, 0.2),
+      angle(-3.2, 3.2);
+  int inside = 0, outside = 0;
+  for (int n = 0; n < 20000; ++n) {
+    const Eigen::Vector3d c(depth(rng), side(rng), side(rng) * 0.6);
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(angle(rng), Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(angle(rng), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(angle(rng), Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    const Eigen::Vector3d h(half(rng), half(rng), half(rng));
+    const Eigen::Matrix3d B = R * h.asDiagonal();
+    bool corners = true;
+    for (double sx : {-1.0, 1.0})
+      for (double sy : {-1.0, 1.0})
+        for (double sz : {-1.0, 1.0})
+          corners = corners && f.contains(c + B * Eigen::Vector3d(sx, sy, sz));
+    const double room = planes.room(c, B);
+    if (std::abs(room) < 1e-12) continue;  // on a border: either answer is right
+    CHECK((room >= 0) == corners);
+    (corners ? inside : outside) += 1;
+    // Without a box it is the point test.
+    CHECK((planes.room(c) >= 0) == f.contains(c));
+  }
+  CHECK(inside > 500);
+  CHECK(outside > 500);
+}
+
+TEST_CASE("a prediction with its box counts as seen only where the whole box fits", "[nbv]") {
+  // A 30 cm plate on a table 1.4 m ahead of a robot at the origin: centred it is seen; shifted
+  // sideways until its centre is just inside the frustum, the point test still sees it, the box
+  // test no longer does.
+  NbvParameters p;
+  const Pose view = robot::view_pose(p.robot, RobotConfiguration{0, 0, 0, 0, deg_to_rad(-25)});
+  const std::vector<Eigen::Vector3d> lines = {Eigen::Vector3d(-1, 0, 1).normalized()};
+  scene::OrientedBox plate;
+  plate.half_axes = Eigen::Vector3d(0.15, 0.15, 0.02).asDiagonal();
+  const Eigen::Vector3d ahead = view.transform_point(Eigen::Vector3d(1.0, 0, 0));
+  auto seen = [&](const Eigen::Vector3d& at, const scene::OrientedBox* box) {
+    auto preds = std::vector<NbvPrediction>{
+        make_prediction("Plate", "", Pose(at, Eigen::Quaterniond::Identity()), lines, box)};
+    return invalidate(preds, view, {"Plate"}, p) > 0;
+  };
+  CHECK(seen(ahead, &plate));
+  CHECK(seen(ahead, nullptr));
+  const Eigen::Vector3d left_edge =
+      view.transform_point(Eigen::Vector3d(1.0, 1.0 * std::tan(p.frustum.fovx_rad / 2) - 0.12, 0));
+  CHECK(seen(left_edge, nullptr));
+  CHECK_FALSE(seen(left_edge, &plate));
+}

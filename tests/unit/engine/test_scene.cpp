@@ -122,3 +122,29 @@ TEST_CASE("environment validation", "[scene]") {
   env.occupancy->resolution_m = -1;
   CHECK(pointer_of([&] { validate_environment(env); }) == "/occupancy_grid/resolution");
 }
+
+TEST_CASE("oriented_box recovers a rotated, offset box from its corners in any order", "[scene]") {
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(-0.3, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d centre(0.01, -0.02, 0.03), half(0.16, 0.02, 0.11);
+  std::array<Eigen::Vector3d, 8> corners;
+  int i = 0;
+  for (double z : {1.0, -1.0})
+    for (double x : {-1.0, 1.0})
+      for (double y : {1.0, -1.0})
+        corners[i++] = centre + R * Eigen::Vector3d(x * half.x(), y * half.y(), z * half.z());
+  const auto box = asr::scene::oriented_box(corners);
+  CHECK((box.center - centre).norm() < 1e-9);
+  // The same box: every corner is ±b1 ±b2 ±b3 from the centre, and the volumes agree.
+  CHECK(std::abs(box.half_axes.determinant()) ==
+        Approx(half.x() * half.y() * half.z()).epsilon(1e-9));
+  for (const auto& c : corners) {
+    const Eigen::Vector3d u = box.half_axes.inverse() * (c - box.center);
+    CHECK(u.cwiseAbs().maxCoeff() == Approx(1.0).epsilon(1e-9));
+    CHECK(u.cwiseAbs().minCoeff() == Approx(1.0).epsilon(1e-9));
+  }
+  // A cube: any axes, the half extent on each.
+  const auto cube = asr::scene::oriented_box(asr::scene::cube_corners(0.05));
+  CHECK(std::abs(cube.half_axes.determinant()) == Approx(0.05 * 0.05 * 0.05).epsilon(1e-9));
+}

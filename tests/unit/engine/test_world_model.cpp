@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include "engine/search/asr_session.hpp"
 #include "engine/search/world_model.hpp"
 
 using namespace asr;
@@ -70,4 +71,25 @@ TEST_CASE("viewport filter: 0.2 m / 10° away filters, 0.3 m does not", "[world_
   CHECK(wm.not_yet_searched(view_at(0.3, 0), {"Cup", "Knife"}) ==
         std::vector<std::string>{"Cup", "Knife"});
   CHECK(wm.not_yet_searched(view_at(0.1, 20), {"Cup"}) == std::vector<std::string>{"Cup"});
+}
+
+TEST_CASE("a partial instance is contradicted by an object found elsewhere, not by one it matches",
+          "[search]") {
+  ism::SceneInstance inst;
+  inst.missing = {{"Plate", "1"}, {"Cup", "1"}};
+  ism::MatchedObject knife;
+  knife.key = {"Knife", "1"};
+  inst.objects = {knife};
+  // Both missing objects still missing in the world: nothing contradicts the instance.
+  std::map<ism::MemberKey, int> still = {{{"Plate", "1"}, 1}, {{"Cup", "1"}, 1}};
+  CHECK_FALSE(search::contradicted_by_found(inst, still));
+  // The cup was found, but this instance does not hold it: it expects it elsewhere.
+  still.erase({"Cup", "1"});
+  CHECK(search::contradicted_by_found(inst, still));
+  // The cup also matched elsewhere in the instance's tree (a leaf occurring twice): no
+  // contradiction, only a second occurrence left unmatched.
+  ism::MatchedObject cup;
+  cup.key = {"Cup", "1"};
+  inst.objects.push_back(cup);
+  CHECK_FALSE(search::contradicted_by_found(inst, still));
 }

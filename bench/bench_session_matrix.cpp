@@ -1,0 +1,114 @@
+// The session matrix: every bundled world × {simple, apo} × seeds 1…5 × two start poses, with the
+// default limits. Prints the success rate, median and max views and robot time per world and
+// rater, the views spent per found object, and every failure with its reason; then, for the
+// default rater, the same matrix with each of our departures from the seed switched off or on.
+// Usage: bench_session_matrix [DATA_DIR] [WORLD [SEED]]   (only that world's / seed's cells)
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "tests/support/session_matrix.hpp"
+
+using namespace asr;
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct Row {
+  int runs = 0, successes = 0;
+  std::vector<double> views, robot_s, per_object;
+  void add(const test::MatrixResult& r) {
+    ++runs;
+    successes += r.success();
+    views.push_back(r.views);
+    robot_s.push_back(r.robot_seconds);
+    if (!r.new_object_views.empty())
+      per_object.push_back(static_cast<double>(r.views) / r.new_object_views.size());
+  }
+};
+
+const char* rater_name(ism::Rater r) {
+  return r == ism::Rater::Simple ? "simple" : "apo";
+}
+
+struct Variant {
+  const char* name;
+  void (*tune)(search::SessionConfig&);
+};
+
+const Variant kVariants[] = {
+    {"defaults", nullptr},
+    {"contradicted instances kept (seed)",
+     [](search::SessionConfig& c) { c.drop_contradicted_instances = false; }},
+    {"box visibility on", [](search::SessionConfig& c) { c.box_visibility = true; }},
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string data_dir = argc > 1 ? argv[1] : "data";
+  const std::string only = argc > 2 ? argv[2] : "";
+  const int only_seed = argc > 3 ? std::atoi(argv[3]) : 0;
+  const test::BundledWorlds bundled(data_dir);
+  std::vector<test::MatrixCell> cells;
+  for (const auto& cell : test::full_matrix(bundled)) {
+    if (!only.empty() && cell.world != only) continue;
+    if (only_seed > 0 && cell.seed != static_cast<std::uint64_t>(only_seed)) continue;
+    cells.push_back(cell);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::map<std::pair<std::string, std::string>, Row> rows;
+  std::vector<std::string> failures;
+  for (const auto& r : test::run_cells(bundled, cells)) {
+    rows[{r.cell.world, rater_name(r.cell.rater)}].add(r);
+    if (!r.success()) failures.push_back(r.describe());
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("Session matrix (default limits, simulated MILD without noise; %.0f s)\n\n", secs);
+  std::printf(
+      "| world | rater | success | median views | max views | median robot s | max robot s | "
+      "views per found object (median) |\n|---|---|---:|---:|---:|---:|---:|---:|\n");
+  for (const auto& [key, row] : rows) {
+    std::printf("| %s | %s | %d/%d | %.0f | %.0f | %.0f | %.0f | %.1f |\n", key.first.c_str(),
+                key.second.c_str(), row.successes, row.runs, median(row.views),
+                *std::max_element(row.views.begin(), row.views.end()), median(row.robot_s),
+                *std::max_element(row.robot_s.begin(), row.robot_s.end()), median(row.per_object));
+  }
+  std::printf("\nFailures: %zu\n", failures.size());
+  for (const auto& f : failures) std::printf("- %s\n", f.c_str());
+
+  // Our departures from the seed, each on its own, with the default rater.
+  std::vector<test::MatrixCell> apo;
+  for (const auto& c : cells) {
+    if (c.rater == search::SessionConfig{}.recognition.rater) apo.push_back(c);
+  }
+  std::printf("\nDepartures from the seed (default rater; success, median views)\n\n| variant |");
+  for (const auto& w : bundled.worlds()) std::printf(" %s |", w.name.c_str());
+  std::printf("\n|---|");
+  for (std::size_t i = 0; i < bundled.worlds().size(); ++i) std::printf("---:|");
+  std::printf("\n");
+  for (const auto& v : kVariants) {
+    std::map<std::string, Row> by_world;
+    for (const auto& r : test::run_cells(bundled, apo, v.tune)) by_world[r.cell.world].add(r);
+    std::printf("| %s |", v.name);
+    for (const auto& w : bundled.worlds()) {
+      const Row& row = by_world[w.name];
+      if (row.runs == 0)
+        std::printf(" – |");
+      else
+        std::printf(" %d/%d, %.0f |", row.successes, row.runs, median(row.views));
+    }
+    std::printf("\n");
+  }
+  return 0;
+}

@@ -1,0 +1,84 @@
+#pragma once
+// The bundled worlds as ASR session scenarios, for the session matrix (bench_session_matrix and
+// the component test): every world with the categories to decide on, the predicate it can
+// satisfy and two start poses, loaded from data/ the way `make run` seeds it.
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/ism/recognizer.hpp"
+#include "engine/prediction/pose_predictor.hpp"
+#include "engine/search/asr_session.hpp"
+
+namespace asr::test {
+
+struct SessionWorld {
+  std::string name;  // the environment's name in the demo data
+  std::vector<scene::ObjectPlacement> placements;
+  std::shared_ptr<const nbv::CostGrid> cost_grid;  // null: no map
+  std::vector<std::string> categories;
+  std::vector<search::RequiredScene> required;
+  std::vector<robot::RobotConfiguration> starts;
+};
+
+struct MatrixCell {
+  std::string world;
+  ism::Rater rater = ism::Rater::Apo;
+  std::uint64_t seed = 1;
+  std::size_t start = 0;
+};
+
+struct MatrixResult {
+  MatrixCell cell;
+  search::Outcome outcome = search::Outcome::None;
+  std::string reason;
+  int views = 0;
+  double robot_seconds = 0.0;
+  std::size_t found = 0;              // objects found that the world placed
+  std::size_t placed = 0;             // objects the world placed
+  std::vector<int> new_object_views;  // the view count at which each object became found
+  bool success() const {
+    return outcome == search::Outcome::FoundAllObjects ||
+           outcome == search::Outcome::FoundAllRequiredScenes;
+  }
+  std::string describe() const;  // "world rater seed N start K: outcome reason, V views, F/P"
+};
+
+// The demo data (recordings with their imported models, object metadata, worlds, the map).
+class BundledWorlds {
+ public:
+  explicit BundledWorlds(const std::string& data_dir);
+  ~BundledWorlds();
+  BundledWorlds(const BundledWorlds&) = delete;
+  BundledWorlds& operator=(const BundledWorlds&) = delete;
+
+  const std::vector<SessionWorld>& worlds() const { return worlds_; }
+  const SessionWorld& world(const std::string& name) const;
+  // A session configuration with the defaults, the object metadata and the world's predicate.
+  search::SessionConfig config(const SessionWorld& w) const;
+  // Runs one session of the matrix; `tune` may change the configuration before it starts.
+  MatrixResult run(const MatrixCell& cell, void (*tune)(search::SessionConfig&) = nullptr) const;
+
+ private:
+  struct Model {
+    std::unique_ptr<ism::Recognizer> recognizer;
+    std::unique_ptr<prediction::PosePredictor> predictor;
+    scene::Demonstration demonstration;
+  };
+  std::map<std::string, Model> models_;
+  std::map<std::string, scene::ObjectTypeInfo> types_;
+  std::vector<SessionWorld> worlds_;
+};
+
+// Every cell: each world × {simple, apo} × seeds 1…5 × each start.
+std::vector<MatrixCell> full_matrix(const BundledWorlds& worlds);
+
+// Runs the cells on `threads` threads (0: one per core); results in the order of `cells`.
+std::vector<MatrixResult> run_cells(const BundledWorlds& worlds,
+                                    const std::vector<MatrixCell>& cells,
+                                    void (*tune)(search::SessionConfig&) = nullptr,
+                                    unsigned threads = 0);
+
+}  // namespace asr::test
