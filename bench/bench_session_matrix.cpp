@@ -51,6 +51,10 @@ const Variant kVariants[] = {
     {"contradicted instances kept (seed)",
      [](search::SessionConfig& c) { c.drop_contradicted_instances = false; }},
     {"box visibility on", [](search::SessionConfig& c) { c.box_visibility = true; }},
+    {"weak instances before demonstrated poses (seed)",
+     [](search::SessionConfig& c) { c.weak_instance_confidence = 0.0; }},
+    {"prediction factor g = 2", [](search::SessionConfig& c) { c.prediction.factor = 2.0; }},
+    {"prediction factor g = 4", [](search::SessionConfig& c) { c.prediction.factor = 4.0; }},
 };
 
 }  // namespace

@@ -282,6 +282,7 @@ State AsrSession::scene_recognition() {
   const auto found = world_.found_objects();
   const auto missing = world_.missing();
   buffer_.clear();
+  informed_before_weak_ = false;
   std::string message;
   for (const auto& m : models_) {
     auto& status = scenes_[m.name];
@@ -360,6 +361,13 @@ std::vector<RequiredSceneStatus> AsrSession::required_scenes() const {
 
 State AsrSession::object_pose_prediction() {
   cloud_.clear();
+  if (config_.mode == SearchMode::Combined && !informed_exhausted_ && !buffer_.empty() &&
+      std::all_of(buffer_.begin(), buffer_.end(), [this](const auto& b) {
+        return b.confidence < config_.weak_instance_confidence;
+      })) {
+    informed_before_weak_ = true;  // the buffer stays for when the demonstrated poses are done
+    return State::DirectSearch;
+  }
   if (!buffer_.empty()) {
     std::map<std::string, prediction::CategoryModel> models;
     for (const auto& m : models_) {
@@ -508,6 +516,10 @@ State AsrSession::direct_search() {
     }
     informed_exhausted_ = true;
     emit(EventKind::View, "informed direct search exhausted");
+    if (informed_before_weak_) {
+      informed_before_weak_ = false;
+      return State::ObjectPosePrediction;  // now the weak instances' predictions
+    }
   }
   // §9.2 uninformed: views covering the places objects can lie, most new coverage per second.
   while (auto v = next_uninformed_view()) {

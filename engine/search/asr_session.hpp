@@ -99,6 +99,10 @@ struct SessionConfig {
   // Ours: partial instances contradicted by the found objects do not enter the buffer (see
   // contradicted_by_found). false keeps every partial instance, as the seed does.
   bool drop_contradicted_instances = true;
+  // Ours: while every buffered instance is weaker than this confidence, the demonstrated poses
+  // (informed direct search, §9.1) are searched before the instances' predictions; 0 = the seed's
+  // order (indirect search whenever the buffer holds anything).
+  double weak_instance_confidence = 0.25;
   int max_demo_poses = 200;  // informed search: demonstrated poses per key (§9.1)
 };
 
@@ -213,6 +217,7 @@ class AsrSession {
   bool visiting_for_direct_ = false;
   std::optional<geometry::Pose> reached_view_;
   bool informed_exhausted_ = false;
+  bool informed_before_weak_ = false;  // direct search is visiting before weak instances
   std::vector<nbv::UsedView> filtered_views_;  // planned views whose types the filter dropped
   std::optional<CoverageSearch> coverage_;     // built on first use
   std::size_t coverage_recorded_ = 0;          // viewports already counted in it

@@ -30,5 +30,5 @@ TEST_CASE("session matrix, default rater: success rate per world and clean endin
   CHECK(successes["scene_a"] == 10);
   CHECK(successes["scene_b"] == 10);
   CHECK(successes["story_1_all_in_schrank"] >= 8);
-  CHECK(successes["story_1"] >= 5);
+  CHECK(successes["story_1"] == 10);
 }

@@ -52,6 +52,11 @@ std::string MatrixResult::describe() const {
     << cell.seed << " start " << cell.start << ": " << search::outcome_name(outcome)
     << (reason.empty() ? "" : " " + reason) << ", " << views << " views, " << found << "/" << placed
     << " objects";
+  if (!missing.empty()) {
+    s << " (missing";
+    for (const auto& m : missing) s << " " << m;
+    s << ")";
+  }
   return s.str();
 }
 
@@ -168,14 +173,16 @@ MatrixResult BundledWorlds::run(const MatrixCell& cell,
   r.views = session.statistics().views;
   r.robot_seconds = session.statistics().robot_seconds;
   r.placed = w.placements.size();
-  for (const auto& f : session.world_model().found_objects()) {
-    for (const auto& p : w.placements) {
-      if (p.type == f.type && p.instance_id == f.instance_id &&
-          (p.pose.position - f.pose.position).norm() < 0.05) {
-        ++r.found;
-        break;
-      }
-    }
+  const auto found = session.world_model().found_objects();
+  for (const auto& p : w.placements) {
+    const bool seen = std::any_of(found.begin(), found.end(), [&p](const auto& f) {
+      return p.type == f.type && p.instance_id == f.instance_id &&
+             (p.pose.position - f.pose.position).norm() < 0.05;
+    });
+    if (seen)
+      ++r.found;
+    else
+      r.missing.push_back(p.type + "/" + p.instance_id);
   }
   return r;
 }

@@ -39,6 +39,7 @@ struct MatrixResult {
   std::size_t found = 0;              // objects found that the world placed
   std::size_t placed = 0;             // objects the world placed
   std::vector<int> new_object_views;  // the view count at which each object became found
+  std::vector<std::string> missing;   // "type/id" of the placed objects not found
   bool success() const {
     return outcome == search::Outcome::FoundAllObjects ||
            outcome == search::Outcome::FoundAllRequiredScenes;
