@@ -54,7 +54,8 @@ const Variant kVariants[] = {
     {"weak instances before demonstrated poses (seed)",
      [](search::SessionConfig& c) { c.weak_instance_confidence = 0.0; }},
     {"prediction factor g = 2", [](search::SessionConfig& c) { c.prediction.factor = 2.0; }},
-    {"prediction factor g = 4", [](search::SessionConfig& c) { c.prediction.factor = 4.0; }},
+    {"uninformed positions 0.75 m apart (before)",
+     [](search::SessionConfig& c) { c.direct.grid_spacing_m = 0.75; }},
 };
 
 }  // namespace

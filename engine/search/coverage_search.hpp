@@ -22,8 +22,11 @@
 namespace asr::search {
 
 struct CoverageParameters {
-  double grid_spacing_m = 0.75;    // direct.grid_spacing_m: robot positions
-  double azimuth_step_deg = 30.0;  // direct.azimuth_step_deg
+  // direct.grid_spacing_m: robot positions. 0.35 m, chosen by bench_session_matrix: with 0.75 m
+  // the cupboard world's plate, seen only from deep in a 15 cm corridor, was missed in 2 of 10
+  // runs (docs/PERFORMANCE.md).
+  double grid_spacing_m = 0.35;
+  double azimuth_step_deg = 30.0;                                  // direct.azimuth_step_deg
   std::vector<double> elevations_deg = {-40.0, -20.0, 0.0, 20.0};  // direct.elevations_deg
   std::vector<Eigen::Vector2d> positions;  // robot positions given by the scenario; empty: grid
   double target_spacing_m = 0.1;           // lattice of target points
