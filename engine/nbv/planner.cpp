@@ -191,8 +191,10 @@ bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters
   const FrustumPlanes planes(p.frustum);
   const Eigen::Vector3d centre = pr.position + pr.box_offset;
   const Eigen::Matrix3d box = g.R.transpose() * pr.box_half_axes;
-  return seen_by(p.frustum_mode, planes.room(g.R.transpose() * (centre - g.left), box) >= 0,
-                 planes.room(g.R.transpose() * (centre - g.right), box) >= 0);
+  auto inside = [&](const Eigen::Vector3d& camera) {
+    return planes.room(g.R.transpose() * (centre - camera), box) >= 0;
+  };
+  return seen_by(p.frustum_mode, inside(g.left), inside(g.right));
 }
 
 // u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
@@ -503,9 +505,11 @@ NbvResult plan(const NbvRequest& request) {
   const FrustumPlanes planes(p.frustum);
   // Inside the frusta of the cameras at ±B/2 along the view y axis (§6.3): the camera frames are
   // the view frame shifted along y. `x` is the box centre in the view frame, `box` its half axes.
-  auto stereo_sees = [&](const Eigen::Vector3d& x, const Eigen::Matrix3d& box) {
-    return seen_by(p.frustum_mode, planes.room(x - Eigen::Vector3d(0, half_b, 0), box) >= 0,
-                   planes.room(x + Eigen::Vector3d(0, half_b, 0), box) >= 0);
+  auto stereo_sees = [&](const Eigen::Vector3d& x, const Eigen::Matrix3d* box) {
+    const Eigen::Vector3d l = x - Eigen::Vector3d(0, half_b, 0),
+                          r = x + Eigen::Vector3d(0, half_b, 0);
+    if (!box) return seen_by(p.frustum_mode, planes.room(l) >= 0, planes.room(r) >= 0);
+    return seen_by(p.frustum_mode, planes.room(l, *box) >= 0, planes.room(r, *box) >= 0);
   };
 
   const Pose current_view = robot::view_pose(p.robot, request.current);
@@ -573,6 +577,7 @@ NbvResult plan(const NbvRequest& request) {
       if (!(best_dot > cos_normal)) return;
       const double un = geometry::kernel_of_cos(best_dot, p.normal_angle_rad);
       if (un <= 0) return;
+      const bool has_box = !pr.box_half_axes.isZero(0.0);
       for (int k : lookup[cell_of(dn)]) {
         const double cos_a = axes[k].dot(dn);
         if (!(cos_a > cos_cone)) continue;
@@ -581,13 +586,17 @@ NbvResult plan(const NbvRequest& request) {
         const double depth = axes[k].dot(d);
         const double ud = kernel(std::abs(depth - best_depth), depth_range);
         if (ud <= 0) continue;
-        const Eigen::Vector3d db = d + pr.box_offset;
-        Eigen::Matrix3d box;
-        box.row(0) = axes[k].transpose() * pr.box_half_axes;
-        box.row(1) = ys[k].transpose() * pr.box_half_axes;
-        box.row(2) = zs[k].transpose() * pr.box_half_axes;
-        if (!stereo_sees(Eigen::Vector3d(axes[k].dot(db), ys[k].dot(db), zs[k].dot(db)), box))
-          continue;
+        if (!has_box) {
+          if (!stereo_sees(Eigen::Vector3d(depth, ys[k].dot(d), zs[k].dot(d)), nullptr)) continue;
+        } else {  // the box centre and half axes in the view frame
+          const Eigen::Vector3d db = d + pr.box_offset;
+          Eigen::Matrix3d box;
+          box.row(0) = axes[k].transpose() * pr.box_half_axes;
+          box.row(1) = ys[k].transpose() * pr.box_half_axes;
+          box.row(2) = zs[k].transpose() * pr.box_half_axes;
+          if (!stereo_sees(Eigen::Vector3d(axes[k].dot(db), ys[k].dot(db), zs[k].dot(db)), &box))
+            continue;
+        }
         acc[static_cast<std::size_t>(k) * types.size() + pred_type[i]] += ua * ud * un;
         touched[k] = 1;
       }

@@ -40,8 +40,7 @@ struct Frustum {
   double ncp_m = 0.4;
   double fcp_m = 1.5;
   // See FrustumPlanes::room (which computes the trigonometry once for many tests).
-  double room(const Eigen::Vector3d& x,
-              const Eigen::Matrix3d& half_axes = Eigen::Matrix3d::Zero()) const;
+  double room(const Eigen::Vector3d& x) const;
   // x lies inside with at least `margin` to every border (a sphere of that radius fits).
   bool contains(const Eigen::Vector3d& x, double margin = 0.0) const { return room(x) >= margin; }
 };
@@ -62,8 +61,11 @@ class FrustumPlanes {
   // `half_axes` (a box centred at x, its half-edge vectors as columns, same frame) each plane's
   // distance is reduced by the box's extent along the plane's normal, so room ≥ 0 iff the whole
   // box is inside.
-  double room(const Eigen::Vector3d& x,
-              const Eigen::Matrix3d& half_axes = Eigen::Matrix3d::Zero()) const {
+  double room(const Eigen::Vector3d& x) const {
+    return std::min({x.x() - ncp_, fcp_ - x.x(), x.x() * sx_ - std::abs(x.y()) * cx_,
+                     x.x() * sy_ - std::abs(x.z()) * cy_});
+  }
+  double room(const Eigen::Vector3d& x, const Eigen::Matrix3d& half_axes) const {
     // Extent of the box along the inward normal n of a plane: Σ_k |n·b_k|.
     auto extent = [&half_axes](double nx, double ny, double nz) {
       return (nx * half_axes.row(0) + ny * half_axes.row(1) + nz * half_axes.row(2))
@@ -82,8 +84,8 @@ class FrustumPlanes {
   double ncp_, fcp_, sx_, cx_, sy_, cy_;
 };
 
-inline double Frustum::room(const Eigen::Vector3d& x, const Eigen::Matrix3d& half_axes) const {
-  return FrustumPlanes(*this).room(x, half_axes);
+inline double Frustum::room(const Eigen::Vector3d& x) const {
+  return FrustumPlanes(*this).room(x);
 }
 
 // A predicted object pose with its lines of sight (world frame) and their active flags.

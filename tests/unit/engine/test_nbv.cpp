@@ -282,8 +282,9 @@ TEST_CASE("frustum room with a box is ≥ 0 exactly when all eight corners are i
     if (std::abs(room) < 1e-12) continue;  // on a border: either answer is right
     CHECK((room >= 0) == corners);
     (corners ? inside : outside) += 1;
-    // Without a box it is the point test.
+    // Without a box it is the point test, and the point formula is the box one with no extent.
     CHECK((planes.room(c) >= 0) == f.contains(c));
+    CHECK(planes.room(c) == Approx(planes.room(c, Eigen::Matrix3d::Zero())).margin(1e-12));
   }
   CHECK(inside > 500);
   CHECK(outside > 500);
