@@ -68,15 +68,27 @@ target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3)
 
 # ---- robot adapters: implementations of the engine's robot port ----
 add_library(asr_robot_adapters STATIC
+  robot_adapters/protocol/json_fields.cpp
+  robot_adapters/protocol/geometry_json.cpp
+  robot_adapters/protocol/robot_protocol.cpp
   robot_adapters/sim/sim_robot.cpp
+  robot_adapters/http/http_transport.cpp
+  robot_adapters/http/http_robot.cpp
+  robot_adapters/external/external_robot.cpp
+  robot_adapters/recording_port.cpp
+  robot_adapters/adapter_factory.cpp
 )
-target_link_libraries(asr_robot_adapters PUBLIC asr_engine)
+target_link_libraries(asr_robot_adapters PUBLIC asr_engine nlohmann_json::nlohmann_json
+  PRIVATE Boost::boost Threads::Threads)
+target_compile_definitions(asr_robot_adapters PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 
 # ---- server: HTTP, JSON, problem+json, metrics ----
 # The spec is embedded in the binary so that GET /v1/openapi.yaml serves exactly the contract
 # it was built with.
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api_spec/openapi.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/api_spec/openapi.yaml
+  ${CMAKE_SOURCE_DIR}/api_spec/robot-protocol.yaml)
 file(READ ${CMAKE_SOURCE_DIR}/api_spec/openapi.yaml ASR_OPENAPI_YAML)
+file(READ ${CMAKE_SOURCE_DIR}/api_spec/robot-protocol.yaml ASR_ROBOT_PROTOCOL_YAML)
 configure_file(server/openapi_spec.cpp.in ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp @ONLY)
 add_library(asr_server_lib STATIC
   server/http_server.cpp
@@ -91,7 +103,11 @@ add_library(asr_server_lib STATIC
   server/handlers_ism.cpp
   server/handlers_nbv.cpp
   server/cost_grid_cache.cpp
+  server/session_codec.cpp
+  server/session_executor.cpp
   server/session_manager.cpp
+  server/sim_world.cpp
+  server/sim_robot_service.cpp
   server/handlers_sessions.cpp
   server/codecs_ism.cpp
   server/recognizer_cache.cpp

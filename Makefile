@@ -24,8 +24,9 @@ contract-tools: deps
 	@if [ ! -x $(REDOCLY) ]; then cd $(CONTRACT_DIR) && npm ci --no-audit --no-fund --loglevel=error; fi
 
 spec: contract-tools
-	$(REDOCLY) lint api_spec/openapi.yaml
+	$(REDOCLY) lint api_spec/openapi.yaml api_spec/robot-protocol.yaml
 	$(REDOCLY) bundle api_spec/openapi.yaml --ext json -o $(BUILD_DIR)/openapi.json
+	$(REDOCLY) bundle api_spec/robot-protocol.yaml --ext json -o $(BUILD_DIR)/robot-protocol.json
 
 test: build spec
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
@@ -49,7 +50,7 @@ bench: build
 	$(BUILD_DIR)/bin/bench_session_matrix data
 
 lint: contract-tools
-	$(REDOCLY) lint api_spec/openapi.yaml
+	$(REDOCLY) lint api_spec/openapi.yaml api_spec/robot-protocol.yaml
 	clang-format --dry-run --Werror $$(git ls-files '*.cpp' '*.hpp')
 
 format:

@@ -63,6 +63,18 @@ paths:
               example: {status: ok}
         '503':
           $ref: '#/components/responses/Unavailable'
+  /v1/robot-protocol.yaml:
+    get:
+      tags: [system]
+      operationId: getRobotProtocol
+      summary: The robot protocol that robot bridges serve (referenced by this document)
+      responses:
+        '200':
+          description: the OpenAPI document of the robot protocol
+          content:
+            application/yaml:
+              schema:
+                type: string
   /readyz:
     get:
       tags: [system]
@@ -679,11 +691,15 @@ paths:
       summary: Create an ASR session
       description: |
         A session searches the environment for the objects of its categories with a robot
-        adapter — today the simulated MILD (`adapter: sim`), which detects the environment's
-        object placements (ALGORITHMS.md §10–11). It starts idle: `step` advances it one
-        transition, `run` drives it to an outcome in the background. Every step is written to
-        the database; after a restart a session continues where it was (it is rebuilt by
-        replaying its steps with the same seed).
+        adapter: the simulated MILD (`sim`), a robot over the robot protocol (`http`), or a
+        robot the client drives (`external`) (ALGORITHMS.md §10–11, docs/ROBOTS.md). It starts
+        idle: `step` advances it one transition, `run` drives it to an outcome in the
+        background. Every step is written to the database; after a restart a session continues
+        where it was: a `sim` session is rebuilt by replaying its steps with the same seed, any
+        other from the recorded answers of its robot, which is then asked where it is.
+        When the robot fails (no answer, an error), the session ends `aborted` with reason
+        `robot_unavailable: …` or `robot_error: …` naming the call, `resumable: true`; `run`
+        (or `step`) tries the failed call again.
       requestBody:
         required: true
         content:
@@ -717,6 +733,8 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '502':
+          $ref: '#/components/responses/RobotUnavailable'
   /v1/sessions/{id}:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -797,6 +815,51 @@ paths:
                 $ref: '#/components/schemas/Session'
         '404':
           $ref: '#/components/responses/NotFound'
+  /v1/sessions/{id}/robot-results:
+    parameters:
+      - $ref: '#/components/parameters/SessionId'
+    post:
+      tags: [sessions]
+      operationId: postRobotResult
+      summary: The result of the pending robot command (adapter external)
+      description: |
+        Answers the command the session shows as `pending` (its `id` is the `command_id`):
+        `{"state": …}` for kind state, `{"move": …}` for move, `{"detect": …}` for detect, in the
+        robot protocol's JSON, or `{"failure": {"kind", "message"}}` if the robot could not do
+        it (the session then suspends as for any robot failure). The same command answered
+        again is accepted once (`duplicate: true`, nothing changes); another command id is a 409.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/RobotResult'
+            example:
+              command_id: c41327-3
+              result: {move: {reached: true, configuration: {x: -0.9, y: -0.1, theta: 1.9, pan: 0.1, tilt: -0.5}, seconds: 4.2}}
+      responses:
+        '200':
+          description: accepted
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [command_id, accepted, duplicate]
+                additionalProperties: false
+                properties:
+                  command_id: {type: string}
+                  accepted: {type: boolean}
+                  duplicate: {type: boolean}
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/Invalid'
   /v1/sessions/{id}/events:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -1110,6 +1173,12 @@ components:
             $ref: '#/components/schemas/Problem'
     Conflict:
       description: conflicts with the current state (e.g. the name exists)
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    RobotUnavailable:
+      description: the robot did not answer, or not as the robot protocol says (detail names the call)
       content:
         application/problem+json:
           schema:
@@ -2089,14 +2158,39 @@ components:
             type: string
         robot:
           type: object
-          required: [adapter, start]
+          description: |
+            The robot adapter. `sim`: the simulated MILD in-process, detecting the environment's
+            object placements (needs `start`). `http`: a robot-side bridge serving the robot
+            protocol (`robot-protocol.yaml`) at `url` — `asr-server sim-robot`, the ROS 1
+            bridge, or a robot's own service; calls time out after `timeout_s` and are retried
+            `retries` times. `external`: the client performs the robot's commands — the session
+            shows the `pending` command and waits for `POST .../robot-results` (`start`
+            optional: without it the first command asks where the robot is; `capabilities`
+            optional, MILD's by default; `timeout_s` per command, default 3600).
+          required: [adapter]
           additionalProperties: false
           properties:
             adapter:
               type: string
-              enum: [sim]
+              enum: [sim, http, external]
             start:
               $ref: '#/components/schemas/RobotConfiguration'
+            url:
+              type: string
+              description: 'http: the bridge, e.g. http://127.0.0.1:8090'
+            timeout_s:
+              type: number
+              exclusiveMinimum: 0
+              maximum: 86400
+              description: 'http: per call (default 10); external: per command (default 3600)'
+            retries:
+              type: integer
+              minimum: 0
+              maximum: 10
+              default: 2
+              description: 'http: further attempts of a call that got no answer (with backoff)'
+            capabilities:
+              $ref: './robot-protocol.yaml#/components/schemas/Capabilities'
         mode:
           type: string
           enum: [combined, indirect, direct]
@@ -2148,8 +2242,8 @@ components:
         updated_at: {type: string}
     Session:
       type: object
-      required: [id, state, outcome, reason, running, steps, found_objects, missing_objects, required_scenes,
-                 instances, views, predictions, statistics, request]
+      required: [id, state, outcome, reason, running, resumable, pending, steps, found_objects, missing_objects,
+                 required_scenes, instances, views, predictions, statistics, request]
       additionalProperties: false
       properties:
         id:
@@ -2168,6 +2262,15 @@ components:
           description: e.g. the limit that ended it, or why it was aborted
         running:
           type: boolean
+          description: a run (or a step) is in progress
+        resumable:
+          type: boolean
+          description: the robot failed (outcome aborted, reason robot_…); run or step tries again
+        pending:
+          description: the robot command the session waits for (adapter external), else null
+          oneOf:
+            - $ref: '#/components/schemas/RobotCommand'
+            - type: 'null'
         steps:
           type: integer
         found_objects:
@@ -2273,6 +2376,46 @@ components:
               additionalProperties: {type: number}
         request:
           $ref: '#/components/schemas/SessionRequest'
+    RobotCommand:
+      type: object
+      required: [id, kind]
+      additionalProperties: false
+      properties:
+        id: {type: string, description: the command_id of its result}
+        kind:
+          type: string
+          enum: [state, move, detect]
+        goal:
+          $ref: '#/components/schemas/RobotConfiguration'
+        types:
+          type: array
+          items: {type: string}
+    RobotResult:
+      type: object
+      required: [command_id, result]
+      additionalProperties: false
+      properties:
+        command_id: {type: string, maxLength: 100}
+        result:
+          type: object
+          description: exactly one of the fields
+          additionalProperties: false
+          properties:
+            state:
+              $ref: './robot-protocol.yaml#/components/schemas/State'
+            move:
+              $ref: './robot-protocol.yaml#/components/schemas/MoveResult'
+            detect:
+              $ref: './robot-protocol.yaml#/components/schemas/DetectionResult'
+            failure:
+              type: object
+              required: [kind, message]
+              additionalProperties: false
+              properties:
+                kind:
+                  type: string
+                  enum: [robot_unavailable, robot_error]
+                message: {type: string}
     SessionEvent:
       type: object
       required: [id, kind, from_state, to_state, message, created_at]

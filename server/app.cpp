@@ -21,7 +21,7 @@ HttpResponse no_content() {
   return r;
 }
 
-App::App(storage::Database& db) : db_(db) {
+App::App(storage::Database& db, int session_threads) : db_(db), sessions_(*this, session_threads) {
   register_system_routes(*this);
   register_catalog_routes(*this);
   register_import_routes(*this);
@@ -32,24 +32,8 @@ App::App(storage::Database& db) : db_(db) {
 
 HttpResponse App::handle(const HttpRequest& req) {
   const auto t0 = std::chrono::steady_clock::now();
-  const auto m = router_.match(req.method, req.path);
-  std::string label = "unmatched";
-  HttpResponse res;
-  if (m.kind == RouteMatch::Kind::NotFound) {
-    res = problem(404, "no resource at '" + req.path + "'", "", req.path);
-  } else if (m.kind == RouteMatch::Kind::MethodNotAllowed) {
-    res = problem(405, req.method + " is not allowed on '" + req.path + "'", "", req.path);
-    std::string allow;
-    for (const auto& a : m.allowed) allow += (allow.empty() ? "" : ", ") + a;
-    res.headers.emplace_back("Allow", allow);
-  } else {
-    label = m.route->pattern;
-    try {
-      res = m.route->handler(req, m.params);
-    } catch (...) {
-      res = problem_from_current_exception(req.path);
-    }
-  }
+  std::string label;
+  HttpResponse res = dispatch(router_, req, &label);
   if (req.method == "HEAD") res.body.clear();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

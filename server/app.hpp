@@ -22,7 +22,8 @@ constexpr std::size_t kImportBodyLimit = 64u << 20;
 
 class App {
  public:
-  explicit App(storage::Database& db);
+  // `session_threads`: how many sessions step at the same time (the others queue).
+  explicit App(storage::Database& db, int session_threads = 4);
   App(const App&) = delete;
   App& operator=(const App&) = delete;
 
@@ -46,7 +47,7 @@ class App {
   Metrics metrics_;
   RecognizerCache recognizers_;
   CostGridCache cost_grids_;
-  SessionManager sessions_{*this};  // last: its running sessions stop first
+  SessionManager sessions_;  // last: its running sessions stop first
   std::atomic<bool> draining_{false};
 };
 

@@ -9,6 +9,7 @@
 #include "engine/scene/environment.hpp"
 #include "engine/scene/object_type.hpp"
 #include "engine/scene/observation.hpp"
+#include "robot_adapters/protocol/geometry_json.hpp"
 #include "server/json_io.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/import/importers.hpp"
@@ -23,16 +24,12 @@ constexpr std::size_t kMaxObservationsPerRequest = 1000000;
 constexpr std::size_t kMaxLinesOfSight = 10000;
 constexpr std::size_t kMaxEnvironmentObjects = 100000;
 
-Eigen::Vector3d read_vec3(const json& v, const std::string& ptr);
-json write_vec3(const Eigen::Vector3d& v);
-// {"position":[x,y,z],"orientation":[w,x,y,z]}; the quaternion is normalized, a zero or
-// non-finite one is a 422.
-geometry::Pose read_pose(const json& v, const std::string& ptr);
-json write_pose(const geometry::Pose& p);
-
-// {"x","y","theta","pan","tilt"} in metres and radians; pan and tilt default to 0.
-robot::RobotConfiguration read_robot_configuration(const json& v, const std::string& ptr);
-json write_robot_configuration(const robot::RobotConfiguration& c);
+using json_fields::read_pose;
+using json_fields::read_robot_configuration;
+using json_fields::read_vec3;
+using json_fields::write_pose;
+using json_fields::write_robot_configuration;
+using json_fields::write_vec3;
 
 scene::ObjectObservation read_observation(const json& v, const std::string& ptr);
 json write_observation(const scene::ObjectObservation& o);

@@ -1,5 +1,7 @@
 #include "server/config.hpp"
 
+#include <cmath>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -46,6 +48,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_SHUTDOWN_GRACE_S")) {
     c.shutdown_grace_s = to_int(v, "ASR_SHUTDOWN_GRACE_S", 0, 3600);
   }
+  if (auto* v = env("ASR_SESSION_THREADS"))
+    c.session_threads = to_int(v, "ASR_SESSION_THREADS", 1, 256);
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> std::string {
@@ -66,9 +70,69 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.read_timeout_s = to_int(value(), "--read-timeout", 1, 3600);
     else if (a == "--shutdown-grace")
       c.shutdown_grace_s = to_int(value(), "--shutdown-grace", 0, 3600);
+    else if (a == "--session-threads")
+      c.session_threads = to_int(value(), "--session-threads", 1, 256);
     else
       throw std::invalid_argument("unknown option '" + a + "' for serve");
   }
+  return c;
+}
+
+std::vector<double> parse_numbers(const std::string& text, const std::string& what,
+                                  std::size_t min_count, std::size_t max_count) {
+  std::vector<double> out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const auto comma = text.find(',', start);
+    const std::string part =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(part, &used);
+      if (used != part.size() || !std::isfinite(v)) throw std::invalid_argument(part);
+      out.push_back(v);
+    } catch (const std::exception&) {
+      throw std::invalid_argument(what + ": '" + part + "' is not a number");
+    }
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (out.size() < min_count || out.size() > max_count)
+    throw std::invalid_argument(what + " needs " + std::to_string(min_count) + " to " +
+                                std::to_string(max_count) + " comma-separated numbers");
+  return out;
+}
+
+SimRobotConfig parse_sim_robot_args(const std::vector<std::string>& args) {
+  SimRobotConfig c;
+  if (auto* v = env("ASR_DB")) c.db = v;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--db")
+      c.db = value();
+    else if (a == "--host")
+      c.host = value();
+    else if (a == "--port")
+      c.port = to_int(value(), "--port", 0, 65535);
+    else if (a == "--environment")
+      c.environment = value();
+    else if (a == "--start")
+      c.start = value();
+    else if (a == "--seed")
+      c.seed = static_cast<std::uint64_t>(to_int(value(), "--seed", 0, 1 << 30));
+    else if (a == "--time-scale") {
+      c.time_scale = parse_numbers(value(), "--time-scale", 1, 1)[0];
+      if (c.time_scale < 0 || c.time_scale > 100)
+        throw std::invalid_argument("--time-scale must be in 0…100");
+    } else
+      throw std::invalid_argument("unknown option '" + a + "' for sim-robot");
+  }
+  if (c.environment.empty()) throw std::invalid_argument("sim-robot needs --environment NAME");
+  parse_numbers(c.start, "--start", 3, 5);
   return c;
 }
 
@@ -171,7 +235,7 @@ namespace {
 
 constexpr const char* kServeUsage =
     R"(  asr-server serve [--db PATH] [--host HOST] [--port PORT] [--io-threads N] [--workers N]
-                   [--read-timeout S] [--shutdown-grace S]
+                   [--read-timeout S] [--shutdown-grace S] [--session-threads N]
       Serves the API (see /v1/openapi.yaml). --port 0 picks a free port. Prints
       "listening on HOST:PORT" once ready. SIGTERM/SIGINT drain in-flight requests and
       exit 0.
@@ -198,25 +262,36 @@ constexpr const char* kSeedUsage = R"(  asr-server seed [--db PATH] [--force] MA
       when all succeeded. `make run` seeds with data/demo-data.txt.
 )";
 
+constexpr const char* kSimRobotUsage =
+    R"(  asr-server sim-robot --environment NAME [--db PATH] [--host HOST] [--port PORT]
+                   [--start X,Y,THETA[,PAN,TILT]] [--seed N] [--time-scale X]
+      Serves the simulated MILD in the environment NAME of the database over the robot
+      protocol (api_spec/robot-protocol.yaml), for sessions with adapter "http" and for
+      testing robot bridges. --start in metres and radians (default 0,0,0,0,0); --port
+      defaults to 8090 (0 picks a free port); --time-scale X makes moves and detections take
+      X times their simulated seconds of real time (default 0: at once).
+)";
+
 constexpr const char* kEnvironmentUsage = R"(
 Environment: ASR_DB (default ./asr.sqlite), ASR_HOST (127.0.0.1), ASR_PORT (8080),
   ASR_IO_THREADS (2), ASR_WORKERS (2 x cores, at least 4), ASR_READ_TIMEOUT_S (30),
-  ASR_SHUTDOWN_GRACE_S (20). Flags override them.
+  ASR_SHUTDOWN_GRACE_S (20), ASR_SESSION_THREADS (4). Flags override them.
 )";
 
 }  // namespace
 
 std::string usage() {
   return std::string("asr-server — Active Scene Recognition over HTTP/JSON\n\nUsage:\n") +
-         kServeUsage + kImportUsage + kSeedUsage +
+         kServeUsage + kImportUsage + kSeedUsage + kSimRobotUsage +
          "  asr-server --help | --version | COMMAND --help\n" + kEnvironmentUsage;
 }
 
 std::string command_usage(const std::string& command) {
-  const char* text = command == "serve"    ? kServeUsage
-                     : command == "import" ? kImportUsage
-                     : command == "seed"   ? kSeedUsage
-                                           : nullptr;
+  const char* text = command == "serve"       ? kServeUsage
+                     : command == "import"    ? kImportUsage
+                     : command == "seed"      ? kSeedUsage
+                     : command == "sim-robot" ? kSimRobotUsage
+                                              : nullptr;
   if (!text) return "";
   return std::string("Usage:\n") + text + kEnvironmentUsage;
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Command-line and environment configuration of asr-server. Flags override ASR_* variables,
 // which override the defaults.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,17 @@ struct ServeConfig {
   int worker_threads = 0;           // ASR_WORKERS (0 = 2 × cores, at least 4)
   int read_timeout_s = 30;          // ASR_READ_TIMEOUT_S
   int shutdown_grace_s = 20;        // ASR_SHUTDOWN_GRACE_S
+  int session_threads = 4;          // ASR_SESSION_THREADS: sessions stepping at the same time
+};
+
+struct SimRobotConfig {
+  std::string db = "./asr.sqlite";  // ASR_DB
+  std::string host = "127.0.0.1";
+  int port = 8090;  // 0 = any free port
+  std::string environment;
+  std::string start = "0,0,0,0,0";  // x,y,theta[,pan,tilt] in metres and radians
+  std::uint64_t seed = 1;
+  double time_scale = 0.0;
 };
 
 struct ImportConfig {
@@ -36,6 +48,10 @@ struct SeedConfig {
 ServeConfig parse_serve_args(const std::vector<std::string>& args);
 ImportConfig parse_import_args(const std::vector<std::string>& args);
 SeedConfig parse_seed_args(const std::vector<std::string>& args);
+SimRobotConfig parse_sim_robot_args(const std::vector<std::string>& args);
+// "x,y,theta[,pan,tilt]" (throws std::invalid_argument naming `what`).
+std::vector<double> parse_numbers(const std::string& text, const std::string& what,
+                                  std::size_t min_count, std::size_t max_count);
 
 // The options an import command line asks for (throws std::invalid_argument for a bad offset).
 storage::ImportOptions import_options(const ImportConfig& config);

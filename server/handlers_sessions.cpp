@@ -81,6 +81,10 @@ void register_session_routes(App& app) {
   r.add("POST", "/v1/sessions/{id}/cancel", [&app](const HttpRequest&, const PathParams& p) {
     return json_response(200, app.sessions().cancel(p.at("id")));
   });
+  r.add("POST", "/v1/sessions/{id}/robot-results",
+        [&app](const HttpRequest& req, const PathParams& p) {
+          return json_response(200, app.sessions().robot_result(p.at("id"), parse_json_body(req)));
+        });
   r.add("GET", "/v1/sessions/{id}/events", [&app](const HttpRequest& req, const PathParams& p) {
     return events(app, req, p.at("id"));
   });

@@ -28,6 +28,13 @@ void register_system_routes(App& app) {
     r.body = std::string(openapi_yaml());
     return r;
   });
+  // Beside it, so that its relative references ('./robot-protocol.yaml#…') resolve.
+  app.router().add("GET", "/v1/robot-protocol.yaml", [](const HttpRequest&, const PathParams&) {
+    HttpResponse r;
+    r.content_type = "application/yaml";
+    r.body = std::string(robot_protocol_yaml());
+    return r;
+  });
 }
 
 }  // namespace asr::server

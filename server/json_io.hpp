@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "robot_adapters/protocol/json_fields.hpp"
 #include "server/http_server.hpp"
 
 namespace asr::server {
@@ -24,24 +25,16 @@ json parse_json_body(const HttpRequest& req);
 // Same, but an empty body yields an empty object.
 json parse_optional_json_body(const HttpRequest& req);
 
-// "/a" + "b" → "/a/b" with RFC 6901 escaping.
-std::string pointer_append(const std::string& base, std::string_view key);
-std::string pointer_append(const std::string& base, std::size_t index);
-
-// Typed access; every failure is an InvalidArgument (→ 422) naming the pointer.
-const json& require_field(const json& obj, const char* key, const std::string& ptr);
-const json* optional_field(const json& obj, const char* key);
-void expect_object(const json& v, const std::string& ptr);
-// Fields not in `allowed` are an error, so that typos do not pass silently.
-void reject_unknown_fields(const json& obj, std::initializer_list<const char*> allowed,
-                           const std::string& ptr);
-std::string as_string(const json& v, const std::string& ptr, std::size_t max_len = 10000);
-double as_number(const json& v, const std::string& ptr);
-long long as_integer(const json& v, const std::string& ptr, long long min, long long max);
-bool as_bool(const json& v, const std::string& ptr);
-const json& as_array(const json& v, const std::string& ptr, std::size_t max_len);
-
-// A finite-number JSON value for output (nlohmann would print NaN as null).
-json finite_or_null(double v);
+using json_fields::as_array;
+using json_fields::as_bool;
+using json_fields::as_integer;
+using json_fields::as_number;
+using json_fields::as_string;
+using json_fields::expect_object;
+using json_fields::finite_or_null;
+using json_fields::optional_field;
+using json_fields::pointer_append;
+using json_fields::reject_unknown_fields;
+using json_fields::require_field;
 
 }  // namespace asr::server

@@ -8,6 +8,7 @@
 #include "server/config.hpp"
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
+#include "server/sim_robot_service.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/seed.hpp"
@@ -16,7 +17,7 @@ namespace {
 
 int serve(const asr::server::ServeConfig& cfg) {
   asr::storage::Database db(cfg.db);
-  asr::server::App app(db);
+  asr::server::App app(db, cfg.session_threads);
   asr::server::HttpServerOptions opt;
   opt.host = cfg.host;
   opt.port = static_cast<unsigned short>(cfg.port);
@@ -38,6 +39,32 @@ int serve(const asr::server::ServeConfig& cfg) {
   std::cout << "listening on " << cfg.host << ":" << port << std::endl;
   server.run(/*handle_signals=*/true);
   std::cerr << "asr-server: stopped" << std::endl;
+  return 0;
+}
+
+int sim_robot(const asr::server::SimRobotConfig& cfg) {
+  asr::storage::Database db(cfg.db);
+  const auto s = asr::server::parse_numbers(cfg.start, "--start", 3, 5);
+  asr::server::SimRobotServiceOptions o;
+  o.environment = cfg.environment;
+  o.start = {s[0], s[1], s[2], s.size() > 3 ? s[3] : 0.0, s.size() > 4 ? s[4] : 0.0};
+  o.seed = cfg.seed;
+  o.time_scale = cfg.time_scale;
+  asr::server::SimRobotService service(db, o);
+  asr::server::HttpServerOptions opt;
+  opt.host = cfg.host;
+  opt.port = static_cast<unsigned short>(cfg.port);
+  opt.worker_threads = 4;
+  opt.body_limit = [](const std::string&, const std::string&) { return std::size_t{1} << 20; };
+  opt.error_response = [](int status, const std::string& detail) {
+    return asr::server::problem(status, detail);
+  };
+  asr::server::HttpServer server(
+      opt, [&service](const asr::server::HttpRequest& r) { return service.handle(r); });
+  const unsigned short port = server.start();
+  std::cout << "sim-robot: environment " << cfg.environment << ", listening on " << cfg.host << ":"
+            << port << std::endl;
+  server.run(/*handle_signals=*/true);
   return 0;
 }
 
@@ -119,6 +146,7 @@ int main(int argc, char** argv) {
     if (command == "serve") return serve(asr::server::parse_serve_args(args));
     if (command == "import") return import_files(asr::server::parse_import_args(args));
     if (command == "seed") return seed(asr::server::parse_seed_args(args));
+    if (command == "sim-robot") return sim_robot(asr::server::parse_sim_robot_args(args));
     std::cerr << "asr-server: unknown command '" << command << "'\n\n" << asr::server::usage();
     return 2;
   } catch (const std::invalid_argument& e) {

@@ -32,6 +32,8 @@ Kind kind_for(int status) {
       return {"invalid-field", "Invalid field"};
     case 431:
       return {"headers-too-large", "Request header fields too large"};
+    case 502:
+      return {"bad-gateway", "The robot did not answer as it should"};
     case 503:
       return {"unavailable", "Service unavailable"};
     case 507:

@@ -1,5 +1,7 @@
 #include "server/router.hpp"
 
+#include "server/problem.hpp"
+
 namespace asr::server {
 
 namespace {
@@ -61,6 +63,27 @@ std::size_t Router::body_limit(const std::string& method, const std::string& pat
     if (r.method == method && segments_match(r.segments, segs, nullptr)) return r.body_limit;
   }
   return 64 * 1024;
+}
+
+HttpResponse dispatch(const Router& router, const HttpRequest& req, std::string* label) {
+  const auto m = router.match(req.method, req.path);
+  if (label) *label = "unmatched";
+  if (m.kind == RouteMatch::Kind::NotFound)
+    return problem(404, "no resource at '" + req.path + "'", "", req.path);
+  if (m.kind == RouteMatch::Kind::MethodNotAllowed) {
+    HttpResponse res =
+        problem(405, req.method + " is not allowed on '" + req.path + "'", "", req.path);
+    std::string allow;
+    for (const auto& a : m.allowed) allow += (allow.empty() ? "" : ", ") + a;
+    res.headers.emplace_back("Allow", allow);
+    return res;
+  }
+  if (label) *label = m.route->pattern;
+  try {
+    return m.route->handler(req, m.params);
+  } catch (...) {
+    return problem_from_current_exception(req.path);
+  }
 }
 
 }  // namespace asr::server

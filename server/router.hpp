@@ -40,4 +40,8 @@ class Router {
   std::vector<Route> routes_;
 };
 
+// Runs the route of `req`: 404 and 405 (with Allow) problems for requests no route takes, a
+// thrown error as its problem. `label` (optional) receives the route pattern or "unmatched".
+HttpResponse dispatch(const Router& router, const HttpRequest& req, std::string* label = nullptr);
+
 }  // namespace asr::server

@@ -1,19 +1,21 @@
 #pragma once
 // ASR sessions of the server: built from their creation request, stepped on request or run to
-// the end on a background thread, written to SQLite after every step, and rebuilt after a
-// restart by replaying the recorded number of steps (the simulated robot is deterministic).
+// the end by the session executor, written to SQLite after every step, and rebuilt after a
+// restart by replaying the recorded steps — against a fresh simulator (deterministic), or
+// against the recorded answers of any other robot, which then takes over where it is.
 #include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "engine/search/asr_session.hpp"
-#include "robot_adapters/sim/sim_robot.hpp"
+#include "robot_adapters/adapter_factory.hpp"
+#include "robot_adapters/recording_port.hpp"
 #include "server/json_io.hpp"
 #include "server/recognizer_cache.hpp"
+#include "server/session_executor.hpp"
 #include "storage/database.hpp"
 
 namespace asr::server {
@@ -21,51 +23,67 @@ namespace asr::server {
 class App;
 
 struct LiveSession {
-  std::mutex mutex;  // guards everything below while stepping
+  std::mutex mutex;  // held while stepping; guards everything below but the atomics and snapshot
   std::string id;
   json request;
   std::vector<std::shared_ptr<const CompiledModel>> models;
   std::vector<std::unique_ptr<scene::Demonstration>> demonstrations;
-  std::vector<scene::ObjectPlacement> world;
   std::unique_ptr<nbv::CostGrid> grid;
-  std::unique_ptr<robot_adapters::SimRobot> robot;
+  robot_adapters::Adapter robot;
+  std::unique_ptr<robot_adapters::RecordingPort> recorder;  // robots that are not deterministic
   std::unique_ptr<search::AsrSession> session;
   std::size_t persisted_events = 0;
-  std::atomic<bool> running{false};
-  std::atomic<bool> stop{false};
+  int persisted_calls = 0;
+  std::atomic<bool> running{false};   // a run or step job is queued or in progress
+  std::atomic<bool> stop{false};      // cancel, delete or shutdown: no further steps
+  std::atomic<bool> one_step{false};  // the job is a single step (POST step)
+
+  std::mutex snapshot_mutex;
+  json snapshot;  // the resource after the last step, shown while a step is in progress
+
+  search::RobotPort& port() { return recorder ? *recorder : *robot.port; }
 };
 
 class SessionManager {
  public:
-  explicit SessionManager(App& app) : app_(app) {}
-  ~SessionManager();  // stops and joins running sessions (their steps are persisted)
+  SessionManager(App& app, int threads) : app_(app), executor_(threads) {}
+  ~SessionManager();  // stops running sessions between steps (their steps are persisted)
   SessionManager(const SessionManager&) = delete;
   SessionManager& operator=(const SessionManager&) = delete;
 
-  // Validates and creates; returns the summary. Throws InvalidArgument/NotFound/Conflict.
+  // Validates and creates; returns the resource. Throws InvalidArgument/NotFound/Conflict, and
+  // HttpError 502 when the robot does not answer.
   json create(const json& request);
   json summary(const std::string& id);
   json list();
-  json step(const std::string& id);  // 409 when finished
-  json run(const std::string& id);   // starts the background run; 409 when finished
+  json step(const std::string& id);  // one step (waits for it, or for its robot command)
+  json run(const std::string& id);   // queues the run; resumes a suspended session; 409 when over
   json cancel(const std::string& id);
   void remove(const std::string& id);
+  // The result of a client-driven robot's pending command (`adapter: external`).
+  json robot_result(const std::string& id, const json& body);
   // Events after `after`, up to `limit`; waits up to `wait_ms` for one if there is none yet
   // and the session is still going.
   json events(const std::string& id, int after, int limit, int wait_ms, bool* finished);
 
  private:
   std::shared_ptr<LiveSession> load(const std::string& id);
-  std::shared_ptr<LiveSession> build(const std::string& id, const json& request);
+  std::shared_ptr<LiveSession> build(const std::string& id, const json& request,
+                                     std::vector<robot_adapters::RobotCall> recorded);
+  void replay(LiveSession& s, int steps);
   void persist(LiveSession& s);
-  json summary_of(LiveSession& s);
+  json resource(LiveSession& s);  // the current resource (the session's mutex held)
+  json shown(LiveSession& s);     // the resource, or the snapshot while a step is in progress
   bool step_once(LiveSession& s);
+  void schedule(const std::shared_ptr<LiveSession>& s);
+  void wait_for_step(LiveSession& s);
 
   App& app_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<LiveSession>> live_;
-  std::vector<std::thread> runners_;
   std::atomic<std::uint64_t> counter_{0};
+  std::atomic<bool> shutting_down_{false};
+  SessionExecutor executor_;  // last: destroyed (joined) first
 };
 
 }  // namespace asr::server

@@ -133,11 +133,23 @@ CREATE TABLE session_events (
 );
 )SQL";
 
+// Version 3: the answers of a session's robot when it is not deterministic (an HTTP bridge, a
+// client-driven robot), in order, to rebuild the session from them after a restart.
+constexpr const char* kSchemaV3 = R"SQL(
+CREATE TABLE session_robot_calls (
+  session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  seq INTEGER NOT NULL,
+  kind TEXT NOT NULL,
+  payload TEXT NOT NULL,
+  PRIMARY KEY (session_id, seq)
+);
+)SQL";
+
 struct Migration {
   int version;
   const char* sql;
 };
-constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}};
+constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}};
 
 }  // namespace
 

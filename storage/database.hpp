@@ -11,7 +11,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 
 class Database {
  public:

@@ -32,7 +32,8 @@ void insert_session(Connection& c, const SessionRow& row) {
 }
 
 void update_session(Connection& c, const SessionRow& row,
-                    const std::vector<SessionEventRow>& events) {
+                    const std::vector<SessionEventRow>& events,
+                    const std::vector<SessionRobotCallRow>& calls, int first_call) {
   auto st = c.prepare(
       "UPDATE sessions SET steps = ?2, state = ?3, outcome = ?4, reason = ?5, summary = ?6, "
       "updated_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?1");
@@ -55,6 +56,24 @@ void update_session(Connection& c, const SessionRow& row,
         .bind(6, e.message)
         .run();
   }
+  auto rc = c.prepare(
+      "INSERT INTO session_robot_calls(session_id, seq, kind, payload) VALUES (?1, ?2, ?3, ?4)");
+  for (std::size_t i = 0; i < calls.size(); ++i) {
+    rc.bind(1, row.id)
+        .bind(2, first_call + static_cast<int>(i))
+        .bind(3, calls[i].kind)
+        .bind(4, calls[i].payload)
+        .run();
+  }
+}
+
+std::vector<SessionRobotCallRow> session_robot_calls(Connection& c, const std::string& id) {
+  auto st =
+      c.prepare("SELECT kind, payload FROM session_robot_calls WHERE session_id = ?1 ORDER BY seq");
+  st.bind(1, id);
+  std::vector<SessionRobotCallRow> out;
+  while (st.step()) out.push_back({st.column_text(0), st.column_text(1)});
+  return out;
 }
 
 std::optional<SessionRow> get_session(Connection& c, const std::string& id) {

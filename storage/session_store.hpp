@@ -1,7 +1,8 @@
 #pragma once
 // ASR sessions in SQLite: the request a session was created with, how many steps it has taken
-// and its outcome, plus its append-only events. A session is rebuilt after a restart by
-// replaying its steps (the simulated robot is deterministic for a seed).
+// and its outcome, plus its append-only events and, for robots that are not deterministic, the
+// robot's answers. A session is rebuilt after a restart by replaying its steps (against a fresh
+// simulator, or against the recorded answers).
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,10 +28,18 @@ struct SessionEventRow {
   std::string kind, from_state, to_state, message, created_at;
 };
 
+// One answer of a session's robot (kind and payload as the robot adapters write them).
+struct SessionRobotCallRow {
+  std::string kind, payload;
+};
+
 void insert_session(Connection& c, const SessionRow& row);
-// Updates steps, state, outcome, reason and summary, and appends the events.
+// Updates steps, state, outcome, reason and summary, and appends the events and robot answers
+// (`first_call` is the sequence number of the first of `new_calls`).
 void update_session(Connection& c, const SessionRow& row,
-                    const std::vector<SessionEventRow>& new_events);
+                    const std::vector<SessionEventRow>& new_events,
+                    const std::vector<SessionRobotCallRow>& new_calls = {}, int first_call = 0);
+std::vector<SessionRobotCallRow> session_robot_calls(Connection& c, const std::string& id);
 std::optional<SessionRow> get_session(Connection& c, const std::string& id);
 std::vector<SessionRow> list_sessions(Connection& c);
 bool delete_session(Connection& c, const std::string& id);

@@ -52,11 +52,14 @@ add_executable(integration_http
   integration/test_nbv.cpp
   integration/test_sessions.cpp
   integration/test_cli.cpp
+  integration/test_robots.cpp
+  support/robot_support.cpp
 )
 target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
 target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
   ASR_SERVER_BIN="$<TARGET_FILE:asr-server>"
-  ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json")
+  ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json"
+  ASR_ROBOT_PROTOCOL_JSON="${CMAKE_BINARY_DIR}/robot-protocol.json")
 add_dependencies(integration_http asr-server)
 catch_discover_tests(integration_http TEST_PREFIX "integration: ")
 

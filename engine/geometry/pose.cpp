@@ -1,6 +1,7 @@
 #include "engine/geometry/pose.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace asr::geometry {
 
@@ -10,7 +11,14 @@ std::optional<Eigen::Quaterniond> normalized_quaternion(double w, double x, doub
   }
   const double n = std::sqrt(w * w + x * x + y * y + z * z);
   if (!(n >= kMinQuaternionNorm) || !std::isfinite(n)) return std::nullopt;
-  return Eigen::Quaterniond(w / n, x / n, y / n, z / n);
+  return unit(Eigen::Quaterniond(w, x, y, z));
+}
+
+Eigen::Quaterniond unit(const Eigen::Quaterniond& q) {
+  // Dividing a unit quaternion by its norm again can change the last bits; leaving it as it is
+  // makes normalizing idempotent, so that a pose written to JSON and read back is the same.
+  if (std::abs(q.squaredNorm() - 1.0) <= 8 * std::numeric_limits<double>::epsilon()) return q;
+  return q.normalized();
 }
 
 Eigen::Quaterniond canonical(const Eigen::Quaterniond& q) {
@@ -19,7 +27,7 @@ Eigen::Quaterniond canonical(const Eigen::Quaterniond& q) {
 }
 
 Pose::Pose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q)
-    : position(p), orientation(q.normalized()) {}
+    : position(p), orientation(unit(q)) {}
 
 Pose Pose::compose(const Pose& other) const {
   return Pose(position + orientation * other.position, orientation * other.orientation);

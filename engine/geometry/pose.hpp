@@ -20,6 +20,8 @@ inline double rad_to_deg(double rad) {
 
 // Returns the normalized quaternion, or nullopt for a norm below 1e-9 or non-finite input.
 std::optional<Eigen::Quaterniond> normalized_quaternion(double w, double x, double y, double z);
+// q / |q|, or q itself when it is already of unit norm to within rounding (idempotent).
+Eigen::Quaterniond unit(const Eigen::Quaterniond& q);
 
 // q with w >= 0 (q and -q are the same rotation).
 Eigen::Quaterniond canonical(const Eigen::Quaterniond& q);

@@ -39,6 +39,10 @@ const char* state_name(State s) {
   return "?";
 }
 
+const char* robot_failure_name(RobotFailure f) {
+  return f == RobotFailure::Unavailable ? "robot_unavailable" : "robot_error";
+}
+
 const char* outcome_name(Outcome o) {
   switch (o) {
     case Outcome::None:
@@ -77,6 +81,11 @@ const char* event_kind_name(EventKind k) {
       return "outcome";
   }
   return "?";
+}
+
+void apply_capabilities(SessionConfig& config, const RobotCapabilities& capabilities) {
+  config.nbv.robot = capabilities.robot;
+  config.nbv.frustum = capabilities.frustum;
 }
 
 void apply_object_types(SessionConfig& config,
@@ -125,8 +134,23 @@ void AsrSession::finish(Outcome o, const std::string& reason) {
 
 void AsrSession::cancel(const std::string& reason) {
   if (state_ == State::Finished) return;
+  suspended_ = false;
   finish(Outcome::Aborted, reason);
   state_ = State::Finished;
+}
+
+void AsrSession::suspend(const RobotError& e) {
+  suspended_ = true;
+  finish(Outcome::Aborted, std::string(robot_failure_name(e.failure())) + ": " + e.what());
+}
+
+bool AsrSession::resume() {
+  if (!suspended_) return false;
+  suspended_ = false;
+  outcome_ = Outcome::None;
+  reason_.clear();
+  emit(EventKind::Robot, "resumed in " + std::string(state_name(state_)));
+  return true;
 }
 
 bool AsrSession::limit_hit() {
@@ -144,8 +168,36 @@ bool AsrSession::limit_hit() {
   return true;
 }
 
+State AsrSession::run_state() {
+  switch (state_) {
+    case State::ObjectSearchInit:
+      return init();
+    case State::InitialDetection:
+      return initial_detection();
+    case State::DirectSearch:
+      return direct_search();
+    case State::SceneRecognition:
+      return scene_recognition();
+    case State::ObjectPosePrediction:
+      return object_pose_prediction();
+    case State::NbvSetPointCloud:
+      return nbv_set_point_cloud();
+    case State::NextBestViewCalc:
+      return next_best_view_calc();
+    case State::MoveRobotToView:
+      return move_robot_to_view();
+    case State::ObjectDetection:
+      return object_detection();
+    case State::UpdatePosePredictions:
+      return update_pose_predictions();
+    case State::Finished:
+      break;
+  }
+  return State::Finished;
+}
+
 bool AsrSession::step() {
-  if (state_ == State::Finished) return false;
+  if (state_ == State::Finished || suspended_) return false;
   if (steps_ == 0) started_ = std::chrono::steady_clock::now();
   if (++steps_ > config_.limits.max_steps) {
     finish(Outcome::LimitReached, "max_steps");
@@ -155,39 +207,12 @@ bool AsrSession::step() {
   const auto t0 = std::chrono::steady_clock::now();
   const State from = state_;
   State next = State::Finished;
-  switch (state_) {
-    case State::ObjectSearchInit:
-      next = init();
-      break;
-    case State::InitialDetection:
-      next = initial_detection();
-      break;
-    case State::DirectSearch:
-      next = direct_search();
-      break;
-    case State::SceneRecognition:
-      next = scene_recognition();
-      break;
-    case State::ObjectPosePrediction:
-      next = object_pose_prediction();
-      break;
-    case State::NbvSetPointCloud:
-      next = nbv_set_point_cloud();
-      break;
-    case State::NextBestViewCalc:
-      next = next_best_view_calc();
-      break;
-    case State::MoveRobotToView:
-      next = move_robot_to_view();
-      break;
-    case State::ObjectDetection:
-      next = object_detection();
-      break;
-    case State::UpdatePosePredictions:
-      next = update_pose_predictions();
-      break;
-    case State::Finished:
-      break;
+  try {
+    next = run_state();
+  } catch (const RobotError& e) {
+    // A state calls the robot before it changes anything, so on resume it runs again whole.
+    suspend(e);
+    return false;
   }
   if (outcome_ != Outcome::None) next = State::Finished;
   stats_.compute_ms[state_name(from)] +=

@@ -118,6 +118,9 @@ bool contradicted_by_found(const ism::SceneInstance& instance,
 void apply_object_types(SessionConfig& config,
                         const std::map<std::string, scene::ObjectTypeInfo>& types);
 
+// Plans with the robot's kinematics and frustum (instead of MILD's defaults).
+void apply_capabilities(SessionConfig& config, const RobotCapabilities& capabilities);
+
 // What an event reports. Every step emits one Transition; the others say what the step did.
 enum class EventKind {
   Transition,   // from_state -> to_state
@@ -160,6 +163,11 @@ class AsrSession {
   // One transition. Returns false once the session has finished.
   bool step();
   void cancel(const std::string& reason = "cancelled");
+  // After a robot call failed (RobotError) the session is suspended: outcome Aborted with the
+  // failure as reason, the failed state not left. resume() clears that so that step() tries the
+  // state again; false if the session was not suspended.
+  bool resume();
+  bool suspended() const { return suspended_; }
 
   State state() const { return state_; }
   Outcome outcome() const { return outcome_; }
@@ -185,7 +193,9 @@ class AsrSession {
   State object_detection();
   State update_pose_predictions();
 
+  State run_state();  // the current state's work; returns the next state
   void finish(Outcome o, const std::string& reason);
+  void suspend(const RobotError& e);
   void emit(EventKind kind, const std::string& message);
   bool limit_hit();
   std::vector<std::string> missing_types() const;
@@ -207,6 +217,7 @@ class AsrSession {
   std::map<std::string, SceneStatus> scenes_;
   SessionStatistics stats_;
   int steps_ = 0;
+  bool suspended_ = false;
   std::chrono::steady_clock::time_point started_;
 
   std::vector<prediction::BufferedInstance> buffer_;
@@ -217,7 +228,7 @@ class AsrSession {
   bool visiting_for_direct_ = false;
   std::optional<geometry::Pose> reached_view_;
   bool informed_exhausted_ = false;
-  bool informed_before_weak_ = false;  // direct search is visiting before weak instances
+  bool informed_before_weak_ = false;          // direct search is visiting before weak instances
   std::vector<nbv::UsedView> filtered_views_;  // planned views whose types the filter dropped
   std::optional<CoverageSearch> coverage_;     // built on first use
   std::size_t coverage_recorded_ = 0;          // viewports already counted in it

@@ -28,6 +28,21 @@ SimRobot::SimRobot(std::vector<scene::ObjectPlacement> world,
   });
 }
 
+search::RobotCapabilities SimRobot::capabilities() {
+  search::RobotCapabilities c;
+  c.name = "sim-mild";
+  c.robot = options_.robot;
+  c.frustum = options_.frustum;
+  c.base_speed_m_s = options_.base_speed_m_s;
+  c.base_rot_speed_rad_s = options_.base_rot_speed_rad_s;
+  c.ptu_speed_rad_s = options_.ptu_speed_rad_s;
+  std::set<std::string> types;
+  for (const auto& o : world_) types.insert(o.type);
+  c.detectable_types.assign(types.begin(), types.end());
+  c.deterministic = true;
+  return c;
+}
+
 search::RobotState SimRobot::state() {
   return {current_, robot::view_pose(options_.robot, current_)};
 }

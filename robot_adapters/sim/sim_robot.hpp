@@ -41,6 +41,7 @@ class SimRobot final : public search::RobotPort {
            std::map<std::string, scene::ObjectTypeInfo> types, SimOptions options,
            const robot::RobotConfiguration& start, const nbv::CostGrid* cost_grid = nullptr);
 
+  search::RobotCapabilities capabilities() override;  // deterministic for its seed
   search::RobotState state() override;
   search::MoveResult move_to(const robot::RobotConfiguration& goal) override;
   search::DetectionResult detect(const std::vector<std::string>& types) override;

@@ -78,6 +78,18 @@ const OpenApiValidator& OpenApiValidator::instance() {
   return v;
 }
 
+const OpenApiValidator& OpenApiValidator::robot_protocol() {
+  static const OpenApiValidator v = [] {
+    std::ifstream in(ASR_ROBOT_PROTOCOL_JSON);
+    if (!in) {
+      throw std::runtime_error(std::string("cannot read ") + ASR_ROBOT_PROTOCOL_JSON +
+                               " (make test bundles api_spec/robot-protocol.yaml to it)");
+    }
+    return OpenApiValidator(json::parse(in));
+  }();
+  return v;
+}
+
 const json& OpenApiValidator::resolve(const json& schema) const {
   const json* s = &schema;
   for (int i = 0; i < 32 && s->is_object() && s->contains("$ref"); ++i) {
@@ -206,11 +218,8 @@ void OpenApiValidator::validate_into(const json& v, const json& schema_in, const
   }
 }
 
-std::vector<std::string> OpenApiValidator::check(const std::string& method, const std::string& path,
-                                                 int status, const std::string& content_type,
-                                                 const std::string& body) const {
-  std::vector<std::string> out;
-  const std::string label = method + " " + path + " -> " + std::to_string(status);
+const json* OpenApiValidator::operation(const std::string& method, const std::string& path,
+                                        std::string* why) const {
   const json* path_item = nullptr;
   int best_params = 1000;
   for (auto it = spec_["paths"].begin(); it != spec_["paths"].end(); ++it) {
@@ -220,16 +229,63 @@ std::vector<std::string> OpenApiValidator::check(const std::string& method, cons
       path_item = &it.value();
     }
   }
-  if (!path_item) return {label + ": path not in the spec"};
+  if (!path_item) {
+    *why = "path";
+    return nullptr;
+  }
   std::string m = method;
   for (auto& c : m) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (m == "head") m = "get";
   if (!path_item->contains(m)) {
-    // 404/405 for an undocumented method on a documented path are the router's, not an operation's.
-    if (status == 405) return out;
-    return {label + ": method not in the spec"};
+    *why = "method";
+    return nullptr;
   }
-  const json& responses = (*path_item)[m]["responses"];
+  return &(*path_item)[m];
+}
+
+std::vector<std::string> OpenApiValidator::check_request(const std::string& method,
+                                                         const std::string& path,
+                                                         const std::string& content_type,
+                                                         const std::string& body) const {
+  const std::string label = method + " " + path + " (request)";
+  std::string why;
+  const json* op = operation(method, path, &why);
+  if (!op) return {label + ": " + why + " not in the spec"};
+  if (!op->contains("requestBody")) {
+    if (!body.empty()) return {label + ": a body where the spec has none"};
+    return {};
+  }
+  const json& rb = resolve((*op)["requestBody"]);
+  if (body.empty()) {
+    if (rb.value("required", false)) return {label + ": the required body is missing"};
+    return {};
+  }
+  const std::string mt = media_type(content_type);
+  if (!rb["content"].contains(mt)) return {label + ": media type '" + mt + "' not documented"};
+  json value;
+  try {
+    value = json::parse(body);
+  } catch (const json::parse_error& e) {
+    return {label + ": body is not JSON: " + e.what()};
+  }
+  std::vector<std::string> out;
+  for (const auto& e : validate(value, rb["content"][mt]["schema"]))
+    out.push_back(label + ": " + e);
+  return out;
+}
+
+std::vector<std::string> OpenApiValidator::check(const std::string& method, const std::string& path,
+                                                 int status, const std::string& content_type,
+                                                 const std::string& body) const {
+  std::vector<std::string> out;
+  const std::string label = method + " " + path + " -> " + std::to_string(status);
+  std::string why;
+  const json* op = operation(method, path, &why);
+  if (!op) {
+    if (why == "method" && status == 405) return out;  // the router's, not an operation's
+    return {label + ": " + (why == "method" ? "method" : "path") + " not in the spec"};
+  }
+  const json& responses = (*op)["responses"];
   const std::string code = std::to_string(status);
   const json* resp = nullptr;
   if (responses.contains(code))

@@ -51,6 +51,7 @@ TEST_CASE("every subcommand answers --help with its usage and exit 0", "[cli]") 
   CHECK(commands.count("serve") == 1);
   CHECK(commands.count("import") == 1);
   CHECK(commands.count("seed") == 1);
+  CHECK(commands.count("sim-robot") == 1);
   for (const auto& c : commands) {
     for (const char* flag : {"--help", "-h"}) {
       INFO(c << " " << flag);

@@ -12,18 +12,8 @@ using nlohmann::json;
 
 namespace {
 
-// A database with story_1: recordings and models, the world, the lab map and the metadata.
 std::string story_db(const TempDir& dir) {
-  const std::string db = dir.file("story.sqlite");
-  const std::string bin = ASR_SERVER_BIN;
-  const std::string cmd =
-      bin + " import --db " + db + " " + asr_ros_data("recordings/story_1.sqlite") + " " +
-      asr_ros_data("worlds/bounding_box_corners.xml") + " " + asr_ros_objects() +
-      " > /dev/null && " + bin + " import --db " + db + " --environment story_1 " +
-      asr_ros_data("worlds/story_1.xml") + " " +
-      asr_ros_data("environment/map_labor_manual_rearranged_anteroom.yaml") + " > /dev/null";
-  REQUIRE(std::system(cmd.c_str()) == 0);
-  return db;
+  return import_story_db(dir);
 }
 
 json request(int max_views) {
@@ -131,8 +121,25 @@ TEST_CASE("sessions: bad requests", "[http][sessions]") {
   r["categories"] = {"nope"};
   CHECK(s.post_json("/v1/sessions", r.dump()).status == 404);
   r = request(5);
-  r["robot"]["adapter"] = "http";
+  r["robot"]["adapter"] = "teleport";
   CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot/adapter");
+  r = request(5);
+  r["robot"]["adapter"] = "http";  // a start is the simulator's, not a real robot's
+  CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot/start");
+  r["robot"].erase("start");
+  CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot/url");
+  r["robot"]["url"] = "ftp://robot";
+  CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot/url");
+  r["robot"]["url"] = "http://127.0.0.1:9";  // nobody listens: the robot does not answer
+  r["robot"]["timeout_s"] = 0.5;
+  r["robot"]["retries"] = 0;
+  const auto down = s.post_json("/v1/sessions", r.dump());
+  CHECK(down.status == 502);
+  CHECK(down.json()["detail"].get<std::string>().find("robot_unavailable: GET /capabilities") == 0);
+  r = request(5);
+  r["robot"]["adapter"] = "external";
+  r["robot"]["retries"] = 1;
+  CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot/retries");
   r = request(5);
   r.erase("robot");
   CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot");

@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <cstdlib>
 #include <stdexcept>
 #include <thread>
 
@@ -16,11 +17,10 @@ extern char** environ;
 
 namespace asr::test {
 
-TestServer::TestServer(std::vector<std::string> extra_args) : db_path_(dir_.file("asr.sqlite")) {
+unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid) {
   int out[2];
   if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
-  std::vector<std::string> args = {ASR_SERVER_BIN, "serve", "--db", db_path_, "--port", "0"};
-  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  args.insert(args.begin(), ASR_SERVER_BIN);
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -28,14 +28,14 @@ TestServer::TestServer(std::vector<std::string> extra_args) : db_path_(dir_.file
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
   posix_spawn_file_actions_addclose(&fa, out[0]);
-  const int rc = posix_spawn(&pid_, ASR_SERVER_BIN, &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(pid, ASR_SERVER_BIN, &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   ::close(out[1]);
   if (rc != 0) {
     ::close(out[0]);
     throw std::runtime_error("cannot start " + std::string(ASR_SERVER_BIN));
   }
-  // Read "listening on HOST:PORT".
+  // Read the first line: "... listening on HOST:PORT".
   std::string line;
   char c;
   while (::read(out[0], &c, 1) == 1) {
@@ -44,11 +44,20 @@ TestServer::TestServer(std::vector<std::string> extra_args) : db_path_(dir_.file
   }
   ::close(out[0]);
   const auto colon = line.rfind(':');
-  if (line.rfind("listening on ", 0) != 0 || colon == std::string::npos) {
-    kill_hard();
-    throw std::runtime_error("asr-server did not start: '" + line + "'");
+  if (line.find("listening on ") == std::string::npos || colon == std::string::npos) {
+    ::kill(*pid, SIGKILL);
+    int status = 0;
+    ::waitpid(*pid, &status, 0);
+    *pid = -1;
+    throw std::runtime_error("asr-server " + args[1] + " did not start: '" + line + "'");
   }
-  port_ = static_cast<unsigned short>(std::stoi(line.substr(colon + 1)));
+  return static_cast<unsigned short>(std::stoi(line.substr(colon + 1)));
+}
+
+TestServer::TestServer(std::vector<std::string> extra_args) : db_path_(dir_.file("asr.sqlite")) {
+  std::vector<std::string> args = {"serve", "--db", db_path_, "--port", "0"};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  port_ = spawn_asr_server(args, &pid_);
 }
 
 TestServer::~TestServer() {
@@ -71,6 +80,19 @@ void TestServer::kill_hard() {
   int status = 0;
   ::waitpid(pid_, &status, 0);
   pid_ = -1;
+}
+
+std::string import_story_db(const TempDir& dir) {
+  const std::string db = dir.file("story.sqlite");
+  const std::string bin = ASR_SERVER_BIN;
+  const std::string cmd =
+      bin + " import --db " + db + " " + asr_ros_data("recordings/story_1.sqlite") + " " +
+      asr_ros_data("worlds/bounding_box_corners.xml") + " " + asr_ros_objects() +
+      " > /dev/null && " + bin + " import --db " + db + " --environment story_1 " +
+      asr_ros_data("worlds/story_1.xml") + " " +
+      asr_ros_data("environment/map_labor_manual_rearranged_anteroom.yaml") + " > /dev/null";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  return db;
 }
 
 void check_contract(const std::string& method, const std::string& target, const HttpResult& r) {

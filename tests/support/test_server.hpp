@@ -1,6 +1,8 @@
 #pragma once
 // Runs the real asr-server binary on a temporary SQLite file and an ephemeral loopback port,
 // and checks every response of the tests against the OpenAPI contract.
+#include <sys/types.h>
+
 #include <string>
 #include <vector>
 
@@ -45,6 +47,13 @@ class TestServer {
   pid_t pid_ = -1;
   unsigned short port_ = 0;
 };
+
+// Starts `asr-server ARGS...` and waits for its "listening on HOST:PORT" line; returns the port.
+unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid);
+
+// A database with story_1 (recordings and models, the world as environment "story_1" with the
+// lab map, the object metadata), imported by the real binary into `dir`.
+std::string import_story_db(const TempDir& dir);
 
 // Contract check of one response (also used for requests sent without TestServer::request).
 void check_contract(const std::string& method, const std::string& target, const HttpResult& r);

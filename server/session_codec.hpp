@@ -1,0 +1,32 @@
+#pragma once
+// JSON of ASR sessions: the creation request (search settings and the robot) and the session
+// resource, its events and its pending robot command.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/search/asr_session.hpp"
+#include "robot_adapters/adapter_factory.hpp"
+#include "server/json_io.hpp"
+#include "storage/session_store.hpp"
+
+namespace asr::server {
+
+// The fields of a creation request other than environment, categories and robot.
+search::SessionConfig read_session_config(const json& request);
+// The `robot` object: adapter and its settings (pointers under /robot).
+robot_adapters::AdapterSpec read_robot_spec(const json& robot);
+
+// What the resource shows besides the engine's state.
+struct SessionView {
+  const std::string& id;
+  const search::AsrSession& session;
+  const json& request;
+  bool running = false;
+  std::optional<robot_adapters::PendingCommand> pending;
+};
+json write_session(const SessionView& v);
+json write_session_events(const std::vector<storage::SessionEventRow>& rows);
+json write_session_row(const storage::SessionRow& row);  // an entry of the list
+
+}  // namespace asr::server

@@ -1,0 +1,26 @@
+#pragma once
+// What the simulated robot simulates, read from the database: an environment's object
+// placements, the object types' metadata and the environment's occupancy as a cost grid.
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/nbv/planner.hpp"
+#include "engine/scene/environment.hpp"
+#include "engine/scene/object_type.hpp"
+#include "storage/sqlite.hpp"
+
+namespace asr::server {
+
+struct SimWorld {
+  std::vector<scene::ObjectPlacement> objects;
+  std::map<std::string, scene::ObjectTypeInfo> types;
+  std::unique_ptr<nbv::CostGrid> grid;  // null without an occupancy map
+};
+
+// Throws NotFound for an unknown environment.
+SimWorld load_sim_world(storage::Connection& c, const std::string& environment,
+                        const nbv::NbvParameters& nbv);
+
+}  // namespace asr::server
