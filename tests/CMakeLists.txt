@@ -80,6 +80,7 @@ catch_discover_tests(component_recognition TEST_PREFIX "component: ")
 
 add_executable(unit_robot_adapters
   unit/robot_adapters/test_sim_robot.cpp
+  unit/robot_adapters/test_protocol.cpp
 )
 target_link_libraries(unit_robot_adapters PRIVATE asr_catch_main asr_robot_adapters)
 catch_discover_tests(unit_robot_adapters TEST_PREFIX "unit_robot_adapters: ")
