@@ -3,6 +3,8 @@
 // simulator, and what a session does when its robot fails.
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
 #include <set>
 #include <thread>
 
@@ -13,6 +15,7 @@
 #include "robot_adapters/sim/sim_robot.hpp"
 #include "server/sim_world.hpp"
 #include "storage/database.hpp"
+#include "tests/support/command.hpp"
 #include "tests/support/robot_support.hpp"
 #include "tests/support/test_server.hpp"
 
@@ -403,4 +406,37 @@ TEST_CASE("sessions on a robot over http survive a server SIGKILL", "[robots][se
   CHECK(resumed["outcome"] == reference["outcome"]);
   CHECK(resumed["statistics"]["views"] == reference["statistics"]["views"]);
   CHECK(found_keys(resumed) == found_keys(reference));
+}
+
+TEST_CASE("docs/ROBOTS.md: the curl walkthrough drives an external session as pasted",
+          "[robots][docs]") {
+  TempDir dir;
+  const std::string db = dir.file("demo.sqlite");
+  const std::string bin = ASR_SERVER_BIN;
+  REQUIRE(std::system((bin + " seed --db " + db + " " + ASR_SOURCE_DIR +
+                       "/data/demo-data.txt > /dev/null")
+                          .c_str()) == 0);
+  SimRobotProcess robot(db, "story_1_all_in_schrank", "-1.1,-0.34,1.92,0,-0.61", 1);
+  TestServer s({"--db", db});
+  std::ifstream doc(std::string(ASR_SOURCE_DIR) + "/docs/ROBOTS.md");
+  std::string line, script;
+  bool in_section = false, in_block = false;
+  while (std::getline(doc, line)) {
+    if (line.starts_with("## Driving a session with curl")) in_section = true;
+    if (in_section && !in_block && line == "```sh") {
+      in_block = true;
+    } else if (in_block && line == "```") {
+      break;
+    } else if (in_block) {
+      script += line + "\n";
+    }
+  }
+  REQUIRE(script.find("robot-results") != std::string::npos);
+  std::ofstream(dir.file("walkthrough.sh")) << "set -eu\n" << script;
+  const auto [code, out] = run_command("ASR=http://127.0.0.1:" + std::to_string(s.port()) +
+                                       " ROBOT=" + robot.url() + " timeout 300 bash " +
+                                       dir.file("walkthrough.sh") + " 2>&1");
+  INFO(out);
+  CHECK(code == 0);
+  CHECK(out.find(R"("outcome":"found_all_required_scenes")") != std::string::npos);
 }
