@@ -1,5 +1,5 @@
-#include <catch2/catch.hpp>
 #include <Eigen/Geometry>
+#include <catch2/catch.hpp>
 
 #include "tests/support/test_server.hpp"
 
@@ -192,7 +192,8 @@ TEST_CASE("learning reports each object's orientation stability and honours rota
   auto invariant = [](const json& type) { return type == "Cup" || type == "PlateDeep"; };
   for (const auto& i : m["isms"]) {
     bool all_invariant = true;
-    for (const auto& member : i["members"]) all_invariant = all_invariant && invariant(member["type"]);
+    for (const auto& member : i["members"])
+      all_invariant = all_invariant && invariant(member["type"]);
     INFO(i.dump());
     if (!all_invariant) CHECK_FALSE(invariant(i["reference"]["type"]));
   }
@@ -208,12 +209,14 @@ TEST_CASE("learning reports each object's orientation stability and honours rota
         Eigen::Quaterniond(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitY()));
     o["pose"]["orientation"] = {turned.w(), turned.x(), turned.y(), turned.z()};
   }
-  auto r = s.post_json("/v1/recognize",
-                       json{{"objects", snap}, {"categories", {"scene_a"}}, {"rater", "simple"}}.dump());
+  auto r =
+      s.post_json("/v1/recognize",
+                  json{{"objects", snap}, {"categories", {"scene_a"}}, {"rater", "simple"}}.dump());
   REQUIRE(r.status == 200);
   CHECK(best_for(r.json(), "scene_a") == Approx(1.0).margin(1e-6));
   // The original rule can still be asked for; a bad rule names the field.
-  auto orig = s.post_json("/v1/scene-categories/scene_a/model", R"({"reference_rule": "original"})");
+  auto orig =
+      s.post_json("/v1/scene-categories/scene_a/model", R"({"reference_rule": "original"})");
   REQUIRE(orig.status == 201);
   CHECK(orig.json()["parameters"]["reference_rule"] == "original");
   auto bad = s.post_json("/v1/scene-categories/scene_a/model", R"({"reference_rule": "best"})");

@@ -413,9 +413,9 @@ TEST_CASE("docs/ROBOTS.md: the curl walkthrough drives an external session as pa
   TempDir dir;
   const std::string db = dir.file("demo.sqlite");
   const std::string bin = ASR_SERVER_BIN;
-  REQUIRE(std::system((bin + " seed --db " + db + " " + ASR_SOURCE_DIR +
-                       "/data/demo-data.txt > /dev/null")
-                          .c_str()) == 0);
+  REQUIRE(std::system(
+              (bin + " seed --db " + db + " " + ASR_SOURCE_DIR + "/data/demo-data.txt > /dev/null")
+                  .c_str()) == 0);
   SimRobotProcess robot(db, "story_1_all_in_schrank", "-1.1,-0.34,1.92,0,-0.61", 1);
   TestServer s({"--db", db});
   std::ifstream doc(std::string(ASR_SOURCE_DIR) + "/docs/ROBOTS.md");
@@ -433,9 +433,9 @@ TEST_CASE("docs/ROBOTS.md: the curl walkthrough drives an external session as pa
   }
   REQUIRE(script.find("robot-results") != std::string::npos);
   std::ofstream(dir.file("walkthrough.sh")) << "set -eu\n" << script;
-  const auto [code, out] = run_command("ASR=http://127.0.0.1:" + std::to_string(s.port()) +
-                                       " ROBOT=" + robot.url() + " timeout 300 bash " +
-                                       dir.file("walkthrough.sh") + " 2>&1");
+  const auto [code, out] =
+      run_command("ASR=http://127.0.0.1:" + std::to_string(s.port()) + " ROBOT=" + robot.url() +
+                  " timeout 300 bash " + dir.file("walkthrough.sh") + " 2>&1");
   INFO(out);
   CHECK(code == 0);
   CHECK(out.find(R"("outcome":"found_all_required_scenes")") != std::string::npos);
