@@ -92,3 +92,12 @@ add_executable(repository_checks
 target_link_libraries(repository_checks PRIVATE asr_catch_main)
 target_compile_definitions(repository_checks PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(repository_checks TEST_PREFIX "repository: ")
+
+# The ROS 1 bridge (clients/ros1_bridge): roscore on loopback, stand-in ROS nodes acting on an
+# `asr-server sim-robot`, the bridge and the server, a short session through them all. Debian's
+# python3 (the one that sees python3-rospy) runs it.
+add_test(NAME "ros1: a session through the http adapter, the ROS 1 bridge and ROS stand-in nodes"
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/ros1/test_ros1_bridge.py
+          --server $<TARGET_FILE:asr-server> --data ${ASR_DATA_DIR} --source ${CMAKE_SOURCE_DIR})
+set_tests_properties("ros1: a session through the http adapter, the ROS 1 bridge and ROS stand-in nodes"
+  PROPERTIES TIMEOUT 600)

@@ -1,0 +1,155 @@
+#!/usr/bin/python3
+"""A short ASR session through server -> http adapter -> ROS 1 bridge -> ROS: roscore on
+loopback, stand-in nodes for move_base, the PTU and the detector (tests/ros1/standins.py, acting
+on an `asr-server sim-robot` of the story_1 world), the bridge, and the real server. Exits 0 on
+success; prints what failed otherwise.
+
+  test_ros1_bridge.py --server BUILD/bin/asr-server --data DATA_DIR --source SOURCE_DIR
+"""
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.request
+
+START = [-1.1, -0.34, 1.9199, 0.0, -0.6109]
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAILED: " + what, flush=True)
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def http(method, url, body=None):
+    req = urllib.request.Request(url, method=method, data=None if body is None else json.dumps(body).encode(),
+                                 headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(req, timeout=60) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read() or b"{}")
+
+
+def started(proc, marker, timeout=30):
+    """The "listening on HOST:PORT" (or `marker`) line of a child; its port if it has one."""
+    end = time.time() + timeout
+    while time.time() < end:
+        line = proc.stdout.readline()
+        if not line:
+            if proc.poll() is not None:
+                raise RuntimeError("a process exited early: %s" % proc.args)
+            continue
+        if marker in line:
+            tail = line.strip().rsplit(":", 1)[-1]
+            return int(tail) if tail.isdigit() else None
+    raise RuntimeError("no '%s' from %s" % (marker, proc.args))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--server", required=True)
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--source", required=True)
+    args = ap.parse_args()
+    tmp = tempfile.mkdtemp(prefix="asr-ros1-")
+    master = free_port()
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % master, ROS_HOSTNAME="127.0.0.1",
+               ROS_HOME=tmp, ROS_LOG_DIR=os.path.join(tmp, "log"), PYTHONUNBUFFERED="1")
+    db = os.path.join(tmp, "story.sqlite")
+    d = lambda rel: os.path.join(args.data, rel)
+    subprocess.run([args.server, "import", "--db", db, d("asr-ros/recordings/story_1.sqlite"),
+                    d("asr-ros/worlds/bounding_box_corners.xml"), d("asr-ros-objects")], check=True,
+                   stdout=subprocess.DEVNULL)
+    subprocess.run([args.server, "import", "--db", db, "--environment", "story_1", d("asr-ros/worlds/story_1.xml"),
+                    d("asr-ros/environment/map_labor_manual_rearranged_anteroom.yaml")], check=True,
+                   stdout=subprocess.DEVNULL)
+    procs = []
+
+    def spawn(cmd):
+        p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        procs.append(p)
+        return p
+
+    try:
+        spawn(["roscore", "-p", str(master)])
+        started(procs[-1], "started core service", 60)
+        sim_port = started(spawn([args.server, "sim-robot", "--db", db, "--environment", "story_1", "--port", "0",
+                                  "--start", ",".join(map(str, START)), "--seed", "3"]), "listening on")
+        sim = "http://127.0.0.1:%d" % sim_port
+        standins = os.path.join(args.source, "tests/ros1/standins.py")
+        for node in ("move_base", "ptu", "detector"):
+            started(spawn([sys.executable, standins, node, "--sim", sim]), "ready")
+        bridge_port = started(spawn([sys.executable, os.path.join(args.source, "clients/ros1_bridge/asr_ros1_bridge.py"),
+                                     "--config", os.path.join(args.source, "clients/ros1_bridge/config.yaml"),
+                                     "--port", "0"]), "listening on")
+        bridge = "http://127.0.0.1:%d" % bridge_port
+
+        # The protocol, straight at the bridge.
+        status, caps = http("GET", bridge + "/capabilities")
+        check(status == 200 and caps.get("protocol_version") == 1, "GET /capabilities: %s %s" % (status, caps))
+        status, state = http("GET", bridge + "/state")
+        check(status == 200 and abs(state["configuration"]["x"] - START[0]) < 1e-6
+              and abs(state["configuration"]["tilt"] - START[4]) < 1e-6, "GET /state: %s %s" % (status, state))
+        status, bad = http("POST", bridge + "/move", {"goal": {"x": "left", "y": 0, "theta": 0}})
+        check(status == 422 and bad.get("pointer") == "/goal/x", "bad move: %s %s" % (status, bad))
+        status, far = http("POST", bridge + "/move", {"goal": {"x": 40, "y": 40, "theta": 0}})
+        check(status == 422 and far.get("type") == "urn:asr:robot:unreachable" and far.get("reached") is False,
+              "unreachable move: %s %s" % (status, far))
+
+        # A session through the chain.
+        port = started(spawn([args.server, "serve", "--db", db, "--port", "0"]), "listening on")
+        asr = "http://127.0.0.1:%d" % port
+        status, s = http("POST", asr + "/v1/sessions", {
+            "environment": "story_1", "seed": 3, "limits": {"max_views": 6},
+            "robot": {"adapter": "http", "url": bridge, "timeout_s": 30, "retries": 1}})
+        check(status == 201, "create: %s %s" % (status, s))
+        sid = s["id"]
+        http("POST", asr + "/v1/sessions/%s/run" % sid)
+        end = time.time() + 240
+        while time.time() < end:
+            status, s = http("GET", asr + "/v1/sessions/" + sid)
+            if not s["running"] and s["outcome"] is not None:
+                break
+            time.sleep(0.2)
+        print("session: outcome %s (%s), views %d, found %d" % (s["outcome"], s["reason"], s["statistics"]["views"],
+                                                              len(s["found_objects"])), flush=True)
+        check(s["outcome"] not in (None, "aborted"), "the session ended %s: %s" % (s["outcome"], s["reason"]))
+        check(s["statistics"]["views"] >= 1, "no view was taken")
+        check(len(s["found_objects"]) >= 1, "nothing was found")
+        # Found where the world puts them (the detections went through ROS and back).
+        _, env_ = http("GET", asr + "/v1/environments/story_1?cells=false")
+        placed = {(o["type"], o["id"]): o["pose"]["position"] for o in env_["objects"]}
+        for o in s["found_objects"]:
+            p = placed.get((o["type"], o["id"]))
+            check(p is not None and max(abs(a - b) for a, b in zip(p, o["pose"]["position"])) < 0.01,
+                  "%s/%s found at %s, placed at %s" % (o["type"], o["id"], o["pose"]["position"], p))
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    if failures:
+        print("%d failures" % len(failures))
+        return 1
+    print("ros1 bridge: ok")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
