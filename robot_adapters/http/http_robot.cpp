@@ -183,7 +183,7 @@ search::DetectionResult HttpRobot::detect(const std::vector<std::string>& types)
 void HttpRobot::stop() {
   stopping_ = true;
   try {  // best effort: the robot stops; a call in progress ends at its deadline or next poll
-    http_exchange(url_, {"POST", "/stop", "{}", {}}, millis(std::min(options_.timeout_s, 2.0)));
+    http_exchange(url_, {"POST", "/stop", "", {}}, millis(std::min(options_.timeout_s, 2.0)));
   } catch (const TransportError&) {
   }
 }

@@ -154,6 +154,20 @@ TEST_CASE("robot adapters: sim, http and external pass the same contract", "[rob
     adapter_contract(http);
     CHECK_FALSE(http.capabilities().deterministic);
   }
+  SECTION("http, with moves long enough to answer 202 and be polled") {
+    SimRobotProcess robot(db, "story_1", kStart, 1, 0.3);  // 0.3 s of real time per second
+    RobotProxy proxy(robot.port());
+    robot_adapters::HttpRobot http({proxy.url(), 40.0, 1, 0.05, 60});
+    adapter_contract(http);
+    int accepted = 0, polls = 0;
+    for (const auto& x : proxy.exchanges()) {
+      accepted += x.path == "/move" && x.status == 202;
+      polls += x.path.rfind("/operations/", 0) == 0;
+      for (const auto& v : robot_protocol_violations(x)) FAIL_CHECK(v);
+    }
+    CHECK(accepted >= 1);
+    CHECK(polls > accepted);
+  }
   SECTION("external, driven by a client") {
     auto sim = local_sim(db, &world, 1);
     robot_adapters::ExternalRobot external({sim->capabilities(), kStartConfig, 10.0});
@@ -296,6 +310,19 @@ TEST_CASE("sessions: http + sim-robot, external + a client, and sim reach the sa
   }
   REQUIRE(!external.is_null());
   CHECK(commands > 10);
+  // Only an external session takes robot results, and only for its pending command.
+  const std::string done_id = id;
+  auto late = s.post_json(
+      "/v1/sessions/" + done_id + "/robot-results",
+      R"({"command_id":"c1-1","result":{"state":{"configuration":{"x":0,"y":0,"theta":0}}}})");
+  CHECK(late.status == 409);
+  const std::string sim_id = s.get("/v1/sessions").json()["sessions"][0]["id"];
+  late = s.post_json(
+      "/v1/sessions/" + sim_id + "/robot-results",
+      R"({"command_id":"c1-1","result":{"state":{"configuration":{"x":0,"y":0,"theta":0}}}})");
+  CHECK(late.status == 409);
+  CHECK(late.json()["detail"].get<std::string>().find("only adapter 'external'") !=
+        std::string::npos);
   for (const json& other : std::vector<json>{over_http, external}) {
     CHECK(other["outcome"] == reference["outcome"]);
     CHECK(other["statistics"]["views"] == reference["statistics"]["views"]);

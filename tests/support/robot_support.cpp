@@ -126,7 +126,7 @@ server::HttpResponse forward(RobotProxy::State& st, const server::HttpRequest& r
       if (!req.header("idempotency-key").empty())
         call.headers.emplace_back("Idempotency-Key", req.header("idempotency-key"));
       const auto a = robot_adapters::http_exchange({"127.0.0.1", std::to_string(upstream), ""},
-                                                   call, std::chrono::seconds(10));
+                                                   call, std::chrono::seconds(60));
       r.status = a.status;
       r.content_type = a.content_type;
       r.body = a.body;
