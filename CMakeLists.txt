@@ -55,6 +55,7 @@ add_library(asr_storage STATIC
   storage/model_store.cpp
   storage/environment_store.cpp
   storage/session_store.cpp
+  storage/idempotency_store.cpp
   storage/import/xml_lite.cpp
   storage/import/text_numbers.cpp
   storage/import/asr_ros_db.cpp
@@ -112,6 +113,8 @@ add_library(asr_server_lib STATIC
   server/codecs_ism.cpp
   server/recognizer_cache.cpp
   server/app.cpp
+  server/http_conventions.cpp
+  server/pagination.cpp
   server/config.cpp
   ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp
 )

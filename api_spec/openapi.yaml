@@ -53,6 +53,9 @@ paths:
       operationId: getLivez
       summary: Liveness
       description: 200 while the process serves HTTP.
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: alive
@@ -63,11 +66,20 @@ paths:
               example: {status: ok}
         '503':
           $ref: '#/components/responses/Unavailable'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /v1/robot-protocol.yaml:
     get:
       tags: [system]
       operationId: getRobotProtocol
       summary: The robot protocol that robot bridges serve (referenced by this document)
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the OpenAPI document of the robot protocol
@@ -75,12 +87,21 @@ paths:
             application/yaml:
               schema:
                 type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /readyz:
     get:
       tags: [system]
       operationId: getReadyz
       summary: Readiness
       description: 200 when the database answers; 503 while the server drains on shutdown.
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: ready
@@ -91,6 +112,12 @@ paths:
               example: {status: ready}
         '503':
           $ref: '#/components/responses/Unavailable'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /metrics:
     get:
       tags: [system]
@@ -100,6 +127,9 @@ paths:
         Prometheus text format: `asr_http_requests_total{route,method,status}` and the
         histogram `asr_http_request_duration_seconds{route,method}`. `route` is the path
         template (`/v1/scene-categories/{name}`), or `unmatched`.
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: metrics
@@ -109,11 +139,20 @@ paths:
                 type: string
         '503':
           $ref: '#/components/responses/Unavailable'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /v1/openapi.yaml:
     get:
       tags: [system]
       operationId: getOpenApi
       summary: This document
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the OpenAPI document the server implements
@@ -124,11 +163,22 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
 
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /v1/object-types:
     get:
       tags: [object-types]
       operationId: listObjectTypes
       summary: List object types
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - $ref: '#/components/parameters/After'
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: all object types, by name
@@ -136,14 +186,24 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [object_types]
+                required: [object_types, next]
+                additionalProperties: false
                 properties:
+                  next:
+                    type: [string, 'null']
+                    description: the next page (limit and after cursor), null on the last
                   object_types:
                     type: array
                     items:
                       $ref: '#/components/schemas/ObjectType'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /v1/object-types/{type}:
     parameters:
       - $ref: '#/components/parameters/TypeName'
@@ -152,6 +212,9 @@ paths:
       operationId: getObjectType
       summary: Get an object type
       description: Effective values; `*_default` says where a default was applied.
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the object type
@@ -161,6 +224,12 @@ paths:
                 $ref: '#/components/schemas/ObjectType'
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     put:
       tags: [object-types]
       operationId: putObjectType
@@ -179,6 +248,9 @@ paths:
             example:
               lines_of_sight: [[0, 0, -1], [0, 0.5, -0.866]]
               detection_seconds: 3.0
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: replaced
@@ -203,6 +275,10 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
     patch:
       tags: [object-types]
       operationId: patchObjectType
@@ -223,6 +299,9 @@ paths:
               $ref: '#/components/schemas/ObjectTypePut'
             example:
               detection_seconds: 2.0
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the object type after the change
@@ -240,21 +319,39 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
     delete:
       tags: [object-types]
       operationId: deleteObjectType
       summary: Delete an object type
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '204':
           description: deleted
         '404':
           $ref: '#/components/responses/NotFound'
 
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
   /v1/scene-categories:
     get:
       tags: [scene-categories]
       operationId: listSceneCategories
       summary: List scene categories
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - $ref: '#/components/parameters/After'
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: all categories, by name
@@ -262,14 +359,24 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [scene_categories]
+                required: [scene_categories, next]
+                additionalProperties: false
                 properties:
+                  next:
+                    type: [string, 'null']
+                    description: the next page (limit and after cursor), null on the last
                   scene_categories:
                     type: array
                     items:
                       $ref: '#/components/schemas/SceneCategory'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     post:
       tags: [scene-categories]
       operationId: createSceneCategory
@@ -281,6 +388,8 @@ paths:
             schema:
               $ref: '#/components/schemas/SceneCategoryCreate'
             example: {name: breakfast, description: a breakfast table}
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '201':
           description: created
@@ -301,6 +410,8 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/scene-categories/{name}:
     parameters:
       - $ref: '#/components/parameters/CategoryName'
@@ -308,6 +419,9 @@ paths:
       tags: [scene-categories]
       operationId: getSceneCategory
       summary: Get a scene category
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the category
@@ -317,15 +431,30 @@ paths:
                 $ref: '#/components/schemas/SceneCategory'
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     delete:
       tags: [scene-categories]
       operationId: deleteSceneCategory
       summary: Delete a scene category with its demonstrations and model
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '204':
           description: deleted
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
   /v1/scene-categories/{name}/demonstrations:
     parameters:
       - $ref: '#/components/parameters/CategoryName'
@@ -333,6 +462,11 @@ paths:
       tags: [scene-categories]
       operationId: listDemonstrations
       summary: List the demonstrations of a category
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - $ref: '#/components/parameters/After'
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: demonstrations in the order they were added
@@ -340,14 +474,24 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [demonstrations]
+                required: [demonstrations, next]
+                additionalProperties: false
                 properties:
+                  next:
+                    type: [string, 'null']
+                    description: the next page (limit and after cursor), null on the last
                   demonstrations:
                     type: array
                     items:
                       $ref: '#/components/schemas/DemonstrationSummary'
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     post:
       tags: [scene-categories]
       operationId: addDemonstration
@@ -370,6 +514,8 @@ paths:
                     - type: PlateDeep
                       id: '1'
                       pose: {position: [0.6, 0.0, 0.74], orientation: [1, 0, 0, 0]}
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '201':
           description: stored
@@ -390,6 +536,8 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/scene-categories/{name}/demonstrations/{id}:
     parameters:
       - $ref: '#/components/parameters/CategoryName'
@@ -404,6 +552,9 @@ paths:
       tags: [scene-categories]
       operationId: getDemonstration
       summary: Get a demonstration with its snapshots
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the demonstration
@@ -413,16 +564,31 @@ paths:
                 $ref: '#/components/schemas/Demonstration'
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     delete:
       tags: [scene-categories]
       operationId: deleteDemonstration
       summary: Delete a demonstration
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '204':
           description: deleted
         '404':
           $ref: '#/components/responses/NotFound'
 
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
   /v1/scene-categories/{name}/model:
     parameters:
       - $ref: '#/components/parameters/CategoryName'
@@ -442,6 +608,8 @@ paths:
             schema:
               $ref: '#/components/schemas/TrainerParameters'
             example: {use_clustering: true, max_angle_deviation_deg: 45}
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '201':
           description: learned and stored
@@ -464,10 +632,15 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
     get:
       tags: [models]
       operationId: getModel
       summary: Summary of the category's ISM tree
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the model
@@ -477,16 +650,31 @@ paths:
                 $ref: '#/components/schemas/ModelSummary'
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     delete:
       tags: [models]
       operationId: deleteModel
       summary: Delete the category's model (its demonstrations stay)
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '204':
           description: deleted
         '404':
           $ref: '#/components/responses/NotFound'
 
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
   /v1/recognize:
     post:
       tags: [recognition]
@@ -510,6 +698,8 @@ paths:
                   id: '016025054100'
                   pose: {position: [0.69, -0.03, -0.60], orientation: [-0.718, 0.695, 0.017, 0.018]}
               rater: simple
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the instances found (possibly none)
@@ -530,6 +720,8 @@ paths:
         '422':
           $ref: '#/components/responses/Invalid'
 
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/predict:
     post:
       tags: [prediction]
@@ -559,6 +751,8 @@ paths:
               categories: [scene_a]
               sample_size: 20
               seed: 1
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the predictions of this round (possibly none)
@@ -579,6 +773,8 @@ paths:
         '422':
           $ref: '#/components/responses/Invalid'
 
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/next-best-view:
     post:
       tags: [next-best-view]
@@ -606,6 +802,8 @@ paths:
                   pose: {position: [2.0, 0.0, 0.75], orientation: [1, 0, 0, 0]}
                   lines_of_sight: [{direction: [-1, 0, 0.3], active: true}]
               robot: {x: 0, y: 0, theta: 0, pan: 0, tilt: 0}
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the best view, or found false with the reason
@@ -623,6 +821,8 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/next-best-view/invalidate:
     post:
       tags: [next-best-view]
@@ -639,6 +839,8 @@ paths:
           application/json:
             schema:
               $ref: '#/components/schemas/InvalidateRequest'
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the updated predictions
@@ -665,11 +867,18 @@ paths:
         '422':
           $ref: '#/components/responses/Invalid'
 
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/sessions:
     get:
       tags: [sessions]
       operationId: listSessions
       summary: List ASR sessions
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - $ref: '#/components/parameters/After'
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: all sessions, oldest first
@@ -677,14 +886,24 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [sessions]
+                required: [sessions, next]
+                additionalProperties: false
                 properties:
+                  next:
+                    type: [string, 'null']
+                    description: the next page (limit and after cursor), null on the last
                   sessions:
                     type: array
                     items:
                       $ref: '#/components/schemas/SessionListItem'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     post:
       tags: [sessions]
       operationId: createSession
@@ -713,6 +932,9 @@ paths:
               required_scenes: [{categories: [Gedeck_Ende, gedeck, Gedeck_Schrank_2, Spuelkorb_3], min_confidence: 0.85}]
               limits: {max_views: 200}
               seed: 1
+      parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '201':
           description: created
@@ -735,6 +957,10 @@ paths:
           $ref: '#/components/responses/Invalid'
         '502':
           $ref: '#/components/responses/RobotUnavailable'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '409':
+          $ref: '#/components/responses/Conflict'
   /v1/sessions/{id}:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -742,6 +968,9 @@ paths:
       tags: [sessions]
       operationId: getSession
       summary: State, found objects, scenes, views and statistics of a session
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the session
@@ -751,15 +980,30 @@ paths:
                 $ref: '#/components/schemas/Session'
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     delete:
       tags: [sessions]
       operationId: deleteSession
       summary: Stop and delete a session with its events
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '204':
           description: deleted
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
   /v1/sessions/{id}/step:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -767,6 +1011,8 @@ paths:
       tags: [sessions]
       operationId: stepSession
       summary: One transition of the state machine
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the session after the step
@@ -778,6 +1024,10 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/sessions/{id}/run:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -785,6 +1035,8 @@ paths:
       tags: [sessions]
       operationId: runSession
       summary: Run the session to its outcome in the background
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '202':
           description: running; follow it with GET or the events
@@ -799,6 +1051,10 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/sessions/{id}/cancel:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -806,6 +1062,8 @@ paths:
       tags: [sessions]
       operationId: cancelSession
       summary: Stop a session (outcome aborted, reason cancelled)
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the cancelled session
@@ -815,6 +1073,10 @@ paths:
                 $ref: '#/components/schemas/Session'
         '404':
           $ref: '#/components/responses/NotFound'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/sessions/{id}/robot-results:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -837,6 +1099,8 @@ paths:
             example:
               command_id: c41327-3
               result: {move: {reached: true, configuration: {x: -0.9, y: -0.1, theta: 1.9, pan: 0.1, tilt: -0.5}, seconds: 4.2}}
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: accepted
@@ -860,6 +1124,8 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
   /v1/sessions/{id}/events:
     parameters:
       - $ref: '#/components/parameters/SessionId'
@@ -895,6 +1161,8 @@ paths:
           description: the last event the client has (event streams)
           schema:
             type: string
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: events in order
@@ -921,11 +1189,22 @@ paths:
         '422':
           $ref: '#/components/responses/Invalid'
 
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /v1/environments:
     get:
       tags: [environments]
       operationId: listEnvironments
       summary: List environments
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - $ref: '#/components/parameters/After'
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: all environments, by name
@@ -933,14 +1212,24 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [environments]
+                required: [environments, next]
+                additionalProperties: false
                 properties:
+                  next:
+                    type: [string, 'null']
+                    description: the next page (limit and after cursor), null on the last
                   environments:
                     type: array
                     items:
                       $ref: '#/components/schemas/EnvironmentSummary'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
   /v1/environments/{name}:
     parameters:
       - name: name
@@ -961,6 +1250,8 @@ paths:
           schema:
             type: boolean
             default: true
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: the environment
@@ -972,6 +1263,12 @@ paths:
           $ref: '#/components/responses/NotFound'
         '422':
           $ref: '#/components/responses/Invalid'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
     put:
       tags: [environments]
       operationId: putEnvironment
@@ -993,6 +1290,9 @@ paths:
                 - type: Cup
                   id: '1'
                   pose: {position: [1, 1, 0.8], orientation: [1, 0, 0, 0]}
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '200':
           description: replaced
@@ -1017,16 +1317,29 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
     delete:
       tags: [environments]
       operationId: deleteEnvironment
       summary: Delete an environment
+      parameters:
+        - $ref: '#/components/parameters/IfMatch'
+        - $ref: '#/components/parameters/RequestId'
       responses:
         '204':
           description: deleted
         '404':
           $ref: '#/components/responses/NotFound'
 
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '412':
+          $ref: '#/components/responses/PreconditionFailed'
   /v1/imports:
     post:
       tags: [imports]
@@ -1084,6 +1397,8 @@ paths:
           schema:
             type: boolean
             default: false
+        - $ref: '#/components/parameters/IdempotencyKey'
+        - $ref: '#/components/parameters/RequestId'
       requestBody:
         required: true
         content:
@@ -1130,8 +1445,44 @@ paths:
         '422':
           $ref: '#/components/responses/Invalid'
 
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '409':
+          $ref: '#/components/responses/Conflict'
 components:
   parameters:
+    Limit:
+      name: limit
+      in: query
+      description: items per page
+      schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+    After:
+      name: after
+      in: query
+      description: the cursor from the previous page's `next` link
+      schema: {type: string}
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      description: an ETag of an earlier answer; 304 if the representation still has it
+      schema: {type: string}
+    IfMatch:
+      name: If-Match
+      in: header
+      description: the ETag of the representation this write is based on; 412 if it changed
+      schema: {type: string}
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      description: >-
+        a client-chosen key (≤ 200 characters): the same key with the same request gets the
+        first answer again (header Idempotent-Replayed), with another request a 422; kept a day
+      schema: {type: string, maxLength: 200}
+    RequestId:
+      name: X-Request-Id
+      in: header
+      description: echoed in the answer and the access log (a new one is made when absent)
+      schema: {type: string, maxLength: 64}
     TypeName:
       name: type
       in: path
@@ -1173,6 +1524,20 @@ components:
             $ref: '#/components/schemas/Problem'
     Conflict:
       description: conflicts with the current state (e.g. the name exists)
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    NotModified:
+      description: the representation has the ETag named in If-None-Match (no body)
+    NotAcceptable:
+      description: the Accept header names no media type this resource is available as
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    PreconditionFailed:
+      description: If-Match names no ETag of the current representation (pointer If-Match)
       content:
         application/problem+json:
           schema:

@@ -2,7 +2,9 @@
 
 #include <chrono>
 
+#include "server/http_conventions.hpp"
 #include "server/problem.hpp"
+#include "storage/idempotency_store.hpp"
 
 namespace asr::server {
 
@@ -21,7 +23,8 @@ HttpResponse no_content() {
   return r;
 }
 
-App::App(storage::Database& db, int session_threads) : db_(db), sessions_(*this, session_threads) {
+App::App(storage::Database& db, AppOptions options)
+    : db_(db), options_(std::move(options)), sessions_(*this, options_.session_threads) {
   register_system_routes(*this);
   register_catalog_routes(*this);
   register_import_routes(*this);
@@ -32,13 +35,138 @@ App::App(storage::Database& db, int session_threads) : db_(db), sessions_(*this,
 
 HttpResponse App::handle(const HttpRequest& req) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::string label;
-  HttpResponse res = dispatch(router_, req, &label);
+  const std::string request_id = request_id_of(req);
+  std::string label = "unmatched";
+  HttpResponse res = route(req, &label);
+  decorate(req, request_id, res);
   if (req.method == "HEAD") res.body.clear();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   metrics_.observe(label, req.method, res.status, seconds);
+  if (options_.access_log)
+    options_.access_log(access_log_line(req, res, request_id, seconds * 1e3));
   return res;
+}
+
+HttpResponse App::route(const HttpRequest& req, std::string* label) {
+  if (req.method == "OPTIONS" && !options_.cors_origin.empty()) return preflight(req);
+  if (auto refused = failed_precondition(req)) return *refused;
+  const bool idempotent_route =
+      req.method == "POST" && (req.path == "/v1/sessions" || req.path == "/v1/imports");
+  if (idempotent_route && !req.header("idempotency-key").empty()) return idempotent(req, label);
+  return dispatch(router_, req, label);
+}
+
+// CORS preflight: the methods the path takes and the headers clients send.
+HttpResponse App::preflight(const HttpRequest& req) {
+  const auto m = router_.match("OPTIONS", req.path);
+  if (m.kind == RouteMatch::Kind::NotFound)
+    return problem(404, "no resource at '" + req.path + "'", "", req.path);
+  std::string methods;
+  for (const auto& a : m.allowed) methods += (methods.empty() ? "" : ", ") + a;
+  HttpResponse r = no_content();
+  r.headers.emplace_back("Access-Control-Allow-Methods", methods);
+  r.headers.emplace_back("Access-Control-Allow-Headers",
+                         "Content-Type, Accept, If-Match, If-None-Match, Idempotency-Key, "
+                         "X-Request-Id, Last-Event-ID");
+  r.headers.emplace_back("Access-Control-Max-Age", "600");
+  return r;
+}
+
+// If-Match on a write: the resource's current representation must carry one of the tags.
+std::optional<HttpResponse> App::failed_precondition(const HttpRequest& req) {
+  const std::string if_match = req.header("if-match");
+  if (if_match.empty() || (req.method != "PUT" && req.method != "PATCH" && req.method != "DELETE"))
+    return std::nullopt;
+  HttpRequest get;
+  get.method = "GET";
+  get.path = req.path;
+  get.target = req.path;
+  const HttpResponse current = dispatch(router_, get);
+  if (current.status == 200 && etag_listed(if_match, strong_etag(current.body)))
+    return std::nullopt;
+  return problem(412,
+                 current.status == 200
+                     ? "the resource has changed: its ETag is now " + strong_etag(current.body)
+                     : "the resource does not exist, so If-Match cannot match",
+                 "If-Match", req.path);
+}
+
+// The first answer again for a repeated Idempotency-Key; another request under the same key is
+// a 422, the same key while its first request runs a 409.
+HttpResponse App::idempotent(const HttpRequest& req, std::string* label) {
+  const std::string key = req.header("idempotency-key");
+  if (key.size() > 200)
+    return problem(400, "Idempotency-Key must be at most 200 characters", "Idempotency-Key",
+                   req.path);
+  const std::string route = req.method + " " + req.path;
+  const std::string fingerprint = request_fingerprint(req);
+  const std::string slot = route + "\n" + key;
+  {
+    std::lock_guard lock(idempotency_mutex_);
+    if (!idempotency_in_progress_.insert(slot).second)
+      return problem(409, "a request with this Idempotency-Key is still in progress",
+                     "Idempotency-Key", req.path);
+  }
+  struct Release {
+    App& app;
+    const std::string& slot;
+    ~Release() {
+      std::lock_guard lock(app.idempotency_mutex_);
+      app.idempotency_in_progress_.erase(slot);
+    }
+  } release{*this, slot};
+  {
+    auto c = db_.acquire();
+    if (auto a = storage::get_stored_answer(*c, route, key)) {
+      *label = route;
+      if (a->request_hash != fingerprint)
+        return problem(422, "this Idempotency-Key was used for another request", "Idempotency-Key",
+                       req.path);
+      HttpResponse r;
+      r.status = a->status;
+      r.content_type = a->content_type;
+      r.body = a->body;
+      if (!a->location.empty()) r.headers.emplace_back("Location", a->location);
+      r.headers.emplace_back("Idempotent-Replayed", "true");
+      return r;
+    }
+  }
+  HttpResponse res = dispatch(router_, req, label);
+  if (res.status >= 200 && res.status < 300) {
+    std::string location;
+    for (const auto& [k, v] : res.headers) {
+      if (k == "Location") location = v;
+    }
+    auto c = db_.acquire();
+    storage::store_answer(*c, route, key,
+                          {fingerprint, res.status, res.content_type, location, res.body});
+  }
+  return res;
+}
+
+// Headers every answer gets: ETag (and 304 for a matching If-None-Match) on GETs, CORS, the
+// request id.
+void App::decorate(const HttpRequest& req, const std::string& request_id, HttpResponse& res) const {
+  const bool get = req.method == "GET" || req.method == "HEAD";
+  if (get && res.status == 200 && res.content_type != "text/event-stream") {
+    const std::string etag = strong_etag(res.body);
+    res.headers.emplace_back("ETag", etag);
+    if (etag_listed(req.header("if-none-match"), etag)) {
+      res.status = 304;
+      res.body.clear();
+    }
+  }
+  const std::string origin = req.header("origin");
+  if (!options_.cors_origin.empty() && !origin.empty() &&
+      (options_.cors_origin == "*" || options_.cors_origin == origin)) {
+    res.headers.emplace_back("Access-Control-Allow-Origin",
+                             options_.cors_origin == "*" ? "*" : origin);
+    res.headers.emplace_back("Vary", "Origin");
+    res.headers.emplace_back("Access-Control-Expose-Headers",
+                             "ETag, Location, X-Request-Id, Idempotent-Replayed");
+  }
+  res.headers.emplace_back("X-Request-Id", request_id);
 }
 
 }  // namespace asr::server

@@ -1,6 +1,10 @@
 #pragma once
 // The ASR application behind the generic HTTP server: routes, error mapping, metrics.
 #include <atomic>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <set>
 #include <string>
 
 #include "server/cost_grid_cache.hpp"
@@ -20,10 +24,15 @@ constexpr std::size_t kDemonstrationBodyLimit = 64u << 20;
 constexpr std::size_t kEnvironmentBodyLimit = 16u << 20;
 constexpr std::size_t kImportBodyLimit = 64u << 20;
 
+struct AppOptions {
+  int session_threads = 4;  // how many sessions step at the same time (the others queue)
+  std::string cors_origin;  // "" = no CORS; "*" or one origin
+  std::function<void(const std::string&)> access_log;  // one JSON line per request; null = off
+};
+
 class App {
  public:
-  // `session_threads`: how many sessions step at the same time (the others queue).
-  explicit App(storage::Database& db, int session_threads = 4);
+  explicit App(storage::Database& db, AppOptions options = {});
   App(const App&) = delete;
   App& operator=(const App&) = delete;
 
@@ -42,7 +51,17 @@ class App {
   storage::Database& db() { return db_; }
 
  private:
+  // The stages of handle() (docs/API.md "Conventions").
+  HttpResponse route(const HttpRequest& req, std::string* label);
+  HttpResponse preflight(const HttpRequest& req);
+  std::optional<HttpResponse> failed_precondition(const HttpRequest& req);
+  HttpResponse idempotent(const HttpRequest& req, std::string* label);
+  void decorate(const HttpRequest& req, const std::string& request_id, HttpResponse& res) const;
+
   storage::Database& db_;
+  AppOptions options_;
+  std::mutex idempotency_mutex_;
+  std::set<std::string> idempotency_in_progress_;
   Router router_;
   Metrics metrics_;
   RecognizerCache recognizers_;

@@ -50,6 +50,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   }
   if (auto* v = env("ASR_SESSION_THREADS"))
     c.session_threads = to_int(v, "ASR_SESSION_THREADS", 1, 256);
+  if (auto* v = env("ASR_CORS_ORIGIN")) c.cors_origin = v;
+  if (auto* v = env("ASR_ACCESS_LOG")) c.access_log = v;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> std::string {
@@ -72,6 +74,10 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.shutdown_grace_s = to_int(value(), "--shutdown-grace", 0, 3600);
     else if (a == "--session-threads")
       c.session_threads = to_int(value(), "--session-threads", 1, 256);
+    else if (a == "--cors-origin")
+      c.cors_origin = value();
+    else if (a == "--access-log")
+      c.access_log = value();
     else
       throw std::invalid_argument("unknown option '" + a + "' for serve");
   }
@@ -236,7 +242,10 @@ namespace {
 constexpr const char* kServeUsage =
     R"(  asr-server serve [--db PATH] [--host HOST] [--port PORT] [--io-threads N] [--workers N]
                    [--read-timeout S] [--shutdown-grace S] [--session-threads N]
-      Serves the API (see /v1/openapi.yaml). --port 0 picks a free port. Prints
+                   [--cors-origin ORIGIN] [--access-log -|off|FILE]
+      Serves the API (see /v1/openapi.yaml). --cors-origin answers browsers of ORIGIN (or
+      "*") with CORS headers and preflights (off by default). --access-log writes one JSON
+      line per request to stderr (-, the default), a file, or nowhere (off). --port 0 picks a free port. Prints
       "listening on HOST:PORT" once ready. SIGTERM/SIGINT drain in-flight requests and
       exit 0.
 )";
@@ -275,7 +284,8 @@ constexpr const char* kSimRobotUsage =
 constexpr const char* kEnvironmentUsage = R"(
 Environment: ASR_DB (default ./asr.sqlite), ASR_HOST (127.0.0.1), ASR_PORT (8080),
   ASR_IO_THREADS (2), ASR_WORKERS (2 x cores, at least 4), ASR_READ_TIMEOUT_S (30),
-  ASR_SHUTDOWN_GRACE_S (20), ASR_SESSION_THREADS (4). Flags override them.
+  ASR_SHUTDOWN_GRACE_S (20), ASR_SESSION_THREADS (4), ASR_CORS_ORIGIN (none),
+  ASR_ACCESS_LOG (-). Flags override them.
 )";
 
 }  // namespace

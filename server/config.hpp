@@ -18,6 +18,8 @@ struct ServeConfig {
   int read_timeout_s = 30;          // ASR_READ_TIMEOUT_S
   int shutdown_grace_s = 20;        // ASR_SHUTDOWN_GRACE_S
   int session_threads = 4;          // ASR_SESSION_THREADS: sessions stepping at the same time
+  std::string cors_origin;          // ASR_CORS_ORIGIN: "" = no CORS, "*" or an origin
+  std::string access_log = "-";     // ASR_ACCESS_LOG: "-" = stderr, "off", or a file to append to
 };
 
 struct SimRobotConfig {

@@ -4,6 +4,7 @@
 #include "engine/scene/observation.hpp"
 #include "server/app.hpp"
 #include "server/codecs.hpp"
+#include "server/pagination.hpp"
 #include "server/problem.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/object_type_store.hpp"
@@ -14,21 +15,6 @@ namespace asr::server {
 namespace {
 
 using storage::Transaction;
-
-std::string url_segment(const std::string& s) {
-  static const char* hex = "0123456789ABCDEF";
-  std::string out;
-  for (unsigned char c : s) {
-    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
-      out += static_cast<char>(c);
-    } else {
-      out += '%';
-      out += hex[c >> 4];
-      out += hex[c & 15];
-    }
-  }
-  return out;
-}
 
 HttpResponse created(const json& body, const std::string& location) {
   auto r = json_response(201, body);
@@ -47,11 +33,12 @@ std::int64_t parse_id(const std::string& s, const std::string& kind) {
 
 void object_type_routes(App& app) {
   auto& r = app.router();
-  r.add("GET", "/v1/object-types", [&app](const HttpRequest&, const PathParams&) {
+  r.add("GET", "/v1/object-types", [&app](const HttpRequest& req, const PathParams&) {
     auto c = app.db().acquire();
     json arr = json::array();
     for (const auto& t : storage::list_object_types(*c)) arr.push_back(write_object_type(t));
-    return json_response(200, {{"object_types", std::move(arr)}});
+    return json_response(200, page_of(arr, req, "object_types",
+                                      [](const json& t) { return t["type"].get<std::string>(); }));
   });
   r.add("GET", "/v1/object-types/{type}", [&app](const HttpRequest&, const PathParams& p) {
     auto c = app.db().acquire();
@@ -69,7 +56,7 @@ void object_type_routes(App& app) {
     const bool was_new = storage::put_object_type(*c, info);
     tx.commit();
     auto res = json_response(was_new ? 201 : 200, write_object_type(info));
-    if (was_new) res.headers.emplace_back("Location", "/v1/object-types/" + url_segment(type));
+    if (was_new) res.headers.emplace_back("Location", "/v1/object-types/" + percent_encode(type));
     return res;
   });
   // PATCH changes only the fields the body names (RFC 7396 merge patch); PUT replaces the type.
@@ -97,11 +84,12 @@ void object_type_routes(App& app) {
 
 void category_routes(App& app) {
   auto& r = app.router();
-  r.add("GET", "/v1/scene-categories", [&app](const HttpRequest&, const PathParams&) {
+  r.add("GET", "/v1/scene-categories", [&app](const HttpRequest& req, const PathParams&) {
     auto c = app.db().acquire();
     json arr = json::array();
     for (const auto& s : storage::list_categories(*c)) arr.push_back(write_category(s));
-    return json_response(200, {{"scene_categories", std::move(arr)}});
+    return json_response(200, page_of(arr, req, "scene_categories",
+                                      [](const json& s) { return s["name"].get<std::string>(); }));
   });
   r.add("POST", "/v1/scene-categories", [&app](const HttpRequest& req, const PathParams&) {
     const json body = parse_json_body(req);
@@ -116,7 +104,7 @@ void category_routes(App& app) {
     storage::create_category(*c, name, description);
     const auto summary = storage::get_category(*c, name);
     tx.commit();
-    return created(write_category(*summary), "/v1/scene-categories/" + url_segment(name));
+    return created(write_category(*summary), "/v1/scene-categories/" + percent_encode(name));
   });
   r.add("GET", "/v1/scene-categories/{name}", [&app](const HttpRequest&, const PathParams& p) {
     auto c = app.db().acquire();
@@ -152,12 +140,13 @@ void category_routes(App& app) {
         const auto id = storage::add_demonstration(*c, cat, snapshots, source);
         const auto summary = storage::get_demonstration_summary(*c, name, id);
         tx.commit();
-        return created(write_demonstration(*summary), "/v1/scene-categories/" + url_segment(name) +
+        return created(write_demonstration(*summary), "/v1/scene-categories/" +
+                                                          percent_encode(name) +
                                                           "/demonstrations/" + std::to_string(id));
       },
       kDemonstrationBodyLimit);
   r.add("GET", "/v1/scene-categories/{name}/demonstrations",
-        [&app](const HttpRequest&, const PathParams& p) {
+        [&app](const HttpRequest& req, const PathParams& p) {
           auto c = app.db().acquire();
           Transaction tx(*c, Transaction::Kind::Read);
           storage::require_category(*c, p.at("name"));
@@ -165,7 +154,9 @@ void category_routes(App& app) {
           for (const auto& d : storage::list_demonstrations(*c, p.at("name"))) {
             arr.push_back(write_demonstration(d));
           }
-          return json_response(200, {{"demonstrations", std::move(arr)}});
+          return json_response(200, page_of(arr, req, "demonstrations", [](const json& d) {
+                                 return sortable_id(d["id"].get<long long>());
+                               }));
         });
   r.add("GET", "/v1/scene-categories/{name}/demonstrations/{id}",
         [&app](const HttpRequest&, const PathParams& p) {
@@ -197,12 +188,13 @@ void category_routes(App& app) {
 
 void environment_routes(App& app) {
   auto& r = app.router();
-  r.add("GET", "/v1/environments", [&app](const HttpRequest&, const PathParams&) {
+  r.add("GET", "/v1/environments", [&app](const HttpRequest& req, const PathParams&) {
     auto c = app.db().acquire();
     json arr = json::array();
     for (const auto& e : storage::list_environments(*c))
       arr.push_back(write_environment_summary(e));
-    return json_response(200, {{"environments", std::move(arr)}});
+    return json_response(200, page_of(arr, req, "environments",
+                                      [](const json& e) { return e["name"].get<std::string>(); }));
   });
   r.add("GET", "/v1/environments/{name}", [&app](const HttpRequest& req, const PathParams& p) {
     bool with_cells = true;
@@ -232,7 +224,8 @@ void environment_routes(App& app) {
         }
         tx.commit();
         auto res = json_response(was_new ? 201 : 200, write_environment_summary(summary));
-        if (was_new) res.headers.emplace_back("Location", "/v1/environments/" + url_segment(name));
+        if (was_new)
+          res.headers.emplace_back("Location", "/v1/environments/" + percent_encode(name));
         return res;
       },
       kEnvironmentBodyLimit);
@@ -251,6 +244,11 @@ void register_catalog_routes(App& app) {
   object_type_routes(app);
   category_routes(app);
   environment_routes(app);
+  auto& r = app.router();
+  for (const char* list : {"/v1/object-types", "/v1/scene-categories",
+                           "/v1/scene-categories/{name}/demonstrations", "/v1/environments"})
+    r.route("GET", list).with_query({"limit", "after"});
+  r.route("GET", "/v1/environments/{name}").with_query({"cells"});
 }
 
 }  // namespace asr::server

@@ -121,7 +121,16 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
   }
   const bool created_any =
       !report.categories.empty() || !report.object_types.empty() || !report.environments.empty();
-  return json_response(created_any ? 201 : 200, write_import_report(report));
+  auto res = json_response(created_any ? 201 : 200, write_import_report(report));
+  if (created_any) {  // the first resource it created
+    const std::string location =
+        !report.categories.empty() ? "/v1/scene-categories/" + percent_encode(report.categories[0])
+        : !report.environments.empty()
+            ? "/v1/environments/" + percent_encode(report.environments[0])
+            : "/v1/object-types/" + percent_encode(report.object_types[0]);
+    res.headers.emplace_back("Location", location);
+  }
+  return res;
 }
 
 }  // namespace
@@ -131,6 +140,9 @@ void register_import_routes(App& app) {
       "POST", "/v1/imports",
       [&app](const HttpRequest& req, const PathParams&) { return import_body(app, req); },
       kImportBodyLimit);
+  app.router()
+      .route("POST", "/v1/imports")
+      .with_query({"replace", "environment", "offset", "type", "rotation_invariant"});
 }
 
 }  // namespace asr::server

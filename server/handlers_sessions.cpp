@@ -1,6 +1,7 @@
 // ASR sessions: /v1/sessions and their step/run/cancel/events sub-resources.
 #include "engine/common/error.hpp"
 #include "server/app.hpp"
+#include "server/pagination.hpp"
 #include "server/problem.hpp"
 
 namespace asr::server {
@@ -60,8 +61,11 @@ void register_session_routes(App& app) {
     res.headers.emplace_back("Location", "/v1/sessions/" + out["id"].get<std::string>());
     return res;
   });
-  r.add("GET", "/v1/sessions", [&app](const HttpRequest&, const PathParams&) {
-    return json_response(200, app.sessions().list());
+  r.add("GET", "/v1/sessions", [&app](const HttpRequest& req, const PathParams&) {
+    return json_response(200, page_of(app.sessions().list(), req, "sessions", [](const json& s) {
+                           return s["created_at"].get<std::string>() + " " +
+                                  s["id"].get<std::string>();
+                         }));
   });
   r.add("GET", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
     return json_response(200, app.sessions().summary(p.at("id")));
@@ -88,6 +92,10 @@ void register_session_routes(App& app) {
   r.add("GET", "/v1/sessions/{id}/events", [&app](const HttpRequest& req, const PathParams& p) {
     return events(app, req, p.at("id"));
   });
+  r.route("GET", "/v1/sessions").with_query({"limit", "after"});
+  r.route("GET", "/v1/sessions/{id}/events")
+      .with_query({"after", "limit"})
+      .with_media({"application/json", "text/event-stream"});
 }
 
 }  // namespace asr::server

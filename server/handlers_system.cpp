@@ -35,6 +35,9 @@ void register_system_routes(App& app) {
     r.body = std::string(robot_protocol_yaml());
     return r;
   });
+  app.router().route("GET", "/metrics").with_media({"text/plain"});
+  app.router().route("GET", "/v1/openapi.yaml").with_media({"application/yaml"});
+  app.router().route("GET", "/v1/robot-protocol.yaml").with_media({"application/yaml"});
 }
 
 }  // namespace asr::server

@@ -9,6 +9,7 @@
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <ctime>
 #include <iostream>
 #include <limits>
 #include <optional>
@@ -41,6 +42,30 @@ std::string percent_decode(const std::string& s, bool plus_is_space) {
     }
   }
   return out;
+}
+
+std::string percent_encode(const std::string& s) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : s) {
+    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
+      out += static_cast<char>(c);
+    } else {
+      out += '%';
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    }
+  }
+  return out;
+}
+
+std::string http_date() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[40];
+  std::strftime(buf, sizeof buf, "%a, %d %b %Y %H:%M:%S GMT", &tm);
+  return buf;
 }
 
 namespace {
@@ -225,7 +250,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
     auto res = std::make_shared<http::response<http::string_body>>(
         static_cast<http::status>(out.status), version);
     res->set(http::field::server, "asr-server");
-    res->set(http::field::content_type, out.content_type);
+    res->set(http::field::date, http_date());
+    if (out.status == 204 || out.status == 304) {
+      out.body.clear();  // no content: no body headers
+    } else {
+      res->set(http::field::content_type, out.content_type);
+    }
     for (const auto& [k, v] : out.headers) res->set(k, v);
     res->body() = std::move(out.body);
     const bool close_after = out.close_connection || !keep_alive || srv_.draining.load();

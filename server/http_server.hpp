@@ -77,6 +77,12 @@ class HttpServer {
   std::unique_ptr<Impl> impl_;
 };
 
+// The current time as an HTTP date (IMF-fixdate, "Tue, 15 Dec 2026 21:00:00 GMT").
+std::string http_date();
+
+// Percent-encoding of a path segment or query value (everything but A-Z a-z 0-9 - _ . ~).
+std::string percent_encode(const std::string& s);
+
 // Percent-decoding of a path or query component ('+' is a space only in queries).
 std::string percent_decode(const std::string& s, bool plus_is_space);
 

@@ -1,6 +1,9 @@
 // asr-server: parses options, wires storage, application and HTTP server, runs. The one
 // top-level catch of the program lives here.
+#include <fstream>
 #include <iostream>
+#include <memory>
+#include <mutex>
 #include <thread>
 
 #include "engine/common/error.hpp"
@@ -17,7 +20,24 @@ namespace {
 
 int serve(const asr::server::ServeConfig& cfg) {
   asr::storage::Database db(cfg.db);
-  asr::server::App app(db, cfg.session_threads);
+  asr::server::AppOptions options;
+  options.session_threads = cfg.session_threads;
+  options.cors_origin = cfg.cors_origin;
+  auto log_mutex = std::make_shared<std::mutex>();
+  std::shared_ptr<std::ofstream> log_file;
+  if (cfg.access_log != "-" && cfg.access_log != "off") {
+    log_file = std::make_shared<std::ofstream>(cfg.access_log, std::ios::app);
+    if (!*log_file) throw std::runtime_error("cannot open the access log '" + cfg.access_log + "'");
+  }
+  if (cfg.access_log != "off") {
+    options.access_log = [log_mutex, log_file](const std::string& line) {
+      std::lock_guard lock(*log_mutex);
+      std::ostream& out = log_file ? static_cast<std::ostream&>(*log_file) : std::cerr;
+      out << line << '\n';
+      out.flush();
+    };
+  }
+  asr::server::App app(db, options);
   asr::server::HttpServerOptions opt;
   opt.host = cfg.host;
   opt.port = static_cast<unsigned short>(cfg.port);

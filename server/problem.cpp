@@ -20,10 +20,14 @@ Kind kind_for(int status) {
       return {"not-found", "Not found"};
     case 405:
       return {"method-not-allowed", "Method not allowed"};
+    case 406:
+      return {"not-acceptable", "Not acceptable"};
     case 408:
       return {"request-timeout", "Request timeout"};
     case 409:
       return {"conflict", "Conflict"};
+    case 412:
+      return {"precondition-failed", "Precondition failed"};
     case 413:
       return {"payload-too-large", "Payload too large"};
     case 415:

@@ -1,5 +1,8 @@
 #include "server/router.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+
 #include "server/problem.hpp"
 
 namespace asr::server {
@@ -34,9 +37,56 @@ bool segments_match(const std::vector<std::string>& pattern, const std::vector<s
 }
 }  // namespace
 
-void Router::add(const std::string& method, const std::string& pattern, RouteHandler handler,
-                 std::size_t body_limit) {
-  routes_.push_back(Route{method, pattern, split_path(pattern), std::move(handler), body_limit});
+Route& Router::add(const std::string& method, const std::string& pattern, RouteHandler handler,
+                   std::size_t body_limit) {
+  Route& r = routes_.emplace_back();
+  r.method = method;
+  r.pattern = pattern;
+  r.segments = split_path(pattern);
+  r.handler = std::move(handler);
+  r.body_limit = body_limit;
+  return r;
+}
+
+Route& Router::route(const std::string& method, const std::string& pattern) {
+  for (auto& r : routes_) {
+    if (r.method == method && r.pattern == pattern) return r;
+  }
+  throw std::logic_error("no route " + method + " " + pattern);
+}
+
+bool accepts(const std::string& accept, const std::vector<std::string>& media) {
+  if (accept.find_first_not_of(" \t") == std::string::npos) return true;
+  std::size_t start = 0;
+  while (start <= accept.size()) {
+    auto comma = accept.find(',', start);
+    if (comma == std::string::npos) comma = accept.size();
+    std::string range = accept.substr(start, comma - start);
+    start = comma + 1;
+    const auto semi = range.find(';');
+    std::string params = semi == std::string::npos ? "" : range.substr(semi);
+    range = range.substr(0, semi);
+    range.erase(0, range.find_first_not_of(" \t"));
+    range.erase(range.find_last_not_of(" \t") + 1);
+    for (auto& ch : range) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    params.erase(std::remove(params.begin(), params.end(), ' '), params.end());
+    if (const auto q = params.find(";q="); q != std::string::npos) {
+      double weight = 1.0;
+      try {
+        weight = std::stod(params.substr(q + 3));
+      } catch (const std::exception&) {
+      }
+      if (weight <= 0.0) continue;  // explicitly not acceptable
+    }
+    if (range == "*/*") return true;
+    for (const auto& m : media) {
+      if (range == m) return true;
+      if (range.size() > 2 && range.ends_with("/*") &&
+          m.starts_with(range.substr(0, range.size() - 1)))
+        return true;
+    }
+  }
+  return false;
 }
 
 RouteMatch Router::match(const std::string& method, const std::string& path) const {
@@ -79,6 +129,22 @@ HttpResponse dispatch(const Router& router, const HttpRequest& req, std::string*
     return res;
   }
   if (label) *label = m.route->pattern;
+  for (const auto& [key, value] : req.query) {
+    if (std::find(m.route->query.begin(), m.route->query.end(), key) == m.route->query.end()) {
+      std::string known;
+      for (const auto& q : m.route->query) known += (known.empty() ? "" : ", ") + q;
+      return problem(
+          400,
+          "unknown query parameter '" + key + "'" +
+              (known.empty() ? " (this route takes none)" : " (it takes: " + known + ")"),
+          key, req.path);
+    }
+  }
+  if (!accepts(req.header("accept"), m.route->media)) {
+    std::string offered;
+    for (const auto& t : m.route->media) offered += (offered.empty() ? "" : ", ") + t;
+    return problem(406, "this resource is available as " + offered, "Accept", req.path);
+  }
   try {
     return m.route->handler(req, m.params);
   } catch (...) {

@@ -291,7 +291,7 @@ json SessionManager::list() {
   auto c = app_.db().acquire();
   json out = json::array();
   for (const auto& row : storage::list_sessions(*c)) out.push_back(write_session_row(row));
-  return {{"sessions", std::move(out)}};
+  return out;
 }
 
 json SessionManager::step(const std::string& id) {

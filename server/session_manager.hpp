@@ -55,7 +55,7 @@ class SessionManager {
   // HttpError 502 when the robot does not answer.
   json create(const json& request);
   json summary(const std::string& id);
-  json list();
+  json list();                       // every session, oldest first
   json step(const std::string& id);  // one step (waits for it, or for its robot command)
   json run(const std::string& id);   // queues the run; resumes a suspended session; 409 when over
   json cancel(const std::string& id);

@@ -11,7 +11,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 3;
+constexpr int kSchemaVersion = 4;
 
 class Database {
  public:

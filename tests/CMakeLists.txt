@@ -53,6 +53,7 @@ add_executable(integration_http
   integration/test_sessions.cpp
   integration/test_cli.cpp
   integration/test_robots.cpp
+  integration/test_conventions.cpp
   support/robot_support.cpp
 )
 target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)

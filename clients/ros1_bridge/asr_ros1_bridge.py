@@ -124,19 +124,49 @@ def rotate(q, v):  # q (w, x, y, z), v (x, y, z)
     return (x, y, z)
 
 
+class Operation:
+    """A move in a thread of its own: answered 202 when it outlasts its request."""
+
+    def __init__(self, op_id, work):
+        self.id, self.done, self.status, self.body = op_id, threading.Event(), None, None
+
+        def run():
+            try:
+                self.status, self.body = 200, work()
+            except RobotFailure as e:
+                body = {"type": e.kind, "title": "robot bridge", "status": e.status, "detail": e.detail}
+                body.update(e.extra)
+                self.status, self.body = e.status, body
+            except Exception as e:
+                self.status, self.body = 500, {"type": "urn:asr:robot:internal", "title": "robot bridge",
+                                               "status": 500, "detail": str(e)}
+            self.done.set()
+
+        threading.Thread(target=run, daemon=True).start()
+
+    def resource(self):
+        if not self.done.is_set():
+            return {"id": self.id, "status": "running"}
+        if self.status == 200:
+            return {"id": self.id, "status": "succeeded", "result": self.body}
+        return {"id": self.id, "status": "failed", "problem": self.body}
+
+
 class Bridge:
     """The ROS side: move_base, the PTU, the detector and tf."""
 
     def __init__(self, config):
         self.config = config
-        self.lock = threading.Lock()  # one robot: one command at a time
+        self.lock = threading.Lock()  # one request at a time
+        self.robot_lock = threading.Lock()  # one motion at a time (moves run in operations)
         self.ptu = None  # (pan, tilt) from the last JointState
         self.ptu_event = threading.Condition()
         self.detections = None
         self.detect_event = threading.Condition()
         self.request_counter = 0
-        self.answers = {}  # Idempotency-Key -> (status, content type, body)
+        self.answers = {}  # Idempotency-Key -> (status, content type, body, headers)
         self.answer_order = []
+        self.operations = {}  # id -> Operation (moves that outlast their request)
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         ptu = config["ptu"]
@@ -166,12 +196,19 @@ class Bridge:
             self.detect_event.notify_all()
 
     # ---- robot state
-    def base_pose(self):
+    def base_pose(self, after=None):
+        """x, y, yaw of the base from the latest transform; with `after`, from one stamped no
+        earlier than that time (after a move: where it ended, not where tf last saw it)."""
         frames = self.config["frames"]
-        try:
-            t = self.tf_buffer.lookup_transform(frames["map"], frames["base"], rospy.Time(0), rospy.Duration(2.0))
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as e:
-            raise RobotFailure(503, "urn:asr:robot:no-pose", "no transform %s -> %s: %s" % (frames["map"], frames["base"], e))
+        deadline = time.monotonic() + 2.0
+        while True:
+            try:
+                t = self.tf_buffer.lookup_transform(frames["map"], frames["base"], rospy.Time(0), rospy.Duration(2.0))
+            except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as e:
+                raise RobotFailure(503, "urn:asr:robot:no-pose", "no transform %s -> %s: %s" % (frames["map"], frames["base"], e))
+            if after is None or t.header.stamp >= after or time.monotonic() > deadline:
+                break
+            time.sleep(0.01)
         tr = t.transform.translation
         return tr.x, tr.y, yaw_of(t.transform.rotation)
 
@@ -184,8 +221,8 @@ class Bridge:
                                    "no sensor_msgs/JointState on " + self.config["ptu"]["state_topic"])
             return self.ptu
 
-    def configuration(self):
-        x, y, theta = self.base_pose()
+    def configuration(self, after=None):
+        x, y, theta = self.base_pose(after)
         pan, tilt = self.ptu_angles()
         return {"x": x, "y": y, "theta": theta, "pan": pan, "tilt": tilt}
 
@@ -212,7 +249,8 @@ class Bridge:
                                "move_base could not reach the goal (state %d)" % self.move_base.get_state(),
                                {"reached": False, "configuration": here, "seconds": time.monotonic() - start})
         self.point_ptu(goal["pan"], goal["tilt"])
-        return {"reached": True, "configuration": self.configuration(), "seconds": time.monotonic() - start}
+        return {"reached": True, "configuration": self.configuration(after=rospy.Time.now()),
+                "seconds": time.monotonic() - start}
 
     def point_ptu(self, pan, tilt):
         ptu = self.config["ptu"]
@@ -279,14 +317,16 @@ def make_handler(bridge):
         def log_message(self, fmt, *args):  # quiet; rospy logs what matters
             pass
 
-        def answer(self, status, body, content_type="application/json"):
+        def answer(self, status, body, content_type="application/json", headers=()):
             data = json.dumps(body).encode()
             self.send_response(status)
             self.send_header("Content-Type", content_type)
             self.send_header("Content-Length", str(len(data)))
+            for k, v in headers:
+                self.send_header(k, v)
             self.end_headers()
             self.wfile.write(data)
-            return status, content_type, body
+            return status, content_type, body, tuple(headers)
 
         def problem(self, status, kind, detail, pointer=None, extra=None):
             body = {"type": kind, "title": "robot bridge", "status": status, "detail": detail}
@@ -323,13 +363,13 @@ def make_handler(bridge):
         def idempotent(self, action):
             key = self.headers.get("Idempotency-Key")
             if key and key in bridge.answers:
-                status, content_type, body = bridge.answers[key]
-                self.answer(status, body, content_type)
+                status, content_type, body, headers = bridge.answers[key]
+                self.answer(status, body, content_type, headers)
                 return
             with bridge.lock:
                 try:
-                    status, body = action()
-                    stored = self.answer(status, body)
+                    status, body, *headers = action()
+                    stored = self.answer(status, body, "application/json", headers[0] if headers else ())
                 except ProtocolError as e:
                     self.problem(e.status, "urn:asr:robot:invalid", e.detail, e.pointer)
                     return
@@ -350,6 +390,12 @@ def make_handler(bridge):
         def do_GET(self):
             if self.path == "/capabilities":
                 self.run(lambda: (200, bridge.config["capabilities"]))
+            elif self.path.startswith("/operations/"):
+                op = bridge.operations.get(self.path[len("/operations/"):])
+                if op is None:
+                    self.problem(404, "urn:asr:robot:not-found", "no operation at '%s'" % self.path)
+                else:
+                    self.answer(200, op.resource())
             elif self.path == "/state":
                 self.run(lambda: (200, {"configuration": bridge.configuration(),
                                         "timestamp": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}))
@@ -369,7 +415,19 @@ def make_handler(bridge):
                             raise ProtocolError(422, "/" + key, "unknown field")
                     if "goal" not in body:
                         raise ProtocolError(422, "/goal", "required field is missing")
-                    return 200, bridge.move(read_configuration(body["goal"], "/goal"))
+                    goal = read_configuration(body["goal"], "/goal")
+                    bridge.request_counter += 1
+                    def work():
+                        with bridge.robot_lock:
+                            return bridge.move(goal)
+                    op = Operation("op-%d" % bridge.request_counter, work)
+                    bridge.operations[op.id] = op
+                    if op.done.wait(1.0):  # quick: answer it; else poll it at Location
+                        if op.status != 200:
+                            raise RobotFailure(op.status, op.body["type"], op.body["detail"],
+                                               {k: v for k, v in op.body.items() if k not in ("type", "title", "status", "detail")})
+                        return 200, op.body
+                    return 202, op.resource(), (("Location", "/operations/" + op.id),)
                 self.idempotent(move)
             elif self.path == "/detect":
                 def detect():

@@ -5,7 +5,7 @@ detector (std_msgs/String request, visualization_msgs/MarkerArray answer). What 
 "robot" they do to `asr-server sim-robot` at --sim, which detects from the environment's world
 file, so that the ROS side behaves like a robot in that world.
 
-  standins.py move_base|ptu|detector --sim http://127.0.0.1:PORT
+  standins.py move_base|ptu|detector --sim http://127.0.0.1:PORT [--seconds-per-goal S]
 """
 import argparse
 import json
@@ -39,7 +39,7 @@ def configuration(sim):
     return call(sim, "GET", "/state")[1]["configuration"]
 
 
-def move_base(sim):
+def move_base(sim, seconds_per_goal):
     broadcaster = tf2_ros.TransformBroadcaster()
     lock = threading.Lock()
 
@@ -59,6 +59,14 @@ def move_base(sim):
             rate.sleep()
 
     def execute(goal):
+        try:
+            reach(goal)
+        except Exception as e:  # a goal must always end, or the bridge waits for it
+            rospy.logerr("standin move_base: %r", e)
+            server.set_aborted(text=str(e))
+
+    def reach(goal):
+        rospy.sleep(seconds_per_goal)  # a base takes its time
         p = goal.target_pose.pose
         q = p.orientation
         theta = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
@@ -128,9 +136,13 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("node", choices=["move_base", "ptu", "detector"])
     parser.add_argument("--sim", required=True)
+    parser.add_argument("--seconds-per-goal", type=float, default=0.0, help="move_base: how long a goal takes")
     args, _ = parser.parse_known_args()
     rospy.init_node("standin_" + args.node)
-    {"move_base": move_base, "ptu": ptu, "detector": detector}[args.node](args.sim)
+    if args.node == "move_base":
+        move_base(args.sim, args.seconds_per_goal)
+    else:
+        {"ptu": ptu, "detector": detector}[args.node](args.sim)
     print("standin %s: ready" % args.node, flush=True)
     rospy.spin()
 

@@ -43,18 +43,29 @@ def http(method, url, body=None):
         return e.code, json.loads(e.read() or b"{}")
 
 
+def finished_operation(bridge, op):
+    for _ in range(200):
+        _, op = http("GET", bridge + "/operations/" + op["id"])
+        if op.get("status") != "running":
+            return op
+        time.sleep(0.05)
+    return op
+
+
 def started(proc, marker, timeout=30):
-    """The "listening on HOST:PORT" (or `marker`) line of a child; its port if it has one."""
+    """Waits for the line of a child's log holding `marker` ("listening on HOST:PORT", ...);
+    returns the port it names, if any. Children write to log files, never to a pipe that
+    nobody reads (a full pipe would block them)."""
     end = time.time() + timeout
     while time.time() < end:
-        line = proc.stdout.readline()
-        if not line:
-            if proc.poll() is not None:
-                raise RuntimeError("a process exited early: %s" % proc.args)
-            continue
-        if marker in line:
-            tail = line.strip().rsplit(":", 1)[-1]
-            return int(tail) if tail.isdigit() else None
+        with open(proc.log) as f:
+            for line in f:
+                if marker in line:
+                    tail = line.strip().rsplit(":", 1)[-1]
+                    return int(tail) if tail.isdigit() else None
+        if proc.poll() is not None:
+            raise RuntimeError("a process exited early: %s" % proc.args)
+        time.sleep(0.05)
     raise RuntimeError("no '%s' from %s" % (marker, proc.args))
 
 
@@ -79,7 +90,10 @@ def main():
     procs = []
 
     def spawn(cmd):
-        p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        log = os.path.join(tmp, "process-%d.log" % len(procs))
+        with open(log, "w") as out:
+            p = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
+        p.log = log
         procs.append(p)
         return p
 
@@ -90,8 +104,8 @@ def main():
                                   "--start", ",".join(map(str, START)), "--seed", "3"]), "listening on")
         sim = "http://127.0.0.1:%d" % sim_port
         standins = os.path.join(args.source, "tests/ros1/standins.py")
-        for node in ("move_base", "ptu", "detector"):
-            started(spawn([sys.executable, standins, node, "--sim", sim]), "ready")
+        for node in ("move_base", "ptu", "detector"):  # a goal takes 1.2 s: longer than the bridge waits
+            started(spawn([sys.executable, standins, node, "--sim", sim, "--seconds-per-goal", "1.2"]), "ready")
         bridge_port = started(spawn([sys.executable, os.path.join(args.source, "clients/ros1_bridge/asr_ros1_bridge.py"),
                                      "--config", os.path.join(args.source, "clients/ros1_bridge/config.yaml"),
                                      "--port", "0"]), "listening on")
@@ -106,8 +120,23 @@ def main():
         status, bad = http("POST", bridge + "/move", {"goal": {"x": "left", "y": 0, "theta": 0}})
         check(status == 422 and bad.get("pointer") == "/goal/x", "bad move: %s %s" % (status, bad))
         status, far = http("POST", bridge + "/move", {"goal": {"x": 40, "y": 40, "theta": 0}})
+        if status == 202:  # longer than the bridge waits: its operation says how it ended
+            far = finished_operation(bridge, far)
+            status = far.get("problem", {}).get("status")
+            far = far.get("problem", {})
         check(status == 422 and far.get("type") == "urn:asr:robot:unreachable" and far.get("reached") is False,
               "unreachable move: %s %s" % (status, far))
+
+        # A move that outlasts its request: 202, then the operation at Location.
+        goal = {"goal": {"x": START[0], "y": START[1], "theta": START[2], "pan": 0.05, "tilt": START[4]}}
+        status, op = http("POST", bridge + "/move", goal)
+        check(status == 202 and op.get("status") == "running", "long move: %s %s" % (status, op))
+        op = finished_operation(bridge, op)
+        check(op.get("status") == "succeeded" and abs(op["result"]["configuration"]["pan"] - 0.05) < 0.01,
+              "the long move's operation: %s" % op)
+        status, back = http("POST", bridge + "/move", {"goal": dict(goal["goal"], pan=0.0)})
+        if status == 202:
+            finished_operation(bridge, back)
 
         # A session through the chain.
         port = started(spawn([args.server, "serve", "--db", db, "--port", "0"]), "listening on")
@@ -145,6 +174,10 @@ def main():
             except subprocess.TimeoutExpired:
                 p.kill()
     if failures:
+        for p in procs:  # what each process said, for the diagnosis
+            with open(p.log, errors="replace") as f:
+                tail = f.read()[-3000:]
+            print("---- %s\n%s" % (" ".join(map(str, p.args[:3])), tail))
         print("%d failures" % len(failures))
         return 1
     print("ros1 bridge: ok")

@@ -55,7 +55,8 @@ unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid) {
 }
 
 TestServer::TestServer(std::vector<std::string> extra_args) : db_path_(dir_.file("asr.sqlite")) {
-  std::vector<std::string> args = {"serve", "--db", db_path_, "--port", "0"};
+  std::vector<std::string> args = {
+      "serve", "--db", db_path_, "--port", "0", "--access-log", dir_.file("access.log")};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
   port_ = spawn_asr_server(args, &pid_);
 }

@@ -21,6 +21,7 @@ class TestServer {
 
   unsigned short port() const { return port_; }
   const std::string& db_path() const { return db_path_; }
+  std::string access_log_path() const { return dir_.file("access.log"); }
   pid_t pid() const { return pid_; }
 
   // Sends SIGTERM and waits; returns the exit status (or -signal).
