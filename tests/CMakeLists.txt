@@ -102,3 +102,10 @@ add_test(NAME "ros1: a session through the http adapter, the ROS 1 bridge and RO
           --server $<TARGET_FILE:asr-server> --data ${ASR_DATA_DIR} --source ${CMAKE_SOURCE_DIR})
 set_tests_properties("ros1: a session through the http adapter, the ROS 1 bridge and ROS stand-in nodes"
   PROPERTIES TIMEOUT 600)
+
+# The Python client (clients/python) and asrctl against a live server on the demo data.
+add_test(NAME "python client and asrctl against a live server on the demo data"
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/clients/python/tests/run_against_server.py
+          --server $<TARGET_FILE:asr-server> --manifest ${CMAKE_SOURCE_DIR}/data/demo-data.txt)
+set_tests_properties("python client and asrctl against a live server on the demo data"
+  PROPERTIES TIMEOUT 900)

@@ -232,30 +232,17 @@ TEST_CASE("make demo: succeeds on the demo data, and a failing session exits non
   }
 }
 
-TEST_CASE("the README's curl walkthrough runs as pasted on the demo data", "[cli][readme]") {
+TEST_CASE("the README's curl walkthrough runs as pasted on the demo data (clients/curl/walkthrough.sh)",
+          "[cli][readme]") {
   TempDir dir;
   const std::string db = dir.file("readme.sqlite");
   REQUIRE(run_command(kBin + " seed --db " + db + " " + kManifest).first == 0);
   TestServer s({"--db", db});
-  // The first sh block after the walkthrough's heading, run from the repository's root.
-  std::ifstream readme(std::string(ASR_SOURCE_DIR) + "/README.md");
-  std::string line, script;
-  bool in_section = false, in_block = false;
-  while (std::getline(readme, line)) {
-    if (line.starts_with("## A curl walkthrough")) in_section = true;
-    if (in_section && !in_block && line == "```sh") {
-      in_block = true;
-    } else if (in_block && line == "```") {
-      break;
-    } else if (in_block) {
-      script += line + "\n";
-    }
-  }
-  REQUIRE(script.find("$SESSION") != std::string::npos);
-  std::ofstream(dir.file("walkthrough.sh")) << "set -eu\n" << script;
-  const auto [code, out] = run_command(std::string("cd ") + ASR_SOURCE_DIR +
-                                       " && ASR=http://127.0.0.1:" + std::to_string(s.port()) +
-                                       " bash " + dir.file("walkthrough.sh") + " 2>&1");
+  // clients/curl/walkthrough.sh runs the first sh block after the walkthrough's heading.
+  const auto [code, out] = run_command(std::string(ASR_SOURCE_DIR) +
+                                       "/clients/curl/walkthrough.sh http://127.0.0.1:" +
+                                       std::to_string(s.port()) + " 2>&1");
+  REQUIRE(out.find("walkthrough.sh: no walkthrough block") == std::string::npos);
   INFO(out);
   CHECK(code == 0);
   // Only the deliberately bad request is refused, naming its field.

@@ -1,0 +1,157 @@
+"""asrctl: the ASR server from the command line.
+
+  asrctl [--server URL] [--json] import FILE... [--environment NAME] [--replace] [--offset X,Y,Z]
+  asrctl learn CATEGORY
+  asrctl recognize FILE.json        (a /v1/recognize body)
+  asrctl predict FILE.json          (a /v1/predict body)
+  asrctl nbv FILE.json              (a /v1/next-best-view body)
+  asrctl session create FILE.json   (a /v1/sessions body; prints the id)
+  asrctl session run ID [--watch]   (starts it; --watch follows it to its outcome)
+  asrctl session watch ID           (a live progress line until the outcome)
+  asrctl session show ID
+  asrctl session cancel ID
+
+--server defaults to $ASR_SERVER, else http://127.0.0.1:8080. Exit codes: 0 success, 1 the
+server said no (its problem is printed) or a watched session did not succeed, 2 usage.
+"""
+import argparse
+import json
+import sys
+from typing import Any, List, Optional
+
+from . import Client, ConnectionFailed, ProblemError
+
+SUCCESS = ("found_all_objects", "found_all_required_scenes")
+
+
+def _load(path: str) -> Any:
+    try:
+        with (sys.stdin if path == "-" else open(path)) as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        raise SystemExit(_usage_error("cannot read %s: %s" % (path, e)))
+
+
+def _usage_error(message: str) -> int:
+    print("asrctl: " + message, file=sys.stderr)
+    return 2
+
+
+def _print(args: argparse.Namespace, value: Any, text: Optional[str] = None) -> None:
+    if args.json or text is None:
+        print(json.dumps(value, indent=None if args.json else 2))
+    else:
+        print(text)
+
+
+def _progress_line(s: Any) -> str:
+    best = sorted(((v.get("confidence", 0.0), k) for k, v in s.get("instances", {}).items()), reverse=True)[:3]
+    conf = " ".join("%s=%.2f" % (k, c) for c, k in best)
+    return "%-24s views %3d  found %2d  %s" % (s["state"], s["statistics"]["views"], len(s["found_objects"]), conf)
+
+
+def _watch(client: Client, args: argparse.Namespace, session_id: str) -> int:
+    tty = sys.stdout.isatty() and not args.json
+    s = client.get_session(session_id)
+    for _ in client.iter_events(session_id, 0):
+        if tty:
+            s = client.get_session(session_id)
+            sys.stdout.write("\r" + _progress_line(s)[:110].ljust(110))
+            sys.stdout.flush()
+    s = client.wait_session(session_id)
+    if tty:
+        sys.stdout.write("\n")
+    summary = {"id": s["id"], "outcome": s["outcome"], "reason": s["reason"], "views": s["statistics"]["views"],
+               "robot_seconds": s["statistics"]["robot_seconds"], "found": len(s["found_objects"])}
+    _print(args, summary, "%s: %s%s after %d views, %d objects found" % (
+        s["id"], s["outcome"], " (%s)" % s["reason"] if s["reason"] else "", summary["views"], summary["found"]))
+    return 0 if s["outcome"] in SUCCESS else 1
+
+
+def _session(client: Client, args: argparse.Namespace) -> int:
+    if args.action == "create":
+        s = client.create_session(_load(args.target))
+        _print(args, s, s["id"])
+    elif args.action == "run":
+        client.run_session(args.target)
+        if args.watch:
+            return _watch(client, args, args.target)
+        _print(args, {"id": args.target, "running": True}, "%s: running" % args.target)
+    elif args.action == "watch":
+        return _watch(client, args, args.target)
+    elif args.action == "show":
+        s = client.get_session(args.target)
+        _print(args, s, _progress_line(s) + ("  -> %s" % s["outcome"] if s["outcome"] else ""))
+    elif args.action == "cancel":
+        s = client.cancel_session(args.target)
+        _print(args, s, "%s: %s (%s)" % (s["id"], s["outcome"], s["reason"]))
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="asrctl", description="The ASR server from the command line.",
+                                epilog="Exit codes: 0 success, 1 the server said no, 2 usage.")
+    p.add_argument("--server", help="the server (default $ASR_SERVER or http://127.0.0.1:8080)")
+    p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    sub = p.add_subparsers(dest="command", required=True)
+    imp = sub.add_parser("import", help="upload asr-ros files")
+    imp.add_argument("files", nargs="+")
+    imp.add_argument("--environment")
+    imp.add_argument("--replace", action="store_true")
+    imp.add_argument("--offset", help="X,Y,Z in metres")
+    sub.add_parser("learn", help="learn a category's ISM tree").add_argument("category")
+    for name in ("recognize", "predict", "nbv"):
+        sub.add_parser(name, help="POST the request in FILE.json").add_argument("file")
+    sess = sub.add_parser("session", help="ASR sessions")
+    sess.add_argument("action", choices=["create", "run", "watch", "show", "cancel"])
+    sess.add_argument("target", help="FILE.json for create, else the session id")
+    sess.add_argument("--watch", action="store_true", help="run: follow it to its outcome")
+    return p
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:
+        return 0 if e.code == 0 else 2
+    client = Client(args.server)
+    try:
+        if args.command == "import":
+            offset = None
+            if args.offset:
+                try:
+                    offset = [float(v) for v in args.offset.split(",")]
+                except ValueError:
+                    return _usage_error("--offset must be X,Y,Z")
+                if len(offset) != 3:
+                    return _usage_error("--offset must be X,Y,Z")
+            for f in args.files:
+                r = client.import_file(f, environment=args.environment, replace=args.replace, offset=offset)
+                _print(args, r, "%s: %s, categories %s, skipped %s" % (f, r.get("kind"), r.get("categories"), r.get("skipped")))
+        elif args.command == "learn":
+            r = client.learn(args.category)
+            _print(args, r, "%s: learned, %s ISMs" % (args.category, r.get("ism_count")))
+        elif args.command == "recognize":
+            _print(args, client.request("POST", "/v1/recognize", _load(args.file)))
+        elif args.command == "predict":
+            _print(args, client.predict(_load(args.file)))
+        elif args.command == "nbv":
+            _print(args, client.next_best_view(_load(args.file)))
+        elif args.command == "session":
+            return _session(client, args)
+        return 0
+    except ProblemError as e:
+        print("asrctl: the server said no: %s" % e, file=sys.stderr)
+        if args.json:
+            print(json.dumps(e.problem))
+        return 1
+    except ConnectionFailed as e:
+        print("asrctl: %s" % e, file=sys.stderr)
+        return 1
+    except SystemExit as e:
+        return int(e.code or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
