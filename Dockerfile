@@ -1,23 +1,41 @@
-# A first, working image: builds the server and serves the bundled demo data.
-FROM debian:12-slim AS build
+# The ASR server: `docker build -t asr-server . && docker run -p 8080:8080 -v asr-data:/var/lib/asr asr-server`
+# BASE is an exact Debian 12 point release (make docker-check builds it from a local base).
+ARG BASE=debian:12.8-slim
+
+FROM ${BASE} AS build
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
-      cmake ninja-build g++ libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev catch2 \
+      cmake ninja-build g++ libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
-COPY . .
+COPY CMakeLists.txt ./
+COPY engine engine
+COPY storage storage
+COPY robot_adapters robot_adapters
+COPY server server
+COPY api_spec api_spec
+COPY bench bench
+COPY tests/support tests/support
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DASR_BUILD_TESTS=OFF \
     && cmake --build build --target asr-server
 
-FROM debian:12-slim
+FROM ${BASE}
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends libsqlite3-0 \
-    && rm -rf /var/lib/apt/lists/* && useradd --system --home /var/lib/asr asr \
-    && mkdir -p /var/lib/asr && chown asr /var/lib/asr
+    && rm -rf /var/lib/apt/lists/* \
+    && useradd --system --uid 10001 --home-dir /var/lib/asr --shell /usr/sbin/nologin asr \
+    && mkdir -p /var/lib/asr && chown asr:asr /var/lib/asr
 COPY --from=build /src/build/bin/asr-server /usr/local/bin/asr-server
-COPY --from=build /src/data /usr/share/asr/data
-COPY --from=build /src/scripts/run-demo.sh /usr/share/asr/run-demo.sh
+# The demo data (data/asr-ros is BSD; data/asr-ros-objects is GPL and licensed separately).
+COPY data /usr/share/asr/data
 USER asr
-WORKDIR /usr/share/asr
-ENV ASR_DB=/var/lib/asr/asr.sqlite
+WORKDIR /var/lib/asr
+ENV ASR_DB=/var/lib/asr/asr.sqlite \
+    ASR_PORT=8080 \
+    ASR_SEED=/usr/share/asr/data/demo-data.txt
+VOLUME /var/lib/asr
 EXPOSE 8080
-# The demo importer runs once, when the database volume is empty.
-CMD ["bash", "/usr/share/asr/run-demo.sh", "/usr/local/bin/asr-server", "/var/lib/asr/asr.sqlite", "0.0.0.0", "8080"]
+STOPSIGNAL SIGTERM
+HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 CMD ["asr-server", "healthcheck"]
+ENTRYPOINT ["asr-server"]
+# The demo data is seeded on the first start (an empty database); `docker run IMAGE import …`
+# and the other subcommands work as well.
+CMD ["serve", "--host", "0.0.0.0"]

@@ -51,6 +51,7 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_SESSION_THREADS"))
     c.session_threads = to_int(v, "ASR_SESSION_THREADS", 1, 256);
   if (auto* v = env("ASR_CORS_ORIGIN")) c.cors_origin = v;
+  if (auto* v = env("ASR_SEED")) c.seed = v;
   if (auto* v = env("ASR_ACCESS_LOG")) c.access_log = v;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -78,6 +79,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.cors_origin = value();
     else if (a == "--access-log")
       c.access_log = value();
+    else if (a == "--seed")
+      c.seed = value();
     else
       throw std::invalid_argument("unknown option '" + a + "' for serve");
   }
@@ -107,6 +110,22 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& wh
     throw std::invalid_argument(what + " needs " + std::to_string(min_count) + " to " +
                                 std::to_string(max_count) + " comma-separated numbers");
   return out;
+}
+
+HealthcheckConfig parse_healthcheck_args(const std::vector<std::string>& args) {
+  HealthcheckConfig c;
+  const char* port = env("ASR_PORT");
+  c.url = std::string("http://127.0.0.1:") + (port ? port : "8080") + "/readyz";
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--url" && i + 1 < args.size())
+      c.url = args[++i];
+    else if (a == "--timeout" && i + 1 < args.size())
+      c.timeout_s = parse_numbers(args[++i], "--timeout", 1, 1)[0];
+    else
+      throw std::invalid_argument("unknown option '" + a + "' for healthcheck");
+  }
+  return c;
 }
 
 SimRobotConfig parse_sim_robot_args(const std::vector<std::string>& args) {
@@ -242,8 +261,9 @@ namespace {
 constexpr const char* kServeUsage =
     R"(  asr-server serve [--db PATH] [--host HOST] [--port PORT] [--io-threads N] [--workers N]
                    [--read-timeout S] [--shutdown-grace S] [--session-threads N]
-                   [--cors-origin ORIGIN] [--access-log -|off|FILE]
-      Serves the API (see /v1/openapi.yaml). --cors-origin answers browsers of ORIGIN (or
+                   [--cors-origin ORIGIN] [--access-log -|off|FILE] [--seed MANIFEST]
+      Serves the API (see /v1/openapi.yaml). --seed imports MANIFEST first if the database
+      holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
       "*") with CORS headers and preflights (off by default). --access-log writes one JSON
       line per request to stderr (-, the default), a file, or nowhere (off). --port 0 picks a free port. Prints
       "listening on HOST:PORT" once ready. SIGTERM/SIGINT drain in-flight requests and
@@ -281,18 +301,23 @@ constexpr const char* kSimRobotUsage =
       X times their simulated seconds of real time (default 0: at once).
 )";
 
+constexpr const char* kHealthcheckUsage = R"(  asr-server healthcheck [--url URL] [--timeout S]
+      Exits 0 if the server answers 200 at URL (default http://127.0.0.1:$ASR_PORT/readyz),
+      1 otherwise: the Docker image's HEALTHCHECK (the image has no curl).
+)";
+
 constexpr const char* kEnvironmentUsage = R"(
 Environment: ASR_DB (default ./asr.sqlite), ASR_HOST (127.0.0.1), ASR_PORT (8080),
   ASR_IO_THREADS (2), ASR_WORKERS (2 x cores, at least 4), ASR_READ_TIMEOUT_S (30),
   ASR_SHUTDOWN_GRACE_S (20), ASR_SESSION_THREADS (4), ASR_CORS_ORIGIN (none),
-  ASR_ACCESS_LOG (-). Flags override them.
+  ASR_ACCESS_LOG (-), ASR_SEED (none). Flags override them.
 )";
 
 }  // namespace
 
 std::string usage() {
   return std::string("asr-server — Active Scene Recognition over HTTP/JSON\n\nUsage:\n") +
-         kServeUsage + kImportUsage + kSeedUsage + kSimRobotUsage +
+         kServeUsage + kImportUsage + kSeedUsage + kSimRobotUsage + kHealthcheckUsage +
          "  asr-server --help | --version | COMMAND --help\n" + kEnvironmentUsage;
 }
 
@@ -301,6 +326,7 @@ std::string command_usage(const std::string& command) {
                      : command == "import"    ? kImportUsage
                      : command == "seed"      ? kSeedUsage
                      : command == "sim-robot" ? kSimRobotUsage
+                     : command == "healthcheck" ? kHealthcheckUsage
                                               : nullptr;
   if (!text) return "";
   return std::string("Usage:\n") + text + kEnvironmentUsage;

@@ -20,6 +20,12 @@ struct ServeConfig {
   int session_threads = 4;          // ASR_SESSION_THREADS: sessions stepping at the same time
   std::string cors_origin;          // ASR_CORS_ORIGIN: "" = no CORS, "*" or an origin
   std::string access_log = "-";     // ASR_ACCESS_LOG: "-" = stderr, "off", or a file to append to
+  std::string seed;                 // ASR_SEED: a seed manifest imported first if the database is empty
+};
+
+struct HealthcheckConfig {
+  std::string url;  // default http://127.0.0.1:$ASR_PORT/readyz
+  double timeout_s = 3.0;
 };
 
 struct SimRobotConfig {
@@ -51,6 +57,7 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args);
 ImportConfig parse_import_args(const std::vector<std::string>& args);
 SeedConfig parse_seed_args(const std::vector<std::string>& args);
 SimRobotConfig parse_sim_robot_args(const std::vector<std::string>& args);
+HealthcheckConfig parse_healthcheck_args(const std::vector<std::string>& args);
 // "x,y,theta[,pan,tilt]" (throws std::invalid_argument naming `what`).
 std::vector<double> parse_numbers(const std::string& text, const std::string& what,
                                   std::size_t min_count, std::size_t max_count);

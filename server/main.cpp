@@ -12,13 +12,22 @@
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
 #include "server/sim_robot_service.hpp"
+#include "robot_adapters/http/http_transport.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/seed.hpp"
 
 namespace {
 
+int seed(const asr::server::SeedConfig& cfg);
+
 int serve(const asr::server::ServeConfig& cfg) {
+  if (!cfg.seed.empty()) {  // first start of an image: the demo data into an empty database
+    asr::server::SeedConfig s;
+    s.db = cfg.db;
+    s.manifest = cfg.seed;
+    if (seed(s) != 0) return 1;
+  }
   asr::storage::Database db(cfg.db);
   asr::server::AppOptions options;
   options.session_threads = cfg.session_threads;
@@ -60,6 +69,23 @@ int serve(const asr::server::ServeConfig& cfg) {
   server.run(/*handle_signals=*/true);
   std::cerr << "asr-server: stopped" << std::endl;
   return 0;
+}
+
+int healthcheck(const asr::server::HealthcheckConfig& cfg) {
+  try {
+    const auto url = asr::robot_adapters::HttpUrl::parse(cfg.url);
+    const std::string path = url.base.empty() ? "/" : url.base;
+    auto u = url;
+    u.base = "";
+    const auto a = asr::robot_adapters::http_exchange(
+        u, {"GET", path, "", {}},
+        std::chrono::milliseconds(static_cast<long long>(cfg.timeout_s * 1000)));
+    if (a.status == 200) return 0;
+    std::cerr << "healthcheck: " << cfg.url << " answered " << a.status << std::endl;
+  } catch (const std::exception& e) {
+    std::cerr << "healthcheck: " << cfg.url << ": " << e.what() << std::endl;
+  }
+  return 1;
 }
 
 int sim_robot(const asr::server::SimRobotConfig& cfg) {
@@ -167,6 +193,7 @@ int main(int argc, char** argv) {
     if (command == "import") return import_files(asr::server::parse_import_args(args));
     if (command == "seed") return seed(asr::server::parse_seed_args(args));
     if (command == "sim-robot") return sim_robot(asr::server::parse_sim_robot_args(args));
+    if (command == "healthcheck") return healthcheck(asr::server::parse_healthcheck_args(args));
     std::cerr << "asr-server: unknown command '" << command << "'\n\n" << asr::server::usage();
     return 2;
   } catch (const std::invalid_argument& e) {

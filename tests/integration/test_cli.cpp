@@ -256,3 +256,23 @@ TEST_CASE("the README's curl walkthrough runs as pasted on the demo data (client
   CHECK(out.find(R"("outcome":"found_all_required_scenes")") != std::string::npos);
   CHECK(out.find(R"({"detection_seconds":2.5,"bounding_box_default":false})") != std::string::npos);
 }
+
+TEST_CASE("healthcheck: 0 for a ready server, 1 for none; serve --seed seeds an empty database",
+          "[cli][docker]") {
+  TempDir dir;
+  const std::string db = dir.file("image.sqlite");
+  TestServer s({"--db", db, "--seed", kManifest});
+  const auto seeded = s.get("/v1/scene-categories").json()["scene_categories"].size();
+  CHECK(seeded >= 4);
+  CHECK(run_command(kBin + " healthcheck --url http://127.0.0.1:" + std::to_string(s.port()) +
+                    "/readyz")
+            .first == 0);
+  CHECK(run_command(kBin + " healthcheck --url http://127.0.0.1:9/readyz 2>&1").first == 1);
+  CHECK(run_command(kBin + " healthcheck --url http://127.0.0.1:" + std::to_string(s.port()) +
+                    "/nowhere 2>&1")
+            .first == 1);
+  s.stop();
+  // A second start keeps what is there: nothing is imported twice.
+  TestServer again({"--db", db, "--seed", kManifest});
+  CHECK(again.get("/v1/scene-categories").json()["scene_categories"].size() == seeded);
+}

@@ -68,3 +68,42 @@ TEST_CASE("the data the tests read is in the repository, each folder with its li
   CHECK(fs::is_regular_file(data / "asr-ros-objects" / "NOTICE.md"));
   CHECK(fs::is_regular_file(data / "asr-ros" / "recordings" / "legacy" / "levels.sqlite"));
 }
+
+TEST_CASE("the Dockerfile: pinned base, a user, entrypoint, healthcheck, volume; every source "
+          "folder of the build is copied; .dockerignore keeps the image lean",
+          "[repository][docker]") {
+  const fs::path root = ASR_SOURCE_DIR;
+  const std::string docker = read_all(root / "Dockerfile");
+  auto has_line = [&](const std::string& start) {
+    std::size_t p = 0;
+    while ((p = docker.find(start, p)) != std::string::npos) {
+      if (p == 0 || docker[p - 1] == '\n') return true;
+      ++p;
+    }
+    return false;
+  };
+  CHECK(has_line("ARG BASE=debian:12."));  // an exact point release, not a moving tag
+  CHECK(docker.find("ARG BASE=debian:12-") == std::string::npos);
+  CHECK(has_line("USER asr"));
+  CHECK(has_line("ENTRYPOINT [\"asr-server\"]"));
+  CHECK(has_line("CMD [\"serve\", \"--host\", \"0.0.0.0\"]"));
+  CHECK(has_line("HEALTHCHECK "));
+  CHECK(docker.find("CMD [\"asr-server\", \"healthcheck\"]") != std::string::npos);
+  CHECK(has_line("VOLUME /var/lib/asr"));
+  CHECK(has_line("STOPSIGNAL SIGTERM"));
+  CHECK(has_line("EXPOSE 8080"));
+  // Every folder the CMake build reads sources from is copied into the build stage.
+  const std::string cmake = read_all(root / "CMakeLists.txt");
+  for (const char* folder : {"engine", "storage", "robot_adapters", "server", "api_spec", "bench"})
+    CHECK(cmake.find(std::string(folder) + "/") != std::string::npos);
+  for (const char* folder : {"engine", "storage", "robot_adapters", "server", "api_spec", "bench"}) {
+    INFO(folder);
+    CHECK(has_line(std::string("COPY ") + folder + " " + folder));
+  }
+  CHECK(has_line("COPY tests/support tests/support"));
+  const std::string ignore = read_all(root / ".dockerignore");
+  for (const char* entry : {".git\n", "build\n", "**/node_modules\n"}) {
+    INFO(entry);
+    CHECK(ignore.find(entry) != std::string::npos);
+  }
+}

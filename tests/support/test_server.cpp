@@ -35,13 +35,19 @@ unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid) {
     ::close(out[0]);
     throw std::runtime_error("cannot start " + std::string(ASR_SERVER_BIN));
   }
-  // Read the first line: "... listening on HOST:PORT".
-  std::string line;
+  // Read up to the line "... listening on HOST:PORT" (a seeding server prints its reports first).
+  std::string line, all;
   char c;
   while (::read(out[0], &c, 1) == 1) {
-    if (c == '\n') break;
-    line += c;
+    if (c != '\n') {
+      line += c;
+      continue;
+    }
+    if (line.find("listening on ") != std::string::npos) break;
+    all += line + "\n";
+    line.clear();
   }
+  if (line.find("listening on ") == std::string::npos) line = all + line;
   ::close(out[0]);
   const auto colon = line.rfind(':');
   if (line.find("listening on ") == std::string::npos || colon == std::string::npos) {
