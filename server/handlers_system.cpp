@@ -1,9 +1,79 @@
 // Health, readiness, metrics and the spec.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
+#include <vector>
+
 #include "server/app.hpp"
 #include "server/openapi_spec.hpp"
 #include "server/problem.hpp"
 
 namespace asr::server {
+
+namespace {
+
+// Gauges of the service besides the request metrics: sessions, the database, the build and the
+// process (Linux /proc).
+std::string service_metrics(App& app) {
+  std::ostringstream o;
+  const json sessions = app.sessions().list();
+  std::map<std::string, int> by_outcome;
+  int open = 0;
+  for (const auto& s : sessions) {
+    if (s["outcome"].is_null())
+      ++open;
+    else
+      ++by_outcome[s["outcome"].get<std::string>()];
+  }
+  o << "# HELP asr_sessions_running Sessions with a run or step in progress.\n"
+    << "# TYPE asr_sessions_running gauge\nasr_sessions_running " << app.sessions().running()
+    << "\n# HELP asr_sessions Stored sessions by outcome (open: none yet).\n"
+    << "# TYPE asr_sessions gauge\nasr_sessions{outcome=\"open\"} " << open << "\n";
+  for (const auto& [outcome, n] : by_outcome)
+    o << "asr_sessions{outcome=\"" << outcome << "\"} " << n << "\n";
+  std::error_code ec;
+  std::uintmax_t bytes = 0;
+  for (const char* suffix : {"", "-wal", "-shm"}) {
+    const auto size = std::filesystem::file_size(app.db().path() + suffix, ec);
+    if (!ec) bytes += size;
+  }
+  o << "# HELP asr_database_bytes Size of the SQLite database files.\n"
+    << "# TYPE asr_database_bytes gauge\nasr_database_bytes " << bytes << "\n"
+    << "# HELP asr_build_info The server's version.\n# TYPE asr_build_info gauge\n"
+    << "asr_build_info{version=\"0.1.0\"} 1\n";
+  std::ifstream statm("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  if (statm >> pages_total >> pages_resident) {
+    o << "# HELP process_resident_memory_bytes Resident memory.\n"
+      << "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes "
+      << pages_resident * ::sysconf(_SC_PAGESIZE) << "\n";
+  }
+  std::size_t fds = 0;
+  for (auto it = std::filesystem::directory_iterator("/proc/self/fd", ec);
+       !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
+    ++fds;
+  o << "# HELP process_open_fds Open file descriptors.\n# TYPE process_open_fds gauge\n"
+    << "process_open_fds " << fds << "\n";
+  std::ifstream stat("/proc/self/stat");
+  std::string line;
+  if (std::getline(stat, line)) {  // fields after the command name in parentheses
+    std::istringstream rest(line.substr(line.rfind(')') + 2));
+    std::vector<std::string> f((std::istream_iterator<std::string>(rest)), {});
+    if (f.size() > 12) {
+      const double ticks = static_cast<double>(::sysconf(_SC_CLK_TCK));
+      o << "# HELP process_cpu_seconds_total User and system CPU time.\n"
+        << "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total "
+        << (std::stod(f[11]) + std::stod(f[12])) / ticks << "\n";
+    }
+  }
+  return o.str();
+}
+
+}  // namespace
 
 void register_system_routes(App& app) {
   app.router().add("GET", "/livez", [](const HttpRequest&, const PathParams&) {
@@ -19,7 +89,7 @@ void register_system_routes(App& app) {
   app.router().add("GET", "/metrics", [&app](const HttpRequest&, const PathParams&) {
     HttpResponse r;
     r.content_type = "text/plain; version=0.0.4; charset=utf-8";
-    r.body = app.metrics().render();
+    r.body = app.metrics().render() + service_metrics(app);
     return r;
   });
   app.router().add("GET", "/v1/openapi.yaml", [](const HttpRequest&, const PathParams&) {

@@ -294,6 +294,13 @@ json SessionManager::list() {
   return out;
 }
 
+int SessionManager::running() {
+  std::lock_guard lock(mutex_);
+  int n = 0;
+  for (const auto& [id, s] : live_) n += s->running ? 1 : 0;
+  return n;
+}
+
 json SessionManager::step(const std::string& id) {
   auto s = load(id);
   {

@@ -56,6 +56,7 @@ class SessionManager {
   json create(const json& request);
   json summary(const std::string& id);
   json list();                       // every session, oldest first
+  int running();                     // sessions with a run or step in progress
   json step(const std::string& id);  // one step (waits for it, or for its robot command)
   json run(const std::string& id);   // queues the run; resumes a suspended session; 409 when over
   json cancel(const std::string& id);

@@ -35,6 +35,19 @@ TEST_CASE("metrics count requests per route template and status", "[http][system
   CHECK(m.body.find("asr_http_request_duration_seconds_count{route=\"/v1/scene-categories/{name}\","
                     "method=\"GET\"} 3") != std::string::npos);
   CHECK(m.body.find("le=\"+Inf\"") != std::string::npos);
+  // The service: sessions, the database, the build, the process.
+  CHECK(m.body.find("asr_sessions_running 0\n") != std::string::npos);
+  CHECK(m.body.find("asr_sessions{outcome=\"open\"} 0\n") != std::string::npos);
+  CHECK(m.body.find("asr_build_info{version=\"0.1.0\"} 1") != std::string::npos);
+  auto value = [&](const std::string& name) {  // the sample line, not its HELP line
+    const auto at = m.body.find("\n" + name + " ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(m.body.substr(at + name.size() + 2));
+  };
+  CHECK(value("asr_database_bytes") > 0);
+  CHECK(value("process_resident_memory_bytes") > 1e6);
+  CHECK(m.body.find("process_open_fds ") != std::string::npos);
+  CHECK(m.body.find("process_cpu_seconds_total ") != std::string::npos);
 }
 
 TEST_CASE("unknown paths are 404 and wrong methods 405 with Allow", "[http][system]") {
