@@ -7,6 +7,8 @@ HOST ?= 127.0.0.1
 PORT ?= 8080
 CONTRACT_DIR := tests/contract
 REDOCLY := $(CONTRACT_DIR)/node_modules/.bin/redocly
+SPECTRAL := $(CONTRACT_DIR)/node_modules/.bin/spectral
+PRISM := $(CONTRACT_DIR)/node_modules/.bin/prism
 
 .PHONY: deps build test run demo bench lint clean contract-tools spec format
 
@@ -21,10 +23,11 @@ build: deps $(BUILD_DIR)/build.ninja
 
 # Pinned npm tools for the contract (lint + bundling the spec to JSON for the validator).
 contract-tools: deps
-	@if [ ! -x $(REDOCLY) ]; then cd $(CONTRACT_DIR) && npm ci --no-audit --no-fund --loglevel=error; fi
+	@if [ ! -x $(REDOCLY) ] || [ ! -x $(SPECTRAL) ] || [ ! -x $(PRISM) ]; then cd $(CONTRACT_DIR) && npm ci --no-audit --no-fund --loglevel=error; fi
 
 spec: contract-tools
 	$(REDOCLY) lint api_spec/openapi.yaml api_spec/robot-protocol.yaml
+	$(SPECTRAL) lint --quiet --fail-severity error --ruleset api_spec/.spectral.yaml api_spec/openapi.yaml
 	$(REDOCLY) bundle api_spec/openapi.yaml --ext json -o $(BUILD_DIR)/openapi.json
 	$(REDOCLY) bundle api_spec/robot-protocol.yaml --ext json -o $(BUILD_DIR)/robot-protocol.json
 
@@ -51,6 +54,7 @@ bench: build
 
 lint: contract-tools
 	$(REDOCLY) lint api_spec/openapi.yaml api_spec/robot-protocol.yaml
+	$(SPECTRAL) lint --ruleset api_spec/.spectral.yaml api_spec/openapi.yaml
 	clang-format --dry-run --Werror $$(git ls-files '*.cpp' '*.hpp')
 
 format:

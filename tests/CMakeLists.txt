@@ -109,3 +109,11 @@ add_test(NAME "python client and asrctl against a live server on the demo data"
           --server $<TARGET_FILE:asr-server> --manifest ${CMAKE_SOURCE_DIR}/data/demo-data.txt)
 set_tests_properties("python client and asrctl against a live server on the demo data"
   PROPERTIES TIMEOUT 900)
+
+# An independent contract check: the pinned Prism proxy in front of a live server, replaying the
+# README walkthrough, the Python client's tests and error cases (make spec installs Prism).
+add_test(NAME "contract: Prism's validating proxy finds no answer the spec does not allow"
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/contract/prism_check.py
+          --server $<TARGET_FILE:asr-server> --source ${CMAKE_SOURCE_DIR})
+set_tests_properties("contract: Prism's validating proxy finds no answer the spec does not allow"
+  PROPERTIES TIMEOUT 900)

@@ -46,16 +46,20 @@ def _q(segment: str) -> str:
 
 
 class Client:
-    def __init__(self, base_url: Optional[str] = None, timeout: float = 60.0):
+    def __init__(self, base_url: Optional[str] = None, timeout: float = 60.0, upload_url: Optional[str] = None):
         self.base_url = (base_url or os.environ.get("ASR_SERVER") or "http://127.0.0.1:8080").rstrip("/")
         self.timeout = timeout
+        # Binary uploads (SQLite imports) may take another way to the server than JSON calls,
+        # e.g. around a proxy that re-encodes bodies ($ASR_UPLOAD_SERVER).
+        self.upload_url = (upload_url or os.environ.get("ASR_UPLOAD_SERVER") or self.base_url).rstrip("/")
 
     # ---- transport
     def request(self, method: str, path: str, body: Any = None, *, data: Optional[bytes] = None,
                 content_type: Optional[str] = None, query: Optional[Json] = None,
-                headers: Optional[Dict[str, str]] = None, raw: bool = False) -> Any:
+                headers: Optional[Dict[str, str]] = None, raw: bool = False,
+                base: Optional[str] = None) -> Any:
         """One request; the decoded JSON answer (None for 204; bytes with raw=True)."""
-        url = self.base_url + path
+        url = (base or self.base_url) + path
         if query:
             url += "?" + urllib.parse.urlencode({k: v for k, v in query.items() if v is not None})
         h = {"Accept": "application/json"}
@@ -182,7 +186,9 @@ class Client:
         if lower.endswith(".nv.txt"):
             query["type"] = os.path.basename(path)[: -len(".nv.txt")]
         headers = {"Idempotency-Key": idempotency_key} if idempotency_key else None
-        return self.request("POST", "/v1/imports", data=data, content_type=ctype, query=query, headers=headers)
+        base = self.upload_url if ctype == "application/vnd.sqlite3" else None
+        return self.request("POST", "/v1/imports", data=data, content_type=ctype, query=query, headers=headers,
+                            base=base)
 
     # ---- sessions
     def create_session(self, request: Json, idempotency_key: Optional[str] = None) -> Json:
