@@ -10,7 +10,7 @@ REDOCLY := $(CONTRACT_DIR)/node_modules/.bin/redocly
 SPECTRAL := $(CONTRACT_DIR)/node_modules/.bin/spectral
 PRISM := $(CONTRACT_DIR)/node_modules/.bin/prism
 
-.PHONY: deps build test run demo bench lint clean contract-tools spec format
+.PHONY: docker-check deps build test run demo bench lint clean contract-tools spec format
 
 deps:
 	@bash scripts/install-deps.sh
@@ -51,6 +51,11 @@ bench: build
 	$(BUILD_DIR)/bin/bench_nbv data
 	$(BUILD_DIR)/bin/bench_sessions data
 	$(BUILD_DIR)/bin/bench_session_matrix data
+
+# Builds the Dockerfile with podman on a locally made Debian 12 base and runs the image (no
+# registry needed; a few minutes). Not part of make test.
+docker-check:
+	bash scripts/docker-check.sh
 
 lint: contract-tools
 	$(REDOCLY) lint api_spec/openapi.yaml api_spec/robot-protocol.yaml
