@@ -3,6 +3,8 @@ extends: ["spectral:oas"]
 rules:
   operation-operationId: error
   operation-tags: error
+  operation-description: error
+  info-contact: error
   # Every operation documents how it can fail for the client.
   asr-4xx-documented:
     description: every operation documents at least one 4xx response
@@ -17,10 +19,10 @@ rules:
             propertyNames:
               not:
                 pattern: "^4"
-  # Every request body shows an example.
+  # Every request body shows an example, every operation says what it does.
   asr-request-example:
     description: every JSON request body has an example
-    severity: warn
+    severity: error
     given: "$.paths[*][put,post,patch].requestBody.content[application/json]"
     then:
       field: example

@@ -18,6 +18,8 @@ info:
       pointer of the bad field in the request body (or the name of the bad query or path
       parameter).
     - Every write is one transaction: a request that fails stores nothing.
+  contact:
+    name: the ASR server developers
   license:
     name: BSD-3-Clause
     url: https://opensource.org/licenses/BSD-3-Clause
@@ -77,6 +79,7 @@ paths:
       tags: [system]
       operationId: getRobotProtocol
       summary: The robot protocol that robot bridges serve (referenced by this document)
+      description: 'The robot protocol that robot-side bridges serve for the `http` adapter (docs/ROBOTS.md).'
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -150,6 +153,7 @@ paths:
       tags: [system]
       operationId: getOpenApi
       summary: This document
+      description: 'The OpenAPI document this server was built with.'
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -174,6 +178,7 @@ paths:
       tags: [object-types]
       operationId: listObjectTypes
       summary: List object types
+      description: 'Every object type with its effective metadata (defaults filled in), a page at a time.'
       parameters:
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/After'
@@ -327,6 +332,7 @@ paths:
       tags: [object-types]
       operationId: deleteObjectType
       summary: Delete an object type
+      description: 'Deletes the type''s metadata; sessions and planning then use the defaults.'
       parameters:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -347,6 +353,7 @@ paths:
       tags: [scene-categories]
       operationId: listSceneCategories
       summary: List scene categories
+      description: 'Every scene category with its counts (demonstrations, snapshots) and whether it has a model, a page at a time.'
       parameters:
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/After'
@@ -381,6 +388,7 @@ paths:
       tags: [scene-categories]
       operationId: createSceneCategory
       summary: Create a scene category
+      description: 'Creates an empty category; demonstrations and a model follow. 409 if the name exists.'
       requestBody:
         required: true
         content:
@@ -419,6 +427,7 @@ paths:
       tags: [scene-categories]
       operationId: getSceneCategory
       summary: Get a scene category
+      description: 'The category''s summary.'
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -441,6 +450,7 @@ paths:
       tags: [scene-categories]
       operationId: deleteSceneCategory
       summary: Delete a scene category with its demonstrations and model
+      description: 'Deletes the category with its demonstrations and model (one transaction).'
       parameters:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -462,6 +472,7 @@ paths:
       tags: [scene-categories]
       operationId: listDemonstrations
       summary: List the demonstrations of a category
+      description: 'The category''s demonstrations (ids and counts), a page at a time.'
       parameters:
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/After'
@@ -552,6 +563,7 @@ paths:
       tags: [scene-categories]
       operationId: getDemonstration
       summary: Get a demonstration with its snapshots
+      description: 'One demonstration with all of its snapshots.'
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -574,6 +586,7 @@ paths:
       tags: [scene-categories]
       operationId: deleteDemonstration
       summary: Delete a demonstration
+      description: 'Deletes one demonstration; the model stays until it is learned again.'
       parameters:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -638,6 +651,7 @@ paths:
       tags: [models]
       operationId: getModel
       summary: Summary of the category's ISM tree
+      description: 'The ISM tree: its ISMs, their votes and how they refer to each other.'
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -660,6 +674,7 @@ paths:
       tags: [models]
       operationId: deleteModel
       summary: Delete the category's model (its demonstrations stay)
+      description: 'Deletes the learned or imported ISM tree; the demonstrations stay.'
       parameters:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -839,6 +854,11 @@ paths:
           application/json:
             schema:
               $ref: '#/components/schemas/InvalidateRequest'
+            example:
+              predictions: [{type: Cup, pose: {position: [2.0, 0.0, 0.75], orientation: [1, 0, 0, 0]},
+                             lines_of_sight: [{direction: [-1, 0, 0.3], active: true}]}]
+              configuration: {x: 0.9, y: 0.0, theta: 0.0, pan: 0.0, tilt: -0.3}
+              object_types: [Cup]
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -874,6 +894,7 @@ paths:
       tags: [sessions]
       operationId: listSessions
       summary: List ASR sessions
+      description: 'Every session (id, state, outcome, steps, times), oldest first, a page at a time.'
       parameters:
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/After'
@@ -968,6 +989,7 @@ paths:
       tags: [sessions]
       operationId: getSession
       summary: State, found objects, scenes, views and statistics of a session
+      description: 'The session: state, outcome, found and missing objects, required scenes, instances, views, statistics and the pending robot command. While a step runs, the state after the last step.'
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -990,6 +1012,7 @@ paths:
       tags: [sessions]
       operationId: deleteSession
       summary: Stop and delete a session with its events
+      description: 'Stops the session between steps and deletes it with its events and robot answers.'
       parameters:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -1011,6 +1034,7 @@ paths:
       tags: [sessions]
       operationId: stepSession
       summary: One transition of the state machine
+      description: 'One transition of the state machine; answers when it is done (or when it waits for a command of a client-driven robot). A suspended session is resumed.'
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -1035,6 +1059,7 @@ paths:
       tags: [sessions]
       operationId: runSession
       summary: Run the session to its outcome in the background
+      description: 'Runs the session to its outcome on the session executor; a suspended session (robot failure) is resumed. Follow it with GET or the events.'
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -1062,6 +1087,7 @@ paths:
       tags: [sessions]
       operationId: cancelSession
       summary: Stop a session (outcome aborted, reason cancelled)
+      description: 'Stops the robot and ends the session as aborted (reason cancelled).'
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -1200,6 +1226,7 @@ paths:
       tags: [environments]
       operationId: listEnvironments
       summary: List environments
+      description: 'Every environment (name, object and furniture counts, whether it has an occupancy map), a page at a time.'
       parameters:
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/After'
@@ -1242,6 +1269,7 @@ paths:
       tags: [environments]
       operationId: getEnvironment
       summary: Get an environment
+      description: 'The environment with its placements, furniture and occupancy grid (`cells=false` leaves the cells out).'
       parameters:
         - name: cells
           in: query
@@ -1325,6 +1353,7 @@ paths:
       tags: [environments]
       operationId: deleteEnvironment
       summary: Delete an environment
+      description: 'Deletes the environment with its placements and map. If-Match guards against deleting a changed one.'
       parameters:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
