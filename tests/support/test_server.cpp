@@ -109,6 +109,17 @@ void check_contract(const std::string& method, const std::string& target, const 
   for (const auto& v : violations) {
     FAIL_CHECK("contract violation: " << v << "\n  body: " << r.body.substr(0, 400));
   }
+  // The HTTP conventions of every answer (docs/API.md): Date, X-Request-Id (but on the refusals
+  // the HTTP layer sends before a request reaches the application: 408, 413, 431), Location on
+  // a 201, no body headers on a 204.
+  if (r.header("date").empty()) FAIL_CHECK(method << " " << target << ": no Date header");
+  const bool refused_early = r.status == 408 || r.status == 413 || r.status == 431;
+  if (!refused_early && r.header("x-request-id").empty())
+    FAIL_CHECK(method << " " << target << ": no X-Request-Id");
+  if (r.status == 201 && r.header("location").empty())
+    FAIL_CHECK(method << " " << target << ": a 201 without Location");
+  if (r.status == 204 && (!r.header("content-type").empty() || !r.body.empty()))
+    FAIL_CHECK(method << " " << target << ": a 204 with body headers");
 }
 
 HttpResult TestServer::request(const std::string& method, const std::string& target,
