@@ -1,7 +1,5 @@
 #include "server/config.hpp"
 
-#include <cmath>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +7,7 @@
 #include <stdexcept>
 
 #include "engine/common/error.hpp"
+#include "storage/import/text_numbers.hpp"
 
 namespace asr::server {
 
@@ -90,21 +89,10 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
 std::vector<double> parse_numbers(const std::string& text, const std::string& what,
                                   std::size_t min_count, std::size_t max_count) {
   std::vector<double> out;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const auto comma = text.find(',', start);
-    const std::string part =
-        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    try {
-      std::size_t used = 0;
-      const double v = std::stod(part, &used);
-      if (used != part.size() || !std::isfinite(v)) throw std::invalid_argument(part);
-      out.push_back(v);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(what + ": '" + part + "' is not a number");
-    }
-    if (comma == std::string::npos) break;
-    start = comma + 1;
+  try {
+    out = storage::parse_numbers(text, ",", what);  // the importers' number lists
+  } catch (const InvalidArgument& e) {
+    throw std::invalid_argument(e.what());
   }
   if (out.size() < min_count || out.size() > max_count)
     throw std::invalid_argument(what + " needs " + std::to_string(min_count) + " to " +
@@ -322,12 +310,12 @@ std::string usage() {
 }
 
 std::string command_usage(const std::string& command) {
-  const char* text = command == "serve"       ? kServeUsage
-                     : command == "import"    ? kImportUsage
-                     : command == "seed"      ? kSeedUsage
-                     : command == "sim-robot" ? kSimRobotUsage
+  const char* text = command == "serve"         ? kServeUsage
+                     : command == "import"      ? kImportUsage
+                     : command == "seed"        ? kSeedUsage
+                     : command == "sim-robot"   ? kSimRobotUsage
                      : command == "healthcheck" ? kHealthcheckUsage
-                                              : nullptr;
+                                                : nullptr;
   if (!text) return "";
   return std::string("Usage:\n") + text + kEnvironmentUsage;
 }

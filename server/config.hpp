@@ -20,7 +20,7 @@ struct ServeConfig {
   int session_threads = 4;          // ASR_SESSION_THREADS: sessions stepping at the same time
   std::string cors_origin;          // ASR_CORS_ORIGIN: "" = no CORS, "*" or an origin
   std::string access_log = "-";     // ASR_ACCESS_LOG: "-" = stderr, "off", or a file to append to
-  std::string seed;                 // ASR_SEED: a seed manifest imported first if the database is empty
+  std::string seed;  // ASR_SEED: a seed manifest imported first if the database is empty
 };
 
 struct HealthcheckConfig {

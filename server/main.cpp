@@ -7,12 +7,12 @@
 #include <thread>
 
 #include "engine/common/error.hpp"
+#include "robot_adapters/http/http_transport.hpp"
 #include "server/app.hpp"
 #include "server/config.hpp"
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
 #include "server/sim_robot_service.hpp"
-#include "robot_adapters/http/http_transport.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/seed.hpp"

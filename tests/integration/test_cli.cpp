@@ -232,16 +232,17 @@ TEST_CASE("make demo: succeeds on the demo data, and a failing session exits non
   }
 }
 
-TEST_CASE("the README's curl walkthrough runs as pasted on the demo data (clients/curl/walkthrough.sh)",
-          "[cli][readme]") {
+TEST_CASE(
+    "the README's curl walkthrough runs as pasted on the demo data (clients/curl/walkthrough.sh)",
+    "[cli][readme]") {
   TempDir dir;
   const std::string db = dir.file("readme.sqlite");
   REQUIRE(run_command(kBin + " seed --db " + db + " " + kManifest).first == 0);
   TestServer s({"--db", db});
   // clients/curl/walkthrough.sh runs the first sh block after the walkthrough's heading.
-  const auto [code, out] = run_command(std::string(ASR_SOURCE_DIR) +
-                                       "/clients/curl/walkthrough.sh http://127.0.0.1:" +
-                                       std::to_string(s.port()) + " 2>&1");
+  const auto [code, out] =
+      run_command(std::string(ASR_SOURCE_DIR) + "/clients/curl/walkthrough.sh http://127.0.0.1:" +
+                  std::to_string(s.port()) + " 2>&1");
   REQUIRE(out.find("walkthrough.sh: no walkthrough block") == std::string::npos);
   INFO(out);
   CHECK(code == 0);

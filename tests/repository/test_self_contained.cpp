@@ -69,9 +69,10 @@ TEST_CASE("the data the tests read is in the repository, each folder with its li
   CHECK(fs::is_regular_file(data / "asr-ros" / "recordings" / "legacy" / "levels.sqlite"));
 }
 
-TEST_CASE("the Dockerfile: pinned base, a user, entrypoint, healthcheck, volume; every source "
-          "folder of the build is copied; .dockerignore keeps the image lean",
-          "[repository][docker]") {
+TEST_CASE(
+    "the Dockerfile: pinned base, a user, entrypoint, healthcheck, volume; every source "
+    "folder of the build is copied; .dockerignore keeps the image lean",
+    "[repository][docker]") {
   const fs::path root = ASR_SOURCE_DIR;
   const std::string docker = read_all(root / "Dockerfile");
   auto has_line = [&](const std::string& start) {
@@ -96,7 +97,8 @@ TEST_CASE("the Dockerfile: pinned base, a user, entrypoint, healthcheck, volume;
   const std::string cmake = read_all(root / "CMakeLists.txt");
   for (const char* folder : {"engine", "storage", "robot_adapters", "server", "api_spec", "bench"})
     CHECK(cmake.find(std::string(folder) + "/") != std::string::npos);
-  for (const char* folder : {"engine", "storage", "robot_adapters", "server", "api_spec", "bench"}) {
+  for (const char* folder :
+       {"engine", "storage", "robot_adapters", "server", "api_spec", "bench"}) {
     INFO(folder);
     CHECK(has_line(std::string("COPY ") + folder + " " + folder));
   }
