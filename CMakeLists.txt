@@ -107,6 +107,8 @@ add_library(asr_server_lib STATIC
   server/session_codec.cpp
   server/session_executor.cpp
   server/session_manager.cpp
+  server/event_stream.cpp
+  server/static_files.cpp
   server/sim_world.cpp
   server/sim_robot_service.cpp
   server/handlers_sessions.cpp
@@ -125,6 +127,12 @@ target_compile_definitions(asr_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
 
 add_executable(asr-server server/main.cpp)
 target_link_libraries(asr-server PRIVATE asr_server_lib)
+
+# The web viewer beside the binary (bin/web), served at /ui.
+add_custom_target(web_assets ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR}/clients/web -DDST=${CMAKE_BINARY_DIR}/bin/web
+          -P ${CMAKE_SOURCE_DIR}/clients/web/copy_assets.cmake
+  COMMENT "Copying the web viewer to bin/web")
 
 # The session scenarios of the bundled worlds, shared by the benchmark and the component test.
 add_library(asr_session_matrix STATIC tests/support/session_matrix.cpp)

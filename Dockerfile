@@ -5,6 +5,7 @@ ARG BASE=debian:12.8-slim
 FROM ${BASE} AS build
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
       cmake ninja-build g++ libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev \
+      nodejs npm ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -15,8 +16,11 @@ COPY server server
 COPY api_spec api_spec
 COPY bench bench
 COPY tests/support tests/support
+# The viewer (/ui) with the pinned three.js from npm (package-lock.json).
+COPY clients/web clients/web
+RUN cd clients/web && npm ci --omit=dev --no-audit --no-fund --loglevel=error
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DASR_BUILD_TESTS=OFF \
-    && cmake --build build --target asr-server
+    && cmake --build build --target asr-server web_assets
 
 FROM ${BASE}
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends libsqlite3-0 \
@@ -24,6 +28,7 @@ RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends libsqli
     && useradd --system --uid 10001 --home-dir /var/lib/asr --shell /usr/sbin/nologin asr \
     && mkdir -p /var/lib/asr && chown asr:asr /var/lib/asr
 COPY --from=build /src/build/bin/asr-server /usr/local/bin/asr-server
+COPY --from=build /src/build/bin/web /usr/local/share/asr-server/web
 # The demo data (data/asr-ros is BSD; data/asr-ros-objects is GPL and licensed separately).
 COPY data /usr/share/asr/data
 USER asr

@@ -9,8 +9,9 @@ CONTRACT_DIR := tests/contract
 REDOCLY := $(CONTRACT_DIR)/node_modules/.bin/redocly
 SPECTRAL := $(CONTRACT_DIR)/node_modules/.bin/spectral
 PRISM := $(CONTRACT_DIR)/node_modules/.bin/prism
+WEB_DIR := clients/web
 
-.PHONY: docker-check deps build test run demo bench lint clean contract-tools spec format
+.PHONY: docker-check deps build test run demo bench lint clean contract-tools web-tools spec format
 
 deps:
 	@bash scripts/install-deps.sh
@@ -18,8 +19,12 @@ deps:
 $(BUILD_DIR)/build.ninja:
 	cmake -S . -B $(BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DASR_WERROR=ON
 
-build: deps $(BUILD_DIR)/build.ninja
+build: deps web-tools $(BUILD_DIR)/build.ninja
 	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+# The viewer's pinned npm packages: three.js (served at /ui/vendor) and playwright-core (tests).
+web-tools: deps
+	@if [ ! -f $(WEB_DIR)/node_modules/three/build/three.module.js ] || [ ! -d $(WEB_DIR)/node_modules/playwright-core ]; then cd $(WEB_DIR) && npm ci --no-audit --no-fund --loglevel=error; fi
 
 # Pinned npm tools for the contract (lint + bundling the spec to JSON for the validator).
 contract-tools: deps

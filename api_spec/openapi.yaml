@@ -48,7 +48,54 @@ tags:
     description: rooms (occupancy grid, furniture, simulated object placements)
   - name: imports
     description: import of asr-ros files
+  - name: viewer
+    description: the web viewer's page and files (clients/web)
 paths:
+  /ui:
+    get:
+      tags: [viewer]
+      operationId: getViewer
+      summary: The web viewer
+      description: |
+        The viewer's page (also at `/ui/`): sessions live (server-sent events) or replayed,
+        top-down and 3D views, scenes and the state machine, and a playground for recognize /
+        predict / next-best-view (docs/VIEWER.md). Served from the build's `bin/web` folder (or
+        `--web-root`); nothing is loaded from another origin. 404 when the server has no
+        viewer files.
+      responses:
+        '200':
+          description: the page
+          content:
+            text/html:
+              schema:
+                type: string
+        '404':
+          $ref: '#/components/responses/NotFound'
+  /ui/{file}:
+    parameters:
+      - name: file
+        in: path
+        required: true
+        description: a file of the viewer (scripts, styles, vendor/three.module.js)
+        schema:
+          type: string
+    get:
+      tags: [viewer]
+      operationId: getViewerFile
+      summary: A file of the web viewer
+      description: 'Only the files found in the web folder at start are served (no other path).'
+      responses:
+        '200':
+          description: the file
+          content:
+            text/javascript:
+              schema:
+                type: string
+            text/css:
+              schema:
+                type: string
+        '404':
+          $ref: '#/components/responses/NotFound'
   /livez:
     get:
       tags: [system]
@@ -1160,10 +1207,16 @@ paths:
       operationId: sessionEvents
       summary: The session's events (every transition, view, detection, recognition, outcome)
       description: |
-        With `Accept: text/event-stream`: server-sent events after `Last-Event-ID` (or
-        `after`), each with its `id:`; the response waits up to a second for news and then
-        ends, and an EventSource reconnects with `Last-Event-ID`, so it gets exactly the events
-        it missed. Otherwise a JSON page of the events after `after`.
+        With `Accept: text/event-stream`: one held-open response (chunked) of server-sent
+        events after `Last-Event-ID` (or `after`), each with its `id:` and `event:` (the kind);
+        first what is stored, then each event as the session persists it, a `: heartbeat`
+        comment after 15 s of quiet, and finally `event: end` (data `{"finished": true,
+        "last_event_id": N}`) once the session will add no more (finished, suspended or
+        deleted); then the response ends. With `limit` the response ends after that many
+        events instead (no `end`; reconnect with `Last-Event-ID`). An EventSource that loses the
+        connection reconnects with `Last-Event-ID` and gets exactly the events it missed. A
+        client that does not read for 30 s is dropped; at most 1000 streams are open at once
+        (503 beyond). Otherwise a JSON page of the events after `after`, which never waits.
       parameters:
         - name: after
           in: query
@@ -1214,7 +1267,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '422':
           $ref: '#/components/responses/Invalid'
-
+        '503':
+          $ref: '#/components/responses/Unavailable'
         '400':
           $ref: '#/components/responses/BadRequest'
         '406':
@@ -2812,7 +2866,7 @@ components:
                 message: {type: string}
     SessionEvent:
       type: object
-      required: [id, kind, from_state, to_state, message, created_at]
+      required: [id, kind, from_state, to_state, message, created_at, details]
       additionalProperties: false
       properties:
         id: {type: integer}
@@ -2823,6 +2877,107 @@ components:
         to_state: {type: string}
         message: {type: string}
         created_at: {type: string}
+        details:
+          $ref: '#/components/schemas/SessionEventDetails'
+    SessionEventDetails:
+      type: object
+      description: |
+        What the event shows, for viewers (docs/API.md "Session events"); only the fields that
+        apply. Events stored before schema version 5 have `{}`.
+      additionalProperties: false
+      properties:
+        robot_seconds:
+          type: number
+          description: the session's robot time when the event happened
+        configuration:
+          $ref: '#/components/schemas/RobotConfiguration'
+        view:
+          $ref: '#/components/schemas/Pose'
+        cameras:
+          type: array
+          description: the left and right camera poses of `view`
+          items:
+            $ref: '#/components/schemas/Pose'
+        types:
+          type: array
+          description: the object types searched (detection) or to search (view)
+          items: {type: string}
+        found:
+          type: array
+          description: the objects a detection accepted
+          items:
+            $ref: '#/components/schemas/ObjectObservation'
+        confidences:
+          type: object
+          description: recognition, per category the best instance's confidence
+          additionalProperties: {type: number}
+        complete:
+          type: array
+          description: recognition, the categories whose best instance is complete
+          items: {type: string}
+        cloud:
+          type: object
+          description: |
+            prediction, the cloud the planner gets (millimetre precision): `types` once,
+            `points` as [type index, x, y, z, active-line mask] and `lines` the lines of sight
+            of each point as world directions (bit i of the mask = line i active)
+          required: [types, points, lines]
+          additionalProperties: false
+          properties:
+            types:
+              type: array
+              items: {type: string}
+            points:
+              type: array
+              items:
+                type: array
+                items: {type: number}
+                minItems: 5
+                maxItems: 5
+            lines:
+              type: array
+              items:
+                type: array
+                items:
+                  type: array
+                  items: {type: number}
+                  minItems: 3
+                  maxItems: 3
+        active_lines:
+          type: array
+          description: a view planned by NBV, per point of the last cloud the active-line mask
+          items: {type: integer, minimum: 0}
+        planned:
+          type: object
+          description: a view planned by NBV, its rating
+          required: [utility, utility_max, rating, costs, iterations, candidates_evaluated, predictions_used]
+          additionalProperties: false
+          properties:
+            utility: {type: number}
+            utility_max: {type: number}
+            rating: {type: number}
+            costs:
+              type: object
+              required: [base_translation, base_rotation, ptu, recognition]
+              additionalProperties: false
+              properties:
+                base_translation: {type: number}
+                base_rotation: {type: number}
+                ptu: {type: number}
+                recognition: {type: number}
+            iterations: {type: integer}
+            candidates_evaluated: {type: integer}
+            predictions_used: {type: integer}
+        frustum:
+          type: object
+          description: the robot event at the start, the camera frustum
+          required: [fovx_deg, fovy_deg, ncp_m, fcp_m]
+          additionalProperties: false
+          properties:
+            fovx_deg: {type: number}
+            fovy_deg: {type: number}
+            ncp_m: {type: number}
+            fcp_m: {type: number}
     OccupancyGrid:
       type: object
       required: [resolution, origin, width, height, cells]

@@ -24,7 +24,10 @@ HttpResponse no_content() {
 }
 
 App::App(storage::Database& db, AppOptions options)
-    : db_(db), options_(std::move(options)), sessions_(*this, options_.session_threads) {
+    : db_(db),
+      options_(std::move(options)),
+      web_(options_.web_root),
+      sessions_(*this, options_.session_threads) {
   register_system_routes(*this);
   register_catalog_routes(*this);
   register_import_routes(*this);
@@ -39,7 +42,10 @@ HttpResponse App::handle(const HttpRequest& req) {
   std::string label = "unmatched";
   HttpResponse res = route(req, &label);
   decorate(req, request_id, res);
-  if (req.method == "HEAD") res.body.clear();
+  if (req.method == "HEAD") {
+    res.body.clear();
+    res.stream.reset();
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   metrics_.observe(label, req.method, res.status, seconds);
@@ -50,6 +56,10 @@ HttpResponse App::handle(const HttpRequest& req) {
 
 HttpResponse App::route(const HttpRequest& req, std::string* label) {
   if (req.method == "OPTIONS" && !options_.cors_origin.empty()) return preflight(req);
+  if (req.path == "/ui" || req.path.rfind("/ui/", 0) == 0) {
+    *label = "/ui";
+    return viewer(req);
+  }
   if (auto refused = failed_precondition(req)) return *refused;
   const bool idempotent_route =
       req.method == "POST" && (req.path == "/v1/sessions" || req.path == "/v1/imports");
@@ -71,6 +81,22 @@ HttpResponse App::preflight(const HttpRequest& req) {
                          "X-Request-Id, Last-Event-ID");
   r.headers.emplace_back("Access-Control-Max-Age", "600");
   return r;
+}
+
+// The viewer: /ui and /ui/ are its page (which links its files absolutely), /ui/FILE its files.
+HttpResponse App::viewer(const HttpRequest& req) {
+  if (req.method != "GET" && req.method != "HEAD") {
+    HttpResponse r = problem(405, "the viewer's files are only read (GET, HEAD)", "", req.path);
+    r.headers.emplace_back("Allow", "GET, HEAD");
+    return r;
+  }
+  if (web_.empty())
+    return problem(404,
+                   "the viewer is not installed: start the server with --web-root pointing at a "
+                   "built viewer (the build puts one in bin/web)",
+                   "", req.path);
+  if (auto r = web_.serve(req.path.size() > 4 ? req.path.substr(4) : "")) return *r;
+  return problem(404, "no viewer file at '" + req.path + "'", "", req.path);
 }
 
 // If-Match on a write: the resource's current representation must carry one of the tags.

@@ -1,6 +1,7 @@
 #pragma once
 // The ASR application behind the generic HTTP server: routes, error mapping, metrics.
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -14,6 +15,7 @@
 #include "server/recognizer_cache.hpp"
 #include "server/router.hpp"
 #include "server/session_manager.hpp"
+#include "server/static_files.hpp"
 #include "storage/database.hpp"
 
 namespace asr::server {
@@ -28,6 +30,9 @@ struct AppOptions {
   int session_threads = 4;  // how many sessions step at the same time (the others queue)
   std::string cors_origin;  // "" = no CORS; "*" or one origin
   std::function<void(const std::string&)> access_log;  // one JSON line per request; null = off
+  std::chrono::milliseconds sse_heartbeat{15000};      // a comment on a quiet event stream
+  int max_event_streams = 1000;  // held-open event streams at once (503 beyond)
+  std::string web_root;          // the viewer's files ("" = no /ui)
 };
 
 class App {
@@ -49,11 +54,18 @@ class App {
   CostGridCache& cost_grids() { return cost_grids_; }
   SessionManager& sessions() { return sessions_; }
   storage::Database& db() { return db_; }
+  const AppOptions& options() const { return options_; }
+  int event_streams() const { return event_streams_.load(); }
+  // The HTTP server's own counters, for /metrics (set once the server exists).
+  void set_http_counters(std::function<HttpServer::Counters()> f) { http_counters_ = std::move(f); }
+  const std::function<HttpServer::Counters()>& http_counters() const { return http_counters_; }
+  std::atomic<int>& event_stream_counter() { return event_streams_; }
 
  private:
   // The stages of handle() (docs/API.md "Conventions").
   HttpResponse route(const HttpRequest& req, std::string* label);
   HttpResponse preflight(const HttpRequest& req);
+  HttpResponse viewer(const HttpRequest& req);  // /ui and its files
   std::optional<HttpResponse> failed_precondition(const HttpRequest& req);
   HttpResponse idempotent(const HttpRequest& req, std::string* label);
   void decorate(const HttpRequest& req, const std::string& request_id, HttpResponse& res) const;
@@ -63,11 +75,14 @@ class App {
   std::mutex idempotency_mutex_;
   std::set<std::string> idempotency_in_progress_;
   Router router_;
+  StaticFiles web_;
   Metrics metrics_;
   RecognizerCache recognizers_;
   CostGridCache cost_grids_;
   SessionManager sessions_;  // last: its running sessions stop first
   std::atomic<bool> draining_{false};
+  std::atomic<int> event_streams_{0};
+  std::function<HttpServer::Counters()> http_counters_;
 };
 
 HttpResponse json_response(int status, const json& body);

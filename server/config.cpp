@@ -52,6 +52,9 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_CORS_ORIGIN")) c.cors_origin = v;
   if (auto* v = env("ASR_SEED")) c.seed = v;
   if (auto* v = env("ASR_ACCESS_LOG")) c.access_log = v;
+  if (auto* v = env("ASR_WEB_ROOT")) c.web_root = v;
+  if (auto* v = env("ASR_SSE_HEARTBEAT_MS"))
+    c.sse_heartbeat_ms = to_int(v, "ASR_SSE_HEARTBEAT_MS", 100, 3600000);
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> std::string {
@@ -80,6 +83,16 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.access_log = value();
     else if (a == "--seed")
       c.seed = value();
+    else if (a == "--web-root")
+      c.web_root = value();
+    else if (a == "--sse-heartbeat-ms")
+      c.sse_heartbeat_ms = to_int(value(), "--sse-heartbeat-ms", 100, 3600000);
+    else if (a == "--stream-write-timeout-ms")
+      c.stream_write_timeout_ms = to_int(value(), "--stream-write-timeout-ms", 100, 3600000);
+    else if (a == "--stream-send-buffer")
+      c.stream_send_buffer = to_int(value(), "--stream-send-buffer", 2048, 64 << 20);
+    else if (a == "--max-event-streams")
+      c.max_event_streams = to_int(value(), "--max-event-streams", 1, 100000);
     else
       throw std::invalid_argument("unknown option '" + a + "' for serve");
   }
@@ -250,12 +263,18 @@ constexpr const char* kServeUsage =
     R"(  asr-server serve [--db PATH] [--host HOST] [--port PORT] [--io-threads N] [--workers N]
                    [--read-timeout S] [--shutdown-grace S] [--session-threads N]
                    [--cors-origin ORIGIN] [--access-log -|off|FILE] [--seed MANIFEST]
-      Serves the API (see /v1/openapi.yaml). --seed imports MANIFEST first if the database
+                   [--web-root DIR] [--sse-heartbeat-ms MS] [--stream-write-timeout-ms MS]
+                   [--stream-send-buffer BYTES] [--max-event-streams N]
+      Serves the API (see /v1/openapi.yaml) and the viewer at /ui (its files from --web-root,
+      by default the `web` folder beside the binary or its installed share folder). --seed imports MANIFEST first if the database
       holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
       "*") with CORS headers and preflights (off by default). --access-log writes one JSON
       line per request to stderr (-, the default), a file, or nowhere (off). --port 0 picks a free port. Prints
       "listening on HOST:PORT" once ready. SIGTERM/SIGINT drain in-flight requests and
-      exit 0.
+      exit 0. Event streams send a heartbeat comment after --sse-heartbeat-ms of quiet
+      (15000); a client that does not read for --stream-write-timeout-ms (30000) is dropped,
+      with at most --stream-send-buffer (65536) bytes queued for it in the kernel;
+      at most --max-event-streams (1000) are open at once.
 )";
 
 constexpr const char* kImportUsage =

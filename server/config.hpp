@@ -20,7 +20,12 @@ struct ServeConfig {
   int session_threads = 4;          // ASR_SESSION_THREADS: sessions stepping at the same time
   std::string cors_origin;          // ASR_CORS_ORIGIN: "" = no CORS, "*" or an origin
   std::string access_log = "-";     // ASR_ACCESS_LOG: "-" = stderr, "off", or a file to append to
-  std::string seed;  // ASR_SEED: a seed manifest imported first if the database is empty
+  std::string seed;      // ASR_SEED: a seed manifest imported first if the database is empty
+  std::string web_root;  // ASR_WEB_ROOT: the viewer's files ("" = found beside the binary)
+  int sse_heartbeat_ms = 15000;  // ASR_SSE_HEARTBEAT_MS
+  int stream_write_timeout_ms = 30000;
+  int stream_send_buffer = 64 * 1024;
+  int max_event_streams = 1000;
 };
 
 struct HealthcheckConfig {

@@ -1,6 +1,7 @@
 // ASR sessions: /v1/sessions and their step/run/cancel/events sub-resources.
 #include "engine/common/error.hpp"
 #include "server/app.hpp"
+#include "server/event_stream.hpp"
 #include "server/pagination.hpp"
 #include "server/problem.hpp"
 
@@ -26,28 +27,38 @@ HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
   int after = query_int(req, "after", 0, 0, 1 << 30);
   if (sse && !req.header("last-event-id").empty()) {
     try {
-      after = std::stoi(req.header("last-event-id"));
+      std::size_t used = 0;
+      after = std::stoi(req.header("last-event-id"), &used);
+      if (used != req.header("last-event-id").size() || after < 0) throw std::invalid_argument("");
     } catch (const std::exception&) {
-      throw InvalidArgument("Last-Event-ID", "must be an event id");
+      throw InvalidArgument("Last-Event-ID", "must be an event id (a non-negative integer)");
     }
   }
   const int limit = query_int(req, "limit", 1000, 1, 10000);
-  bool finished = false;
-  const json list = app.sessions().events(id, after, limit, sse ? 1000 : 0, &finished);
+  auto session = app.sessions().open(id);
   if (!sse) {
-    const int next = list.empty() ? after : list.back()["id"].get<int>();
-    return json_response(200, {{"events", list}, {"next_after", next}, {"finished", finished}});
+    const auto page = app.sessions().events(*session, after, limit);
+    const int next = page.events.empty() ? after : page.events.back()["id"].get<int>();
+    return json_response(
+        200, {{"events", page.events}, {"next_after", next}, {"finished", page.finished}});
   }
-  // Server-sent events: what is there (waiting up to a second for news), then the client
-  // reconnects with Last-Event-ID and gets exactly what it missed.
+  if (app.event_streams() >= app.options().max_event_streams)
+    return problem(503,
+                   "the server holds its limit of " +
+                       std::to_string(app.options().max_event_streams) +
+                       " event streams; poll with Accept: application/json or retry later",
+                   "", req.path);
+  // One held-open response: the stored events, then each new one, then `end`.
   HttpResponse r;
   r.content_type = "text/event-stream";
   r.headers.emplace_back("Cache-Control", "no-cache");
-  r.body = finished && list.empty() ? "retry: 60000\n\n" : "retry: 500\n\n";
-  for (const auto& e : list) {
-    r.body += "id: " + std::to_string(e["id"].get<int>()) +
-              "\nevent: " + e["kind"].get<std::string>() + "\ndata: " + e.dump() + "\n\n";
-  }
+  r.headers.emplace_back("X-Accel-Buffering", "no");
+  r.body = "retry: 1000\n\n";
+  r.stream = std::make_shared<SessionEventStream>(app.sessions(), std::move(session), after,
+                                                  req.query_param("limit") ? limit : 0,
+                                                  app.event_stream_counter());
+  r.heartbeat = ": heartbeat\n\n";
+  r.heartbeat_interval = app.options().sse_heartbeat;
   return r;
 }
 

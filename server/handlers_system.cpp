@@ -41,6 +41,15 @@ std::string service_metrics(App& app) {
     const auto size = std::filesystem::file_size(app.db().path() + suffix, ec);
     if (!ec) bytes += size;
   }
+  o << "# HELP asr_event_streams_open Held-open session event streams.\n"
+    << "# TYPE asr_event_streams_open gauge\nasr_event_streams_open " << app.event_streams()
+    << "\n";
+  if (app.http_counters()) {
+    o << "# HELP asr_http_streams_dropped_total Streamed responses dropped because the client did "
+         "not read them in time.\n"
+      << "# TYPE asr_http_streams_dropped_total counter\nasr_http_streams_dropped_total "
+      << app.http_counters()().streams_dropped << "\n";
+  }
   o << "# HELP asr_database_bytes Size of the SQLite database files.\n"
     << "# TYPE asr_database_bytes gauge\nasr_database_bytes " << bytes << "\n"
     << "# HELP asr_build_info The server's version.\n# TYPE asr_build_info gauge\n"

@@ -1,5 +1,6 @@
 #include "server/http_server.hpp"
 
+#include <array>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
@@ -12,6 +13,8 @@
 #include <ctime>
 #include <iostream>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -100,6 +103,21 @@ struct HttpServer::Impl {
   std::atomic<bool> draining{false};
   std::atomic<int> in_flight{0};
   net::thread_pool workers;
+  // Streamed responses end early on stop: one action per open stream.
+  std::mutex stream_mutex;
+  std::map<std::uint64_t, std::function<void()>> stream_enders;
+  std::uint64_t next_stream = 0;
+  std::atomic<long long> streams_dropped{0};
+
+  std::uint64_t add_stream(std::function<void()> ender) {
+    std::lock_guard lock(stream_mutex);
+    stream_enders.emplace(++next_stream, std::move(ender));
+    return next_stream;
+  }
+  void remove_stream(std::uint64_t id) {
+    std::lock_guard lock(stream_mutex);
+    stream_enders.erase(id);
+  }
 
   Impl(HttpServerOptions o, Handler h)
       : opt(std::move(o)), handler(std::move(h)), workers(std::max(1, opt.worker_threads)) {}
@@ -247,6 +265,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // The request leaves the in-flight count once its response is written, so that a drain
   // waits for the bytes to leave, not only for the handler.
   void write(HttpResponse out, unsigned version, bool keep_alive) {
+    if (out.stream) return start_stream(std::move(out), version);
     auto res = std::make_shared<http::response<http::string_body>>(
         static_cast<http::status>(out.status), version);
     res->set(http::field::server, "asr-server");
@@ -269,6 +288,116 @@ class Connection : public std::enable_shared_from_this<Connection> {
           if (ec || close_after) return self->close();
           self->read_header();
         });
+  }
+
+  // A streamed response: the header, then chunks as the source has them, then the connection
+  // closes (a stream is the last response on its connection).
+  void start_stream(HttpResponse out, unsigned version) {
+    source_ = std::move(out.stream);
+    heartbeat_ = std::move(out.heartbeat);
+    heartbeat_interval_ = out.heartbeat_interval;
+    heartbeat_timer_.emplace(stream_.get_executor());
+    beast::error_code ignored;
+    stream_.socket().set_option(net::socket_base::send_buffer_size(srv_.opt.stream_send_buffer),
+                                ignored);
+    auto res = std::make_shared<http::response<http::empty_body>>(
+        static_cast<http::status>(out.status), version);
+    res->set(http::field::server, "asr-server");
+    res->set(http::field::date, http_date());
+    res->set(http::field::content_type, out.content_type);
+    for (const auto& [k, v] : out.headers) res->set(k, v);
+    res->keep_alive(false);
+    res->chunked(true);
+    auto sr = std::make_shared<http::response_serializer<http::empty_body>>(*res);
+    std::weak_ptr<Connection> weak = weak_from_this();
+    stream_id_ = srv_.add_stream([weak] {
+      if (auto self = weak.lock())
+        net::post(self->stream_.get_executor(), [self] { self->end_soon(); });
+    });
+    stream_.expires_after(srv_.opt.stream_write_timeout);
+    http::async_write_header(stream_, *sr,
+                             [self = shared_from_this(), res, sr, body = std::move(out.body)](
+                                 beast::error_code ec, std::size_t) mutable {
+                               self->stream_.expires_never();
+                               if (ec) return self->end_stream(ec == beast::error::timeout);
+                               self->watch_client();
+                               if (body.empty()) return self->pump();
+                               self->write_piece(std::move(body), false);
+                             });
+  }
+
+  void pump() {
+    if (ended_) return;
+    if (end_requested_) return write_piece("", true);
+    std::weak_ptr<Connection> weak = weak_from_this();
+    auto piece = source_->next([weak] {
+      if (auto self = weak.lock())
+        net::post(self->stream_.get_executor(), [self] { self->on_wake(); });
+    });
+    if (piece && (piece->last || !piece->data.empty()))
+      return write_piece(std::move(piece->data), piece->last);
+    waiting_ = true;
+    heartbeat_timer_->expires_after(heartbeat_interval_);
+    heartbeat_timer_->async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || !self->waiting_ || self->ended_) return;
+      self->waiting_ = false;
+      self->write_piece(self->heartbeat_, false);
+    });
+  }
+
+  void on_wake() {
+    if (!waiting_ || ended_) return;
+    waiting_ = false;
+    heartbeat_timer_->cancel();
+    pump();
+  }
+
+  // The server stops: the stream ends after the piece being written.
+  void end_soon() {
+    end_requested_ = true;
+    on_wake();
+  }
+
+  void write_piece(std::string data, bool last) {
+    static const char* hex = "0123456789abcdef";
+    std::string size;
+    for (std::size_t n = data.size(); n > 0; n >>= 4) size.insert(size.begin(), hex[n & 15]);
+    chunk_.clear();
+    if (!data.empty()) chunk_ = size + "\r\n" + data + "\r\n";
+    if (last) chunk_ += "0\r\n\r\n";
+    stream_.expires_after(srv_.opt.stream_write_timeout);
+    writing_ = true;
+    net::async_write(stream_, net::buffer(chunk_),
+                     [self = shared_from_this(), last](beast::error_code ec, std::size_t) {
+                       self->writing_ = false;
+                       self->stream_.expires_never();
+                       if (ec || last) return self->end_stream(ec == beast::error::timeout);
+                       self->pump();
+                     });
+  }
+
+  // A read while streaming notices the client leaving (its bytes are ignored). A write in
+  // progress finishes the stream itself (its deadline tells a slow client from a gone one).
+  void watch_client() {
+    stream_.async_read_some(net::buffer(probe_),
+                            [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                              if (ec && self->writing_) return;
+                              if (ec) return self->end_stream(false);
+                              self->watch_client();
+                            });
+  }
+
+  void end_stream(bool dropped) {
+    if (ended_) return;
+    ended_ = true;
+    if (dropped) srv_.streams_dropped.fetch_add(1);
+    if (heartbeat_timer_) heartbeat_timer_->cancel();
+    source_->closed();
+    srv_.remove_stream(stream_id_);
+    release();
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+    stream_.socket().close(ec);
   }
 
   // Lingering close: stop sending, then read and discard what the client still sends (e.g.
@@ -313,6 +442,15 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool counted_ = false;
   std::vector<char> drain_;
   std::size_t discarded_ = 0;
+  // Streaming state (strand only).
+  std::shared_ptr<ResponseStream> source_;
+  std::string heartbeat_;
+  std::chrono::milliseconds heartbeat_interval_{15000};
+  std::optional<net::steady_timer> heartbeat_timer_;
+  std::uint64_t stream_id_ = 0;
+  std::string chunk_;
+  std::array<char, 512> probe_{};
+  bool waiting_ = false, writing_ = false, ended_ = false, end_requested_ = false;
 };
 
 }  // namespace
@@ -327,6 +465,12 @@ void HttpServer::Impl::do_accept() {
 
 void HttpServer::Impl::begin_stop() {
   if (draining.exchange(true)) return;
+  std::vector<std::function<void()>> enders;
+  {
+    std::lock_guard lock(stream_mutex);
+    for (const auto& [id, end] : stream_enders) enders.push_back(end);
+  }
+  for (const auto& end : enders) end();
   net::post(ioc, [this] {
     beast::error_code ec;
     acceptor.close(ec);
@@ -391,6 +535,11 @@ void HttpServer::stop() {
 
 bool HttpServer::draining() const {
   return impl_->draining.load();
+}
+
+HttpServer::Counters HttpServer::counters() const {
+  std::lock_guard lock(impl_->stream_mutex);
+  return {static_cast<long long>(impl_->stream_enders.size()), impl_->streams_dropped.load()};
 }
 
 }  // namespace asr::server

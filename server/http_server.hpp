@@ -1,13 +1,14 @@
 #pragma once
 // A generic HTTP/1.1 server on Boost.Beast that knows nothing of ASR: one io_context on N
 // threads, a strand per connection, a separate worker pool that runs the handler (compute
-// and SQLite), per-route body limits, an 8 KB header limit, a read deadline and a graceful
-// drain on stop.
+// and SQLite), per-route body limits, an 8 KB header limit, a read deadline, streamed
+// (chunked) responses that wait on the io threads, and a graceful drain on stop.
 #include <atomic>
 #include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,12 +32,34 @@ struct HttpRequest {
   }
 };
 
+// A response body produced over time (server-sent events). After the header (and the
+// response's `body`, if any) the connection asks for the next piece whenever the previous one
+// is written; a source with nothing to say yet keeps `wake` and calls it, from any thread, when
+// it may have. No thread waits meanwhile: the connection only holds a timer for the heartbeat
+// and a read that notices the client leaving.
+class ResponseStream {
+ public:
+  virtual ~ResponseStream() = default;
+  struct Piece {
+    std::string data;
+    bool last = false;  // the response ends after `data`
+  };
+  // Called on the connection's strand. nullopt = nothing yet; `wake` replaces the one before.
+  virtual std::optional<Piece> next(std::function<void()> wake) = 0;
+  // The connection is gone or the server stops: drop the stored wake (called once, on the strand).
+  virtual void closed() {}
+};
+
 struct HttpResponse {
   int status = 200;
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
   bool close_connection = false;
+  // Set: the body is `body` followed by the stream's pieces, sent chunked.
+  std::shared_ptr<ResponseStream> stream;
+  std::string heartbeat;  // sent when a stream said nothing for `heartbeat_interval`
+  std::chrono::milliseconds heartbeat_interval{15000};
 };
 
 struct HttpServerOptions {
@@ -47,6 +70,10 @@ struct HttpServerOptions {
   std::size_t header_limit = 8 * 1024;
   std::chrono::seconds read_timeout{30};
   std::chrono::seconds shutdown_grace{20};
+  // A streamed response whose client takes longer than this to accept a piece is dropped; its
+  // socket's send buffer is capped at `stream_send_buffer` bytes (a bounded backlog per client).
+  std::chrono::milliseconds stream_write_timeout{30000};
+  int stream_send_buffer = 64 * 1024;
   // Largest body accepted for a request (method, path); larger requests get 413.
   std::function<std::size_t(const std::string& method, const std::string& path)> body_limit;
   // Response sent for a request the server refuses before the handler (413, 431, 503, 400).
@@ -70,6 +97,12 @@ class HttpServer {
   // finish (up to the grace period), then stop. Thread-safe, idempotent.
   void stop();
   bool draining() const;
+
+  struct Counters {
+    long long streams_open = 0;
+    long long streams_dropped = 0;  // clients that did not keep up (write deadline)
+  };
+  Counters counters() const;
 
   struct Impl;  // defined in http_server.cpp (connections reach it)
 

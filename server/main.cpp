@@ -13,6 +13,7 @@
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
 #include "server/sim_robot_service.hpp"
+#include "server/static_files.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/seed.hpp"
@@ -32,6 +33,9 @@ int serve(const asr::server::ServeConfig& cfg) {
   asr::server::AppOptions options;
   options.session_threads = cfg.session_threads;
   options.cors_origin = cfg.cors_origin;
+  options.sse_heartbeat = std::chrono::milliseconds(cfg.sse_heartbeat_ms);
+  options.max_event_streams = cfg.max_event_streams;
+  options.web_root = cfg.web_root.empty() ? asr::server::default_web_root() : cfg.web_root;
   auto log_mutex = std::make_shared<std::mutex>();
   std::shared_ptr<std::ofstream> log_file;
   if (cfg.access_log != "-" && cfg.access_log != "off") {
@@ -56,6 +60,8 @@ int serve(const asr::server::ServeConfig& cfg) {
                            : std::max(4, 2 * static_cast<int>(std::thread::hardware_concurrency()));
   opt.read_timeout = std::chrono::seconds(cfg.read_timeout_s);
   opt.shutdown_grace = std::chrono::seconds(cfg.shutdown_grace_s);
+  opt.stream_write_timeout = std::chrono::milliseconds(cfg.stream_write_timeout_ms);
+  opt.stream_send_buffer = cfg.stream_send_buffer;
   opt.body_limit = [&app](const std::string& m, const std::string& p) {
     return app.body_limit(m, p);
   };
@@ -64,8 +70,14 @@ int serve(const asr::server::ServeConfig& cfg) {
   };
   asr::server::HttpServer server(
       opt, [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
+  app.set_http_counters([&server] { return server.counters(); });
   const unsigned short port = server.start();
   std::cout << "listening on " << cfg.host << ":" << port << std::endl;
+  if (options.web_root.empty())
+    std::cerr << "asr-server: no viewer files found; /ui is off (see --web-root)" << std::endl;
+  else
+    std::cerr << "asr-server: viewer at http://" << cfg.host << ":" << port << "/ui/ (from "
+              << options.web_root << ")" << std::endl;
   server.run(/*handle_signals=*/true);
   std::cerr << "asr-server: stopped" << std::endl;
   return 0;

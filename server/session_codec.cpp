@@ -1,5 +1,7 @@
 #include "server/session_codec.hpp"
 
+#include <cmath>
+
 #include "engine/common/error.hpp"
 #include "robot_adapters/protocol/robot_protocol.hpp"
 #include "server/codecs.hpp"
@@ -108,13 +110,85 @@ robot_adapters::AdapterSpec read_robot_spec(const json& robot) {
 json write_session_events(const std::vector<storage::SessionEventRow>& rows) {
   json out = json::array();
   for (const auto& e : rows) {
+    json details = json::parse(e.details, nullptr, false);
     out.push_back({{"id", e.id},
                    {"kind", e.kind},
                    {"from_state", e.from_state},
                    {"to_state", e.to_state},
                    {"message", e.message},
-                   {"created_at", e.created_at}});
+                   {"created_at", e.created_at},
+                   {"details", details.is_object() ? details : json::object()}});
   }
+  return out;
+}
+
+namespace {
+
+// Millimetres and milliradians are what a viewer draws; the cloud stays small.
+double rounded(double v, double unit) {
+  return std::round(v / unit) * unit;
+}
+
+json write_cloud(const std::vector<nbv::NbvPrediction>& cloud) {
+  std::vector<std::string> types;
+  std::map<std::string, int> index;
+  json points = json::array(), lines = json::array();
+  for (const auto& p : cloud) {
+    auto [it, added] = index.emplace(p.type, static_cast<int>(types.size()));
+    if (added) types.push_back(p.type);
+    std::uint32_t mask = 0;
+    json dirs = json::array();
+    for (std::size_t i = 0; i < p.lines.size() && i < 32; ++i) {
+      mask |= (p.active[i] ? 1u : 0u) << i;
+      dirs.push_back({rounded(p.lines[i].x(), 1e-3), rounded(p.lines[i].y(), 1e-3),
+                      rounded(p.lines[i].z(), 1e-3)});
+    }
+    points.push_back({it->second, rounded(p.position.x(), 1e-3), rounded(p.position.y(), 1e-3),
+                      rounded(p.position.z(), 1e-3), mask});
+    lines.push_back(std::move(dirs));
+  }
+  return {{"types", types}, {"points", std::move(points)}, {"lines", std::move(lines)}};
+}
+
+json write_planned(const nbv::NbvResult& r) {
+  return {{"utility", r.utility},
+          {"utility_max", r.utility_max},
+          {"rating", r.rating},
+          {"costs",
+           {{"base_translation", r.costs.base_translation},
+            {"base_rotation", r.costs.base_rotation},
+            {"ptu", r.costs.ptu},
+            {"recognition", r.costs.recognition}}},
+          {"iterations", r.iterations},
+          {"candidates_evaluated", r.candidates_evaluated},
+          {"predictions_used", r.predictions_used}};
+}
+
+}  // namespace
+
+json write_event_details(const search::EventDetails& d) {
+  json out = {{"robot_seconds", d.robot_seconds}};
+  if (d.configuration) out["configuration"] = write_robot_configuration(*d.configuration);
+  if (d.view) out["view"] = write_pose(*d.view);
+  if (!d.cameras.empty()) {
+    out["cameras"] = json::array();
+    for (const auto& c : d.cameras) out["cameras"].push_back(write_pose(c));
+  }
+  if (!d.types.empty()) out["types"] = d.types;
+  if (!d.found.empty()) {
+    out["found"] = json::array();
+    for (const auto& o : d.found) out["found"].push_back(write_observation(o));
+  }
+  if (!d.confidences.empty()) out["confidences"] = d.confidences;
+  if (!d.confidences.empty()) out["complete"] = d.complete;
+  if (!d.cloud.empty()) out["cloud"] = write_cloud(d.cloud);
+  if (!d.active_lines.empty()) out["active_lines"] = d.active_lines;
+  if (d.planned) out["planned"] = write_planned(*d.planned);
+  if (d.frustum)
+    out["frustum"] = {{"fovx_deg", geometry::rad_to_deg(d.frustum->fovx_rad)},
+                      {"fovy_deg", geometry::rad_to_deg(d.frustum->fovy_rad)},
+                      {"ncp_m", d.frustum->ncp_m},
+                      {"fcp_m", d.frustum->fcp_m}};
   return out;
 }
 

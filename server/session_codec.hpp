@@ -27,6 +27,10 @@ struct SessionView {
 };
 json write_session(const SessionView& v);
 json write_session_events(const std::vector<storage::SessionEventRow>& rows);
+// An event's details as stored with it (docs/API.md "Session events"): only the fields that apply.
+// The prediction cloud is compact: types once, then [type index, x, y, z, active-line mask] per
+// prediction and its lines of sight as directions.
+json write_event_details(const search::EventDetails& d);
 json write_session_row(const storage::SessionRow& row);  // an entry of the list
 
 }  // namespace asr::server

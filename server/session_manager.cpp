@@ -192,7 +192,7 @@ void SessionManager::persist(LiveSession& s) {
   std::vector<storage::SessionEventRow> rows;
   for (std::size_t i = s.persisted_events; i < ev.size(); ++i) {
     rows.push_back({ev[i].id, search::event_kind_name(ev[i].kind), ev[i].from_state, ev[i].to_state,
-                    ev[i].message, ""});
+                    ev[i].message, "", write_event_details(ev[i].details).dump()});
   }
   std::vector<storage::SessionRobotCallRow> calls;
   if (s.recorder) {
@@ -218,8 +218,11 @@ void SessionManager::persist(LiveSession& s) {
   s.persisted_events = ev.size();
   s.persisted_calls += static_cast<int>(calls.size());
   json snapshot = resource(s);
-  std::lock_guard lock(s.snapshot_mutex);
-  s.snapshot = std::move(snapshot);
+  {
+    std::lock_guard lock(s.snapshot_mutex);
+    s.snapshot = std::move(snapshot);
+  }
+  s.notify();
 }
 
 json SessionManager::resource(LiveSession& s) {
@@ -270,6 +273,7 @@ void SessionManager::schedule(const std::shared_ptr<LiveSession>& s) {
       return;
     }
     s->running = false;
+    s->notify();
   });
 }
 
@@ -361,6 +365,7 @@ void SessionManager::remove(const std::string& id) {
     s->stop = true;
     if (s->running) s->port().stop();
     std::lock_guard lock(s->mutex);  // waits for a step in progress
+    s->notify();
   }
   auto c = app_.db().acquire();
   Transaction tx(*c);
@@ -390,27 +395,39 @@ json SessionManager::robot_result(const std::string& id, const json& body) {
                  (p ? " (the pending command is '" + p->id + "')" : " (no command is pending)"));
 }
 
-json SessionManager::events(const std::string& id, int after, int limit, int wait_ms,
-                            bool* finished) {
-  auto s = load(id);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(wait_ms);
-  for (;;) {
-    std::vector<storage::SessionEventRow> rows;
-    {
-      auto c = app_.db().acquire();
-      rows = storage::session_events(*c, id, after, limit);
-    }
-    bool done = false;
-    {
-      std::unique_lock lock(s->mutex, std::try_to_lock);  // a step in progress means not done
-      done = lock.owns_lock() && !s->running &&
-             (s->session->state() == search::State::Finished || s->session->suspended());
-    }
-    if (finished) *finished = done;
-    if (!rows.empty() || done || std::chrono::steady_clock::now() >= deadline)
-      return write_session_events(rows);
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+SessionManager::EventsPage SessionManager::events(LiveSession& s, int after, int limit) {
+  // Whether it is over first: an event persisted after this check is still read below.
+  bool done = false;
+  {
+    std::unique_lock lock(s.mutex, std::try_to_lock);  // a step in progress means not done
+    done = lock.owns_lock() && !s.running &&
+           (s.stop || s.session->state() == search::State::Finished || s.session->suspended());
   }
+  std::vector<storage::SessionEventRow> rows;
+  {
+    auto c = app_.db().acquire();
+    rows = storage::session_events(*c, s.id, after, limit);
+  }
+  return {write_session_events(rows), done && static_cast<int>(rows.size()) < limit};
+}
+
+void SessionManager::watch(LiveSession& s, const void* key, std::function<void()> wake) {
+  std::lock_guard lock(s.watch_mutex);
+  s.watchers[key] = std::move(wake);
+}
+
+void SessionManager::unwatch(LiveSession& s, const void* key) {
+  std::lock_guard lock(s.watch_mutex);
+  s.watchers.erase(key);
+}
+
+void LiveSession::notify() {
+  std::map<const void*, std::function<void()>> woken;
+  {
+    std::lock_guard lock(watch_mutex);
+    woken.swap(watchers);
+  }
+  for (const auto& [key, wake] : woken) wake();
 }
 
 }  // namespace asr::server

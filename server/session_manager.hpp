@@ -4,6 +4,7 @@
 // restart by replaying the recorded steps — against a fresh simulator (deterministic), or
 // against the recorded answers of any other robot, which then takes over where it is.
 #include <atomic>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -41,6 +42,12 @@ struct LiveSession {
   std::mutex snapshot_mutex;
   json snapshot;  // the resource after the last step, shown while a step is in progress
 
+  // Who waits for news (event streams): called once after the next persisted step or the end
+  // of a run, from the thread that did it.
+  std::mutex watch_mutex;
+  std::map<const void*, std::function<void()>> watchers;
+  void notify();
+
   search::RobotPort& port() { return recorder ? *recorder : *robot.port; }
 };
 
@@ -63,9 +70,18 @@ class SessionManager {
   void remove(const std::string& id);
   // The result of a client-driven robot's pending command (`adapter: external`).
   json robot_result(const std::string& id, const json& body);
-  // Events after `after`, up to `limit`; waits up to `wait_ms` for one if there is none yet
-  // and the session is still going.
-  json events(const std::string& id, int after, int limit, int wait_ms, bool* finished);
+  // The session, loaded (rebuilt after a restart) if it is not in memory; throws NotFound.
+  std::shared_ptr<LiveSession> open(const std::string& id) { return load(id); }
+  // The events after `after`, up to `limit`, and whether the session will add no more (it has
+  // finished, is suspended or deleted, and no step is in progress). Never waits.
+  struct EventsPage {
+    json events = json::array();
+    bool finished = false;
+  };
+  EventsPage events(LiveSession& s, int after, int limit);
+  // `wake` once when `s` may have news; `key` replaces an earlier wake of the same watcher.
+  void watch(LiveSession& s, const void* key, std::function<void()> wake);
+  void unwatch(LiveSession& s, const void* key);
 
  private:
   std::shared_ptr<LiveSession> load(const std::string& id);

@@ -160,12 +160,18 @@ CREATE TABLE idempotency_keys (
 );
 )SQL";
 
+// Version 5: what a session event shows besides its message (a JSON object for viewers: robot
+// configuration, views, found objects, confidences, the prediction cloud, the planned view).
+constexpr const char* kSchemaV5 = R"SQL(
+ALTER TABLE session_events ADD COLUMN details TEXT NOT NULL DEFAULT '{}';
+)SQL";
+
 struct Migration {
   int version;
   const char* sql;
 };
 constexpr Migration kMigrations[] = {
-    {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}};
+    {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5}};
 
 }  // namespace
 

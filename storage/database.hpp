@@ -11,7 +11,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 4;
+constexpr int kSchemaVersion = 5;
 
 class Database {
  public:

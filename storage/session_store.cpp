@@ -45,8 +45,8 @@ void update_session(Connection& c, const SessionRow& row,
   }
   st.bind(5, row.reason).bind(6, row.summary).run();
   auto ev = c.prepare(
-      "INSERT OR IGNORE INTO session_events(session_id, id, kind, from_state, to_state, message) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+      "INSERT OR IGNORE INTO session_events(session_id, id, kind, from_state, to_state, message, "
+      "details) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
   for (const auto& e : events) {
     ev.bind(1, row.id)
         .bind(2, e.id)
@@ -54,6 +54,7 @@ void update_session(Connection& c, const SessionRow& row,
         .bind(4, e.from_state)
         .bind(5, e.to_state)
         .bind(6, e.message)
+        .bind(7, e.details)
         .run();
   }
   auto rc = c.prepare(
@@ -99,7 +100,7 @@ bool delete_session(Connection& c, const std::string& id) {
 std::vector<SessionEventRow> session_events(Connection& c, const std::string& id, int after,
                                             int limit) {
   auto st = c.prepare(
-      "SELECT id, kind, from_state, to_state, message, created_at FROM session_events "
+      "SELECT id, kind, from_state, to_state, message, created_at, details FROM session_events "
       "WHERE session_id = ?1 AND id > ?2 ORDER BY id LIMIT ?3");
   st.bind(1, id).bind(2, after).bind(3, limit);
   std::vector<SessionEventRow> out;
@@ -111,6 +112,7 @@ std::vector<SessionEventRow> session_events(Connection& c, const std::string& id
     e.to_state = st.column_text(3);
     e.message = st.column_text(4);
     e.created_at = st.column_text(5);
+    e.details = st.column_text(6);
     out.push_back(std::move(e));
   }
   return out;

@@ -26,6 +26,7 @@ struct SessionRow {
 struct SessionEventRow {
   int id = 0;
   std::string kind, from_state, to_state, message, created_at;
+  std::string details = "{}";  // JSON text, as the server writes it
 };
 
 // One answer of a session's robot (kind and payload as the robot adapters write them).

@@ -54,7 +54,9 @@ add_executable(integration_http
   integration/test_cli.cpp
   integration/test_robots.cpp
   integration/test_conventions.cpp
+  integration/test_streaming.cpp
   support/robot_support.cpp
+  support/stream_client.cpp
 )
 target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
 target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
@@ -117,3 +119,17 @@ add_test(NAME "contract: Prism's validating proxy finds no answer the spec does 
           --server $<TARGET_FILE:asr-server> --source ${CMAKE_SOURCE_DIR})
 set_tests_properties("contract: Prism's validating proxy finds no answer the spec does not allow"
   PROPERTIES TIMEOUT 900)
+
+# The web viewer (clients/web): its event reducer under node's test runner, and the page end to
+# end in Debian's Chromium (playwright-core, installed by `make build` with npm ci in clients/web)
+# following a simulated session on a live server. Screenshots go to the build directory.
+add_test(NAME "web: the viewer's event reducer (node --test)"
+  COMMAND node --test ${CMAKE_SOURCE_DIR}/clients/web/tests/
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/clients/web)
+add_test(NAME "web: the viewer in Chromium follows a live session, replays it, draws it in 2D and 3D"
+  COMMAND node ${CMAKE_SOURCE_DIR}/clients/web/tests/viewer_e2e.mjs
+          --server $<TARGET_FILE:asr-server> --manifest ${CMAKE_SOURCE_DIR}/data/demo-data.txt
+          --out ${CMAKE_BINARY_DIR}/screenshots
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/clients/web)
+set_tests_properties("web: the viewer in Chromium follows a live session, replays it, draws it in 2D and 3D"
+  PROPERTIES TIMEOUT 600)

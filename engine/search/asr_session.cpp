@@ -117,13 +117,25 @@ AsrSession::AsrSession(std::vector<CategoryModel> models, SessionConfig config, 
             [](const auto& a, const auto& b) { return a.name < b.name; });
 }
 
-void AsrSession::emit(EventKind kind, const std::string& message) {
+void AsrSession::emit(EventKind kind, const std::string& message, EventDetails details) {
   SessionEvent e;
   e.id = static_cast<int>(events_.size()) + 1;
   e.kind = kind;
   e.from_state = state_name(state_);
   e.message = message;
+  e.details = std::move(details);
+  e.details.robot_seconds = stats_.robot_seconds;
   events_.push_back(std::move(e));
+}
+
+EventDetails AsrSession::view_details(const nbv::NbvResult& planned) const {
+  EventDetails d;
+  d.configuration = planned.configuration;
+  d.view = planned.view;
+  d.cameras = {robot::left_camera_pose(config_.nbv.robot, planned.view),
+               robot::right_camera_pose(config_.nbv.robot, planned.view)};
+  d.types = planned.object_types;
+  return d;
 }
 
 void AsrSession::finish(Outcome o, const std::string& reason) {
@@ -222,6 +234,7 @@ bool AsrSession::step() {
   e.kind = EventKind::Transition;
   e.from_state = state_name(from);
   e.to_state = state_name(next);
+  e.details.robot_seconds = stats_.robot_seconds;
   events_.push_back(std::move(e));
   state_ = next;
   return state_ != State::Finished;
@@ -256,8 +269,14 @@ State AsrSession::init() {
     scenes_[m.name] = SceneStatus{m.name, 0.0, false, false, std::nullopt};
   }
   const auto s = robot_.state();
-  emit(EventKind::Robot, "robot at (" + std::to_string(s.configuration.x) + ", " +
-                             std::to_string(s.configuration.y) + ")");
+  EventDetails d;
+  d.configuration = s.configuration;
+  d.view = s.view;
+  d.frustum = config_.nbv.frustum;
+  emit(EventKind::Robot,
+       "robot at (" + std::to_string(s.configuration.x) + ", " + std::to_string(s.configuration.y) +
+           ")",
+       std::move(d));
   if (config_.mode == SearchMode::Direct || !config_.initial_detection) return State::DirectSearch;
   return State::InitialDetection;
 }
@@ -272,6 +291,12 @@ bool AsrSession::detect_here(const std::vector<std::string>& types) {
   // The consumer's range check (§11.2): within 0.4 m of the optical axis and near the frustum.
   const Pose left_inv = robot::left_camera_pose(config_.nbv.robot, s.view).inverse();
   std::string message;
+  EventDetails details;
+  details.configuration = s.configuration;
+  details.view = s.view;
+  details.cameras = {robot::left_camera_pose(config_.nbv.robot, s.view),
+                     robot::right_camera_pose(config_.nbv.robot, s.view)};
+  details.types = types;
   for (const auto& obj : d.objects) {
     const Eigen::Vector3d x = left_inv.transform_point(obj.pose.position);
     if (!(std::abs(x.y()) < 0.4 && std::abs(x.z()) < 0.4 &&
@@ -284,12 +309,14 @@ bool AsrSession::detect_here(const std::vector<std::string>& types) {
     o.pose = obj.pose;
     o.confidence = obj.confidence;
     if (world_.add_detection(o)) found_new = true;
+    details.found.push_back(o);
     vp.found_types.push_back(obj.type);
     message += (message.empty() ? "" : ", ") + obj.type + ":" + obj.instance_id;
   }
   world_.record_viewport(std::move(vp));
   emit(EventKind::Detection,
-       "searched " + std::to_string(types.size()) + " types, found [" + message + "]");
+       "searched " + std::to_string(types.size()) + " types, found [" + message + "]",
+       std::move(details));
   return found_new;
 }
 
@@ -309,6 +336,7 @@ State AsrSession::scene_recognition() {
   buffer_.clear();
   informed_before_weak_ = false;
   std::string message;
+  EventDetails details;
   for (const auto& m : models_) {
     auto& status = scenes_[m.name];
     status = SceneStatus{m.name, 0.0, false, false, std::nullopt};
@@ -337,7 +365,12 @@ State AsrSession::scene_recognition() {
     }
     message += (message.empty() ? "" : ", ") + m.name + "=" + std::to_string(status.confidence);
   }
-  emit(EventKind::Recognition, message + "; buffer " + std::to_string(buffer_.size()));
+  for (const auto& [name, status] : scenes_) {
+    details.confidences[name] = status.confidence;
+    if (status.instance_complete) details.complete.push_back(name);
+  }
+  emit(EventKind::Recognition, message + "; buffer " + std::to_string(buffer_.size()),
+       std::move(details));
   if (world_.all_found()) {
     finish(Outcome::FoundAllObjects, "");
     return State::Finished;
@@ -425,8 +458,16 @@ State AsrSession::nbv_set_point_cloud() {
   // §6.2: earlier views count against the new cloud; mostly invalidated objects drop out.
   for (const auto& v : world_.viewports())
     nbv::invalidate(cloud_, v.view, v.searched_types, config_.nbv);
+  const std::size_t before = cloud_.size();
   cloud_ = nbv::remove_invalidated(std::move(cloud_), config_.nbv.deactivated_ratio_remove);
-  return cloud_.empty() ? State::ObjectPosePrediction : State::NextBestViewCalc;
+  if (cloud_.empty()) return State::ObjectPosePrediction;
+  EventDetails d;
+  d.cloud = cloud_;
+  emit(EventKind::Prediction,
+       std::to_string(cloud_.size()) + " predictions for the planner, " +
+           std::to_string(before - cloud_.size()) + " dropped as seen from earlier views",
+       std::move(d));
+  return State::NextBestViewCalc;
 }
 
 State AsrSession::next_best_view_calc() {
@@ -443,7 +484,16 @@ State AsrSession::next_best_view_calc() {
     return State::ObjectPosePrediction;
   }
   const auto remaining = world_.not_yet_searched(res.view, res.object_types);
-  emit(EventKind::View, "planned view with utility " + std::to_string(res.utility));
+  EventDetails d = view_details(res);
+  d.planned = res;
+  d.planned->extra_ratings.clear();
+  for (const auto& p : cloud_) {
+    std::uint32_t mask = 0;
+    for (std::size_t i = 0; i < p.active.size() && i < 32; ++i)
+      mask |= (p.active[i] ? 1u : 0u) << i;
+    d.active_lines.push_back(mask);
+  }
+  emit(EventKind::View, "planned view with utility " + std::to_string(res.utility), std::move(d));
   planned_ = res;
   visiting_for_direct_ = false;
   if (remaining.empty()) {
@@ -463,7 +513,9 @@ State AsrSession::move_robot_to_view() {
   reached_view_ = robot_.state().view;
   if (!m.reached) {
     world_.record_viewport(Viewport{*reached_view_, {}, m.configuration, stats_.robot_seconds, {}});
-    emit(EventKind::View, "move failed: " + m.error);
+    EventDetails d;
+    d.configuration = m.configuration;
+    emit(EventKind::View, "move failed: " + m.error, std::move(d));
     return visiting_for_direct_ ? State::DirectSearch : State::UpdatePosePredictions;
   }
   return State::ObjectDetection;
@@ -534,7 +586,7 @@ State AsrSession::direct_search() {
           planned_ = res;
           planned_->object_types = types;
           visiting_for_direct_ = true;
-          emit(EventKind::View, "informed direct search view");
+          emit(EventKind::View, "informed direct search view", view_details(*planned_));
           return State::MoveRobotToView;
         }
       }
@@ -558,9 +610,11 @@ State AsrSession::direct_search() {
     planned.object_types = v->types;
     planned_ = planned;
     visiting_for_direct_ = true;
-    emit(EventKind::View, "uninformed direct search view covering " + std::to_string(v->gain) +
-                              " unsearched (place, type) pairs; " +
-                              std::to_string(coverage_->views_left()) + " candidate views left");
+    emit(EventKind::View,
+         "uninformed direct search view covering " + std::to_string(v->gain) +
+             " unsearched (place, type) pairs; " + std::to_string(coverage_->views_left()) +
+             " candidate views left",
+         view_details(planned));
     return State::MoveRobotToView;
   }
   finish(Outcome::NowhereLeftToSearch, "");

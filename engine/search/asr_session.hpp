@@ -133,12 +133,30 @@ enum class EventKind {
 };
 const char* event_kind_name(EventKind k);
 
+// What an event shows besides its message, for viewers; empty where it does not apply.
+struct EventDetails {
+  double robot_seconds = 0.0;  // the session's robot time when the event happened
+  std::optional<robot::RobotConfiguration> configuration;  // Robot, Detection, View
+  std::optional<geometry::Pose> view;                      // Detection, View: the camera view
+  std::vector<geometry::Pose> cameras;                     // the same: left and right camera
+  std::vector<std::string> types;                          // searched (Detection), to search (View)
+  std::vector<scene::ObjectObservation> found;             // Detection: the objects accepted there
+  std::map<std::string, double> confidences;  // Recognition: best instance per category
+  std::vector<std::string> complete;      // Recognition: categories whose best instance is complete
+  std::vector<nbv::NbvPrediction> cloud;  // Prediction: what the planner gets
+  // View (planned by NBV): per prediction of the last cloud, bit i set = line of sight i active.
+  std::vector<std::uint32_t> active_lines;
+  std::optional<nbv::NbvResult> planned;  // View (planned by NBV): utility, rating and costs
+  std::optional<nbv::Frustum> frustum;    // Robot (at the start): the camera frustum
+};
+
 struct SessionEvent {
   int id = 0;
   EventKind kind = EventKind::Transition;
   std::string from_state;
   std::string to_state;
   std::string message;
+  EventDetails details;
 };
 
 struct SessionStatistics {
@@ -196,7 +214,8 @@ class AsrSession {
   State run_state();  // the current state's work; returns the next state
   void finish(Outcome o, const std::string& reason);
   void suspend(const RobotError& e);
-  void emit(EventKind kind, const std::string& message);
+  void emit(EventKind kind, const std::string& message, EventDetails details = {});
+  EventDetails view_details(const nbv::NbvResult& planned) const;  // a View event's details
   bool limit_hit();
   std::vector<std::string> missing_types() const;
   // Detects `types` at the current pose, records the viewport, merges; true if a key became found.

@@ -17,14 +17,7 @@ std::string story_db(const TempDir& dir) {
 }
 
 json request(int max_views) {
-  return {
-      {"environment", "story_1"},
-      {"robot",
-       {{"adapter", "sim"},
-        {"start", {{"x", -1.1}, {"y", -0.34}, {"theta", 1.9199}, {"pan", 0}, {"tilt", -0.6109}}}}},
-      {"rater", "simple"},
-      {"limits", {{"max_views", max_views}}},
-      {"seed", 3}};
+  return story_session_request(max_views);
 }
 
 json run_to_end(TestServer& s, const std::string& id) {

@@ -89,6 +89,17 @@ void TestServer::kill_hard() {
   pid_ = -1;
 }
 
+nlohmann::json story_session_request(int max_views) {
+  return {
+      {"environment", "story_1"},
+      {"robot",
+       {{"adapter", "sim"},
+        {"start", {{"x", -1.1}, {"y", -0.34}, {"theta", 1.9199}, {"pan", 0}, {"tilt", -0.6109}}}}},
+      {"rater", "simple"},
+      {"limits", {{"max_views", max_views}}},
+      {"seed", 3}};
+}
+
 std::string import_story_db(const TempDir& dir) {
   const std::string db = dir.file("story.sqlite");
   const std::string bin = ASR_SERVER_BIN;

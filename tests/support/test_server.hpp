@@ -56,6 +56,10 @@ unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid);
 // lab map, the object metadata), imported by the real binary into `dir`.
 std::string import_story_db(const TempDir& dir);
 
+// A session request on import_story_db's "story_1": the simulated MILD at the recorded start,
+// the simple rater, seed 3, at most `max_views` views.
+nlohmann::json story_session_request(int max_views);
+
 // Contract check of one response (also used for requests sent without TestServer::request).
 void check_contract(const std::string& method, const std::string& target, const HttpResult& r);
 

@@ -229,29 +229,33 @@ class Client:
             time.sleep(poll_s)
 
     def iter_events(self, session_id: str, after: int = 0, until_finished: bool = True) -> Iterator[Json]:
-        """The session's events as server-sent events, from after `after`; each response of the
-        server ends after a second without news and the stream reconnects with Last-Event-ID.
-        Ends when the session has finished (and everything was delivered)."""
+        """The session's events as server-sent events, from after `after`, as they happen: the
+        server holds the response open and ends it with an `end` event once the session will add
+        no more. A lost connection is resumed with Last-Event-ID (nothing is missed or repeated).
+        With until_finished=False, stops at the first quiet heartbeat instead of waiting."""
         last = after
         while True:
             url = self.base_url + "/v1/sessions/%s/events" % _q(session_id)
             req = urllib.request.Request(url, headers={"Accept": "text/event-stream", "Last-Event-ID": str(last)})
             try:
-                with urllib.request.urlopen(req, timeout=self.timeout) as r:
-                    text = r.read().decode()
+                with urllib.request.urlopen(req, timeout=max(self.timeout, 60)) as r:
+                    kind, data = None, []
+                    for raw in r:
+                        line = raw.decode().rstrip("\n")
+                        if line.startswith("event: "):
+                            kind = line[len("event: "):]
+                        elif line.startswith("data: "):
+                            data.append(line[len("data: "):])
+                        elif line.startswith(":") and not until_finished:
+                            return  # a heartbeat: nothing new right now
+                        elif line == "" and data:
+                            if kind == "end":
+                                return
+                            event = json.loads("\n".join(data))
+                            last = event["id"]
+                            kind, data = None, []
+                            yield event
             except urllib.error.HTTPError as e:
                 raise ProblemError(e.code, json.loads(e.read() or b"{}")) from None
-            got = False
-            for block in text.split("\n\n"):
-                data = [line[len("data: "):] for line in block.split("\n") if line.startswith("data: ")]
-                if not data:
-                    continue
-                event = json.loads("\n".join(data))
-                last = event["id"]
-                got = True
-                yield event
-            if not got and until_finished:
-                page = self.request("GET", "/v1/sessions/%s/events" % _q(session_id),
-                                    query={"after": last, "limit": 1})
-                if page["finished"] and not page["events"]:
-                    return
+            except (ConnectionError, TimeoutError, urllib.error.URLError):
+                time.sleep(0.5)  # the server went away: resume after the last event received

@@ -1,0 +1,64 @@
+// The server's API from the page (same origin): JSON calls with problem+json errors, event pages,
+// and a live event stream (EventSource resumes with Last-Event-ID by itself).
+
+export class ApiError extends Error {
+  constructor(status, problem) {
+    super(`${status} ${problem.title || ''}: ${problem.detail || ''}${problem.pointer ? ' (' + problem.pointer + ')' : ''}`);
+    this.status = status;
+    this.problem = problem;
+  }
+}
+
+export async function api(method, path, body) {
+  const init = { method, headers: { Accept: 'application/json' } };
+  if (body !== undefined) {
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(body);
+  }
+  const r = await fetch(path, init);
+  const text = await r.text();
+  const data = text ? JSON.parse(text) : null;
+  if (!r.ok) throw new ApiError(r.status, data || {});
+  return data;
+}
+
+// Every page of a list resource (`key` holds the items, `next` the next page).
+export async function listAll(path, key) {
+  const out = [];
+  let next = path + (path.includes('?') ? '&' : '?') + 'limit=1000';
+  while (next) {
+    const page = await api('GET', next);
+    out.push(...page[key]);
+    next = page.next || null;
+  }
+  return out;
+}
+
+// All stored events of a session, after `after`.
+export async function allEvents(id, after = 0) {
+  const out = [];
+  for (;;) {
+    const page = await api('GET', `/v1/sessions/${encodeURIComponent(id)}/events?after=${after}&limit=1000`);
+    out.push(...page.events);
+    if (!page.events.length) return { events: out, finished: page.finished };
+    after = page.next_after;
+  }
+}
+
+export const EVENT_KINDS = ['transition', 'robot', 'detection', 'recognition', 'prediction', 'view', 'outcome'];
+
+// Follows a session's events live from after `after`: onEvent(event) per event, onEnd() once the
+// session will say no more. Returns a function that stops following.
+export function followEvents(id, after, onEvent, onEnd, onStatus = () => {}) {
+  const source = new EventSource(`/v1/sessions/${encodeURIComponent(id)}/events?after=${after}`);
+  const handler = (m) => onEvent(JSON.parse(m.data));
+  for (const k of EVENT_KINDS) source.addEventListener(k, handler);
+  source.addEventListener('end', () => {
+    source.close();
+    onStatus('finished');
+    onEnd();
+  });
+  source.onopen = () => onStatus('live');
+  source.onerror = () => onStatus(source.readyState === EventSource.CLOSED ? 'closed' : 'reconnecting');
+  return () => source.close();
+}
