@@ -8,10 +8,9 @@ namespace {
 constexpr int kEventsPerPiece = 100;  // a piece the connection writes at once
 }
 
-std::string sse_event(const json& event) {
-  return "id: " + std::to_string(event["id"].get<int>()) +
-         "\nevent: " + event["kind"].get<std::string>() +
-         "\ndata: " + event.dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
+std::string sse_event(const storage::SessionEventRow& event) {
+  return "id: " + std::to_string(event.id) + "\nevent: " + event.kind +
+         "\ndata: " + write_session_event_text(event) + "\n\n";
 }
 
 SessionEventStream::SessionEventStream(SessionManager& manager,
@@ -38,7 +37,7 @@ std::optional<ResponseStream::Piece> SessionEventStream::next(std::function<void
   Piece piece;
   for (const auto& e : page.events) {
     piece.data += sse_event(e);
-    after_ = e["id"].get<int>();
+    after_ = e.id;
   }
   if (left_ > 0) left_ -= static_cast<int>(page.events.size());
   if (left_ == 0 && !page.finished) {

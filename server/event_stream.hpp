@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "server/http_server.hpp"
+#include "server/session_codec.hpp"
 #include "server/session_manager.hpp"
 
 namespace asr::server {
@@ -32,6 +33,6 @@ class SessionEventStream : public ResponseStream {
 };
 
 // One event in the text/event-stream format (id, event kind, the event as JSON data).
-std::string sse_event(const json& event);
+std::string sse_event(const storage::SessionEventRow& event);
 
 }  // namespace asr::server

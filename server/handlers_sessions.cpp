@@ -38,9 +38,10 @@ HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
   auto session = app.sessions().open(id);
   if (!sse) {
     const auto page = app.sessions().events(*session, after, limit);
-    const int next = page.events.empty() ? after : page.events.back()["id"].get<int>();
-    return json_response(
-        200, {{"events", page.events}, {"next_after", next}, {"finished", page.finished}});
+    const int next = page.events.empty() ? after : page.events.back().id;
+    return json_response(200, {{"events", write_session_events(page.events)},
+                               {"next_after", next},
+                               {"finished", page.finished}});
   }
   if (app.event_streams() >= app.options().max_event_streams)
     return problem(503,

@@ -103,6 +103,7 @@ struct HttpServer::Impl {
   std::atomic<bool> draining{false};
   std::atomic<int> in_flight{0};
   net::thread_pool workers;
+  net::thread_pool stream_pool{1};  // streamed responses' sources produce their pieces here
   // Streamed responses end early on stop: one action per open stream.
   std::mutex stream_mutex;
   std::map<std::uint64_t, std::function<void()>> stream_enders;
@@ -124,6 +125,7 @@ struct HttpServer::Impl {
   ~Impl() {
     ioc.stop();
     workers.join();
+    stream_pool.join();
   }
 
   HttpResponse refusal(int status, const std::string& detail) {
@@ -326,16 +328,29 @@ class Connection : public std::enable_shared_from_this<Connection> {
                              });
   }
 
+  // Asks the source for the next piece on the stream pool (its work, e.g. a database read, stays
+  // off the io threads), then writes it or waits for a wake or the heartbeat.
   void pump() {
     if (ended_) return;
     if (end_requested_) return write_piece("", true);
+    fetching_ = true;
+    woken_ = false;
     std::weak_ptr<Connection> weak = weak_from_this();
-    auto piece = source_->next([weak] {
-      if (auto self = weak.lock())
-        net::post(self->stream_.get_executor(), [self] { self->on_wake(); });
+    net::post(srv_.stream_pool, [self = shared_from_this(), weak] {
+      auto piece = self->source_->next([weak] {
+        if (auto c = weak.lock()) net::post(c->stream_.get_executor(), [c] { c->on_wake(); });
+      });
+      net::post(self->stream_.get_executor(),
+                [self, piece = std::move(piece)]() mutable { self->on_piece(std::move(piece)); });
     });
+  }
+
+  void on_piece(std::optional<ResponseStream::Piece> piece) {
+    fetching_ = false;
+    if (ended_) return;
     if (piece && (piece->last || !piece->data.empty()))
       return write_piece(std::move(piece->data), piece->last);
+    if (woken_ || end_requested_) return pump();  // news came while the source looked
     waiting_ = true;
     heartbeat_timer_->expires_after(heartbeat_interval_);
     heartbeat_timer_->async_wait([self = shared_from_this()](beast::error_code ec) {
@@ -346,6 +361,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void on_wake() {
+    if (fetching_) woken_ = true;
     if (!waiting_ || ended_) return;
     waiting_ = false;
     heartbeat_timer_->cancel();
@@ -450,7 +466,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::uint64_t stream_id_ = 0;
   std::string chunk_;
   std::array<char, 512> probe_{};
-  bool waiting_ = false, writing_ = false, ended_ = false, end_requested_ = false;
+  bool waiting_ = false, writing_ = false, fetching_ = false, woken_ = false;
+  bool ended_ = false, end_requested_ = false;
 };
 
 }  // namespace
@@ -527,6 +544,7 @@ void HttpServer::run(bool handle_signals) {
   im.ioc.run();
   for (auto& t : threads) t.join();
   im.workers.join();
+  im.stream_pool.join();
 }
 
 void HttpServer::stop() {

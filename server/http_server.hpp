@@ -44,9 +44,11 @@ class ResponseStream {
     std::string data;
     bool last = false;  // the response ends after `data`
   };
-  // Called on the connection's strand. nullopt = nothing yet; `wake` replaces the one before.
+  // Called on the server's stream thread, one call at a time per stream. nullopt = nothing yet;
+  // `wake` replaces the one before.
   virtual std::optional<Piece> next(std::function<void()> wake) = 0;
-  // The connection is gone or the server stops: drop the stored wake (called once, on the strand).
+  // The connection is gone or the server stops: drop the stored wake (called once, from the
+  // connection's strand, possibly while `next` runs).
   virtual void closed() {}
 };
 

@@ -122,6 +122,18 @@ json write_session_events(const std::vector<storage::SessionEventRow>& rows) {
   return out;
 }
 
+std::string write_session_event_text(const storage::SessionEventRow& e) {
+  // nlohmann writes keys in order: created_at, details, from_state, id, kind, message, to_state.
+  const auto text = [](const std::string& s) {
+    return json(s).dump(-1, ' ', false, json::error_handler_t::replace);
+  };
+  const bool object = e.details.size() >= 2 && e.details.front() == '{' && e.details.back() == '}';
+  return "{\"created_at\":" + text(e.created_at) + ",\"details\":" + (object ? e.details : "{}") +
+         ",\"from_state\":" + text(e.from_state) + ",\"id\":" + std::to_string(e.id) +
+         ",\"kind\":" + text(e.kind) + ",\"message\":" + text(e.message) +
+         ",\"to_state\":" + text(e.to_state) + "}";
+}
+
 namespace {
 
 // Millimetres and milliradians are what a viewer draws; the cloud stays small.

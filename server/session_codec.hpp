@@ -27,6 +27,9 @@ struct SessionView {
 };
 json write_session(const SessionView& v);
 json write_session_events(const std::vector<storage::SessionEventRow>& rows);
+// One event as JSON text, the same object write_session_events makes, built around the stored
+// details text instead of parsing and writing it again (event streams send many of them).
+std::string write_session_event_text(const storage::SessionEventRow& row);
 // An event's details as stored with it (docs/API.md "Session events"): only the fields that apply.
 // The prediction cloud is compact: types once, then [type index, x, y, z, active-line mask] per
 // prediction and its lines of sight as directions.

@@ -408,7 +408,8 @@ SessionManager::EventsPage SessionManager::events(LiveSession& s, int after, int
     auto c = app_.db().acquire();
     rows = storage::session_events(*c, s.id, after, limit);
   }
-  return {write_session_events(rows), done && static_cast<int>(rows.size()) < limit};
+  const bool finished = done && static_cast<int>(rows.size()) < limit;
+  return {std::move(rows), finished};
 }
 
 void SessionManager::watch(LiveSession& s, const void* key, std::function<void()> wake) {

@@ -18,6 +18,7 @@
 #include "server/recognizer_cache.hpp"
 #include "server/session_executor.hpp"
 #include "storage/database.hpp"
+#include "storage/session_store.hpp"
 
 namespace asr::server {
 
@@ -75,7 +76,7 @@ class SessionManager {
   // The events after `after`, up to `limit`, and whether the session will add no more (it has
   // finished, is suspended or deleted, and no step is in progress). Never waits.
   struct EventsPage {
-    json events = json::array();
+    std::vector<storage::SessionEventRow> events;
     bool finished = false;
   };
   EventsPage events(LiveSession& s, int after, int limit);

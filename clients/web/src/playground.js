@@ -90,7 +90,10 @@ export class Playground {
     const body = { objects: this.objects() };
     if (this.categories().length) body.categories = this.categories();
     const r = await api('POST', '/v1/recognize', body);
-    this.instances = r.instances;
+    // Drawn: the best instance of each category (the answer lists every one).
+    const best = new Map();
+    for (const i of r.instances) if (!best.has(i.category) || best.get(i.category).confidence < i.confidence) best.set(i.category, i);
+    this.instances = [...best.values()];
     show({ instances: r.instances.map((i) => ({ category: i.category, confidence: i.confidence, complete: i.complete })), elapsed_ms: r.elapsed_ms });
     this.onChange();
   }
@@ -150,7 +153,7 @@ export class Playground {
     return m;
   }
 
-  // Extra drawing in playground mode: the recognized instances' reference poses.
+  // Extra drawing in playground mode: the best recognized instances' reference poses.
   overlays(mode) {
     if (mode !== 'playground') return [];
     return [

@@ -72,6 +72,8 @@ export class SceneView3d {
       plane.position.set(g.origin[0] + (g.width * g.resolution) / 2, g.origin[1] + (g.height * g.resolution) / 2, 0);
       this.static.add(plane);
       this.controls.target.set(plane.position.x, plane.position.y, 0.5);
+      this.camera.position.set(plane.position.x - 3, plane.position.y - 5, 6);
+      this.controls.update();
     }
     for (const f of env.furniture || []) {
       const h = f.half_extents;
