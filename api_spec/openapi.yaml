@@ -671,6 +671,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '503':
+          $ref: '#/components/responses/Unavailable'
         '201':
           description: learned and stored
           headers:
@@ -763,6 +765,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '503':
+          $ref: '#/components/responses/Unavailable'
         '200':
           description: the instances found (possibly none)
           content:
@@ -816,6 +820,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '503':
+          $ref: '#/components/responses/Unavailable'
         '200':
           description: the predictions of this round (possibly none)
           content:
@@ -867,6 +873,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '503':
+          $ref: '#/components/responses/Unavailable'
         '200':
           description: the best view, or found false with the reason
           content:
@@ -909,6 +917,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '503':
+          $ref: '#/components/responses/Unavailable'
         '200':
           description: the updated predictions
           content:
@@ -1656,7 +1666,15 @@ components:
             detail: must not be a zero quaternion
             pointer: /snapshots/0/objects/1/pose/orientation
     Unavailable:
-      description: the server is shutting down or the database is busy
+      description: |
+        the server is shutting down, the database is busy, the worker queue is full, or the
+        computation exceeded the route's compute deadline (the detail names the limit); retry
+        after Retry-After seconds
+      headers:
+        Retry-After:
+          description: seconds to wait before retrying (when the server is busy or the work was stopped)
+          schema:
+            type: integer
       content:
         application/problem+json:
           schema:
@@ -2101,7 +2119,7 @@ components:
       properties:
         objects:
           type: array
-          maxItems: 10000
+          maxItems: 1000
           items:
             $ref: '#/components/schemas/ObjectObservation'
         categories:
@@ -2260,12 +2278,12 @@ components:
       properties:
         objects:
           type: array
-          maxItems: 10000
+          maxItems: 1000
           items:
             $ref: '#/components/schemas/ObjectObservation'
         instances:
           type: array
-          maxItems: 10000
+          maxItems: 1000
           items:
             $ref: '#/components/schemas/InstanceInput'
         categories:
@@ -2276,13 +2294,13 @@ components:
         sample_size:
           type: integer
           minimum: 1
-          maximum: 100000
+          maximum: 10000
           default: 20
-          description: n_r, the number of draws
+          description: n_r, the number of draws (sample_size × predictions_per_object ≤ 1000000)
         predictions_per_object:
           type: integer
           minimum: 1
-          maximum: 100000
+          maximum: 10000
           description: predictions per draw and missing object (default ⌈L_S/k_S⌉)
         equal_per_category:
           type: boolean
@@ -2458,8 +2476,12 @@ components:
         w_rot: {type: number, default: 10}
         w_recog: {type: number, default: 10}
         sigma_m: {type: number, default: 2.0}
-        hex_radius_m: {type: number, default: 0.15}
-        min_hex_radius_m: {type: number, default: 0.01}
+        hex_radius_m: {type: number, default: 0.15, minimum: 0.01, maximum: 5}
+        min_hex_radius_m:
+          type: number
+          default: 0.01
+          minimum: 0.001
+          description: at most hex_radius_m
         orientation_samples: {type: integer, default: 384}
         rating_epsilon: {type: number, default: 0.01}
         max_iterations: {type: integer, default: 20}
@@ -2483,7 +2505,7 @@ components:
         predictions:
           type: array
           minItems: 1
-          maxItems: 200000
+          maxItems: 50000
           items:
             $ref: '#/components/schemas/NbvPrediction'
         robot:

@@ -1,6 +1,9 @@
 #include "server/app.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
+#include <filesystem>
 
 #include "server/http_conventions.hpp"
 #include "server/problem.hpp"
@@ -16,6 +19,38 @@ HttpResponse json_response(int status, const json& body) {
   return r;
 }
 
+bool answered_inline(const std::string& method, const std::string& path) {
+  return (method == "GET" || method == "HEAD") &&
+         (path == "/livez" || path == "/readyz" || path == "/metrics");
+}
+
+namespace {
+std::string prepare_import_dir(const std::string& db_path) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      db_path == ":memory:" || db_path.empty()
+          ? fs::temp_directory_path() / ("asr-imports-" + std::to_string(::getpid()))
+          : fs::path(db_path + ".imports");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator();
+       it.increment(ec)) {
+    if (it->path().filename().string().rfind("asr-import-", 0) == 0) fs::remove(it->path(), ec);
+  }
+  return dir.string();
+}
+}  // namespace
+
+bool compute_route(const std::string& method, const std::string& path) {
+  if (method != "POST" && method != "PUT") return false;
+  if (path == "/v1/recognize" || path == "/v1/predict" || path == "/v1/next-best-view" ||
+      path == "/v1/next-best-view/invalidate")
+    return true;
+  const std::string prefix = "/v1/scene-categories/", suffix = "/model";
+  return path.size() > prefix.size() + suffix.size() && path.rfind(prefix, 0) == 0 &&
+         path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
 HttpResponse no_content() {
   HttpResponse r;
   r.status = 204;
@@ -28,6 +63,7 @@ App::App(storage::Database& db, AppOptions options)
       options_(std::move(options)),
       web_(options_.web_root),
       sessions_(*this, options_.session_threads) {
+  import_dir_ = prepare_import_dir(db_.path());
   register_system_routes(*this);
   register_catalog_routes(*this);
   register_import_routes(*this);

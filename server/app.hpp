@@ -55,6 +55,9 @@ class App {
   SessionManager& sessions() { return sessions_; }
   storage::Database& db() { return db_; }
   const AppOptions& options() const { return options_; }
+  // Where uploads wait while they are imported: `<database>.imports/`, emptied at start (what
+  // is there belongs to an import that a crash interrupted).
+  const std::string& import_dir() const { return import_dir_; }
   int event_streams() const { return event_streams_.load(); }
   // The HTTP server's own counters, for /metrics (set once the server exists).
   void set_http_counters(std::function<HttpServer::Counters()> f) { http_counters_ = std::move(f); }
@@ -82,8 +85,15 @@ class App {
   SessionManager sessions_;  // last: its running sessions stop first
   std::atomic<bool> draining_{false};
   std::atomic<int> event_streams_{0};
+  std::string import_dir_;
   std::function<HttpServer::Counters()> http_counters_;
 };
+
+// The health routes (/livez, /readyz, /metrics): answered on the io threads, never behind work.
+bool answered_inline(const std::string& method, const std::string& path);
+// The compute routes (recognize, predict, next-best-view, invalidate, model learning): they get
+// the compute deadline.
+bool compute_route(const std::string& method, const std::string& path);
 
 HttpResponse json_response(int status, const json& body);
 HttpResponse no_content();

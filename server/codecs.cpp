@@ -39,7 +39,8 @@ std::vector<scene::Snapshot> read_snapshots(const json& v, const std::string& pt
     const auto& objs = as_array(require_field(arr[i], "objects", p), optr, kMaxObjectsPerSnapshot);
     total += objs.size();
     if (total > kMaxObservationsPerRequest) {
-      throw InvalidArgument(sptr, "more than 1000000 observations in one request");
+      throw InvalidArgument(sptr, "more than " + std::to_string(kMaxObservationsPerRequest) +
+                                      " observations in one request");
     }
     scene::Snapshot s;
     s.reserve(objs.size());
@@ -91,7 +92,7 @@ scene::ObjectTypeInfo patch_object_type(const json& v, scene::ObjectTypeInfo inf
       const auto& arr = as_array(*los, "/lines_of_sight", kMaxLinesOfSight);
       std::vector<Eigen::Vector3d> lines;
       for (std::size_t i = 0; i < arr.size(); ++i) {
-        lines.push_back(read_vec3(arr[i], pointer_append("/lines_of_sight", i)));
+        lines.push_back(read_direction(arr[i], pointer_append("/lines_of_sight", i)));
       }
       info.lines_of_sight = std::move(lines);
     }
@@ -104,7 +105,7 @@ scene::ObjectTypeInfo patch_object_type(const json& v, scene::ObjectTypeInfo inf
       if (arr.size() != 8) throw InvalidArgument("/bounding_box", "must hold exactly 8 corners");
       std::array<Eigen::Vector3d, 8> c;
       for (std::size_t i = 0; i < 8; ++i)
-        c[i] = read_vec3(arr[i], pointer_append("/bounding_box", i));
+        c[i] = read_position(arr[i], pointer_append("/bounding_box", i));
       info.bounding_box = c;
     }
   }

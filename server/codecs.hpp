@@ -20,11 +20,13 @@ namespace asr::server {
 // Array limits of request bodies.
 constexpr std::size_t kMaxSnapshots = 100000;
 constexpr std::size_t kMaxObjectsPerSnapshot = 1000;
-constexpr std::size_t kMaxObservationsPerRequest = 1000000;
+constexpr std::size_t kMaxObservationsPerRequest = 200000;
 constexpr std::size_t kMaxLinesOfSight = 10000;
 constexpr std::size_t kMaxEnvironmentObjects = 100000;
 
+using json_fields::read_direction;
 using json_fields::read_pose;
+using json_fields::read_position;
 using json_fields::read_robot_configuration;
 using json_fields::read_vec3;
 using json_fields::write_pose;

@@ -7,7 +7,11 @@
 
 namespace asr::server {
 
-constexpr std::size_t kMaxRecognitionObjects = 10000;
+// The sizes that drive the cost of a request (the spec's maxItems/maximum are these).
+constexpr std::size_t kMaxRecognitionObjects = 1000;
+constexpr long long kMaxSampleSize = 10000;
+constexpr long long kMaxPredictionsPerObject = 10000;
+constexpr long long kMaxPredictionDraws = 1000000;  // sample_size × predictions_per_object
 constexpr std::size_t kMaxCategoriesPerRequest = 1000;
 
 ism::TrainerParameters read_trainer_parameters(const json& body);

@@ -28,6 +28,14 @@ int to_int(const std::string& v, const std::string& name, int min, int max) {
   return n;
 }
 
+double to_double(const std::string& v, const std::string& name, double min, double max) {
+  const double x = parse_numbers(v, name, 1, 1)[0];
+  if (!(x >= min && x <= max))
+    throw std::invalid_argument(name + " must be a number in " + std::to_string(min) + "…" +
+                                std::to_string(max) + " (got '" + v + "')");
+  return x;
+}
+
 const char* env(const char* name) {
   const char* v = std::getenv(name);
   return (v && *v) ? v : nullptr;
@@ -53,6 +61,9 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_SEED")) c.seed = v;
   if (auto* v = env("ASR_ACCESS_LOG")) c.access_log = v;
   if (auto* v = env("ASR_WEB_ROOT")) c.web_root = v;
+  if (auto* v = env("ASR_COMPUTE_DEADLINE_S"))
+    c.compute_deadline_s = to_double(v, "ASR_COMPUTE_DEADLINE_S", 0.001, 86400);
+  if (auto* v = env("ASR_MAX_QUEUED")) c.max_queued = to_int(v, "ASR_MAX_QUEUED", 1, 1000000);
   if (auto* v = env("ASR_SSE_HEARTBEAT_MS"))
     c.sse_heartbeat_ms = to_int(v, "ASR_SSE_HEARTBEAT_MS", 100, 3600000);
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -91,6 +102,10 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.stream_write_timeout_ms = to_int(value(), "--stream-write-timeout-ms", 100, 3600000);
     else if (a == "--stream-send-buffer")
       c.stream_send_buffer = to_int(value(), "--stream-send-buffer", 2048, 64 << 20);
+    else if (a == "--compute-deadline")
+      c.compute_deadline_s = to_double(value(), "--compute-deadline", 0.001, 86400);
+    else if (a == "--max-queued")
+      c.max_queued = to_int(value(), "--max-queued", 1, 1000000);
     else if (a == "--max-event-streams")
       c.max_event_streams = to_int(value(), "--max-event-streams", 1, 100000);
     else
@@ -264,7 +279,8 @@ constexpr const char* kServeUsage =
                    [--read-timeout S] [--shutdown-grace S] [--session-threads N]
                    [--cors-origin ORIGIN] [--access-log -|off|FILE] [--seed MANIFEST]
                    [--web-root DIR] [--sse-heartbeat-ms MS] [--stream-write-timeout-ms MS]
-                   [--stream-send-buffer BYTES] [--max-event-streams N]
+                   [--stream-send-buffer BYTES] [--max-event-streams N] [--max-queued N]
+                   [--compute-deadline S]
       Serves the API (see /v1/openapi.yaml) and the viewer at /ui (its files from --web-root,
       by default the `web` folder beside the binary or its installed share folder). --seed imports MANIFEST first if the database
       holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
@@ -274,7 +290,11 @@ constexpr const char* kServeUsage =
       exit 0. Event streams send a heartbeat comment after --sse-heartbeat-ms of quiet
       (15000); a client that does not read for --stream-write-timeout-ms (30000) is dropped,
       with at most --stream-send-buffer (65536) bytes queued for it in the kernel;
-      at most --max-event-streams (1000) are open at once.
+      at most --max-event-streams (1000) are open at once. /livez, /readyz and /metrics
+      are answered on the io threads, never behind work; more than --max-queued (256)
+      requests waiting for a worker are refused with 503 and Retry-After. Recognition,
+      prediction, next-best-view and learning stop after --compute-deadline seconds (60)
+      with a 503 naming the limit; after --shutdown-grace running requests are stopped.
 )";
 
 constexpr const char* kImportUsage =

@@ -26,6 +26,9 @@ struct ServeConfig {
   int stream_write_timeout_ms = 30000;
   int stream_send_buffer = 64 * 1024;
   int max_event_streams = 1000;
+  int max_queued = 256;
+  double compute_deadline_s = 60;  // ASR_COMPUTE_DEADLINE_S: recognize, predict, NBV, learning  //
+                                   // ASR_MAX_QUEUED: requests waiting for a worker (503 beyond)
 };
 
 struct HealthcheckConfig {

@@ -32,11 +32,12 @@ bool query_flag(const HttpRequest& req, const char* key) {
   throw InvalidArgument(key, "must be true or false");
 }
 
-// A private temporary file holding the body, removed when this goes out of scope.
+// A private temporary file holding the body in the server's import folder, removed when this
+// goes out of scope (and, after a crash, when the server starts again).
 class TempFile {
  public:
-  explicit TempFile(const std::string& data) {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "asr-import-XXXXXX").string();
+  TempFile(const std::string& dir, const std::string& data) {
+    std::string tmpl = (std::filesystem::path(dir) / "asr-import-XXXXXX").string();
     const int fd = ::mkstemp(tmpl.data());
     if (fd < 0) throw std::runtime_error("cannot create a temporary file");
     path_ = tmpl;
@@ -100,7 +101,7 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
   auto c = app.db().acquire();
   storage::ImportReport report;
   if (kind == "asr_ros_database") {
-    TempFile file(req.body);
+    TempFile file(app.import_dir(), req.body);
     report = storage::import_asr_ros_database(*c, file.path(), options);
   } else if (kind == "world") {
     if (options.environment.empty()) {

@@ -37,6 +37,7 @@ std::vector<std::string> rotation_invariant_types(App& app) {
 HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
   const json body = parse_optional_json_body(req);
   ism::TrainerParameters params = read_trainer_parameters(body);
+  params.stop = req.stop;
   scene::Demonstration demo;
   {
     auto c = app.db().acquire();
@@ -138,6 +139,7 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
   const auto objects = read_objects(body);
   ism::RecognitionParameters params = read_recognition_parameters(body);
   params.rotation_invariant_types = rotation_invariant_types(app);
+  params.stop = req.stop;
   const ModelList models = select_models(app, body);
   const auto t0 = std::chrono::steady_clock::now();
   ism::RecognitionStats stats;
@@ -188,11 +190,11 @@ HttpResponse predict(App& app, const HttpRequest& req) {
   }
   prediction::PredictionParameters pp;
   if (const auto* v = optional_field(body, "sample_size")) {
-    pp.sample_size = static_cast<int>(as_integer(*v, "/sample_size", 1, 100000));
+    pp.sample_size = static_cast<int>(as_integer(*v, "/sample_size", 1, kMaxSampleSize));
   }
   if (const auto* v = optional_field(body, "predictions_per_object")) {
     pp.predictions_per_object =
-        static_cast<int>(as_integer(*v, "/predictions_per_object", 1, 100000));
+        static_cast<int>(as_integer(*v, "/predictions_per_object", 1, kMaxPredictionsPerObject));
   }
   if (const auto* v = optional_field(body, "seed")) {
     pp.seed = static_cast<std::uint64_t>(
@@ -201,6 +203,11 @@ HttpResponse predict(App& app, const HttpRequest& req) {
   if (const auto* v = optional_field(body, "equal_per_category"))
     pp.equal_per_category = as_bool(*v, "/equal_per_category");
   pp.validate();
+  if (static_cast<long long>(pp.sample_size) * std::max(1, pp.predictions_per_object) >
+      kMaxPredictionDraws)
+    throw InvalidArgument("/sample_size", "sample_size × predictions_per_object must be at most " +
+                                              std::to_string(kMaxPredictionDraws));
+  pp.stop = req.stop;
 
   const auto t0 = std::chrono::steady_clock::now();
   double recognition_ms = 0.0;
@@ -212,6 +219,7 @@ HttpResponse predict(App& app, const HttpRequest& req) {
     const auto objects = read_objects(body);
     ism::RecognitionParameters rp = read_recognition_parameters(recognition);
     rp.rotation_invariant_types = rotation_invariant_types(app);
+    rp.stop = req.stop;
     const ModelList models = select_models(app, body);
     for (const auto& [name, m] : models) by_name[name] = m;
     ism::RecognitionStats stats;

@@ -22,7 +22,7 @@ using geometry::deg_to_rad;
 using geometry::rad_to_deg;
 using storage::Transaction;
 
-constexpr std::size_t kMaxPredictions = 200000;
+constexpr std::size_t kMaxPredictions = 50000;  // per request (the spec's maxItems)
 
 nbv::NbvParameters read_parameters(const json& body) {
   nbv::NbvParameters p;
@@ -143,9 +143,7 @@ std::vector<nbv::NbvPrediction> read_predictions(App& app, const json& body) {
       for (std::size_t k = 0; k < l.size(); ++k) {
         const std::string lp = pointer_append(p + "/lines_of_sight", k);
         reject_unknown_fields(l[k], {"direction", "active"}, lp);
-        Eigen::Vector3d d = read_vec3(require_field(l[k], "direction", lp), lp + "/direction");
-        if (d.norm() < 1e-9) throw InvalidArgument(lp + "/direction", "must not be a zero vector");
-        pr.lines.push_back(d.normalized());
+        pr.lines.push_back(read_direction(require_field(l[k], "direction", lp), lp + "/direction"));
         bool active = true;
         if (const auto* a = optional_field(l[k], "active")) active = as_bool(*a, lp + "/active");
         pr.active.push_back(active ? 1 : 0);
@@ -210,6 +208,7 @@ HttpResponse next_best_view(App& app, const HttpRequest& req) {
   reject_unknown_fields(body, {"predictions", "robot", "environment", "used_views", "parameters"},
                         "");
   nbv::NbvRequest r;
+  r.stop = req.stop;
   r.parameters = read_parameters(body);
   r.predictions = read_predictions(app, body);
   if (r.predictions.empty())

@@ -45,10 +45,21 @@ std::string service_metrics(App& app) {
     << "# TYPE asr_event_streams_open gauge\nasr_event_streams_open " << app.event_streams()
     << "\n";
   if (app.http_counters()) {
+    const auto c = app.http_counters()();
     o << "# HELP asr_http_streams_dropped_total Streamed responses dropped because the client did "
          "not read them in time.\n"
       << "# TYPE asr_http_streams_dropped_total counter\nasr_http_streams_dropped_total "
-      << app.http_counters()().streams_dropped << "\n";
+      << c.streams_dropped << "\n"
+      << "# HELP asr_http_queued_requests Requests waiting for a worker.\n"
+      << "# TYPE asr_http_queued_requests gauge\nasr_http_queued_requests " << c.queued << "\n"
+      << "# HELP asr_http_rejected_total Requests refused with 503 because the queue was full.\n"
+      << "# TYPE asr_http_rejected_total counter\nasr_http_rejected_total " << c.rejected << "\n"
+      << "# HELP asr_http_queue_seconds Time requests waited for a worker.\n"
+      << "# TYPE asr_http_queue_seconds summary\nasr_http_queue_seconds_sum " << c.queue_seconds
+      << "\nasr_http_queue_seconds_count " << c.dequeued << "\n"
+      << "# HELP asr_http_queue_seconds_max The longest wait for a worker.\n"
+      << "# TYPE asr_http_queue_seconds_max gauge\nasr_http_queue_seconds_max "
+      << c.queue_seconds_max << "\n";
   }
   o << "# HELP asr_database_bytes Size of the SQLite database files.\n"
     << "# TYPE asr_database_bytes gauge\nasr_database_bytes " << bytes << "\n"

@@ -10,6 +10,8 @@
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <condition_variable>
+#include <cstdlib>
 #include <ctime>
 #include <iostream>
 #include <limits>
@@ -109,6 +111,38 @@ struct HttpServer::Impl {
   std::map<std::uint64_t, std::function<void()>> stream_enders;
   std::uint64_t next_stream = 0;
   std::atomic<long long> streams_dropped{0};
+  // The worker queue.
+  std::atomic<long long> queued{0}, rejected{0};
+  std::mutex queue_mutex;
+  long long dequeued = 0;
+  double queue_seconds = 0.0, queue_seconds_max = 0.0;
+  // Running requests' stop sources: requested when the shutdown grace has passed.
+  std::map<std::uint64_t, std::shared_ptr<std::stop_source>> running;
+  std::uint64_t next_running = 0;
+  std::atomic<bool> cancelling{false};
+  std::chrono::steady_clock::time_point cancel_deadline;
+  std::uint64_t add_running(std::shared_ptr<std::stop_source> s) {
+    std::lock_guard lock(queue_mutex);
+    if (cancelling) s->request_stop();
+    running.emplace(++next_running, std::move(s));
+    return next_running;
+  }
+  void remove_running(std::uint64_t id) {
+    std::lock_guard lock(queue_mutex);
+    running.erase(id);
+  }
+  void cancel_running() {
+    std::lock_guard lock(queue_mutex);
+    cancelling = true;
+    for (auto& [id, s] : running) s->request_stop();
+  }
+
+  void record_wait(double seconds) {
+    std::lock_guard lock(queue_mutex);
+    ++dequeued;
+    queue_seconds += seconds;
+    queue_seconds_max = std::max(queue_seconds_max, seconds);
+  }
 
   std::uint64_t add_stream(std::function<void()> ender) {
     std::lock_guard lock(stream_mutex);
@@ -162,6 +196,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
  private:
   void read_header() {
+    if (watching_) {  // the read that watched the last request has not returned yet
+      resume_after_watch_ = true;
+      return;
+    }
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_.opt.header_limit));
     parser_->body_limit(std::numeric_limits<std::uint64_t>::max());  // checked after the header
@@ -249,19 +287,87 @@ class Connection : public std::enable_shared_from_this<Connection> {
     r.body = std::move(msg.body());
     const bool keep_alive = msg.keep_alive();
     stream_.expires_never();
-    net::post(srv_.workers, [self = shared_from_this(), r = std::move(r), keep_alive]() mutable {
-      HttpResponse out;
-      try {
-        out = self->srv_.handler(r);
-      } catch (const std::exception& e) {
-        std::cerr << "asr-server: unhandled error for " << r.method << " " << r.path << ": "
-                  << e.what() << std::endl;
-        out = self->srv_.refusal(500, "internal error");
-      }
+    if (srv_.opt.answer_inline && srv_.opt.answer_inline(r.method, r.path))
+      return write(handle(r), version_, keep_alive);
+    if (srv_.queued.load() >= static_cast<long long>(srv_.opt.max_queued)) {
+      srv_.rejected.fetch_add(1);
+      HttpResponse busy =
+          srv_.refusal(503, "the server is busy: " + std::to_string(srv_.opt.max_queued) +
+                                " requests are waiting for a worker; retry after a second");
+      busy.headers.emplace_back("Retry-After", "1");
+      return write(std::move(busy), version_, keep_alive);
+    }
+    run_on_worker(std::move(r), keep_alive);
+  }
+
+  // The request on the worker pool, with its stop token requested at its compute deadline, when
+  // the client leaves (a read while it runs) or when the server gives up waiting at shutdown.
+  void run_on_worker(HttpRequest r, bool keep_alive) {
+    auto stop = std::make_shared<std::stop_source>();
+    r.stop = stop->get_token();
+    r.deadline = srv_.opt.compute_deadline ? srv_.opt.compute_deadline(r.method, r.path)
+                                           : std::chrono::milliseconds(0);
+    const std::uint64_t running = srv_.add_running(stop);
+    if (r.deadline.count() > 0) {
+      deadline_timer_.emplace(stream_.get_executor());
+      deadline_timer_->expires_after(r.deadline);
+      deadline_timer_->async_wait([stop](beast::error_code ec) {
+        if (!ec) stop->request_stop();
+      });
+    }
+    job_running_ = true;
+    watch_request(stop);
+    srv_.queued.fetch_add(1);
+    const auto queued_at = std::chrono::steady_clock::now();
+    net::post(srv_.workers, [self = shared_from_this(), r = std::move(r), keep_alive, queued_at,
+                             running]() mutable {
+      self->srv_.queued.fetch_sub(1);
+      self->srv_.record_wait(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - queued_at).count());
+      HttpResponse out = self->handle(r);
+      self->srv_.remove_running(running);
       net::post(self->stream_.get_executor(), [self, out = std::move(out), keep_alive]() mutable {
+        self->job_done();
         self->write(std::move(out), self->version_, keep_alive);
       });
     });
+  }
+
+  // While the handler runs: a read that notices the client leaving. Bytes that arrive (a
+  // pipelined request) stay in the buffer for the next parse.
+  void watch_request(const std::shared_ptr<std::stop_source>& stop) {
+    watching_ = true;
+    stream_.async_read_some(buffer_.prepare(4096),
+                            [self = shared_from_this(), stop](beast::error_code ec, std::size_t n) {
+                              self->buffer_.commit(n);
+                              self->watching_ = false;
+                              if (ec && ec != net::error::operation_aborted)
+                                stop->request_stop();  // the client left
+                              if (!ec && self->job_running_ && self->buffer_.size() < (64u << 10))
+                                return self->watch_request(stop);
+                              if (self->resume_after_watch_) {
+                                self->resume_after_watch_ = false;
+                                self->read_header();
+                              }
+                            });
+  }
+
+  void job_done() {
+    job_running_ = false;
+    if (deadline_timer_) deadline_timer_->cancel();
+    beast::error_code ec;
+    if (watching_) stream_.socket().cancel(ec);  // the watch read ends; the response follows
+  }
+
+  // The handler's answer; an escaping error is logged and answered 500.
+  HttpResponse handle(const HttpRequest& r) {
+    try {
+      return srv_.handler(r);
+    } catch (const std::exception& e) {
+      std::cerr << "asr-server: unhandled error for " << r.method << " " << r.path << ": "
+                << e.what() << std::endl;
+      return srv_.refusal(500, "internal error");
+    }
   }
 
   // The request leaves the in-flight count once its response is written, so that a drain
@@ -467,6 +573,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::string chunk_;
   std::array<char, 512> probe_{};
   bool waiting_ = false, writing_ = false, fetching_ = false, woken_ = false;
+  // A request on the worker pool (strand only).
+  std::optional<net::steady_timer> deadline_timer_;
+  bool job_running_ = false, watching_ = false, resume_after_watch_ = false;
   bool ended_ = false, end_requested_ = false;
 };
 
@@ -497,9 +606,15 @@ void HttpServer::Impl::begin_stop() {
 }
 
 void HttpServer::Impl::poll_drain() {
-  if (in_flight.load() == 0 || std::chrono::steady_clock::now() >= drain_deadline) {
+  const auto now = std::chrono::steady_clock::now();
+  if (in_flight.load() == 0 || (cancelling && now >= cancel_deadline)) {
     ioc.stop();
     return;
+  }
+  if (!cancelling && now >= drain_deadline) {
+    // The grace is over: the running requests are asked to stop (their answers still go out).
+    cancel_deadline = now + std::chrono::milliseconds(500);
+    cancel_running();
   }
   drain_timer.expires_after(std::chrono::milliseconds(20));
   drain_timer.async_wait([this](beast::error_code) { poll_drain(); });
@@ -543,8 +658,27 @@ void HttpServer::run(bool handle_signals) {
   }
   im.ioc.run();
   for (auto& t : threads) t.join();
+  // Requests asked to stop get `hard_stop` to return; then the process exits without them (the
+  // database is consistent at every commit; a session continues from its last persisted step).
+  std::mutex m;
+  std::condition_variable cv;
+  bool joined = false;
+  std::thread watchdog([&] {
+    std::unique_lock lock(m);
+    if (cv.wait_for(lock, im.opt.hard_stop, [&] { return joined; })) return;
+    std::cerr << "asr-server: requests still running after the shutdown grace; exiting"
+              << std::endl;
+    std::_Exit(0);
+  });
+  im.cancel_running();
   im.workers.join();
   im.stream_pool.join();
+  {
+    std::lock_guard lock(m);
+    joined = true;
+  }
+  cv.notify_all();
+  watchdog.join();
 }
 
 void HttpServer::stop() {
@@ -556,8 +690,19 @@ bool HttpServer::draining() const {
 }
 
 HttpServer::Counters HttpServer::counters() const {
-  std::lock_guard lock(impl_->stream_mutex);
-  return {static_cast<long long>(impl_->stream_enders.size()), impl_->streams_dropped.load()};
+  Counters c;
+  {
+    std::lock_guard lock(impl_->stream_mutex);
+    c.streams_open = static_cast<long long>(impl_->stream_enders.size());
+  }
+  c.streams_dropped = impl_->streams_dropped.load();
+  c.queued = impl_->queued.load();
+  c.rejected = impl_->rejected.load();
+  std::lock_guard lock(impl_->queue_mutex);
+  c.dequeued = impl_->dequeued;
+  c.queue_seconds = impl_->queue_seconds;
+  c.queue_seconds_max = impl_->queue_seconds_max;
+  return c;
 }
 
 }  // namespace asr::server

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,10 @@ struct HttpRequest {
   std::multimap<std::string, std::string> query;  // decoded query parameters
   std::map<std::string, std::string> headers;     // lower-case names
   std::string body;
+  // Requested when the request's compute deadline passes, its client leaves or the server stops.
+  std::stop_token stop;
+  std::chrono::milliseconds deadline{0};  // the route's compute deadline (0 = none)
+  std::chrono::steady_clock::time_point received = std::chrono::steady_clock::now();
 
   std::string header(const std::string& lower_name) const {
     auto it = headers.find(lower_name);
@@ -76,6 +81,16 @@ struct HttpServerOptions {
   // socket's send buffer is capped at `stream_send_buffer` bytes (a bounded backlog per client).
   std::chrono::milliseconds stream_write_timeout{30000};
   int stream_send_buffer = 64 * 1024;
+  // Requests answered on the io thread that read them, never queued behind work (health checks).
+  std::function<bool(const std::string& method, const std::string& path)> answer_inline;
+  // Requests waiting for a worker beyond this are refused with 503 and Retry-After.
+  std::size_t max_queued = 256;
+  // The compute deadline of a request (method, path); 0 = none. Its stop token is requested then.
+  std::function<std::chrono::milliseconds(const std::string& method, const std::string& path)>
+      compute_deadline;
+  // After the shutdown grace, running requests are asked to stop; if they have not after this
+  // long, the process exits anyway.
+  std::chrono::milliseconds hard_stop{5000};
   // Largest body accepted for a request (method, path); larger requests get 413.
   std::function<std::size_t(const std::string& method, const std::string& path)> body_limit;
   // Response sent for a request the server refuses before the handler (413, 431, 503, 400).
@@ -96,13 +111,19 @@ class HttpServer {
   // Blocks until the server has stopped (after stop() or SIGTERM/SIGINT when handle_signals).
   void run(bool handle_signals);
   // Graceful stop: stop accepting, answer new requests with 503, let in-flight requests
-  // finish (up to the grace period), then stop. Thread-safe, idempotent.
+  // finish (up to the grace period), then ask them to stop (their stop tokens) and stop; run()
+  // exits the process if they have not finished `hard_stop` later. Thread-safe, idempotent.
   void stop();
   bool draining() const;
 
   struct Counters {
     long long streams_open = 0;
     long long streams_dropped = 0;  // clients that did not keep up (write deadline)
+    long long queued = 0;           // requests waiting for a worker now
+    long long rejected = 0;         // refused with 503 because the queue was full
+    long long dequeued = 0;         // requests that waited for a worker (and then ran)
+    double queue_seconds = 0.0;     // their total wait
+    double queue_seconds_max = 0.0;
   };
   Counters counters() const;
 

@@ -1,5 +1,9 @@
 #include "server/json_io.hpp"
 
+#include <algorithm>
+#include <cctype>
+#include <set>
+
 #include <cmath>
 
 #include "engine/common/error.hpp"
@@ -40,6 +44,15 @@ bool is_json_media_type(const std::string& content_type) {
   for (auto& ch : mt) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   return mt == "application/json" || (mt.starts_with("application/") && mt.ends_with("+json"));
 }
+// A key as '...' if it is short and plain (letters, digits, _ - .), else a placeholder: problem
+// details do not echo arbitrary uploaded bytes.
+std::string quoted_if_plain(const std::string& key) {
+  const bool plain =
+      !key.empty() && key.size() <= 64 && std::all_of(key.begin(), key.end(), [](unsigned char c) {
+        return std::isalnum(c) || c == '_' || c == '-' || c == '.';
+      });
+  return plain ? "'" + key + "'" : "(a key of " + std::to_string(key.size()) + " bytes)";
+}
 }  // namespace
 
 json parse_json_body(const HttpRequest& req) {
@@ -53,13 +66,25 @@ json parse_json_body(const HttpRequest& req) {
   if (json_nesting_depth(req.body, kMaxJsonDepth) > kMaxJsonDepth) {
     throw HttpError(400, "JSON nesting is deeper than " + std::to_string(kMaxJsonDepth));
   }
+  // Objects must not repeat a key (RFC 8259 leaves it open; the last one would win silently).
+  std::vector<std::set<std::string>> keys;
+  const json::parser_callback_t no_duplicates = [&keys](int, json::parse_event_t event,
+                                                        json& parsed) {
+    if (event == json::parse_event_t::object_start) keys.emplace_back();
+    if (event == json::parse_event_t::object_end) keys.pop_back();
+    if (event == json::parse_event_t::key && !keys.back().insert(parsed.get<std::string>()).second)
+      throw HttpError(400,
+                      "an object repeats the key " + quoted_if_plain(parsed.get<std::string>()));
+    return true;
+  };
+  // The parser's own messages quote the body; the answer says where, not what.
   try {
-    return json::parse(req.body);
+    return json::parse(req.body, no_duplicates);
   } catch (const json::parse_error& e) {
-    throw HttpError(400, std::string("malformed JSON: ") + e.what());
-  } catch (const json::out_of_range& e) {
+    throw HttpError(400, "malformed JSON at byte " + std::to_string(e.byte));
+  } catch (const json::out_of_range&) {
     // A number literal outside the double range (e.g. 1e999) cannot be represented finitely.
-    throw HttpError(400, std::string("malformed JSON: ") + e.what());
+    throw HttpError(400, "malformed JSON: a number is outside the range of a double");
   }
 }
 

@@ -65,6 +65,15 @@ int serve(const asr::server::ServeConfig& cfg) {
   opt.body_limit = [&app](const std::string& m, const std::string& p) {
     return app.body_limit(m, p);
   };
+  opt.answer_inline = [](const std::string& m, const std::string& p) {
+    return asr::server::answered_inline(m, p);
+  };
+  opt.max_queued = static_cast<std::size_t>(cfg.max_queued);
+  const auto deadline =
+      std::chrono::milliseconds(static_cast<long long>(cfg.compute_deadline_s * 1000));
+  opt.compute_deadline = [deadline](const std::string& m, const std::string& p) {
+    return asr::server::compute_route(m, p) ? deadline : std::chrono::milliseconds(0);
+  };
   opt.error_response = [](int status, const std::string& detail) {
     return asr::server::problem(status, detail);
   };

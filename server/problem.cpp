@@ -1,5 +1,8 @@
 #include "server/problem.hpp"
 
+#include <chrono>
+#include <sstream>
+
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -61,6 +64,25 @@ HttpResponse problem(int status, const std::string& detail, const std::string& p
   r.status = status;
   r.content_type = "application/problem+json";
   r.body = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return r;
+}
+
+HttpResponse cancelled_problem(const HttpRequest& req) {
+  const auto elapsed = std::chrono::steady_clock::now() - req.received;
+  HttpResponse r;
+  if (req.deadline.count() > 0 && elapsed >= req.deadline) {
+    const double s = static_cast<double>(req.deadline.count()) / 1000.0;
+    std::ostringstream limit;
+    limit << s;
+    r = problem(503,
+                "the computation exceeded this route's compute deadline of " + limit.str() +
+                    " s and was stopped; send less work (fewer objects, predictions or samples) "
+                    "or raise --compute-deadline",
+                "", req.path);
+  } else {
+    r = problem(503, "the computation was stopped: the server is shutting down", "", req.path);
+  }
+  r.headers.emplace_back("Retry-After", "1");
   return r;
 }
 

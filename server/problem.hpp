@@ -32,4 +32,8 @@ HttpResponse problem(int status, const std::string& detail, const std::string& p
 // Call only inside a catch block.
 HttpResponse problem_from_current_exception(const std::string& instance);
 
+// The answer for a request whose work was stopped (asr::Cancelled): 503 naming the compute
+// deadline it exceeded, or saying that the server stops (the client that left reads nothing).
+HttpResponse cancelled_problem(const HttpRequest& req);
+
 }  // namespace asr::server

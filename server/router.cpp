@@ -1,5 +1,7 @@
 #include "server/router.hpp"
 
+#include "engine/common/error.hpp"
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -147,6 +149,8 @@ HttpResponse dispatch(const Router& router, const HttpRequest& req, std::string*
   }
   try {
     return m.route->handler(req, m.params);
+  } catch (const asr::Cancelled&) {
+    return cancelled_problem(req);
   } catch (...) {
     return problem_from_current_exception(req.path);
   }

@@ -51,6 +51,8 @@ search::SessionConfig read_session_config(const json& r) {
       if (g.categories.empty()) throw InvalidArgument(p, "needs a category or categories");
       if (const auto* mc = optional_field(arr[i], "min_confidence"))
         g.min_confidence = as_number(*mc, p + "/min_confidence");
+      if (g.min_confidence < 0.0 || g.min_confidence > 1.0)
+        throw InvalidArgument(p + "/min_confidence", "must be in [0, 1]");
       cfg.required_scenes.push_back(std::move(g));
     }
   }

@@ -55,6 +55,7 @@ add_executable(integration_http
   integration/test_robots.cpp
   integration/test_conventions.cpp
   integration/test_streaming.cpp
+  integration/test_reliability.cpp
   support/robot_support.cpp
   support/stream_client.cpp
 )

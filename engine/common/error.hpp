@@ -4,6 +4,7 @@
 // misuse by a caller (InvalidArgument, NotFound, Conflict) and for failures of a resource
 // (StorageError). The HTTP edge maps each type to one status in one table.
 #include <stdexcept>
+#include <stop_token>
 #include <string>
 #include <utility>
 
@@ -54,5 +55,17 @@ class StorageError : public Error {
  private:
   int code_;
 };
+
+// Long work was asked to stop (its std::stop_token): a deadline passed, the client left, or the
+// server stops. Nothing it computed is kept.
+class Cancelled : public Error {
+ public:
+  Cancelled() : Error("the computation was stopped") {}
+};
+
+// Long loops call this where stopping leaves nothing half done.
+inline void stop_if_requested(const std::stop_token& stop) {
+  if (stop.stop_requested()) throw Cancelled();
+}
 
 }  // namespace asr

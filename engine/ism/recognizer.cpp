@@ -435,6 +435,7 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     bool have_best = false;
     const VotedPose* previous = nullptr;
     for (int oi : bin) {
+      stop_if_requested(params.stop);
       const VotedPose& o = vps[oi];
       if (o.ring) break;  // the rest of the bin are ring copies
       if (previous && previous->member == o.member &&
@@ -692,6 +693,7 @@ std::vector<SceneInstance> Recognizer::recognize(
   const auto& isms = impl_->isms;
   std::vector<std::vector<IsmResult>> results(isms.size());
   for (std::size_t i = 0; i < isms.size(); ++i) {
+    stop_if_requested(params.stop);
     results[i] = impl_->evaluate(isms[i], inputs, params, local);
     if (isms[i].parent < 0) continue;
     for (std::size_t r = 0; r < results[i].size(); ++r) {

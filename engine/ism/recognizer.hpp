@@ -5,6 +5,7 @@
 // other votes within the bin diagonal, becomes a result; results of sub-ISMs are virtual
 // objects of their parents, evaluated children first.
 #include <memory>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,7 @@ struct RecognitionParameters {
   // Brute force, for tests and benchmarks: every voted pose is checked against every other
   // (no accumulator neighbourhood, no bounds, no skipping). Gives the same instances.
   bool exhaustive = false;
+  std::stop_token stop;  // recognize() throws Cancelled once it is requested
 
   // Throws InvalidArgument naming the bad field.
   void validate() const;

@@ -282,6 +282,7 @@ IsmTree learn_tree(const scene::Demonstration& demo, const TrainerParameters& pa
     int best_a = -1, best_b = -1;
     PairRating best;
     for (std::size_t a = 0; a < tracks.size(); ++a) {
+      stop_if_requested(params.stop);
       int partner = -1;
       PairRating pr;
       for (std::size_t b = 0; b < tracks.size(); ++b) {

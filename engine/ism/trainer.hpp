@@ -3,6 +3,7 @@
 // one vote per member and snapshot, expected max weight, and the agglomerative clustering
 // with the direction-relation heuristic that nests rigidly coupled pairs as sub-ISMs
 // named <category>_sub<k>.
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@ namespace asr::ism {
 enum class ReferenceRule { StableOrientation, Original };
 
 struct TrainerParameters {
+  std::stop_token stop;                 // learn_tree() throws Cancelled once it is requested
   bool use_clustering = true;           // false: one star ISM
   double static_break_ratio = 0.01;     // admissible iff breaks < ratio·|C|
   double together_ratio = 0.90;         // pairs present together in fewer snapshots are skipped

@@ -41,9 +41,12 @@ void NbvParameters::validate() const {
   }
   ASR_REQUIRE(normalizer() > 0, "/parameters/w_utility", "the weights must not all be 0");
   ASR_REQUIRE(finite(sigma_m) && sigma_m > 0, "/parameters/sigma_m", "must be > 0");
-  ASR_REQUIRE(finite(hex_radius_m) && hex_radius_m > 0, "/parameters/hex_radius_m", "must be > 0");
-  ASR_REQUIRE(finite(min_hex_radius_m) && min_hex_radius_m > 0, "/parameters/min_hex_radius_m",
-              "must be > 0");
+  // Bounds on the work: the candidate positions grow with (extent / radius)².
+  ASR_REQUIRE(finite(hex_radius_m) && hex_radius_m >= kMinHexRadiusM && hex_radius_m <= 5,
+              "/parameters/hex_radius_m", "must be in 0.01…5 m");
+  ASR_REQUIRE(finite(min_hex_radius_m) && min_hex_radius_m >= kMinHexRadiusM / 10 &&
+                  min_hex_radius_m <= hex_radius_m,
+              "/parameters/min_hex_radius_m", "must be in 0.001 m…hex_radius_m");
   ASR_REQUIRE(orientation_samples >= 1 && orientation_samples <= 100000,
               "/parameters/orientation_samples", "must be in 1…100000");
   ASR_REQUIRE(finite(rating_epsilon) && rating_epsilon >= 0, "/parameters/rating_epsilon",
@@ -650,6 +653,7 @@ NbvResult plan(const NbvRequest& request) {
     for (long long j = -nj; j <= nj; ++j) {
       const double shift = (j % 2 != 0) ? dx / 2 : 0.0;
       for (long long i = -ni; i <= ni; ++i) {
+        if ((i & 1023) == 0) stop_if_requested(request.stop);
         const Eigen::Vector2d centre(a.x() + i * dx + shift, a.y() + j * dy);
         for (double sign : {1.0, -1.0}) {
           const Eigen::Vector2d corner(centre.x(), centre.y() + sign * r);
@@ -671,13 +675,16 @@ NbvResult plan(const NbvRequest& request) {
         Scratch scratch;
         const std::size_t begin = positions.size() * t / threads,
                           end = positions.size() * (t + 1) / threads;
-        for (std::size_t i = begin; i < end; ++i)
+        for (std::size_t i = begin; i < end; ++i) {
+          if ((i & 63) == 0 && request.stop.stop_requested()) return;  // checked after the join
           rate_position(positions[i], parts[t], counts[t], scratch);
+        }
       };
       std::vector<std::thread> pool;
       for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work, t);
       work(0);
       for (auto& th : pool) th.join();
+      stop_if_requested(request.stop);
       for (std::size_t t = 0; t < threads; ++t) {
         result.candidates_evaluated += counts[t];
         candidates.insert(candidates.end(), std::make_move_iterator(parts[t].begin()),

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,9 @@ struct UsedView {
   std::vector<std::string> object_types;
 };
 
+// The smallest first hexagon radius a request may ask for (the planner's work grows with 1/r²).
+constexpr double kMinHexRadiusM = 0.01;
+
 struct NbvParameters {
   Frustum frustum;
   FrustumMode frustum_mode = FrustumMode::Intersection;
@@ -170,6 +174,7 @@ struct NbvRequest {
   NbvParameters parameters;
   // Views rated in every step besides the grid (benchmarks compare a given view this way).
   std::vector<geometry::Pose> extra_views;
+  std::stop_token stop;  // plan() throws Cancelled once it is requested
 };
 
 struct NbvResult {

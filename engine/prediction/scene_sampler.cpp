@@ -95,6 +95,7 @@ PredictionRound predict_round(
             ? params.predictions_per_object
             : static_cast<int>(std::ceil(params.factor * model.demonstration_length / k - 1e-12));
     for (const auto& key : inst.missing) {
+      stop_if_requested(params.stop);
       const auto* path = model.predictor->path(key);
       if (!path) continue;
       poses.clear();

@@ -4,6 +4,7 @@
 // with replacement in proportion to their confidence, and predict the missing objects of every
 // draw. Instances are identified by value (their id), never by address.
 #include <map>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct PredictionParameters {
   double factor = 1.0;             // g in n_P = ⌈g·L_S/k_S⌉
   int predictions_per_object = 0;  // > 0 overrides n_P per draw and missing object
   std::uint64_t seed = 1;
+  std::stop_token stop;  // predict_round() throws Cancelled once it is requested
 
   void validate() const;  // InvalidArgument naming the field
 };

@@ -85,8 +85,9 @@ void validate_object_type(ObjectTypeInfo& info, const std::string& base) {
                   "must be finite");
     }
   }
-  ASR_REQUIRE(std::isfinite(info.detection_seconds) && info.detection_seconds > 0.0,
-              base + "/detection_seconds", "must be a finite number > 0");
+  ASR_REQUIRE(std::isfinite(info.detection_seconds) && info.detection_seconds > 0.0 &&
+                  info.detection_seconds <= 86400.0,
+              base + "/detection_seconds", "must be > 0 and at most a day (86400 s)");
 }
 
 }  // namespace asr::scene

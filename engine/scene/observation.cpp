@@ -20,8 +20,12 @@ bool has_control_char(const std::string& s) {
 void validate_identifier(const std::string& name, const std::string& pointer) {
   ASR_REQUIRE(!name.empty(), pointer, "must not be empty");
   ASR_REQUIRE(name.size() <= 200, pointer, "must be at most 200 characters");
-  ASR_REQUIRE(name.find('/') == std::string::npos, pointer, "must not contain '/'");
+  ASR_REQUIRE(name.find_first_of("/\\%") == std::string::npos, pointer,
+              "must not contain '/', '\\' or '%'");
   ASR_REQUIRE(!has_control_char(name), pointer, "must not contain control characters");
+  ASR_REQUIRE(name != "." && name != "..", pointer, "must not be '.' or '..'");
+  ASR_REQUIRE(name.front() != ' ' && name.back() != ' ', pointer,
+              "must not begin or end with a space");
 }
 
 void validate_category_name(const std::string& name, const std::string& pointer) {

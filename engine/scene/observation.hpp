@@ -38,7 +38,8 @@ void validate_snapshot(const Snapshot& s, const std::string& base_pointer);
 // Category names: non-empty, at most 200 characters, no "_sub", no '/' or control characters.
 void validate_category_name(const std::string& name, const std::string& pointer);
 
-// Object type names and other identifiers: non-empty, ≤ 200 chars, no '/' or control chars.
+// Object type names and other identifiers: non-empty, ≤ 200 chars, no '/', '\', '%' or control
+// chars, not '.' or '..', no leading or trailing space (they are path segments of the API).
 void validate_identifier(const std::string& name, const std::string& pointer);
 
 }  // namespace asr::scene

@@ -9,7 +9,16 @@
 
 namespace asr::json_fields {
 
+// Positions and robot coordinates lie within this many metres of the origin (a building, not
+// the solar system): larger finite numbers are a 422 instead of overflowing later.
+constexpr double kMaxCoordinateM = 1000.0;
+
 Eigen::Vector3d read_vec3(const json& v, const std::string& ptr);
+// A position: each coordinate within ±kMaxCoordinateM.
+Eigen::Vector3d read_position(const json& v, const std::string& ptr);
+// A direction, returned as a unit vector (any finite non-zero length; scaled before normalizing
+// so that [1e308, 1e308, 1e308] is the diagonal, not an overflow).
+Eigen::Vector3d read_direction(const json& v, const std::string& ptr);
 json write_vec3(const Eigen::Vector3d& v);
 // {"position":[x,y,z],"orientation":[w,x,y,z]}; the quaternion is normalized, a zero or
 // non-finite one is a 422.

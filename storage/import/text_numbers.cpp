@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -38,15 +39,20 @@ std::vector<double> parse_numbers(std::string_view text, std::string_view separa
 }
 
 std::string read_file(const std::string& path, std::size_t max_bytes) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidArgument("/", "cannot read '" + path + "'");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  std::string s = ss.str();
-  if (s.size() > max_bytes) {
+  // Only regular files, read up to the cap (a device such as /dev/zero never ends).
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InvalidArgument("/", "'" + path + "' is not a regular file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec || size > max_bytes) {
     throw InvalidArgument("/",
                           "'" + path + "' is larger than " + std::to_string(max_bytes) + " bytes");
   }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument("/", "cannot read '" + path + "'");
+  std::string s(static_cast<std::size_t>(size), '\0');
+  in.read(s.data(), static_cast<std::streamsize>(size));
+  s.resize(static_cast<std::size_t>(in.gcount()));
   return s;
 }
 

@@ -50,7 +50,8 @@ TEST_CASE("number literals beyond the double range are 400, out-of-range values 
       "/v1/scene-categories/c/demonstrations",
       demo_with(R"({"type":"P","pose":{"position":[0,1e999,0],"orientation":[1,0,0,0]}})"));
   expect_problem(r, 400);
-  CHECK(r.json()["detail"].get<std::string>().find("overflow") != std::string::npos);
+  CHECK(r.json()["detail"].get<std::string>().find("outside the range of a double") !=
+        std::string::npos);
   expect_problem(
       s.post_json(
           "/v1/scene-categories/c/demonstrations",

@@ -1,0 +1,258 @@
+// Hostile and careless load over real HTTP: health checks never wait behind work, a full
+// worker queue is refused with 503 and Retry-After, and a stop is a hard limit.
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <thread>
+
+#include "tests/support/command.hpp"
+#include "tests/support/test_server.hpp"
+
+using namespace asr::test;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// A recognition of `n` objects: the story_1 placements repeated with small shifts (several
+// seconds of voting for n = 100 on this machine's kind).
+std::string heavy_recognition(TestServer& s, int n) {
+  const auto env = s.get("/v1/environments/story_1?cells=false").json();
+  const auto& objects = env["objects"];
+  json out = json::array();
+  for (int k = 0; k < n; ++k) {
+    const auto& o = objects[static_cast<std::size_t>(k) % objects.size()];
+    json pose = o["pose"];
+    const int round = k / static_cast<int>(objects.size());
+    pose["position"][0] = pose["position"][0].get<double>() + 0.013 * round;
+    pose["position"][1] = pose["position"][1].get<double>() + 0.007 * round;
+    out.push_back({{"type", o["type"]}, {"id", o["id"]}, {"pose", pose}});
+  }
+  return json{{"objects", out}}.dump();
+}
+
+}  // namespace
+
+TEST_CASE("health checks are answered while every worker computes", "[http][reliability]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir), "--workers", "2"});
+  const std::string body = heavy_recognition(s, 100);
+  std::vector<std::future<HttpResult>> heavy;
+  for (int i = 0; i < 4; ++i)
+    heavy.push_back(std::async(std::launch::async, [&] {
+      return http_request(s.port(), "POST", "/v1/recognize", body, "application/json");
+    }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the workers are busy now
+  int answered_while_busy = 0;
+  for (int i = 0; i < 20; ++i) {
+    for (const char* path : {"/livez", "/readyz", "/metrics"}) {
+      const auto r = http_request(s.port(), "GET", path);
+      CHECK(r.status == 200);
+    }
+    const bool still_busy = std::any_of(heavy.begin(), heavy.end(), [](auto& f) {
+      return f.wait_for(std::chrono::seconds(0)) != std::future_status::ready;
+    });
+    answered_while_busy += still_busy ? 1 : 0;
+  }
+  // Each round of health checks came back before the recognitions did (they queue behind each
+  // other on two workers for several seconds).
+  CHECK(answered_while_busy == 20);
+  for (auto& f : heavy) CHECK(f.get().status == 200);
+  const std::string metrics = s.get("/metrics").body;
+  CHECK(metrics.find("asr_http_queue_seconds_count ") != std::string::npos);
+  CHECK(metrics.find("asr_http_queued_requests 0") != std::string::npos);
+}
+
+TEST_CASE("a full worker queue is refused with 503 and Retry-After", "[http][reliability]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir), "--workers", "1", "--max-queued", "1"});
+  const std::string body = heavy_recognition(s, 60);
+  std::vector<std::future<HttpResult>> calls;
+  for (int i = 0; i < 4; ++i) {
+    calls.push_back(std::async(std::launch::async, [&] {
+      return http_request(s.port(), "POST", "/v1/recognize", body, "application/json");
+    }));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  int ok = 0, busy = 0;
+  for (auto& f : calls) {
+    const auto r = f.get();
+    if (r.status == 200) ++ok;
+    if (r.status == 503) {
+      ++busy;
+      CHECK(r.header("retry-after") == "1");
+      CHECK(r.content_type == "application/problem+json");
+      CHECK(r.json()["detail"].get<std::string>().find("busy") != std::string::npos);
+    }
+  }
+  CHECK(ok >= 1);
+  CHECK(busy >= 1);
+  CHECK(ok + busy == 4);
+  const std::string metrics = s.get("/metrics").body;
+  CHECK(metrics.find("asr_http_rejected_total " + std::to_string(busy)) != std::string::npos);
+}
+
+TEST_CASE("work past its compute deadline is stopped with a 503 naming the limit",
+          "[http][reliability]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir), "--compute-deadline", "0.3"});
+  const auto r = s.post_json("/v1/recognize", heavy_recognition(s, 100));
+  REQUIRE(r.status == 503);
+  CHECK(r.header("retry-after") == "1");
+  CHECK(r.json()["detail"].get<std::string>().find("compute deadline of 0.3 s") !=
+        std::string::npos);
+  // The worker is free again and small work still fits the deadline.
+  CHECK(s.post_json("/v1/recognize", heavy_recognition(s, 3)).status == 200);
+}
+
+TEST_CASE("the planner's candidate grid is bounded: a tiny hexagon radius is refused",
+          "[http][reliability]") {
+  TestServer s;
+  const std::string body = R"({"predictions": [{"type": "Cup", "pose": {"position": [2, 0, 0.75],
+      "orientation": [1, 0, 0, 0]}, "lines_of_sight": [{"direction": [-1, 0, 0.3], "active": true}]}],
+      "robot": {"x": 0, "y": 0, "theta": 0, "pan": 0, "tilt": 0},
+      "parameters": {"hex_radius_m": 1e-9}})";
+  const auto r = s.post_json("/v1/next-best-view", body);
+  CHECK(r.status == 422);
+  CHECK(r.json()["pointer"] == "/parameters/hex_radius_m");
+  std::string min_too_large = body;
+  min_too_large.replace(min_too_large.find("\"hex_radius_m\": 1e-9"), 20,
+                        "\"hex_radius_m\": 0.1, \"min_hex_radius_m\": 0.2");
+  const auto m = s.post_json("/v1/next-best-view", min_too_large);
+  CHECK(m.status == 422);
+  CHECK(m.json()["pointer"] == "/parameters/min_hex_radius_m");
+}
+
+TEST_CASE("a client that leaves stops its computation", "[http][reliability]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir), "--workers", "1"});
+  const std::string body = heavy_recognition(s, 100);
+  // Send the request and hang up without waiting for the answer.
+  raw_exchange(s.port(),
+               "POST /v1/recognize HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+               "Content-Length: " +
+                   std::to_string(body.size()) + "\r\n\r\n" + body,
+               200);
+  // The access log gets the abandoned request's line once its work has stopped: a 503, not the
+  // 200 of a recognition computed for nobody.
+  json line;
+  for (int i = 0; i < 200 && line.is_null(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::ifstream log(s.access_log_path());
+    for (std::string text; std::getline(log, text);) {
+      const json entry = json::parse(text, nullptr, false);
+      if (entry.is_object() && entry["target"] == "/v1/recognize") line = entry;
+    }
+  }
+  REQUIRE(!line.is_null());
+  CHECK(line["status"] == 503);
+}
+
+TEST_CASE("stopping the server is a hard limit: running work is stopped after the grace",
+          "[http][reliability]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir), "--workers", "2", "--shutdown-grace", "1"});
+  const std::string body = heavy_recognition(s, 100);
+  std::vector<std::future<HttpResult>> heavy;
+  for (int i = 0; i < 4; ++i)
+    heavy.push_back(std::async(std::launch::async, [&] {
+      return http_request(s.port(), "POST", "/v1/recognize", body, "application/json");
+    }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto t0 = Clock::now();
+  CHECK(s.stop() == 0);
+  // Four recognitions on two workers take several seconds each; the stop did not wait for them.
+  CHECK(Clock::now() - t0 < std::chrono::seconds(4));
+  int stopped = 0;
+  for (auto& f : heavy) {
+    try {
+      const auto r = f.get();
+      stopped += r.status == 503 ? 1 : 0;
+    } catch (const std::exception&) {
+      ++stopped;  // the connection closed before an answer: the request did not finish either
+    }
+  }
+  CHECK(stopped >= 2);
+}
+
+TEST_CASE("numbers are finite after normalisation and physical; names are path-safe",
+          "[http][reliability][validation]") {
+  TestServer s;
+  // A huge but finite direction is a direction (the diagonal), not an overflow to [0, 0, 0].
+  auto t = s.put_json("/v1/object-types/Cup", R"({"lines_of_sight": [[1e308, 1e308, 1e308]]})");
+  REQUIRE(t.status / 100 == 2);
+  const auto line = s.get("/v1/object-types/Cup").json()["lines_of_sight"][0];
+  CHECK(line[0].get<double>() == Approx(1 / std::sqrt(3.0)));
+  CHECK(line[2].get<double>() == Approx(1 / std::sqrt(3.0)));
+  // Positions beyond a kilometre and detection times beyond a day are refused by name.
+  auto far = s.post_json("/v1/recognize", R"({"objects": [{"type": "Cup", "id": "1",
+      "pose": {"position": [1e308, 0, 0], "orientation": [1, 0, 0, 0]}}]})");
+  CHECK(far.status == 422);
+  CHECK(far.json()["pointer"] == "/objects/0/pose/position/0");
+  auto slow = s.put_json("/v1/object-types/Plate", R"({"detection_seconds": 1e308})");
+  CHECK(slow.status == 422);
+  CHECK(slow.json()["pointer"] == "/detection_seconds");
+  auto robot = s.post_json("/v1/next-best-view", R"({"predictions": [{"type": "Cup",
+      "pose": {"position": [2, 0, 0.75], "orientation": [1, 0, 0, 0]}}],
+      "robot": {"x": 1e300, "y": 0, "theta": 0}})");
+  CHECK(robot.status == 422);
+  CHECK(robot.json()["pointer"] == "/robot/x");
+  // A session's required confidence is a confidence.
+  auto session = s.post_json("/v1/sessions", R"({"environment": "none",
+      "required_scenes": [{"categories": ["a"], "min_confidence": 2}]})");
+  CHECK(session.status == 422);
+  CHECK(session.json()["pointer"] == "/required_scenes/0/min_confidence");
+  // Names that are not path segments.
+  for (const char* name : {"..", ".", "%ZZ", " padded", "back\\\\slash"}) {
+    INFO(name);
+    auto r = s.post_json("/v1/scene-categories", json{{"name", name}}.dump());
+    CHECK(r.status == 422);
+    CHECK(r.json()["pointer"] == "/name");
+  }
+  CHECK(s.get("/v1/scene-categories").json()["scene_categories"].empty());
+}
+
+TEST_CASE("duplicate keys are refused; parse errors do not echo the body",
+          "[http][reliability][validation]") {
+  TestServer s;
+  auto dup =
+      s.put_json("/v1/object-types/Cup", R"({"detection_seconds": 1, "detection_seconds": 2})");
+  CHECK(dup.status == 400);
+  CHECK(dup.json()["detail"].get<std::string>().find("'detection_seconds'") != std::string::npos);
+  CHECK(s.get("/v1/object-types/Cup").status == 404);  // nothing stored
+  auto nested = s.post_json("/v1/recognize", R"({"objects": [{"type": "a", "type": "b"}]})");
+  CHECK(nested.status == 400);
+  auto bad = s.post_json("/v1/recognize", R"({"objects": [secret_token_123]})");
+  CHECK(bad.status == 400);
+  CHECK(bad.body.find("secret_token_123") == std::string::npos);
+  CHECK(bad.json()["detail"].get<std::string>().find("byte") != std::string::npos);
+}
+
+TEST_CASE("a map image must be a regular file of bounded size", "[cli][reliability]") {
+  TempDir dir;
+  std::ofstream(dir.file("map.yaml")) << "image: /dev/zero\nresolution: 0.05\norigin: [0, 0, 0]\n"
+                                      << "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  const auto [code, out] =
+      run_command(std::string(ASR_SERVER_BIN) + " import --db " + dir.file("asr.sqlite") + " " +
+                  dir.file("map.yaml") + " 2>&1");
+  CHECK(code != 0);
+  CHECK(out.find("not a regular file") != std::string::npos);
+}
+
+TEST_CASE("uploads left by an interrupted import are removed when the server starts",
+          "[http][reliability]") {
+  TempDir dir;
+  const std::string db = dir.file("asr.sqlite");
+  std::filesystem::create_directories(db + ".imports");
+  std::ofstream(db + ".imports/asr-import-AbC123") << std::string(100000, 'x');
+  TestServer s({"--db", db});
+  CHECK(!std::filesystem::exists(db + ".imports/asr-import-AbC123"));
+  // Imports still work, and leave nothing behind.
+  auto r = s.request("POST", "/v1/imports?environment=w",
+                     slurp(asr_ros_data("worlds/scene_a_correct.xml")), "application/xml");
+  CHECK(r.status == 201);
+  CHECK(std::filesystem::is_empty(db + ".imports"));
+}
