@@ -1105,6 +1105,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '400':
           $ref: '#/components/responses/BadRequest'
         '406':
@@ -1133,6 +1135,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '400':
           $ref: '#/components/responses/BadRequest'
         '406':
@@ -1615,8 +1619,19 @@ components:
         application/problem+json:
           schema:
             $ref: '#/components/schemas/Problem'
+    TooManyRequests:
+      description: as many sessions run as the server allows (--max-running-sessions); retry after Retry-After seconds
+      headers:
+        Retry-After:
+          description: seconds to wait
+          schema:
+            type: integer
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
     Conflict:
-      description: conflicts with the current state (e.g. the name exists)
+      description: conflicts with the current state (e.g. the name exists, the stored-session limit)
       content:
         application/problem+json:
           schema:

@@ -31,8 +31,11 @@ struct AppOptions {
   std::string cors_origin;  // "" = no CORS; "*" or one origin
   std::function<void(const std::string&)> access_log;  // one JSON line per request; null = off
   std::chrono::milliseconds sse_heartbeat{15000};      // a comment on a quiet event stream
-  int max_event_streams = 1000;  // held-open event streams at once (503 beyond)
-  std::string web_root;          // the viewer's files ("" = no /ui)
+  int max_event_streams = 1000;       // held-open event streams at once (503 beyond)
+  int max_sessions = 10000;           // stored sessions (creating more is a 409)
+  int max_running_sessions = 64;      // sessions with a run or step in progress (429 beyond)
+  double session_retention_days = 0;  // > 0: ended sessions older than this are deleted
+  std::string web_root;               // the viewer's files ("" = no /ui)
 };
 
 class App {

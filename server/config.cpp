@@ -104,6 +104,12 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.stream_send_buffer = to_int(value(), "--stream-send-buffer", 2048, 64 << 20);
     else if (a == "--compute-deadline")
       c.compute_deadline_s = to_double(value(), "--compute-deadline", 0.001, 86400);
+    else if (a == "--max-sessions")
+      c.max_sessions = to_int(value(), "--max-sessions", 1, 10000000);
+    else if (a == "--max-running-sessions")
+      c.max_running_sessions = to_int(value(), "--max-running-sessions", 1, 100000);
+    else if (a == "--session-retention-days")
+      c.session_retention_days = to_double(value(), "--session-retention-days", 0, 36500);
     else if (a == "--max-queued")
       c.max_queued = to_int(value(), "--max-queued", 1, 1000000);
     else if (a == "--max-event-streams")
@@ -280,7 +286,8 @@ constexpr const char* kServeUsage =
                    [--cors-origin ORIGIN] [--access-log -|off|FILE] [--seed MANIFEST]
                    [--web-root DIR] [--sse-heartbeat-ms MS] [--stream-write-timeout-ms MS]
                    [--stream-send-buffer BYTES] [--max-event-streams N] [--max-queued N]
-                   [--compute-deadline S]
+                   [--compute-deadline S] [--max-sessions N] [--max-running-sessions N]
+                   [--session-retention-days D]
       Serves the API (see /v1/openapi.yaml) and the viewer at /ui (its files from --web-root,
       by default the `web` folder beside the binary or its installed share folder). --seed imports MANIFEST first if the database
       holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
@@ -295,6 +302,9 @@ constexpr const char* kServeUsage =
       requests waiting for a worker are refused with 503 and Retry-After. Recognition,
       prediction, next-best-view and learning stop after --compute-deadline seconds (60)
       with a 503 naming the limit; after --shutdown-grace running requests are stopped.
+      At most --max-sessions (10000) sessions are stored (409 beyond) and
+      --max-running-sessions (64) run at once (429 beyond); with --session-retention-days,
+      ended sessions older than that are deleted.
 )";
 
 constexpr const char* kImportUsage =

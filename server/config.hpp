@@ -27,6 +27,9 @@ struct ServeConfig {
   int stream_send_buffer = 64 * 1024;
   int max_event_streams = 1000;
   int max_queued = 256;
+  int max_sessions = 10000;
+  int max_running_sessions = 64;
+  double session_retention_days = 0;
   double compute_deadline_s = 60;  // ASR_COMPUTE_DEADLINE_S: recognize, predict, NBV, learning  //
                                    // ASR_MAX_QUEUED: requests waiting for a worker (503 beyond)
 };

@@ -35,6 +35,9 @@ int serve(const asr::server::ServeConfig& cfg) {
   options.cors_origin = cfg.cors_origin;
   options.sse_heartbeat = std::chrono::milliseconds(cfg.sse_heartbeat_ms);
   options.max_event_streams = cfg.max_event_streams;
+  options.max_sessions = cfg.max_sessions;
+  options.max_running_sessions = cfg.max_running_sessions;
+  options.session_retention_days = cfg.session_retention_days;
   options.web_root = cfg.web_root.empty() ? asr::server::default_web_root() : cfg.web_root;
   auto log_mutex = std::make_shared<std::mutex>();
   std::shared_ptr<std::ofstream> log_file;

@@ -131,6 +131,21 @@ json SessionManager::create(const json& request) {
   static const char* hex = "0123456789abcdef";
   std::string id = "s-";
   for (int i = 0; i < 12; ++i) id += hex[rng() & 15];
+  {
+    auto c = app_.db().acquire();
+    if (app_.options().session_retention_days > 0) {
+      const auto gone =
+          storage::delete_sessions_ended_before(*c, app_.options().session_retention_days);
+      std::lock_guard lock(mutex_);
+      for (const auto& old : gone) live_.erase(old);
+    }
+    const int stored = storage::count_sessions(*c);
+    if (stored >= app_.options().max_sessions)
+      throw Conflict("the server holds its limit of " +
+                     std::to_string(app_.options().max_sessions) +
+                     " sessions; delete ended ones (DELETE /v1/sessions/{id}) or raise "
+                     "--max-sessions");
+  }
   auto s = build(id, request, {});
   {
     auto c = app_.db().acquire();
@@ -182,9 +197,28 @@ std::shared_ptr<LiveSession> SessionManager::load(const std::string& id) {
   // Cancelled between steps: the steps do not say so.
   if (row->outcome && s->session->reason() != row->reason) s->session->cancel(row->reason);
   s->snapshot = resource(*s);
+  std::shared_ptr<LiveSession> kept;
+  {
+    std::lock_guard lock(mutex_);
+    kept = live_.emplace(id, s).first->second;
+  }
+  if (kept == s) forget_if_ended(s);
+  return kept;
+}
+
+// Ended sessions stay in memory only while they are among the last few (a GET of an older one
+// rebuilds it from the database; event streams keep theirs alive until they end).
+void SessionManager::forget_if_ended(const std::shared_ptr<LiveSession>& s) {
+  constexpr std::size_t kEndedKept = 32;
+  if (s->running || s->session->state() != search::State::Finished || s->session->suspended())
+    return;
   std::lock_guard lock(mutex_);
-  auto [it, inserted] = live_.emplace(id, s);
-  return it->second;
+  ended_.push_back(s->id);
+  while (ended_.size() > kEndedKept) {
+    auto it = live_.find(ended_.front());
+    if (it != live_.end() && !it->second->running) live_.erase(it);
+    ended_.pop_front();
+  }
 }
 
 void SessionManager::persist(LiveSession& s) {
@@ -274,6 +308,7 @@ void SessionManager::schedule(const std::shared_ptr<LiveSession>& s) {
     }
     s->running = false;
     s->notify();
+    forget_if_ended(s);
   });
 }
 
@@ -305,8 +340,16 @@ int SessionManager::running() {
   return n;
 }
 
+void SessionManager::admit_run() {
+  if (running() >= app_.options().max_running_sessions)
+    throw HttpError(429, std::to_string(app_.options().max_running_sessions) +
+                             " sessions are running, the server's limit (--max-running-sessions); "
+                             "retry when one has ended");
+}
+
 json SessionManager::step(const std::string& id) {
   auto s = load(id);
+  admit_run();
   {
     std::lock_guard lock(s->mutex);
     if (s->running) throw Conflict("session '" + id + "' is running; cancel it or wait");
@@ -326,6 +369,7 @@ json SessionManager::step(const std::string& id) {
 
 json SessionManager::run(const std::string& id) {
   auto s = load(id);
+  if (!s->running) admit_run();
   {
     std::lock_guard lock(s->mutex);
     if (s->session->suspended()) {  // the robot failed before: try again where it stopped

@@ -4,6 +4,7 @@
 // restart by replaying the recorded steps — against a fresh simulator (deterministic), or
 // against the recorded answers of any other robot, which then takes over where it is.
 #include <atomic>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -95,10 +96,13 @@ class SessionManager {
   bool step_once(LiveSession& s);
   void schedule(const std::shared_ptr<LiveSession>& s);
   void wait_for_step(LiveSession& s);
+  void admit_run();  // 429 when --max-running-sessions run already
+  void forget_if_ended(const std::shared_ptr<LiveSession>& s);  // bounded memory of ended ones
 
   App& app_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<LiveSession>> live_;
+  std::deque<std::string> ended_;  // ended sessions kept in memory, oldest first
   std::atomic<std::uint64_t> counter_{0};
   std::atomic<bool> shutting_down_{false};
   SessionExecutor executor_;  // last: destroyed (joined) first

@@ -91,6 +91,22 @@ std::vector<SessionRow> list_sessions(Connection& c) {
   return out;
 }
 
+int count_sessions(Connection& c) {
+  auto st = c.prepare("SELECT COUNT(*) FROM sessions");
+  st.step();
+  return static_cast<int>(st.column_int(0));
+}
+
+std::vector<std::string> delete_sessions_ended_before(Connection& c, double days) {
+  auto st = c.prepare(
+      "DELETE FROM sessions WHERE outcome IS NOT NULL AND "
+      "julianday(updated_at) < julianday('now') - ?1 RETURNING id");
+  st.bind(1, days);
+  std::vector<std::string> ids;
+  while (st.step()) ids.push_back(st.column_text(0));
+  return ids;
+}
+
 bool delete_session(Connection& c, const std::string& id) {
   auto st = c.prepare("DELETE FROM sessions WHERE id = ?1");
   st.bind(1, id).run();

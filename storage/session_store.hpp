@@ -44,6 +44,10 @@ std::vector<SessionRobotCallRow> session_robot_calls(Connection& c, const std::s
 std::optional<SessionRow> get_session(Connection& c, const std::string& id);
 std::vector<SessionRow> list_sessions(Connection& c);
 bool delete_session(Connection& c, const std::string& id);
+int count_sessions(Connection& c);
+// Deletes the sessions that ended (an outcome) and were last changed more than `days` ago;
+// returns their ids.
+std::vector<std::string> delete_sessions_ended_before(Connection& c, double days);
 std::vector<SessionEventRow> session_events(Connection& c, const std::string& id, int after,
                                             int limit);
 

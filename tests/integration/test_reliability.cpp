@@ -256,3 +256,32 @@ TEST_CASE("uploads left by an interrupted import are removed when the server sta
   CHECK(r.status == 201);
   CHECK(std::filesystem::is_empty(db + ".imports"));
 }
+
+TEST_CASE("sessions are bounded: stored (409), running (429), retention", "[http][reliability]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir), "--max-sessions", "2", "--max-running-sessions", "1",
+                "--session-retention-days", "0.00002"});  // ~1.7 s
+  const std::string body = story_session_request(40).dump();
+  const std::string a = s.post_json("/v1/sessions", body).json()["id"];
+  const std::string b = s.post_json("/v1/sessions", body).json()["id"];
+  auto third = s.post_json("/v1/sessions", body);
+  CHECK(third.status == 409);
+  CHECK(third.json()["detail"].get<std::string>().find("limit of 2 sessions") != std::string::npos);
+  // One runs; the second may not start until it has ended.
+  REQUIRE(s.request("POST", "/v1/sessions/" + a + "/run").status == 202);
+  auto busy = s.request("POST", "/v1/sessions/" + b + "/run");
+  if (s.get("/v1/sessions/" + a).json()["running"] == true) {
+    CHECK(busy.status == 429);
+    CHECK(busy.header("retry-after") == "5");
+    CHECK(s.request("POST", "/v1/sessions/" + b + "/step").status == 429);
+  }
+  for (int i = 0; i < 600 && s.get("/v1/sessions/" + a).json()["running"] == true; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  REQUIRE(s.get("/v1/sessions/" + a).json()["outcome"].is_string());
+  // Ended sessions past the retention are deleted when the next one is created.
+  CHECK(s.del("/v1/sessions/" + b).status == 204);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  const std::string c = s.post_json("/v1/sessions", body).json()["id"];
+  CHECK(s.get("/v1/sessions/" + a).status == 404);
+  CHECK(s.get("/v1/sessions/" + c).status == 200);
+}
