@@ -109,6 +109,8 @@ add_library(asr_server_lib STATIC
   server/session_manager.cpp
   server/event_stream.cpp
   server/static_files.cpp
+  server/sha256.cpp
+  server/auth.cpp
   server/sim_world.cpp
   server/sim_robot_service.cpp
   server/handlers_sessions.cpp

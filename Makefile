@@ -57,6 +57,7 @@ bench: build
 	$(BUILD_DIR)/bin/bench_sessions data
 	$(BUILD_DIR)/bin/bench_session_matrix data
 	python3 bench/bench_streams.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
+	python3 bench/bench_load.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 
 # Builds the Dockerfile with podman on a locally made Debian 12 base and runs the image (no
 # registry needed; a few minutes). Not part of make test.

@@ -9,6 +9,8 @@ PACKAGES=(
   sqlite3 curl jq python3 nodejs npm
   # the viewer's end-to-end test (clients/web): headless Chromium driven by playwright-core
   chromium
+  # make bench: load on loopback (bench/bench_load.py)
+  wrk
   # the ROS 1 bridge and its test (clients/ros1_bridge): roscore, rospy, actionlib, tf2, move_base
   ros-core python3-rospy python3-actionlib python3-tf2-ros python3-move-base-msgs python3-visualization-msgs python3-sensor-msgs python3-yaml
 )

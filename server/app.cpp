@@ -92,6 +92,7 @@ HttpResponse App::handle(const HttpRequest& req) {
 
 HttpResponse App::route(const HttpRequest& req, std::string* label) {
   if (req.method == "OPTIONS" && !options_.cors_origin.empty()) return preflight(req);
+  if (auto refused = options_.auth.refuse(req, options_.metrics_need_token)) return *refused;
   if (req.path == "/ui" || req.path.rfind("/ui/", 0) == 0) {
     *label = "/ui";
     return viewer(req);

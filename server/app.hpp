@@ -8,6 +8,7 @@
 #include <set>
 #include <string>
 
+#include "server/auth.hpp"
 #include "server/cost_grid_cache.hpp"
 #include "server/http_server.hpp"
 #include "server/json_io.hpp"
@@ -36,6 +37,8 @@ struct AppOptions {
   int max_running_sessions = 64;      // sessions with a run or step in progress (429 beyond)
   double session_retention_days = 0;  // > 0: ended sessions older than this are deleted
   std::string web_root;               // the viewer's files ("" = no /ui)
+  Authenticator auth;                 // no tokens: every request is let through
+  bool metrics_need_token = false;    // /metrics needs a read token too
 };
 
 class App {

@@ -61,6 +61,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_SEED")) c.seed = v;
   if (auto* v = env("ASR_ACCESS_LOG")) c.access_log = v;
   if (auto* v = env("ASR_WEB_ROOT")) c.web_root = v;
+  if (auto* v = env("ASR_TOKENS_FILE")) c.tokens_file = v;
+  if (auto* v = env("ASR_TOKENS")) c.tokens = v;
   if (auto* v = env("ASR_COMPUTE_DEADLINE_S"))
     c.compute_deadline_s = to_double(v, "ASR_COMPUTE_DEADLINE_S", 0.001, 86400);
   if (auto* v = env("ASR_MAX_QUEUED")) c.max_queued = to_int(v, "ASR_MAX_QUEUED", 1, 1000000);
@@ -104,6 +106,12 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.stream_send_buffer = to_int(value(), "--stream-send-buffer", 2048, 64 << 20);
     else if (a == "--compute-deadline")
       c.compute_deadline_s = to_double(value(), "--compute-deadline", 0.001, 86400);
+    else if (a == "--tokens")
+      c.tokens_file = value();
+    else if (a == "--metrics-need-token")
+      c.metrics_need_token = true;
+    else if (a == "--insecure")
+      c.insecure = true;
     else if (a == "--max-sessions")
       c.max_sessions = to_int(value(), "--max-sessions", 1, 10000000);
     else if (a == "--max-running-sessions")
@@ -287,7 +295,8 @@ constexpr const char* kServeUsage =
                    [--web-root DIR] [--sse-heartbeat-ms MS] [--stream-write-timeout-ms MS]
                    [--stream-send-buffer BYTES] [--max-event-streams N] [--max-queued N]
                    [--compute-deadline S] [--max-sessions N] [--max-running-sessions N]
-                   [--session-retention-days D]
+                   [--session-retention-days D] [--tokens FILE] [--metrics-need-token]
+                   [--insecure]
       Serves the API (see /v1/openapi.yaml) and the viewer at /ui (its files from --web-root,
       by default the `web` folder beside the binary or its installed share folder). --seed imports MANIFEST first if the database
       holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
@@ -304,7 +313,12 @@ constexpr const char* kServeUsage =
       with a 503 naming the limit; after --shutdown-grace running requests are stopped.
       At most --max-sessions (10000) sessions are stored (409 beyond) and
       --max-running-sessions (64) run at once (429 beyond); with --session-retention-days,
-      ended sessions older than that are deleted.
+      ended sessions older than that are deleted. --tokens FILE (or ASR_TOKENS_FILE; lines
+      "read|operate|admin NAME SHA256-HEX", digests from `asr-server hash-token`) and
+      ASR_TOKENS ("ROLE:TOKEN,...") turn on authentication (Authorization: Bearer TOKEN; 401
+      and 403 problems); /livez, /readyz and the viewer's files stay open, /metrics too
+      unless --metrics-need-token. Without tokens the server refuses a non-loopback --host
+      unless --insecure.
 )";
 
 constexpr const char* kImportUsage =
@@ -343,11 +357,16 @@ constexpr const char* kHealthcheckUsage = R"(  asr-server healthcheck [--url URL
       1 otherwise: the Docker image's HEALTHCHECK (the image has no curl).
 )";
 
+constexpr const char* kHashTokenUsage = R"(  asr-server hash-token [--] TOKEN
+      Prints the SHA-256 digest of TOKEN, for a line of the --tokens file (-- before a
+      token that begins with '-').
+)";
+
 constexpr const char* kEnvironmentUsage = R"(
 Environment: ASR_DB (default ./asr.sqlite), ASR_HOST (127.0.0.1), ASR_PORT (8080),
   ASR_IO_THREADS (2), ASR_WORKERS (2 x cores, at least 4), ASR_READ_TIMEOUT_S (30),
   ASR_SHUTDOWN_GRACE_S (20), ASR_SESSION_THREADS (4), ASR_CORS_ORIGIN (none),
-  ASR_ACCESS_LOG (-), ASR_SEED (none). Flags override them.
+  ASR_ACCESS_LOG (-), ASR_SEED (none), ASR_TOKENS_FILE, ASR_TOKENS (none). Flags override them.
 )";
 
 }  // namespace
@@ -355,7 +374,7 @@ Environment: ASR_DB (default ./asr.sqlite), ASR_HOST (127.0.0.1), ASR_PORT (8080
 std::string usage() {
   return std::string("asr-server — Active Scene Recognition over HTTP/JSON\n\nUsage:\n") +
          kServeUsage + kImportUsage + kSeedUsage + kSimRobotUsage + kHealthcheckUsage +
-         "  asr-server --help | --version | COMMAND --help\n" + kEnvironmentUsage;
+         kHashTokenUsage + "  asr-server --help | --version | COMMAND --help\n" + kEnvironmentUsage;
 }
 
 std::string command_usage(const std::string& command) {
@@ -364,6 +383,7 @@ std::string command_usage(const std::string& command) {
                      : command == "seed"        ? kSeedUsage
                      : command == "sim-robot"   ? kSimRobotUsage
                      : command == "healthcheck" ? kHealthcheckUsage
+                     : command == "hash-token"  ? kHashTokenUsage
                                                 : nullptr;
   if (!text) return "";
   return std::string("Usage:\n") + text + kEnvironmentUsage;

@@ -30,8 +30,12 @@ struct ServeConfig {
   int max_sessions = 10000;
   int max_running_sessions = 64;
   double session_retention_days = 0;
-  double compute_deadline_s = 60;  // ASR_COMPUTE_DEADLINE_S: recognize, predict, NBV, learning  //
-                                   // ASR_MAX_QUEUED: requests waiting for a worker (503 beyond)
+  std::string tokens_file;          // ASR_TOKENS_FILE: "ROLE NAME SHA256-HEX" lines
+  std::string tokens;               // ASR_TOKENS: "ROLE:TOKEN,..." (plain, hashed at start)
+  bool metrics_need_token = false;  // --metrics-need-token
+  bool insecure = false;            // --insecure: no tokens on a non-loopback address
+  double compute_deadline_s = 60;   // ASR_COMPUTE_DEADLINE_S: recognize, predict, NBV, learning  //
+                                    // ASR_MAX_QUEUED: requests waiting for a worker (503 beyond)
 };
 
 struct HealthcheckConfig {

@@ -63,6 +63,15 @@ std::string request_fingerprint(const HttpRequest& req) {
   return hex64(fnv1a(req.body, fnv1a(query, fnv1a(req.header("content-type")))));
 }
 
+// The target with an access_token query value replaced: tokens do not go into logs.
+std::string redacted_target(const std::string& target) {
+  const auto at = target.find("access_token=");
+  if (at == std::string::npos) return target;
+  const auto end = target.find('&', at);
+  return target.substr(0, at) + "access_token=REDACTED" +
+         (end == std::string::npos ? "" : target.substr(end));
+}
+
 std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
                             const std::string& request_id, double ms) {
   const auto now = std::chrono::system_clock::now();
@@ -78,7 +87,7 @@ std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
   nlohmann::json line = {{"ts", stamp},
                          {"request_id", request_id},
                          {"method", req.method},
-                         {"target", req.target},
+                         {"target", redacted_target(req.target)},
                          {"status", res.status},
                          {"bytes", res.body.size()},
                          {"ms", static_cast<double>(static_cast<long long>(ms * 1000)) / 1000.0}};

@@ -9,9 +9,11 @@
 #include "engine/common/error.hpp"
 #include "robot_adapters/http/http_transport.hpp"
 #include "server/app.hpp"
+#include "server/auth.hpp"
 #include "server/config.hpp"
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
+#include "server/sha256.hpp"
 #include "server/sim_robot_service.hpp"
 #include "server/static_files.hpp"
 #include "storage/database.hpp"
@@ -39,6 +41,12 @@ int serve(const asr::server::ServeConfig& cfg) {
   options.max_running_sessions = cfg.max_running_sessions;
   options.session_retention_days = cfg.session_retention_days;
   options.web_root = cfg.web_root.empty() ? asr::server::default_web_root() : cfg.web_root;
+  options.auth = asr::server::Authenticator::load(cfg.tokens_file, cfg.tokens);
+  options.metrics_need_token = cfg.metrics_need_token;
+  if (!options.auth.enabled() && !asr::server::is_loopback_host(cfg.host) && !cfg.insecure)
+    throw std::invalid_argument(
+        "refusing to serve " + cfg.host +
+        " without API tokens: set --tokens FILE or ASR_TOKENS, or pass --insecure");
   auto log_mutex = std::make_shared<std::mutex>();
   std::shared_ptr<std::ofstream> log_file;
   if (cfg.access_log != "-" && cfg.access_log != "off") {
@@ -85,6 +93,12 @@ int serve(const asr::server::ServeConfig& cfg) {
   app.set_http_counters([&server] { return server.counters(); });
   const unsigned short port = server.start();
   std::cout << "listening on " << cfg.host << ":" << port << std::endl;
+  if (options.auth.enabled())
+    std::cerr << "asr-server: authentication on (" << options.auth.tokens().size() << " API tokens)"
+              << std::endl;
+  else
+    std::cerr << "asr-server: authentication off: every client that reaches " << cfg.host
+              << " may read and change everything (see --tokens)" << std::endl;
   if (options.web_root.empty())
     std::cerr << "asr-server: no viewer files found; /ui is off (see --web-root)" << std::endl;
   else
@@ -218,6 +232,16 @@ int main(int argc, char** argv) {
     if (command == "seed") return seed(asr::server::parse_seed_args(args));
     if (command == "sim-robot") return sim_robot(asr::server::parse_sim_robot_args(args));
     if (command == "healthcheck") return healthcheck(asr::server::parse_healthcheck_args(args));
+    if (command == "hash-token") {
+      if (!args.empty() && args[0] == "--")
+        args.erase(args.begin());  // a token beginning with -
+      else if (!args.empty() && args[0].rfind("-", 0) == 0)
+        throw std::invalid_argument("unknown option '" + args[0] + "' for hash-token");
+      if (args.size() != 1 || args[0].empty())
+        throw std::invalid_argument("hash-token takes one token");
+      std::cout << asr::server::to_hex(asr::server::sha256(args[0])) << std::endl;
+      return 0;
+    }
     std::cerr << "asr-server: unknown command '" << command << "'\n\n" << asr::server::usage();
     return 2;
   } catch (const std::invalid_argument& e) {

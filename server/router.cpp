@@ -132,6 +132,7 @@ HttpResponse dispatch(const Router& router, const HttpRequest& req, std::string*
   }
   if (label) *label = m.route->pattern;
   for (const auto& [key, value] : req.query) {
+    if (key == "access_token") continue;  // the API token of an event stream (server/auth)
     if (std::find(m.route->query.begin(), m.route->query.end(), key) == m.route->query.end()) {
       std::string known;
       for (const auto& q : m.route->query) known += (known.empty() ? "" : ", ") + q;

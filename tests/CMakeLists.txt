@@ -56,6 +56,7 @@ add_executable(integration_http
   integration/test_conventions.cpp
   integration/test_streaming.cpp
   integration/test_reliability.cpp
+  integration/test_auth.cpp
   support/robot_support.cpp
   support/stream_client.cpp
 )

@@ -46,9 +46,12 @@ def _q(segment: str) -> str:
 
 
 class Client:
-    def __init__(self, base_url: Optional[str] = None, timeout: float = 60.0, upload_url: Optional[str] = None):
+    def __init__(self, base_url: Optional[str] = None, timeout: float = 60.0, upload_url: Optional[str] = None,
+                 token: Optional[str] = None):
         self.base_url = (base_url or os.environ.get("ASR_SERVER") or "http://127.0.0.1:8080").rstrip("/")
         self.timeout = timeout
+        # An API token (docs/API.md "Authentication"), sent as Authorization: Bearer ($ASR_TOKEN).
+        self.token = token or os.environ.get("ASR_TOKEN") or None
         # Binary uploads (SQLite imports) may take another way to the server than JSON calls,
         # e.g. around a proxy that re-encodes bodies ($ASR_UPLOAD_SERVER).
         self.upload_url = (upload_url or os.environ.get("ASR_UPLOAD_SERVER") or self.base_url).rstrip("/")
@@ -63,6 +66,8 @@ class Client:
         if query:
             url += "?" + urllib.parse.urlencode({k: v for k, v in query.items() if v is not None})
         h = {"Accept": "application/json"}
+        if self.token:
+            h["Authorization"] = "Bearer " + self.token
         if body is not None:
             data = json.dumps(body).encode()
             content_type = content_type or "application/json"
@@ -236,7 +241,10 @@ class Client:
         last = after
         while True:
             url = self.base_url + "/v1/sessions/%s/events" % _q(session_id)
-            req = urllib.request.Request(url, headers={"Accept": "text/event-stream", "Last-Event-ID": str(last)})
+            h = {"Accept": "text/event-stream", "Last-Event-ID": str(last)}
+            if self.token:
+                h["Authorization"] = "Bearer " + self.token
+            req = urllib.request.Request(url, headers=h)
             try:
                 with urllib.request.urlopen(req, timeout=max(self.timeout, 60)) as r:
                     kind, data = None, []

@@ -92,6 +92,7 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="asrctl", description="The ASR server from the command line.",
                                 epilog="Exit codes: 0 success, 1 the server said no, 2 usage.")
     p.add_argument("--server", help="the server (default $ASR_SERVER or http://127.0.0.1:8080)")
+    p.add_argument("--token", help="an API token (default $ASR_TOKEN)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     sub = p.add_subparsers(dest="command", required=True)
     imp = sub.add_parser("import", help="upload asr-ros files")
@@ -115,7 +116,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as e:
         return 0 if e.code == 0 else 2
-    client = Client(args.server)
+    client = Client(args.server, token=args.token)
     try:
         if args.command == "import":
             offset = None

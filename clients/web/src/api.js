@@ -9,13 +9,27 @@ export class ApiError extends Error {
   }
 }
 
-export async function api(method, path, body) {
+// A server with API tokens (docs/API.md "Authentication"): the token is asked for once on a 401
+// and kept for this browser tab (sessionStorage).
+function token() {
+  return sessionStorage.getItem('asr-token') || '';
+}
+
+export async function api(method, path, body, retried = false) {
   const init = { method, headers: { Accept: 'application/json' } };
+  if (token()) init.headers.Authorization = 'Bearer ' + token();
   if (body !== undefined) {
     init.headers['Content-Type'] = 'application/json';
     init.body = JSON.stringify(body);
   }
   const r = await fetch(path, init);
+  if (r.status === 401 && !retried) {
+    const t = window.prompt('This server needs an API token (read role or higher):');
+    if (t) {
+      sessionStorage.setItem('asr-token', t);
+      return api(method, path, body, true);
+    }
+  }
   const text = await r.text();
   const data = text ? JSON.parse(text) : null;
   if (!r.ok) throw new ApiError(r.status, data || {});
@@ -50,7 +64,8 @@ export const EVENT_KINDS = ['transition', 'robot', 'detection', 'recognition', '
 // Follows a session's events live from after `after`: onEvent(event) per event, onEnd() once the
 // session will say no more. Returns a function that stops following.
 export function followEvents(id, after, onEvent, onEnd, onStatus = () => {}) {
-  const source = new EventSource(`/v1/sessions/${encodeURIComponent(id)}/events?after=${after}`);
+  const auth = token() ? `&access_token=${encodeURIComponent(token())}` : '';
+  const source = new EventSource(`/v1/sessions/${encodeURIComponent(id)}/events?after=${after}${auth}`);
   const handler = (m) => onEvent(JSON.parse(m.data));
   for (const k of EVENT_KINDS) source.addEventListener(k, handler);
   source.addEventListener('end', () => {
