@@ -36,7 +36,7 @@ def start_server(tmp):
     for _ in range(400):
         log.seek(0)
         for line in log:
-            if line.startswith("listening on "):
+            if line.startswith("listening on ") and line.endswith("\n"):  # a whole line
                 return proc, int(line.strip().rsplit(":", 1)[1])
         time.sleep(0.05)
     raise SystemExit("the server did not start")

@@ -60,7 +60,7 @@ def started(proc, marker, timeout=30):
     while time.time() < end:
         with open(proc.log) as f:
             for line in f:
-                if marker in line:
+                if marker in line and line.endswith("\n"):  # a whole line, not one being written
                     tail = line.strip().rsplit(":", 1)[-1]
                     return int(tail) if tail.isdigit() else None
         if proc.poll() is not None:

@@ -25,7 +25,7 @@ port = None
 for _ in range(200):
     log.seek(0)
     for line in log:
-        if line.startswith("listening on "):
+        if line.startswith("listening on ") and line.endswith("\n"):  # a whole line
             port = line.strip().rsplit(":", 1)[1]
     if port:
         break

@@ -41,7 +41,7 @@ async function startServer() {
     const timer = setTimeout(() => reject(new Error('the server did not start: ' + stderr)), 20000);
     proc.stdout.on('data', (d) => {
       text += d;
-      const m = text.match(/listening on [^:]+:(\d+)/);
+      const m = text.match(/listening on [^:]+:(\d+)\n/);
       if (m) {
         clearTimeout(timer);
         resolve(Number(m[1]));
