@@ -11,7 +11,7 @@ SPECTRAL := $(CONTRACT_DIR)/node_modules/.bin/spectral
 PRISM := $(CONTRACT_DIR)/node_modules/.bin/prism
 WEB_DIR := clients/web
 
-.PHONY: docker-check deps build test run demo bench lint clean contract-tools web-tools spec format
+.PHONY: fuzz docker-check deps build test run demo bench lint clean contract-tools web-tools spec format
 
 deps:
 	@bash scripts/install-deps.sh
@@ -58,6 +58,12 @@ bench: build
 	$(BUILD_DIR)/bin/bench_session_matrix data
 	python3 bench/bench_streams.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 	python3 bench/bench_load.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
+
+# libFuzzer targets (tests/fuzz) built with clang, ASan and UBSan in build-fuzz/, each run for
+# FUZZ_SECONDS; findings land in build-fuzz/findings/. `make test` runs a seeded short pass.
+FUZZ_SECONDS ?= 300
+fuzz: deps
+	bash scripts/fuzz.sh $(FUZZ_SECONDS)
 
 # Builds the Dockerfile with podman on a locally made Debian 12 base and runs the image (no
 # registry needed; a few minutes). Not part of make test.

@@ -11,6 +11,8 @@ PACKAGES=(
   chromium
   # make bench: load on loopback (bench/bench_load.py)
   wrk
+  # make fuzz (and its short pass in make test): libFuzzer with clang's sanitizers
+  clang libclang-rt-14-dev
   # the ROS 1 bridge and its test (clients/ros1_bridge): roscore, rospy, actionlib, tf2, move_base
   ros-core python3-rospy python3-actionlib python3-tf2-ros python3-move-base-msgs python3-visualization-msgs python3-sensor-msgs python3-yaml
 )

@@ -135,3 +135,11 @@ add_test(NAME "web: the viewer in Chromium follows a live session, replays it, d
   WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/clients/web)
 set_tests_properties("web: the viewer in Chromium follows a live session, replays it, draws it in 2D and 3D"
   PROPERTIES TIMEOUT 600)
+
+# Fuzzing (tests/fuzz): the libFuzzer targets built with clang and run on 10000 inputs each with
+# a fixed seed, alone (the build is heavy). `make fuzz` runs them for minutes.
+add_test(NAME "fuzz: the JSON endpoints, asr-ros importers and map reader, 10000 inputs each"
+  COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh)
+set_tests_properties("fuzz: the JSON endpoints, asr-ros importers and map reader, 10000 inputs each"
+  PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE
+  ENVIRONMENT "FUZZ_BUILD_DIR=${CMAKE_BINARY_DIR}/fuzz;FUZZ_RUNS=10000")

@@ -2,6 +2,8 @@
 // thresholds. Pixels become occupancy values as map_server does (trinary mode): with
 // p = (255 − v)/255 (or v/255 when negated), p > occupied_thresh → 100, p < free_thresh → 0,
 // else −1 (unknown). Image row 0 is the top of the map; grid row 0 is the bottom.
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -73,6 +75,13 @@ Pgm read_pgm(const std::string& data) {
     for (std::size_t i = 0; i < n; ++i) {
       const std::string t = token();
       if (t.empty()) throw InvalidArgument("/", "PGM data is truncated");
+      // A decimal sample 0…maxval (found by fuzz_ros_map: std::stoi threw on letters).
+      const bool digits = t.size() <= 5 && std::all_of(t.begin(), t.end(), [](unsigned char c) {
+                            return std::isdigit(c) != 0;
+                          });
+      if (!digits || std::stoi(t) > p.maxval)
+        throw InvalidArgument("/", "PGM sample " + std::to_string(i) + " is not a number 0…" +
+                                       std::to_string(p.maxval));
       p.pixels[i] = std::stoi(t);
     }
   }

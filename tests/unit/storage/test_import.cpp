@@ -355,3 +355,20 @@ TEST_CASE("the XML reader is strict", "[import]") {
   for (int i = 0; i < 100; ++i) deep += "<a>";
   CHECK_THROWS_AS(storage::xml::parse(deep), InvalidArgument);
 }
+
+// Found by tests/fuzz/fuzz_ros_map: an ASCII (P2) map whose samples are not numbers made
+// std::stoi throw past the importer (a 500 over HTTP, "stoi" on the command line).
+TEST_CASE("regression: a P2 map with non-numeric or too large samples is a clean error",
+          "[import][fuzz]") {
+  test::TempDir dir;
+  std::ofstream(dir.file("m.yaml")) << "image: m.pgm\nresolution: 0.05\norigin: [-0.0, -4.0, 0.0]\n"
+                                    << "occupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  for (const std::string& body :
+       {std::string("P2\n4 3\n255\n\xfe\x00\xcd\xfe\xff\x06", 18),
+        std::string("P2\n2 1\n255\n12 abc\n"), std::string("P2\n2 1\n255\n12 256\n")}) {
+    std::ofstream(dir.file("m.pgm"), std::ios::binary) << body;
+    CHECK_THROWS_AS(load_ros_map(dir.file("m.yaml")), InvalidArgument);
+  }
+  std::ofstream(dir.file("m.pgm"), std::ios::binary) << "P2\n2 1\n255\n0 255\n";
+  CHECK(load_ros_map(dir.file("m.yaml")).cells.size() == 2);
+}
