@@ -181,6 +181,17 @@ std::map<std::string, ism::IsmTree> read_models(Connection& src) {
 
 }  // namespace
 
+namespace {
+// SQLite's own text (which may quote the file's contents) stays out of answers; its result code
+// says enough.
+std::string what_sqlite_said(const StorageError& e) {
+  const int code = e.sqlite_code() & 0xff;
+  if (code == 26) return "not a database";
+  if (code == 11) return "the file is damaged or truncated";
+  return "SQLite result code " + std::to_string(code);
+}
+}  // namespace
+
 ImportReport import_asr_ros_database(Connection& target, const std::string& source_path,
                                      const ImportOptions& options) {
   std::unique_ptr<Connection> src;
@@ -188,7 +199,7 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
     src = std::make_unique<Connection>(source_path, Connection::Mode::Immutable);
     src->exec("SELECT COUNT(*) FROM sqlite_master");
   } catch (const StorageError& e) {
-    throw InvalidArgument("/", std::string("not a readable SQLite database: ") + e.what());
+    throw InvalidArgument("/", "not a readable SQLite database (" + what_sqlite_said(e) + ")");
   }
   if (!src->table_exists("recorded_patterns") || !src->table_exists("recorded_sets") ||
       !src->table_exists("recorded_objects")) {
@@ -209,7 +220,7 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
     recordings = read_recordings(*src, legacy);
     trees = read_models(*src);
   } catch (const StorageError& e) {
-    throw InvalidArgument("/", std::string("unreadable asr-ros database: ") + e.what());
+    throw InvalidArgument("/", "unreadable asr-ros database (" + what_sqlite_said(e) + ")");
   }
   for (auto& r : recordings) {
     for (auto& snapshot : r.snapshots) {

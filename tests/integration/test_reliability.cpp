@@ -285,3 +285,18 @@ TEST_CASE("sessions are bounded: stored (409), running (429), retention", "[http
   CHECK(s.get("/v1/sessions/" + a).status == 404);
   CHECK(s.get("/v1/sessions/" + c).status == 200);
 }
+
+TEST_CASE("problem details do not pass on SQLite's messages about uploads",
+          "[http][reliability][validation]") {
+  TestServer s;
+  const std::string whole = slurp(asr_ros_data("recordings/breakfast_merge.sqlite"));
+  for (const std::string& bytes :
+       {whole.substr(0, 5000), std::string("SQLite format 3") + std::string(1, '\0') + "junk"}) {
+    const auto r = s.request("POST", "/v1/imports", bytes, "application/vnd.sqlite3");
+    CHECK(r.status == 422);
+    const std::string detail = r.json()["detail"];
+    CHECK(detail.find("not a readable SQLite database") != std::string::npos);
+    CHECK(detail.find("malformed") == std::string::npos);  // SQLite's wording
+    CHECK(detail.find("sql failed") == std::string::npos);
+  }
+}
