@@ -11,7 +11,7 @@ SPECTRAL := $(CONTRACT_DIR)/node_modules/.bin/spectral
 PRISM := $(CONTRACT_DIR)/node_modules/.bin/prism
 WEB_DIR := clients/web
 
-.PHONY: fuzz docker-check deps build test run demo bench lint clean contract-tools web-tools spec format
+.PHONY: crash-test fuzz docker-check deps build test run demo bench lint clean contract-tools web-tools spec format
 
 deps:
 	@bash scripts/install-deps.sh
@@ -64,6 +64,11 @@ bench: build
 FUZZ_SECONDS ?= 300
 fuzz: deps
 	bash scripts/fuzz.sh $(FUZZ_SECONDS)
+
+# SIGKILLs at random points (seeded) during imports, learning and sessions; CRASH_ROUNDS kills.
+CRASH_ROUNDS ?= 100
+crash-test: build
+	/usr/bin/python3 tests/crash/crash_test.py --server $(BUILD_DIR)/bin/asr-server --data data --rounds $(CRASH_ROUNDS) --seed $(SEED)
 
 # Builds the Dockerfile with podman on a locally made Debian 12 base and runs the image (no
 # registry needed; a few minutes). Not part of make test.

@@ -143,3 +143,11 @@ add_test(NAME "fuzz: the JSON endpoints, asr-ros importers and map reader, 10000
 set_tests_properties("fuzz: the JSON endpoints, asr-ros importers and map reader, 10000 inputs each"
   PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE
   ENVIRONMENT "FUZZ_BUILD_DIR=${CMAKE_BINARY_DIR}/fuzz;FUZZ_RUNS=10000")
+
+# The crash test (tests/crash): 20 SIGKILLs at seeded random points during imports, learning and
+# session runs; after each, integrity_check, every acknowledged write, no partial import.
+add_test(NAME "crash: 20 kills during imports, learning and sessions lose no acknowledged write"
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/crash/crash_test.py
+          --server $<TARGET_FILE:asr-server> --data ${ASR_DATA_DIR} --rounds 20 --seed 1)
+set_tests_properties("crash: 20 kills during imports, learning and sessions lose no acknowledged write"
+  PROPERTIES TIMEOUT 1200)
