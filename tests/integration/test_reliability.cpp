@@ -300,3 +300,37 @@ TEST_CASE("problem details do not pass on SQLite's messages about uploads",
     CHECK(detail.find("sql failed") == std::string::npos);
   }
 }
+
+TEST_CASE("the sizes that drive cost are capped with a 422 naming the field",
+          "[http][reliability][validation]") {
+  TestServer s;
+  const json pose = {{"position", {0.5, 0, 0.8}}, {"orientation", {1, 0, 0, 0}}};
+  // 1001 objects in one recognition (the old limit of 10000 let 100 take 8.8 s).
+  json objects = json::array();
+  for (int i = 0; i < 1001; ++i) objects.push_back({{"type", "Cup"}, {"id", "1"}, {"pose", pose}});
+  auto many = s.post_json("/v1/recognize", json{{"objects", objects}}.dump());
+  CHECK(many.status == 422);
+  CHECK(many.json()["pointer"] == "/objects");
+  // A 700-byte prediction request that asked for 1e5 × 1e5 predictions (3 GB in 19 s before).
+  const json one = json::array({{{"type", "Cup"}, {"id", "1"}, {"pose", pose}}});
+  auto huge = s.post_json("/v1/predict", json{{"objects", one}, {"sample_size", 100000}}.dump());
+  CHECK(huge.status == 422);
+  CHECK(huge.json()["pointer"] == "/sample_size");
+  auto product = s.post_json(
+      "/v1/predict",
+      json{{"objects", one}, {"sample_size", 10000}, {"predictions_per_object", 1000}}.dump());
+  CHECK(product.status == 422);
+  CHECK(product.json()["pointer"] == "/sample_size");
+  // A demonstration of more observations than a request may hold (800k took 15 s to store).
+  s.post_json("/v1/scene-categories", R"({"name":"big"})");
+  json snapshot = json::array();
+  for (int i = 0; i < 1000; ++i)
+    snapshot.push_back({{"type", "Cup"}, {"id", std::to_string(i)}, {"pose", pose}});
+  json snapshots = json::array();
+  for (int k = 0; k < 201; ++k) snapshots.push_back({{"objects", snapshot}});
+  auto demo = s.request("POST", "/v1/scene-categories/big/demonstrations",
+                        json{{"snapshots", snapshots}}.dump(), "application/json");
+  CHECK(demo.status == 422);
+  CHECK(demo.json()["pointer"] == "/snapshots");
+  CHECK(s.get("/v1/scene-categories/big/demonstrations").json()["demonstrations"].empty());
+}
