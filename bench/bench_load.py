@@ -7,6 +7,11 @@ nothing. Needs wrk (Debian package `wrk`, installed by scripts/install-deps.sh).
   bench_load.py --server BUILD/bin/asr-server --manifest data/demo-data.txt [--seconds 5]
 """
 import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import serve  # noqa: E402
 import http.client
 import json
 import os
@@ -27,19 +32,7 @@ START = {"x": -1.1, "y": -0.34, "theta": 1.92, "pan": 0, "tilt": -0.61}
 
 
 def start_server(tmp):
-    db = os.path.join(tmp, "load.sqlite")
-    subprocess.run([args.server, "seed", "--db", db, args.manifest], check=True, stdout=subprocess.DEVNULL)
-    log = open(os.path.join(tmp, "server.log"), "w+")
-    proc = subprocess.Popen([args.server, "serve", "--db", db, "--port", "0", "--access-log", "off",
-                             "--max-queued", "100000", "--max-sessions", "10000000"],
-                            stdout=log, stderr=subprocess.STDOUT)
-    for _ in range(400):
-        log.seek(0)
-        for line in log:
-            if line.startswith("listening on ") and line.endswith("\n"):  # a whole line
-                return proc, int(line.strip().rsplit(":", 1)[1])
-        time.sleep(0.05)
-    raise SystemExit("the server did not start")
+    return serve.start_server(args.server, args.manifest, tmp, ("--max-queued", "100000", "--max-sessions", "10000000"))
 
 
 def get_json(port, path):

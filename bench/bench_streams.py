@@ -6,6 +6,11 @@ session runs and every stream follows it. Prints a table; asserts nothing.
   bench_streams.py --server BUILD/bin/asr-server --manifest data/demo-data.txt [--streams 200]
 """
 import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import serve  # noqa: E402
 import http.client
 import json
 import os
@@ -28,18 +33,7 @@ SESSION = {"environment": "story_1_all_in_schrank", "categories": ["Gedeck_Schra
 
 
 def start_server(tmp):
-    db = os.path.join(tmp, "bench.sqlite")
-    subprocess.run([args.server, "seed", "--db", db, args.manifest], check=True, stdout=subprocess.DEVNULL)
-    log = open(os.path.join(tmp, "server.log"), "w+")
-    proc = subprocess.Popen([args.server, "serve", "--db", db, "--port", "0", "--access-log", "off", "--workers", "2"],
-                            stdout=log, stderr=subprocess.STDOUT)
-    for _ in range(400):
-        log.seek(0)
-        for line in log:
-            if line.startswith("listening on ") and line.endswith("\n"):  # a whole line
-                return proc, int(line.strip().rsplit(":", 1)[1])
-        time.sleep(0.05)
-    raise SystemExit("the server did not start")
+    return serve.start_server(args.server, args.manifest, tmp, ("--workers", "2"))
 
 
 def call(port, method, path, body=None):
