@@ -611,7 +611,10 @@ paths:
       summary: Add a demonstration (ordered snapshots)
       description: |
         At most one observation per (type, id) in a snapshot; at most 100,000 snapshots,
-        1,000 objects per snapshot and 1,000,000 observations per request; 64 MiB body.
+        1,000 objects per snapshot and 200,000 observations per request (422 naming
+        `/snapshots` beyond); 64 MiB body. Each observation is checked as soon as it is read,
+        so the first bad one ends the request (its pointer in the problem) without the rest of
+        the body being decoded.
       requestBody:
         required: true
         content:
@@ -1603,6 +1606,10 @@ paths:
 
         Importing the same file twice changes nothing the second time: categories already present
         come back in `skipped` (200, nothing created).
+
+        An asr-ros database may bring at most 1000 scene categories (422 beyond). An import
+        that runs longer than the server's `--import-deadline` (600 s by default) is stopped
+        with a 503 naming the limit; like every failed import it stores nothing.
       parameters:
         - name: replace
           in: query
@@ -1692,7 +1699,8 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/Invalid'
-
+        '503':
+          $ref: '#/components/responses/Unavailable'
         '406':
           $ref: '#/components/responses/NotAcceptable'
         '409':

@@ -19,11 +19,6 @@ HttpResponse json_response(int status, const json& body) {
   return r;
 }
 
-bool answered_inline(const std::string& method, const std::string& path) {
-  return (method == "GET" || method == "HEAD") &&
-         (path == "/livez" || path == "/readyz" || path == "/metrics");
-}
-
 namespace {
 std::string prepare_import_dir(const std::string& db_path) {
   namespace fs = std::filesystem;
@@ -40,16 +35,6 @@ std::string prepare_import_dir(const std::string& db_path) {
   return dir.string();
 }
 }  // namespace
-
-bool compute_route(const std::string& method, const std::string& path) {
-  if (method != "POST" && method != "PUT") return false;
-  if (path == "/v1/recognize" || path == "/v1/predict" || path == "/v1/next-best-view" ||
-      path == "/v1/next-best-view/invalidate")
-    return true;
-  const std::string prefix = "/v1/scene-categories/", suffix = "/model";
-  return path.size() > prefix.size() + suffix.size() && path.rfind(prefix, 0) == 0 &&
-         path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 HttpResponse no_content() {
   HttpResponse r;

@@ -95,12 +95,6 @@ class App {
   std::function<HttpServer::Counters()> http_counters_;
 };
 
-// The health routes (/livez, /readyz, /metrics): answered on the io threads, never behind work.
-bool answered_inline(const std::string& method, const std::string& path);
-// The compute routes (recognize, predict, next-best-view, invalidate, model learning): they get
-// the compute deadline.
-bool compute_route(const std::string& method, const std::string& path);
-
 HttpResponse json_response(int status, const json& body);
 HttpResponse no_content();
 

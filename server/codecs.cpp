@@ -1,5 +1,8 @@
 #include "server/codecs.hpp"
 
+#include <functional>
+#include <optional>
+
 #include "engine/common/error.hpp"
 
 namespace asr::server {
@@ -25,29 +28,87 @@ json write_observation(const scene::ObjectObservation& o) {
           {"weight", finite_or_null(o.weight)}};
 }
 
-std::vector<scene::Snapshot> read_snapshots(const json& v, const std::string& ptr) {
-  const std::string sptr = ptr + "/snapshots";
-  const auto& arr = as_array(require_field(v, "snapshots", ptr), sptr, kMaxSnapshots);
-  if (arr.empty()) throw InvalidArgument(sptr, "must hold at least one snapshot");
-  std::vector<scene::Snapshot> out;
-  out.reserve(arr.size());
-  std::size_t total = 0;
+namespace {
+// (i, k) if `path` is /snapshots/i/objects/k.
+std::optional<std::pair<std::size_t, std::size_t>> observation_position(const JsonPath& path) {
+  const auto& st = path.steps;
+  const auto key_is = [](const auto& step, const char* key) {
+    return std::holds_alternative<std::string>(step) && std::get<std::string>(step) == key;
+  };
+  if (st.size() != 4 || !key_is(st[0], "snapshots") || !key_is(st[2], "objects") ||
+      !std::holds_alternative<std::size_t>(st[1]) || !std::holds_alternative<std::size_t>(st[3]))
+    return std::nullopt;
+  return std::pair{std::get<std::size_t>(st[1]), std::get<std::size_t>(st[3])};
+}
+
+// Observations taken out of a demonstration body while it is parsed, by snapshot and position.
+class ObservationTaker {
+ public:
+  // The hook for parse_json_body: converts each /snapshots/i/objects/k object as soon as it
+  // closes (the first bad one ends the parse) and leaves null in its place.
+  bool operator()(const JsonPath& path, json& object) {
+    const auto position = observation_position(path);
+    if (!position) return true;
+    const auto [i, k] = *position;
+    check_counts(i, k);
+    if (taken_.size() <= i) taken_.resize(i + 1);
+    if (taken_[i].size() <= k) taken_[i].resize(k + 1);
+    taken_[i][k] = read_observation(object, path.pointer());
+    object = nullptr;
+    return true;
+  }
+
+  // The k-th observation of snapshot i, if it was taken.
+  std::optional<scene::ObjectObservation> take(std::size_t i, std::size_t k) {
+    if (i >= taken_.size() || k >= taken_[i].size()) return std::nullopt;
+    return std::move(taken_[i][k]);
+  }
+
+ private:
+  // The array caps, checked as the elements arrive rather than after the whole body.
+  void check_counts(std::size_t i, std::size_t k) {
+    if (i >= kMaxSnapshots)
+      throw InvalidArgument("/snapshots",
+                            "must hold at most " + std::to_string(kMaxSnapshots) + " elements");
+    if (k >= kMaxObjectsPerSnapshot)
+      throw InvalidArgument(
+          pointer_append("/snapshots", i) + "/objects",
+          "must hold at most " + std::to_string(kMaxObjectsPerSnapshot) + " elements");
+    if (++total_ > kMaxObservationsPerRequest)
+      throw InvalidArgument("/snapshots", "more than " +
+                                              std::to_string(kMaxObservationsPerRequest) +
+                                              " observations in one request");
+  }
+
+  std::vector<std::vector<std::optional<scene::ObjectObservation>>> taken_;
+  std::size_t total_ = 0;
+};
+}  // namespace
+
+DemonstrationBody read_demonstration_body(const HttpRequest& req) {
+  ObservationTaker taker;
+  const json body = parse_json_body(req, std::ref(taker));
+  expect_object(body, "");
+  reject_unknown_fields(body, {"snapshots", "source"}, "");
+  DemonstrationBody out;
+  if (const auto* s = optional_field(body, "source")) out.source = as_string(*s, "/source", 200);
+  const auto& arr = as_array(require_field(body, "snapshots", ""), "/snapshots", kMaxSnapshots);
+  if (arr.empty()) throw InvalidArgument("/snapshots", "must hold at least one snapshot");
+  out.snapshots.reserve(arr.size());
   for (std::size_t i = 0; i < arr.size(); ++i) {
-    const std::string p = pointer_append(sptr, i);
+    const std::string p = pointer_append("/snapshots", i);
     reject_unknown_fields(arr[i], {"objects"}, p);
     const std::string optr = p + "/objects";
     const auto& objs = as_array(require_field(arr[i], "objects", p), optr, kMaxObjectsPerSnapshot);
-    total += objs.size();
-    if (total > kMaxObservationsPerRequest) {
-      throw InvalidArgument(sptr, "more than " + std::to_string(kMaxObservationsPerRequest) +
-                                      " observations in one request");
-    }
     scene::Snapshot s;
     s.reserve(objs.size());
-    for (std::size_t k = 0; k < objs.size(); ++k)
-      s.push_back(read_observation(objs[k], pointer_append(optr, k)));
+    for (std::size_t k = 0; k < objs.size(); ++k) {
+      auto taken = taker.take(i, k);
+      // What was not taken is not an object; read_observation names what is wrong with it.
+      s.push_back(taken ? std::move(*taken) : read_observation(objs[k], pointer_append(optr, k)));
+    }
     scene::validate_snapshot(s, optr);
-    out.push_back(std::move(s));
+    out.snapshots.push_back(std::move(s));
   }
   return out;
 }

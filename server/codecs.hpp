@@ -36,8 +36,15 @@ using json_fields::write_vec3;
 scene::ObjectObservation read_observation(const json& v, const std::string& ptr);
 json write_observation(const scene::ObjectObservation& o);
 
-// {"snapshots":[{"objects":[...]}, ...]}
-std::vector<scene::Snapshot> read_snapshots(const json& v, const std::string& ptr);
+// Body of POST /v1/scene-categories/{name}/demonstrations: {"snapshots":[{"objects":[...]},
+// ...], "source": "..."}. Decoded while it is parsed: each observation is checked and converted
+// as soon as its object closes, so the first bad one ends the parse, and memory holds the
+// decoded snapshots rather than a document of the whole body.
+struct DemonstrationBody {
+  std::vector<scene::Snapshot> snapshots;
+  std::string source = "api";
+};
+DemonstrationBody read_demonstration_body(const HttpRequest& req);
 json write_snapshots(const std::vector<scene::Snapshot>& s);
 
 // PUT body of /v1/object-types/{type}.

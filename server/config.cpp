@@ -65,6 +65,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_TOKENS")) c.tokens = v;
   if (auto* v = env("ASR_COMPUTE_DEADLINE_S"))
     c.compute_deadline_s = to_double(v, "ASR_COMPUTE_DEADLINE_S", 0.001, 86400);
+  if (auto* v = env("ASR_IMPORT_DEADLINE_S"))
+    c.import_deadline_s = to_double(v, "ASR_IMPORT_DEADLINE_S", 0.001, 86400);
   if (auto* v = env("ASR_MAX_QUEUED")) c.max_queued = to_int(v, "ASR_MAX_QUEUED", 1, 1000000);
   if (auto* v = env("ASR_SSE_HEARTBEAT_MS"))
     c.sse_heartbeat_ms = to_int(v, "ASR_SSE_HEARTBEAT_MS", 100, 3600000);
@@ -106,6 +108,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.stream_send_buffer = to_int(value(), "--stream-send-buffer", 2048, 64 << 20);
     else if (a == "--compute-deadline")
       c.compute_deadline_s = to_double(value(), "--compute-deadline", 0.001, 86400);
+    else if (a == "--import-deadline")
+      c.import_deadline_s = to_double(value(), "--import-deadline", 0.001, 86400);
     else if (a == "--tokens")
       c.tokens_file = value();
     else if (a == "--metrics-need-token")
@@ -294,9 +298,9 @@ constexpr const char* kServeUsage =
                    [--cors-origin ORIGIN] [--access-log -|off|FILE] [--seed MANIFEST]
                    [--web-root DIR] [--sse-heartbeat-ms MS] [--stream-write-timeout-ms MS]
                    [--stream-send-buffer BYTES] [--max-event-streams N] [--max-queued N]
-                   [--compute-deadline S] [--max-sessions N] [--max-running-sessions N]
-                   [--session-retention-days D] [--tokens FILE] [--metrics-need-token]
-                   [--insecure]
+                   [--compute-deadline S] [--import-deadline S] [--max-sessions N]
+                   [--max-running-sessions N] [--session-retention-days D] [--tokens FILE]
+                   [--metrics-need-token] [--insecure]
       Serves the API (see /v1/openapi.yaml) and the viewer at /ui (its files from --web-root,
       by default the `web` folder beside the binary or its installed share folder). --seed imports MANIFEST first if the database
       holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
@@ -309,8 +313,9 @@ constexpr const char* kServeUsage =
       at most --max-event-streams (1000) are open at once. /livez, /readyz and /metrics
       are answered on the io threads, never behind work; more than --max-queued (256)
       requests waiting for a worker are refused with 503 and Retry-After. Recognition,
-      prediction, next-best-view and learning stop after --compute-deadline seconds (60)
-      with a 503 naming the limit; after --shutdown-grace running requests are stopped.
+      prediction, next-best-view and learning stop after --compute-deadline seconds (60),
+      imports after --import-deadline seconds (600), with a 503 naming the limit and
+      nothing stored; after --shutdown-grace running requests are stopped.
       At most --max-sessions (10000) sessions are stored (409 beyond) and
       --max-running-sessions (64) run at once (429 beyond); with --session-retention-days,
       ended sessions older than that are deleted. --tokens FILE (or ASR_TOKENS_FILE; lines

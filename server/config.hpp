@@ -34,8 +34,8 @@ struct ServeConfig {
   std::string tokens;               // ASR_TOKENS: "ROLE:TOKEN,..." (plain, hashed at start)
   bool metrics_need_token = false;  // --metrics-need-token
   bool insecure = false;            // --insecure: no tokens on a non-loopback address
-  double compute_deadline_s = 60;   // ASR_COMPUTE_DEADLINE_S: recognize, predict, NBV, learning  //
-                                    // ASR_MAX_QUEUED: requests waiting for a worker (503 beyond)
+  double compute_deadline_s = 60;   // ASR_COMPUTE_DEADLINE_S: recognize, predict, NBV, learning
+  double import_deadline_s = 600;   // ASR_IMPORT_DEADLINE_S: POST /v1/imports
 };
 
 struct HealthcheckConfig {

@@ -124,16 +124,12 @@ void category_routes(App& app) {
       "POST", "/v1/scene-categories/{name}/demonstrations",
       [&app](const HttpRequest& req, const PathParams& p) {
         const std::string& name = p.at("name");
-        const json body = parse_json_body(req);
-        reject_unknown_fields(body, {"snapshots", "source"}, "");
-        // Unknown category before body validation: a 404 says more than a field error.
+        // Unknown category before the body: a 404 says more than a field error.
         {
           auto c = app.db().acquire();
           storage::require_category(*c, name);
         }
-        const auto snapshots = read_snapshots(body, "");
-        std::string source = "api";
-        if (const auto* s = optional_field(body, "source")) source = as_string(*s, "/source", 200);
+        auto [snapshots, source] = read_demonstration_body(req);
         auto c = app.db().acquire();
         Transaction tx(*c);
         const auto cat = storage::require_category(*c, name);

@@ -83,6 +83,7 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
   if (req.body.empty()) throw InvalidArgument("/", "the import file is empty");
   storage::ImportOptions options;
   options.replace = query_flag(req, "replace");
+  options.stop = req.stop;
   if (const auto* e = req.query_param("environment")) options.environment = *e;
   if (const auto* o = req.query_param("offset"))
     options.offset = storage::parse_offset(*o, "offset");

@@ -94,4 +94,21 @@ std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
   return line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
+bool answered_inline(const std::string& method, const std::string& path) {
+  return (method == "GET" || method == "HEAD") &&
+         (path == "/livez" || path == "/readyz" || path == "/metrics");
+}
+
+RouteDeadline route_deadline(const std::string& method, const std::string& path) {
+  if (method != "POST" && method != "PUT") return RouteDeadline::None;
+  if (path == "/v1/imports") return RouteDeadline::Import;
+  if (path == "/v1/recognize" || path == "/v1/predict" || path == "/v1/next-best-view" ||
+      path == "/v1/next-best-view/invalidate")
+    return RouteDeadline::Compute;
+  const std::string prefix = "/v1/scene-categories/", suffix = "/model";
+  const bool learning = path.size() > prefix.size() + suffix.size() && path.rfind(prefix, 0) == 0 &&
+                        path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return learning ? RouteDeadline::Compute : RouteDeadline::None;
+}
+
 }  // namespace asr::server

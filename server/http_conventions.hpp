@@ -19,6 +19,13 @@ bool etag_listed(const std::string& header, const std::string& etag);
 // What identifies a request for Idempotency-Key: its media type, query and body.
 std::string request_fingerprint(const HttpRequest& req);
 
+// The health routes (/livez, /readyz, /metrics): answered on the io threads, never behind work.
+bool answered_inline(const std::string& method, const std::string& path);
+// Which deadline a route's work runs under: the compute routes (recognize, predict,
+// next-best-view, invalidate, model learning) get --compute-deadline, imports --import-deadline.
+enum class RouteDeadline { None, Compute, Import };
+RouteDeadline route_deadline(const std::string& method, const std::string& path);
+
 // One JSON line: time, request id, method, target, status, bytes, milliseconds.
 std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
                             const std::string& request_id, double ms);

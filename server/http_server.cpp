@@ -1,5 +1,6 @@
 #include "server/http_server.hpp"
 
+#include <malloc.h>
 #include <array>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -182,6 +183,15 @@ struct HttpServer::Impl {
 
 namespace {
 
+// After a request or response this large, the heap's free pages go back to the system: a
+// large upload's parse leaves hundreds of MB free in the allocator otherwise.
+constexpr std::size_t kLargeExchangeBytes = 8u << 20;
+void return_free_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
   Connection(tcp::socket&& socket, HttpServer::Impl& srv) : stream_(std::move(socket)), srv_(srv) {}
@@ -326,6 +336,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - queued_at).count());
       HttpResponse out = self->handle(r);
       self->srv_.remove_running(running);
+      if (r.body.size() + out.body.size() > kLargeExchangeBytes) return_free_memory();
       net::post(self->stream_.get_executor(), [self, out = std::move(out), keep_alive]() mutable {
         self->job_done();
         self->write(std::move(out), self->version_, keep_alive);

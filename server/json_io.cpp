@@ -55,7 +55,85 @@ std::string quoted_if_plain(const std::string& key) {
 }
 }  // namespace
 
-json parse_json_body(const HttpRequest& req) {
+std::string JsonPath::pointer() const {
+  std::string out;
+  for (const auto& step : steps) {
+    out = std::holds_alternative<std::size_t>(step)
+              ? pointer_append(out, std::get<std::size_t>(step))
+              : pointer_append(out, std::get<std::string>(step));
+  }
+  return out;
+}
+
+namespace {
+// Follows the parser through the document: the open containers with their current key or
+// index, and the keys each open object has seen (objects must not repeat a key: RFC 8259
+// leaves it open, and the last one would win silently).
+class ParseWatcher {
+ public:
+  explicit ParseWatcher(const JsonObjectHook& hook) : hook_(hook) {}
+
+  bool operator()(json::parse_event_t event, json& parsed) {
+    using E = json::parse_event_t;
+    switch (event) {
+      case E::object_start:
+      case E::array_start:
+        open_.push_back(Open{event == E::array_start, 0, {}, {}});
+        return true;
+      case E::key:
+        note_key(parsed.get<std::string>());
+        return true;
+      case E::object_end: {
+        open_.pop_back();
+        const bool keep = !hook_ || hook_(path(), parsed);
+        element_done();
+        return keep;
+      }
+      case E::array_end:
+        open_.pop_back();
+        element_done();
+        return true;
+      case E::value:
+        element_done();
+        return true;
+    }
+    return true;
+  }
+
+ private:
+  struct Open {
+    bool array;
+    std::size_t index;
+    std::string key;
+    std::set<std::string> keys;
+  };
+
+  void note_key(const std::string& key) {
+    if (!open_.back().keys.insert(key).second)
+      throw HttpError(400, "an object repeats the key " + quoted_if_plain(key));
+    open_.back().key = key;
+  }
+  void element_done() {
+    if (!open_.empty() && open_.back().array) ++open_.back().index;
+  }
+  JsonPath path() const {
+    JsonPath p;
+    p.steps.reserve(open_.size());
+    for (const auto& o : open_) {
+      if (o.array)
+        p.steps.emplace_back(o.index);
+      else
+        p.steps.emplace_back(o.key);
+    }
+    return p;
+  }
+
+  const JsonObjectHook& hook_;
+  std::vector<Open> open_;
+};
+}  // namespace
+
+json parse_json_body(const HttpRequest& req, const JsonObjectHook& on_object) {
   if (!is_json_media_type(req.header("content-type"))) {
     throw HttpError(415,
                     "the body must be application/json (got '" + req.header("content-type") + "')");
@@ -66,20 +144,12 @@ json parse_json_body(const HttpRequest& req) {
   if (json_nesting_depth(req.body, kMaxJsonDepth) > kMaxJsonDepth) {
     throw HttpError(400, "JSON nesting is deeper than " + std::to_string(kMaxJsonDepth));
   }
-  // Objects must not repeat a key (RFC 8259 leaves it open; the last one would win silently).
-  std::vector<std::set<std::string>> keys;
-  const json::parser_callback_t no_duplicates = [&keys](int, json::parse_event_t event,
-                                                        json& parsed) {
-    if (event == json::parse_event_t::object_start) keys.emplace_back();
-    if (event == json::parse_event_t::object_end) keys.pop_back();
-    if (event == json::parse_event_t::key && !keys.back().insert(parsed.get<std::string>()).second)
-      throw HttpError(400,
-                      "an object repeats the key " + quoted_if_plain(parsed.get<std::string>()));
-    return true;
-  };
+  ParseWatcher watcher(on_object);
+  const json::parser_callback_t callback =
+      [&watcher](int, json::parse_event_t event, json& parsed) { return watcher(event, parsed); };
   // The parser's own messages quote the body; the answer says where, not what.
   try {
-    return json::parse(req.body, no_duplicates);
+    return json::parse(req.body, callback);
   } catch (const json::parse_error& e) {
     throw HttpError(400, "malformed JSON at byte " + std::to_string(e.byte));
   } catch (const json::out_of_range&) {

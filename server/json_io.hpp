@@ -1,10 +1,13 @@
 #pragma once
 // Reading JSON request bodies safely: media type, size and depth checks before parsing, and
 // typed field access that names the JSON pointer of every bad field.
+#include <functional>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <variant>
+#include <vector>
 
 #include "robot_adapters/protocol/json_fields.hpp"
 #include "server/http_server.hpp"
@@ -19,9 +22,21 @@ constexpr int kMaxJsonDepth = 64;
 // Stops counting once `stop_at` is exceeded.
 int json_nesting_depth(std::string_view text, int stop_at);
 
+// Where an element sits in the document being parsed: object keys and array indices from the
+// root. `pointer()` spells it as a JSON pointer (RFC 6901).
+struct JsonPath {
+  std::vector<std::variant<std::string, std::size_t>> steps;
+  std::string pointer() const;
+};
+
+// Called for each object as soon as its closing brace is parsed, with its path. It may check
+// the object (an exception ends the parse there) or take it over: returning false drops the
+// object from the document, so a long array of objects never needs to be held as a whole.
+using JsonObjectHook = std::function<bool(const JsonPath& path, json& object)>;
+
 // Parses the body of a request that must carry application/json: 415 for another media
 // type, 400 for an empty or malformed body or nesting deeper than kMaxJsonDepth.
-json parse_json_body(const HttpRequest& req);
+json parse_json_body(const HttpRequest& req, const JsonObjectHook& on_object = {});
 // Same, but an empty body yields an empty object.
 json parse_optional_json_body(const HttpRequest& req);
 

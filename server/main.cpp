@@ -11,6 +11,7 @@
 #include "server/app.hpp"
 #include "server/auth.hpp"
 #include "server/config.hpp"
+#include "server/http_conventions.hpp"
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
 #include "server/sha256.hpp"
@@ -80,10 +81,20 @@ int serve(const asr::server::ServeConfig& cfg) {
     return asr::server::answered_inline(m, p);
   };
   opt.max_queued = static_cast<std::size_t>(cfg.max_queued);
-  const auto deadline =
-      std::chrono::milliseconds(static_cast<long long>(cfg.compute_deadline_s * 1000));
-  opt.compute_deadline = [deadline](const std::string& m, const std::string& p) {
-    return asr::server::compute_route(m, p) ? deadline : std::chrono::milliseconds(0);
+  const auto ms = [](double s) {
+    return std::chrono::milliseconds(static_cast<long long>(s * 1000));
+  };
+  opt.compute_deadline = [compute = ms(cfg.compute_deadline_s), import = ms(cfg.import_deadline_s)](
+                             const std::string& m, const std::string& p) {
+    switch (asr::server::route_deadline(m, p)) {
+      case asr::server::RouteDeadline::Compute:
+        return compute;
+      case asr::server::RouteDeadline::Import:
+        return import;
+      case asr::server::RouteDeadline::None:
+        break;
+    }
+    return std::chrono::milliseconds(0);
   };
   opt.error_response = [](int status, const std::string& detail) {
     return asr::server::problem(status, detail);

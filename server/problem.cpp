@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/common/error.hpp"
+#include "server/http_conventions.hpp"
 
 namespace asr::server {
 
@@ -74,10 +75,15 @@ HttpResponse cancelled_problem(const HttpRequest& req) {
     const double s = static_cast<double>(req.deadline.count()) / 1000.0;
     std::ostringstream limit;
     limit << s;
+    const bool import = route_deadline(req.method, req.path) == RouteDeadline::Import;
     r = problem(503,
-                "the computation exceeded this route's compute deadline of " + limit.str() +
-                    " s and was stopped; send less work (fewer objects, predictions or samples) "
-                    "or raise --compute-deadline",
+                import
+                    ? "the import exceeded the import deadline of " + limit.str() +
+                          " s and was stopped, nothing stored; split the file or raise "
+                          "--import-deadline"
+                    : "the computation exceeded this route's compute deadline of " + limit.str() +
+                          " s and was stopped; send less work (fewer objects, predictions or "
+                          "samples) or raise --compute-deadline",
                 "", req.path);
   } else {
     r = problem(503, "the computation was stopped: the server is shutting down", "", req.path);

@@ -41,12 +41,26 @@ struct Recording {
   std::vector<scene::Snapshot> snapshots;
 };
 
-std::vector<Recording> read_recordings(Connection& src, bool legacy) {
+// Checks the stop token every few thousand rows.
+class RowPacer {
+ public:
+  explicit RowPacer(const std::stop_token& stop) : stop_(stop) {}
+  void operator()() {
+    if ((++rows_ & 4095u) == 0) stop_if_requested(stop_);
+  }
+
+ private:
+  const std::stop_token& stop_;
+  std::size_t rows_ = 0;
+};
+
+std::vector<Recording> read_recordings(Connection& src, bool legacy, RowPacer& pace) {
   std::vector<Recording> out;
   std::map<std::int64_t, std::size_t> pattern_index;
   {
     auto st = src.prepare("SELECT id, name FROM recorded_patterns ORDER BY id");
     while (st.step()) {
+      pace();
       pattern_index[st.column_int(0)] = out.size();
       out.push_back(Recording{st.column_text(1), {}});
     }
@@ -56,6 +70,7 @@ std::vector<Recording> read_recordings(Connection& src, bool legacy) {
   {
     auto st = src.prepare("SELECT id, patternId FROM recorded_sets ORDER BY patternId, id");
     while (st.step()) {
+      pace();
       auto it = pattern_index.find(st.column_int(1));
       if (it == pattern_index.end()) continue;  // a set of no known pattern: ignored
       auto& rec = out[it->second];
@@ -72,6 +87,7 @@ std::vector<Recording> read_recordings(Connection& src, bool legacy) {
   auto st = src.prepare(sql);
   std::map<std::pair<std::size_t, std::size_t>, std::set<std::pair<std::string, std::string>>> keys;
   while (st.step()) {
+    pace();
     auto it = set_slot.find(st.column_int(0));
     if (it == set_slot.end()) continue;
     const std::string where = "observation " + std::to_string(st.column_int(10));
@@ -93,7 +109,7 @@ std::vector<Recording> read_recordings(Connection& src, bool legacy) {
 }
 
 // All ISM trees of the database, keyed by root name.
-std::map<std::string, ism::IsmTree> read_models(Connection& src) {
+std::map<std::string, ism::IsmTree> read_models(Connection& src, RowPacer& pace) {
   if (!src.table_exists("model_patterns") || !src.table_exists("model_votes") ||
       !src.table_exists("model_objects")) {
     return {};
@@ -102,6 +118,7 @@ std::map<std::string, ism::IsmTree> read_models(Connection& src) {
   {
     auto st = src.prepare("SELECT id, name, expectedMaxWeight FROM model_patterns ORDER BY id");
     while (st.step()) {
+      pace();
       ism::Ism m;
       m.name = st.column_text(1);
       m.expected_max_weight = static_cast<int>(st.column_int(2));
@@ -112,13 +129,17 @@ std::map<std::string, ism::IsmTree> read_models(Connection& src) {
   std::map<std::int64_t, std::string> object_types;
   {
     auto st = src.prepare("SELECT id, type FROM model_objects");
-    while (st.step()) object_types[st.column_int(0)] = st.column_text(1);
+    while (st.step()) {
+      pace();
+      object_types[st.column_int(0)] = st.column_text(1);
+    }
   }
   {
     auto st = src.prepare(
         "SELECT id, objectId, patternId, observedId, radius, qw, qx, qy, qz, qw2, qx2, qy2, qz2, "
         "qpw, qpx, qpy, qpz, qpw2, qpx2, qpy2, qpz2, trackIndex FROM model_votes ORDER BY id");
     while (st.step()) {
+      pace();
       const std::string where = "model vote " + std::to_string(st.column_int(0));
       auto pit = by_id.find(st.column_int(2));
       auto oit = object_types.find(st.column_int(1));
@@ -217,8 +238,9 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
   std::vector<Recording> recordings;
   std::map<std::string, ism::IsmTree> trees;
   try {
-    recordings = read_recordings(*src, legacy);
-    trees = read_models(*src);
+    RowPacer pace(options.stop);
+    recordings = read_recordings(*src, legacy, pace);
+    trees = read_models(*src, pace);
   } catch (const StorageError& e) {
     throw InvalidArgument("/", "unreadable asr-ros database (" + what_sqlite_said(e) + ")");
   }
@@ -234,10 +256,16 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
   for (const auto& r : recordings) names.insert(r.name);
   for (const auto& [root, t] : trees) names.insert(root);
   for (const auto& n : names) scene::validate_category_name(n, "/" + n);
+  if (names.size() > kMaxCategoriesPerImport) {
+    throw InvalidArgument("/", "the database holds " + std::to_string(names.size()) +
+                                   " scene categories; one import may hold at most " +
+                                   std::to_string(kMaxCategoriesPerImport));
+  }
 
   Transaction tx(target);
   const std::string source = "asr-ros import";
   for (const auto& name : names) {
+    stop_if_requested(options.stop);
     if (category_id(target, name)) {
       if (!options.replace) {
         report.skipped.push_back(name);

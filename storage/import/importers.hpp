@@ -11,6 +11,8 @@
 //    creating it with defaults: importing the same file again changes nothing.
 //  - world files set the object placements and maps set the occupancy grid of an
 //    environment, creating it if needed and keeping its other parts: idempotent as well.
+#include <cstddef>
+#include <stop_token>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -36,8 +38,14 @@ struct ImportReport {
   void add(const ImportReport& other);
 };
 
+// The most scene categories one asr-ros database may bring (the bundled recordings hold ≤ 10).
+constexpr std::size_t kMaxCategoriesPerImport = 1000;
+
 struct ImportOptions {
   bool replace = false;  // asr-ros databases: replace existing categories
+  // Requested when the import must stop (its deadline, the client leaving, shutdown): the
+  // importer throws asr::Cancelled and its transaction stores nothing.
+  std::stop_token stop;
   // Environment name for world files and maps; empty = derived from the file name.
   std::string environment;
   // Added to every recorded and placed position (metres): moves a recording and its world from

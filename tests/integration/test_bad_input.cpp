@@ -109,6 +109,39 @@ TEST_CASE("wrong types, missing and unknown fields are 422 with the JSON pointer
       422, "/occupancy_grid/resolution");
 }
 
+TEST_CASE("a demonstration's elements of the wrong kind are named by their position",
+          "[http][bad-input]") {
+  TestServer s;
+  s.post_json("/v1/scene-categories", R"({"name":"c"})");
+  const std::string good = kGoodObject;
+  const auto post = [&s](const std::string& body) {
+    return s.post_json("/v1/scene-categories/c/demonstrations", body);
+  };
+  // Objects are taken out of the document as they are parsed; what stays behind keeps its place.
+  expect_problem(post(R"({"snapshots":[{"objects":[)" + good + R"(,5]}]})"), 422,
+                 "/snapshots/0/objects/1");
+  expect_problem(post(R"({"snapshots":[{"objects":[)" + good + R"(,null]}]})"), 422,
+                 "/snapshots/0/objects/1");
+  expect_problem(
+      post(R"({"snapshots":[{"objects":[)" + good + "]},{\"objects\":[[]," + good + "]}]}"), 422,
+      "/snapshots/1/objects/0");
+  expect_problem(post(R"({"snapshots":[{"objects":{"0":)" + good + "}}]}"), 422,
+                 "/snapshots/0/objects");
+  expect_problem(post(R"({"snapshots":{"0":{"objects":[)" + good + "]}}}"), 422, "/snapshots");
+  expect_problem(post(R"({"snapshots":[{"objects":[)" + good + R"(],"when":1}]})"), 422,
+                 "/snapshots/0/when");
+  expect_problem(post(R"({"snapshots":[{"objects":[)" + good + R"(]}],"source":7})"), 422,
+                 "/source");
+  expect_problem(post(R"([{"objects":[)" + good + "]}]"), 422, "/");
+  CHECK(s.get("/v1/scene-categories/c").json()["demonstration_count"] == 0);
+  // The same elements in their places are stored, in order.
+  auto ok = post(R"({"snapshots":[{"objects":[)" + good + "]},{\"objects\":[" + good +
+                 R"(]}],"source":"test"})");
+  REQUIRE(ok.status == 201);
+  CHECK(ok.json()["snapshot_count"] == 2);
+  CHECK(ok.json()["source"] == "test");
+}
+
 TEST_CASE("a failed request stores nothing", "[http][bad-input]") {
   TestServer s;
   s.post_json("/v1/scene-categories", R"({"name":"c"})");

@@ -108,6 +108,20 @@ TEST_CASE("work past its compute deadline is stopped with a 503 naming the limit
   CHECK(s.post_json("/v1/recognize", heavy_recognition(s, 3)).status == 200);
 }
 
+TEST_CASE("an import past its deadline is stopped with a 503 naming the limit; nothing stored",
+          "[http][reliability]") {
+  TempDir dir;
+  TestServer s({"--db", dir.file("asr.sqlite"), "--import-deadline", "0.001"});
+  const std::string recording = slurp(asr_ros_data("recordings/story_1.sqlite"));
+  const auto r = s.request("POST", "/v1/imports", recording, "application/vnd.sqlite3");
+  REQUIRE(r.status == 503);
+  CHECK(r.json()["detail"].get<std::string>().find("import deadline of 0.001 s") !=
+        std::string::npos);
+  CHECK(r.json()["detail"].get<std::string>().find("--import-deadline") != std::string::npos);
+  CHECK(s.get("/v1/scene-categories").json()["scene_categories"].empty());
+  CHECK(std::filesystem::is_empty(dir.file("asr.sqlite") + ".imports"));
+}
+
 TEST_CASE("the planner's candidate grid is bounded: a tiny hexagon radius is refused",
           "[http][reliability]") {
   TestServer s;
@@ -333,4 +347,62 @@ TEST_CASE("the sizes that drive cost are capped with a 422 naming the field",
   CHECK(demo.status == 422);
   CHECK(demo.json()["pointer"] == "/snapshots");
   CHECK(s.get("/v1/scene-categories/big/demonstrations").json()["demonstrations"].empty());
+}
+
+namespace {
+// kB of the process's peak (VmHWM) or current (VmRSS) resident memory.
+long status_kb(pid_t pid, const std::string& field) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(field + ":", 0) == 0) return std::stol(line.substr(field.size() + 1));
+  return -1;
+}
+
+// A demonstration of `snapshots` × 10 observations as text; `bad_second` makes the second
+// observation's quaternion zero.
+std::string demonstration_text(int snapshots, bool bad_second) {
+  std::string out = R"({"snapshots":[)";
+  for (int s = 0; s < snapshots; ++s) {
+    out += s ? R"(,{"objects":[)" : R"({"objects":[)";
+    for (int k = 0; k < 10; ++k) {
+      const bool zero = bad_second && s == 0 && k == 1;
+      out += (k ? "," : "") + std::string(R"({"type":"Cup","id":"c)") + std::to_string(k) +
+             R"(","pose":{"position":[0.)" + std::to_string(k) + R"(,0.2,0.3],"orientation":)" +
+             (zero ? "[0,0,0,0]" : "[1,0,0,0]") + "}}";
+    }
+    out += "]}";
+  }
+  return out + "]}";
+}
+}  // namespace
+
+TEST_CASE("a large demonstration is decoded as it is parsed: bad ones end early, memory returns",
+          "[http][reliability][validation]") {
+  TestServer s;
+  s.post_json("/v1/scene-categories", R"({"name":"big"})");
+  const long before_kb = status_kb(s.pid(), "VmHWM");
+  REQUIRE(before_kb > 0);
+  // 700,000 observations (~59 MB) with an error in the second: the parse stops there. Before,
+  // the whole body became a document first (9.8 s, 841 MB).
+  const std::string bad = demonstration_text(70000, true);
+  REQUIRE(bad.size() > (55u << 20));
+  auto r = s.request("POST", "/v1/scene-categories/big/demonstrations", bad, "application/json");
+  CHECK(r.status == 422);
+  CHECK(r.json()["pointer"] == "/snapshots/0/objects/1/pose/orientation");
+  // The peak holds the body and little more (it was ~600 MB above it).
+  const long after_bad_kb = status_kb(s.pid(), "VmHWM");
+  CHECK(after_bad_kb - before_kb < 2 * 64 * 1024 + 50 * 1024);
+  // The largest demonstration a request may hold is stored; the decoded observations, not a
+  // document of the body, are what the parse holds, and the memory goes back afterwards.
+  auto ok = s.request("POST", "/v1/scene-categories/big/demonstrations",
+                      demonstration_text(20000, false), "application/json");
+  REQUIRE(ok.status == 201);
+  CHECK(ok.json()["observation_count"] == 200000);
+  CHECK(status_kb(s.pid(), "VmHWM") - before_kb < 250 * 1024);
+  CHECK(status_kb(s.pid(), "VmRSS") - before_kb < 100 * 1024);
+  // (Read without the contract check of TestServer, which takes seconds on 25 MB.)
+  auto full = http_request(s.port(), "GET", "/v1/scene-categories/big/demonstrations/1");
+  REQUIRE(full.status == 200);
+  CHECK(full.json()["snapshots"].size() == 20000);
+  CHECK(status_kb(s.pid(), "VmRSS") - before_kb < 100 * 1024);
 }

@@ -372,3 +372,34 @@ TEST_CASE("regression: a P2 map with non-numeric or too large samples is a clean
   std::ofstream(dir.file("m.pgm"), std::ios::binary) << "P2\n2 1\n255\n0 255\n";
   CHECK(load_ros_map(dir.file("m.yaml")).cells.size() == 2);
 }
+
+TEST_CASE("an import stops when asked and stores nothing; categories per import are capped",
+          "[import]") {
+  test::TempDir dir;
+  Database db(dir.file("asr.sqlite"));
+  auto c = db.acquire();
+  const std::string file = asr_ros_data("recordings/breakfast_merge.sqlite");
+  std::stop_source stop;
+  stop.request_stop();
+  ImportOptions stopped;
+  stopped.stop = stop.get_token();
+  CHECK_THROWS_AS(import_asr_ros_database(*c, file, stopped), Cancelled);
+  CHECK(count(*c, "scene_categories") == 0);
+  // A copy of the recording with 1001 more (empty) patterns than an import may hold.
+  const std::string many = dir.file("many.sqlite");
+  std::filesystem::copy_file(file, many);
+  {
+    Connection w(many);
+    for (std::size_t i = 0; i <= kMaxCategoriesPerImport; ++i)
+      w.exec("INSERT INTO recorded_patterns (name) VALUES ('extra_" + std::to_string(i) + "')");
+  }
+  try {
+    import_asr_ros_database(*c, many, {});
+    FAIL("imported more categories than the cap");
+  } catch (const InvalidArgument& e) {
+    CHECK(std::string(e.what()).find("at most 1000") != std::string::npos);
+  }
+  CHECK(count(*c, "scene_categories") == 0);
+  // Unstopped and within the cap, the same recording imports.
+  CHECK(!import_asr_ros_database(*c, file, {}).categories.empty());
+}
