@@ -48,6 +48,10 @@ add_library(asr_engine STATIC
   engine/prediction/pose_predictor.cpp
   engine/prediction/scene_sampler.cpp
   engine/robot/robot_model.cpp
+  engine/scene/cost_grid.cpp
+  engine/common/executor.cpp
+  engine/nbv/candidates.cpp
+  engine/nbv/view_rating.cpp
   engine/nbv/planner.cpp
   engine/search/world_model.cpp
   engine/search/coverage_search.cpp

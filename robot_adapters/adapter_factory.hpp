@@ -37,7 +37,7 @@ struct AdapterSpec {
 struct AdapterContext {
   std::vector<scene::ObjectPlacement> world;
   std::map<std::string, scene::ObjectTypeInfo> types;
-  const nbv::CostGrid* cost_grid = nullptr;  // outlives the adapter
+  const scene::CostGrid* cost_grid = nullptr;  // outlives the adapter
   std::uint64_t seed = 1;
 };
 

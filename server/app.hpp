@@ -7,6 +7,9 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <thread>
+
+#include "engine/common/executor.hpp"
 
 #include "server/auth.hpp"
 #include "server/cost_grid_cache.hpp"
@@ -25,6 +28,9 @@ namespace asr::server {
 constexpr std::size_t kDefaultBodyLimit = 1u << 20;  // 1 MiB
 constexpr std::size_t kDemonstrationBodyLimit = 64u << 20;
 constexpr std::size_t kEnvironmentBodyLimit = 16u << 20;
+// Threads of the shared compute pool: more than 4 did not make a next-best-view faster on the
+// bench (bench_nbv, docs/PERFORMANCE.md), and requests run side by side besides.
+constexpr std::size_t kMaxComputeThreads = 4;
 constexpr std::size_t kImportBodyLimit = 64u << 20;
 
 struct AppOptions {
@@ -58,6 +64,8 @@ class App {
   Metrics& metrics() { return metrics_; }
   RecognizerCache& recognizers() { return recognizers_; }
   CostGridCache& cost_grids() { return cost_grids_; }
+  // The threads a request's parallel loops (next-best-view candidates) borrow, shared by all.
+  Executor& compute_pool() { return compute_pool_; }
   SessionManager& sessions() { return sessions_; }
   storage::Database& db() { return db_; }
   const AppOptions& options() const { return options_; }
@@ -88,6 +96,8 @@ class App {
   Metrics metrics_;
   RecognizerCache recognizers_;
   CostGridCache cost_grids_;
+  ThreadPool compute_pool_{
+      std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, kMaxComputeThreads)};
   SessionManager sessions_;  // last: its running sessions stop first
   std::atomic<bool> draining_{false};
   std::atomic<int> event_streams_{0};

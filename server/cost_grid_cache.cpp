@@ -5,9 +5,9 @@
 
 namespace asr::server {
 
-std::shared_ptr<const nbv::CostGrid> CostGridCache::get(storage::Database& db,
-                                                        const std::string& name,
-                                                        const nbv::NbvParameters& p) {
+std::shared_ptr<const scene::CostGrid> CostGridCache::get(storage::Database& db,
+                                                          const std::string& name,
+                                                          const nbv::NbvParameters& p) {
   auto c = db.acquire();
   storage::Transaction tx(*c, storage::Transaction::Kind::Read);
   const auto version = storage::environment_version(*c, name);
@@ -20,8 +20,8 @@ std::shared_ptr<const nbv::CostGrid> CostGridCache::get(storage::Database& db,
   }
   auto env = storage::get_environment(*c, name);
   if (!env->occupancy) return nullptr;
-  auto grid = std::make_shared<const nbv::CostGrid>(*env->occupancy, p.occupancy_threshold,
-                                                    p.robot_radius_m, p.inflation_m);
+  auto grid = std::make_shared<const scene::CostGrid>(*env->occupancy, p.occupancy_threshold,
+                                                      p.robot_radius_m, p.inflation_m);
   std::lock_guard lock(mutex_);
   if (grids_.size() > 16) grids_.clear();  // a handful of rooms at a time
   grids_[key] = grid;

@@ -15,13 +15,13 @@ namespace asr::server {
 class CostGridCache {
  public:
   // nullptr if the environment has no occupancy grid; NotFound if it does not exist.
-  std::shared_ptr<const nbv::CostGrid> get(storage::Database& db, const std::string& name,
-                                           const nbv::NbvParameters& p);
+  std::shared_ptr<const scene::CostGrid> get(storage::Database& db, const std::string& name,
+                                             const nbv::NbvParameters& p);
 
  private:
   using Key = std::tuple<std::string, std::int64_t, int, double, double>;
   std::mutex mutex_;
-  std::map<Key, std::shared_ptr<const nbv::CostGrid>> grids_;
+  std::map<Key, std::shared_ptr<const scene::CostGrid>> grids_;
 };
 
 }  // namespace asr::server

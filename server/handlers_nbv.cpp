@@ -97,13 +97,13 @@ nbv::NbvParameters read_parameters(const json& body) {
   if (const auto* f = optional_field(*v, "frustum_mode")) {
     const std::string m = as_string(*f, base + "/frustum_mode", 20);
     if (m == "intersection")
-      p.frustum_mode = nbv::FrustumMode::Intersection;
+      p.frustum_mode = geometry::FrustumMode::Intersection;
     else if (m == "left")
-      p.frustum_mode = nbv::FrustumMode::Left;
+      p.frustum_mode = geometry::FrustumMode::Left;
     else if (m == "right")
-      p.frustum_mode = nbv::FrustumMode::Right;
+      p.frustum_mode = geometry::FrustumMode::Right;
     else if (m == "union")
-      p.frustum_mode = nbv::FrustumMode::Union;
+      p.frustum_mode = geometry::FrustumMode::Union;
     else
       throw InvalidArgument(base + "/frustum_mode", "must be intersection, left, right or union");
   }
@@ -229,8 +229,8 @@ HttpResponse next_best_view(App& app, const HttpRequest& req) {
     }
   }
   fill_detection_seconds(app, r.predictions, r.parameters);
-  r.parameters.threads = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
-  std::shared_ptr<const nbv::CostGrid> grid;
+  r.executor = &app.compute_pool();
+  std::shared_ptr<const scene::CostGrid> grid;
   if (const auto* env = optional_field(body, "environment")) {
     grid = app.cost_grids().get(app.db(), as_string(*env, "/environment", 200), r.parameters);
     r.cost_grid = grid.get();

@@ -108,7 +108,6 @@ std::shared_ptr<LiveSession> SessionManager::build(
   }
   check_required_scenes(cfg, models);
   search::apply_object_types(cfg, context.types);
-  cfg.nbv.threads = 1;  // sessions run side by side on the session executor
   s->robot = robot_adapters::make_adapter(spec, std::move(context));
   if (!s->robot.deterministic)
     s->recorder =

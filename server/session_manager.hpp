@@ -31,7 +31,7 @@ struct LiveSession {
   json request;
   std::vector<std::shared_ptr<const CompiledModel>> models;
   std::vector<std::unique_ptr<scene::Demonstration>> demonstrations;
-  std::unique_ptr<nbv::CostGrid> grid;
+  std::unique_ptr<scene::CostGrid> grid;
   robot_adapters::Adapter robot;
   std::unique_ptr<robot_adapters::RecordingPort> recorder;  // robots that are not deterministic
   std::unique_ptr<search::AsrSession> session;

@@ -48,7 +48,7 @@ class SimRobotService {
   void sleep_scaled(double simulated_seconds) const;
 
   SimRobotServiceOptions options_;
-  std::unique_ptr<nbv::CostGrid> grid_;
+  std::unique_ptr<scene::CostGrid> grid_;
   std::unique_ptr<robot_adapters::SimRobot> robot_;
   Router router_;
   std::mutex mutex_;  // the robot is one: one command at a time

@@ -13,8 +13,8 @@ SimWorld load_sim_world(storage::Connection& c, const std::string& environment,
   SimWorld w;
   w.objects = env->objects;
   if (env->occupancy) {
-    w.grid = std::make_unique<nbv::CostGrid>(*env->occupancy, nbv.occupancy_threshold,
-                                             nbv.robot_radius_m, nbv.inflation_m);
+    w.grid = std::make_unique<scene::CostGrid>(*env->occupancy, nbv.occupancy_threshold,
+                                               nbv.robot_radius_m, nbv.inflation_m);
   }
   for (const auto& t : storage::list_object_types(c)) w.types[t.type] = t;
   return w;

@@ -16,7 +16,7 @@ namespace asr::server {
 struct SimWorld {
   std::vector<scene::ObjectPlacement> objects;
   std::map<std::string, scene::ObjectTypeInfo> types;
-  std::unique_ptr<nbv::CostGrid> grid;  // null without an occupancy map
+  std::unique_ptr<scene::CostGrid> grid;  // null without an occupancy map
 };
 
 // Throws NotFound for an unknown environment.

@@ -19,6 +19,7 @@ add_executable(unit_engine
   unit/engine/test_ism.cpp
   unit/engine/test_prediction.cpp
   unit/engine/test_nbv.cpp
+  unit/engine/test_executor.cpp
   unit/engine/test_world_model.cpp
   unit/engine/test_coverage_search.cpp
   unit/engine/test_orientation.cpp

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <tuple>
 #include <unordered_map>
 
@@ -259,69 +260,49 @@ void add_ring(const Input& in, const CompiledVote& cv, const VotedPose& vp, doub
   }
 }
 
-std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
-                                                  const std::vector<Input>& inputs,
-                                                  const RecognitionParameters& params,
-                                                  RecognitionStats& stats) const {
-  const bool asr_ros = compat == Compatibility::AsrRos;
-  const double b = params.bin_size_m;
-  const double rho2 = 0.75 * b * b;  // ρ = (√3/2)·b, the bin diagonal's half
-  const double alpha = geometry::deg_to_rad(params.max_projection_angle_deg);
-  const double cos_alpha = std::cos(alpha);
-  const double cos_half_alpha = std::cos(alpha / 2.0);
-  const double sigma = 0.735534 * b;
-  const double two_sigma2 = 2.0 * sigma * sigma;
+// One evaluation of one ISM over the current inputs (§3), in stages: the votes (§3.1), the
+// accumulator of bins (§3.2), the best origin of each bin with its supports (§3.3–3.4) and the
+// merge of equal results (§3.5).
+class IsmEvaluation {
+ public:
+  IsmEvaluation(const CompiledIsm& m, const std::vector<Input>& inputs,
+                const RecognitionParameters& params, bool asr_ros, RecognitionStats& stats)
+      : m_(m),
+        inputs_(inputs),
+        params_(params),
+        stats_(stats),
+        asr_ros_(asr_ros),
+        simple_rater_(params.rater == Rater::Simple),
+        exhaustive_(params.exhaustive),
+        b_(params.bin_size_m),
+        rho2_(0.75 * b_ * b_),  // ρ = (√3/2)·b, the bin diagonal's half
+        alpha_(geometry::deg_to_rad(params.max_projection_angle_deg)),
+        cos_alpha_(std::cos(alpha_)),
+        cos_half_alpha_(std::cos(alpha_ / 2.0)),
+        two_sigma2_(2.0 * (0.735534 * b_) * (0.735534 * b_)) {}
 
-  // 1. Voting (§3.1).
-  std::vector<VotedPose> vps;
-  // How many member keys each source can stand for here (> 1 only for wildcard ids).
-  std::vector<int> keys_of_source(inputs.size(), 0);
-  for (std::size_t s = 0; s < inputs.size(); ++s) {
-    const Input& in = inputs[s];
-    auto it = m.members_by_type.find(in.type);
-    if (it == m.members_by_type.end()) continue;
-    for (int k : it->second) {
-      const CompiledMember& mem = m.members[k];
-      if (!in.id.empty() && in.id != mem.key.instance_id) continue;
-      ++keys_of_source[s];
-      for (std::size_t v = 0; v < mem.votes.size(); ++v) {
-        const CompiledVote& cv = mem.votes[v];
-        VotedPose vp;
-        vp.p = in.pose.position +
-               cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
-        vp.q = in.pose.orientation * cv.o2r_rot;
-        vp.member = k;
-        vp.source = static_cast<int>(s);
-        vp.vote = static_cast<int>(v);
-        vp.weight = in.weight;
-        vps.push_back(vp);
-        if (in.symmetry_axis.squaredNorm() > 0) add_ring(in, cv, vp, rho2, vps);
-      }
+  std::vector<IsmResult> run() {
+    cast_votes();
+    stats_.votes_cast += vps_.size();
+    if (vps_.empty()) return {};
+    sort_in_origin_order();
+    fill_bins();
+    stats_.bins += bins_.size();
+    std::vector<IsmResult> results;
+    for (int bin_id : bins_in_key_order()) {
+      auto best = best_origin(bins_[static_cast<std::size_t>(bin_id)]);
+      if (best && best->confidence > 0.0) results.push_back(std::move(*best));
     }
+    return merge_equal(std::move(results));
   }
-  stats.votes_cast += vps.size();
-  if (vps.empty()) return {};
 
-  // Origin order within a bin (ring copies last: they are no origins).
-  std::sort(vps.begin(), vps.end(), [&](const VotedPose& a, const VotedPose& c) {
-    if (a.ring != c.ring) return c.ring;
-    if (asr_ros && a.member != c.member) return a.member < c.member;
-    if (a.weight != c.weight) return a.weight > c.weight;
-    if (a.source != c.source) return a.source < c.source;
-    const int ta = m.members[a.member].votes[a.vote].snapshot_index;
-    const int tc = m.members[c.member].votes[c.vote].snapshot_index;
-    if (ta != tc) return ta < tc;
-    if (a.member != c.member) return a.member < c.member;
-    return a.vote < c.vote;
-  });
-
-  // 2. Accumulator over positions (§3.2). Each bin keeps its votes grouped by member, then
-  // by source (heavier sources first), computed once.
+ private:
+  // Votes of one (member, source) pair in a bin, and a member's groups in a bin.
   struct Group {
     int member;
     int source;
     double weight;
-    std::size_t begin, end;  // range in Bin::votes
+    std::size_t begin, end;  // range in Bin::grouped
   };
   struct MemberRange {
     int member;
@@ -334,16 +315,68 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
     std::vector<Group> groups;
     std::vector<MemberRange> members;
   };
-  std::unordered_map<BinKey, int, BinKeyHash> bin_of;
-  std::vector<Bin> bins;
-  for (std::size_t i = 0; i < vps.size(); ++i) {
-    const BinKey k{bin_index(vps[i].p.x(), b), bin_index(vps[i].p.y(), b),
-                   bin_index(vps[i].p.z(), b)};
-    auto [it, inserted] = bin_of.emplace(k, static_cast<int>(bins.size()));
-    if (inserted) bins.push_back(Bin{k, {}, {}, {}, {}});
-    bins[it->second].votes.push_back(static_cast<int>(i));
+
+  // 1. Voting (§3.1): every source votes with every vote of each member key it can stand for.
+  void cast_votes() {
+    keys_of_source_.assign(inputs_.size(), 0);
+    for (std::size_t s = 0; s < inputs_.size(); ++s) {
+      const Input& in = inputs_[s];
+      auto it = m_.members_by_type.find(in.type);
+      if (it == m_.members_by_type.end()) continue;
+      for (int k : it->second) {
+        const CompiledMember& mem = m_.members[static_cast<std::size_t>(k)];
+        if (!in.id.empty() && in.id != mem.key.instance_id) continue;
+        ++keys_of_source_[s];
+        for (std::size_t v = 0; v < mem.votes.size(); ++v) {
+          const CompiledVote& cv = mem.votes[v];
+          VotedPose vp;
+          vp.p = in.pose.position +
+                 cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
+          vp.q = in.pose.orientation * cv.o2r_rot;
+          vp.member = k;
+          vp.source = static_cast<int>(s);
+          vp.vote = static_cast<int>(v);
+          vp.weight = in.weight;
+          vps_.push_back(vp);
+          if (in.symmetry_axis.squaredNorm() > 0) add_ring(in, cv, vp, rho2_, vps_);
+        }
+      }
+    }
   }
-  for (Bin& bin : bins) {
+
+  // The order origins are tried in within a bin (ring copies last: they are no origins).
+  void sort_in_origin_order() {
+    std::sort(vps_.begin(), vps_.end(), [&](const VotedPose& a, const VotedPose& c) {
+      if (a.ring != c.ring) return c.ring;
+      if (asr_ros_ && a.member != c.member) return a.member < c.member;
+      if (a.weight != c.weight) return a.weight > c.weight;
+      if (a.source != c.source) return a.source < c.source;
+      const int ta = snapshot_of(a), tc = snapshot_of(c);
+      if (ta != tc) return ta < tc;
+      if (a.member != c.member) return a.member < c.member;
+      return a.vote < c.vote;
+    });
+  }
+  int snapshot_of(const VotedPose& v) const {
+    return m_.members[static_cast<std::size_t>(v.member)]
+        .votes[static_cast<std::size_t>(v.vote)]
+        .snapshot_index;
+  }
+
+  // 2. The accumulator over positions (§3.2). Each bin keeps its votes grouped by member, then
+  // by source (heavier sources first), computed once.
+  void fill_bins() {
+    for (std::size_t i = 0; i < vps_.size(); ++i) {
+      const BinKey k{bin_index(vps_[i].p.x(), b_), bin_index(vps_[i].p.y(), b_),
+                     bin_index(vps_[i].p.z(), b_)};
+      auto [it, inserted] = bin_of_.emplace(k, static_cast<int>(bins_.size()));
+      if (inserted) bins_.push_back(Bin{k, {}, {}, {}, {}});
+      bins_[static_cast<std::size_t>(it->second)].votes.push_back(static_cast<int>(i));
+    }
+    for (Bin& bin : bins_) group_votes(bin);
+  }
+  void group_votes(Bin& bin) const {
+    const auto& vps = vps_;
     bin.grouped = bin.votes;
     std::sort(bin.grouped.begin(), bin.grouped.end(), [&](int a, int c) {
       if (vps[a].member != vps[c].member) return vps[a].member < vps[c].member;
@@ -366,77 +399,68 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
       i = j;
     }
   }
-  std::vector<int> order_of_bins(bins.size());
-  for (std::size_t i = 0; i < bins.size(); ++i) order_of_bins[i] = static_cast<int>(i);
-  std::sort(order_of_bins.begin(), order_of_bins.end(),
-            [&](int a, int c) { return bins[a].key < bins[c].key; });
-  stats.bins += bins.size();
+  std::vector<int> bins_in_key_order() const {
+    std::vector<int> order(bins_.size());
+    for (std::size_t i = 0; i < bins_.size(); ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(),
+              [&](int a, int c) { return bins_[a].key < bins_[c].key; });
+    return order;
+  }
 
-  const std::size_t n_members = m.members.size();
-  std::vector<double> max_weight(n_members, 0.0);
-  std::vector<char> member_used(n_members);
-  std::vector<char> source_used(inputs.size());
-  std::vector<int> neighbours;  // bin ids
-  // For each member, its ranges in the neighbour bins: (bin id, member range index).
-  std::vector<std::vector<std::pair<int, std::size_t>>> member_lists(n_members);
-  std::vector<int> member_order;
-  std::vector<Support> candidates;
-  std::vector<IsmResult> results;
-  const bool simple_rater = params.rater == Rater::Simple;
-  const bool exhaustive = params.exhaustive;
-
-  // 3. Each bin (§3.3).
-  for (int bin_id : order_of_bins) {
-    const Bin& here = bins[bin_id];
-    const std::vector<int>& bin = here.votes;
-    neighbours.clear();
-    if (exhaustive) {
-      for (std::size_t i = 0; i < bins.size(); ++i) neighbours.push_back(static_cast<int>(i));
+  // The member keys voting in the bins around `here` (all bins when exhaustive), each with its
+  // best weight there, heaviest first: heavy keys first tighten the bound soonest.
+  void gather_neighbourhood(const Bin& here) {
+    std::vector<int> neighbours;
+    if (exhaustive_) {
+      for (std::size_t i = 0; i < bins_.size(); ++i) neighbours.push_back(static_cast<int>(i));
     } else {
-      for (long long dx = -1; dx <= 1; ++dx) {
-        for (long long dy = -1; dy <= 1; ++dy) {
+      for (long long dx = -1; dx <= 1; ++dx)
+        for (long long dy = -1; dy <= 1; ++dy)
           for (long long dz = -1; dz <= 1; ++dz) {
-            auto it = bin_of.find(BinKey{here.key.x + dx, here.key.y + dy, here.key.z + dz});
-            if (it != bin_of.end()) neighbours.push_back(it->second);
+            auto it = bin_of_.find(BinKey{here.key.x + dx, here.key.y + dy, here.key.z + dz});
+            if (it != bin_of_.end()) neighbours.push_back(it->second);
           }
-        }
-      }
     }
-    for (int k : member_order) {
-      max_weight[k] = 0.0;
-      member_lists[k].clear();
+    max_weight_.resize(m_.members.size(), 0.0);
+    member_lists_.resize(m_.members.size());
+    for (int k : member_order_) {
+      max_weight_[k] = 0.0;
+      member_lists_[k].clear();
     }
-    member_order.clear();
+    member_order_.clear();
     for (int nb : neighbours) {
-      const Bin& other = bins[nb];
+      const Bin& other = bins_[static_cast<std::size_t>(nb)];
       for (std::size_t r = 0; r < other.members.size(); ++r) {
         const int k = other.members[r].member;
-        if (member_lists[k].empty()) member_order.push_back(k);
-        member_lists[k].emplace_back(nb, r);
-        max_weight[k] = std::max(max_weight[k], other.groups[other.members[r].begin].weight);
+        if (member_lists_[k].empty()) member_order_.push_back(k);
+        member_lists_[k].emplace_back(nb, r);
+        max_weight_[k] = std::max(max_weight_[k], other.groups[other.members[r].begin].weight);
       }
     }
-    // Members by descending best weight: heavy keys first tighten the bound soonest.
-    std::sort(member_order.begin(), member_order.end(), [&](int a, int c) {
-      if (max_weight[a] != max_weight[c]) return max_weight[a] > max_weight[c];
+    std::sort(member_order_.begin(), member_order_.end(), [&](int a, int c) {
+      if (max_weight_[a] != max_weight_[c]) return max_weight_[a] > max_weight_[c];
       return a < c;
     });
-    // Upper bound of any origin's confidence in this bin: its weight plus the best weight of
-    // every other member key nearby. Scores never exceed the source weight.
-    double total = 0.0;
-    for (int k : member_order) total += max_weight[k];
-    auto upper_bound = [&](const VotedPose& o) {
-      return (o.weight + total - max_weight[o.member]) / m.expected_max_weight;
-    };
-    double bin_bound = 0.0;
-    for (int o : bin) bin_bound = std::max(bin_bound, upper_bound(vps[o]));
+    total_weight_ = 0.0;
+    for (int k : member_order_) total_weight_ += max_weight_[k];
+  }
+  // What origin o could reach at best: its weight plus the best weight of every other member key
+  // nearby (scores never exceed the source weight).
+  double optimistic_weight(const VotedPose& o) const {
+    return o.weight + total_weight_ - max_weight_[o.member];
+  }
 
-    IsmResult best;
-    bool have_best = false;
+  // 3. The best origin of a bin (§3.3), by branch and bound over its origins.
+  std::optional<IsmResult> best_origin(const Bin& here) {
+    gather_neighbourhood(here);
+    double bin_bound = 0.0;
+    for (int o : here.votes)
+      bin_bound = std::max(bin_bound, optimistic_weight(vps_[o]) / m_.expected_max_weight);
+    std::optional<IsmResult> best;
     const VotedPose* previous = nullptr;
-    for (int oi : bin) {
-      stop_if_requested(params.stop);
-      const VotedPose& o = vps[oi];
+    for (int oi : here.votes) {
+      stop_if_requested(params_.stop);
+      const VotedPose& o = vps_[oi];
       if (o.ring) break;  // the rest of the bin are ring copies
       if (previous && previous->member == o.member &&
           (previous->p - o.p).norm() < geometry::kPoseEpsM &&
@@ -444,144 +468,192 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
         continue;  // the same origin again: the same result
       }
       previous = &o;
-      if (!exhaustive && have_best && upper_bound(o) <= best.confidence + kImprovementEps) continue;
-      ++stats.origins_evaluated;
-      const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
-      // Branch and bound: `optimistic` is what this origin could still reach if every key not
-      // yet examined contributed its best weight (an upper bound of the assignment below).
-      const double target =
-          have_best ? (best.confidence + kImprovementEps) * m.expected_max_weight : -1.0;
-      double optimistic = o.weight + total - max_weight[o.member];
-      bool hopeless = false;
-      candidates.clear();
-      for (int k : member_order) {
-        if (k == o.member) continue;
-        double best_k = 0.0;
-        // The best score of a supporting source that no other key can claim: lighter sources
-        // of this key cannot win the assignment against it (scores never exceed weights).
-        double claimed = -std::numeric_limits<double>::infinity();
-        for (const auto& [nb, r] : member_lists[k]) {
-          const Bin& other = bins[nb];
-          for (std::size_t g = other.members[r].begin; g < other.members[r].end; ++g) {
-            const Group& grp = other.groups[g];
-            if (grp.source == o.source) continue;
-            if (!exhaustive && keys_of_source[grp.source] == 1 &&
-                (grp.weight < claimed || (simple_rater && grp.weight <= claimed))) {
-              continue;
-            }
-            const Input& s = inputs[grp.source];
-            double best_g = -std::numeric_limits<double>::infinity();
-            for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
-              const VotedPose& u = vps[other.grouped[idx]];
-              const double d2 = (u.p - o.p).squaredNorm();
-              if (asr_ros ? d2 >= rho2 : d2 > rho2) continue;
-              ++stats.support_tests;
-              const CompiledVote& v = m.members[k].votes[u.vote];
-              const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
-              const double e2 = (s.pose.position - predicted).squaredNorm();
-              if (e2 > rho2) continue;
-              double angle;
-              if (asr_ros) {
-                const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
-                if (!(c > cos_alpha)) continue;
-                angle = std::acos(c);
-              } else if (s.symmetry_axis.squaredNorm() > 0) {
-                // A rotation-invariant object: only its symmetry axis carries information.
-                const double c = std::clamp((R_o * v.r2o_rot_y).dot(s.symmetry_axis), -1.0, 1.0);
-                if (!(c > cos_alpha)) continue;
-                angle = std::acos(c);
-              } else {
-                const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
-                if (!(w > cos_half_alpha)) continue;
-                angle = 2.0 * std::acos(std::min(1.0, w));
-              }
-              if (simple_rater) {
-                best_g = s.weight;
-                if (exhaustive) continue;
-                break;  // every supporting vote of this source scores the same
-              }
-              best_g = std::max(
-                  best_g, s.weight - 1.0 +
-                              std::exp(-e2 / two_sigma2) * geometry::kernel(angle, 2.0 * alpha));
-            }
-            if (best_g > -std::numeric_limits<double>::infinity()) {
-              candidates.push_back(Support{k, grp.source, best_g});
-              best_k = std::max(best_k, best_g);
-              if (keys_of_source[grp.source] == 1) claimed = std::max(claimed, best_g);
-            }
+      const double bar = best ? best->confidence + kImprovementEps : -1.0;
+      if (!exhaustive_ && best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
+      ++stats_.origins_evaluated;
+      candidates_.clear();
+      if (!collect_supports(o, best ? bar * m_.expected_max_weight : -1.0, candidates_)) continue;
+      IsmResult result = assign(o, candidates_);
+      if (!best || result.confidence > bar) best = std::move(result);
+      if (best->confidence >= kEarlyStopConfidence) break;
+      if (!exhaustive_ && best->confidence >= bin_bound - kImprovementEps) break;
+    }
+    return best;
+  }
+
+  // The supporting sources of origin o for each other member key nearby. False as soon as the
+  // bound proves o cannot reach `target` (a weight): `optimistic` is what o could still reach if
+  // every key not yet examined contributed its best weight.
+  bool collect_supports(const VotedPose& o, double target, std::vector<Support>& out) {
+    const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
+    double optimistic = optimistic_weight(o);
+    for (int k : member_order_) {
+      if (k == o.member) continue;
+      double best_k = 0.0;
+      // The best score of a supporting source that no other key can claim: lighter sources of
+      // this key cannot win the assignment against it (scores never exceed weights).
+      double claimed = -std::numeric_limits<double>::infinity();
+      for (const auto& [nb, r] : member_lists_[k]) {
+        const Bin& other = bins_[static_cast<std::size_t>(nb)];
+        for (std::size_t g = other.members[r].begin; g < other.members[r].end; ++g) {
+          const Group& grp = other.groups[g];
+          if (grp.source == o.source) continue;
+          if (!exhaustive_ && keys_of_source_[grp.source] == 1 &&
+              (grp.weight < claimed || (simple_rater_ && grp.weight <= claimed))) {
+            continue;
+          }
+          const double score = group_score(o, R_o, k, other, grp);
+          if (score > -std::numeric_limits<double>::infinity()) {
+            out.push_back(Support{k, grp.source, score});
+            best_k = std::max(best_k, score);
+            if (keys_of_source_[grp.source] == 1) claimed = std::max(claimed, score);
           }
         }
-        optimistic += best_k - max_weight[k];
-        if (!exhaustive && optimistic <= target) {
-          hopeless = true;
-          break;
-        }
       }
-      if (hopeless) continue;
-      // Assignment: one supporting vote per key, one key per source, greedy by score.
-      std::sort(candidates.begin(), candidates.end(), [](const Support& a, const Support& c) {
-        if (a.score != c.score) return a.score > c.score;
-        if (a.member != c.member) return a.member < c.member;
-        return a.source < c.source;
-      });
-      std::fill(member_used.begin(), member_used.end(), 0);
-      std::fill(source_used.begin(), source_used.end(), 0);
-      member_used[o.member] = 1;
-      source_used[o.source] = 1;
-      std::vector<Support> accepted;
-      for (const Support& c : candidates) {
-        if (member_used[c.member] || source_used[c.source]) continue;
-        member_used[c.member] = 1;
-        source_used[c.source] = 1;
-        accepted.push_back(c);
-      }
-      std::sort(accepted.begin(), accepted.end(),
-                [](const Support& a, const Support& c) { return a.member < c.member; });
-      double sum = o.weight;
-      for (const Support& a : accepted) sum += a.score;
-      const double confidence = sum / m.expected_max_weight;
-      if (!have_best || confidence > best.confidence + kImprovementEps) {
-        have_best = true;
-        best.reference = Pose(o.p, o.q);
-        best.confidence = confidence;
-        best.weight = sum;
-        best.origin_member = o.member;
-        best.origin_source = o.source;
-        best.origin_snapshot = m.members[o.member].votes[o.vote].snapshot_index;
-        best.origin_vote = o.vote;
-        best.origin_weight = o.weight;
-        best.supports = std::move(accepted);
-      }
-      if (best.confidence >= kEarlyStopConfidence) break;
-      if (!exhaustive && best.confidence >= bin_bound - kImprovementEps) break;
+      optimistic += best_k - max_weight_[k];
+      if (!exhaustive_ && optimistic <= target) return false;
     }
-    if (have_best && best.confidence > 0.0) results.push_back(std::move(best));
+    return true;
+  }
+
+  // The best score (§3.4) of the source of `grp` supporting origin o as member k through one of
+  // its votes in `other`; −∞ if none supports it.
+  double group_score(const VotedPose& o, const Eigen::Matrix3d& R_o, int k, const Bin& other,
+                     const Group& grp) {
+    const Input& s = inputs_[static_cast<std::size_t>(grp.source)];
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
+      const VotedPose& u = vps_[other.grouped[idx]];
+      const double d2 = (u.p - o.p).squaredNorm();
+      if (asr_ros_ ? d2 >= rho2_ : d2 > rho2_) continue;
+      ++stats_.support_tests;
+      const CompiledVote& v =
+          m_.members[static_cast<std::size_t>(k)].votes[static_cast<std::size_t>(u.vote)];
+      const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
+      const double e2 = (s.pose.position - predicted).squaredNorm();
+      if (e2 > rho2_) continue;
+      const auto angle = support_angle(s, o, R_o, v);
+      if (!angle) continue;
+      if (simple_rater_) {
+        best = s.weight;
+        if (exhaustive_) continue;
+        break;  // every supporting vote of this source scores the same
+      }
+      best =
+          std::max(best, s.weight - 1.0 +
+                             std::exp(-e2 / two_sigma2_) * geometry::kernel(*angle, 2.0 * alpha_));
+    }
+    return best;
+  }
+
+  // The angle between the source's orientation and the one vote v predicts from origin o, if
+  // within the projection angle α (only the x axis as asr-ros compares; only the symmetry axis
+  // of a rotation-invariant source; else the whole rotation).
+  std::optional<double> support_angle(const Input& s, const VotedPose& o,
+                                      const Eigen::Matrix3d& R_o, const CompiledVote& v) const {
+    if (asr_ros_) {
+      const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
+      if (!(c > cos_alpha_)) return std::nullopt;
+      return std::acos(c);
+    }
+    if (s.symmetry_axis.squaredNorm() > 0) {
+      const double c = std::clamp((R_o * v.r2o_rot_y).dot(s.symmetry_axis), -1.0, 1.0);
+      if (!(c > cos_alpha_)) return std::nullopt;
+      return std::acos(c);
+    }
+    const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
+    if (!(w > cos_half_alpha_)) return std::nullopt;
+    return 2.0 * std::acos(std::min(1.0, w));
+  }
+
+  // The assignment (§3.3): one supporting source per key, one key per source, greedy by score.
+  IsmResult assign(const VotedPose& o, std::vector<Support>& candidates) {
+    std::sort(candidates.begin(), candidates.end(), [](const Support& a, const Support& c) {
+      if (a.score != c.score) return a.score > c.score;
+      if (a.member != c.member) return a.member < c.member;
+      return a.source < c.source;
+    });
+    auto& member_used = member_used_;
+    auto& source_used = source_used_;
+    member_used.assign(m_.members.size(), 0);
+    source_used.assign(inputs_.size(), 0);
+    member_used[static_cast<std::size_t>(o.member)] = 1;
+    source_used[static_cast<std::size_t>(o.source)] = 1;
+    IsmResult r;
+    for (const Support& c : candidates) {
+      if (member_used[c.member] || source_used[c.source]) continue;
+      member_used[c.member] = 1;
+      source_used[c.source] = 1;
+      r.supports.push_back(c);
+    }
+    std::sort(r.supports.begin(), r.supports.end(),
+              [](const Support& a, const Support& c) { return a.member < c.member; });
+    double sum = o.weight;
+    for (const Support& a : r.supports) sum += a.score;
+    r.reference = Pose(o.p, o.q);
+    r.confidence = sum / m_.expected_max_weight;
+    r.weight = sum;
+    r.origin_member = o.member;
+    r.origin_source = o.source;
+    r.origin_snapshot = snapshot_of(o);
+    r.origin_vote = o.vote;
+    r.origin_weight = o.weight;
+    return r;
   }
 
   // 4. Results with equal reference poses merge, keeping the higher confidence (§3.5).
-  std::vector<int> order(results.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-  std::sort(order.begin(), order.end(), [&](int a, int c) {
-    return results[a].reference.position.x() < results[c].reference.position.x();
-  });
-  std::vector<char> dropped(results.size());
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    if (dropped[order[i]]) continue;
-    for (std::size_t j = i + 1; j < order.size(); ++j) {
-      const auto& a = results[order[i]];
-      const auto& c = results[order[j]];
-      if (c.reference.position.x() - a.reference.position.x() > geometry::kPoseEpsM) break;
-      if (dropped[order[j]] || !pose_equal(a.reference, c.reference)) continue;
-      const bool keep_first = a.confidence >= c.confidence;
-      dropped[keep_first ? order[j] : order[i]] = 1;
-      if (!keep_first) break;
+  static std::vector<IsmResult> merge_equal(std::vector<IsmResult> results) {
+    std::vector<int> order(results.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(), [&](int a, int c) {
+      return results[a].reference.position.x() < results[c].reference.position.x();
+    });
+    std::vector<char> dropped(results.size());
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      if (dropped[order[i]]) continue;
+      for (std::size_t j = i + 1; j < order.size(); ++j) {
+        const auto& a = results[order[i]];
+        const auto& c = results[order[j]];
+        if (c.reference.position.x() - a.reference.position.x() > geometry::kPoseEpsM) break;
+        if (dropped[order[j]] || !pose_equal(a.reference, c.reference)) continue;
+        const bool keep_first = a.confidence >= c.confidence;
+        dropped[keep_first ? order[j] : order[i]] = 1;
+        if (!keep_first) break;
+      }
     }
+    std::vector<IsmResult> merged;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      if (!dropped[i]) merged.push_back(std::move(results[i]));
+    }
+    return merged;
   }
-  std::vector<IsmResult> merged;
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    if (!dropped[i]) merged.push_back(std::move(results[i]));
-  }
-  return merged;
+
+  const CompiledIsm& m_;
+  const std::vector<Input>& inputs_;
+  const RecognitionParameters& params_;
+  RecognitionStats& stats_;
+  const bool asr_ros_, simple_rater_, exhaustive_;
+  const double b_, rho2_, alpha_, cos_alpha_, cos_half_alpha_, two_sigma2_;
+
+  std::vector<VotedPose> vps_;
+  std::vector<int> keys_of_source_;  // member keys each source can stand for (> 1: wildcard id)
+  std::vector<Bin> bins_;
+  std::unordered_map<BinKey, int, BinKeyHash> bin_of_;
+  // The neighbourhood of the bin being evaluated.
+  std::vector<double> max_weight_;                                      // per member
+  std::vector<std::vector<std::pair<int, std::size_t>>> member_lists_;  // (bin, member range)
+  std::vector<int> member_order_;
+  double total_weight_ = 0.0;
+  // Work space of one origin.
+  std::vector<Support> candidates_;
+  std::vector<char> member_used_, source_used_;
+};
+
+std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
+                                                  const std::vector<Input>& inputs,
+                                                  const RecognitionParameters& params,
+                                                  RecognitionStats& stats) const {
+  return IsmEvaluation(m, inputs, params, compat == Compatibility::AsrRos, stats).run();
 }
 
 SceneInstance Recognizer::Impl::build_instance(

@@ -11,83 +11,20 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/executor.hpp"
+#include "engine/geometry/frustum.hpp"
 #include "engine/geometry/pose.hpp"
 #include "engine/robot/robot_model.hpp"
+#include "engine/scene/cost_grid.hpp"
 #include "engine/scene/environment.hpp"
 #include "engine/scene/object_type.hpp"
 
 namespace asr::nbv {
 
-enum class FrustumMode { Intersection, Left, Right, Union };
-
-// Whether a point seen (or not) by the left and right cameras counts as seen in this mode.
-inline bool seen_by(FrustumMode mode, bool left, bool right) {
-  switch (mode) {
-    case FrustumMode::Intersection:
-      return left && right;
-    case FrustumMode::Left:
-      return left;
-    case FrustumMode::Right:
-      return right;
-    case FrustumMode::Union:
-      return left || right;
-  }
-  return left && right;
-}
-
-struct Frustum {
-  double fovx_rad = geometry::deg_to_rad(30.0);
-  double fovy_rad = geometry::deg_to_rad(20.0);
-  double ncp_m = 0.4;
-  double fcp_m = 1.5;
-  // See FrustumPlanes::room (which computes the trigonometry once for many tests).
-  double room(const Eigen::Vector3d& x) const;
-  // x lies inside with at least `margin` to every border (a sphere of that radius fits).
-  bool contains(const Eigen::Vector3d& x, double margin = 0.0) const { return room(x) >= margin; }
-};
-
-// The six planes of a frustum, for repeated tests. The one frustum test of the project: the
-// planner, the invalidation, the coverage search and the simulator all use it.
-class FrustumPlanes {
- public:
-  explicit FrustumPlanes(const Frustum& f)
-      : ncp_(f.ncp_m),
-        fcp_(f.fcp_m),
-        sx_(std::sin(f.fovx_rad / 2)),
-        cx_(std::cos(f.fovx_rad / 2)),
-        sy_(std::sin(f.fovy_rad / 2)),
-        cy_(std::cos(f.fovy_rad / 2)) {}
-  // How far x (in a camera's view frame: x forward, y left, z up) lies inside: the smallest
-  // distance to the near and far planes and to the four side planes; negative outside. With
-  // `half_axes` (a box centred at x, its half-edge vectors as columns, same frame) each plane's
-  // distance is reduced by the box's extent along the plane's normal, so room ≥ 0 iff the whole
-  // box is inside.
-  double room(const Eigen::Vector3d& x) const {
-    return std::min({x.x() - ncp_, fcp_ - x.x(), x.x() * sx_ - std::abs(x.y()) * cx_,
-                     x.x() * sy_ - std::abs(x.z()) * cy_});
-  }
-  double room(const Eigen::Vector3d& x, const Eigen::Matrix3d& half_axes) const {
-    // Extent of the box along the inward normal n of a plane: Σ_k |n·b_k|.
-    auto extent = [&half_axes](double nx, double ny, double nz) {
-      return (nx * half_axes.row(0) + ny * half_axes.row(1) + nz * half_axes.row(2))
-          .cwiseAbs()
-          .sum();
-    };
-    const double depth_extent = half_axes.row(0).cwiseAbs().sum();
-    return std::min({x.x() - ncp_ - depth_extent, fcp_ - x.x() - depth_extent,
-                     x.x() * sx_ - x.y() * cx_ - extent(sx_, -cx_, 0),
-                     x.x() * sx_ + x.y() * cx_ - extent(sx_, cx_, 0),
-                     x.x() * sy_ - x.z() * cy_ - extent(sy_, 0, -cy_),
-                     x.x() * sy_ + x.z() * cy_ - extent(sy_, 0, cy_)});
-  }
-
- private:
-  double ncp_, fcp_, sx_, cx_, sy_, cy_;
-};
-
-inline double Frustum::room(const Eigen::Vector3d& x) const {
-  return FrustumPlanes(*this).room(x);
-}
+using geometry::Frustum;
+using geometry::FrustumMode;
+using geometry::FrustumPlanes;
+using geometry::seen_by;
 
 // A predicted object pose with its lines of sight (world frame) and their active flags.
 struct NbvPrediction {
@@ -137,7 +74,6 @@ struct NbvParameters {
   double robot_radius_m = 0.38, inflation_m = 0.65;
   robot::RobotDescription robot = robot::RobotDescription::mild();
   std::map<std::string, double> detection_seconds;  // τ_t per type (default 3 s)
-  int threads = 1;  // candidate rating threads; the result does not depend on it
 
   double normalizer() const {
     return w_utility + w_base + std::min(w_pan, w_tilt) + w_rot + w_recog;
@@ -145,36 +81,17 @@ struct NbvParameters {
   void validate() const;  // InvalidArgument naming the field (pointers under /parameters)
 };
 
-// The occupancy grid inflated for the robot footprint (§6.8): cells within the robot radius of
-// an obstacle are 100, falling linearly from 99 to 1 out to the inflation radius; unknown −1.
-class CostGrid {
- public:
-  CostGrid(const scene::OccupancyGrid& occupancy, int obstacle_threshold, double robot_radius_m,
-           double inflation_m);
-  // −1 outside the map or unknown.
-  int value_at(double x, double y) const;
-  // The occupancy value the grid was built from (0…100, −1 unknown or outside the map).
-  int occupancy_at(double x, double y) const;
-  const scene::OccupancyGrid& occupancy() const { return occupancy_; }
-  double min_x() const { return grid_.origin_x_m; }
-  double min_y() const { return grid_.origin_y_m; }
-  double max_x() const { return grid_.origin_x_m + grid_.width * grid_.resolution_m; }
-  double max_y() const { return grid_.origin_y_m + grid_.height * grid_.resolution_m; }
-
- private:
-  scene::OccupancyGrid occupancy_;
-  scene::OccupancyGrid grid_;
-};
-
 struct NbvRequest {
   std::vector<NbvPrediction> predictions;
   robot::RobotConfiguration current;
-  const CostGrid* cost_grid = nullptr;  // optional
+  const scene::CostGrid* cost_grid = nullptr;  // optional
   std::vector<UsedView> used_views;
   NbvParameters parameters;
   // Views rated in every step besides the grid (benchmarks compare a given view this way).
   std::vector<geometry::Pose> extra_views;
   std::stop_token stop;  // plan() throws Cancelled once it is requested
+  // Where the candidate positions are rated (inline when null); the result does not depend on it.
+  Executor* executor = nullptr;
 };
 
 struct NbvResult {
@@ -203,10 +120,6 @@ int invalidate(std::vector<NbvPrediction>& predictions, const geometry::Pose& vi
 // Drops every prediction with at least `ratio` of its lines of sight deactivated (or none at
 // all): an object hypothesis nobody can confirm any more (§6.2, nbv.deactivated_ratio_remove).
 std::vector<NbvPrediction> remove_invalidated(std::vector<NbvPrediction> predictions, double ratio);
-
-// The golden-angle spiral orientations kept within the tilt limits (§6.8).
-std::vector<Eigen::Quaterniond> spiral_orientations(int samples, double tilt_min_rad,
-                                                    double tilt_max_rad);
 
 // Exact object-set choice (§6.7) for one view: per-type utilities U_t (types in `types` order,
 // sorted by name), their detection times, U_max and the movement part M of the reward

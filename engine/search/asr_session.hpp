@@ -94,7 +94,7 @@ struct SessionConfig {
   // is in its frustum (nbv::NbvPrediction::box_half_axes). Off by default: measured in
   // bench_session_matrix, it helps the cupboard world and hurts story_1 (docs/PERFORMANCE.md).
   bool box_visibility = false;
-  const nbv::CostGrid* cost_grid = nullptr;
+  const scene::CostGrid* cost_grid = nullptr;
   CoverageParameters direct;  // uninformed search (§9.2)
   // Ours: partial instances contradicted by the found objects do not enter the buffer (see
   // contradicted_by_found). false keeps every partial instance, as the seed does.
@@ -146,8 +146,8 @@ struct EventDetails {
   std::vector<nbv::NbvPrediction> cloud;  // Prediction: what the planner gets
   // View (planned by NBV): per prediction of the last cloud, bit i set = line of sight i active.
   std::vector<std::uint32_t> active_lines;
-  std::optional<nbv::NbvResult> planned;  // View (planned by NBV): utility, rating and costs
-  std::optional<nbv::Frustum> frustum;    // Robot (at the start): the camera frustum
+  std::optional<nbv::NbvResult> planned;     // View (planned by NBV): utility, rating and costs
+  std::optional<geometry::Frustum> frustum;  // Robot (at the start): the camera frustum
 };
 
 struct SessionEvent {

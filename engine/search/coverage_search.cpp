@@ -18,7 +18,7 @@ enum class Cell : char { Other, Source, Blocked };
 }  // namespace
 
 CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv,
-                               const nbv::CostGrid* grid, const robot::RobotConfiguration& start,
+                               const scene::CostGrid* grid, const robot::RobotConfiguration& start,
                                std::vector<std::string> types, double z_min, double z_max)
     : params_(std::move(params)), nbv_(std::move(nbv)), types_(std::move(types)) {
   std::sort(types_.begin(), types_.end());
@@ -218,7 +218,7 @@ std::vector<CoverageSearch::Look> CoverageSearch::targets_in(const Pose& view) c
   const int j1 =
       std::min(bucket_h_ - 1, static_cast<int>((c.y() + reach - bucket_origin_.y()) / bucket_m_));
   // The distance from a point (camera frame) to the frustum's border; negative outside.
-  const nbv::FrustumPlanes planes(nbv_.frustum);
+  const geometry::FrustumPlanes planes(nbv_.frustum);
   auto room = [&planes](const Eigen::Vector3d& x) { return planes.room(x); };
   const std::size_t nh = heights_.size();
   const int ns = params_.facing_sectors;
@@ -242,9 +242,9 @@ std::vector<CoverageSearch::Look> CoverageSearch::targets_in(const Pose& view) c
           const double l = room(lt * (p - left.position));
           const double r = room(rt * (p - right.position));
           double both = std::min(l, r);
-          if (nbv_.frustum_mode == nbv::FrustumMode::Union) both = std::max(l, r);
-          if (nbv_.frustum_mode == nbv::FrustumMode::Left) both = l;
-          if (nbv_.frustum_mode == nbv::FrustumMode::Right) both = r;
+          if (nbv_.frustum_mode == geometry::FrustumMode::Union) both = std::max(l, r);
+          if (nbv_.frustum_mode == geometry::FrustumMode::Left) both = l;
+          if (nbv_.frustum_mode == geometry::FrustumMode::Right) both = r;
           if (both >= min_margin_) {
             out.push_back(
                 {static_cast<std::uint32_t>(col * nh + k), sectors, static_cast<float>(both)});

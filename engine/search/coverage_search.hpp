@@ -67,7 +67,7 @@ struct CoverageView {
 class CoverageSearch {
  public:
   // `types`: every type the run may search; `z_min`/`z_max`: the demonstrated height range.
-  CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv, const nbv::CostGrid* grid,
+  CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv, const scene::CostGrid* grid,
                  const robot::RobotConfiguration& start, std::vector<std::string> types,
                  double z_min, double z_max);
 

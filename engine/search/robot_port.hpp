@@ -41,7 +41,7 @@ struct DetectionResult {
 struct RobotCapabilities {
   std::string name;
   robot::RobotDescription robot = robot::RobotDescription::mild();  // PTU limits, camera offsets
-  nbv::Frustum frustum;
+  geometry::Frustum frustum;
   double base_speed_m_s = 0.35;
   double base_rot_speed_rad_s = 1.0;
   double ptu_speed_rad_s = 1.0;

@@ -74,14 +74,14 @@ robot::RobotDescription read_robot(const json& v, const std::string& p) {
   return r;
 }
 
-json write_frustum(const nbv::Frustum& f) {
+json write_frustum(const geometry::Frustum& f) {
   return {
       {"fovx_rad", f.fovx_rad}, {"fovy_rad", f.fovy_rad}, {"ncp_m", f.ncp_m}, {"fcp_m", f.fcp_m}};
 }
 
-nbv::Frustum read_frustum(const json& v, const std::string& p) {
+geometry::Frustum read_frustum(const json& v, const std::string& p) {
   reject_unknown_fields(v, {"fovx_rad", "fovy_rad", "ncp_m", "fcp_m"}, p);
-  nbv::Frustum f;
+  geometry::Frustum f;
   f.fovx_rad = positive(require_field(v, "fovx_rad", p), p + "/fovx_rad");
   f.fovy_rad = positive(require_field(v, "fovy_rad", p), p + "/fovy_rad");
   f.ncp_m = positive(require_field(v, "ncp_m", p), p + "/ncp_m");

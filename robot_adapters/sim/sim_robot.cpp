@@ -14,7 +14,7 @@ using geometry::Pose;
 
 SimRobot::SimRobot(std::vector<scene::ObjectPlacement> world,
                    std::map<std::string, scene::ObjectTypeInfo> types, SimOptions options,
-                   const robot::RobotConfiguration& start, const nbv::CostGrid* cost_grid)
+                   const robot::RobotConfiguration& start, const scene::CostGrid* cost_grid)
     : world_(std::move(world)),
       types_(std::move(types)),
       options_(options),
@@ -108,8 +108,9 @@ bool SimRobot::visible(const scene::ObjectPlacement& object) const {
     }
     return best > options_.normal_rating_min;
   };
-  return nbv::seen_by(options_.frustum_mode, passes(robot::left_camera_pose(options_.robot, view)),
-                      passes(robot::right_camera_pose(options_.robot, view)));
+  return geometry::seen_by(options_.frustum_mode,
+                           passes(robot::left_camera_pose(options_.robot, view)),
+                           passes(robot::right_camera_pose(options_.robot, view)));
 }
 
 search::DetectionResult SimRobot::detect(const std::vector<std::string>& types) {

@@ -18,8 +18,8 @@ namespace asr::robot_adapters {
 
 struct SimOptions {
   robot::RobotDescription robot = robot::RobotDescription::mild();
-  nbv::Frustum frustum;
-  nbv::FrustumMode frustum_mode = nbv::FrustumMode::Union;  // sim.frustum_mode
+  geometry::Frustum frustum;
+  geometry::FrustumMode frustum_mode = geometry::FrustumMode::Union;  // sim.frustum_mode
   double base_speed_m_s = 0.35;
   double base_rot_speed_rad_s = 1.0;
   double ptu_speed_rad_s = 1.0;
@@ -39,7 +39,7 @@ class SimRobot final : public search::RobotPort {
   // `cost_grid` (optional) makes moves to occupied cells fail.
   SimRobot(std::vector<scene::ObjectPlacement> world,
            std::map<std::string, scene::ObjectTypeInfo> types, SimOptions options,
-           const robot::RobotConfiguration& start, const nbv::CostGrid* cost_grid = nullptr);
+           const robot::RobotConfiguration& start, const scene::CostGrid* cost_grid = nullptr);
 
   search::RobotCapabilities capabilities() override;  // deterministic for its seed
   search::RobotState state() override;
@@ -57,7 +57,7 @@ class SimRobot final : public search::RobotPort {
   std::map<std::string, scene::ObjectTypeInfo> types_;
   SimOptions options_;
   robot::RobotConfiguration current_;
-  const nbv::CostGrid* cost_grid_;
+  const scene::CostGrid* cost_grid_;
   std::mt19937_64 rng_;
 };
 

@@ -92,7 +92,7 @@ Run run_session(const std::string& recordings, const World& w,
   cfg.limits.max_robot_seconds = opt.max_robot_seconds;
   cfg.limits.max_wall_seconds = 600;
   search::apply_object_types(cfg, w.types);
-  std::optional<nbv::CostGrid> grid;
+  std::optional<scene::CostGrid> grid;
   if (w.map) {
     grid.emplace(*w.map, cfg.nbv.occupancy_threshold, cfg.nbv.robot_radius_m, cfg.nbv.inflation_m);
     cfg.cost_grid = &*grid;

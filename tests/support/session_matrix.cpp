@@ -98,9 +98,9 @@ BundledWorlds::BundledWorlds(const std::string& data_dir) {
                  std::vector<search::RequiredScene> required) {
     return SessionWorld{name,
                         world_file(file, 0.0),
-                        std::make_shared<const nbv::CostGrid>(map, defaults.nbv.occupancy_threshold,
-                                                              defaults.nbv.robot_radius_m,
-                                                              defaults.nbv.inflation_m),
+                        std::make_shared<const scene::CostGrid>(
+                            map, defaults.nbv.occupancy_threshold, defaults.nbv.robot_radius_m,
+                            defaults.nbv.inflation_m),
                         kStoryCategories,
                         std::move(required),
                         kLabStarts};

@@ -17,7 +17,7 @@ namespace asr::test {
 struct SessionWorld {
   std::string name;  // the environment's name in the demo data
   std::vector<scene::ObjectPlacement> placements;
-  std::shared_ptr<const nbv::CostGrid> cost_grid;  // null: no map
+  std::shared_ptr<const scene::CostGrid> cost_grid;  // null: no map
   std::vector<std::string> categories;
   std::vector<search::RequiredScene> required;
   std::vector<robot::RobotConfiguration> starts;

@@ -37,7 +37,7 @@ scene::OccupancyGrid room() {
 TEST_CASE("coverage search: views are taken until every place is searched, then none",
           "[coverage]") {
   const nbv::NbvParameters nbv;
-  const nbv::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
+  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
   const robot::RobotConfiguration start{0, 0, 0, 0, 0};
   CoverageSearch search({}, nbv, &grid, start, {"A", "B"}, 0.8, 0.8);
   REQUIRE(search.target_count() > 0);
@@ -71,7 +71,7 @@ TEST_CASE("coverage search: views are taken until every place is searched, then 
 
 TEST_CASE("coverage search: recorded viewports count as searched", "[coverage]") {
   const nbv::NbvParameters nbv;
-  const nbv::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
+  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
   const robot::RobotConfiguration start{0, 0, 0, 0, 0};
   CoverageSearch a({}, nbv, &grid, start, {"A"}, 0.8, 0.8);
   CoverageSearch b({}, nbv, &grid, start, {"A"}, 0.8, 0.8);

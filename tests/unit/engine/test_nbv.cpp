@@ -2,7 +2,10 @@
 #include <random>
 
 #include "engine/common/error.hpp"
+#include "engine/common/random.hpp"
+#include "engine/nbv/candidates.hpp"
 #include "engine/nbv/planner.hpp"
+#include "engine/nbv/view_rating.hpp"
 #include "engine/robot/robot_model.hpp"
 #include "engine/scene/object_type.hpp"
 
@@ -246,7 +249,8 @@ TEST_CASE("NBV results do not depend on the thread count", "[nbv]") {
   preds.insert(preds.end(), more.begin(), more.end());
   NbvRequest one = request_at({0.2, 0.1, 0.3, 0, 0}, preds);
   NbvRequest three = one;
-  three.parameters.threads = 3;
+  ThreadPool pool(3);
+  three.executor = &pool;
   const auto a = plan(one), b = plan(three);
   REQUIRE(a.found);
   CHECK(b.found);
@@ -311,4 +315,102 @@ TEST_CASE("a prediction with its box counts as seen only where the whole box fit
       view.transform_point(Eigen::Vector3d(1.0, 1.0 * std::tan(p.frustum.fovx_rad / 2) - 0.12, 0));
   CHECK(seen(left_edge, nullptr));
   CHECK_FALSE(seen(left_edge, &plate));
+}
+
+namespace {
+// A random cloud around `camera`: 3 types, 1–6 lines each (some inactive), every third with a
+// box of up to 10 cm half-edges.
+std::vector<NbvPrediction> random_cloud(Rng& rng, const Eigen::Vector3d& camera, int n) {
+  const auto u = [&rng](double lo, double hi) { return lo + (hi - lo) * rng.uniform_real(); };
+  const auto unit = [&u] { return Eigen::Vector3d(u(-1, 1), u(-1, 1), u(-1, 1)).normalized(); };
+  std::vector<NbvPrediction> out;
+  for (int i = 0; i < n; ++i) {
+    NbvPrediction p;
+    p.type = std::string("T") + std::to_string(rng.uniform_index(3));
+    p.position = camera + unit() * u(0.2, 2.0);
+    const int lines = 1 + static_cast<int>(rng.uniform_index(6));
+    for (int l = 0; l < lines; ++l) {
+      p.lines.push_back(unit());
+      p.active.push_back(rng.uniform_index(4) == 0 ? 0 : 1);
+    }
+    if (i % 3 == 0) {
+      p.box_offset = unit() * u(0, 0.05);
+      const Eigen::Matrix3d R = Eigen::Quaterniond(u(-1, 1), u(-1, 1), u(-1, 1), u(-1, 1))
+                                    .normalized()
+                                    .toRotationMatrix();
+      p.box_half_axes = R * Eigen::Vector3d(u(0, 0.1), u(0, 0.1), u(0, 0.1)).asDiagonal();
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("the planner's fast rating of a position equals utility() of each of its views",
+          "[nbv][property]") {
+  const FrustumMode modes[] = {FrustumMode::Intersection, FrustumMode::Left, FrustumMode::Right,
+                               FrustumMode::Union};
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    Rng rng(seed);
+    NbvParameters p;
+    p.frustum_mode = modes[seed % 4];
+    p.normal_angle_rad = deg_to_rad(30 + 30 * rng.uniform_real());
+    p.frustum.fovx_rad = deg_to_rad(25 + 30 * rng.uniform_real());
+    const Eigen::Vector2d xy(rng.uniform_real(), rng.uniform_real());
+    const Eigen::Vector3d camera(xy.x(), xy.y(), p.robot.head_height_m);
+    const TypedPredictions cloud = with_types(random_cloud(rng, camera, 60));
+    const ViewRater rater(cloud,
+                          spiral_orientations(384, p.robot.tilt_min_rad, p.robot.tilt_max_rad), p);
+    std::vector<Candidate> fast;
+    ViewRater::Scratch scratch;
+    rater.rate_position(xy, fast, scratch);
+    std::map<int, const Candidate*> by_orientation;
+    for (const auto& c : fast) by_orientation[c.orientation] = &c;
+    int rated = 0;
+    for (std::size_t k = 0; k < rater.orientations().size(); ++k) {
+      // The plain sum over every prediction, without the index or the direction table.
+      const ViewGeometry g =
+          view_geometry(Pose(camera, rater.orientations()[k]), p.robot.stereo_baseline_m);
+      std::vector<double> plain(cloud.types.size(), 0.0);
+      for (std::size_t i = 0; i < cloud.predictions.size(); ++i)
+        plain[cloud.type_of[i]] += utility(g, cloud.predictions[i], p);
+      const auto it = by_orientation.find(static_cast<int>(k));
+      for (std::size_t t = 0; t < plain.size(); ++t) {
+        const double f = it == by_orientation.end() ? 0.0 : it->second->utility[t];
+        CHECK(f == Approx(plain[t]).margin(1e-9));
+      }
+      rated += it != by_orientation.end() ? 1 : 0;
+    }
+    CHECK(rated > 0);  // the cloud surrounds the camera: some views see something
+  }
+}
+
+TEST_CASE("the planner's reward of a candidate equals reward() of its object set by brute force",
+          "[nbv][property]") {
+  // The planner's choice for its best view, replayed: the same utilities, costs and U_max give
+  // the same rating as the best subset found by trying every one.
+  Rng rng(7);
+  auto preds = random_cloud(rng, Eigen::Vector3d(2.0, 0.5, 1.2), 80);
+  NbvRequest req = request_at({0.2, 0.1, 0.3, 0, 0}, preds);
+  req.parameters.detection_seconds = {{"T0", 1.0}, {"T1", 4.0}, {"T2", 2.5}};
+  const auto res = plan(req);
+  REQUIRE(res.found);
+  const TypedPredictions cloud = with_types(preds);
+  const ViewRater rater(
+      cloud,
+      spiral_orientations(req.parameters.orientation_samples, req.parameters.robot.tilt_min_rad,
+                          req.parameters.robot.tilt_max_rad),
+      req.parameters);
+  const Candidate c = rater.rate_view(res.view.position.head<2>(), res.view.orientation);
+  std::vector<double> tau;
+  for (const auto& t : cloud.types) tau.push_back(req.parameters.detection_seconds.at(t));
+  const auto& p = req.parameters;
+  const double movement =
+      p.w_base * res.costs.base_translation + res.costs.ptu + p.w_rot * res.costs.base_rotation;
+  const auto brute =
+      choose_object_set_brute_force(cloud.types, c.utility, tau, res.utility_max, movement, p);
+  CHECK(brute.rating == Approx(res.rating).epsilon(1e-12));
+  std::vector<std::string> chosen;
+  for (auto i : brute.chosen) chosen.push_back(cloud.types[i]);
+  CHECK(chosen == res.object_types);
 }

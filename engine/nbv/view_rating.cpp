@@ -1,0 +1,220 @@
+#include "engine/nbv/view_rating.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "engine/geometry/kernel.hpp"
+
+namespace asr::nbv {
+
+using geometry::angle_between;
+using geometry::kernel;
+using geometry::kPi;
+
+ViewGeometry view_geometry(const geometry::Pose& view, double baseline) {
+  ViewGeometry g;
+  g.centre = view.position;
+  g.R = view.orientation.toRotationMatrix();
+  g.axis = g.R.col(0);
+  g.left = g.centre + g.R.col(1) * (baseline / 2);
+  g.right = g.centre - g.R.col(1) * (baseline / 2);
+  return g;
+}
+
+bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
+  const FrustumPlanes planes(p.frustum);
+  const Eigen::Vector3d centre = pr.position + pr.box_offset;
+  const Eigen::Matrix3d box = g.R.transpose() * pr.box_half_axes;
+  auto inside = [&](const Eigen::Vector3d& camera) {
+    return planes.room(g.R.transpose() * (centre - camera), box) >= 0;
+  };
+  return seen_by(p.frustum_mode, inside(g.left), inside(g.right));
+}
+
+double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
+  const Eigen::Vector3d d = pr.position - g.centre;
+  const double ua =
+      kernel(angle_between(g.axis, d), std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2);
+  if (ua <= 0) return 0.0;
+  const double best_depth = (p.frustum.ncp_m + p.frustum.fcp_m) / 2;
+  const double ud =
+      kernel(std::abs(g.axis.dot(d) - best_depth), (p.frustum.fcp_m - p.frustum.ncp_m) / 2);
+  if (ud <= 0) return 0.0;
+  double un = 0.0;
+  const Eigen::Vector3d to_camera = -d;
+  for (std::size_t i = 0; i < pr.lines.size(); ++i) {
+    if (pr.active[i])
+      un = std::max(un, kernel(angle_between(to_camera, pr.lines[i]), p.normal_angle_rad));
+  }
+  if (un <= 0) return 0.0;
+  if (!in_view(g, pr, p)) return 0.0;
+  return ua * ud * un;
+}
+
+TypedPredictions with_types(std::vector<NbvPrediction> predictions) {
+  TypedPredictions out;
+  out.predictions = std::move(predictions);
+  for (const auto& pr : out.predictions) out.types.push_back(pr.type);
+  std::sort(out.types.begin(), out.types.end());
+  out.types.erase(std::unique(out.types.begin(), out.types.end()), out.types.end());
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < out.types.size(); ++i) index[out.types[i]] = i;
+  for (const auto& pr : out.predictions) out.type_of.push_back(index[pr.type]);
+  return out;
+}
+
+PredictionIndex::PredictionIndex(const std::vector<NbvPrediction>& preds, double cell)
+    : preds_(preds), cell_(cell) {
+  for (std::size_t i = 0; i < preds.size(); ++i) {
+    cells_[pack(cell_of(preds[i].position.x()), cell_of(preds[i].position.y()))].push_back(
+        static_cast<int>(i));
+  }
+}
+
+namespace {
+constexpr int kElCells = 90, kAzCells = 180;
+constexpr double kDirectionCell = kPi / kElCells;  // 2°
+}  // namespace
+
+ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaterniond> orientations,
+                     const NbvParameters& p)
+    : cloud_(cloud),
+      p_(p),
+      orientations_(std::move(orientations)),
+      reach_(p.frustum.fcp_m + p.robot.stereo_baseline_m),
+      cone_(std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2),
+      cos_cone_(std::cos(cone_)),
+      best_depth_((p.frustum.ncp_m + p.frustum.fcp_m) / 2),
+      depth_range_((p.frustum.fcp_m - p.frustum.ncp_m) / 2),
+      half_baseline_(p.robot.stereo_baseline_m / 2),
+      cos_normal_(std::cos(p.normal_angle_rad)),
+      planes_(p.frustum),
+      index_(cloud.predictions, std::max(0.25, reach_)) {
+  for (const auto& q : orientations_) {
+    const Eigen::Matrix3d R = q.toRotationMatrix();
+    axes_.push_back(R.col(0));
+    ys_.push_back(R.col(1));
+    zs_.push_back(R.col(2));
+  }
+  lookup_.resize(static_cast<std::size_t>(kElCells) * kAzCells);
+  const double margin = cone_ + kDirectionCell;  // a cell's half-diagonal is below one cell
+  const double cos_margin = std::cos(std::min(kPi, margin));
+  for (int e = 0; e < kElCells; ++e) {
+    for (int a = 0; a < kAzCells; ++a) {
+      const double el = -kPi / 2 + (e + 0.5) * kDirectionCell,
+                   az = -kPi + (a + 0.5) * kDirectionCell;
+      const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                                std::sin(el));
+      for (std::size_t k = 0; k < axes_.size(); ++k) {
+        if (axes_[k].dot(dir) > cos_margin)
+          lookup_[static_cast<std::size_t>(e) * kAzCells + a].push_back(static_cast<int>(k));
+      }
+    }
+  }
+}
+
+std::size_t ViewRater::direction_cell(const Eigen::Vector3d& dn) const {
+  const int e = std::clamp(
+      static_cast<int>((std::asin(std::clamp(dn.z(), -1.0, 1.0)) + kPi / 2) / kDirectionCell), 0,
+      kElCells - 1);
+  const int a = std::clamp(static_cast<int>((std::atan2(dn.y(), dn.x()) + kPi) / kDirectionCell), 0,
+                           kAzCells - 1);
+  return static_cast<std::size_t>(e) * kAzCells + a;
+}
+
+bool ViewRater::near_predictions(const Eigen::Vector2d& xy) const {
+  bool near = false;
+  index_.within(Eigen::Vector3d(xy.x(), xy.y(), p_.robot.head_height_m), p_.frustum.fcp_m,
+                [&](int) { near = true; });
+  return near;
+}
+
+// Inside the frusta of the cameras at ±B/2 along the view y axis (§6.3): the camera frames are
+// the view frame shifted along y. `x` is the box centre in the view frame, `box` its half axes.
+bool ViewRater::stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box) const {
+  const Eigen::Vector3d l = x - Eigen::Vector3d(0, half_baseline_, 0),
+                        r = x + Eigen::Vector3d(0, half_baseline_, 0);
+  if (!box) return seen_by(p_.frustum_mode, planes_.room(l) >= 0, planes_.room(r) >= 0);
+  return seen_by(p_.frustum_mode, planes_.room(l, *box) >= 0, planes_.room(r, *box) >= 0);
+}
+
+// Adds prediction i's utility to every orientation at `camera` that sees it.
+void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
+                               Scratch& scratch) const {
+  const NbvPrediction& pr = cloud_.predictions[i];
+  const Eigen::Vector3d d = pr.position - camera;
+  const double dist = d.norm();
+  if (dist < 1e-12) return;
+  const Eigen::Vector3d dn = d / dist;
+  // u_n: the best active line towards the camera.
+  double best_dot = -2.0;
+  for (std::size_t l = 0; l < pr.lines.size(); ++l) {
+    if (pr.active[l]) best_dot = std::max(best_dot, -dn.dot(pr.lines[l]));
+  }
+  if (!(best_dot > cos_normal_)) return;
+  const double un = geometry::kernel_of_cos(best_dot, p_.normal_angle_rad);
+  if (un <= 0) return;
+  const bool has_box = !pr.box_half_axes.isZero(0.0);
+  const std::size_t types = cloud_.types.size();
+  for (int k : lookup_[direction_cell(dn)]) {
+    const double cos_a = axes_[k].dot(dn);
+    if (!(cos_a > cos_cone_)) continue;
+    const double ua = geometry::kernel_of_cos(cos_a, cone_);
+    if (ua <= 0) continue;
+    const double depth = axes_[k].dot(d);
+    const double ud = kernel(std::abs(depth - best_depth_), depth_range_);
+    if (ud <= 0) continue;
+    if (!has_box) {
+      if (!stereo_sees(Eigen::Vector3d(depth, ys_[k].dot(d), zs_[k].dot(d)), nullptr)) continue;
+    } else {  // the box centre and half axes in the view frame
+      const Eigen::Vector3d db = d + pr.box_offset;
+      Eigen::Matrix3d box;
+      box.row(0) = axes_[k].transpose() * pr.box_half_axes;
+      box.row(1) = ys_[k].transpose() * pr.box_half_axes;
+      box.row(2) = zs_[k].transpose() * pr.box_half_axes;
+      if (!stereo_sees(Eigen::Vector3d(axes_[k].dot(db), ys_[k].dot(db), zs_[k].dot(db)), &box))
+        continue;
+    }
+    scratch.acc[static_cast<std::size_t>(k) * types + cloud_.type_of[i]] += ua * ud * un;
+    scratch.touched[static_cast<std::size_t>(k)] = 1;
+  }
+}
+
+void ViewRater::rate_position(const Eigen::Vector2d& xy, std::vector<Candidate>& out,
+                              Scratch& scratch) const {
+  const std::size_t types = cloud_.types.size();
+  scratch.acc.assign(axes_.size() * types, 0.0);
+  scratch.touched.assign(axes_.size(), 0);
+  const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
+  index_.within(camera, reach_,
+                [&](int i) { add_prediction(camera, static_cast<std::size_t>(i), scratch); });
+  for (std::size_t k = 0; k < axes_.size(); ++k) {
+    if (!scratch.touched[k]) continue;
+    Candidate cand;
+    cand.xy = xy;
+    cand.orientation = static_cast<int>(k);
+    cand.q = orientations_[k];
+    cand.utility.assign(scratch.acc.begin() + static_cast<long>(k * types),
+                        scratch.acc.begin() + static_cast<long>((k + 1) * types));
+    for (double u : cand.utility) cand.total += u;
+    if (cand.total > 0) out.push_back(std::move(cand));
+  }
+}
+
+Candidate ViewRater::rate_view(const Eigen::Vector2d& xy, const Eigen::Quaterniond& q) const {
+  Candidate cand;
+  cand.xy = xy;
+  cand.q = q;
+  cand.utility.assign(cloud_.types.size(), 0.0);
+  const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
+  const ViewGeometry g = view_geometry(geometry::Pose(camera, q), p_.robot.stereo_baseline_m);
+  index_.within(camera, reach_, [&](int i) {
+    const auto k = static_cast<std::size_t>(i);
+    cand.utility[cloud_.type_of[k]] += utility(g, cloud_.predictions[k], p_);
+  });
+  for (double u : cand.utility) cand.total += u;
+  return cand;
+}
+
+}  // namespace asr::nbv

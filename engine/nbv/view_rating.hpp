@@ -1,0 +1,125 @@
+#pragma once
+// Rating candidate views (ALGORITHMS.md §6.3–6.4; seed Algorithm 24): the utility
+// u = u_a·u_d·u_n of every prediction a view sees, summed per object type. Two paths give the
+// same numbers: utility() rates one prediction for one view as the spec states it;
+// ViewRater::rate_position rates every orientation at one camera position at once, sharing the
+// per-prediction work (its direction, u_n) and skipping orientations whose axis cannot lie
+// within the u_a cone of the prediction (a direction lookup table).
+#include <Eigen/Dense>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "engine/geometry/pose.hpp"
+#include "engine/nbv/planner.hpp"
+
+namespace asr::nbv {
+
+// A view's frame and its two cameras (±B/2 along the view's y axis).
+struct ViewGeometry {
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d R;  // view → world
+  Eigen::Vector3d axis;
+  Eigen::Vector3d left, right;  // camera centres
+};
+ViewGeometry view_geometry(const geometry::Pose& view, double baseline);
+
+// The prediction (its whole box) inside the frusta the mode asks for.
+bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p);
+
+// u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
+double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p);
+
+// The predictions of one plan with their object types (sorted by name) and each one's type.
+struct TypedPredictions {
+  std::vector<NbvPrediction> predictions;
+  std::vector<std::string> types;
+  std::vector<std::size_t> type_of;  // per prediction, an index into types
+};
+TypedPredictions with_types(std::vector<NbvPrediction> predictions);
+
+// A candidate view: camera position (at head height), orientation, utility per type.
+struct Candidate {
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  int orientation = -1;  // index into the rater's orientations; -1 = none of them
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  std::vector<double> utility;  // per type
+  double total = 0.0;
+};
+
+// Predictions bucketed on xy cells of size `cell` for range queries.
+class PredictionIndex {
+ public:
+  PredictionIndex(const std::vector<NbvPrediction>& preds, double cell);
+  // Calls f(i) for each prediction i within `radius` of c.
+  template <class F>
+  void within(const Eigen::Vector3d& c, double radius, F&& f) const;
+
+ private:
+  static std::uint64_t pack(long long x, long long y) {
+    return (static_cast<std::uint64_t>(x + (1ll << 31)) << 32) ^
+           static_cast<std::uint64_t>(y + (1ll << 31));
+  }
+  long long cell_of(double v) const { return static_cast<long long>(std::floor(v / cell_)); }
+
+  const std::vector<NbvPrediction>& preds_;
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+};
+
+class ViewRater {
+ public:
+  // `cloud` must outlive the rater.
+  ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaterniond> orientations,
+            const NbvParameters& p);
+
+  const std::vector<Eigen::Quaterniond>& orientations() const { return orientations_; }
+  // Whether a prediction lies within the far clipping plane of the camera at xy.
+  bool near_predictions(const Eigen::Vector2d& xy) const;
+
+  // Per-thread work space of rate_position.
+  struct Scratch {
+    std::vector<double> acc;  // orientation × type
+    std::vector<char> touched;
+  };
+  // The candidates of every orientation at xy with a utility > 0, in orientation order.
+  void rate_position(const Eigen::Vector2d& xy, std::vector<Candidate>& out,
+                     Scratch& scratch) const;
+  // One view by the plain path: utility() of every prediction in reach, summed per type.
+  Candidate rate_view(const Eigen::Vector2d& xy, const Eigen::Quaterniond& q) const;
+
+ private:
+  std::size_t direction_cell(const Eigen::Vector3d& unit) const;
+  bool stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box) const;
+  void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch) const;
+
+  const TypedPredictions& cloud_;
+  const NbvParameters& p_;
+  std::vector<Eigen::Quaterniond> orientations_;
+  std::vector<Eigen::Vector3d> axes_, ys_, zs_;  // the orientations' frames
+  // For 2°×2° cells of (elevation, azimuth): the orientations whose axis may lie within the u_a
+  // cone of a direction in the cell.
+  std::vector<std::vector<int>> lookup_;
+  double reach_, cone_, cos_cone_, best_depth_, depth_range_, half_baseline_, cos_normal_;
+  geometry::FrustumPlanes planes_;
+  PredictionIndex index_;
+};
+
+template <class F>
+void PredictionIndex::within(const Eigen::Vector3d& c, double radius, F&& f) const {
+  const long long cx = cell_of(c.x()), cy = cell_of(c.y());
+  const long long reach = static_cast<long long>(std::ceil(radius / cell_));
+  const double r2 = radius * radius;
+  for (long long dx = -reach; dx <= reach; ++dx) {
+    for (long long dy = -reach; dy <= reach; ++dy) {
+      auto it = cells_.find(pack(cx + dx, cy + dy));
+      if (it == cells_.end()) continue;
+      for (int i : it->second) {
+        if ((preds_[static_cast<std::size_t>(i)].position - c).squaredNorm() <= r2) f(i);
+      }
+    }
+  }
+}
+
+}  // namespace asr::nbv
