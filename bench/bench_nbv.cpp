@@ -1,6 +1,6 @@
 // Next-best-view planning time and quality on the performance scenario of the original
 // asr-ros NBV calculator, against an exhaustive baseline in the same run.
-// Usage: bench_nbv [SHARED_DATA_DIR] [repetitions] [exhaustive_hex_radius_m]
+// Usage: bench_nbv [DATA_DIR] [repetitions] [exhaustive_hex_radius_m]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -51,6 +51,61 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Plans `req` `reps` times (median) and once as the exhaustive baseline (one step over the
+// whole area at `exhaustive_r`, our view rated alongside); prints a table row, returns the
+// quality (our view's reward / the exhaustive best's).
+double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive_r) {
+  std::vector<double> times;
+  nbv::NbvResult ours;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ours = nbv::plan(req);
+    times.push_back(ms_since(t0));
+  }
+  std::sort(times.begin(), times.end());
+  const double ours_ms = times[times.size() / 2];
+  nbv::NbvRequest ex = req;
+  ex.parameters.max_iterations = 1;
+  ex.parameters.hex_radius_m = exhaustive_r;
+  if (ours.found) ex.extra_views = {ours.view};
+  const auto t1 = std::chrono::steady_clock::now();
+  const nbv::NbvResult best = nbv::plan(ex);
+  const double ex_ms = ms_since(t1);
+  const double quality =
+      (ours.found && best.rating > 0) ? best.extra_ratings.at(0) / best.rating : 0.0;
+  char original[32] = "n/a", ratio[32] = "n/a";
+  if (c.original_s > 0) {
+    std::snprintf(original, sizeof original, "%.2f", c.original_s);
+    std::snprintf(ratio, sizeof ratio, "%.0fx", c.original_s * 1000.0 / ours_ms);
+  }
+  std::printf("| %s | %zu | %.1f | %d | %zu | %s | %s | %.0f | %zu | %.0fx | %.3f |\n",
+              c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations,
+              ours.candidates_evaluated, original, ratio, ex_ms, best.candidates_evaluated,
+              ex_ms / ours_ms, quality);
+  return quality;
+}
+
+// `per_cluster` predictions of one type around each of the first `clusters` placements of a
+// world (σ = 10 cm in x/y, 1 cm in z), the lines of sight turned with the placement.
+std::vector<nbv::NbvPrediction> world_clusters(const std::vector<scene::ObjectPlacement>& world,
+                                               int clusters, int per_cluster,
+                                               const std::vector<Eigen::Vector3d>& lines_object,
+                                               std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gx(0, 0.1), gz(0, 0.01);
+  std::vector<nbv::NbvPrediction> out;
+  for (int k = 0; k < clusters && k < static_cast<int>(world.size()); ++k) {
+    const auto& placement = world[static_cast<std::size_t>(k)];
+    for (int i = 0; i < per_cluster; ++i) {
+      const geometry::Pose pose(
+          placement.pose.position + Eigen::Vector3d(gx(rng), gx(rng), gz(rng)),
+          placement.pose.orientation);
+      out.push_back(nbv::make_prediction(placement.type, "", pose, lines_object, nullptr));
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -66,8 +121,8 @@ int main(int argc, char** argv) {
   free_map.height = 487;  // 24.35 m
   free_map.cells.assign(static_cast<std::size_t>(free_map.width) * free_map.height, 0);
   nbv::NbvParameters defaults;
-  const nbv::CostGrid grid(free_map, defaults.occupancy_threshold, defaults.robot_radius_m,
-                           defaults.inflation_m);
+  const scene::CostGrid grid(free_map, defaults.occupancy_threshold, defaults.robot_radius_m,
+                             defaults.inflation_m);
   robot::RobotConfiguration start;
   start.x = 1.64;
   start.y = 22.73;
@@ -95,42 +150,48 @@ int main(int argc, char** argv) {
       "exhaustive ms | exhaustive candidates | speed-up vs exhaustive | quality |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   std::vector<double> qualities;
+  ThreadPool two_threads(2);
   for (const auto& c : cases) {
     nbv::NbvRequest req;
     req.predictions = scenario(c, lines, 1);
     req.current = start;
     req.cost_grid = &grid;
-    req.parameters.threads = 2;  // as the original was measured
-    std::vector<double> times;
-    nbv::NbvResult ours;
-    for (int i = 0; i < reps; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      ours = nbv::plan(req);
-      times.push_back(ms_since(t0));
-    }
-    std::sort(times.begin(), times.end());
-    const double ours_ms = times[times.size() / 2];
-    nbv::NbvRequest ex = req;
-    ex.parameters.max_iterations = 1;
-    ex.parameters.hex_radius_m = exhaustive_r;
-    if (ours.found) ex.extra_views = {ours.view};
-    const auto t1 = std::chrono::steady_clock::now();
-    const nbv::NbvResult best = nbv::plan(ex);
-    const double ex_ms = ms_since(t1);
-    const double quality =
-        (ours.found && best.rating > 0) ? best.extra_ratings.at(0) / best.rating : 0.0;
-    qualities.push_back(quality);
-    char original[32] = "n/a", ratio[32] = "n/a";
-    if (c.original_s > 0) {
-      std::snprintf(original, sizeof original, "%.2f", c.original_s);
-      std::snprintf(ratio, sizeof ratio, "%.0fx", c.original_s * 1000.0 / ours_ms);
-    }
-    std::printf("| %s | %zu | %.1f | %d | %zu | %s | %s | %.0f | %zu | %.0fx | %.3f |\n",
-                c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations,
-                ours.candidates_evaluated, original, ratio, ex_ms, best.candidates_evaluated,
-                ex_ms / ours_ms, quality);
+    req.executor = &two_threads;  // as the original was measured
+    qualities.push_back(print_row(c, std::move(req), reps, exhaustive_r));
   }
   std::sort(qualities.begin(), qualities.end());
   std::printf("\nmedian quality ratio: %.3f\n", qualities[qualities.size() / 2]);
+
+  // The bundled lab map (walls, furniture, unknown space) with clusters at the story_1
+  // placements, the robot where the lab's sessions start.
+  const std::string data = data_dir + "/asr-ros";
+  const auto lab_map =
+      storage::load_ros_map(data + "/environment/map_labor_manual_rearranged_anteroom.yaml");
+  const scene::CostGrid lab(lab_map, defaults.occupancy_threshold, defaults.robot_radius_m,
+                            defaults.inflation_m);
+  // Both story_1 worlds: 20 placements on the tables, the shelf and the cupboard.
+  auto world = storage::parse_world_xml(storage::read_file(data + "/worlds/story_1.xml", 1 << 20));
+  for (const auto& p : storage::parse_world_xml(
+           storage::read_file(data + "/worlds/story_1_all_in_schrank.xml", 1 << 20)))
+    world.push_back(p);
+  robot::RobotConfiguration lab_start;
+  lab_start.x = 0.9;
+  lab_start.y = -1.04;
+  std::printf(
+      "\nNBV first call in the bundled lab map (robot at (0.9, -1.04)), clusters of 400 at the "
+      "placements of the story_1 worlds\n\n");
+  std::printf(
+      "| case | predictions | ours ms | iterations | candidates | original s | vs original | "
+      "exhaustive ms | exhaustive candidates | speed-up vs exhaustive | quality |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (int clusters : {5, 15}) {
+    const Case c{"lab map, " + std::to_string(clusters) + " clusters x 400", clusters, 400, 0, 0};
+    nbv::NbvRequest req;
+    req.predictions = world_clusters(world, clusters, 400, lines, 1);
+    req.current = lab_start;
+    req.cost_grid = &lab;
+    req.executor = &two_threads;
+    print_row(c, std::move(req), reps, exhaustive_r);
+  }
   return 0;
 }

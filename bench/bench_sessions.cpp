@@ -1,6 +1,7 @@
 // Whole ASR runs with the simulated MILD: combined (indirect) search against direct search
 // only (the uninformed baseline), same seed and start, per shipped world.
 // Usage: bench_sessions [SHARED_DATA_DIR] [max_views]
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -46,26 +47,66 @@ void load_models(storage::Connection& c, const std::vector<std::string>& names, 
   }
 }
 
-// Runs one session per mode (combined, direct) and prints a table row for each.
+// A session run to its end, with the wall time of each scene-recognition step.
+struct Run {
+  std::unique_ptr<robot_adapters::SimRobot> sim;
+  std::unique_ptr<search::AsrSession> session;
+  double seconds = 0.0;
+  std::vector<double> recognition_ms;
+};
+
+Run run_session(const Models& models, const search::SessionConfig& cfg,
+                const std::vector<scene::ObjectPlacement>& placements,
+                const std::map<std::string, scene::ObjectTypeInfo>& types,
+                const robot::RobotConfiguration& start) {
+  Run run;
+  run.sim = std::make_unique<robot_adapters::SimRobot>(
+      placements, types, robot_adapters::SimOptions{}, start, cfg.cost_grid);
+  run.session = std::make_unique<search::AsrSession>(models.categories, cfg, *run.sim);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (bool more = true; more;) {
+    const bool recognizing = run.session->state() == search::State::SceneRecognition;
+    const auto s0 = std::chrono::steady_clock::now();
+    more = run.session->step();
+    if (recognizing)
+      run.recognition_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count());
+  }
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return run;
+}
+
+double mean(const std::vector<double>& v) {
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
+}
+
+// Runs one session per mode (combined, direct) and prints a table row for each; each twice,
+// with incremental recognition (the default) and recognizing from scratch in every step.
 void run_modes(const std::string& label, const Models& models, search::SessionConfig cfg,
                const std::vector<scene::ObjectPlacement>& placements,
                const std::map<std::string, scene::ObjectTypeInfo>& types,
                const robot::RobotConfiguration& start) {
   for (auto mode : {search::SearchMode::Combined, search::SearchMode::Direct}) {
     cfg.mode = mode;
-    robot_adapters::SimRobot sim(placements, types, {}, start, cfg.cost_grid);
-    search::AsrSession session(models.categories, cfg, sim);
-    const auto t0 = std::chrono::steady_clock::now();
-    while (session.step()) {
-    }
-    const double secs =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    cfg.incremental_recognition = true;
+    const Run run = run_session(models, cfg, placements, types, start);
+    cfg.incremental_recognition = false;
+    const Run scratch = run_session(models, cfg, placements, types, start);
+    const auto& session = *run.session;
     const auto& st = session.statistics();
-    std::printf("| %s | %s | %s%s%s | %zu/%zu | %d | %.0f | %.1f | %.2f |\n", label.c_str(),
-                mode == search::SearchMode::Combined ? "combined" : "direct",
-                search::outcome_name(session.outcome()), session.reason().empty() ? "" : " ",
-                session.reason().c_str(), session.world_model().found_objects().size(),
-                placements.size(), st.views, st.robot_seconds, st.distance_m, secs);
+    const bool same = scratch.session->events().size() == session.events().size() &&
+                      scratch.session->statistics().views == st.views;
+    std::printf(
+        "| %s | %s | %s%s%s | %zu/%zu | %d | %.0f | %.1f | %.2f | %zu | %.1f | %.1f | %zu/%zu | "
+        "%s |\n",
+        label.c_str(), mode == search::SearchMode::Combined ? "combined" : "direct",
+        search::outcome_name(session.outcome()), session.reason().empty() ? "" : " ",
+        session.reason().c_str(), session.world_model().found_objects().size(), placements.size(),
+        st.views, st.robot_seconds, st.distance_m, run.seconds, run.recognition_ms.size(),
+        mean(scratch.recognition_ms), mean(run.recognition_ms), st.isms_reused,
+        st.isms_reused + st.isms_evaluated, same ? "yes" : "NO");
   }
 }
 
@@ -98,13 +139,14 @@ int main(int argc, char** argv) {
       "views)\n\n",
       max_views);
   std::printf(
-      "| world | mode | outcome | found | views | robot s | distance m | compute s "
-      "|\n|---|---|---|---:|---:|---:|---:|---:|\n");
+      "| world | mode | outcome | found | views | robot s | distance m | compute s | recognition "
+      "steps | recognition ms / step, from scratch | incremental | ISMs reused | same run |\n"
+      "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   search::SessionConfig base;
   base.limits.max_views = max_views;
   search::apply_object_types(base, types);
-  const nbv::CostGrid grid(map, base.nbv.occupancy_threshold, base.nbv.robot_radius_m,
-                           base.nbv.inflation_m);
+  const scene::CostGrid grid(map, base.nbv.occupancy_threshold, base.nbv.robot_radius_m,
+                             base.nbv.inflation_m);
   {
     search::SessionConfig cfg = base;
     cfg.recognition.rater = ism::Rater::Simple;

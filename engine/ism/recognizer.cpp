@@ -172,6 +172,57 @@ void RecognitionParameters::validate() const {
               "/rotation_invariant_types", "must be sorted");
 }
 
+// What a cache keeps per ISM: the inputs it voted with last time and what it found then (with
+// sources numbered within those inputs).
+struct RecognitionCache::Impl {
+  struct Entry {
+    bool valid = false;
+    std::vector<Input> inputs;
+    std::vector<IsmResult> results;
+  };
+  const void* owner = nullptr;  // the recognizer the entries belong to
+  double bin_size_m = 0.0, max_projection_angle_deg = 0.0;
+  Rater rater = Rater::Apo;
+  bool exhaustive = false;
+  std::vector<Entry> entries;  // per ISM, in evaluation order
+  std::size_t reused = 0, evaluated = 0;
+
+  // Forgets everything if the recognizer or the parameters that shape an evaluation changed.
+  void prepare(const void* recognizer, std::size_t isms, const RecognitionParameters& p) {
+    const bool same = owner == recognizer && bin_size_m == p.bin_size_m &&
+                      max_projection_angle_deg == p.max_projection_angle_deg && rater == p.rater &&
+                      exhaustive == p.exhaustive && entries.size() == isms;
+    if (same) return;
+    owner = recognizer;
+    bin_size_m = p.bin_size_m;
+    max_projection_angle_deg = p.max_projection_angle_deg;
+    rater = p.rater;
+    exhaustive = p.exhaustive;
+    entries.assign(isms, Entry{});
+  }
+};
+
+RecognitionCache::RecognitionCache() : impl_(std::make_unique<Impl>()) {}
+RecognitionCache::~RecognitionCache() = default;
+RecognitionCache::RecognitionCache(RecognitionCache&&) noexcept = default;
+RecognitionCache& RecognitionCache::operator=(RecognitionCache&&) noexcept = default;
+std::size_t RecognitionCache::reused() const {
+  return impl_->reused;
+}
+std::size_t RecognitionCache::evaluated() const {
+  return impl_->evaluated;
+}
+
+namespace {
+// Two inputs an ISM cannot tell apart (the caller's index aside).
+bool same_input(const Input& a, const Input& b) {
+  return a.type == b.type && a.id == b.id && a.pose.position == b.pose.position &&
+         a.pose.orientation.coeffs() == b.pose.orientation.coeffs() &&
+         a.symmetry_axis == b.symmetry_axis && a.weight == b.weight &&
+         a.confidence == b.confidence && a.ism == b.ism && a.result == b.result;
+}
+}  // namespace
+
 struct Recognizer::Impl {
   IsmTree tree;
   Compatibility compat;
@@ -233,6 +284,13 @@ struct Recognizer::Impl {
   std::vector<IsmResult> evaluate(const CompiledIsm& m, const std::vector<Input>& inputs,
                                   const RecognitionParameters& params,
                                   RecognitionStats& stats) const;
+  // ISM i over the inputs it votes with (those of its member types, in input order; the others
+  // cannot change its results), taken from the cache if they equal last time's. Sources in the
+  // results are indices into `inputs`.
+  std::vector<IsmResult> evaluate_voters(std::size_t i, const std::vector<Input>& inputs,
+                                         const RecognitionParameters& params,
+                                         RecognitionStats& stats,
+                                         RecognitionCache::Impl* cache) const;
   SceneInstance build_instance(int ism, int result,
                                const std::vector<std::vector<IsmResult>>& results,
                                const std::vector<Input>& inputs,
@@ -656,6 +714,40 @@ std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
   return IsmEvaluation(m, inputs, params, compat == Compatibility::AsrRos, stats).run();
 }
 
+std::vector<IsmResult> Recognizer::Impl::evaluate_voters(std::size_t i,
+                                                         const std::vector<Input>& inputs,
+                                                         const RecognitionParameters& params,
+                                                         RecognitionStats& stats,
+                                                         RecognitionCache::Impl* cache) const {
+  const CompiledIsm& m = isms[i];
+  std::vector<int> index;  // voter → input
+  std::vector<Input> voters;
+  for (std::size_t s = 0; s < inputs.size(); ++s) {
+    if (!m.members_by_type.count(inputs[s].type)) continue;
+    index.push_back(static_cast<int>(s));
+    voters.push_back(inputs[s]);
+  }
+  std::vector<IsmResult> results;
+  auto* entry = cache ? &cache->entries[i] : nullptr;
+  if (entry && entry->valid && entry->inputs.size() == voters.size() &&
+      std::equal(voters.begin(), voters.end(), entry->inputs.begin(), same_input)) {
+    results = entry->results;
+    ++cache->reused;
+  } else {
+    // Source order is kept, so every tie-break by source index decides as over all inputs.
+    results = evaluate(m, voters, params, stats);
+    if (entry) {
+      *entry = {true, std::move(voters), results};
+      ++cache->evaluated;
+    }
+  }
+  for (auto& r : results) {
+    r.origin_source = index[static_cast<std::size_t>(r.origin_source)];
+    for (auto& s : r.supports) s.source = index[static_cast<std::size_t>(s.source)];
+  }
+  return results;
+}
+
 SceneInstance Recognizer::Impl::build_instance(
     int ism, int result, const std::vector<std::vector<IsmResult>>& results,
     const std::vector<Input>& inputs,
@@ -726,7 +818,7 @@ bool Recognizer::is_relevant(const std::vector<scene::ObjectObservation>& object
 
 std::vector<SceneInstance> Recognizer::recognize(
     const std::vector<scene::ObjectObservation>& objects, const RecognitionParameters& params,
-    RecognitionStats* stats) const {
+    RecognitionStats* stats, RecognitionCache* cache) const {
   params.validate();
   RecognitionStats local;
   // Sources in a canonical order (type, id, then pose), so that the result does not depend
@@ -764,9 +856,11 @@ std::vector<SceneInstance> Recognizer::recognize(
   }
   const auto& isms = impl_->isms;
   std::vector<std::vector<IsmResult>> results(isms.size());
+  RecognitionCache::Impl* memo = cache ? cache->impl_.get() : nullptr;
+  if (memo) memo->prepare(impl_.get(), isms.size(), params);
   for (std::size_t i = 0; i < isms.size(); ++i) {
     stop_if_requested(params.stop);
-    results[i] = impl_->evaluate(isms[i], inputs, params, local);
+    results[i] = impl_->evaluate_voters(i, inputs, params, local, memo);
     if (isms[i].parent < 0) continue;
     for (std::size_t r = 0; r < results[i].size(); ++r) {
       const IsmResult& res = results[i][r];

@@ -75,6 +75,26 @@ struct RecognitionStats {
   std::size_t support_tests = 0;
 };
 
+// Results of earlier recognitions with one recognizer, for a caller whose objects grow a few at
+// a time (a session): an ISM whose inputs — the objects of its member types and its children's
+// results — equal last time's is not evaluated again, its results are taken over. The answer
+// is the same as without the cache. Not thread-safe; one per caller and recognizer.
+class RecognitionCache {
+ public:
+  RecognitionCache();
+  ~RecognitionCache();
+  RecognitionCache(RecognitionCache&&) noexcept;
+  RecognitionCache& operator=(RecognitionCache&&) noexcept;
+  // ISM evaluations taken over from the cache, and those computed, over all calls.
+  std::size_t reused() const;
+  std::size_t evaluated() const;
+
+ private:
+  friend class Recognizer;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // A compiled ISM tree (flat vote arrays, evaluation order). Immutable and thread-safe after
 // construction.
 // The value id of an instance from its parts (used by the recognizer; exposed for tests).
@@ -94,9 +114,11 @@ class Recognizer {
   bool is_relevant(const std::vector<scene::ObjectObservation>& objects) const;
 
   // Instances of this category, by confidence descending (then reference position).
+  // With a cache, ISMs whose inputs did not change since its last call are not evaluated again.
   std::vector<SceneInstance> recognize(const std::vector<scene::ObjectObservation>& objects,
                                        const RecognitionParameters& params,
-                                       RecognitionStats* stats = nullptr) const;
+                                       RecognitionStats* stats = nullptr,
+                                       RecognitionCache* cache = nullptr) const;
 
  private:
   struct Impl;

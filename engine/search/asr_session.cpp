@@ -347,7 +347,14 @@ State AsrSession::scene_recognition() {
     }
     status.all_found = all;
     if (!m.recognizer->is_relevant(found)) continue;
-    const auto instances = m.recognizer->recognize(found, config_.recognition);
+    ism::RecognitionCache* cache =
+        config_.incremental_recognition ? &recognition_caches_[m.name] : nullptr;
+    const std::size_t evaluated = cache ? cache->evaluated() : 0,
+                      reused = cache ? cache->reused() : 0;
+    const auto instances = m.recognizer->recognize(found, config_.recognition, nullptr, cache);
+    stats_.isms_evaluated +=
+        cache ? cache->evaluated() - evaluated : m.recognizer->tree().isms.size();
+    stats_.isms_reused += cache ? cache->reused() - reused : 0;
     if (!instances.empty()) {
       status.best = instances.front();
       status.confidence = instances.front().confidence;

@@ -104,6 +104,10 @@ struct SessionConfig {
   // order (indirect search whenever the buffer holds anything).
   double weak_instance_confidence = 0.25;
   int max_demo_poses = 200;  // informed search: demonstrated poses per key (§9.1)
+  // Ours: scene recognition keeps each category's ISM results (ism::RecognitionCache) and only
+  // evaluates again the ISMs the newly found objects reach; the same results, less work
+  // (bench_sessions prints the time per recognition step with and without).
+  bool incremental_recognition = true;
 };
 
 // Whether a partial instance leaves unmatched an object that the world model has found as often
@@ -164,6 +168,9 @@ struct SessionStatistics {
   double robot_seconds = 0.0;
   double distance_m = 0.0;
   std::map<std::string, double> compute_ms;  // per state
+  // ISM evaluations in scene recognition, and those taken over from earlier steps.
+  std::size_t isms_evaluated = 0;
+  std::size_t isms_reused = 0;
 };
 
 struct SceneStatus {
@@ -234,6 +241,7 @@ class AsrSession {
   std::vector<SessionEvent> events_;
   WorldModel world_;
   std::map<std::string, SceneStatus> scenes_;
+  std::map<std::string, ism::RecognitionCache> recognition_caches_;  // per category
   SessionStatistics stats_;
   int steps_ = 0;
   bool suspended_ = false;

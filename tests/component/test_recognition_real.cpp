@@ -255,3 +255,66 @@ TEST_CASE("the accumulator with its bounds gives what brute force gives",
     }
   }
 }
+
+namespace {
+// Everything an instance says, for exact comparison.
+void check_same_instances(const std::vector<SceneInstance>& a,
+                          const std::vector<SceneInstance>& b) {
+  REQUIRE(a.size() == b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    CHECK(a[i].id == b[i].id);
+    CHECK(a[i].confidence == b[i].confidence);
+    CHECK(a[i].weight == b[i].weight);
+    CHECK(a[i].complete == b[i].complete);
+    CHECK(a[i].missing == b[i].missing);
+    REQUIRE(a[i].objects.size() == b[i].objects.size());
+    for (std::size_t k = 0; k < a[i].objects.size(); ++k) {
+      CHECK(a[i].objects[k].input_index == b[i].objects[k].input_index);
+      CHECK(a[i].objects[k].score == b[i].objects[k].score);
+    }
+  }
+}
+}  // namespace
+
+TEST_CASE("incremental recognition with a cache gives what recognition from scratch gives",
+          "[real][property][incremental]") {
+  // Objects arrive a few at a time in a seeded random order, as in a session; every call with
+  // the cache answers exactly as a call without it, and the cache is used.
+  const auto& s1 = load("recordings/story_1.sqlite");
+  for (const auto& [cat, tree] : s1.imported) {
+    const Recognizer r(tree, Compatibility::AsrRos);
+    for (std::uint64_t seed : {1u, 2u}) {
+      std::mt19937_64 rng(seed);
+      auto objects = s1.demos.at(cat).snapshots.at(seed);
+      std::shuffle(objects.begin(), objects.end(), rng);
+      // A stray object of another category's type arrives too (it must not disturb the cache).
+      for (const auto& [other, demo] : s1.demos) {
+        if (other != cat) objects.insert(objects.begin() + 1, demo.snapshots.front().front());
+        break;
+      }
+      RecognitionCache cache;
+      RecognitionParameters p;
+      p.rater = seed == 1 ? Rater::Simple : Rater::Apo;
+      std::vector<scene::ObjectObservation> found;
+      for (std::size_t k = 0; k < objects.size(); ++k) {
+        found.push_back(objects[k]);
+        if (k + 1 < objects.size() && k % 2 == 0) continue;  // two new objects per call
+        INFO(cat << " seed " << seed << " with " << found.size() << " objects");
+        const auto fresh = r.recognize(found, p);
+        const auto again = r.recognize(found, p, nullptr, &cache);
+        check_same_instances(again, fresh);
+      }
+      CHECK(cache.evaluated() > 0);
+      CHECK(cache.reused() > 0);
+      // The same objects once more: every ISM is taken over.
+      const std::size_t before = cache.evaluated();
+      check_same_instances(r.recognize(found, p, nullptr, &cache), r.recognize(found, p));
+      CHECK(cache.evaluated() == before);
+      // Other parameters do not reuse what was found under the old ones.
+      RecognitionParameters q = p;
+      q.bin_size_m = 0.2;
+      check_same_instances(r.recognize(found, q, nullptr, &cache), r.recognize(found, q));
+      CHECK(cache.evaluated() > before);
+    }
+  }
+}

@@ -50,6 +50,8 @@ struct Run {
   std::string reason;
   int views;
   std::vector<scene::ObjectObservation> found;
+  std::vector<std::string> events;  // kind and message of each event but transitions
+  std::size_t isms_reused = 0;
 };
 
 struct RunOptions {
@@ -61,6 +63,7 @@ struct RunOptions {
   std::set<std::string> categories;  // empty: all
   // Demonstrations moved by this offset (a world moved the same way keeps its meaning).
   Eigen::Vector3d demo_offset = Eigen::Vector3d::Zero();
+  bool incremental_recognition = true;
 };
 
 Run run_session(const std::string& recordings, const World& w,
@@ -91,6 +94,7 @@ Run run_session(const std::string& recordings, const World& w,
   cfg.limits.max_views = opt.max_views;
   cfg.limits.max_robot_seconds = opt.max_robot_seconds;
   cfg.limits.max_wall_seconds = 600;
+  cfg.incremental_recognition = opt.incremental_recognition;
   search::apply_object_types(cfg, w.types);
   std::optional<scene::CostGrid> grid;
   if (w.map) {
@@ -108,8 +112,14 @@ Run run_session(const std::string& recordings, const World& w,
                   << e.message << "\n";
     }
   }
-  return {session.outcome(), session.reason(), session.statistics().views,
-          session.world_model().found_objects()};
+  std::vector<std::string> events;
+  for (const auto& e : session.events()) {
+    if (e.kind != search::EventKind::Transition)
+      events.push_back(std::string(search::event_kind_name(e.kind)) + " " + e.message);
+  }
+  return {session.outcome(),          session.reason(),
+          session.statistics().views, session.world_model().found_objects(),
+          std::move(events),          session.statistics().isms_reused};
 }
 
 // Every reported object lies within 5 cm of where the world placed it.
@@ -322,5 +332,26 @@ TEST_CASE("breakfast worlds: every placed object is found", "[real][session]") {
     INFO(describe(own));
     CHECK(own.outcome == search::Outcome::FoundAllObjects);
     check_found_where_placed(own, w);
+  }
+}
+
+TEST_CASE("sessions with incremental recognition run exactly as those recognizing from scratch",
+          "[real][session][incremental]") {
+  for (const char* world : {"worlds/story_1.xml", "worlds/story_1_all_in_schrank.xml"}) {
+    const World w = load_world(world, true);
+    RunOptions opt;
+    opt.required = {{{"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2", "Spuelkorb_3"}, 0.85}};
+    opt.rater = ism::Rater::Apo;
+    const auto incremental = run_session("recordings/story_1.sqlite", w, kStory1Start,
+                                         search::SearchMode::Combined, opt);
+    opt.incremental_recognition = false;
+    const auto scratch = run_session("recordings/story_1.sqlite", w, kStory1Start,
+                                     search::SearchMode::Combined, opt);
+    INFO(world);
+    CHECK(incremental.outcome == scratch.outcome);
+    CHECK(incremental.views == scratch.views);
+    CHECK(incremental.events == scratch.events);  // every recognition's confidences, every view
+    CHECK(incremental.isms_reused > 0);
+    CHECK(scratch.isms_reused == 0);
   }
 }
