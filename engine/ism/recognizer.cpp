@@ -370,6 +370,9 @@ class IsmEvaluation {
     BinKey key;
     std::vector<int> votes;    // origin order (the global sort order)
     std::vector<int> grouped;  // by member, weight desc, source
+    // The voted positions in `grouped` order, side by side: the neighbourhood test reads them
+    // without going through the voted poses (most votes it reads are out of reach).
+    std::vector<Eigen::Vector3d> positions;
     std::vector<Group> groups;
     std::vector<MemberRange> members;
   };
@@ -428,7 +431,7 @@ class IsmEvaluation {
       const BinKey k{bin_index(vps_[i].p.x(), b_), bin_index(vps_[i].p.y(), b_),
                      bin_index(vps_[i].p.z(), b_)};
       auto [it, inserted] = bin_of_.emplace(k, static_cast<int>(bins_.size()));
-      if (inserted) bins_.push_back(Bin{k, {}, {}, {}, {}});
+      if (inserted) bins_.push_back(Bin{k, {}, {}, {}, {}, {}});
       bins_[static_cast<std::size_t>(it->second)].votes.push_back(static_cast<int>(i));
     }
     for (Bin& bin : bins_) group_votes(bin);
@@ -442,6 +445,8 @@ class IsmEvaluation {
       if (vps[a].source != vps[c].source) return vps[a].source < vps[c].source;
       return a < c;
     });
+    bin.positions.reserve(bin.grouped.size());
+    for (int v : bin.grouped) bin.positions.push_back(vps[v].p);
     for (std::size_t i = 0; i < bin.grouped.size();) {
       const VotedPose& first = vps[bin.grouped[i]];
       std::size_t j = i + 1;
@@ -581,9 +586,9 @@ class IsmEvaluation {
     const Input& s = inputs_[static_cast<std::size_t>(grp.source)];
     double best = -std::numeric_limits<double>::infinity();
     for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
-      const VotedPose& u = vps_[other.grouped[idx]];
-      const double d2 = (u.p - o.p).squaredNorm();
+      const double d2 = (other.positions[idx] - o.p).squaredNorm();
       if (asr_ros_ ? d2 >= rho2_ : d2 > rho2_) continue;
+      const VotedPose& u = vps_[other.grouped[idx]];
       ++stats_.support_tests;
       const CompiledVote& v =
           m_.members[static_cast<std::size_t>(k)].votes[static_cast<std::size_t>(u.vote)];
