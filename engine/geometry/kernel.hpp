@@ -14,22 +14,35 @@ inline double kernel(double x, double max) {
 
 // f(∠, m) from the cosine of the angle: ½ + ½·cos(π·acos(c)/m) for acos(c) < m, else 0. When
 // π/m is an integer n (10° → 18, 45° → 4) this is ½ + ½·T_n(c) with the Chebyshev recurrence,
-// exact up to rounding and much cheaper than acos + cos.
-inline double kernel_of_cos(double c, double max) {
-  c = std::min(1.0, std::max(-1.0, c));
-  if (!(max > 0.0) || !(c > std::cos(max))) return 0.0;
-  const double n = kPi / max;
-  const double rounded = std::round(n);
-  if (std::abs(n - rounded) < 1e-9 && rounded >= 1 && rounded <= 64) {
+// exact up to rounding and much cheaper than acos + cos. Built once per m for many evaluations.
+class CosKernel {
+ public:
+  explicit CosKernel(double max) : max_(max), cos_max_(std::cos(max)) {
+    const double n = kPi / max;
+    const double rounded = std::round(n);
+    if (max > 0.0 && std::abs(n - rounded) < 1e-9 && rounded >= 1 && rounded <= 64)
+      degree_ = static_cast<int>(rounded);
+  }
+  double operator()(double c) const {
+    c = std::min(1.0, std::max(-1.0, c));
+    if (!(max_ > 0.0) || !(c > cos_max_)) return 0.0;
+    if (degree_ == 0) return kernel(std::acos(c), max_);
     double t0 = 1.0, t1 = c;
-    for (int k = 1; k < static_cast<int>(rounded); ++k) {
+    for (int k = 1; k < degree_; ++k) {
       const double t2 = 2.0 * c * t1 - t0;
       t0 = t1;
       t1 = t2;
     }
     return 0.5 + 0.5 * t1;
   }
-  return kernel(std::acos(c), max);
+
+ private:
+  double max_, cos_max_;
+  int degree_ = 0;  // 0: π/m is no integer, acos + cos
+};
+
+inline double kernel_of_cos(double c, double max) {
+  return CosKernel(max)(c);
 }
 
 }  // namespace asr::geometry

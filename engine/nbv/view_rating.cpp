@@ -12,13 +12,13 @@ using geometry::angle_between;
 using geometry::kernel;
 using geometry::kPi;
 
-ViewGeometry view_geometry(const geometry::Pose& view, double baseline) {
+ViewGeometry view_geometry(const geometry::Pose& view, const robot::RobotDescription& robot) {
   ViewGeometry g;
   g.centre = view.position;
   g.R = view.orientation.toRotationMatrix();
   g.axis = g.R.col(0);
-  g.left = g.centre + g.R.col(1) * (baseline / 2);
-  g.right = g.centre - g.R.col(1) * (baseline / 2);
+  g.left = robot::left_camera_pose(robot, view).position;
+  g.right = robot::right_camera_pose(robot, view).position;
   return g;
 }
 
@@ -73,8 +73,22 @@ PredictionIndex::PredictionIndex(const std::vector<NbvPrediction>& preds, double
 }
 
 namespace {
-constexpr int kElCells = 90, kAzCells = 180;
-constexpr double kDirectionCell = kPi / kElCells;  // 2°
+// Directions are looked up on a cube map: each face of the cube around the camera is split into
+// kFaceCells × kFaceCells cells (≤ 1.7° across), found from the direction's components alone.
+constexpr int kFaceCells = 48;
+
+// The direction through (u, v) ∈ [−1, 1]² of a face: 0/1 = ±x, 2/3 = ±y, 4/5 = ±z.
+Eigen::Vector3d face_direction(int face, double u, double v) {
+  const double s = face % 2 == 0 ? 1.0 : -1.0;
+  switch (face / 2) {
+    case 0:
+      return Eigen::Vector3d(s, u, v).normalized();
+    case 1:
+      return Eigen::Vector3d(u, s, v).normalized();
+    default:
+      return Eigen::Vector3d(u, v, s).normalized();
+  }
+}
 }  // namespace
 
 ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaterniond> orientations,
@@ -89,6 +103,8 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaternio
       depth_range_((p.frustum.fcp_m - p.frustum.ncp_m) / 2),
       half_baseline_(p.robot.stereo_baseline_m / 2),
       cos_normal_(std::cos(p.normal_angle_rad)),
+      ua_kernel_(cone_),
+      un_kernel_(p.normal_angle_rad),
       planes_(p.frustum),
       index_(cloud.predictions, std::max(0.25, reach_)) {
   for (const auto& q : orientations_) {
@@ -97,30 +113,45 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaternio
     ys_.push_back(R.col(1));
     zs_.push_back(R.col(2));
   }
-  lookup_.resize(static_cast<std::size_t>(kElCells) * kAzCells);
-  const double margin = cone_ + kDirectionCell;  // a cell's half-diagonal is below one cell
-  const double cos_margin = std::cos(std::min(kPi, margin));
-  for (int e = 0; e < kElCells; ++e) {
-    for (int a = 0; a < kAzCells; ++a) {
-      const double el = -kPi / 2 + (e + 0.5) * kDirectionCell,
-                   az = -kPi + (a + 0.5) * kDirectionCell;
-      const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
-                                std::sin(el));
-      for (std::size_t k = 0; k < axes_.size(); ++k) {
-        if (axes_[k].dot(dir) > cos_margin)
-          lookup_[static_cast<std::size_t>(e) * kAzCells + a].push_back(static_cast<int>(k));
+  // Each cell lists the orientations whose axis may lie within the u_a cone of a direction in
+  // it: within the cone plus the cell's angular radius (its farthest corner) of its centre.
+  lookup_.resize(static_cast<std::size_t>(6) * kFaceCells * kFaceCells);
+  const auto edge = [](int i) { return -1.0 + 2.0 * i / kFaceCells; };
+  for (int f = 0; f < 6; ++f) {
+    for (int i = 0; i < kFaceCells; ++i) {
+      for (int j = 0; j < kFaceCells; ++j) {
+        const Eigen::Vector3d centre =
+            face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
+        double radius = 0.0;
+        for (int ci : {i, i + 1})
+          for (int cj : {j, j + 1})
+            radius = std::max(radius, angle_between(centre, face_direction(f, edge(ci), edge(cj))));
+        const double cos_margin = std::cos(std::min(kPi, cone_ + radius + 1e-9));
+        auto& cell = lookup_[(static_cast<std::size_t>(f) * kFaceCells + i) * kFaceCells + j];
+        for (std::size_t k = 0; k < axes_.size(); ++k) {
+          if (axes_[k].dot(centre) > cos_margin) cell.push_back(static_cast<int>(k));
+        }
       }
     }
   }
 }
 
-std::size_t ViewRater::direction_cell(const Eigen::Vector3d& dn) const {
-  const int e = std::clamp(
-      static_cast<int>((std::asin(std::clamp(dn.z(), -1.0, 1.0)) + kPi / 2) / kDirectionCell), 0,
-      kElCells - 1);
-  const int a = std::clamp(static_cast<int>((std::atan2(dn.y(), dn.x()) + kPi) / kDirectionCell), 0,
-                           kAzCells - 1);
-  return static_cast<std::size_t>(e) * kAzCells + a;
+std::size_t ViewRater::direction_cell(const Eigen::Vector3d& d) const {
+  const Eigen::Vector3d a = d.cwiseAbs();
+  int face;
+  double m, u, v;
+  if (a.x() >= a.y() && a.x() >= a.z()) {
+    face = d.x() > 0 ? 0 : 1, m = a.x(), u = d.y(), v = d.z();
+  } else if (a.y() >= a.z()) {
+    face = d.y() > 0 ? 2 : 3, m = a.y(), u = d.x(), v = d.z();
+  } else {
+    face = d.z() > 0 ? 4 : 5, m = a.z(), u = d.x(), v = d.y();
+  }
+  const auto index = [m](double t) {
+    return static_cast<std::size_t>(
+        std::clamp(static_cast<int>((t / m + 1.0) * 0.5 * kFaceCells), 0, kFaceCells - 1));
+  };
+  return (static_cast<std::size_t>(face) * kFaceCells + index(u)) * kFaceCells + index(v);
 }
 
 bool ViewRater::near_predictions(const Eigen::Vector2d& xy) const {
@@ -153,14 +184,14 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
     if (pr.active[l]) best_dot = std::max(best_dot, -dn.dot(pr.lines[l]));
   }
   if (!(best_dot > cos_normal_)) return;
-  const double un = geometry::kernel_of_cos(best_dot, p_.normal_angle_rad);
+  const double un = un_kernel_(best_dot);
   if (un <= 0) return;
   const bool has_box = !pr.box_half_axes.isZero(0.0);
   const std::size_t types = cloud_.types.size();
   for (int k : lookup_[direction_cell(dn)]) {
     const double cos_a = axes_[k].dot(dn);
     if (!(cos_a > cos_cone_)) continue;
-    const double ua = geometry::kernel_of_cos(cos_a, cone_);
+    const double ua = ua_kernel_(cos_a);
     if (ua <= 0) continue;
     const double depth = axes_[k].dot(d);
     const double ud = kernel(std::abs(depth - best_depth_), depth_range_);
@@ -208,7 +239,7 @@ Candidate ViewRater::rate_view(const Eigen::Vector2d& xy, const Eigen::Quaternio
   cand.q = q;
   cand.utility.assign(cloud_.types.size(), 0.0);
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
-  const ViewGeometry g = view_geometry(geometry::Pose(camera, q), p_.robot.stereo_baseline_m);
+  const ViewGeometry g = view_geometry(geometry::Pose(camera, q), p_.robot);
   index_.within(camera, reach_, [&](int i) {
     const auto k = static_cast<std::size_t>(i);
     cand.utility[cloud_.type_of[k]] += utility(g, cloud_.predictions[k], p_);

@@ -11,6 +11,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "engine/geometry/kernel.hpp"
 #include "engine/geometry/pose.hpp"
 #include "engine/nbv/planner.hpp"
 
@@ -23,7 +24,7 @@ struct ViewGeometry {
   Eigen::Vector3d axis;
   Eigen::Vector3d left, right;  // camera centres
 };
-ViewGeometry view_geometry(const geometry::Pose& view, double baseline);
+ViewGeometry view_geometry(const geometry::Pose& view, const robot::RobotDescription& robot);
 
 // The prediction (its whole box) inside the frusta the mode asks for.
 bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p);
@@ -98,10 +99,11 @@ class ViewRater {
   const NbvParameters& p_;
   std::vector<Eigen::Quaterniond> orientations_;
   std::vector<Eigen::Vector3d> axes_, ys_, zs_;  // the orientations' frames
-  // For 2°×2° cells of (elevation, azimuth): the orientations whose axis may lie within the u_a
-  // cone of a direction in the cell.
+  // For the cells of a cube map of directions (view_rating.cpp): the orientations whose axis may
+  // lie within the u_a cone of a direction in the cell.
   std::vector<std::vector<int>> lookup_;
   double reach_, cone_, cos_cone_, best_depth_, depth_range_, half_baseline_, cos_normal_;
+  geometry::CosKernel ua_kernel_, un_kernel_;
   geometry::FrustumPlanes planes_;
   PredictionIndex index_;
 };

@@ -71,6 +71,10 @@ Pose right_camera_pose(const RobotDescription& r, const Pose& view) {
       Pose(Eigen::Vector3d(0, -r.stereo_baseline_m / 2, 0), Eigen::Quaterniond::Identity()));
 }
 
+std::vector<Pose> camera_poses(const RobotDescription& r, const Pose& view) {
+  return {left_camera_pose(r, view), right_camera_pose(r, view)};
+}
+
 namespace {
 
 // Tilt that makes the camera look at the view centre C from distance d (§7.3 steps 1–3).

@@ -37,6 +37,8 @@ geometry::Pose view_pose(const RobotDescription& r, const RobotConfiguration& c)
 // Left camera at +B/2, right at −B/2 along the view y axis (view-frame orientation).
 geometry::Pose left_camera_pose(const RobotDescription& r, const geometry::Pose& view);
 geometry::Pose right_camera_pose(const RobotDescription& r, const geometry::Pose& view);
+// Both, left first.
+std::vector<geometry::Pose> camera_poses(const RobotDescription& r, const geometry::Pose& view);
 
 // The configuration that looks at the view centre of `view` from distance d and is fastest
 // to reach from `current` (pan/yaw redundancy solved exactly, §7.3). nullopt if the view is

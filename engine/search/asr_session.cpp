@@ -132,8 +132,7 @@ EventDetails AsrSession::view_details(const nbv::NbvResult& planned) const {
   EventDetails d;
   d.configuration = planned.configuration;
   d.view = planned.view;
-  d.cameras = {robot::left_camera_pose(config_.nbv.robot, planned.view),
-               robot::right_camera_pose(config_.nbv.robot, planned.view)};
+  d.cameras = robot::camera_poses(config_.nbv.robot, planned.view);
   d.types = planned.object_types;
   return d;
 }
@@ -294,8 +293,7 @@ bool AsrSession::detect_here(const std::vector<std::string>& types) {
   EventDetails details;
   details.configuration = s.configuration;
   details.view = s.view;
-  details.cameras = {robot::left_camera_pose(config_.nbv.robot, s.view),
-                     robot::right_camera_pose(config_.nbv.robot, s.view)};
+  details.cameras = robot::camera_poses(config_.nbv.robot, s.view);
   details.types = types;
   for (const auto& obj : d.objects) {
     const Eigen::Vector3d x = left_inv.transform_point(obj.pose.position);
