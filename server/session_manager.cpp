@@ -62,7 +62,7 @@ SessionManager::~SessionManager() {
   shutting_down_ = true;
   std::lock_guard lock(mutex_);
   for (auto& [id, s] : live_) {
-    s->stop = true;
+    s->stop_stepping();
     if (s->robot.commands) s->robot.port->stop();  // a client-driven robot's wait ends now
   }
   // executor_ is destroyed next: it joins the steps in progress.
@@ -280,12 +280,18 @@ json SessionManager::shown(LiveSession& s) {
   return out;
 }
 
-bool SessionManager::step_once(LiveSession& s) {
+bool SessionManager::step_once(LiveSession& s, std::stop_token stop) {
   bool more = false;
   try {
-    more = s.session->step();
+    more = s.session->step(std::move(stop));
   } catch (const std::exception& e) {
     s.session->cancel(std::string("internal_error: ") + e.what());
+  }
+  if (s.session->interrupted()) {
+    // Stopped inside a computation: the step did not happen and runs again whole after a
+    // resume, so what it asked the robot (its state) is not part of the record.
+    if (s.recorder) s.recorder->take_new_calls();
+    return false;
   }
   // A client-driven robot's wait cut short by the shutdown is not a failure of the robot: the
   // step is not recorded and runs again after the restart.
@@ -299,7 +305,12 @@ void SessionManager::schedule(const std::shared_ptr<LiveSession>& s) {
     bool more = false;
     {
       std::lock_guard lock(s->mutex);
-      if (!s->stop && !stop.stop_requested()) more = step_once(*s);
+      // The step's computation ends when the server stops or the session is stopped.
+      std::stop_source step_stop;
+      const std::stop_callback on_shutdown(stop, [&step_stop] { step_stop.request_stop(); });
+      const std::stop_callback on_halt(s->halt.get_token(),
+                                       [&step_stop] { step_stop.request_stop(); });
+      if (!s->stop && !stop.stop_requested()) more = step_once(*s, step_stop.get_token());
     }
     if (more && !s->one_step && !s->stop && !stop.stop_requested()) {
       schedule(s);
@@ -386,7 +397,7 @@ json SessionManager::run(const std::string& id) {
 
 json SessionManager::cancel(const std::string& id) {
   auto s = load(id);
-  s->stop = true;
+  s->stop_stepping();
   s->port().stop();  // the robot stops; a call in progress returns
   std::lock_guard lock(s->mutex);
   s->session->cancel("cancelled");
@@ -405,7 +416,7 @@ void SessionManager::remove(const std::string& id) {
     }
   }
   if (s) {
-    s->stop = true;
+    s->stop_stepping();
     if (s->running) s->port().stop();
     std::lock_guard lock(s->mutex);  // waits for a step in progress
     s->notify();

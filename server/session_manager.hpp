@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,7 @@ struct LiveSession {
   int persisted_calls = 0;
   std::atomic<bool> running{false};   // a run or step job is queued or in progress
   std::atomic<bool> stop{false};      // cancel, delete or shutdown: no further steps
+  std::stop_source halt;              // the same, for the step in progress: its computation ends
   std::atomic<bool> one_step{false};  // the job is a single step (POST step)
 
   std::mutex snapshot_mutex;
@@ -51,6 +53,12 @@ struct LiveSession {
   void notify();
 
   search::RobotPort& port() { return recorder ? *recorder : *robot.port; }
+  // No further steps, and the computation of the one in progress ends (it runs again if the
+  // session is resumed).
+  void stop_stepping() {
+    stop = true;
+    halt.request_stop();
+  }
 };
 
 class SessionManager {
@@ -93,7 +101,7 @@ class SessionManager {
   void persist(LiveSession& s);
   json resource(LiveSession& s);  // the current resource (the session's mutex held)
   json shown(LiveSession& s);     // the resource, or the snapshot while a step is in progress
-  bool step_once(LiveSession& s);
+  bool step_once(LiveSession& s, std::stop_token stop);
   void schedule(const std::shared_ptr<LiveSession>& s);
   void wait_for_step(LiveSession& s);
   void admit_run();  // 429 when --max-running-sessions run already

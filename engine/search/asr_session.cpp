@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "engine/common/error.hpp"
 #include "engine/scene/object_type.hpp"
 
 namespace asr::search {
@@ -207,7 +208,8 @@ State AsrSession::run_state() {
   return State::Finished;
 }
 
-bool AsrSession::step() {
+bool AsrSession::step(std::stop_token stop) {
+  interrupted_ = false;
   if (state_ == State::Finished || suspended_) return false;
   if (steps_ == 0) started_ = std::chrono::steady_clock::now();
   if (++steps_ > config_.limits.max_steps) {
@@ -218,11 +220,19 @@ bool AsrSession::step() {
   const auto t0 = std::chrono::steady_clock::now();
   const State from = state_;
   State next = State::Finished;
+  stop_ = stop;
+  config_.recognition.stop = stop;
+  config_.prediction.stop = stop;
   try {
     next = run_state();
   } catch (const RobotError& e) {
     // A state calls the robot before it changes anything, so on resume it runs again whole.
     suspend(e);
+    return false;
+  } catch (const Cancelled&) {
+    // The computing states compute before they change what a rerun depends on.
+    --steps_;
+    interrupted_ = true;
     return false;
   }
   if (outcome_ != Outcome::None) next = State::Finished;
@@ -438,8 +448,9 @@ State AsrSession::object_pose_prediction() {
       models[m.name] = prediction::CategoryModel{m.predictor, std::max(1, L)};
     }
     prediction::PredictionParameters p = config_.prediction;
-    p.seed = config_.seed + 7919 * (++round_);
+    p.seed = config_.seed + 7919 * (round_ + 1);
     const auto round = prediction::predict_round(buffer_, models, {}, p);
+    ++round_;
     std::vector<prediction::BufferedInstance> rest;
     for (auto i : round.remaining) rest.push_back(buffer_[i]);
     for (const auto& [i, n] : round.drawn) used_instances_.insert(buffer_[i].id);
@@ -481,6 +492,7 @@ State AsrSession::next_best_view_calc() {
   req.current = robot_.state().configuration;
   req.cost_grid = config_.cost_grid;
   req.parameters = config_.nbv;
+  req.stop = stop_;
   nbv::NbvResult res = nbv::plan(req);
   if (!res.found || res.utility < config_.nbv.min_utility) {
     emit(EventKind::View, res.found ? "no next best view: best utility " +
@@ -569,6 +581,7 @@ State AsrSession::direct_search() {
       req.cost_grid = config_.cost_grid;
       req.used_views = used_views();
       req.parameters = config_.nbv;
+      req.stop = stop_;
       const nbv::NbvResult res = nbv::plan(req);
       if (!res.found || res.utility < config_.nbv.min_utility) {
         emit(EventKind::View, "informed search: no view (" +

@@ -186,13 +186,17 @@ class AsrSession {
   AsrSession(std::vector<CategoryModel> models, SessionConfig config, RobotPort& robot);
 
   // One transition. Returns false once the session has finished.
-  bool step();
+  // A requested `stop` ends a computing state (recognition, prediction, planning) early: the step
+  // then does not happen — nothing changes, interrupted() says so, step() returns false — and
+  // runs again whole on the next call.
+  bool step(std::stop_token stop = {});
   void cancel(const std::string& reason = "cancelled");
   // After a robot call failed (RobotError) the session is suspended: outcome Aborted with the
   // failure as reason, the failed state not left. resume() clears that so that step() tries the
   // state again; false if the session was not suspended.
   bool resume();
   bool suspended() const { return suspended_; }
+  bool interrupted() const { return interrupted_; }
 
   State state() const { return state_; }
   Outcome outcome() const { return outcome_; }
@@ -245,6 +249,8 @@ class AsrSession {
   SessionStatistics stats_;
   int steps_ = 0;
   bool suspended_ = false;
+  bool interrupted_ = false;
+  std::stop_token stop_;  // of the step in progress
   std::chrono::steady_clock::time_point started_;
 
   std::vector<prediction::BufferedInstance> buffer_;

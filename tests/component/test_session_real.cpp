@@ -52,6 +52,7 @@ struct Run {
   std::vector<scene::ObjectObservation> found;
   std::vector<std::string> events;  // kind and message of each event but transitions
   std::size_t isms_reused = 0;
+  int interrupted = 0;  // steps stopped inside a computation
 };
 
 struct RunOptions {
@@ -64,6 +65,8 @@ struct RunOptions {
   // Demonstrations moved by this offset (a world moved the same way keeps its meaning).
   Eigen::Vector3d demo_offset = Eigen::Vector3d::Zero();
   bool incremental_recognition = true;
+  // Every step is first tried with its stop already requested, then run again unstopped.
+  bool interrupt_every_step = false;
 };
 
 Run run_session(const std::string& recordings, const World& w,
@@ -103,7 +106,22 @@ Run run_session(const std::string& recordings, const World& w,
   }
   robot_adapters::SimRobot sim(w.objects, w.types, {}, start, cfg.cost_grid);
   search::AsrSession session(models, cfg, sim);
-  while (session.step()) {
+  std::stop_source stopped;
+  stopped.request_stop();
+  int interrupted = 0;
+  for (bool more = true; more;) {
+    if (opt.interrupt_every_step) {
+      const std::size_t events = session.events().size();
+      const int steps = session.steps();
+      const search::State state = session.state();
+      more = session.step(stopped.get_token());
+      if (!session.interrupted()) continue;
+      ++interrupted;
+      CHECK(session.events().size() == events);  // the stopped step left nothing behind
+      CHECK(session.steps() == steps);
+      CHECK(session.state() == state);
+    }
+    more = session.step();
   }
   if (std::getenv("ASR_SESSION_TRACE")) {
     for (const auto& e : session.events()) {
@@ -117,9 +135,13 @@ Run run_session(const std::string& recordings, const World& w,
     if (e.kind != search::EventKind::Transition)
       events.push_back(std::string(search::event_kind_name(e.kind)) + " " + e.message);
   }
-  return {session.outcome(),          session.reason(),
-          session.statistics().views, session.world_model().found_objects(),
-          std::move(events),          session.statistics().isms_reused};
+  return {session.outcome(),
+          session.reason(),
+          session.statistics().views,
+          session.world_model().found_objects(),
+          std::move(events),
+          session.statistics().isms_reused,
+          interrupted};
 }
 
 // Every reported object lies within 5 cm of where the world placed it.
@@ -354,4 +376,20 @@ TEST_CASE("sessions with incremental recognition run exactly as those recognizin
     CHECK(incremental.isms_reused > 0);
     CHECK(scratch.isms_reused == 0);
   }
+}
+
+TEST_CASE("a session step stopped inside its computation runs again whole: the same run",
+          "[real][session][stop]") {
+  const World w = load_world("worlds/story_1.xml", true);
+  RunOptions opt;
+  opt.required = {{{"Gedeck_Ende", "gedeck", "Gedeck_Schrank_2", "Spuelkorb_3"}, 0.85}};
+  const auto plain =
+      run_session("recordings/story_1.sqlite", w, kStory1Start, search::SearchMode::Combined, opt);
+  opt.interrupt_every_step = true;
+  const auto stopped =
+      run_session("recordings/story_1.sqlite", w, kStory1Start, search::SearchMode::Combined, opt);
+  CHECK(stopped.interrupted > 10);  // recognition, prediction and planning steps were stopped
+  CHECK(stopped.outcome == plain.outcome);
+  CHECK(stopped.views == plain.views);
+  CHECK(stopped.events == plain.events);
 }
