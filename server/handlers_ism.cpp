@@ -140,6 +140,7 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
   ism::RecognitionParameters params = read_recognition_parameters(body);
   params.rotation_invariant_types = rotation_invariant_types(app);
   params.stop = req.stop;
+  params.executor = &app.compute_pool();
   const ModelList models = select_models(app, body);
   const auto t0 = std::chrono::steady_clock::now();
   ism::RecognitionStats stats;
@@ -220,6 +221,7 @@ HttpResponse predict(App& app, const HttpRequest& req) {
     ism::RecognitionParameters rp = read_recognition_parameters(recognition);
     rp.rotation_invariant_types = rotation_invariant_types(app);
     rp.stop = req.stop;
+    rp.executor = &app.compute_pool();
     const ModelList models = select_models(app, body);
     for (const auto& [name, m] : models) by_name[name] = m;
     ism::RecognitionStats stats;

@@ -1,6 +1,7 @@
 #include "engine/ism/recognizer.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -184,8 +185,8 @@ struct RecognitionCache::Impl {
   double bin_size_m = 0.0, max_projection_angle_deg = 0.0;
   Rater rater = Rater::Apo;
   bool exhaustive = false;
-  std::vector<Entry> entries;  // per ISM, in evaluation order
-  std::size_t reused = 0, evaluated = 0;
+  std::vector<Entry> entries;                        // per ISM, in evaluation order
+  std::atomic<std::size_t> reused{0}, evaluated{0};  // ISMs of one height run side by side
 
   // Forgets everything if the recognizer or the parameters that shape an evaluation changed.
   void prepare(const void* recognizer, std::size_t isms, const RecognitionParameters& p) {
@@ -863,22 +864,39 @@ std::vector<SceneInstance> Recognizer::recognize(
   std::vector<std::vector<IsmResult>> results(isms.size());
   RecognitionCache::Impl* memo = cache ? cache->impl_.get() : nullptr;
   if (memo) memo->prepare(impl_.get(), isms.size(), params);
-  for (std::size_t i = 0; i < isms.size(); ++i) {
-    stop_if_requested(params.stop);
-    results[i] = impl_->evaluate_voters(i, inputs, params, local, memo);
-    if (isms[i].parent < 0) continue;
-    for (std::size_t r = 0; r < results[i].size(); ++r) {
-      const IsmResult& res = results[i][r];
-      Input v;
-      v.type = isms[i].name;
-      v.pose = res.reference;
-      v.x_axis = res.reference.orientation * Eigen::Vector3d::UnitX();
-      v.weight = res.weight;
-      v.confidence = std::min(1.0, res.confidence);
-      v.ism = static_cast<int>(i);
-      v.result = static_cast<int>(r);
-      inputs.push_back(std::move(v));
+  Executor& executor = params.executor ? *params.executor : inline_executor();
+  for (std::size_t begin = 0; begin < isms.size();) {
+    // The ISMs of one height depend on none of each other: they are evaluated side by side, and
+    // their results join the inputs (as virtual objects of their parents) in ISM order after.
+    std::size_t end = begin + 1;
+    while (end < isms.size() && isms[end].height == isms[begin].height) ++end;
+    std::vector<RecognitionStats> level_stats(end - begin);
+    executor.run(end - begin, [&](std::size_t j) {
+      stop_if_requested(params.stop);
+      results[begin + j] = impl_->evaluate_voters(begin + j, inputs, params, level_stats[j], memo);
+    });
+    for (const auto& st : level_stats) {
+      local.votes_cast += st.votes_cast;
+      local.bins += st.bins;
+      local.origins_evaluated += st.origins_evaluated;
+      local.support_tests += st.support_tests;
     }
+    for (std::size_t i = begin; i < end; ++i) {
+      if (isms[i].parent < 0) continue;
+      for (std::size_t r = 0; r < results[i].size(); ++r) {
+        const IsmResult& res = results[i][r];
+        Input v;
+        v.type = isms[i].name;
+        v.pose = res.reference;
+        v.x_axis = res.reference.orientation * Eigen::Vector3d::UnitX();
+        v.weight = res.weight;
+        v.confidence = std::min(1.0, res.confidence);
+        v.ism = static_cast<int>(i);
+        v.result = static_cast<int>(r);
+        inputs.push_back(std::move(v));
+      }
+    }
+    begin = end;
   }
   // Instances by confidence; equal confidences by the rank of their origin (source, snapshot
   // index, member, vote), which does not depend on where the bin borders fall.

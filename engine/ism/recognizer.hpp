@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/executor.hpp"
 #include "engine/geometry/pose.hpp"
 #include "engine/ism/ism_model.hpp"
 #include "engine/scene/object_type.hpp"
@@ -39,6 +40,9 @@ struct RecognitionParameters {
   // (no accumulator neighbourhood, no bounds, no skipping). Gives the same instances.
   bool exhaustive = false;
   std::stop_token stop;  // recognize() throws Cancelled once it is requested
+  // Where the ISMs of one height are evaluated side by side (inline when null); the result does
+  // not depend on it.
+  Executor* executor = nullptr;
 
   // Throws InvalidArgument naming the bad field.
   void validate() const;

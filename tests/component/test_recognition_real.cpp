@@ -318,3 +318,26 @@ TEST_CASE("incremental recognition with a cache gives what recognition from scra
     }
   }
 }
+
+TEST_CASE("recognition on an executor gives what inline recognition gives",
+          "[real][property][executor]") {
+  // The ISMs of one height run side by side; instances, scores and matched inputs are the same.
+  ThreadPool pool(3);
+  for (const char* file : {"recordings/story_1.sqlite", "recordings/legacy/experiment_2.sqlite"}) {
+    const auto& data = load(file);
+    for (const auto& [cat, tree] : data.imported) {
+      const Recognizer r(tree, Compatibility::AsrRos);
+      for (std::size_t k : {0u, 3u}) {
+        const auto& snap = data.demos.at(cat).snapshots.at(k);
+        RecognitionParameters inline_params;
+        RecognitionParameters parallel = inline_params;
+        parallel.executor = &pool;
+        INFO(file << " " << cat << " snapshot " << k);
+        RecognitionStats a, b;
+        check_same_instances(r.recognize(without(snap, snap.front().type), parallel, &b),
+                             r.recognize(without(snap, snap.front().type), inline_params, &a));
+        CHECK(a.support_tests == b.support_tests);
+      }
+    }
+  }
+}
