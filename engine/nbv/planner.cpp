@@ -110,7 +110,7 @@ std::vector<NbvPrediction> remove_invalidated(std::vector<NbvPrediction> predict
 int invalidate(std::vector<NbvPrediction>& predictions, const Pose& view,
                const std::vector<std::string>& types, const NbvParameters& params) {
   const std::set<std::string> searched(types.begin(), types.end());
-  const ViewGeometry g = view_geometry(view, params.robot);
+  const ViewGeometry g = view_geometry(view, params);
   int count = 0;
   for (auto& pr : predictions) {
     if (!searched.count(pr.type) || !in_view(g, pr, params)) continue;

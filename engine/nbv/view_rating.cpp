@@ -12,22 +12,21 @@ using geometry::angle_between;
 using geometry::kernel;
 using geometry::kPi;
 
-ViewGeometry view_geometry(const geometry::Pose& view, const robot::RobotDescription& robot) {
-  ViewGeometry g;
-  g.centre = view.position;
-  g.R = view.orientation.toRotationMatrix();
-  g.axis = g.R.col(0);
-  g.left = robot::left_camera_pose(robot, view).position;
-  g.right = robot::right_camera_pose(robot, view).position;
-  return g;
+ViewGeometry view_geometry(const geometry::Pose& view, const NbvParameters& p) {
+  const Eigen::Matrix3d R = view.orientation.toRotationMatrix();
+  return ViewGeometry{view.position,
+                      R,
+                      R.col(0),
+                      robot::left_camera_pose(p.robot, view).position,
+                      robot::right_camera_pose(p.robot, view).position,
+                      geometry::FrustumPlanes(p.frustum)};
 }
 
 bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
-  const FrustumPlanes planes(p.frustum);
   const Eigen::Vector3d centre = pr.position + pr.box_offset;
   const Eigen::Matrix3d box = g.R.transpose() * pr.box_half_axes;
   auto inside = [&](const Eigen::Vector3d& camera) {
-    return planes.room(g.R.transpose() * (centre - camera), box) >= 0;
+    return g.planes.room(g.R.transpose() * (centre - camera), box) >= 0;
   };
   return seen_by(p.frustum_mode, inside(g.left), inside(g.right));
 }
@@ -239,7 +238,7 @@ Candidate ViewRater::rate_view(const Eigen::Vector2d& xy, const Eigen::Quaternio
   cand.q = q;
   cand.utility.assign(cloud_.types.size(), 0.0);
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
-  const ViewGeometry g = view_geometry(geometry::Pose(camera, q), p_.robot);
+  const ViewGeometry g = view_geometry(geometry::Pose(camera, q), p_);
   index_.within(camera, reach_, [&](int i) {
     const auto k = static_cast<std::size_t>(i);
     cand.utility[cloud_.type_of[k]] += utility(g, cloud_.predictions[k], p_);

@@ -22,9 +22,10 @@ struct ViewGeometry {
   Eigen::Vector3d centre;
   Eigen::Matrix3d R;  // view → world
   Eigen::Vector3d axis;
-  Eigen::Vector3d left, right;  // camera centres
+  Eigen::Vector3d left, right;     // camera centres
+  geometry::FrustumPlanes planes;  // of both cameras, built once for the view's many tests
 };
-ViewGeometry view_geometry(const geometry::Pose& view, const robot::RobotDescription& robot);
+ViewGeometry view_geometry(const geometry::Pose& view, const NbvParameters& p);
 
 // The prediction (its whole box) inside the frusta the mode asks for.
 bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p);

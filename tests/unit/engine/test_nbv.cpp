@@ -369,7 +369,7 @@ TEST_CASE("the planner's fast rating of a position equals utility() of each of i
     int rated = 0;
     for (std::size_t k = 0; k < rater.orientations().size(); ++k) {
       // The plain sum over every prediction, without the index or the direction table.
-      const ViewGeometry g = view_geometry(Pose(camera, rater.orientations()[k]), p.robot);
+      const ViewGeometry g = view_geometry(Pose(camera, rater.orientations()[k]), p);
       std::vector<double> plain(cloud.types.size(), 0.0);
       for (std::size_t i = 0; i < cloud.predictions.size(); ++i)
         plain[cloud.type_of[i]] += utility(g, cloud.predictions[i], p);
