@@ -33,6 +33,7 @@ find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
 
 # ---- engine: algorithms and domain types (Eigen only) ----
 add_library(asr_engine STATIC
@@ -79,7 +80,7 @@ add_library(asr_storage STATIC
   storage/import/import_path.cpp
   storage/import/seed.cpp
 )
-target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3)
+target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3 yaml-cpp)
 
 # ---- robot adapters: implementations of the engine's robot port ----
 add_library(asr_robot_adapters STATIC

@@ -2418,7 +2418,7 @@ components:
             type: string
         statistics:
           type: object
-          required: [votes_cast, bins, origins_evaluated, support_tests]
+          required: [votes_cast, bins, origins_evaluated, support_tests, results, most_ism_results]
           additionalProperties: false
           properties:
             votes_cast:
@@ -2429,6 +2429,12 @@ components:
               type: integer
             support_tests:
               type: integer
+            results:
+              type: integer
+              description: results of all ISMs of the trees (instances and sub-instances)
+            most_ism_results:
+              type: integer
+              description: the most results one ISM had (bounded, see `bin_size`)
         elapsed_ms:
           type: number
           minimum: 0
@@ -2910,8 +2916,8 @@ components:
         updated_at: {type: string}
     Session:
       type: object
-      required: [id, state, outcome, reason, running, resumable, pending, steps, found_objects, missing_objects,
-                 required_scenes, instances, views, predictions, statistics, request]
+      required: [id, state, outcome, reason, running, interrupted, resumable, pending, steps, found_objects,
+                 missing_objects, required_scenes, instances, views, predictions, statistics, request]
       additionalProperties: false
       properties:
         id:
@@ -2931,9 +2937,17 @@ components:
         running:
           type: boolean
           description: a run (or a step) is in progress
+        interrupted:
+          type: boolean
+          description: >-
+            a run was in progress when the server stopped or was killed and has not gone on yet
+            (the server resumes such runs at start unless started with --no-resume); `run`
+            continues it
         resumable:
           type: boolean
-          description: the robot failed (outcome aborted, reason robot_…); run or step tries again
+          description: >-
+            `run` or `step` continues where the session stopped: the robot failed (outcome
+            aborted, reason robot_…) or the session was interrupted
         pending:
           description: the robot command the session waits for (adapter external), else null
           oneOf:

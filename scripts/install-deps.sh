@@ -6,6 +6,8 @@ set -euo pipefail
 PACKAGES=(
   cmake ninja-build make g++ pkg-config
   libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev catch2
+  # parsers of untrusted input and the command line: ROS map YAML
+  libyaml-cpp-dev
   sqlite3 curl jq python3 nodejs npm
   # the viewer's end-to-end test (clients/web): headless Chromium driven by playwright-core
   chromium

@@ -82,7 +82,9 @@ HttpResponse App::route(const HttpRequest& req, std::string* label) {
     *label = "/ui";
     return viewer(req);
   }
-  if (auto refused = failed_precondition(req)) return *refused;
+  if (!req.header("if-match").empty() &&
+      (req.method == "PUT" || req.method == "PATCH" || req.method == "DELETE"))
+    return conditional(req, label);
   const bool idempotent_route =
       req.method == "POST" && (req.path == "/v1/sessions" || req.path == "/v1/imports");
   if (idempotent_route && !req.header("idempotency-key").empty()) return idempotent(req, label);
@@ -121,11 +123,27 @@ HttpResponse App::viewer(const HttpRequest& req) {
   return problem(404, "no viewer file at '" + req.path + "'", "", req.path);
 }
 
+// A write with If-Match: the check and the write in one transaction where the route allows it,
+// so that of two writers holding the same ETag exactly one wins and the other gets 412.
+HttpResponse App::conditional(const HttpRequest& req, std::string* label) {
+  const auto m = router_.match(req.method, req.path);
+  std::optional<storage::Database::WriteScope> scope;
+  if (m.kind == RouteMatch::Kind::Found && m.route->atomic_precondition) scope.emplace(db_);
+  if (auto refused = failed_precondition(req)) return *refused;
+  HttpResponse res = dispatch(router_, req, label);
+  if (scope && res.status >= 200 && res.status < 300) {
+    try {
+      scope->commit();
+    } catch (...) {
+      return problem_from_current_exception(req.path);
+    }
+  }
+  return res;
+}
+
 // If-Match on a write: the resource's current representation must carry one of the tags.
 std::optional<HttpResponse> App::failed_precondition(const HttpRequest& req) {
   const std::string if_match = req.header("if-match");
-  if (if_match.empty() || (req.method != "PUT" && req.method != "PATCH" && req.method != "DELETE"))
-    return std::nullopt;
   HttpRequest get;
   get.method = "GET";
   get.path = req.path;
@@ -167,7 +185,7 @@ HttpResponse App::idempotent(const HttpRequest& req, std::string* label) {
   {
     auto c = db_.acquire();
     if (auto a = storage::get_stored_answer(*c, route, key)) {
-      *label = route;
+      *label = req.path;  // the pattern: these routes have no parameters
       if (a->request_hash != fingerprint)
         return problem(422, "this Idempotency-Key was used for another request", "Idempotency-Key",
                        req.path);

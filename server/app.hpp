@@ -83,6 +83,7 @@ class App {
   HttpResponse route(const HttpRequest& req, std::string* label);
   HttpResponse preflight(const HttpRequest& req);
   HttpResponse viewer(const HttpRequest& req);  // /ui and its files
+  HttpResponse conditional(const HttpRequest& req, std::string* label);
   std::optional<HttpResponse> failed_precondition(const HttpRequest& req);
   HttpResponse idempotent(const HttpRequest& req, std::string* label);
   void decorate(const HttpRequest& req, const std::string& request_id, HttpResponse& res) const;

@@ -36,12 +36,18 @@ std::optional<Sha256Digest> parse_digest(const std::string& hex) {
   return d;
 }
 
-// The token the request presents: "Authorization: Bearer T", or (event streams, which browsers
-// open without headers) the access_token query parameter.
+// The token the request presents: "Authorization: Bearer T" (the scheme in any case, RFC 9110
+// §11.1), or (event streams, which browsers open without headers) the access_token query
+// parameter.
 std::string presented_token(const HttpRequest& req) {
   const std::string h = req.header("authorization");
-  if (h.size() > 7 && (h.compare(0, 7, "Bearer ") == 0 || h.compare(0, 7, "bearer ") == 0))
-    return h.substr(7);
+  const auto space = h.find(' ');
+  if (space != std::string::npos) {
+    std::string scheme = h.substr(0, space);
+    for (auto& c : scheme) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const auto token = h.find_first_not_of(' ', space);
+    if (scheme == "bearer" && token != std::string::npos) return h.substr(token);
+  }
   if (const auto* q = req.query_param("access_token")) return *q;
   return "";
 }
@@ -113,6 +119,11 @@ std::optional<Role> Authenticator::required(const std::string& method, const std
 
 std::optional<HttpResponse> Authenticator::refuse(const HttpRequest& req,
                                                   bool metrics_need_token) const {
+  if (req.query_param("access_token") && !takes_access_token(req.method, req.path))
+    return problem(400,
+                   "access_token is taken only by event streams (GET /v1/sessions/{id}/events); "
+                   "send the token as Authorization: Bearer TOKEN",
+                   "access_token", req.path);
   if (!enabled()) return std::nullopt;
   const auto need = required(req.method, req.path, metrics_need_token);
   if (!need) return std::nullopt;
@@ -140,6 +151,17 @@ std::optional<HttpResponse> Authenticator::refuse(const HttpRequest& req,
                        role_name(*need),
                    "Authorization", req.path);
   return std::nullopt;
+}
+
+bool takes_access_token(const std::string& method, const std::string& path) {
+  // GET /v1/sessions/{id}/events
+  const std::string prefix = "/v1/sessions/", suffix = "/events";
+  if ((method != "GET" && method != "HEAD") || !starts_with(path, prefix.c_str()) ||
+      path.size() <= prefix.size() + suffix.size() ||
+      path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return false;
+  const auto id = path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
+  return id.find('/') == std::string::npos;
 }
 
 bool is_loopback_host(const std::string& host) {

@@ -43,6 +43,9 @@ class Authenticator {
 };
 
 // Whether `host` only reaches this machine (127.0.0.0/8, ::1, localhost).
+// The one route that takes a token in its query (access_token): event streams.
+bool takes_access_token(const std::string& method, const std::string& path);
+
 bool is_loopback_host(const std::string& host);
 
 }  // namespace asr::server

@@ -138,7 +138,7 @@ ism::RecognitionParameters read_recognition_parameters(const json& body) {
   }
   if (const auto* v = optional_field(body, "max_results_per_category")) {
     p.max_results_per_category =
-        static_cast<int>(as_integer(*v, "/max_results_per_category", 0, 1000000));
+        static_cast<int>(as_integer(*v, "/max_results_per_category", 0, kMaxAnswerInstances));
   }
   if (const auto* v = optional_field(body, "min_confidence"))
     p.min_confidence = as_number(*v, "/min_confidence");

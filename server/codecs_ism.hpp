@@ -9,6 +9,9 @@ namespace asr::server {
 
 // The sizes that drive the cost of a request (the spec's maxItems/maximum are these).
 constexpr std::size_t kMaxRecognitionObjects = 1000;
+// Instances one recognition answer holds at most (each is ~1.5 KB of JSON): a request whose
+// answer would hold more is refused, naming max_results_per_category.
+constexpr std::size_t kMaxAnswerInstances = 5000;
 constexpr long long kMaxSampleSize = 10000;
 constexpr long long kMaxPredictionsPerObject = 10000;
 constexpr long long kMaxPredictionDraws = 1000000;  // sample_size × predictions_per_object

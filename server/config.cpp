@@ -68,6 +68,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
   if (auto* v = env("ASR_IMPORT_DEADLINE_S"))
     c.import_deadline_s = to_double(v, "ASR_IMPORT_DEADLINE_S", 0.001, 86400);
   if (auto* v = env("ASR_MAX_QUEUED")) c.max_queued = to_int(v, "ASR_MAX_QUEUED", 1, 1000000);
+  if (auto* v = env("ASR_MAX_CONNECTIONS"))
+    c.max_connections = to_int(v, "ASR_MAX_CONNECTIONS", 0, 1000000);
   if (auto* v = env("ASR_SSE_HEARTBEAT_MS"))
     c.sse_heartbeat_ms = to_int(v, "ASR_SSE_HEARTBEAT_MS", 100, 3600000);
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -126,6 +128,10 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.max_queued = to_int(value(), "--max-queued", 1, 1000000);
     else if (a == "--max-event-streams")
       c.max_event_streams = to_int(value(), "--max-event-streams", 1, 100000);
+    else if (a == "--max-connections")
+      c.max_connections = to_int(value(), "--max-connections", 0, 1000000);
+    else if (a == "--no-resume")
+      c.resume = false;
     else
       throw std::invalid_argument("unknown option '" + a + "' for serve");
   }
@@ -300,7 +306,7 @@ constexpr const char* kServeUsage =
                    [--stream-send-buffer BYTES] [--max-event-streams N] [--max-queued N]
                    [--compute-deadline S] [--import-deadline S] [--max-sessions N]
                    [--max-running-sessions N] [--session-retention-days D] [--tokens FILE]
-                   [--metrics-need-token] [--insecure]
+                   [--metrics-need-token] [--insecure] [--max-connections N] [--no-resume]
       Serves the API (see /v1/openapi.yaml) and the viewer at /ui (its files from --web-root,
       by default the `web` folder beside the binary or its installed share folder). --seed imports MANIFEST first if the database
       holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
@@ -323,7 +329,10 @@ constexpr const char* kServeUsage =
       ASR_TOKENS ("ROLE:TOKEN,...") turn on authentication (Authorization: Bearer TOKEN; 401
       and 403 problems); /livez, /readyz and the viewer's files stay open, /metrics too
       unless --metrics-need-token. Without tokens the server refuses a non-loopback --host
-      unless --insecure.
+      unless --insecure. At most --max-connections connections are open at once (0, the
+      default: the descriptor limit less a reserve); beyond, a 503 and the connection closes.
+      Sessions whose run was in progress when the server stopped or was killed run on once it
+      has started, unless --no-resume (they then show interrupted: true until run).
 )";
 
 constexpr const char* kImportUsage =

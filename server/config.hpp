@@ -36,6 +36,8 @@ struct ServeConfig {
   bool insecure = false;            // --insecure: no tokens on a non-loopback address
   double compute_deadline_s = 60;   // ASR_COMPUTE_DEADLINE_S: recognize, predict, NBV, learning
   double import_deadline_s = 600;   // ASR_IMPORT_DEADLINE_S: POST /v1/imports
+  bool resume = true;               // --no-resume: interrupted runs stay interrupted at start
+  int max_connections = 0;          // ASR_MAX_CONNECTIONS: open connections (0 = from the fd limit)
 };
 
 struct HealthcheckConfig {

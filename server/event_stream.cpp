@@ -6,18 +6,19 @@ namespace asr::server {
 
 namespace {
 constexpr int kEventsPerPiece = 100;  // a piece the connection writes at once
-}
+// A piece stops growing past this many bytes (each open stream holds at most one piece).
+constexpr std::size_t kPieceBytes = 256u << 10;
+}  // namespace
 
 std::string sse_event(const storage::SessionEventRow& event) {
   return "id: " + std::to_string(event.id) + "\nevent: " + event.kind +
          "\ndata: " + write_session_event_text(event) + "\n\n";
 }
 
-SessionEventStream::SessionEventStream(SessionManager& manager,
-                                       std::shared_ptr<LiveSession> session, int after, int limit,
-                                       std::atomic<int>& open)
+SessionEventStream::SessionEventStream(SessionManager& manager, std::string session_id, int after,
+                                       int limit, std::atomic<int>& open)
     : manager_(manager),
-      session_(std::move(session)),
+      id_(std::move(session_id)),
       after_(after),
       left_(limit > 0 ? limit : -1),
       open_(open) {
@@ -25,28 +26,32 @@ SessionEventStream::SessionEventStream(SessionManager& manager,
 }
 
 SessionEventStream::~SessionEventStream() {
-  manager_.unwatch(*session_, this);
+  manager_.unwatch(id_, this);
   open_.fetch_sub(1);
 }
 
 std::optional<ResponseStream::Piece> SessionEventStream::next(std::function<void()> wake) {
   // Watch before reading: news persisted in between still wakes the stream.
-  manager_.watch(*session_, this, std::move(wake));
+  manager_.watch(id_, this, std::move(wake));
   const int want = left_ < 0 ? kEventsPerPiece : std::min(left_, kEventsPerPiece);
-  const auto page = manager_.events(*session_, after_, want);
+  const auto page = manager_.events(id_, after_, want);
   Piece piece;
+  std::size_t sent = 0;
   for (const auto& e : page.events) {
+    if (piece.data.size() >= kPieceBytes) break;  // the rest comes with the next piece
     piece.data += sse_event(e);
     after_ = e.id;
+    ++sent;
   }
-  if (left_ > 0) left_ -= static_cast<int>(page.events.size());
-  if (left_ == 0 && !page.finished) {
-    manager_.unwatch(*session_, this);
+  const bool finished = page.finished && sent == page.events.size();
+  if (left_ > 0) left_ -= static_cast<int>(sent);
+  if (left_ == 0 && !finished) {
+    manager_.unwatch(id_, this);
     piece.last = true;
     return piece;
   }
-  if (page.finished) {
-    manager_.unwatch(*session_, this);
+  if (finished) {
+    manager_.unwatch(id_, this);
     const json end = {{"finished", true}, {"last_event_id", after_}};
     piece.data += "event: end\ndata: " + end.dump() + "\n\n";
     piece.last = true;
@@ -56,7 +61,7 @@ std::optional<ResponseStream::Piece> SessionEventStream::next(std::function<void
 }
 
 void SessionEventStream::closed() {
-  manager_.unwatch(*session_, this);
+  manager_.unwatch(id_, this);
 }
 
 }  // namespace asr::server

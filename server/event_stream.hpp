@@ -4,6 +4,7 @@
 // session will add no more. No thread waits for news: the session wakes the stream.
 #include <atomic>
 #include <memory>
+#include <string>
 
 #include "server/http_server.hpp"
 #include "server/session_codec.hpp"
@@ -15,8 +16,8 @@ class SessionEventStream : public ResponseStream {
  public:
   // `open` counts the streams alive (for the metrics and the stream limit). `limit` > 0 ends the
   // response after that many events (without `end`: the client reconnects for more).
-  SessionEventStream(SessionManager& manager, std::shared_ptr<LiveSession> session, int after,
-                     int limit, std::atomic<int>& open);
+  SessionEventStream(SessionManager& manager, std::string session_id, int after, int limit,
+                     std::atomic<int>& open);
   ~SessionEventStream() override;
   SessionEventStream(const SessionEventStream&) = delete;
   SessionEventStream& operator=(const SessionEventStream&) = delete;
@@ -26,7 +27,7 @@ class SessionEventStream : public ResponseStream {
 
  private:
   SessionManager& manager_;
-  std::shared_ptr<LiveSession> session_;
+  std::string id_;
   int after_;
   int left_;  // events until the response ends; < 0 = no limit
   std::atomic<int>& open_;

@@ -147,6 +147,12 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
   std::vector<std::string> evaluated;
   const auto instances = run_recognition(models, objects, params, stats, &evaluated);
   const double elapsed = ms_since(t0);
+  if (instances.size() > kMaxAnswerInstances)
+    throw InvalidArgument("/max_results_per_category",
+                          "the answer would hold " + std::to_string(instances.size()) +
+                              " instances, more than the " + std::to_string(kMaxAnswerInstances) +
+                              " an answer holds: set max_results_per_category (e.g. 10) or "
+                              "min_confidence");
   json out_instances = json::array();
   for (const auto& inst : instances) out_instances.push_back(write_instance(inst));
   return json_response(200, {{"instances", std::move(out_instances)},
@@ -155,7 +161,9 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
                               {{"votes_cast", stats.votes_cast},
                                {"bins", stats.bins},
                                {"origins_evaluated", stats.origins_evaluated},
-                               {"support_tests", stats.support_tests}}},
+                               {"support_tests", stats.support_tests},
+                               {"results", stats.results},
+                               {"most_ism_results", stats.most_ism_results}}},
                              {"elapsed_ms", elapsed}});
 }
 

@@ -35,9 +35,9 @@ HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
     }
   }
   const int limit = query_int(req, "limit", 1000, 1, 10000);
-  auto session = app.sessions().open(id);
+  app.sessions().require(id);
   if (!sse) {
-    const auto page = app.sessions().events(*session, after, limit);
+    const auto page = app.sessions().events(id, after, limit);
     const int next = page.events.empty() ? after : page.events.back().id;
     return json_response(200, {{"events", write_session_events(page.events)},
                                {"next_after", next},
@@ -55,9 +55,8 @@ HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
   r.headers.emplace_back("Cache-Control", "no-cache");
   r.headers.emplace_back("X-Accel-Buffering", "no");
   r.body = "retry: 1000\n\n";
-  r.stream = std::make_shared<SessionEventStream>(app.sessions(), std::move(session), after,
-                                                  req.query_param("limit") ? limit : 0,
-                                                  app.event_stream_counter());
+  r.stream = std::make_shared<SessionEventStream>(
+      app.sessions(), id, after, req.query_param("limit") ? limit : 0, app.event_stream_counter());
   r.heartbeat = ": heartbeat\n\n";
   r.heartbeat_interval = app.options().sse_heartbeat;
   return r;
@@ -105,6 +104,8 @@ void register_session_routes(App& app) {
     return events(app, req, p.at("id"));
   });
   r.route("GET", "/v1/sessions").with_query({"limit", "after"});
+  // Deleting waits for the session's step in progress, which writes to the database.
+  r.route("DELETE", "/v1/sessions/{id}").precondition_outside_transaction();
   r.route("GET", "/v1/sessions/{id}/events")
       .with_query({"after", "limit"})
       .with_media({"application/json", "text/event-stream"});

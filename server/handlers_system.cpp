@@ -11,6 +11,7 @@
 #include "server/app.hpp"
 #include "server/openapi_spec.hpp"
 #include "server/problem.hpp"
+#include "storage/session_store.hpp"
 
 namespace asr::server {
 
@@ -20,15 +21,13 @@ namespace {
 // process (Linux /proc).
 std::string service_metrics(App& app) {
   std::ostringstream o;
-  const json sessions = app.sessions().list();
   std::map<std::string, int> by_outcome;
-  int open = 0;
-  for (const auto& s : sessions) {
-    if (s["outcome"].is_null())
-      ++open;
-    else
-      ++by_outcome[s["outcome"].get<std::string>()];
+  {
+    auto c = app.db().acquire();
+    by_outcome = storage::count_sessions_by_outcome(*c);
   }
+  const int open = by_outcome.contains("") ? by_outcome[""] : 0;
+  by_outcome.erase("");
   o << "# HELP asr_sessions_running Sessions with a run or step in progress.\n"
     << "# TYPE asr_sessions_running gauge\nasr_sessions_running " << app.sessions().running()
     << "\n# HELP asr_sessions Stored sessions by outcome (open: none yet).\n"

@@ -63,13 +63,24 @@ std::string request_fingerprint(const HttpRequest& req) {
   return hex64(fnv1a(req.body, fnv1a(query, fnv1a(req.header("content-type")))));
 }
 
-// The target with an access_token query value replaced: tokens do not go into logs.
+// The target with the value of every query parameter that decodes to access_token replaced
+// (however its name is spelled: access%5Ftoken too): tokens do not go into logs.
 std::string redacted_target(const std::string& target) {
-  const auto at = target.find("access_token=");
-  if (at == std::string::npos) return target;
-  const auto end = target.find('&', at);
-  return target.substr(0, at) + "access_token=REDACTED" +
-         (end == std::string::npos ? "" : target.substr(end));
+  const auto q = target.find('?');
+  if (q == std::string::npos) return target;
+  std::string out = target.substr(0, q + 1);
+  std::size_t start = q + 1;
+  while (start <= target.size()) {
+    auto amp = target.find('&', start);
+    if (amp == std::string::npos) amp = target.size();
+    const std::string part = target.substr(start, amp - start);
+    const auto eq = part.find('=');
+    const std::string key = part.substr(0, eq);
+    out += percent_decode(key, true) == "access_token" ? key + "=REDACTED" : part;
+    if (amp < target.size()) out += '&';
+    start = amp + 1;
+  }
+  return out;
 }
 
 std::string access_log_line(const HttpRequest& req, const HttpResponse& res,

@@ -20,6 +20,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <utility>
 
 namespace asr::server {
 
@@ -75,6 +76,48 @@ std::string http_date() {
 }
 
 namespace {
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (auto& ch : out) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return out;
+}
+
+// Header fields that may appear once: a second one is ambiguous (which one does a proxy or the
+// application act on?), so the request is refused. Others are lists (RFC 9110 §5.3) and are
+// joined with ", ".
+bool singleton_field(const std::string& lower_name) {
+  for (const char* f :
+       {"authorization", "content-type", "content-length", "host", "idempotency-key",
+        "last-event-id", "x-request-id", "origin", "transfer-encoding", "expect"}) {
+    if (lower_name == f) return true;
+  }
+  return false;
+}
+
+// Why the header of a request is refused before its body is read, or "".
+template <class Header>
+std::string header_problem(const Header& h) {
+  std::map<std::string, int> seen;
+  for (const auto& f : h) {
+    const std::string name = lower(f.name_string());
+    if (++seen[name] > 1 && singleton_field(name))
+      return "the header " + std::string(f.name_string()) + " appears more than once";
+  }
+  // Only the chunked coding is understood: any other (or a list) would frame the body in a way
+  // this server and a proxy in front of it could read differently.
+  const auto te = h.find(boost::beast::http::field::transfer_encoding);
+  if (te != h.end()) {
+    std::string v = lower(te->value());
+    v.erase(0, v.find_first_not_of(" \t"));
+    v.erase(v.find_last_not_of(" \t") + 1);
+    if (v != "chunked")
+      return "Transfer-Encoding '" + v.substr(0, 40) + "' is not supported (only chunked)";
+    if (h.find(boost::beast::http::field::content_length) != h.end())
+      return "a request may not have both Content-Length and Transfer-Encoding";
+  }
+  return "";
+}
+
 void split_target(const std::string& target, HttpRequest& r) {
   const auto q = target.find('?');
   r.path = percent_decode(target.substr(0, q), false);
@@ -205,20 +248,59 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
  private:
+  // One read at a time on a socket: a read that must start while the read that watched the
+  // last request is still pending (cancelled by job_done, its completion not run yet) starts
+  // from that completion instead. Every operation of a connection runs on its strand.
+  using Step = void (Connection::*)();
+  bool defer_while_watching(Step next) {
+    if (!watching_) return false;
+    after_watch_ = next;
+    return true;
+  }
+
+  // The read deadline of a request, header and body together. Our own timer rather than the
+  // stream's expiry (which closes the socket), so that a client that stalls part-way through a
+  // request can still be told 408; an idle connection is closed without a word.
+  void arm_read_deadline() {
+    if (!read_timer_) read_timer_.emplace(stream_.get_executor());
+    reading_request_ = true;
+    read_expired_ = false;
+    read_timer_->expires_after(srv_.opt.read_timeout);
+    read_timer_->async_wait([weak = weak_from_this()](beast::error_code ec) {
+      auto self = weak.lock();
+      if (ec || !self || !self->reading_request_) return;
+      self->read_expired_ = true;
+      beast::error_code ignored;
+      self->stream_.socket().cancel(ignored);  // the read ends with operation_aborted
+    });
+  }
+  void disarm_read_deadline() {
+    reading_request_ = false;
+    if (read_timer_) read_timer_->cancel();
+  }
+  // The answer to a read that ended at the deadline: 408 if part of a request had arrived.
+  void on_read_deadline(bool partial) {
+    if (!partial) return close();
+    write(srv_.refusal(408, "the request was not received within the read deadline (" +
+                                std::to_string(srv_.opt.read_timeout.count()) + " s)"),
+          version_, false);
+  }
+
   void read_header() {
-    if (watching_) {  // the read that watched the last request has not returned yet
-      resume_after_watch_ = true;
-      return;
-    }
+    if (defer_while_watching(&Connection::read_header)) return;
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_.opt.header_limit));
     parser_->body_limit(std::numeric_limits<std::uint64_t>::max());  // checked after the header
-    stream_.expires_after(srv_.opt.read_timeout);
+    stream_.expires_never();
+    arm_read_deadline();
     http::async_read_header(stream_, buffer_, *parser_,
                             beast::bind_front_handler(&Connection::on_header, shared_from_this()));
   }
 
   void on_header(beast::error_code ec, std::size_t) {
+    if (ec) disarm_read_deadline();
+    if (ec == net::error::operation_aborted && read_expired_)
+      return on_read_deadline(parser_->got_some() || buffer_.size() > 0);
     if (ec == http::error::end_of_stream || ec == net::error::eof) return close();
     if (ec == http::error::header_limit) {
       return write(srv_.refusal(431, "request headers are larger than 8 KB"), 11, false);
@@ -237,6 +319,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     counted_ = true;
     const auto& req = parser_->get();
     version_ = req.version();
+    if (const std::string bad = header_problem(req); !bad.empty())
+      return write(srv_.refusal(400, bad), version_, false);
     std::string target(req.target());
     HttpRequest probe;
     split_target(target, probe);
@@ -270,12 +354,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void on_body(beast::error_code ec, std::size_t) {
+    disarm_read_deadline();
+    if (ec == net::error::operation_aborted && read_expired_) return on_read_deadline(true);
     if (ec == http::error::body_limit) {
       return write(srv_.refusal(413, "request body exceeds the limit for this route"), version_,
-                   false);
-    }
-    if (ec == beast::error::timeout) {
-      return write(srv_.refusal(408, "request not received within the read deadline"), version_,
                    false);
     }
     if (ec == http::error::end_of_stream || ec == net::error::eof ||
@@ -290,9 +372,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     r.target = std::string(msg.target());
     split_target(r.target, r);
     for (const auto& f : msg) {
-      std::string name(f.name_string());
-      for (auto& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-      r.headers[name] = std::string(f.value());
+      auto [it, added] = r.headers.emplace(lower(f.name_string()), std::string(f.value()));
+      if (!added) it->second += ", " + std::string(f.value());  // a list field (header_problem)
     }
     r.body = std::move(msg.body());
     const bool keep_alive = msg.keep_alive();
@@ -314,6 +395,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // the client leaves (a read while it runs) or when the server gives up waiting at shutdown.
   void run_on_worker(HttpRequest r, bool keep_alive) {
     auto stop = std::make_shared<std::stop_source>();
+    auto gone = std::make_shared<std::atomic<bool>>(false);
     r.stop = stop->get_token();
     r.deadline = srv_.opt.compute_deadline ? srv_.opt.compute_deadline(r.method, r.path)
                                            : std::chrono::milliseconds(0);
@@ -326,41 +408,44 @@ class Connection : public std::enable_shared_from_this<Connection> {
       });
     }
     job_running_ = true;
-    watch_request(stop);
+    watch_request(stop, gone);
     srv_.queued.fetch_add(1);
     const auto queued_at = std::chrono::steady_clock::now();
     net::post(srv_.workers, [self = shared_from_this(), r = std::move(r), keep_alive, queued_at,
-                             running]() mutable {
+                             running, gone]() mutable {
       self->srv_.queued.fetch_sub(1);
       self->srv_.record_wait(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - queued_at).count());
-      HttpResponse out = self->handle(r);
+      // A client that left while its request waited is not answered: the work is not done.
+      std::optional<HttpResponse> out;
+      if (!gone->load()) out = self->handle(r);
       self->srv_.remove_running(running);
-      if (r.body.size() + out.body.size() > kLargeExchangeBytes) return_free_memory();
+      if (out && r.body.size() + out->body.size() > kLargeExchangeBytes) return_free_memory();
       net::post(self->stream_.get_executor(), [self, out = std::move(out), keep_alive]() mutable {
         self->job_done();
-        self->write(std::move(out), self->version_, keep_alive);
+        if (!out) return self->close();
+        self->write(std::move(*out), self->version_, keep_alive);
       });
     });
   }
 
   // While the handler runs: a read that notices the client leaving. Bytes that arrive (a
   // pipelined request) stay in the buffer for the next parse.
-  void watch_request(const std::shared_ptr<std::stop_source>& stop) {
+  void watch_request(const std::shared_ptr<std::stop_source>& stop,
+                     const std::shared_ptr<std::atomic<bool>>& gone) {
     watching_ = true;
-    stream_.async_read_some(buffer_.prepare(4096),
-                            [self = shared_from_this(), stop](beast::error_code ec, std::size_t n) {
-                              self->buffer_.commit(n);
-                              self->watching_ = false;
-                              if (ec && ec != net::error::operation_aborted)
-                                stop->request_stop();  // the client left
-                              if (!ec && self->job_running_ && self->buffer_.size() < (64u << 10))
-                                return self->watch_request(stop);
-                              if (self->resume_after_watch_) {
-                                self->resume_after_watch_ = false;
-                                self->read_header();
-                              }
-                            });
+    stream_.async_read_some(buffer_.prepare(4096), [self = shared_from_this(), stop, gone](
+                                                       beast::error_code ec, std::size_t n) {
+      self->buffer_.commit(n);
+      self->watching_ = false;
+      if (ec && ec != net::error::operation_aborted) {
+        gone->store(true);  // the client left
+        stop->request_stop();
+      }
+      if (!ec && self->job_running_ && self->buffer_.size() < (64u << 10))
+        return self->watch_request(stop, gone);
+      if (const Step next = std::exchange(self->after_watch_, nullptr)) ((*self).*next)();
+    });
   }
 
   void job_done() {
@@ -384,6 +469,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // The request leaves the in-flight count once its response is written, so that a drain
   // waits for the bytes to leave, not only for the handler.
   void write(HttpResponse out, unsigned version, bool keep_alive) {
+    disarm_read_deadline();
     if (out.stream) return start_stream(std::move(out), version);
     auto res = std::make_shared<http::response<http::string_body>>(
         static_cast<http::status>(out.status), version);
@@ -399,7 +485,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     const bool close_after = out.close_connection || !keep_alive || srv_.draining.load();
     res->keep_alive(!close_after);
     res->prepare_payload();
-    stream_.expires_after(srv_.opt.read_timeout);
+    // A client that stalled is not waited for long to take its 408.
+    stream_.expires_after(out.status == 408 ? std::chrono::seconds(2) : srv_.opt.read_timeout);
     http::async_write(
         stream_, *res,
         [self = shared_from_this(), res, close_after](beast::error_code ec, std::size_t) {
@@ -512,6 +599,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // A read while streaming notices the client leaving (its bytes are ignored). A write in
   // progress finishes the stream itself (its deadline tells a slow client from a gone one).
   void watch_client() {
+    if (defer_while_watching(&Connection::watch_client)) return;
     stream_.async_read_some(net::buffer(probe_),
                             [self = shared_from_this()](beast::error_code ec, std::size_t) {
                               if (ec && self->writing_) return;
@@ -555,6 +643,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void discard() {
+    if (defer_while_watching(&Connection::discard)) return;
     stream_.async_read_some(net::buffer(drain_),
                             [self = shared_from_this()](beast::error_code ec, std::size_t n) {
                               self->discarded_ += n;
@@ -586,7 +675,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool waiting_ = false, writing_ = false, fetching_ = false, woken_ = false;
   // A request on the worker pool (strand only).
   std::optional<net::steady_timer> deadline_timer_;
-  bool job_running_ = false, watching_ = false, resume_after_watch_ = false;
+  std::optional<net::steady_timer> read_timer_;  // the read deadline of a request
+  bool reading_request_ = false, read_expired_ = false;
+  bool job_running_ = false, watching_ = false;
+  Step after_watch_ = nullptr;  // the read that waits for the watch read to return
   bool ended_ = false, end_requested_ = false;
 };
 

@@ -17,10 +17,20 @@ std::string escape_label(const std::string& s) {
   }
   return out;
 }
+// The method as a label: one of the methods the API knows, or "other" (a client may send any
+// token as a method; each one must not become a series of its own).
+std::string method_label(const std::string& method) {
+  for (const char* known : {"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"}) {
+    if (method == known) return method;
+  }
+  return "other";
+}
 }  // namespace
 
-void Metrics::observe(const std::string& route, const std::string& method, int status,
+void Metrics::observe(const std::string& route, const std::string& raw_method, int status,
                       double seconds) {
+  const std::string method = method_label(raw_method);
+  if (status < 100 || status > 599) status = 0;
   std::lock_guard lock(mutex_);
   ++requests_[{route, method, status}];
   auto& h = latency_[{route, method}];

@@ -8,6 +8,8 @@
 
 namespace asr::server {
 
+// Every label value comes from a bounded set: route templates (or "unmatched", "/ui"), the
+// methods of the API (others count as "other") and status codes.
 class Metrics {
  public:
   void observe(const std::string& route, const std::string& method, int status, double seconds);

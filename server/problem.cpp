@@ -20,6 +20,10 @@ Kind kind_for(int status) {
   switch (status) {
     case 400:
       return {"malformed-request", "Malformed request"};
+    case 401:
+      return {"unauthorized", "Authentication required"};
+    case 403:
+      return {"forbidden", "Forbidden"};
     case 404:
       return {"not-found", "Not found"};
     case 405:
@@ -38,6 +42,8 @@ Kind kind_for(int status) {
       return {"unsupported-media-type", "Unsupported media type"};
     case 422:
       return {"invalid-field", "Invalid field"};
+    case 429:
+      return {"too-many-requests", "Too many requests"};
     case 431:
       return {"headers-too-large", "Request header fields too large"};
     case 502:
@@ -46,8 +52,11 @@ Kind kind_for(int status) {
       return {"unavailable", "Service unavailable"};
     case 507:
       return {"insufficient-storage", "Insufficient storage"};
-    default:
+    case 500:
       return {"internal-error", "Internal server error"};
+    default:
+      return {status >= 500 ? "server-error" : "client-error",
+              status >= 500 ? "Server error" : "Client error"};
   }
 }
 }  // namespace

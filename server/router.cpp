@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "server/auth.hpp"
 #include "server/problem.hpp"
 
 namespace asr::server {
@@ -132,7 +133,8 @@ HttpResponse dispatch(const Router& router, const HttpRequest& req, std::string*
   }
   if (label) *label = m.route->pattern;
   for (const auto& [key, value] : req.query) {
-    if (key == "access_token") continue;  // the API token of an event stream (server/auth)
+    if (key == "access_token" && takes_access_token(req.method, req.path))
+      continue;  // the API token of an event stream (server/auth)
     if (std::find(m.route->query.begin(), m.route->query.end(), key) == m.route->query.end()) {
       std::string known;
       for (const auto& q : m.route->query) known += (known.empty() ? "" : ", ") + q;

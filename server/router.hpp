@@ -22,6 +22,10 @@ struct Route {
   std::size_t body_limit;
   std::vector<std::string> query;                         // the query parameters it takes
   std::vector<std::string> media = {"application/json"};  // what it answers with
+  // If-Match is checked and the write done in one database transaction (exactly one of two
+  // racing writers with the same ETag wins). Off for routes whose handler waits for work on
+  // other threads that writes to the database (a session's step).
+  bool atomic_precondition = true;
 
   Route& with_query(std::initializer_list<const char*> names) {
     query.assign(names.begin(), names.end());
@@ -29,6 +33,10 @@ struct Route {
   }
   Route& with_media(std::initializer_list<const char*> types) {
     media.assign(types.begin(), types.end());
+    return *this;
+  }
+  Route& precondition_outside_transaction() {
+    atomic_precondition = false;
     return *this;
   }
 };

@@ -263,6 +263,7 @@ json write_session(const SessionView& v) {
       {"outcome", finished ? json(search::outcome_name(sess.outcome())) : json(nullptr)},
       {"reason", finished && !sess.reason().empty() ? json(sess.reason()) : json(nullptr)},
       {"running", v.running},
+      {"interrupted", false},
       {"resumable", sess.suspended()},
       {"pending", v.pending ? robot_adapters::write_pending_command(*v.pending) : json(nullptr)},
       {"steps", sess.steps()},
@@ -278,6 +279,32 @@ json write_session(const SessionView& v) {
         {"distance_m", st.distance_m},
         {"compute_ms", compute}}},
       {"request", v.request}};
+}
+
+json session_record(const json& resource) {
+  json record = resource;
+  for (const char* process : {"id", "request", "running", "interrupted", "pending"})
+    record.erase(process);
+  record["record_version"] = kSessionRecordVersion;
+  return record;
+}
+
+std::optional<json> session_from_record(const storage::SessionRow& row) {
+  json record = json::parse(row.summary, nullptr, false);
+  if (!record.is_object() || !record.contains("record_version") ||
+      record["record_version"] != kSessionRecordVersion)
+    return std::nullopt;
+  record.erase("record_version");
+  json request = json::parse(row.request, nullptr, false);
+  // A run was in progress when the server stopped: `run` (or the resumer at start) goes on.
+  const bool interrupted = row.running && !row.outcome;
+  record["id"] = row.id;
+  record["request"] = request.is_object() ? request : json::object();
+  record["running"] = false;
+  record["interrupted"] = interrupted;
+  record["resumable"] = record.value("resumable", false) || interrupted;
+  record["pending"] = nullptr;
+  return record;
 }
 
 }  // namespace asr::server

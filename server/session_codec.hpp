@@ -26,6 +26,13 @@ struct SessionView {
   std::optional<robot_adapters::PendingCommand> pending;
 };
 json write_session(const SessionView& v);
+// What a session stores of its resource after every step (storage::SessionRow::summary): all
+// but the fields that describe the process (id, request, running, interrupted, pending), with a
+// version. The resource of a session that is not in memory is made from it and its row.
+constexpr int kSessionRecordVersion = 1;
+json session_record(const json& resource);
+// nullopt when the row holds no record (written by an older server).
+std::optional<json> session_from_record(const storage::SessionRow& row);
 json write_session_events(const std::vector<storage::SessionEventRow>& rows);
 // One event as JSON text, the same object write_session_events makes, built around the stored
 // details text instead of parsing and writing it again (event streams send many of them).

@@ -1,6 +1,7 @@
 #include "server/session_manager.hpp"
 
 #include <chrono>
+#include <iostream>
 #include <random>
 #include <thread>
 
@@ -60,6 +61,7 @@ void check_required_scenes(const search::SessionConfig& cfg,
 
 SessionManager::~SessionManager() {
   shutting_down_ = true;
+  if (resumer_.joinable()) resumer_.join();  // it stops between sessions
   std::lock_guard lock(mutex_);
   for (auto& [id, s] : live_) {
     s->stop_stepping();
@@ -175,12 +177,45 @@ void SessionManager::replay(LiveSession& s, int steps) {
   s.persisted_events = s.session->events().size();
 }
 
+std::shared_ptr<LiveSession> SessionManager::find_live(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  auto it = live_.find(id);
+  return it == live_.end() ? nullptr : it->second;
+}
+
 std::shared_ptr<LiveSession> SessionManager::load(const std::string& id) {
+  std::promise<std::shared_ptr<LiveSession>> mine;
+  std::shared_future<std::shared_ptr<LiveSession>> theirs;
   {
     std::lock_guard lock(mutex_);
-    auto it = live_.find(id);
-    if (it != live_.end()) return it->second;
+    if (auto it = live_.find(id); it != live_.end()) return it->second;
+    if (auto it = loading_.find(id); it != loading_.end()) {
+      theirs = it->second;
+    } else {
+      loading_.emplace(id, mine.get_future().share());
+    }
   }
+  if (theirs.valid()) return theirs.get();  // another request rebuilds it; its error is ours
+  std::shared_ptr<LiveSession> s;
+  try {
+    s = rebuild(id);
+  } catch (...) {
+    mine.set_exception(std::current_exception());
+    std::lock_guard lock(mutex_);
+    loading_.erase(id);
+    throw;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    live_.emplace(id, s);
+    loading_.erase(id);
+  }
+  mine.set_value(s);
+  forget_if_ended(s);
+  return s;
+}
+
+std::shared_ptr<LiveSession> SessionManager::rebuild(const std::string& id) {
   std::optional<storage::SessionRow> row;
   std::vector<storage::SessionRobotCallRow> calls;
   {
@@ -196,13 +231,7 @@ std::shared_ptr<LiveSession> SessionManager::load(const std::string& id) {
   // Cancelled between steps: the steps do not say so.
   if (row->outcome && s->session->reason() != row->reason) s->session->cancel(row->reason);
   s->snapshot = resource(*s);
-  std::shared_ptr<LiveSession> kept;
-  {
-    std::lock_guard lock(mutex_);
-    kept = live_.emplace(id, s).first->second;
-  }
-  if (kept == s) forget_if_ended(s);
-  return kept;
+  return s;
 }
 
 // Ended sessions stay in memory only while they are among the last few (a GET of an older one
@@ -239,9 +268,9 @@ void SessionManager::persist(LiveSession& s) {
   if (s.session->outcome() != search::Outcome::None)
     row.outcome = search::outcome_name(s.session->outcome());
   row.reason = s.session->reason();
-  row.summary = json{{"views", s.session->statistics().views},
-                     {"found", s.session->world_model().found_objects().size()}}
-                    .dump();
+  json snapshot = resource(s);
+  row.summary = session_record(snapshot).dump(-1, ' ', false, json::error_handler_t::replace);
+  row.running = s.running && !s.one_step;
   {
     auto c = app_.db().acquire();
     Transaction tx(*c);
@@ -250,12 +279,16 @@ void SessionManager::persist(LiveSession& s) {
   }
   s.persisted_events = ev.size();
   s.persisted_calls += static_cast<int>(calls.size());
-  json snapshot = resource(s);
   {
     std::lock_guard lock(s.snapshot_mutex);
     s.snapshot = std::move(snapshot);
   }
-  s.notify();
+  notify(s.id);
+}
+
+void SessionManager::mark_run(LiveSession& s, bool running) {
+  auto c = app_.db().acquire();
+  storage::set_session_running(*c, s.id, running);
 }
 
 json SessionManager::resource(LiveSession& s) {
@@ -316,8 +349,10 @@ void SessionManager::schedule(const std::shared_ptr<LiveSession>& s) {
       schedule(s);
       return;
     }
+    // A run the server's stop ended stays marked: the next start resumes it.
+    if (!s->one_step && !stop.stop_requested()) mark_run(*s, false);
     s->running = false;
-    s->notify();
+    notify(s->id);
     forget_if_ended(s);
   });
 }
@@ -333,7 +368,21 @@ void SessionManager::wait_for_step(LiveSession& s) {
 }
 
 json SessionManager::summary(const std::string& id) {
-  return shown(*load(id));
+  if (auto s = find_live(id)) return shown(*s);
+  std::optional<storage::SessionRow> row;
+  {
+    auto c = app_.db().acquire();
+    row = storage::get_session(*c, id);
+  }
+  if (!row) throw NotFound("session", id);
+  if (auto from_record = session_from_record(*row)) return *from_record;
+  return shown(*load(id));  // stored by an older server: rebuilt once
+}
+
+void SessionManager::require(const std::string& id) {
+  if (find_live(id)) return;
+  auto c = app_.db().acquire();
+  if (!storage::get_session(*c, id)) throw NotFound("session", id);
 }
 
 json SessionManager::list() {
@@ -357,7 +406,21 @@ void SessionManager::admit_run() {
                              "retry when one has ended");
 }
 
+std::optional<json> SessionManager::finished_record(const std::string& id) {
+  if (find_live(id)) return std::nullopt;
+  std::optional<storage::SessionRow> row;
+  {
+    auto c = app_.db().acquire();
+    row = storage::get_session(*c, id);
+  }
+  if (!row) throw NotFound("session", id);
+  auto record = session_from_record(*row);
+  if (record && (*record)["state"] == search::state_name(search::State::Finished)) return record;
+  return std::nullopt;
+}
+
 json SessionManager::step(const std::string& id) {
+  if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
   auto s = load(id);
   admit_run();
   {
@@ -378,6 +441,7 @@ json SessionManager::step(const std::string& id) {
 }
 
 json SessionManager::run(const std::string& id) {
+  if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
   auto s = load(id);
   if (!s->running) admit_run();
   {
@@ -390,12 +454,14 @@ json SessionManager::run(const std::string& id) {
       throw Conflict("session '" + id + "' has finished");
     if (s->running.exchange(true)) return resource(*s);
     s->one_step = false;
+    mark_run(*s, true);
   }
   schedule(s);
   return shown(*s);
 }
 
 json SessionManager::cancel(const std::string& id) {
+  if (auto record = finished_record(id)) return *record;  // nothing to cancel
   auto s = load(id);
   s->stop_stepping();
   s->port().stop();  // the robot stops; a call in progress returns
@@ -409,6 +475,7 @@ void SessionManager::remove(const std::string& id) {
   std::shared_ptr<LiveSession> s;
   {
     std::lock_guard lock(mutex_);
+    resume_due_.erase(id);
     auto it = live_.find(id);
     if (it != live_.end()) {
       s = it->second;
@@ -419,12 +486,16 @@ void SessionManager::remove(const std::string& id) {
     s->stop_stepping();
     if (s->running) s->port().stop();
     std::lock_guard lock(s->mutex);  // waits for a step in progress
-    s->notify();
   }
-  auto c = app_.db().acquire();
-  Transaction tx(*c);
-  if (!storage::delete_session(*c, id)) throw NotFound("session", id);
-  tx.commit();
+  bool deleted = false;
+  {
+    auto c = app_.db().acquire();
+    Transaction tx(*c);
+    deleted = storage::delete_session(*c, id);
+    tx.commit();
+  }
+  notify(id);  // its streams end
+  if (!deleted) throw NotFound("session", id);
 }
 
 json SessionManager::robot_result(const std::string& id, const json& body) {
@@ -449,40 +520,88 @@ json SessionManager::robot_result(const std::string& id, const json& body) {
                  (p ? " (the pending command is '" + p->id + "')" : " (no command is pending)"));
 }
 
-SessionManager::EventsPage SessionManager::events(LiveSession& s, int after, int limit) {
-  // Whether it is over first: an event persisted after this check is still read below.
+SessionManager::EventsPage SessionManager::events(const std::string& id, int after, int limit) {
+  // Whether it is over first: an event persisted after this check is still read below. A
+  // session that is not in memory adds events only once it is rebuilt (by a request or the
+  // resumer).
   bool done = false;
-  {
-    std::unique_lock lock(s.mutex, std::try_to_lock);  // a step in progress means not done
-    done = lock.owns_lock() && !s.running &&
-           (s.stop || s.session->state() == search::State::Finished || s.session->suspended());
+  if (auto s = find_live(id)) {
+    std::unique_lock lock(s->mutex, std::try_to_lock);  // a step in progress means not done
+    done = lock.owns_lock() && !s->running &&
+           (s->stop || s->session->state() == search::State::Finished || s->session->suspended());
+  } else {
+    std::lock_guard lock(mutex_);
+    done = !loading_.contains(id) && !resume_due_.contains(id);
   }
   std::vector<storage::SessionEventRow> rows;
   {
     auto c = app_.db().acquire();
-    rows = storage::session_events(*c, s.id, after, limit);
+    rows = storage::session_events(*c, id, after, limit);
   }
   const bool finished = done && static_cast<int>(rows.size()) < limit;
   return {std::move(rows), finished};
 }
 
-void SessionManager::watch(LiveSession& s, const void* key, std::function<void()> wake) {
-  std::lock_guard lock(s.watch_mutex);
-  s.watchers[key] = std::move(wake);
+void SessionManager::watch(const std::string& id, const void* key, std::function<void()> wake) {
+  std::lock_guard lock(watch_mutex_);
+  watchers_[id][key] = std::move(wake);
 }
 
-void SessionManager::unwatch(LiveSession& s, const void* key) {
-  std::lock_guard lock(s.watch_mutex);
-  s.watchers.erase(key);
+void SessionManager::unwatch(const std::string& id, const void* key) {
+  std::lock_guard lock(watch_mutex_);
+  auto it = watchers_.find(id);
+  if (it == watchers_.end()) return;
+  it->second.erase(key);
+  if (it->second.empty()) watchers_.erase(it);
 }
 
-void LiveSession::notify() {
+void SessionManager::notify(const std::string& id) {
   std::map<const void*, std::function<void()>> woken;
   {
-    std::lock_guard lock(watch_mutex);
-    woken.swap(watchers);
+    std::lock_guard lock(watch_mutex_);
+    auto it = watchers_.find(id);
+    if (it == watchers_.end()) return;
+    woken.swap(it->second);
+    watchers_.erase(it);
   }
   for (const auto& [key, wake] : woken) wake();
+}
+
+void SessionManager::resume_interrupted() {
+  std::vector<std::string> ids;
+  {
+    auto c = app_.db().acquire();
+    ids = storage::running_session_ids(*c);
+  }
+  if (ids.empty()) return;
+  {
+    std::lock_guard lock(mutex_);
+    resume_due_.insert(ids.begin(), ids.end());
+  }
+  resumer_ = std::thread([this, ids] {
+    for (const auto& id : ids) {
+      if (shutting_down_) return;
+      {
+        std::lock_guard lock(mutex_);
+        if (!resume_due_.contains(id)) continue;  // deleted meanwhile
+      }
+      try {
+        auto s = load(id);
+        if (s->session->state() == search::State::Finished) {
+          mark_run(*s, false);
+        } else {
+          run(id);
+        }
+      } catch (const std::exception& e) {
+        std::cerr << "asr-server: cannot resume session " << id << ": " << e.what() << std::endl;
+      }
+      {
+        std::lock_guard lock(mutex_);
+        resume_due_.erase(id);
+      }
+      notify(id);
+    }
+  });
 }
 
 }  // namespace asr::server

@@ -6,11 +6,14 @@
 #include <atomic>
 #include <deque>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <stop_token>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "engine/search/asr_session.hpp"
@@ -46,12 +49,6 @@ struct LiveSession {
   std::mutex snapshot_mutex;
   json snapshot;  // the resource after the last step, shown while a step is in progress
 
-  // Who waits for news (event streams): called once after the next persisted step or the end
-  // of a run, from the thread that did it.
-  std::mutex watch_mutex;
-  std::map<const void*, std::function<void()>> watchers;
-  void notify();
-
   search::RobotPort& port() { return recorder ? *recorder : *robot.port; }
   // No further steps, and the computation of the one in progress ends (it runs again if the
   // session is resumed).
@@ -71,6 +68,8 @@ class SessionManager {
   // Validates and creates; returns the resource. Throws InvalidArgument/NotFound/Conflict, and
   // HttpError 502 when the robot does not answer.
   json create(const json& request);
+  // The session as it is now; one that is not in memory is read from its stored record (no
+  // models needed, nothing rebuilt).
   json summary(const std::string& id);
   json list();                       // every session, oldest first
   int running();                     // sessions with a run or step in progress
@@ -80,21 +79,35 @@ class SessionManager {
   void remove(const std::string& id);
   // The result of a client-driven robot's pending command (`adapter: external`).
   json robot_result(const std::string& id, const json& body);
-  // The session, loaded (rebuilt after a restart) if it is not in memory; throws NotFound.
-  std::shared_ptr<LiveSession> open(const std::string& id) { return load(id); }
+  // Throws NotFound unless the session exists (in memory or stored).
+  void require(const std::string& id);
   // The events after `after`, up to `limit`, and whether the session will add no more (it has
-  // finished, is suspended or deleted, and no step is in progress). Never waits.
+  // finished, is suspended, deleted or not in memory, and no step is in progress or due).
+  // Never waits.
   struct EventsPage {
     std::vector<storage::SessionEventRow> events;
     bool finished = false;
   };
-  EventsPage events(LiveSession& s, int after, int limit);
-  // `wake` once when `s` may have news; `key` replaces an earlier wake of the same watcher.
-  void watch(LiveSession& s, const void* key, std::function<void()> wake);
-  void unwatch(LiveSession& s, const void* key);
+  EventsPage events(const std::string& id, int after, int limit);
+  // `wake` once when session `id` may have news; `key` replaces an earlier wake of the same
+  // watcher. Works for sessions that are not in memory too (a later run wakes them).
+  void watch(const std::string& id, const void* key, std::function<void()> wake);
+  void unwatch(const std::string& id, const void* key);
+  // Sessions whose run was in progress when the server last stopped (or was killed) run on,
+  // rebuilt one after the other on a background thread. Call once, after start.
+  void resume_interrupted();
 
  private:
+  // The session in memory, rebuilt from the database (replaying its steps) if it is not; one
+  // rebuild at a time per session, however many requests ask. Throws NotFound.
   std::shared_ptr<LiveSession> load(const std::string& id);
+  std::shared_ptr<LiveSession> rebuild(const std::string& id);
+  std::shared_ptr<LiveSession> find_live(const std::string& id);
+  void notify(const std::string& id);           // wakes the watchers of the session
+  void mark_run(LiveSession& s, bool running);  // the stored `running` flag
+  // The record of a stored session that has finished and is not in memory (nothing to rebuild
+  // for it), else nullopt; throws NotFound.
+  std::optional<json> finished_record(const std::string& id);
   std::shared_ptr<LiveSession> build(const std::string& id, const json& request,
                                      std::vector<robot_adapters::RobotCall> recorded);
   void replay(LiveSession& s, int steps);
@@ -110,6 +123,13 @@ class SessionManager {
   App& app_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<LiveSession>> live_;
+  std::map<std::string, std::shared_future<std::shared_ptr<LiveSession>>> loading_;
+  std::set<std::string> resume_due_;  // interrupted runs the resumer has not taken up yet
+  std::thread resumer_;
+  // Who waits for news (event streams), by session id: called once after the next persisted
+  // step or the end of a run, from the thread that did it.
+  std::mutex watch_mutex_;
+  std::map<std::string, std::map<const void*, std::function<void()>>> watchers_;
   std::deque<std::string> ended_;  // ended sessions kept in memory, oldest first
   std::atomic<std::uint64_t> counter_{0};
   std::atomic<bool> shutting_down_{false};

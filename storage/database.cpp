@@ -166,12 +166,18 @@ constexpr const char* kSchemaV5 = R"SQL(
 ALTER TABLE session_events ADD COLUMN details TEXT NOT NULL DEFAULT '{}';
 )SQL";
 
+// Version 6: whether a session was running (a run in progress) when it was last written, so
+// that a server that stopped or was killed resumes it at start.
+constexpr const char* kSchemaV6 = R"SQL(
+ALTER TABLE sessions ADD COLUMN running INTEGER NOT NULL DEFAULT 0;
+)SQL";
+
 struct Migration {
   int version;
   const char* sql;
 };
-constexpr Migration kMigrations[] = {
-    {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5}};
+constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3},
+                                     {4, kSchemaV4}, {5, kSchemaV5}, {6, kSchemaV6}};
 
 }  // namespace
 
@@ -231,7 +237,39 @@ int Database::schema_version() {
   return static_cast<int>(st.column_int(0));
 }
 
+namespace {
+thread_local Database::WriteScope* current_scope = nullptr;
+thread_local Database* current_scope_db = nullptr;
+}  // namespace
+
+Database::WriteScope::WriteScope(Database& db)
+    : db_(db), lease_(db.acquire()), outer_(current_scope) {
+  lease_->exec(outer_ && current_scope_db == &db ? "SAVEPOINT asr_scope" : "BEGIN IMMEDIATE");
+  current_scope = this;
+  current_scope_db = &db;
+}
+
+Database::WriteScope::~WriteScope() {
+  const bool nested = outer_ && current_scope_db == &db_;
+  if (!done_) {
+    try {
+      lease_->exec(nested ? "ROLLBACK TO asr_scope; RELEASE asr_scope" : "ROLLBACK");
+    } catch (const StorageError&) {
+      // Already rolled back by SQLite (e.g. SQLITE_FULL).
+    }
+  }
+  current_scope = outer_;
+  if (!outer_) current_scope_db = nullptr;
+}
+
+void Database::WriteScope::commit() {
+  const bool nested = outer_ && current_scope_db == &db_;
+  lease_->exec(nested ? "RELEASE asr_scope" : "COMMIT");
+  done_ = true;
+}
+
 Database::Lease Database::acquire() {
+  if (current_scope && current_scope_db == this) return Lease(*current_scope->lease_);
   {
     std::lock_guard lock(mutex_);
     if (!idle_.empty()) {
@@ -244,9 +282,9 @@ Database::Lease Database::acquire() {
 }
 
 Database::Lease::~Lease() {
-  if (!c_ || !db_) return;
+  if (!owned_ || !db_) return;
   std::lock_guard lock(db_->mutex_);
-  if (db_->idle_.size() < 16) db_->idle_.push_back(std::move(c_));
+  if (db_->idle_.size() < 16) db_->idle_.push_back(std::move(owned_));
 }
 
 }  // namespace asr::storage

@@ -11,7 +11,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = 6;
 
 class Database {
  public:
@@ -23,20 +23,45 @@ class Database {
   const std::string& path() const { return path_; }
   int schema_version();
 
-  // A connection leased from the pool; returned to it when the lease dies.
+  // A connection leased from the pool; returned to it when the lease dies. (Inside a WriteScope
+  // on the same thread: the scope's connection, borrowed.)
   class Lease {
    public:
-    Lease(Database* db, std::unique_ptr<Connection> c) : db_(db), c_(std::move(c)) {}
+    Lease(Database* db, std::unique_ptr<Connection> c)
+        : db_(db), owned_(std::move(c)), c_(owned_.get()) {}
+    explicit Lease(Connection& borrowed) : c_(&borrowed) {}
     Lease(Lease&&) = default;
     ~Lease();
     Connection& operator*() { return *c_; }
-    Connection* operator->() { return c_.get(); }
+    Connection* operator->() { return c_; }
 
    private:
-    Database* db_;
-    std::unique_ptr<Connection> c_;
+    Database* db_ = nullptr;
+    std::unique_ptr<Connection> owned_;
+    Connection* c_;
   };
   Lease acquire();
+
+  // One write transaction (BEGIN IMMEDIATE) around a whole request: while it lives, every
+  // acquire() of this database on this thread gets its connection, and every Transaction on it
+  // is a savepoint inside it. A check and the write it guards (If-Match) commit together, or
+  // neither does; a concurrent writer waits for the commit. Work on other threads that writes
+  // to the database must not be waited for inside a scope (it would wait for the scope).
+  class WriteScope {
+   public:
+    explicit WriteScope(Database& db);
+    ~WriteScope();  // rolls back unless committed
+    WriteScope(const WriteScope&) = delete;
+    WriteScope& operator=(const WriteScope&) = delete;
+    void commit();
+
+   private:
+    friend class Database;
+    Database& db_;
+    Lease lease_;
+    WriteScope* outer_;
+    bool done_ = false;
+  };
 
  private:
   std::unique_ptr<Connection> open_connection();

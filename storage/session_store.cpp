@@ -4,7 +4,8 @@ namespace asr::storage {
 
 namespace {
 constexpr const char* kColumns =
-    "id, request, steps, state, outcome, reason, summary, created_at, updated_at";
+    "id, request, steps, state, outcome, reason, summary, created_at, updated_at, running, "
+    "coalesce(json_extract(request, '$.environment'), '')";
 SessionRow read_row(const Statement& st) {
   SessionRow r;
   r.id = st.column_text(0);
@@ -16,6 +17,8 @@ SessionRow read_row(const Statement& st) {
   r.summary = st.column_text(6);
   r.created_at = st.column_text(7);
   r.updated_at = st.column_text(8);
+  r.running = st.column_int(9) != 0;
+  r.environment = st.column_text(10);
   return r;
 }
 }  // namespace
@@ -36,14 +39,14 @@ void update_session(Connection& c, const SessionRow& row,
                     const std::vector<SessionRobotCallRow>& calls, int first_call) {
   auto st = c.prepare(
       "UPDATE sessions SET steps = ?2, state = ?3, outcome = ?4, reason = ?5, summary = ?6, "
-      "updated_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?1");
+      "running = ?7, updated_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?1");
   st.bind(1, row.id).bind(2, row.steps).bind(3, row.state);
   if (row.outcome) {
     st.bind(4, *row.outcome);
   } else {
     st.bind_null(4);
   }
-  st.bind(5, row.reason).bind(6, row.summary).run();
+  st.bind(5, row.reason).bind(6, row.summary).bind(7, row.running ? 1 : 0).run();
   auto ev = c.prepare(
       "INSERT OR IGNORE INTO session_events(session_id, id, kind, from_state, to_state, message, "
       "details) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
@@ -85,9 +88,31 @@ std::optional<SessionRow> get_session(Connection& c, const std::string& id) {
 }
 
 std::vector<SessionRow> list_sessions(Connection& c) {
-  auto st = c.prepare(std::string("SELECT ") + kColumns + " FROM sessions ORDER BY created_at, id");
+  auto st = c.prepare(
+      "SELECT id, '', steps, state, outcome, reason, '', created_at, updated_at, running, "
+      "coalesce(json_extract(request, '$.environment'), '') FROM sessions "
+      "ORDER BY created_at, id");
   std::vector<SessionRow> out;
   while (st.step()) out.push_back(read_row(st));
+  return out;
+}
+
+std::vector<std::string> running_session_ids(Connection& c) {
+  auto st = c.prepare("SELECT id FROM sessions WHERE running = 1 ORDER BY updated_at, id");
+  std::vector<std::string> out;
+  while (st.step()) out.push_back(st.column_text(0));
+  return out;
+}
+
+void set_session_running(Connection& c, const std::string& id, bool running) {
+  auto st = c.prepare("UPDATE sessions SET running = ?2 WHERE id = ?1");
+  st.bind(1, id).bind(2, running ? 1 : 0).run();
+}
+
+std::map<std::string, int> count_sessions_by_outcome(Connection& c) {
+  auto st = c.prepare("SELECT coalesce(outcome, ''), COUNT(*) FROM sessions GROUP BY 1");
+  std::map<std::string, int> out;
+  while (st.step()) out[st.column_text(0)] = static_cast<int>(st.column_int(1));
   return out;
 }
 

@@ -3,6 +3,7 @@
 // and its outcome, plus its append-only events and, for robots that are not deterministic, the
 // robot's answers. A session is rebuilt after a restart by replaying its steps (against a fresh
 // simulator, or against the recorded answers).
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -18,7 +19,12 @@ struct SessionRow {
   std::string state;
   std::optional<std::string> outcome;
   std::string reason;
-  std::string summary;  // JSON snapshot of the last step (state shown while not loaded)
+  // The session's record as of its last step (JSON written by the server): what it shows while
+  // it is not in memory, without the models it was built from. "{}" for sessions of older
+  // servers.
+  std::string summary;
+  bool running = false;     // a run was in progress when the row was last written
+  std::string environment;  // from the request (read only)
   std::string created_at;
   std::string updated_at;
 };
@@ -35,14 +41,22 @@ struct SessionRobotCallRow {
 };
 
 void insert_session(Connection& c, const SessionRow& row);
-// Updates steps, state, outcome, reason and summary, and appends the events and robot answers
+// Updates steps, state, outcome, reason, summary and running, and appends the events and robot
+// answers
 // (`first_call` is the sequence number of the first of `new_calls`).
 void update_session(Connection& c, const SessionRow& row,
                     const std::vector<SessionEventRow>& new_events,
                     const std::vector<SessionRobotCallRow>& new_calls = {}, int first_call = 0);
 std::vector<SessionRobotCallRow> session_robot_calls(Connection& c, const std::string& id);
 std::optional<SessionRow> get_session(Connection& c, const std::string& id);
+// Every session without its request and record (id, state, outcome, steps, running, environment,
+// times), oldest first.
 std::vector<SessionRow> list_sessions(Connection& c);
+// The ids of the sessions whose row says a run was in progress, oldest first.
+std::vector<std::string> running_session_ids(Connection& c);
+void set_session_running(Connection& c, const std::string& id, bool running);
+// How many sessions have each outcome ("" = none yet).
+std::map<std::string, int> count_sessions_by_outcome(Connection& c);
 bool delete_session(Connection& c, const std::string& id);
 int count_sessions(Connection& c);
 // Deletes the sessions that ended (an outcome) and were last changed more than `days` ago;

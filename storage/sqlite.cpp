@@ -59,6 +59,36 @@ Connection::~Connection() {
   sqlite3_close_v2(db_);
 }
 
+void Connection::harden_for_untrusted_file(std::stop_token stop) {
+  stop_ = std::move(stop);
+  sqlite3_db_config(db_, SQLITE_DBCONFIG_DEFENSIVE, 1, nullptr);
+  sqlite3_db_config(db_, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 0, nullptr);
+  sqlite3_db_config(db_, SQLITE_DBCONFIG_ENABLE_TRIGGER, 0, nullptr);
+  sqlite3_db_config(db_, SQLITE_DBCONFIG_ENABLE_VIEW, 0, nullptr);
+  sqlite3_db_config(db_, SQLITE_DBCONFIG_ENABLE_LOAD_EXTENSION, 0, nullptr);
+  sqlite3_limit(db_, SQLITE_LIMIT_LENGTH, kUntrustedMaxLength);
+  sqlite3_limit(db_, SQLITE_LIMIT_SQL_LENGTH, 100000);
+  sqlite3_limit(db_, SQLITE_LIMIT_COLUMN, 100);
+  sqlite3_limit(db_, SQLITE_LIMIT_EXPR_DEPTH, 50);
+  sqlite3_limit(db_, SQLITE_LIMIT_COMPOUND_SELECT, 4);
+  sqlite3_limit(db_, SQLITE_LIMIT_VDBE_OP, 25000);
+  sqlite3_limit(db_, SQLITE_LIMIT_FUNCTION_ARG, 8);
+  sqlite3_limit(db_, SQLITE_LIMIT_ATTACHED, 0);
+  sqlite3_limit(db_, SQLITE_LIMIT_LIKE_PATTERN_LENGTH, 50);
+  sqlite3_limit(db_, SQLITE_LIMIT_VARIABLE_NUMBER, 16);
+  sqlite3_limit(db_, SQLITE_LIMIT_TRIGGER_DEPTH, 1);
+  exec("PRAGMA mmap_size = 0");
+  exec("PRAGMA cell_size_check = ON");
+  // Every 1000 virtual-machine steps: a statement that runs long (a crafted generated column)
+  // ends as soon as the stop is requested, not at its next row.
+  sqlite3_progress_handler(
+      db_, 1000,
+      [](void* self) -> int {
+        return static_cast<Connection*>(self)->stop_.stop_requested() ? 1 : 0;
+      },
+      this);
+}
+
 void Connection::exec(const std::string& sql) {
   char* err = nullptr;
   int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
@@ -183,14 +213,17 @@ bool Statement::column_is_null(int i) const {
   return sqlite3_column_type(stmt_, i) == SQLITE_NULL;
 }
 
-Transaction::Transaction(Connection& c, Kind kind) : c_(c) {
-  c_.exec(kind == Kind::Write ? "BEGIN IMMEDIATE" : "BEGIN DEFERRED");
+Transaction::Transaction(Connection& c, Kind kind)
+    : c_(c), savepoint_(sqlite3_get_autocommit(c.raw()) == 0) {
+  c_.exec(savepoint_            ? "SAVEPOINT asr_tx"
+          : kind == Kind::Write ? "BEGIN IMMEDIATE"
+                                : "BEGIN DEFERRED");
 }
 
 Transaction::~Transaction() {
   if (!done_) {
     try {
-      c_.exec("ROLLBACK");
+      c_.exec(savepoint_ ? "ROLLBACK TO asr_tx; RELEASE asr_tx" : "ROLLBACK");
     } catch (const StorageError&) {
       // The transaction may already have been rolled back by SQLite (e.g. on SQLITE_FULL).
     }
@@ -198,7 +231,7 @@ Transaction::~Transaction() {
 }
 
 void Transaction::commit() {
-  c_.exec("COMMIT");
+  c_.exec(savepoint_ ? "RELEASE asr_tx" : "COMMIT");
   done_ = true;
 }
 

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,9 +32,21 @@ class Connection {
   std::vector<std::string> column_names(const std::string& table);
   sqlite3* raw() { return db_; }
 
+  // For a database file from outside (an upload), as SQLite's guide for untrusted databases
+  // says: defensive mode, a schema that is not trusted (its views, triggers and generated
+  // columns may call only harmless functions), no triggers or views at all, small limits on
+  // the length of strings and blobs, columns, expressions and statements, no memory-mapped
+  // I/O, cell checks, and a progress handler that interrupts a statement (SQLITE_INTERRUPT)
+  // once `stop` is requested.
+  void harden_for_untrusted_file(std::stop_token stop);
+
  private:
   sqlite3* db_ = nullptr;
+  std::stop_token stop_;  // of harden_for_untrusted_file
 };
+
+// The longest string or blob a hardened connection reads (SQLITE_LIMIT_LENGTH).
+constexpr int kUntrustedMaxLength = 1 << 20;
 
 class Statement {
  public:
@@ -69,7 +82,8 @@ class Statement {
 };
 
 // BEGIN IMMEDIATE (writes) or BEGIN DEFERRED (a consistent read) on construction; rolls
-// back unless commit() was called.
+// back unless commit() was called. On a connection already in a transaction (a
+// Database::WriteScope) it is a savepoint of that transaction instead.
 class Transaction {
  public:
   enum class Kind { Write, Read };
@@ -81,6 +95,7 @@ class Transaction {
 
  private:
   Connection& c_;
+  bool savepoint_ = false;
   bool done_ = false;
 };
 

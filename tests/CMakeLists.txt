@@ -38,12 +38,26 @@ target_link_libraries(unit_storage PRIVATE asr_catch_main asr_storage SQLite::SQ
 target_compile_definitions(unit_storage PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(unit_storage TEST_PREFIX "unit_storage: ")
 
-add_executable(integration_http
-  support/temp_dir.cpp
-  support/http_client.cpp
-  support/test_server.cpp
-  support/command.cpp
-  contract/openapi_validator.cpp
+# A test binary that runs the real asr-server over HTTP on loopback (the support files for
+# that, the contract validator, the server's path); its tests are listed as "PREFIX: name".
+function(asr_http_test_binary name prefix)
+  add_executable(${name}
+    support/temp_dir.cpp
+    support/http_client.cpp
+    support/test_server.cpp
+    support/command.cpp
+    contract/openapi_validator.cpp
+    ${ARGN})
+  target_link_libraries(${name} PRIVATE asr_catch_main asr_server_lib)
+  target_compile_definitions(${name} PRIVATE ${ASR_TEST_DEFINES}
+    ASR_SERVER_BIN="$<TARGET_FILE:asr-server>"
+    ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json"
+    ASR_ROBOT_PROTOCOL_JSON="${CMAKE_BINARY_DIR}/robot-protocol.json")
+  add_dependencies(${name} asr-server)
+  catch_discover_tests(${name} TEST_PREFIX "${prefix}: " PROPERTIES TIMEOUT 900)
+endfunction()
+
+asr_http_test_binary(integration_http integration
   integration/test_system.cpp
   integration/test_catalog.cpp
   integration/test_import.cpp
@@ -61,13 +75,6 @@ add_executable(integration_http
   support/robot_support.cpp
   support/stream_client.cpp
 )
-target_link_libraries(integration_http PRIVATE asr_catch_main asr_server_lib)
-target_compile_definitions(integration_http PRIVATE ${ASR_TEST_DEFINES}
-  ASR_SERVER_BIN="$<TARGET_FILE:asr-server>"
-  ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json"
-  ASR_ROBOT_PROTOCOL_JSON="${CMAKE_BINARY_DIR}/robot-protocol.json")
-add_dependencies(integration_http asr-server)
-catch_discover_tests(integration_http TEST_PREFIX "integration: ")
 
 # Engine components on the real asr-ros data (loaded through storage).
 add_executable(component_recognition
@@ -152,3 +159,10 @@ add_test(NAME "crash: 20 kills during imports, learning and sessions lose no ack
           --server $<TARGET_FILE:asr-server> --data ${ASR_DATA_DIR} --rounds 20 --seed 1)
 set_tests_properties("crash: 20 kills during imports, learning and sessions lose no acknowledged write"
   PROPERTIES TIMEOUT 1200)
+
+# Hostile clients (tests/reliability): the cases an adversarial probe broke, over real HTTP on
+# loopback at a scale of thousands, each bounded in time.
+asr_http_test_binary(reliability reliability
+  reliability/hostile_support.cpp
+  reliability/test_streams_and_sessions.cpp
+)

@@ -68,4 +68,13 @@ inline void stop_if_requested(const std::stop_token& stop) {
   if (stop.stop_requested()) throw Cancelled();
 }
 
+// A value from outside quoted in a message: at most `max` bytes of it (an upload's names may be
+// megabytes long; an answer never echoes more than this), cut at a character boundary.
+inline std::string excerpt(const std::string& value, std::size_t max = 80) {
+  if (value.size() <= max) return "'" + value + "'";
+  std::size_t cut = max;
+  while (cut > 0 && (static_cast<unsigned char>(value[cut]) & 0xC0) == 0x80) --cut;
+  return "'" + value.substr(0, cut) + "…' (" + std::to_string(value.size()) + " bytes)";
+}
+
 }  // namespace asr

@@ -10,6 +10,10 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kPoseEpsM = 1e-5;    // pose equality, positions (pose_eps_m)
 constexpr double kPoseEpsRad = 1e-5;  // pose equality, rotations (pose_eps_rad)
 constexpr double kMinQuaternionNorm = 1e-9;
+// Every position the system handles lies within this many metres of the map origin (a
+// building, not the solar system): larger finite numbers are refused instead of overflowing
+// later (grid indices, distances, costs).
+constexpr double kMaxCoordinateM = 1000.0;
 
 inline double deg_to_rad(double deg) {
   return deg * kPi / 180.0;

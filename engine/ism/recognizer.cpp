@@ -161,8 +161,9 @@ std::string instance_value_id(const SceneInstance& inst) {
 }
 
 void RecognitionParameters::validate() const {
-  ASR_REQUIRE(std::isfinite(bin_size_m) && bin_size_m > 0.0, "/bin_size",
-              "must be a finite number > 0");
+  ASR_REQUIRE(std::isfinite(bin_size_m) && bin_size_m >= kMinBinSizeM && bin_size_m <= kMaxBinSizeM,
+              "/bin_size", "must be in [0.01, 10] metres");
+  ASR_REQUIRE(max_results > 0 && max_votes > 0, "/max_results", "must be > 0");
   ASR_REQUIRE(std::isfinite(max_projection_angle_deg) && max_projection_angle_deg > 0.0 &&
                   max_projection_angle_deg <= 180.0,
               "/max_projection_angle_deg", "must be in (0, 180]");
@@ -319,6 +320,33 @@ void add_ring(const Input& in, const CompiledVote& cv, const VotedPose& vp, doub
   }
 }
 
+// Bins one ISM may fill: each holds at most one result, and most of a tiny bin size's bins hold
+// one vote each, so the bins bound the memory before the results do.
+constexpr std::size_t kBinsPerResult = 4;
+
+enum class Excess { Votes, Bins, Results };
+
+[[noreturn]] void too_many(const RecognitionParameters& p, Excess what) {
+  const bool small_bins = p.bin_size_m < kDefaultBinSizeM;
+  std::string limit;
+  switch (what) {
+    case Excess::Votes:
+      limit = "cast more than " + std::to_string(p.max_votes) + " votes in one ISM";
+      break;
+    case Excess::Bins:
+      limit = "fill more than " + std::to_string(kBinsPerResult * p.max_results) +
+              " accumulator bins in one ISM";
+      break;
+    case Excess::Results:
+      limit = "keep more than " + std::to_string(p.max_results) + " results";
+      break;
+  }
+  throw InvalidArgument(
+      small_bins ? "/bin_size" : "/objects",
+      "the recognition would " + limit + "; " +
+          (small_bins ? "use a larger bin_size (the default is 0.1 m)" : "send fewer objects"));
+}
+
 // One evaluation of one ISM over the current inputs (§3), in stages: the votes (§3.1), the
 // accumulator of bins (§3.2), the best origin of each bin with its supports (§3.3–3.4) and the
 // merge of equal results (§3.5).
@@ -351,6 +379,7 @@ class IsmEvaluation {
     for (int bin_id : bins_in_key_order()) {
       auto best = best_origin(bins_[static_cast<std::size_t>(bin_id)]);
       if (best && best->confidence > 0.0) results.push_back(std::move(*best));
+      if (results.size() > params_.max_results) too_many(params_, Excess::Results);
     }
     return merge_equal(std::move(results));
   }
@@ -402,6 +431,7 @@ class IsmEvaluation {
           vps_.push_back(vp);
           if (in.symmetry_axis.squaredNorm() > 0) add_ring(in, cv, vp, rho2_, vps_);
         }
+        if (vps_.size() > params_.max_votes) too_many(params_, Excess::Votes);
       }
     }
   }
@@ -432,7 +462,10 @@ class IsmEvaluation {
       const BinKey k{bin_index(vps_[i].p.x(), b_), bin_index(vps_[i].p.y(), b_),
                      bin_index(vps_[i].p.z(), b_)};
       auto [it, inserted] = bin_of_.emplace(k, static_cast<int>(bins_.size()));
-      if (inserted) bins_.push_back(Bin{k, {}, {}, {}, {}, {}});
+      if (inserted) {
+        if (bins_.size() >= kBinsPerResult * params_.max_results) too_many(params_, Excess::Bins);
+        bins_.push_back(Bin{k, {}, {}, {}, {}, {}});
+      }
       bins_[static_cast<std::size_t>(it->second)].votes.push_back(static_cast<int>(i));
     }
     for (Bin& bin : bins_) group_votes(bin);
@@ -875,12 +908,16 @@ std::vector<SceneInstance> Recognizer::recognize(
       stop_if_requested(params.stop);
       results[begin + j] = impl_->evaluate_voters(begin + j, inputs, params, level_stats[j], memo);
     });
-    for (const auto& st : level_stats) {
+    for (std::size_t j = 0; j < level_stats.size(); ++j) {
+      const auto& st = level_stats[j];
       local.votes_cast += st.votes_cast;
       local.bins += st.bins;
       local.origins_evaluated += st.origins_evaluated;
       local.support_tests += st.support_tests;
+      local.results += results[begin + j].size();
+      local.most_ism_results = std::max(local.most_ism_results, results[begin + j].size());
     }
+    if (local.results > params.max_results) too_many(params, Excess::Results);
     for (std::size_t i = begin; i < end; ++i) {
       if (isms[i].parent < 0) continue;
       for (std::size_t r = 0; r < results[i].size(); ++r) {
@@ -914,18 +951,19 @@ std::vector<SceneInstance> Recognizer::recognize(
   });
   std::vector<SceneInstance> out;
   for (int r : ranked) {
+    if (params.max_results_per_category > 0 &&
+        out.size() >= static_cast<std::size_t>(params.max_results_per_category))
+      break;
     if (std::min(1.0, root_results[r].confidence) < params.min_confidence) continue;
     out.push_back(impl_->build_instance(root, r, results, inputs, objects));
-  }
-  if (params.max_results_per_category > 0 &&
-      out.size() > static_cast<std::size_t>(params.max_results_per_category)) {
-    out.resize(static_cast<std::size_t>(params.max_results_per_category));
   }
   if (stats) {
     stats->votes_cast += local.votes_cast;
     stats->bins += local.bins;
     stats->origins_evaluated += local.origins_evaluated;
     stats->support_tests += local.support_tests;
+    stats->results += local.results;
+    stats->most_ism_results = std::max(stats->most_ism_results, local.most_ism_results);
   }
   return out;
 }

@@ -27,12 +27,25 @@ enum class Rater { Simple, Apo };
 //    neighbourhood |p_u − p_O| < ρ, origins grouped by member key first.
 enum class Compatibility { Spec, AsrRos };
 
+// The smallest bin size accepted: below it (far below the detectors' noise) almost every vote
+// becomes a result of its own and the work grows without bound (docs/SECURITY.md).
+constexpr double kMinBinSizeM = 0.01;
+constexpr double kMaxBinSizeM = 10.0;
+constexpr double kDefaultBinSizeM = 0.10;
+
 struct RecognitionParameters {
-  double bin_size_m = 0.10;
+  double bin_size_m = kDefaultBinSizeM;
   double max_projection_angle_deg = 30.0;
   Rater rater = Rater::Apo;
   int max_results_per_category = 0;  // 0 = all instances
-  double min_confidence = 0.0;       // acceptance threshold ε (0 returns every instance)
+  // Bounds of the work of one tree: at most this many results over all its ISMs (instances and
+  // sub-instances, which vote again as the virtual objects of their parents) and this many
+  // votes in one ISM; beyond them recognize() throws InvalidArgument (a bin size or input that
+  // makes the work explode). The bundled story_1 snapshot needs ~900 results and ~20,000 votes
+  // per ISM, 1000 objects (the request limit) ~5,400 and ~300,000.
+  std::size_t max_results = 20000;
+  std::size_t max_votes = 1000000;
+  double min_confidence = 0.0;  // acceptance threshold ε (0 returns every instance)
   // Types symmetric about their y axis (scene::kSymmetryAxis), sorted: for learned models the
   // back-projection compares only their axis, so a match holds at any rotation about it.
   std::vector<std::string> rotation_invariant_types;
@@ -77,6 +90,8 @@ struct RecognitionStats {
   std::size_t bins = 0;
   std::size_t origins_evaluated = 0;
   std::size_t support_tests = 0;
+  std::size_t results = 0;           // results of all ISMs (instances and sub-instances)
+  std::size_t most_ism_results = 0;  // the most results one ISM had
 };
 
 // Results of earlier recognitions with one recognizer, for a caller whose objects grow a few at

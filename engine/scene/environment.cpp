@@ -19,12 +19,23 @@ void validate_environment(const Environment& env) {
   validate_identifier(env.name, "/name");
   if (env.occupancy) {
     const auto& g = *env.occupancy;
-    ASR_REQUIRE(std::isfinite(g.resolution_m) && g.resolution_m > 0.0, "/occupancy_grid/resolution",
-                "must be a finite number > 0");
-    ASR_REQUIRE(std::isfinite(g.origin_x_m) && std::isfinite(g.origin_y_m),
-                "/occupancy_grid/origin", "must be finite");
+    using geometry::kMaxCoordinateM;
+    ASR_REQUIRE(std::isfinite(g.resolution_m) && g.resolution_m >= kMinGridResolutionM &&
+                    g.resolution_m <= kMaxGridResolutionM,
+                "/occupancy_grid/resolution", "must be in [0.001, 10] metres per cell");
+    ASR_REQUIRE(std::abs(g.origin_x_m) <= kMaxCoordinateM, "/occupancy_grid/origin/0",
+                "must be within ±1000 m");
+    ASR_REQUIRE(std::abs(g.origin_y_m) <= kMaxCoordinateM, "/occupancy_grid/origin/1",
+                "must be within ±1000 m");
     ASR_REQUIRE(g.width > 0, "/occupancy_grid/width", "must be > 0");
     ASR_REQUIRE(g.height > 0, "/occupancy_grid/height", "must be > 0");
+    // The whole map within the world's bounds (its far corner too).
+    ASR_REQUIRE(std::abs(g.origin_x_m + g.width * g.resolution_m) <= kMaxCoordinateM,
+                "/occupancy_grid/width",
+                "the map must end within ±1000 m (origin + width × resolution)");
+    ASR_REQUIRE(std::abs(g.origin_y_m + g.height * g.resolution_m) <= kMaxCoordinateM,
+                "/occupancy_grid/height",
+                "the map must end within ±1000 m (origin + height × resolution)");
     ASR_REQUIRE(static_cast<long long>(g.width) * g.height <= kMaxGridCells, "/occupancy_grid",
                 "grid has more than 16777216 cells");
     ASR_REQUIRE(g.cells.size() == static_cast<std::size_t>(g.width) * g.height,
@@ -38,9 +49,12 @@ void validate_environment(const Environment& env) {
     const auto& f = env.furniture[i];
     const std::string p = "/furniture/" + std::to_string(i);
     validate_identifier(f.name, p + "/name");
-    ASR_REQUIRE(f.pose.position.allFinite(), p + "/pose/position", "must be finite");
-    ASR_REQUIRE(f.half_extents_m.allFinite() && (f.half_extents_m.array() >= 0.0).all(),
-                p + "/half_extents", "must be finite and ≥ 0");
+    ASR_REQUIRE(f.pose.position.allFinite() &&
+                    f.pose.position.cwiseAbs().maxCoeff() <= geometry::kMaxCoordinateM,
+                p + "/pose/position", "must be within ±1000 m");
+    ASR_REQUIRE(f.half_extents_m.allFinite() && (f.half_extents_m.array() >= 0.0).all() &&
+                    f.half_extents_m.maxCoeff() <= geometry::kMaxCoordinateM,
+                p + "/half_extents", "must be in [0, 1000] m");
   }
   for (std::size_t i = 0; i < env.objects.size(); ++i) {
     const auto& o = env.objects[i];
@@ -48,7 +62,9 @@ void validate_environment(const Environment& env) {
     validate_identifier(o.type, p + "/type");
     ASR_REQUIRE(o.type.find(kSubIsmMarker) == std::string::npos, p + "/type",
                 "object types must not contain '_sub'");
-    ASR_REQUIRE(o.pose.position.allFinite(), p + "/pose/position", "must be finite");
+    ASR_REQUIRE(o.pose.position.allFinite() &&
+                    o.pose.position.cwiseAbs().maxCoeff() <= geometry::kMaxCoordinateM,
+                p + "/pose/position", "must be within ±1000 m");
   }
 }
 

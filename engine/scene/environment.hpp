@@ -45,8 +45,11 @@ struct Environment {
   std::vector<ObjectPlacement> objects;
 };
 
-// Limits that keep one environment storable and servable.
+// Limits that keep one environment storable and servable; every map lies within
+// geometry::kMaxCoordinateM of the origin.
 constexpr int kMaxGridCells = 16 * 1024 * 1024;
+constexpr double kMinGridResolutionM = 0.001;
+constexpr double kMaxGridResolutionM = 10.0;
 
 // Throws InvalidArgument naming the bad field (pointers relative to the environment body).
 void validate_environment(const Environment& env);

@@ -584,6 +584,9 @@ State AsrSession::direct_search() {
       req.stop = stop_;
       const nbv::NbvResult res = nbv::plan(req);
       if (!res.found || res.utility < config_.nbv.min_utility) {
+        // The uninformed search comes next: its candidates are built now, before this step
+        // changes anything (building them may stop the step).
+        if (!informed_before_weak_) prepare_uninformed();
         emit(EventKind::View, "informed search: no view (" +
                                   (res.found ? std::string("utility below minimum") : res.reason) +
                                   ", " + std::to_string(res.predictions_used) + " of " +
@@ -609,6 +612,7 @@ State AsrSession::direct_search() {
         }
       }
     }
+    if (!informed_before_weak_) prepare_uninformed();
     informed_exhausted_ = true;
     emit(EventKind::View, "informed direct search exhausted");
     if (informed_before_weak_) {
@@ -639,7 +643,9 @@ State AsrSession::direct_search() {
   return State::Finished;
 }
 
-std::optional<CoverageView> AsrSession::next_uninformed_view() {
+// The uninformed search's candidates, built once: a step that is stopped while they are built
+// (a large map) has changed nothing yet and runs again whole.
+void AsrSession::prepare_uninformed() {
   if (!coverage_) {
     std::set<std::string> types;
     double z_min = std::numeric_limits<double>::infinity();
@@ -656,7 +662,15 @@ std::optional<CoverageView> AsrSession::next_uninformed_view() {
     }
     for (const auto& [key, n] : world_.expected()) types.insert(key.type);
     coverage_.emplace(config_.direct, config_.nbv, config_.cost_grid, robot_.state().configuration,
-                      std::vector<std::string>(types.begin(), types.end()), z_min, z_max);
+                      std::vector<std::string>(types.begin(), types.end()), z_min, z_max, stop_);
+    coverage_announced_ = false;
+  }
+}
+
+std::optional<CoverageView> AsrSession::next_uninformed_view() {
+  prepare_uninformed();
+  if (!coverage_announced_) {
+    coverage_announced_ = true;
     emit(EventKind::View, "uninformed search: " + std::to_string(coverage_->view_count()) +
                               " candidate views from " +
                               std::to_string(coverage_->positions().size()) + " positions over " +

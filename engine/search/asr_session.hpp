@@ -234,6 +234,7 @@ class AsrSession {
   std::vector<nbv::UsedView> used_views() const;
   nbv::NbvPrediction to_nbv(const std::string& type, const std::string& id,
                             const geometry::Pose& pose) const;
+  void prepare_uninformed();
   std::optional<CoverageView> next_uninformed_view();
 
   std::vector<CategoryModel> models_;
@@ -264,6 +265,7 @@ class AsrSession {
   bool informed_before_weak_ = false;          // direct search is visiting before weak instances
   std::vector<nbv::UsedView> filtered_views_;  // planned views whose types the filter dropped
   std::optional<CoverageSearch> coverage_;     // built on first use
+  bool coverage_announced_ = false;            // its event emitted
   std::size_t coverage_recorded_ = 0;          // viewports already counted in it
 };
 

@@ -7,20 +7,31 @@
 #include <map>
 #include <queue>
 
+#include "engine/common/error.hpp"
+
 namespace asr::search {
 
 using geometry::Pose;
 
-namespace {
-
-enum class Cell : char { Other, Source, Blocked };
-
-}  // namespace
-
 CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv,
                                const scene::CostGrid* grid, const robot::RobotConfiguration& start,
-                               std::vector<std::string> types, double z_min, double z_max)
-    : params_(std::move(params)), nbv_(std::move(nbv)), types_(std::move(types)) {
+                               std::vector<std::string> types, double z_min, double z_max,
+                               std::stop_token stop)
+    : params_(std::move(params)), nbv_(std::move(nbv)), types_(std::move(types)), stop_(stop) {
+  prepare_types();
+  prepare_heights(z_min, z_max);
+  if (grid) {
+    place_positions_on_map(*grid);
+    place_targets_on_map(*grid);
+  } else {
+    place_around_start(start);
+  }
+  bucket_targets();
+  searched_.assign(target_count() * types_.size(), 0);
+  collect_candidates();
+}
+
+void CoverageSearch::prepare_types() {
   std::sort(types_.begin(), types_.end());
   types_.erase(std::unique(types_.begin(), types_.end()), types_.end());
   params_.facing_sectors = std::clamp(params_.facing_sectors, 1, 32);
@@ -34,7 +45,9 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
   first_look_ = static_cast<int>(std::lround(params_.first_look_weight * params_.facing_sectors));
   all_sectors_ = params_.facing_sectors == 32 ? ~std::uint32_t{0}
                                               : (std::uint32_t{1} << params_.facing_sectors) - 1;
+}
 
+void CoverageSearch::prepare_heights(double z_min, double z_max) {
   double lo = z_min - params_.height_margin_m, hi = z_max + params_.height_margin_m;
   if (!(lo <= hi)) {
     lo = 0.5;
@@ -42,150 +55,169 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
   }
   const double hstep = std::max(params_.height_step_m, 1e-3);
   for (double z = lo; z <= hi + 1e-9; z += hstep) heights_.push_back(z);
+}
 
+// Robot positions: the scenario's (where standable), else the standable cells in raster order
+// on a fine lattice, each kept unless a kept position lies within the spacing: every standable
+// region gets positions, narrow corridors included.
+void CoverageSearch::place_positions_on_map(const scene::CostGrid& grid) {
   const int thr = nbv_.occupancy_threshold;
-  const double s = std::max(params_.target_spacing_m, 1e-3);
-  const double sp = std::max(params_.grid_spacing_m, 1e-3);
   auto standable = [&](double x, double y) {
-    const int v = grid->value_at(x, y);
+    const int v = grid.value_at(x, y);
     return v >= 0 && v <= thr;
   };
-  auto free = [&](double x, double y) {
-    const int v = grid->occupancy_at(x, y);
-    return v >= 0 && v <= thr;
-  };
-
-  // Robot positions.
   if (!params_.positions.empty()) {
     for (const auto& p : params_.positions) {
-      if (!grid || standable(p.x(), p.y())) positions_.push_back(p);
+      if (standable(p.x(), p.y())) positions_.push_back(p);
     }
-  } else if (grid) {
-    // Standable cells in raster order on a fine lattice, each kept unless a kept position lies
-    // within the spacing: every standable region gets positions, narrow corridors included.
-    const double step = std::min(0.05, sp / 4);
-    const double bx = grid->min_x(), by = grid->min_y();
-    std::map<std::pair<int, int>, std::vector<Eigen::Vector2d>> near;
-    for (double y = by + step / 2; y < grid->max_y(); y += step) {
-      for (double x = bx + step / 2; x < grid->max_x(); x += step) {
-        if (!standable(x, y)) continue;
-        const int i = static_cast<int>((x - bx) / sp), j = static_cast<int>((y - by) / sp);
-        bool close = false;
-        for (int dj = -1; dj <= 1 && !close; ++dj) {
-          for (int di = -1; di <= 1 && !close; ++di) {
-            const auto it = near.find({i + di, j + dj});
-            if (it == near.end()) continue;
-            for (const auto& q : it->second)
-              close = close || (q - Eigen::Vector2d(x, y)).norm() < sp;
-          }
+    return;
+  }
+  const double sp = std::max(params_.grid_spacing_m, 1e-3);
+  const double step = std::min(0.05, sp / 4);
+  const double bx = grid.min_x(), by = grid.min_y();
+  std::map<std::pair<int, int>, std::vector<Eigen::Vector2d>> near;
+  for (double y = by + step / 2; y < grid.max_y(); y += step) {
+    stop_if_requested(stop_);
+    for (double x = bx + step / 2; x < grid.max_x(); x += step) {
+      if (!standable(x, y)) continue;
+      const int i = static_cast<int>((x - bx) / sp), j = static_cast<int>((y - by) / sp);
+      bool close = false;
+      for (int dj = -1; dj <= 1 && !close; ++dj) {
+        for (int di = -1; di <= 1 && !close; ++di) {
+          const auto it = near.find({i + di, j + dj});
+          if (it == near.end()) continue;
+          for (const auto& q : it->second) close = close || (q - Eigen::Vector2d(x, y)).norm() < sp;
         }
-        if (close) continue;
-        positions_.emplace_back(x, y);
-        near[{i, j}].emplace_back(x, y);
+      }
+      if (close) continue;
+      positions_.emplace_back(x, y);
+      near[{i, j}].emplace_back(x, y);
+    }
+  }
+}
+
+// Target columns: lattice cells within target_depth_m of the free space (or, with every_cell,
+// of the standable space) that are not themselves free.
+void CoverageSearch::place_targets_on_map(const scene::CostGrid& grid) {
+  const int thr = nbv_.occupancy_threshold;
+  const double s = std::max(params_.target_spacing_m, 1e-3);
+  const double x0 = grid.min_x(), y0 = grid.min_y();
+  const int W = std::max(1, static_cast<int>(std::ceil((grid.max_x() - x0) / s)));
+  const int H = std::max(1, static_cast<int>(std::ceil((grid.max_y() - y0) / s)));
+  std::vector<Cell> cls(static_cast<std::size_t>(W) * H, Cell::Other);
+  // A lattice cell is blocked if any occupied map cell lies in it (thin walls included).
+  const auto& occ = grid.occupancy();
+  for (int r = 0; r < occ.height; ++r) {
+    stop_if_requested(stop_);
+    for (int c = 0; c < occ.width; ++c) {
+      if (occ.cells[static_cast<std::size_t>(r) * occ.width + c] <= thr) continue;
+      const double x = occ.origin_x_m + (c + 0.5) * occ.resolution_m;
+      const double y = occ.origin_y_m + (r + 0.5) * occ.resolution_m;
+      const int i = std::clamp(static_cast<int>((x - x0) / s), 0, W - 1);
+      const int j = std::clamp(static_cast<int>((y - y0) / s), 0, H - 1);
+      cls[static_cast<std::size_t>(j) * W + i] = Cell::Blocked;
+    }
+  }
+  for (int j = 0; j < H; ++j) {
+    stop_if_requested(stop_);
+    for (int i = 0; i < W; ++i) {
+      auto& k = cls[static_cast<std::size_t>(j) * W + i];
+      if (k == Cell::Blocked) continue;
+      const double x = x0 + (i + 0.5) * s, y = y0 + (j + 0.5) * s;
+      const int v = params_.every_cell ? grid.value_at(x, y) : grid.occupancy_at(x, y);
+      if (v >= 0 && v <= thr) k = Cell::Source;
+    }
+  }
+  const std::vector<double> dist = distances_from_sources(cls, W, H, s);
+  for (std::size_t k = 0; k < cls.size(); ++k) {
+    if (cls[k] != Cell::Source && std::isfinite(dist[k])) {
+      columns_.emplace_back(x0 + (static_cast<double>(k % W) + 0.5) * s,
+                            y0 + (static_cast<double>(k / W) + 0.5) * s);
+    }
+  }
+}
+
+// Distances from the source cells through cells that are not blocked (8-connected, Dijkstra),
+// up to target_depth_m; infinity beyond.
+std::vector<double> CoverageSearch::distances_from_sources(const std::vector<Cell>& cls, int W,
+                                                           int H, double s) const {
+  std::vector<double> dist(cls.size(), std::numeric_limits<double>::infinity());
+  using Item = std::pair<double, std::size_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (std::size_t k = 0; k < cls.size(); ++k) {
+    if (cls[k] == Cell::Source) {
+      dist[k] = 0.0;
+      queue.emplace(0.0, k);
+    }
+  }
+  for (std::size_t popped = 0; !queue.empty(); ++popped) {
+    if ((popped & 0xFFFF) == 0) stop_if_requested(stop_);
+    const auto [d, k] = queue.top();
+    queue.pop();
+    if (d > dist[k] || cls[k] == Cell::Blocked) continue;
+    const int i = static_cast<int>(k % W), j = static_cast<int>(k / W);
+    for (int dj = -1; dj <= 1; ++dj) {
+      for (int di = -1; di <= 1; ++di) {
+        if ((di == 0 && dj == 0) || i + di < 0 || i + di >= W || j + dj < 0 || j + dj >= H)
+          continue;
+        const std::size_t n = static_cast<std::size_t>(j + dj) * W + (i + di);
+        const double nd = d + s * ((di != 0 && dj != 0) ? std::sqrt(2.0) : 1.0);
+        if (nd <= params_.target_depth_m + 1e-9 && nd < dist[n]) {
+          dist[n] = nd;
+          queue.emplace(nd, n);
+        }
       }
     }
+  }
+  return dist;
+}
+
+// Without a map: positions in a square around the start, targets in it and within reach.
+void CoverageSearch::place_around_start(const robot::RobotConfiguration& start) {
+  const double sp = std::max(params_.grid_spacing_m, 1e-3);
+  const double half = params_.no_map_half_size_m;
+  if (!params_.positions.empty()) {
+    positions_ = params_.positions;
   } else {
-    const double half = params_.no_map_half_size_m;
     for (double dx = -half; dx <= half + 1e-9; dx += sp) {
       for (double dy = -half; dy <= half + 1e-9; dy += sp)
         positions_.emplace_back(start.x + dx, start.y + dy);
     }
   }
-
-  // Target columns.
-  if (grid) {
-    const double x0 = grid->min_x(), y0 = grid->min_y();
-    const int W = std::max(1, static_cast<int>(std::ceil((grid->max_x() - x0) / s)));
-    const int H = std::max(1, static_cast<int>(std::ceil((grid->max_y() - y0) / s)));
-    std::vector<Cell> cls(static_cast<std::size_t>(W) * H, Cell::Other);
-    // A lattice cell is blocked if any occupied map cell lies in it (thin walls included).
-    const auto& occ = grid->occupancy();
-    for (int r = 0; r < occ.height; ++r) {
-      for (int c = 0; c < occ.width; ++c) {
-        if (occ.cells[static_cast<std::size_t>(r) * occ.width + c] <= thr) continue;
-        const double x = occ.origin_x_m + (c + 0.5) * occ.resolution_m;
-        const double y = occ.origin_y_m + (r + 0.5) * occ.resolution_m;
-        const int i = std::clamp(static_cast<int>((x - x0) / s), 0, W - 1);
-        const int j = std::clamp(static_cast<int>((y - y0) / s), 0, H - 1);
-        cls[static_cast<std::size_t>(j) * W + i] = Cell::Blocked;
-      }
-    }
-    // Sources: the free space (or, with every_cell, the standable space).
-    for (int j = 0; j < H; ++j) {
-      for (int i = 0; i < W; ++i) {
-        auto& k = cls[static_cast<std::size_t>(j) * W + i];
-        if (k == Cell::Blocked) continue;
-        const double x = x0 + (i + 0.5) * s, y = y0 + (j + 0.5) * s;
-        if (params_.every_cell ? standable(x, y) : free(x, y)) k = Cell::Source;
-      }
-    }
-    // Distances from the sources through cells that are not blocked (8-connected).
-    const double inf = std::numeric_limits<double>::infinity();
-    std::vector<double> dist(cls.size(), inf);
-    using Item = std::pair<double, std::size_t>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-    for (std::size_t k = 0; k < cls.size(); ++k) {
-      if (cls[k] == Cell::Source) {
-        dist[k] = 0.0;
-        queue.emplace(0.0, k);
-      }
-    }
-    while (!queue.empty()) {
-      const auto [d, k] = queue.top();
-      queue.pop();
-      if (d > dist[k] || cls[k] == Cell::Blocked) continue;
-      const int i = static_cast<int>(k % W), j = static_cast<int>(k / W);
-      for (int dj = -1; dj <= 1; ++dj) {
-        for (int di = -1; di <= 1; ++di) {
-          if ((di == 0 && dj == 0) || i + di < 0 || i + di >= W || j + dj < 0 || j + dj >= H)
-            continue;
-          const std::size_t n = static_cast<std::size_t>(j + dj) * W + (i + di);
-          const double nd = d + s * ((di != 0 && dj != 0) ? std::sqrt(2.0) : 1.0);
-          if (nd <= params_.target_depth_m + 1e-9 && nd < dist[n]) {
-            dist[n] = nd;
-            queue.emplace(nd, n);
-          }
-        }
-      }
-    }
-    for (std::size_t k = 0; k < cls.size(); ++k) {
-      if (cls[k] != Cell::Source && dist[k] < inf) {
-        columns_.emplace_back(x0 + (static_cast<double>(k % W) + 0.5) * s,
-                              y0 + (static_cast<double>(k / W) + 0.5) * s);
-      }
-    }
-  } else {
-    const double half = params_.no_map_half_size_m + nbv_.frustum.fcp_m;
-    for (double dx = -half; dx <= half + 1e-9; dx += s) {
-      for (double dy = -half; dy <= half + 1e-9; dy += s)
-        columns_.emplace_back(start.x + dx, start.y + dy);
-    }
+  const double s = std::max(params_.target_spacing_m, 1e-3);
+  const double reach = half + nbv_.frustum.fcp_m;
+  for (double dx = -reach; dx <= reach + 1e-9; dx += s) {
+    stop_if_requested(stop_);
+    for (double dy = -reach; dy <= reach + 1e-9; dy += s)
+      columns_.emplace_back(start.x + dx, start.y + dy);
   }
+}
 
-  // Buckets of columns.
-  if (!columns_.empty()) {
-    Eigen::Vector2d lo2 = columns_.front(), hi2 = columns_.front();
-    for (const auto& c : columns_) {
-      lo2 = lo2.cwiseMin(c);
-      hi2 = hi2.cwiseMax(c);
-    }
-    bucket_origin_ = lo2;
-    bucket_w_ = static_cast<int>((hi2.x() - lo2.x()) / bucket_m_) + 1;
-    bucket_h_ = static_cast<int>((hi2.y() - lo2.y()) / bucket_m_) + 1;
-    buckets_.assign(static_cast<std::size_t>(bucket_w_) * bucket_h_, {});
-    for (std::size_t k = 0; k < columns_.size(); ++k) {
-      const int i = static_cast<int>((columns_[k].x() - lo2.x()) / bucket_m_);
-      const int j = static_cast<int>((columns_[k].y() - lo2.y()) / bucket_m_);
-      buckets_[static_cast<std::size_t>(j) * bucket_w_ + i].push_back(
-          static_cast<std::uint32_t>(k));
-    }
+// Target columns bucketed on a coarse grid for frustum queries.
+void CoverageSearch::bucket_targets() {
+  if (columns_.empty()) return;
+  Eigen::Vector2d lo2 = columns_.front(), hi2 = columns_.front();
+  for (const auto& c : columns_) {
+    lo2 = lo2.cwiseMin(c);
+    hi2 = hi2.cwiseMax(c);
   }
-  searched_.assign(target_count() * types_.size(), 0);
+  bucket_origin_ = lo2;
+  bucket_w_ = static_cast<int>((hi2.x() - lo2.x()) / bucket_m_) + 1;
+  bucket_h_ = static_cast<int>((hi2.y() - lo2.y()) / bucket_m_) + 1;
+  buckets_.assign(static_cast<std::size_t>(bucket_w_) * bucket_h_, {});
+  for (std::size_t k = 0; k < columns_.size(); ++k) {
+    const int i = static_cast<int>((columns_[k].x() - lo2.x()) / bucket_m_);
+    const int j = static_cast<int>((columns_[k].y() - lo2.y()) / bucket_m_);
+    buckets_[static_cast<std::size_t>(j) * bucket_w_ + i].push_back(static_cast<std::uint32_t>(k));
+  }
+}
 
-  // Candidate views: every position × azimuth × elevation that is reachable and sees a target.
+// Candidate views: every position × azimuth × elevation that is reachable and sees a target.
+void CoverageSearch::collect_candidates() {
   const int n_az = std::max(1, static_cast<int>(std::lround(360.0 / params_.azimuth_step_deg)));
   const double h = nbv_.robot.head_height_m;
   for (const auto& p : positions_) {
+    stop_if_requested(stop_);
     for (int a = 0; a < n_az; ++a) {
       const double az = geometry::deg_to_rad(params_.azimuth_step_deg * a);
       for (double el_deg : params_.elevations_deg) {

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -67,9 +68,11 @@ struct CoverageView {
 class CoverageSearch {
  public:
   // `types`: every type the run may search; `z_min`/`z_max`: the demonstrated height range.
+  // The candidates are prepared here (the map's size bounds the work); throws Cancelled once
+  // `stop` is requested.
   CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv, const scene::CostGrid* grid,
                  const robot::RobotConfiguration& start, std::vector<std::string> types,
-                 double z_min, double z_max);
+                 double z_min, double z_max, std::stop_token stop = {});
 
   // Counts a visited viewport: the targets in its frustum are searched for `types`.
   void record(const geometry::Pose& view, const std::vector<std::string>& types);
@@ -94,6 +97,18 @@ class CoverageSearch {
     std::vector<Look> covered;
     bool done = false;  // taken or unreachable
   };
+  enum class Cell : char { Other, Source, Blocked };
+  // The stages of the constructor.
+  void prepare_types();
+  void prepare_heights(double z_min, double z_max);
+  void place_positions_on_map(const scene::CostGrid& grid);
+  void place_targets_on_map(const scene::CostGrid& grid);
+  std::vector<double> distances_from_sources(const std::vector<Cell>& cls, int W, int H,
+                                             double s) const;
+  void place_around_start(const robot::RobotConfiguration& start);
+  void bucket_targets();
+  void collect_candidates();
+
   std::vector<Look> targets_in(const geometry::Pose& view) const;
   std::vector<std::size_t> type_indices(const std::vector<std::string>& types) const;
   double move_seconds(const robot::RobotConfiguration& from,
@@ -116,6 +131,7 @@ class CoverageSearch {
   std::vector<std::vector<std::uint32_t>> buckets_;
   std::vector<std::uint32_t> searched_;  // covered facing sectors per target × type
   std::vector<Candidate> views_;
+  std::stop_token stop_;
 };
 
 }  // namespace asr::search

@@ -9,9 +9,8 @@
 
 namespace asr::json_fields {
 
-// Positions and robot coordinates lie within this many metres of the origin (a building, not
-// the solar system): larger finite numbers are a 422 instead of overflowing later.
-constexpr double kMaxCoordinateM = 1000.0;
+// Positions and robot coordinates lie within geometry::kMaxCoordinateM of the origin.
+using geometry::kMaxCoordinateM;
 
 Eigen::Vector3d read_vec3(const json& v, const std::string& ptr);
 // A position: each coordinate within ±kMaxCoordinateM.

@@ -97,11 +97,12 @@ std::vector<Recording> read_recordings(Connection& src, bool legacy, RowPacer& p
     const Eigen::Vector3d p(st.column_double(3), st.column_double(4), st.column_double(5));
     if (!p.allFinite()) throw InvalidArgument("/", "non-finite position in " + where);
     o.pose = geometry::Pose(p, read_quaternion(st, 6, where));
-    scene::validate_observation(o, "/" + where);
+    scene::validate_observation(o, "/" + where);  // its messages quote no values
     // Decision (ALGORITHMS.md §1.2): duplicates of one key in a snapshot are rejected.
     if (!keys[it->second].emplace(o.type, o.instance_id).second) {
-      throw InvalidArgument("/", "duplicate object (type '" + o.type + "', id '" + o.instance_id +
-                                     "') in recorded set " + std::to_string(st.column_int(0)));
+      throw InvalidArgument("/", "duplicate object (type " + excerpt(o.type) + ", id " +
+                                     excerpt(o.instance_id) + ") in recorded set " +
+                                     std::to_string(st.column_int(0)));
     }
     out[it->second.first].snapshots[it->second.second].push_back(std::move(o));
   }
@@ -161,7 +162,7 @@ std::map<std::string, ism::IsmTree> read_models(Connection& src, RowPacer& pace)
     m.reference = ism::find_self_voting_member(m);
     std::string name = m.name;
     if (!by_name.emplace(name, std::move(m)).second) {
-      throw InvalidArgument("/", "two model patterns named '" + name + "'");
+      throw InvalidArgument("/", "two model patterns named " + excerpt(name));
     }
   }
   // Parent relation: P is the parent of C iff P has a member of type C.
@@ -182,19 +183,20 @@ std::map<std::string, ism::IsmTree> read_models(Connection& src, RowPacer& pace)
   for (const auto& [name, m] : by_name) {
     std::string top = name;
     for (std::size_t steps = 0; parent.count(top); ++steps) {
-      if (steps > by_name.size()) throw InvalidArgument("/", "cyclic ISM tree at '" + name + "'");
+      if (steps > by_name.size()) throw InvalidArgument("/", "cyclic ISM tree at " + excerpt(name));
       top = parent.at(top);
     }
     auto it = trees.find(top);
-    if (it == trees.end()) throw InvalidArgument("/", "ISM '" + name + "' has no root");
+    if (it == trees.end()) throw InvalidArgument("/", "ISM " + excerpt(name) + " has no root");
     it->second.isms.emplace(name, m);
   }
   for (auto& [root, t] : trees) {
     try {
       ism::validate_tree(t);
     } catch (const InvalidArgument& e) {
-      throw InvalidArgument("/", "model '" + root + "' is not a valid ISM tree: " + e.what() +
-                                     " (" + e.pointer() + ")");
+      throw InvalidArgument("/", "model " + excerpt(root) +
+                                     " is not a valid ISM tree: " + excerpt(e.what(), 200) + " (" +
+                                     excerpt(e.pointer(), 200) + ")");
     }
   }
   return trees;
@@ -207,6 +209,7 @@ namespace {
 // says enough.
 std::string what_sqlite_said(const StorageError& e) {
   const int code = e.sqlite_code() & 0xff;
+  if (code == 18) return "a value is longer than " + std::to_string(kUntrustedMaxLength) + " bytes";
   if (code == 26) return "not a database";
   if (code == 11) return "the file is damaged or truncated";
   return "SQLite result code " + std::to_string(code);
@@ -218,8 +221,10 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
   std::unique_ptr<Connection> src;
   try {
     src = std::make_unique<Connection>(source_path, Connection::Mode::Immutable);
+    src->harden_for_untrusted_file(options.stop);
     src->exec("SELECT COUNT(*) FROM sqlite_master");
   } catch (const StorageError& e) {
+    stop_if_requested(options.stop);
     throw InvalidArgument("/", "not a readable SQLite database (" + what_sqlite_said(e) + ")");
   }
   if (!src->table_exists("recorded_patterns") || !src->table_exists("recorded_sets") ||
@@ -242,6 +247,7 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
     recordings = read_recordings(*src, legacy, pace);
     trees = read_models(*src, pace);
   } catch (const StorageError& e) {
+    stop_if_requested(options.stop);  // interrupted by the progress handler: the import stopped
     throw InvalidArgument("/", "unreadable asr-ros database (" + what_sqlite_said(e) + ")");
   }
   for (auto& r : recordings) {
@@ -255,7 +261,13 @@ ImportReport import_asr_ros_database(Connection& target, const std::string& sour
   std::set<std::string> names;
   for (const auto& r : recordings) names.insert(r.name);
   for (const auto& [root, t] : trees) names.insert(root);
-  for (const auto& n : names) scene::validate_category_name(n, "/" + n);
+  for (const auto& n : names) {
+    try {
+      scene::validate_category_name(n, "/");
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument("/", "scene category " + excerpt(n) + ": " + e.what());
+    }
+  }
   if (names.size() > kMaxCategoriesPerImport) {
     throw InvalidArgument("/", "the database holds " + std::to_string(names.size()) +
                                    " scene categories; one import may hold at most " +

@@ -1,9 +1,14 @@
-// Import of ROS map_server maps: a YAML file naming a PGM image, its resolution, origin and
-// thresholds. Pixels become occupancy values as map_server does (trinary mode): with
-// p = (255 − v)/255 (or v/255 when negated), p > occupied_thresh → 100, p < free_thresh → 0,
-// else −1 (unknown). Image row 0 is the top of the map; grid row 0 is the bottom.
+// Import of ROS map_server maps: a YAML file (read with yaml-cpp) naming a PGM image beside it,
+// its resolution, origin, thresholds and mode. Pixels become occupancy values as map_server
+// does: with p = (255 − v)/255 (or v/255 when negated), p > occupied_thresh → 100,
+// p < free_thresh → 0, else −1 (unknown) in trinary mode (the default), or 1…99 in proportion
+// in scale mode; raw mode takes the pixel value (0…100, else −1). Image row 0 is the top of
+// the map; grid row 0 is the bottom.
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -19,13 +24,6 @@ namespace asr::storage {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r\n");
-  return s.substr(b, e - b + 1);
-}
 
 struct Pgm {
   int width = 0, height = 0, maxval = 255;
@@ -90,66 +88,117 @@ Pgm read_pgm(const std::string& data) {
 
 }  // namespace
 
-scene::OccupancyGrid load_ros_map(const std::string& yaml_path) {
-  const std::string yaml = read_file(yaml_path, 1 << 16);
-  std::map<std::string, std::string> kv;
-  std::istringstream in(yaml);
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line = line.substr(0, hash);
-    const auto colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    kv[trim(line.substr(0, colon))] = trim(line.substr(colon + 1));
-  }
-  for (const char* key : {"image", "resolution", "origin"}) {
-    if (!kv.count(key)) throw InvalidArgument("/", "map yaml lacks '" + std::string(key) + "'");
-  }
-  auto number = [&](const std::string& key, double fallback) {
-    if (!kv.count(key)) return fallback;
-    const auto v = parse_numbers(kv[key], "", "map yaml '" + key + "'");
-    if (v.size() != 1) throw InvalidArgument("/", "map yaml '" + key + "' must be one number");
-    return v[0];
-  };
-  const double resolution = number("resolution", 0.0);
-  const double occupied = number("occupied_thresh", 0.65);
-  const double free_t = number("free_thresh", 0.196);
-  const bool negate = number("negate", 0.0) != 0.0;
-  std::string origin = kv["origin"];
-  if (origin.size() >= 2 && origin.front() == '[' && origin.back() == ']') {
-    origin = origin.substr(1, origin.size() - 2);
-  }
-  const auto o = parse_numbers(origin, ",", "map yaml 'origin'");
-  if (o.size() < 2) throw InvalidArgument("/", "map yaml 'origin' needs x and y");
-  if (o.size() == 3 && o[2] != 0.0) {
-    throw InvalidArgument("/", "rotated map origins (yaw ≠ 0) are not supported");
-  }
-  std::string image = kv["image"];
-  if (image.size() >= 2 && (image.front() == '"' || image.front() == '\'')) {
-    image = image.substr(1, image.size() - 2);
-  }
-  fs::path image_path(image);
-  if (image_path.is_relative()) image_path = fs::path(yaml_path).parent_path() / image_path;
-  const Pgm pgm = read_pgm(read_file(image_path.string(), 256u << 20));
+namespace {
 
+// The map's settings, as map_server reads them (its YAML keys and defaults).
+struct MapYaml {
+  std::string image;
+  double resolution = 0.0;
+  double origin_x = 0.0, origin_y = 0.0;
+  double occupied_thresh = 0.65, free_thresh = 0.196;
+  bool negate = false;
+  enum class Mode { Trinary, Scale, Raw } mode = Mode::Trinary;
+};
+
+double yaml_number(const YAML::Node& n, const std::string& key) {
+  try {
+    const double v = n.as<double>();
+    if (std::isfinite(v)) return v;
+  } catch (const YAML::Exception&) {
+  }
+  throw InvalidArgument("/", "map yaml '" + key + "' must be a finite number");
+}
+
+MapYaml read_map_yaml(const std::string& text) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);  // yaml-cpp stops deep nesting (DeepRecursion) itself
+  } catch (const YAML::Exception& e) {
+    throw InvalidArgument(
+        "/", "the map yaml is not YAML (line " + std::to_string(e.mark.line + 1) + ")");
+  }
+  if (!root.IsMap()) throw InvalidArgument("/", "the map yaml must be a mapping of keys");
+  for (const char* key : {"image", "resolution", "origin"}) {
+    if (!root[key]) throw InvalidArgument("/", "map yaml lacks '" + std::string(key) + "'");
+  }
+  MapYaml m;
+  if (!root["image"].IsScalar()) throw InvalidArgument("/", "map yaml 'image' must be a file name");
+  m.image = root["image"].Scalar();
+  m.resolution = yaml_number(root["resolution"], "resolution");
+  const YAML::Node origin = root["origin"];
+  if (!origin.IsSequence() || origin.size() < 2 || origin.size() > 3)
+    throw InvalidArgument("/", "map yaml 'origin' must be [x, y] or [x, y, yaw]");
+  m.origin_x = yaml_number(origin[0], "origin");
+  m.origin_y = yaml_number(origin[1], "origin");
+  if (origin.size() == 3 && yaml_number(origin[2], "origin") != 0.0)
+    throw InvalidArgument("/", "rotated map origins (yaw ≠ 0) are not supported");
+  if (root["occupied_thresh"])
+    m.occupied_thresh = yaml_number(root["occupied_thresh"], "occupied_thresh");
+  if (root["free_thresh"]) m.free_thresh = yaml_number(root["free_thresh"], "free_thresh");
+  if (root["negate"]) m.negate = yaml_number(root["negate"], "negate") != 0.0;
+  if (const YAML::Node mode = root["mode"]) {
+    const std::string v = mode.IsScalar() ? mode.Scalar() : "";
+    if (v == "trinary")
+      m.mode = MapYaml::Mode::Trinary;
+    else if (v == "scale")
+      m.mode = MapYaml::Mode::Scale;
+    else if (v == "raw")
+      m.mode = MapYaml::Mode::Raw;
+    else
+      throw InvalidArgument("/", "map yaml 'mode' must be trinary, scale or raw");
+  }
+  if (!(m.resolution > 0.0)) throw InvalidArgument("/", "map resolution must be > 0");
+  return m;
+}
+
+// The image a map names, resolved against the YAML's folder; an absolute name, or one that
+// leads out of that folder (.., a symbolic link), is refused before anything is opened.
+fs::path contained_image(const std::string& yaml_path, const std::string& image) {
+  const fs::path name(image);
+  if (image.empty() || name.is_absolute())
+    throw InvalidArgument("/", "map yaml 'image' must name a file beside the yaml (got '" +
+                                   image.substr(0, 200) + "')");
+  std::error_code ec;
+  const fs::path folder = fs::weakly_canonical(fs::absolute(yaml_path).parent_path(), ec);
+  const fs::path resolved = fs::weakly_canonical(folder / name, ec);
+  const auto rel = resolved.lexically_relative(folder);
+  if (ec || rel.empty() || *rel.begin() == "..")
+    throw InvalidArgument(
+        "/", "map yaml 'image' leads out of the yaml's folder ('" + image.substr(0, 200) + "')");
+  return resolved;
+}
+
+// One pixel as map_server turns it into an occupancy value (0…100, −1 unknown).
+std::int8_t occupancy(const MapYaml& m, int pixel, int maxval) {
+  if (m.mode == MapYaml::Mode::Raw) return pixel <= 100 ? static_cast<std::int8_t>(pixel) : -1;
+  const double v = pixel / static_cast<double>(maxval);
+  const double p = m.negate ? v : 1.0 - v;
+  if (p > m.occupied_thresh) return 100;
+  if (p < m.free_thresh) return 0;
+  if (m.mode == MapYaml::Mode::Trinary) return -1;
+  const double ratio = (p - m.free_thresh) / (m.occupied_thresh - m.free_thresh);
+  return static_cast<std::int8_t>(std::clamp(1.0 + 98.0 * ratio, 1.0, 99.0));
+}
+
+}  // namespace
+
+scene::OccupancyGrid load_ros_map(const std::string& yaml_path) {
+  const MapYaml m = read_map_yaml(read_file(yaml_path, 1 << 16));
+  const Pgm pgm = read_pgm(read_file(contained_image(yaml_path, m.image).string(), 256u << 20));
   scene::OccupancyGrid g;
-  g.resolution_m = resolution;
-  g.origin_x_m = o[0];
-  g.origin_y_m = o[1];
+  g.resolution_m = m.resolution;
+  g.origin_x_m = m.origin_x;
+  g.origin_y_m = m.origin_y;
   g.width = pgm.width;
   g.height = pgm.height;
   g.cells.resize(pgm.pixels.size());
   for (int r = 0; r < pgm.height; ++r) {
     const int grid_row = pgm.height - 1 - r;
     for (int c = 0; c < pgm.width; ++c) {
-      const double v =
-          pgm.pixels[static_cast<std::size_t>(r) * pgm.width + c] / static_cast<double>(pgm.maxval);
-      const double p = negate ? v : 1.0 - v;
-      const std::int8_t cell = p > occupied ? 100 : (p < free_t ? 0 : -1);
-      g.cells[static_cast<std::size_t>(grid_row) * pgm.width + c] = cell;
+      const int pixel = pgm.pixels[static_cast<std::size_t>(r) * pgm.width + c];
+      g.cells[static_cast<std::size_t>(grid_row) * pgm.width + c] = occupancy(m, pixel, pgm.maxval);
     }
   }
-  if (!(resolution > 0.0)) throw InvalidArgument("/", "map resolution must be > 0");
   return g;
 }
 

@@ -90,12 +90,34 @@ TEST_CASE("roles from ASR_TOKENS: each role may what it names and less", "[http]
   // /metrics is open unless asked otherwise; the viewer's page too.
   CHECK(s.get("/metrics").status == 200);
   CHECK(http_request(s.port(), "GET", "/ui/").status == 200);
-  // Event streams take the token as a query parameter, which the access log does not keep.
-  CHECK(http_request(s.port(), "GET", "/v1/sessions?access_token=r-token").status == 200);
+  // Event streams take the token as a query parameter, which the access log does not keep
+  // (however the name is spelled); no other route takes it.
+  CHECK(http_request(s.port(), "GET", "/v1/sessions/s-none/events?access_token=r-token").status ==
+        404);
+  CHECK(http_request(s.port(), "GET", "/v1/sessions/s-none/events?access%5Ftoken=r-token").status ==
+        404);
+  CHECK(http_request(s.port(), "GET", "/v1/sessions/s-none/events?access_token=wrong").status ==
+        401);
+  const auto elsewhere = http_request(s.port(), "GET", "/v1/sessions?access_token=r-token");
+  CHECK(elsewhere.status == 400);
+  CHECK(elsewhere.json()["pointer"] == "access_token");
+  // The scheme is case-insensitive (RFC 9110); two Authorization headers are refused.
+  CHECK(http_request(s.port(), "GET", "/v1/sessions", "", "", {{"Authorization", "BEARER r-token"}})
+            .status == 200);
+  const std::string twice =
+      raw_exchange(s.port(),
+                   "GET /v1/sessions HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer wrong\r\n"
+                   "Authorization: Bearer r-token\r\nConnection: close\r\n\r\n");
+  CHECK(twice.rfind("HTTP/1.1 400", 0) == 0);
+  // 401 and 403 are problems of their own kinds.
+  CHECK(s.get("/v1/object-types/Cup").json()["type"] == "urn:asr:problem:unauthorized");
+  CHECK(with_token(s, "DELETE", "/v1/object-types/Cup", "o-token").json()["type"] ==
+        "urn:asr:problem:forbidden");
   std::ifstream log(s.access_log_path());
   const std::string text((std::istreambuf_iterator<char>(log)), {});
   CHECK(text.find("r-token") == std::string::npos);
   CHECK(text.find("access_token=REDACTED") != std::string::npos);
+  CHECK(text.find("access%5Ftoken=REDACTED") != std::string::npos);
 }
 
 TEST_CASE("without tokens a non-loopback address is refused unless --insecure", "[http][auth]") {

@@ -1,5 +1,7 @@
 // Hostile and careless load over real HTTP: health checks never wait behind work, a full
 // worker queue is refused with 503 and Retry-After, and a stop is a hard limit.
+#include <sys/stat.h>
+
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -245,15 +247,30 @@ TEST_CASE("duplicate keys are refused; parse errors do not echo the body",
   CHECK(bad.json()["detail"].get<std::string>().find("byte") != std::string::npos);
 }
 
-TEST_CASE("a map image must be a regular file of bounded size", "[cli][reliability]") {
+TEST_CASE("a map image must be a regular file of bounded size beside its yaml",
+          "[cli][reliability]") {
   TempDir dir;
-  std::ofstream(dir.file("map.yaml")) << "image: /dev/zero\nresolution: 0.05\norigin: [0, 0, 0]\n"
-                                      << "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
-  const auto [code, out] =
-      run_command(std::string(ASR_SERVER_BIN) + " import --db " + dir.file("asr.sqlite") + " " +
-                  dir.file("map.yaml") + " 2>&1");
+  const auto import_map = [&](const std::string& image) {
+    std::ofstream(dir.file("map.yaml"), std::ios::trunc)
+        << "image: " << image << "\nresolution: 0.05\norigin: [0, 0, 0]\n"
+        << "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    return run_command(std::string(ASR_SERVER_BIN) + " import --db " + dir.file("asr.sqlite") +
+                       " " + dir.file("map.yaml") + " 2>&1");
+  };
+  REQUIRE(::mkfifo(dir.file("fifo.pgm").c_str(), 0600) == 0);  // would block a reader forever
+  auto [code, out] = import_map("fifo.pgm");
   CHECK(code != 0);
   CHECK(out.find("not a regular file") != std::string::npos);
+  // Names that lead out of the yaml's folder are refused before anything is opened.
+  std::filesystem::create_directory(dir.file("sub"));
+  std::filesystem::create_symlink("/etc/passwd", dir.file("link.pgm"));
+  for (const std::string image : {"/etc/passwd", "../etc/passwd", "sub/../../x.pgm", "link.pgm"}) {
+    std::tie(code, out) = import_map(image);
+    CHECK(code != 0);
+    CHECK(out.find("out of the yaml's folder") + out.find("beside the yaml") !=
+          2 * std::string::npos);
+    CHECK(out.find("root:") == std::string::npos);
+  }
 }
 
 TEST_CASE("uploads left by an interrupted import are removed when the server starts",

@@ -50,6 +50,36 @@ HttpResult http_request(unsigned short port, const std::string& method, const st
   return r;
 }
 
+HttpResult http_get_within(unsigned short port, const std::string& target, int timeout_ms) {
+  net::io_context ioc;
+  beast::tcp_stream stream(ioc);
+  HttpResult r;
+  stream.expires_after(std::chrono::milliseconds(timeout_ms));
+  beast::error_code ec;
+  stream.async_connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port),
+                       [&](beast::error_code e) { ec = e; });
+  ioc.run();
+  if (ec) return r;
+  ioc.restart();
+  http::request<http::empty_body> req(http::verb::get, target, 11);
+  req.set(http::field::host, "127.0.0.1");
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::async_write(stream, req, [&](beast::error_code e, std::size_t) {
+    if (e) {
+      ec = e;
+      return;
+    }
+    http::async_read(stream, buffer, res, [&](beast::error_code e2, std::size_t) { ec = e2; });
+  });
+  ioc.run();
+  if (ec) return r;
+  r.status = static_cast<int>(res.result_int());
+  r.content_type = std::string(res[http::field::content_type]);
+  r.body = res.body();
+  return r;
+}
+
 std::string raw_exchange(unsigned short port, const std::string& bytes, int timeout_ms) {
   net::io_context ioc;
   tcp::socket s(ioc);

@@ -24,6 +24,10 @@ HttpResult http_request(unsigned short port, const std::string& method, const st
                         const std::string& body = "", const std::string& content_type = "",
                         const std::vector<std::pair<std::string, std::string>>& headers = {});
 
+// A GET that must be answered within `timeout_ms` (connect included): status 0 if it was not
+// (refused, reset, or no whole answer in time).
+HttpResult http_get_within(unsigned short port, const std::string& target, int timeout_ms);
+
 // Sends `bytes` as they are and returns everything the server sends back until it closes the
 // connection (or `timeout_ms` passes).
 std::string raw_exchange(unsigned short port, const std::string& bytes, int timeout_ms = 5000);

@@ -17,10 +17,16 @@ extern char** environ;
 
 namespace asr::test {
 
+const char* server_binary() {
+  const char* other = std::getenv("ASR_TEST_SERVER_BIN");
+  return other && *other ? other : ASR_SERVER_BIN;
+}
+
 unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid) {
   int out[2];
   if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
-  args.insert(args.begin(), ASR_SERVER_BIN);
+  const char* binary = server_binary();
+  args.insert(args.begin(), binary);
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -28,12 +34,12 @@ unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid) {
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
   posix_spawn_file_actions_addclose(&fa, out[0]);
-  const int rc = posix_spawn(pid, ASR_SERVER_BIN, &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(pid, binary, &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   ::close(out[1]);
   if (rc != 0) {
     ::close(out[0]);
-    throw std::runtime_error("cannot start " + std::string(ASR_SERVER_BIN));
+    throw std::runtime_error("cannot start " + std::string(binary));
   }
   // Read up to the line "... listening on HOST:PORT" (a seeding server prints its reports first).
   std::string line, all;
@@ -102,7 +108,7 @@ nlohmann::json story_session_request(int max_views) {
 
 std::string import_story_db(const TempDir& dir) {
   const std::string db = dir.file("story.sqlite");
-  const std::string bin = ASR_SERVER_BIN;
+  const std::string bin = server_binary();
   const std::string cmd =
       bin + " import --db " + db + " " + asr_ros_data("recordings/story_1.sqlite") + " " +
       asr_ros_data("worlds/bounding_box_corners.xml") + " " + asr_ros_objects() +

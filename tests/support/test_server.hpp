@@ -49,6 +49,10 @@ class TestServer {
   unsigned short port_ = 0;
 };
 
+// The server the tests run: ASR_TEST_SERVER_BIN if set (to check another build, e.g. an older
+// commit's, against these tests), else the one built with them.
+const char* server_binary();
+
 // Starts `asr-server ARGS...` and waits for its "listening on HOST:PORT" line; returns the port.
 unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid);
 

@@ -1,0 +1,139 @@
+// Hostile clients, over real HTTP on loopback: thousands of event streams opened and closed
+// while other requests run, and sessions read after their models are gone. Each case is a row
+// of issue 22 and fails on the server before its fix.
+#include <signal.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <thread>
+
+#include "tests/reliability/hostile_support.hpp"
+#include "tests/support/test_server.hpp"
+
+using namespace asr::test;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::string sse_request(const std::string& id) {
+  return "GET /v1/sessions/" + id +
+         "/events HTTP/1.1\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n";
+}
+
+// A story_1 session run to its end on `s`.
+std::string finished_session(TestServer& s, int max_views) {
+  const std::string id =
+      s.post_json("/v1/sessions", story_session_request(max_views).dump()).json()["id"];
+  REQUIRE(s.request("POST", "/v1/sessions/" + id + "/run").status == 202);
+  const auto until = Clock::now() + std::chrono::minutes(3);
+  while (Clock::now() < until && s.get("/v1/sessions/" + id).json()["state"] != "FINISHED")
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  REQUIRE(s.get("/v1/sessions/" + id).json()["state"] == "FINISHED");
+  return id;
+}
+
+double metric(unsigned short port, const std::string& name) {
+  const auto r = http_get_within(port, "/metrics", 5000);
+  const auto at = r.body.find("\n" + name + " ");
+  return at == std::string::npos ? -1 : std::stod(r.body.substr(at + name.size() + 2));
+}
+
+}  // namespace
+
+TEST_CASE("1,000 event streams opened and closed ten times under load: no crash, health answers",
+          "[reliability][streams]") {
+  const long fds = raise_fd_limit(8192);
+  const int streams = fds >= 2600 ? 1000 : static_cast<int>(fds / 2 - 200);
+  if (streams < 1000) WARN("descriptor limit " << fds << ": " << streams << " streams per round");
+  TempDir dir;
+  const std::string db = import_story_db(dir);
+  std::string ended;
+  {
+    // A session that ended before the restart below: not in the next server's memory.
+    TestServer first({"--db", db});
+    ended = finished_session(first, 8);
+    REQUIRE(first.stop() == 0);
+  }
+  TestServer s({"--db", db, "--max-event-streams", "5000", "--access-log", "off"});
+  const std::string live =
+      s.post_json("/v1/sessions", story_session_request(400).dump()).json()["id"];
+  REQUIRE(s.request("POST", "/v1/sessions/" + live + "/run").status == 202);
+  const std::string recognize =
+      R"(POST /v1/recognize {"objects":[{"type":"PlateDeep","id":"1","pose":{"position":[0,0,0.7],"orientation":[1,0,0,0]}}]})";
+  BackgroundLoad load(s.port(),
+                      {"GET /v1/sessions/" + live, recognize, "GET /v1/scene-categories",
+                       "GET /v1/sessions/" + ended},
+                      2);
+  int health_answers = 0, health_misses = 0;
+  double slowest_ms = 0;
+  for (int round = 0; round < 10; ++round) {
+    {
+      RawConnections on_live(s.port(), streams / 2, sse_request(live));
+      RawConnections on_ended(s.port(), streams - streams / 2, sse_request(ended));
+      CHECK(on_live.failed() + on_ended.failed() == 0);
+      for (int k = 0; k < 3; ++k) {
+        for (const char* path : {"/livez", "/metrics", "/readyz"}) {
+          const auto t0 = Clock::now();
+          const auto r = http_get_within(s.port(), path, 5000);
+          slowest_ms = std::max(
+              slowest_ms, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          (r.status == 200 ? health_answers : health_misses)++;
+        }
+      }
+      REQUIRE(alive(s.pid()));
+    }
+    // Closed streams leave at once: an ordinary request is served, not queued behind them.
+    const auto r = http_get_within(s.port(), "/v1/scene-categories", 5000);
+    CHECK(r.status == 200);
+  }
+  load.stop();
+  INFO("slowest health answer " << slowest_ms << " ms");
+  CHECK(health_misses == 0);
+  CHECK(health_answers == 90);
+  CHECK(load.server_errors() == 0);
+  CHECK(load.failures() == 0);
+  // Every stream has left the server.
+  const auto until = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < until && metric(s.port(), "asr_event_streams_open") != 0)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  CHECK(metric(s.port(), "asr_event_streams_open") == 0);
+  CHECK(s.stop() == 0);
+}
+
+TEST_CASE("a finished session reads without its models: GET and events after its category is gone",
+          "[reliability][sessions]") {
+  TempDir dir;
+  const std::string db = import_story_db(dir);
+  std::string id;
+  json before;
+  std::string events_before;
+  {
+    TestServer s({"--db", db});
+    id = finished_session(s, 6);
+    before = s.get("/v1/sessions/" + id).json();
+    events_before = s.get("/v1/sessions/" + id + "/events?limit=10000").body;
+    // Every category it searched for is deleted.
+    for (const auto& c : s.get("/v1/scene-categories").json()["scene_categories"])
+      REQUIRE(s.del("/v1/scene-categories/" + c["name"].get<std::string>()).status == 204);
+    REQUIRE(s.stop() == 0);
+  }
+  TestServer s({"--db", db});  // not in memory: read from its record
+  const auto r = s.get("/v1/sessions/" + id);
+  REQUIRE(r.status == 200);
+  const json after = r.json();
+  for (const char* field : {"state", "outcome", "reason", "steps", "found_objects", "views",
+                            "instances", "required_scenes", "statistics", "request"})
+    CHECK(after.value(field, json()) == before[field]);
+  CHECK(after.value("running", true) == false);
+  CHECK(after.value("interrupted", true) == false);
+  const auto events = s.get("/v1/sessions/" + id + "/events?limit=10000");
+  REQUIRE(events.status == 200);
+  CHECK(json::parse(events.body)["events"] == json::parse(events_before)["events"]);
+  // Nothing to rebuild for the verbs either: a finished session is a conflict, not a 404.
+  CHECK(s.request("POST", "/v1/sessions/" + id + "/run").status == 409);
+  CHECK(s.request("POST", "/v1/sessions/" + id + "/cancel").status == 200);
+  CHECK(s.del("/v1/sessions/" + id).status == 204);
+  CHECK(s.get("/v1/sessions/" + id).status == 404);
+}
