@@ -175,7 +175,8 @@ add_executable(bench_prediction_accuracy bench/bench_prediction_accuracy.cpp)
 target_link_libraries(bench_prediction_accuracy PRIVATE asr_storage)
 
 if(ASR_FUZZ)
-  foreach(target fuzz_http_json fuzz_world_xml fuzz_ros_map fuzz_asr_ros_sqlite)
+  foreach(target fuzz_http_json fuzz_world_xml fuzz_ros_map fuzz_asr_ros_sqlite fuzz_robot_protocol
+                 fuzz_session_codec)
     add_executable(${target} tests/fuzz/${target}.cpp)
     target_link_libraries(${target} PRIVATE asr_server_lib)
     target_link_options(${target} PRIVATE -fsanitize=fuzzer)

@@ -327,6 +327,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -382,6 +384,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -415,6 +419,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -485,6 +491,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -549,6 +557,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -633,6 +643,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -704,6 +716,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -741,6 +755,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -806,6 +822,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -847,6 +865,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -906,6 +926,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -963,6 +985,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1011,6 +1035,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1116,6 +1142,8 @@ paths:
         - $ref: '#/components/parameters/IdempotencyKey'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1184,6 +1212,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1209,6 +1239,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1240,6 +1272,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1274,6 +1308,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1315,6 +1351,8 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1532,6 +1570,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1572,6 +1612,8 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1668,6 +1710,8 @@ paths:
             schema:
               type: string
       responses:
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1863,6 +1907,14 @@ components:
             status: 422
             detail: must not be a zero quaternion
             pointer: /snapshots/0/objects/1/pose/orientation
+    InsufficientStorage:
+      description: >-
+        the disk under the database is full; nothing was stored. A DELETE still succeeds: the
+        server keeps room for it beside the database (--disk-reserve-mb)
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
     Unavailable:
       description: |
         the server is shutting down, the database is busy, the worker queue is full, or the
@@ -2332,9 +2384,13 @@ components:
           default: apo
         bin_size:
           type: number
-          exclusiveMinimum: 0
+          minimum: 0.01
+          maximum: 10
           default: 0.1
-          description: accumulator bin size in metres
+          description: >-
+            accumulator bin size in metres. Smaller bins multiply the work (almost every vote
+            its own bin); a recognition that would keep more than 20,000 results per tree or
+            cast more than 1,000,000 votes in one ISM is refused with 422 naming this field
         max_projection_angle_deg:
           type: number
           exclusiveMinimum: 0
@@ -2343,8 +2399,11 @@ components:
         max_results_per_category:
           type: integer
           minimum: 0
+          maximum: 5000
           default: 0
-          description: 0 = every instance
+          description: >-
+            0 = every instance; an answer holds at most 5000 instances (a request whose answer
+            would hold more is a 422 naming this field)
         min_confidence:
           type: number
           minimum: 0
@@ -2519,7 +2578,8 @@ components:
           enum: [simple, apo]
         bin_size:
           type: number
-          exclusiveMinimum: 0
+          minimum: 0.01
+          maximum: 10
         max_projection_angle_deg:
           type: number
           exclusiveMinimum: 0
@@ -2899,6 +2959,7 @@ components:
         sample_size:
           type: integer
           minimum: 1
+          maximum: 10000
           default: 20
         initial_detection:
           type: boolean

@@ -5,11 +5,11 @@ import subprocess
 import time
 
 
-def start_server(server, manifest, tmp, extra=()):
+def start_server(server, manifest, tmp, extra=(), launcher=()):
     db = os.path.join(tmp, "bench.sqlite")
     subprocess.run([server, "seed", "--db", db, manifest], check=True, stdout=subprocess.DEVNULL)
     log = open(os.path.join(tmp, "server.log"), "w+")
-    proc = subprocess.Popen([server, "serve", "--db", db, "--port", "0", "--access-log", "off", *extra],
+    proc = subprocess.Popen([*launcher, server, "serve", "--db", db, "--port", "0", "--access-log", "off", *extra],
                             stdout=log, stderr=subprocess.STDOUT)
     for _ in range(400):
         log.seek(0)

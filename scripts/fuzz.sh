@@ -16,7 +16,10 @@ if [ ! -f "$out/build.ninja" ]; then
     -DASR_FUZZ=ON -DASR_BUILD_TESTS=OFF -DASR_WERROR=OFF > "$out/configure.log" 2>&1 ||
     { cat "$out/configure.log"; exit 1; }
 fi
-cmake --build "$out" -j "$(nproc)" --target fuzz_http_json fuzz_world_xml fuzz_ros_map fuzz_asr_ros_sqlite > "$out/fuzz-build.log" 2>&1 ||
+targets=(fuzz_http_json fuzz_world_xml fuzz_ros_map fuzz_asr_ros_sqlite fuzz_robot_protocol fuzz_session_codec)
+# FUZZ_TARGETS="a b" runs only those.
+[ -n "${FUZZ_TARGETS:-}" ] && read -r -a targets <<< "$FUZZ_TARGETS"
+cmake --build "$out" -j "$(nproc)" --target "${targets[@]}" > "$out/fuzz-build.log" 2>&1 ||
   { tail -50 "$out/fuzz-build.log"; exit 1; }
 mkdir -p "$out/findings"
 
@@ -31,9 +34,11 @@ seed fuzz_world_xml "$src"/data/asr-ros/worlds/*.xml "$src"/data/asr-ros-objects
 seed fuzz_ros_map "$src"/tests/fuzz/seeds/map/*
 seed fuzz_asr_ros_sqlite "$src"/data/asr-ros/recordings/breakfast_merge.sqlite \
   "$src"/data/asr-ros/recordings/office2016.sqlite
+seed fuzz_robot_protocol "$src"/tests/fuzz/seeds/robot/*
+seed fuzz_session_codec "$src"/tests/fuzz/seeds/session/*
 
 status=0
-for t in fuzz_http_json fuzz_world_xml fuzz_ros_map fuzz_asr_ros_sqlite; do
+for t in "${targets[@]}"; do
   if [ -n "${FUZZ_RUNS:-}" ]; then echo "fuzz: $t ($FUZZ_RUNS inputs, seed 1)"; else echo "fuzz: $t (${seconds} s)"; fi
   max_len=65536
   [ $t = fuzz_asr_ros_sqlite ] && max_len=131072  # the recordings' size

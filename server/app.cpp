@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <iostream>
 
 #include "server/http_conventions.hpp"
 #include "server/problem.hpp"
@@ -76,6 +77,24 @@ HttpResponse App::handle(const HttpRequest& req) {
 }
 
 HttpResponse App::route(const HttpRequest& req, std::string* label) {
+  HttpResponse res = route_once(req, label);
+  // A delete on a full disk: the space kept beside the database makes room for it, once.
+  if (res.status == 507 && req.method == "DELETE" && db_.release_reserve()) {
+    std::cerr << "asr-server: the disk is full; released the reserve beside the database for "
+              << req.path << std::endl;
+    res = route_once(req, label);
+    if (res.status == 204) {
+      try {
+        db_.reclaim();
+      } catch (const std::exception& e) {
+        std::cerr << "asr-server: reclaiming space: " << e.what() << std::endl;
+      }
+    }
+  }
+  return res;
+}
+
+HttpResponse App::route_once(const HttpRequest& req, std::string* label) {
   if (req.method == "OPTIONS" && !options_.cors_origin.empty()) return preflight(req);
   if (auto refused = options_.auth.refuse(req, options_.metrics_need_token)) return *refused;
   if (req.path == "/ui" || req.path.rfind("/ui/", 0) == 0) {

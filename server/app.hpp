@@ -81,6 +81,7 @@ class App {
  private:
   // The stages of handle() (docs/API.md "Conventions").
   HttpResponse route(const HttpRequest& req, std::string* label);
+  HttpResponse route_once(const HttpRequest& req, std::string* label);
   HttpResponse preflight(const HttpRequest& req);
   HttpResponse viewer(const HttpRequest& req);  // /ui and its files
   HttpResponse conditional(const HttpRequest& req, std::string* label);

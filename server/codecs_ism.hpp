@@ -2,6 +2,7 @@
 // JSON ⇄ ISM learning and recognition types.
 #include "engine/ism/recognizer.hpp"
 #include "engine/ism/trainer.hpp"
+#include "engine/prediction/scene_sampler.hpp"
 #include "server/json_io.hpp"
 #include "storage/model_store.hpp"
 
@@ -12,9 +13,9 @@ constexpr std::size_t kMaxRecognitionObjects = 1000;
 // Instances one recognition answer holds at most (each is ~1.5 KB of JSON): a request whose
 // answer would hold more is refused, naming max_results_per_category.
 constexpr std::size_t kMaxAnswerInstances = 5000;
-constexpr long long kMaxSampleSize = 10000;
-constexpr long long kMaxPredictionsPerObject = 10000;
-constexpr long long kMaxPredictionDraws = 1000000;  // sample_size × predictions_per_object
+using prediction::kMaxPredictionDraws;  // the engine's caps, one for every route
+using prediction::kMaxPredictionsPerObject;
+using prediction::kMaxSampleSize;
 constexpr std::size_t kMaxCategoriesPerRequest = 1000;
 
 ism::TrainerParameters read_trainer_parameters(const json& body);

@@ -132,6 +132,8 @@ ServeConfig parse_serve_args(const std::vector<std::string>& args) {
       c.max_connections = to_int(value(), "--max-connections", 0, 1000000);
     else if (a == "--no-resume")
       c.resume = false;
+    else if (a == "--disk-reserve-mb")
+      c.disk_reserve_mb = to_int(value(), "--disk-reserve-mb", 0, 4096);
     else
       throw std::invalid_argument("unknown option '" + a + "' for serve");
   }
@@ -307,6 +309,7 @@ constexpr const char* kServeUsage =
                    [--compute-deadline S] [--import-deadline S] [--max-sessions N]
                    [--max-running-sessions N] [--session-retention-days D] [--tokens FILE]
                    [--metrics-need-token] [--insecure] [--max-connections N] [--no-resume]
+                   [--disk-reserve-mb N]
       Serves the API (see /v1/openapi.yaml) and the viewer at /ui (its files from --web-root,
       by default the `web` folder beside the binary or its installed share folder). --seed imports MANIFEST first if the database
       holds no scene categories (as `asr-server seed`; the Docker image seeds the demo data). --cors-origin answers browsers of ORIGIN (or
@@ -333,6 +336,8 @@ constexpr const char* kServeUsage =
       default: the descriptor limit less a reserve); beyond, a 503 and the connection closes.
       Sessions whose run was in progress when the server stopped or was killed run on once it
       has started, unless --no-resume (they then show interrupted: true until run).
+      --disk-reserve-mb (16) keeps a file of that size beside the database, released when a
+      DELETE finds the disk full, so that space can always be freed through the API.
 )";
 
 constexpr const char* kImportUsage =

@@ -38,6 +38,7 @@ struct ServeConfig {
   double import_deadline_s = 600;   // ASR_IMPORT_DEADLINE_S: POST /v1/imports
   bool resume = true;               // --no-resume: interrupted runs stay interrupted at start
   int max_connections = 0;          // ASR_MAX_CONNECTIONS: open connections (0 = from the fd limit)
+  int disk_reserve_mb = 16;         // --disk-reserve-mb: kept beside the database for deletes
 };
 
 struct HealthcheckConfig {

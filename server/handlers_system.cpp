@@ -49,6 +49,15 @@ std::string service_metrics(App& app) {
          "not read them in time.\n"
       << "# TYPE asr_http_streams_dropped_total counter\nasr_http_streams_dropped_total "
       << c.streams_dropped << "\n"
+      << "# HELP asr_http_connections_open Open HTTP connections.\n"
+      << "# TYPE asr_http_connections_open gauge\nasr_http_connections_open " << c.connections_open
+      << "\n# HELP asr_http_connections_refused_total Connections answered 503 at the connection "
+         "limit.\n"
+      << "# TYPE asr_http_connections_refused_total counter\nasr_http_connections_refused_total "
+      << c.connections_refused
+      << "\n# HELP asr_http_connections_evicted_total Waiting connections closed to make room.\n"
+      << "# TYPE asr_http_connections_evicted_total counter\nasr_http_connections_evicted_total "
+      << c.connections_evicted << "\n"
       << "# HELP asr_http_queued_requests Requests waiting for a worker.\n"
       << "# TYPE asr_http_queued_requests gauge\nasr_http_queued_requests " << c.queued << "\n"
       << "# HELP asr_http_rejected_total Requests refused with 503 because the queue was full.\n"

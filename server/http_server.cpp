@@ -11,6 +11,7 @@
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <cerrno>
 #include <condition_variable>
 #include <cstdlib>
 #include <ctime>
@@ -138,6 +139,10 @@ void split_target(const std::string& target, HttpRequest& r) {
 }
 }  // namespace
 
+namespace {
+class Connection;
+}  // namespace
+
 struct HttpServer::Impl {
   HttpServerOptions opt;
   Handler handler;
@@ -198,6 +203,28 @@ struct HttpServer::Impl {
     stream_enders.erase(id);
   }
 
+  // Open connections, and those waiting for a request header, oldest first: at the connection
+  // limit (or out of descriptors) a new connection takes the place of the oldest waiting one.
+  std::atomic<int> connections{0};
+  std::atomic<long long> connections_refused{0}, connections_evicted{0};
+  std::mutex idle_mutex;
+  std::map<std::uint64_t, std::weak_ptr<Connection>> idle;
+  std::uint64_t next_idle = 0;
+  net::steady_timer accept_timer{ioc};
+  std::uint64_t mark_idle(std::weak_ptr<Connection> c) {
+    std::lock_guard lock(idle_mutex);
+    idle.emplace(++next_idle, std::move(c));
+    return next_idle;
+  }
+  void unmark_idle(std::uint64_t key) {
+    if (key == 0) return;
+    std::lock_guard lock(idle_mutex);
+    idle.erase(key);
+  }
+  bool evict_idle();
+  void admit(tcp::socket socket);
+  void accept_failed(const beast::error_code& ec);
+
   Impl(HttpServerOptions o, Handler h)
       : opt(std::move(o)), handler(std::move(h)), workers(std::max(1, opt.worker_threads)) {}
   ~Impl() {
@@ -237,14 +264,33 @@ void return_free_memory() {
 
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
-  Connection(tcp::socket&& socket, HttpServer::Impl& srv) : stream_(std::move(socket)), srv_(srv) {}
-  ~Connection() { release(); }
+  Connection(tcp::socket&& socket, HttpServer::Impl& srv) : stream_(std::move(socket)), srv_(srv) {
+    srv_.connections.fetch_add(1);
+  }
+  ~Connection() {
+    release();
+    srv_.unmark_idle(idle_key_);
+    srv_.connections.fetch_sub(1);
+  }
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
 
   void start() {
     net::dispatch(stream_.get_executor(),
                   beast::bind_front_handler(&Connection::read_header, shared_from_this()));
+  }
+  // Answers `status` at once and closes (the connection limit is reached).
+  void refuse(int status, const std::string& detail) {
+    net::dispatch(stream_.get_executor(), [self = shared_from_this(), status, detail] {
+      self->write(self->srv_.refusal(status, detail), 11, false);
+    });
+  }
+  // Makes room for a new connection: this one waits for a request and is closed.
+  void evict() {
+    net::post(stream_.get_executor(), [self = shared_from_this()] {
+      beast::error_code ignored;
+      self->stream_.socket().close(ignored);
+    });
   }
 
  private:
@@ -288,6 +334,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   void read_header() {
     if (defer_while_watching(&Connection::read_header)) return;
+    if (idle_key_ == 0) idle_key_ = srv_.mark_idle(weak_from_this());
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_.opt.header_limit));
     parser_->body_limit(std::numeric_limits<std::uint64_t>::max());  // checked after the header
@@ -298,6 +345,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void on_header(beast::error_code ec, std::size_t) {
+    srv_.unmark_idle(std::exchange(idle_key_, 0));
     if (ec) disarm_read_deadline();
     if (ec == net::error::operation_aborted && read_expired_)
       return on_read_deadline(parser_->got_some() || buffer_.size() > 0);
@@ -677,6 +725,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::optional<net::steady_timer> deadline_timer_;
   std::optional<net::steady_timer> read_timer_;  // the read deadline of a request
   bool reading_request_ = false, read_expired_ = false;
+  std::uint64_t idle_key_ = 0;  // while waiting for a request header
   bool job_running_ = false, watching_ = false;
   Step after_watch_ = nullptr;  // the read that waits for the watch read to return
   bool ended_ = false, end_requested_ = false;
@@ -687,8 +736,49 @@ class Connection : public std::enable_shared_from_this<Connection> {
 void HttpServer::Impl::do_accept() {
   acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
     if (!acceptor.is_open()) return;
-    if (!ec) std::make_shared<Connection>(std::move(socket), *this)->start();
+    if (ec) return accept_failed(ec);
+    admit(std::move(socket));
     do_accept();
+  });
+}
+
+bool HttpServer::Impl::evict_idle() {
+  std::shared_ptr<Connection> oldest;
+  {
+    std::lock_guard lock(idle_mutex);
+    while (!idle.empty() && !oldest) {
+      oldest = idle.begin()->second.lock();
+      idle.erase(idle.begin());
+    }
+  }
+  if (!oldest) return false;
+  connections_evicted.fetch_add(1);
+  oldest->evict();
+  return true;
+}
+
+void HttpServer::Impl::admit(tcp::socket socket) {
+  auto c = std::make_shared<Connection>(std::move(socket), *this);
+  if (opt.max_connections > 0 && connections.load() > opt.max_connections && !evict_idle()) {
+    connections_refused.fetch_add(1);
+    return c->refuse(503, "the server holds its limit of " + std::to_string(opt.max_connections) +
+                              " connections (--max-connections); retry later");
+  }
+  c->start();
+}
+
+// Out of descriptors (or kernel buffers): a waiting connection makes room, else accepting
+// pauses a moment. Accepting again at once would spin on the same error.
+void HttpServer::Impl::accept_failed(const beast::error_code& ec) {
+  const bool exhausted = ec == net::error::no_descriptors || ec == net::error::no_buffer_space ||
+                         ec == net::error::no_memory || ec.value() == ENFILE;
+  std::chrono::milliseconds pause(0);
+  if (exhausted)
+    pause = evict_idle() ? std::chrono::milliseconds(5) : std::chrono::milliseconds(50);
+  if (pause.count() == 0) return do_accept();  // the peer gave up first (aborted, reset)
+  accept_timer.expires_after(pause);
+  accept_timer.async_wait([this](beast::error_code wait) {
+    if (!wait && acceptor.is_open()) do_accept();
   });
 }
 
@@ -703,6 +793,7 @@ void HttpServer::Impl::begin_stop() {
   net::post(ioc, [this] {
     beast::error_code ec;
     acceptor.close(ec);
+    accept_timer.cancel();
     drain_deadline = std::chrono::steady_clock::now() + opt.shutdown_grace;
     poll_drain();
   });
@@ -799,6 +890,9 @@ HttpServer::Counters HttpServer::counters() const {
     c.streams_open = static_cast<long long>(impl_->stream_enders.size());
   }
   c.streams_dropped = impl_->streams_dropped.load();
+  c.connections_open = impl_->connections.load();
+  c.connections_refused = impl_->connections_refused.load();
+  c.connections_evicted = impl_->connections_evicted.load();
   c.queued = impl_->queued.load();
   c.rejected = impl_->rejected.load();
   std::lock_guard lock(impl_->queue_mutex);

@@ -85,6 +85,9 @@ struct HttpServerOptions {
   std::function<bool(const std::string& method, const std::string& path)> answer_inline;
   // Requests waiting for a worker beyond this are refused with 503 and Retry-After.
   std::size_t max_queued = 256;
+  // Open connections at most (0 = no limit). Beyond, a new connection closes the oldest one
+  // that waits for a request, or is answered 503 and closed.
+  int max_connections = 0;
   // The compute deadline of a request (method, path); 0 = none. Its stop token is requested then.
   std::function<std::chrono::milliseconds(const std::string& method, const std::string& path)>
       compute_deadline;
@@ -119,10 +122,13 @@ class HttpServer {
   struct Counters {
     long long streams_open = 0;
     long long streams_dropped = 0;  // clients that did not keep up (write deadline)
-    long long queued = 0;           // requests waiting for a worker now
-    long long rejected = 0;         // refused with 503 because the queue was full
-    long long dequeued = 0;         // requests that waited for a worker (and then ran)
-    double queue_seconds = 0.0;     // their total wait
+    long long connections_open = 0;
+    long long connections_refused = 0;  // answered 503 at the connection limit
+    long long connections_evicted = 0;  // waiting connections closed to make room
+    long long queued = 0;               // requests waiting for a worker now
+    long long rejected = 0;             // refused with 503 because the queue was full
+    long long dequeued = 0;             // requests that waited for a worker (and then ran)
+    double queue_seconds = 0.0;         // their total wait
     double queue_seconds_max = 0.0;
   };
   Counters counters() const;

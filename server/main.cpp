@@ -1,5 +1,8 @@
 // asr-server: parses options, wires storage, application and HTTP server, runs. The one
 // top-level catch of the program lives here.
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -25,6 +28,22 @@ namespace {
 
 int seed(const asr::server::SeedConfig& cfg);
 
+// The descriptors the process may open, raised to the hard limit; connections get all but a
+// reserve for the database, uploads, robot calls and logs.
+int default_max_connections() {
+  rlimit r{};
+  if (::getrlimit(RLIMIT_NOFILE, &r) != 0) return 1000;
+  const rlim_t cap = 1 << 20;
+  if (r.rlim_cur < std::min(r.rlim_max, cap)) {
+    r.rlim_cur = std::min(r.rlim_max, cap);
+    ::setrlimit(RLIMIT_NOFILE, &r);
+    ::getrlimit(RLIMIT_NOFILE, &r);
+  }
+  constexpr long kReserve = 128;
+  return static_cast<int>(
+      std::max<long>(16, static_cast<long>(std::min(r.rlim_cur, cap)) - kReserve));
+}
+
 int serve(const asr::server::ServeConfig& cfg) {
   if (!cfg.seed.empty()) {  // first start of an image: the demo data into an empty database
     asr::server::SeedConfig s;
@@ -33,6 +52,7 @@ int serve(const asr::server::ServeConfig& cfg) {
     if (seed(s) != 0) return 1;
   }
   asr::storage::Database db(cfg.db);
+  db.keep_reserve(static_cast<std::uint64_t>(cfg.disk_reserve_mb) << 20);
   asr::server::AppOptions options;
   options.session_threads = cfg.session_threads;
   options.cors_origin = cfg.cors_origin;
@@ -81,6 +101,7 @@ int serve(const asr::server::ServeConfig& cfg) {
     return asr::server::answered_inline(m, p);
   };
   opt.max_queued = static_cast<std::size_t>(cfg.max_queued);
+  opt.max_connections = cfg.max_connections > 0 ? cfg.max_connections : default_max_connections();
   const auto ms = [](double s) {
     return std::chrono::milliseconds(static_cast<long long>(s * 1000));
   };

@@ -60,7 +60,8 @@ search::SessionConfig read_session_config(const json& r) {
     cfg.seed = static_cast<std::uint64_t>(as_integer(*s, "/seed", 0, 1ll << 62));
   cfg.recognition = read_recognition_parameters(r);  // "rater" (other fields are not accepted here)
   if (const auto* v = optional_field(r, "sample_size"))
-    cfg.prediction.sample_size = static_cast<int>(as_integer(*v, "/sample_size", 1, 100000));
+    cfg.prediction.sample_size =
+        static_cast<int>(as_integer(*v, "/sample_size", 1, prediction::kMaxSampleSize));
   if (const auto* v = optional_field(r, "initial_detection"))
     cfg.initial_detection = as_bool(*v, "/initial_detection");
   return cfg;

@@ -1,5 +1,8 @@
 #include "storage/database.hpp"
 
+#include <filesystem>
+#include <fstream>
+
 #include "engine/common/error.hpp"
 
 namespace asr::storage {
@@ -189,6 +192,9 @@ void configure_connection(Connection& c) {
 
 Database::Database(std::string path) : path_(std::move(path)) {
   auto c = open_connection();
+  // A new database hands the pages of deleted rows back to the disk on reclaim() (the mode
+  // can only be chosen before the first table).
+  if (!c->table_exists("schema_version")) c->exec("PRAGMA auto_vacuum = INCREMENTAL");
   // WAL is a property of the file; setting it once per open is cheap and idempotent.
   std::string mode;
   {
@@ -228,6 +234,33 @@ void Database::migrate(Connection& c) {
     st.bind(1, m.version).run();
   }
   tx.commit();
+}
+
+void Database::keep_reserve(std::uint64_t bytes) {
+  namespace fs = std::filesystem;
+  if (bytes == 0 || path_ == ":memory:" || path_.empty()) return;
+  const std::string reserve = path_ + ".reserve";
+  std::error_code ec;
+  if (fs::exists(reserve, ec) && fs::file_size(reserve, ec) >= bytes) return;
+  const auto space = fs::space(fs::absolute(path_).parent_path(), ec);
+  if (ec || space.available < 3 * bytes) return;  // no room to spare now: none kept
+  std::ofstream out(reserve, std::ios::binary | std::ios::trunc);
+  const std::string block(1 << 16, '\0');
+  for (std::uint64_t written = 0; out && written < bytes; written += block.size())
+    out.write(block.data(), static_cast<std::streamsize>(block.size()));
+  out.flush();
+  if (!out) fs::remove(reserve, ec);
+}
+
+bool Database::release_reserve() {
+  std::error_code ec;
+  return std::filesystem::remove(path_ + ".reserve", ec) && !ec;
+}
+
+void Database::reclaim() {
+  auto c = acquire();
+  c->exec("PRAGMA wal_checkpoint(TRUNCATE)");
+  c->exec("PRAGMA incremental_vacuum");
 }
 
 int Database::schema_version() {

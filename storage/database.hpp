@@ -1,6 +1,7 @@
 #pragma once
 // The project database: one SQLite file in WAL mode with a schema_version table and forward
 // migrations, and a small pool of connections for the server's worker threads.
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -22,6 +23,15 @@ class Database {
 
   const std::string& path() const { return path_; }
   int schema_version();
+
+  // Room for deletes on a full disk: a file of `bytes` beside the database (<db>.reserve),
+  // written now if the disk has room for it and twice as much besides. release_reserve()
+  // deletes it (true if there was one): a delete that failed for want of space is retried
+  // with it gone. reclaim() then hands the space of deleted rows back (a truncating
+  // checkpoint of the write-ahead log, an incremental vacuum).
+  void keep_reserve(std::uint64_t bytes);
+  bool release_reserve();
+  void reclaim();
 
   // A connection leased from the pool; returned to it when the lease dies. (Inside a WriteScope
   // on the same thread: the scope's connection, borrowed.)

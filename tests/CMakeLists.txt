@@ -165,4 +165,5 @@ set_tests_properties("crash: 20 kills during imports, learning and sessions lose
 asr_http_test_binary(reliability reliability
   reliability/hostile_support.cpp
   reliability/test_streams_and_sessions.cpp
+  reliability/test_limits.cpp
 )

@@ -8,11 +8,18 @@
 namespace asr::prediction {
 
 void PredictionParameters::validate() const {
-  ASR_REQUIRE(sample_size >= 1 && sample_size <= 100000, "/sample_size", "must be in 1…100000");
+  ASR_REQUIRE(sample_size >= 1 && sample_size <= kMaxSampleSize, "/sample_size",
+              "must be in 1…" + std::to_string(kMaxSampleSize));
   ASR_REQUIRE(std::isfinite(factor) && factor > 0.0 && factor <= 1000.0, "/factor",
               "must be in (0, 1000]");
-  ASR_REQUIRE(predictions_per_object >= 0 && predictions_per_object <= 100000,
-              "/predictions_per_object", "must be in 0…100000");
+  ASR_REQUIRE(predictions_per_object >= 0 && predictions_per_object <= kMaxPredictionsPerObject,
+              "/predictions_per_object",
+              "must be in 0…" + std::to_string(kMaxPredictionsPerObject));
+  ASR_REQUIRE(static_cast<long long>(sample_size) * std::max(1, predictions_per_object) <=
+                  kMaxPredictionDraws,
+              "/sample_size",
+              "sample_size × predictions_per_object must be at most " +
+                  std::to_string(kMaxPredictionDraws));
 }
 
 SampleOutcome sample_instances(const std::vector<BufferedInstance>& buffer, int sample_size,

@@ -22,6 +22,11 @@ struct BufferedInstance {
   std::vector<ism::MemberKey> missing;
 };
 
+// The largest sampling a prediction round does (the cost grows with their product).
+constexpr int kMaxSampleSize = 10000;
+constexpr int kMaxPredictionsPerObject = 10000;
+constexpr long long kMaxPredictionDraws = 1000000;  // sample_size × predictions_per_object
+
 struct PredictionParameters {
   int sample_size = 20;            // n_r
   bool equal_per_category = true;  // preselection of m per category

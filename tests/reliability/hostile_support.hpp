@@ -56,6 +56,8 @@ long rss_kib(pid_t pid);
 long peak_rss_kib(pid_t pid);
 // Open descriptors of a process.
 int open_fds(pid_t pid);
+// User + system CPU time of a process in seconds.
+double cpu_seconds(pid_t pid);
 // Whether the process still runs.
 bool alive(pid_t pid);
 

@@ -22,11 +22,13 @@ const char* server_binary() {
   return other && *other ? other : ASR_SERVER_BIN;
 }
 
-unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid) {
+unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid,
+                                const std::vector<std::string>& launcher) {
   int out[2];
   if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
-  const char* binary = server_binary();
-  args.insert(args.begin(), binary);
+  args.insert(args.begin(), server_binary());
+  args.insert(args.begin(), launcher.begin(), launcher.end());
+  const char* binary = args.front().c_str();
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -66,11 +68,13 @@ unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid) {
   return static_cast<unsigned short>(std::stoi(line.substr(colon + 1)));
 }
 
-TestServer::TestServer(std::vector<std::string> extra_args) : db_path_(dir_.file("asr.sqlite")) {
+TestServer::TestServer(std::vector<std::string> extra_args,
+                       const std::vector<std::string>& launcher)
+    : db_path_(dir_.file("asr.sqlite")) {
   std::vector<std::string> args = {
       "serve", "--db", db_path_, "--port", "0", "--access-log", dir_.file("access.log")};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
-  port_ = spawn_asr_server(args, &pid_);
+  port_ = spawn_asr_server(args, &pid_, launcher);
 }
 
 TestServer::~TestServer() {

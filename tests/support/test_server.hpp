@@ -13,8 +13,10 @@ namespace asr::test {
 
 class TestServer {
  public:
-  // Starts `asr-server serve --db <dir>/asr.sqlite --port 0 <extra args>`.
-  explicit TestServer(std::vector<std::string> extra_args = {});
+  // Starts `asr-server serve --db <dir>/asr.sqlite --port 0 <extra args>`, through `launcher`
+  // if given (e.g. {"/usr/bin/prlimit", "--nofile=128:128"}).
+  explicit TestServer(std::vector<std::string> extra_args = {},
+                      const std::vector<std::string>& launcher = {});
   ~TestServer();
   TestServer(const TestServer&) = delete;
   TestServer& operator=(const TestServer&) = delete;
@@ -54,7 +56,8 @@ class TestServer {
 const char* server_binary();
 
 // Starts `asr-server ARGS...` and waits for its "listening on HOST:PORT" line; returns the port.
-unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid);
+unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid,
+                                const std::vector<std::string>& launcher = {});
 
 // A database with story_1 (recordings and models, the world as environment "story_1" with the
 // lab map, the object metadata), imported by the real binary into `dir`.

@@ -1,0 +1,88 @@
+// libFuzzer: the session codecs (server/session_codec): a creation request's settings and robot
+// (as POST /v1/sessions and a rebuild after a restart read them), a stored session record (as a
+// server reads a row another version wrote), and the event text streams send. The first byte
+// picks which; the rest is the input. Refusals (InvalidArgument, a JSON parse error) are fine;
+// anything else escaping, a sanitizer report, or event text that is not the JSON of its row is
+// a finding.
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+
+#include "engine/common/error.hpp"
+#include "server/session_codec.hpp"
+
+using nlohmann::json;
+
+namespace {
+
+void require(bool ok) {
+  if (!ok) std::abort();
+}
+
+// The input cut into `n` strings at NUL bytes.
+std::vector<std::string> fields(const std::string& s, std::size_t n) {
+  std::vector<std::string> out(n);
+  std::size_t k = 0;
+  for (char c : s) {
+    if (c == '\0' && k + 1 < n) {
+      ++k;
+      continue;
+    }
+    out[k] += c;
+  }
+  return out;
+}
+
+void event_text(const std::string& input) {
+  const auto f = fields(input, 6);
+  asr::storage::SessionEventRow row;
+  row.id = static_cast<int>(input.size());
+  row.kind = f[0];
+  row.from_state = f[1];
+  row.to_state = f[2];
+  row.message = f[3];
+  row.created_at = f[4];
+  row.details = f[5];
+  const std::string text = asr::server::write_session_event_text(row);
+  const json back = json::parse(text, nullptr, false);
+  require(back.is_object() && back["id"] == row.id);
+  // Strings come back as they went in where they are valid UTF-8.
+  const json valid =
+      json::parse(json(row.message).dump(-1, ' ', false, json::error_handler_t::replace));
+  require(back["message"] == valid);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  const std::string input(reinterpret_cast<const char*>(data) + 1, size - 1);
+  try {
+    switch (data[0] % 4) {
+      case 0:
+        (void)asr::server::read_session_config(json::parse(input));
+        break;
+      case 1:
+        (void)asr::server::read_robot_spec(json::parse(input));
+        break;
+      case 2: {
+        const auto f = fields(input, 2);
+        asr::storage::SessionRow row;
+        row.id = "s-fuzz";
+        row.summary = f[0];
+        row.request = f[1];
+        row.running = (data[0] & 4) != 0;
+        if (data[0] & 8) row.outcome = "aborted";
+        const auto view = asr::server::session_from_record(row);
+        if (view) require((*view)["id"] == "s-fuzz" && (*view)["request"].is_object());
+        break;
+      }
+      default:
+        event_text(input);
+        break;
+    }
+  } catch (const json::exception&) {
+  } catch (const asr::InvalidArgument&) {
+  }
+  return 0;
+}
