@@ -123,6 +123,7 @@ add_library(asr_server_lib STATIC
   server/session_executor.cpp
   server/session_manager.cpp
   server/event_stream.cpp
+  server/event_text_cache.cpp
   server/static_files.cpp
   server/sha256.cpp
   server/auth.cpp

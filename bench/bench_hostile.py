@@ -142,14 +142,21 @@ def metrics_row(binary, tmp):
         rss0 = proc_status(proc.pid, "VmRSS")
         for i in range(5000):
             method = ("M%d" % i).ljust(6000, "X")
-            s = socket.create_connection(("127.0.0.1", port))
-            s.sendall(("%s /v1/sessions HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n" % method).encode())
-            while s.recv(65536):
+            try:  # a server that resets the connection (or has died: see the next call) is fine here
+                s = socket.create_connection(("127.0.0.1", port))
+                s.sendall(("%s /v1/sessions HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n" % method).encode())
+                while s.recv(65536):
+                    pass
+                s.close()
+            except OSError:
                 pass
-            s.close()
-        after = len(call(port, "GET", "/metrics")[1])
-        return ("/metrics bytes before/after 5,000 unique 6,000-char methods", "%d" % before, "%d" % after,
-                "RSS +%d MB" % ((proc_status(proc.pid, "VmRSS") - rss0) // 1024))
+        label = "/metrics bytes before/after 5,000 unique 6,000-char methods"
+        try:
+            after = "%d" % len(call(port, "GET", "/metrics")[1])
+            memory = "RSS +%d MB" % ((proc_status(proc.pid, "VmRSS") - rss0) // 1024)
+        except OSError:
+            after, memory = "no answer", "server gone (exit %s)" % proc.poll()
+        return (label, "%d" % before, after, memory)
     finally:
         proc.kill()
         proc.wait()
@@ -192,9 +199,12 @@ def crafted_uploads_rows(binary, tmp):
                              (slow, "substr(hex(zeroblob(400000 + n % 2)), 1, 8) || n", 400000)):
         if os.path.exists(path):
             os.remove(path)
-        sql = ("CREATE TABLE recorded_patterns(id INTEGER PRIMARY KEY, n INTEGER, name TEXT GENERATED ALWAYS AS (%s));"
+        # A virtual generated column added after the rows: computed on every read, not on insert.
+        sql = ("CREATE TABLE recorded_patterns(id INTEGER PRIMARY KEY, n INTEGER);"
                "WITH RECURSIVE k(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM k WHERE i < %d) "
-               "INSERT INTO recorded_patterns(id, n) SELECT i, i FROM k;" % (expr, rows)) + tables
+               "INSERT INTO recorded_patterns(id, n) SELECT i, i FROM k;"
+               "ALTER TABLE recorded_patterns ADD COLUMN name TEXT GENERATED ALWAYS AS (%s) VIRTUAL;"
+               % (rows, expr)) + tables
         subprocess.run(["sqlite3", path], input=sql.encode(), check=True)
     proc, port = started(binary, tmp, ("--import-deadline", "5"))
     try:

@@ -5,9 +5,9 @@
 namespace asr::server {
 
 namespace {
-constexpr int kEventsPerPiece = 100;  // a piece the connection writes at once
+constexpr int kEventsPerPiece = 25;  // a piece the connection writes at once
 // A piece stops growing past this many bytes (each open stream holds at most one piece).
-constexpr std::size_t kPieceBytes = 256u << 10;
+constexpr std::size_t kPieceBytes = 32u << 10;
 }  // namespace
 
 std::string sse_event(const storage::SessionEventRow& event) {
@@ -34,13 +34,13 @@ std::optional<ResponseStream::Piece> SessionEventStream::next(std::function<void
   // Watch before reading: news persisted in between still wakes the stream.
   manager_.watch(id_, this, std::move(wake));
   const int want = left_ < 0 ? kEventsPerPiece : std::min(left_, kEventsPerPiece);
-  const auto page = manager_.events(id_, after_, want);
+  const auto page = manager_.stream_events(id_, after_, want);
   Piece piece;
   std::size_t sent = 0;
-  for (const auto& e : page.events) {
+  for (const auto& [id, text] : page.events) {
     if (piece.data.size() >= kPieceBytes) break;  // the rest comes with the next piece
-    piece.data += sse_event(e);
-    after_ = e.id;
+    piece.data += *text;
+    after_ = id;
     ++sent;
   }
   const bool finished = page.finished && sent == page.events.size();

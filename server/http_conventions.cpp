@@ -83,8 +83,7 @@ std::string redacted_target(const std::string& target) {
   return out;
 }
 
-std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
-                            const std::string& request_id, double ms) {
+std::string utc_timestamp() {
   const auto now = std::chrono::system_clock::now();
   const std::time_t t = std::chrono::system_clock::to_time_t(now);
   const auto millis =
@@ -95,7 +94,12 @@ std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
   std::strftime(ts, sizeof ts, "%Y-%m-%dT%H:%M:%S", &tm);
   char stamp[48];
   std::snprintf(stamp, sizeof stamp, "%s.%03dZ", ts, static_cast<int>(millis));
-  nlohmann::json line = {{"ts", stamp},
+  return stamp;
+}
+
+std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
+                            const std::string& request_id, double ms) {
+  nlohmann::json line = {{"ts", utc_timestamp()},
                          {"request_id", request_id},
                          {"method", req.method},
                          {"target", redacted_target(req.target)},

@@ -1,8 +1,10 @@
 #include "server/http_server.hpp"
 
 #include <malloc.h>
+#include <unistd.h>
 #include <array>
 #include <boost/asio/dispatch.hpp>
+#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -146,13 +148,25 @@ class Connection;
 struct HttpServer::Impl {
   HttpServerOptions opt;
   Handler handler;
+  // What a connection touches when it dies comes before the io_context: connections still
+  // waiting in it when the server is destroyed die with it, and find these alive.
+  std::atomic<int> in_flight{0};
+  // Open connections, and those waiting for a request header, oldest first: at the connection
+  // limit (or out of descriptors) a new connection takes the place of the oldest waiting one.
+  std::atomic<int> connections{0};
+  std::atomic<long long> connections_refused{0}, connections_evicted{0};
+  std::mutex idle_mutex;
+  std::map<std::uint64_t, std::weak_ptr<Connection>> idle;
+  std::uint64_t next_idle = 0;
   net::io_context ioc;
+  // Held-open responses (event streams) do their I/O here, on a thread of their own.
+  net::io_context stream_ioc;
+  net::executor_work_guard<net::io_context::executor_type> stream_work{stream_ioc.get_executor()};
   tcp::acceptor acceptor{ioc};
   net::signal_set signals{ioc};
   net::steady_timer drain_timer{ioc};
   std::chrono::steady_clock::time_point drain_deadline;
   std::atomic<bool> draining{false};
-  std::atomic<int> in_flight{0};
   net::thread_pool workers;
   net::thread_pool stream_pool{1};  // streamed responses' sources produce their pieces here
   // Streamed responses end early on stop: one action per open stream.
@@ -203,13 +217,6 @@ struct HttpServer::Impl {
     stream_enders.erase(id);
   }
 
-  // Open connections, and those waiting for a request header, oldest first: at the connection
-  // limit (or out of descriptors) a new connection takes the place of the oldest waiting one.
-  std::atomic<int> connections{0};
-  std::atomic<long long> connections_refused{0}, connections_evicted{0};
-  std::mutex idle_mutex;
-  std::map<std::uint64_t, std::weak_ptr<Connection>> idle;
-  std::uint64_t next_idle = 0;
   net::steady_timer accept_timer{ioc};
   std::uint64_t mark_idle(std::weak_ptr<Connection> c) {
     std::lock_guard lock(idle_mutex);
@@ -229,6 +236,7 @@ struct HttpServer::Impl {
       : opt(std::move(o)), handler(std::move(h)), workers(std::max(1, opt.worker_threads)) {}
   ~Impl() {
     ioc.stop();
+    stream_ioc.stop();
     workers.join();
     stream_pool.join();
   }
@@ -264,7 +272,8 @@ void return_free_memory() {
 
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
-  Connection(tcp::socket&& socket, HttpServer::Impl& srv) : stream_(std::move(socket)), srv_(srv) {
+  Connection(tcp::socket&& socket, HttpServer::Impl& srv) : srv_(srv) {
+    stream_.emplace(std::move(socket));
     srv_.connections.fetch_add(1);
   }
   ~Connection() {
@@ -276,20 +285,20 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Connection& operator=(const Connection&) = delete;
 
   void start() {
-    net::dispatch(stream_.get_executor(),
+    net::dispatch(stream().get_executor(),
                   beast::bind_front_handler(&Connection::read_header, shared_from_this()));
   }
   // Answers `status` at once and closes (the connection limit is reached).
   void refuse(int status, const std::string& detail) {
-    net::dispatch(stream_.get_executor(), [self = shared_from_this(), status, detail] {
+    net::dispatch(stream().get_executor(), [self = shared_from_this(), status, detail] {
       self->write(self->srv_.refusal(status, detail), 11, false);
     });
   }
   // Makes room for a new connection: this one waits for a request and is closed.
   void evict() {
-    net::post(stream_.get_executor(), [self = shared_from_this()] {
+    net::post(stream().get_executor(), [self = shared_from_this()] {
       beast::error_code ignored;
-      self->stream_.socket().close(ignored);
+      self->stream().socket().close(ignored);
     });
   }
 
@@ -308,7 +317,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // stream's expiry (which closes the socket), so that a client that stalls part-way through a
   // request can still be told 408; an idle connection is closed without a word.
   void arm_read_deadline() {
-    if (!read_timer_) read_timer_.emplace(stream_.get_executor());
+    if (!read_timer_) read_timer_.emplace(stream().get_executor());
     reading_request_ = true;
     read_expired_ = false;
     read_timer_->expires_after(srv_.opt.read_timeout);
@@ -317,7 +326,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       if (ec || !self || !self->reading_request_) return;
       self->read_expired_ = true;
       beast::error_code ignored;
-      self->stream_.socket().cancel(ignored);  // the read ends with operation_aborted
+      self->stream().socket().cancel(ignored);  // the read ends with operation_aborted
     });
   }
   void disarm_read_deadline() {
@@ -338,9 +347,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_.opt.header_limit));
     parser_->body_limit(std::numeric_limits<std::uint64_t>::max());  // checked after the header
-    stream_.expires_never();
+    stream().expires_never();
     arm_read_deadline();
-    http::async_read_header(stream_, buffer_, *parser_,
+    http::async_read_header(stream(), buffer_, *parser_,
                             beast::bind_front_handler(&Connection::on_header, shared_from_this()));
   }
 
@@ -386,7 +395,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (beast::iequals(req[http::field::expect], "100-continue")) {
       auto cont =
           std::make_shared<http::response<http::empty_body>>(http::status::continue_, version_);
-      http::async_write(stream_, *cont,
+      http::async_write(stream(), *cont,
                         [self = shared_from_this(), cont](beast::error_code wec, std::size_t) {
                           if (wec) return self->close();
                           self->read_body();
@@ -397,7 +406,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void read_body() {
-    http::async_read(stream_, buffer_, *parser_,
+    http::async_read(stream(), buffer_, *parser_,
                      beast::bind_front_handler(&Connection::on_body, shared_from_this()));
   }
 
@@ -425,7 +434,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     r.body = std::move(msg.body());
     const bool keep_alive = msg.keep_alive();
-    stream_.expires_never();
+    stream().expires_never();
     if (srv_.opt.answer_inline && srv_.opt.answer_inline(r.method, r.path))
       return write(handle(r), version_, keep_alive);
     if (srv_.queued.load() >= static_cast<long long>(srv_.opt.max_queued)) {
@@ -449,7 +458,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
                                            : std::chrono::milliseconds(0);
     const std::uint64_t running = srv_.add_running(stop);
     if (r.deadline.count() > 0) {
-      deadline_timer_.emplace(stream_.get_executor());
+      deadline_timer_.emplace(stream().get_executor());
       deadline_timer_->expires_after(r.deadline);
       deadline_timer_->async_wait([stop](beast::error_code ec) {
         if (!ec) stop->request_stop();
@@ -469,7 +478,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       if (!gone->load()) out = self->handle(r);
       self->srv_.remove_running(running);
       if (out && r.body.size() + out->body.size() > kLargeExchangeBytes) return_free_memory();
-      net::post(self->stream_.get_executor(), [self, out = std::move(out), keep_alive]() mutable {
+      net::post(self->stream().get_executor(), [self, out = std::move(out), keep_alive]() mutable {
         self->job_done();
         if (!out) return self->close();
         self->write(std::move(*out), self->version_, keep_alive);
@@ -482,8 +491,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void watch_request(const std::shared_ptr<std::stop_source>& stop,
                      const std::shared_ptr<std::atomic<bool>>& gone) {
     watching_ = true;
-    stream_.async_read_some(buffer_.prepare(4096), [self = shared_from_this(), stop, gone](
-                                                       beast::error_code ec, std::size_t n) {
+    stream().async_read_some(buffer_.prepare(4096), [self = shared_from_this(), stop, gone](
+                                                        beast::error_code ec, std::size_t n) {
       self->buffer_.commit(n);
       self->watching_ = false;
       if (ec && ec != net::error::operation_aborted) {
@@ -500,7 +509,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     job_running_ = false;
     if (deadline_timer_) deadline_timer_->cancel();
     beast::error_code ec;
-    if (watching_) stream_.socket().cancel(ec);  // the watch read ends; the response follows
+    if (watching_) stream().socket().cancel(ec);  // the watch read ends; the response follows
   }
 
   // The handler's answer; an escaping error is logged and answered 500.
@@ -534,9 +543,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     res->keep_alive(!close_after);
     res->prepare_payload();
     // A client that stalled is not waited for long to take its 408.
-    stream_.expires_after(out.status == 408 ? std::chrono::seconds(2) : srv_.opt.read_timeout);
+    stream().expires_after(out.status == 408 ? std::chrono::seconds(2) : srv_.opt.read_timeout);
     http::async_write(
-        stream_, *res,
+        stream(), *res,
         [self = shared_from_this(), res, close_after](beast::error_code ec, std::size_t) {
           self->release();
           if (ec || close_after) return self->close();
@@ -547,13 +556,40 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // A streamed response: the header, then chunks as the source has them, then the connection
   // closes (a stream is the last response on its connection).
   void start_stream(HttpResponse out, unsigned version) {
+    streamed_ = std::move(out);
+    version_ = version;
+    move_to_stream_context();
+  }
+
+  // A held-open response leaves the io threads that read requests (and answer health checks):
+  // its socket moves to the stream io_context, on a strand of its own there. What a thousand
+  // streams write then never queues before a request's read.
+  void move_to_stream_context() {
+    if (defer_while_watching(&Connection::move_to_stream_context)) return;
+    beast::error_code ec;
+    const auto protocol = stream().socket().local_endpoint(ec).protocol();
+    const auto fd = ec ? -1 : stream().socket().release(ec);
+    if (ec || fd < 0) return end_stream(false);
+    stream_.emplace(net::make_strand(srv_.stream_ioc));
+    stream().socket().assign(protocol, fd, ec);
+    if (ec) {
+      ::close(fd);
+      return end_stream(false);
+    }
+    net::dispatch(stream().get_executor(),
+                  beast::bind_front_handler(&Connection::begin_stream, shared_from_this()));
+  }
+
+  void begin_stream() {
+    HttpResponse out = std::move(streamed_);
+    const unsigned version = version_;
     source_ = std::move(out.stream);
     heartbeat_ = std::move(out.heartbeat);
     heartbeat_interval_ = out.heartbeat_interval;
-    heartbeat_timer_.emplace(stream_.get_executor());
+    heartbeat_timer_.emplace(stream().get_executor());
     beast::error_code ignored;
-    stream_.socket().set_option(net::socket_base::send_buffer_size(srv_.opt.stream_send_buffer),
-                                ignored);
+    stream().socket().set_option(net::socket_base::send_buffer_size(srv_.opt.stream_send_buffer),
+                                 ignored);
     auto res = std::make_shared<http::response<http::empty_body>>(
         static_cast<http::status>(out.status), version);
     res->set(http::field::server, "asr-server");
@@ -566,13 +602,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::weak_ptr<Connection> weak = weak_from_this();
     stream_id_ = srv_.add_stream([weak] {
       if (auto self = weak.lock())
-        net::post(self->stream_.get_executor(), [self] { self->end_soon(); });
+        net::post(self->stream().get_executor(), [self] { self->end_soon(); });
     });
-    stream_.expires_after(srv_.opt.stream_write_timeout);
-    http::async_write_header(stream_, *sr,
+    stream().expires_after(srv_.opt.stream_write_timeout);
+    http::async_write_header(stream(), *sr,
                              [self = shared_from_this(), res, sr, body = std::move(out.body)](
                                  beast::error_code ec, std::size_t) mutable {
-                               self->stream_.expires_never();
+                               self->stream().expires_never();
                                if (ec) return self->end_stream(ec == beast::error::timeout);
                                self->watch_client();
                                if (body.empty()) return self->pump();
@@ -590,9 +626,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::weak_ptr<Connection> weak = weak_from_this();
     net::post(srv_.stream_pool, [self = shared_from_this(), weak] {
       auto piece = self->source_->next([weak] {
-        if (auto c = weak.lock()) net::post(c->stream_.get_executor(), [c] { c->on_wake(); });
+        if (auto c = weak.lock()) net::post(c->stream().get_executor(), [c] { c->on_wake(); });
       });
-      net::post(self->stream_.get_executor(),
+      net::post(self->stream().get_executor(),
                 [self, piece = std::move(piece)]() mutable { self->on_piece(std::move(piece)); });
     });
   }
@@ -633,12 +669,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
     chunk_.clear();
     if (!data.empty()) chunk_ = size + "\r\n" + data + "\r\n";
     if (last) chunk_ += "0\r\n\r\n";
-    stream_.expires_after(srv_.opt.stream_write_timeout);
+    stream().expires_after(srv_.opt.stream_write_timeout);
     writing_ = true;
-    net::async_write(stream_, net::buffer(chunk_),
+    net::async_write(stream(), net::buffer(chunk_),
                      [self = shared_from_this(), last](beast::error_code ec, std::size_t) {
                        self->writing_ = false;
-                       self->stream_.expires_never();
+                       self->stream().expires_never();
                        if (ec || last) return self->end_stream(ec == beast::error::timeout);
                        self->pump();
                      });
@@ -648,12 +684,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // progress finishes the stream itself (its deadline tells a slow client from a gone one).
   void watch_client() {
     if (defer_while_watching(&Connection::watch_client)) return;
-    stream_.async_read_some(net::buffer(probe_),
-                            [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                              if (ec && self->writing_) return;
-                              if (ec) return self->end_stream(false);
-                              self->watch_client();
-                            });
+    stream().async_read_some(net::buffer(probe_),
+                             [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                               if (ec && self->writing_) return;
+                               if (ec) return self->end_stream(false);
+                               self->watch_client();
+                             });
   }
 
   void end_stream(bool dropped) {
@@ -665,8 +701,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     srv_.remove_stream(stream_id_);
     release();
     beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
-    stream_.socket().close(ec);
+    stream().socket().shutdown(tcp::socket::shutdown_both, ec);
+    stream().socket().close(ec);
   }
 
   // Lingering close: stop sending, then read and discard what the client still sends (e.g.
@@ -680,31 +716,34 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void close() {
     release();
     beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    stream().socket().shutdown(tcp::socket::shutdown_send, ec);
     if (ec) {
-      stream_.socket().close(ec);
+      stream().socket().close(ec);
       return;
     }
-    stream_.expires_after(std::chrono::seconds(2));
+    stream().expires_after(std::chrono::seconds(2));
     drain_.resize(64 * 1024);
     discard();
   }
 
   void discard() {
     if (defer_while_watching(&Connection::discard)) return;
-    stream_.async_read_some(net::buffer(drain_),
-                            [self = shared_from_this()](beast::error_code ec, std::size_t n) {
-                              self->discarded_ += n;
-                              if (ec || self->discarded_ > (256u << 20)) {
-                                beast::error_code ignored;
-                                self->stream_.socket().close(ignored);
-                                return;
-                              }
-                              self->discard();
-                            });
+    stream().async_read_some(net::buffer(drain_),
+                             [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+                               self->discarded_ += n;
+                               if (ec || self->discarded_ > (256u << 20)) {
+                                 beast::error_code ignored;
+                                 self->stream().socket().close(ignored);
+                                 return;
+                               }
+                               self->discard();
+                             });
   }
 
-  beast::tcp_stream stream_;
+  // The connection's socket: first on the io threads that read requests, for a held-open
+  // response on the stream io_context (move_to_stream_context).
+  std::optional<beast::tcp_stream> stream_;
+  beast::tcp_stream& stream() { return *stream_; }
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   HttpServer::Impl& srv_;
@@ -713,6 +752,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::vector<char> drain_;
   std::size_t discarded_ = 0;
   // Streaming state (strand only).
+  HttpResponse streamed_;  // the response while its connection moves to the stream context
   std::shared_ptr<ResponseStream> source_;
   std::string heartbeat_;
   std::chrono::milliseconds heartbeat_interval_{15000};
@@ -850,8 +890,12 @@ void HttpServer::run(bool handle_signals) {
   for (int i = 1; i < std::max(1, im.opt.io_threads); ++i) {
     threads.emplace_back([&im] { im.ioc.run(); });
   }
+  std::thread streams([&im] { im.stream_ioc.run(); });
   im.ioc.run();
   for (auto& t : threads) t.join();
+  im.stream_work.reset();
+  im.stream_ioc.stop();
+  streams.join();
   // Requests asked to stop get `hard_stop` to return; then the process exits without them (the
   // database is consistent at every commit; a session continues from its last persisted step).
   std::mutex m;

@@ -1,5 +1,6 @@
 // asr-server: parses options, wires storage, application and HTTP server, runs. The one
 // top-level catch of the program lives here.
+#include <signal.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -241,6 +242,9 @@ int seed(const asr::server::SeedConfig& cfg) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A reader of our output that went away (a pipe closed by a supervisor, `| head`) is no reason
+  // to die: the write fails instead of the process.
+  ::signal(SIGPIPE, SIG_IGN);
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     std::cout << asr::server::usage();

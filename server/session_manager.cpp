@@ -7,6 +7,7 @@
 
 #include "engine/common/error.hpp"
 #include "server/app.hpp"
+#include "server/http_conventions.hpp"
 #include "server/problem.hpp"
 #include "server/session_codec.hpp"
 #include "server/sim_world.hpp"
@@ -252,9 +253,10 @@ void SessionManager::forget_if_ended(const std::shared_ptr<LiveSession>& s) {
 void SessionManager::persist(LiveSession& s) {
   const auto& ev = s.session->events();
   std::vector<storage::SessionEventRow> rows;
+  const std::string now = utc_timestamp();
   for (std::size_t i = s.persisted_events; i < ev.size(); ++i) {
     rows.push_back({ev[i].id, search::event_kind_name(ev[i].kind), ev[i].from_state, ev[i].to_state,
-                    ev[i].message, "", write_event_details(ev[i].details).dump()});
+                    ev[i].message, now, write_event_details(ev[i].details).dump()});
   }
   std::vector<storage::SessionRobotCallRow> calls;
   if (s.recorder) {
@@ -279,6 +281,7 @@ void SessionManager::persist(LiveSession& s) {
   }
   s.persisted_events = ev.size();
   s.persisted_calls += static_cast<int>(calls.size());
+  texts_.add(s.id, rows, static_cast<int>(ev.size()), /*only_if_streamed=*/true);
   {
     std::lock_guard lock(s.snapshot_mutex);
     s.snapshot = std::move(snapshot);
@@ -494,6 +497,7 @@ void SessionManager::remove(const std::string& id) {
     deleted = storage::delete_session(*c, id);
     tx.commit();
   }
+  texts_.forget(id);
   notify(id);  // its streams end
   if (!deleted) throw NotFound("session", id);
 }
@@ -520,19 +524,21 @@ json SessionManager::robot_result(const std::string& id, const json& body) {
                  (p ? " (the pending command is '" + p->id + "')" : " (no command is pending)"));
 }
 
-SessionManager::EventsPage SessionManager::events(const std::string& id, int after, int limit) {
-  // Whether it is over first: an event persisted after this check is still read below. A
-  // session that is not in memory adds events only once it is rebuilt (by a request or the
-  // resumer).
-  bool done = false;
+// Whether the session will add events: it is stepping or will step (a run, a rebuild or a
+// resumption is due). Checked before its events are read, so that an event persisted meanwhile
+// is still read.
+bool SessionManager::will_add_events(const std::string& id) {
   if (auto s = find_live(id)) {
-    std::unique_lock lock(s->mutex, std::try_to_lock);  // a step in progress means not done
-    done = lock.owns_lock() && !s->running &&
-           (s->stop || s->session->state() == search::State::Finished || s->session->suspended());
-  } else {
-    std::lock_guard lock(mutex_);
-    done = !loading_.contains(id) && !resume_due_.contains(id);
+    std::unique_lock lock(s->mutex, std::try_to_lock);  // a step in progress: more to come
+    return !lock.owns_lock() || s->running ||
+           (!s->stop && s->session->state() != search::State::Finished && !s->session->suspended());
   }
+  std::lock_guard lock(mutex_);
+  return loading_.contains(id) || resume_due_.contains(id);
+}
+
+SessionManager::EventsPage SessionManager::events(const std::string& id, int after, int limit) {
+  const bool done = !will_add_events(id);
   std::vector<storage::SessionEventRow> rows;
   {
     auto c = app_.db().acquire();
@@ -540,6 +546,31 @@ SessionManager::EventsPage SessionManager::events(const std::string& id, int aft
   }
   const bool finished = done && static_cast<int>(rows.size()) < limit;
   return {std::move(rows), finished};
+}
+
+SessionManager::StreamPage SessionManager::stream_events(const std::string& id, int after,
+                                                         int limit) {
+  const bool done = !will_add_events(id);
+  auto hit = texts_.find(id, after, limit);
+  StreamPage page;
+  page.events = std::move(hit.events);
+  const int want = limit - static_cast<int>(page.events.size());
+  if (hit.through_last || want == 0) {
+    page.finished = done && want > 0;
+    return page;
+  }
+  // The rest from the database, kept for the session's other streams.
+  const int from = page.events.empty() ? after : page.events.back().first;
+  std::vector<storage::SessionEventRow> rows;
+  {
+    auto c = app_.db().acquire();
+    rows = storage::session_events(*c, id, from, want);
+  }
+  const bool to_the_end = static_cast<int>(rows.size()) < want;
+  const int last = to_the_end ? (rows.empty() ? from : rows.back().id) : -1;
+  for (auto& e : texts_.add(id, rows, last)) page.events.push_back(std::move(e));
+  page.finished = done && to_the_end;
+  return page;
 }
 
 void SessionManager::watch(const std::string& id, const void* key, std::function<void()> wake) {

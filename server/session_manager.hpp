@@ -19,6 +19,7 @@
 #include "engine/search/asr_session.hpp"
 #include "robot_adapters/adapter_factory.hpp"
 #include "robot_adapters/recording_port.hpp"
+#include "server/event_text_cache.hpp"
 #include "server/json_io.hpp"
 #include "server/recognizer_cache.hpp"
 #include "server/session_executor.hpp"
@@ -89,6 +90,12 @@ class SessionManager {
     bool finished = false;
   };
   EventsPage events(const std::string& id, int after, int limit);
+  // The same as text/event-stream pieces, from the texts every stream of a session shares.
+  struct StreamPage {
+    std::vector<std::pair<int, EventTextCache::Text>> events;
+    bool finished = false;
+  };
+  StreamPage stream_events(const std::string& id, int after, int limit);
   // `wake` once when session `id` may have news; `key` replaces an earlier wake of the same
   // watcher. Works for sessions that are not in memory too (a later run wakes them).
   void watch(const std::string& id, const void* key, std::function<void()> wake);
@@ -103,7 +110,9 @@ class SessionManager {
   std::shared_ptr<LiveSession> load(const std::string& id);
   std::shared_ptr<LiveSession> rebuild(const std::string& id);
   std::shared_ptr<LiveSession> find_live(const std::string& id);
-  void notify(const std::string& id);           // wakes the watchers of the session
+  void notify(const std::string& id);
+  bool will_add_events(const std::string& id);  // a step is in progress or due           // wakes
+                                                // the watchers of the session
   void mark_run(LiveSession& s, bool running);  // the stored `running` flag
   // The record of a stored session that has finished and is not in memory (nothing to rebuild
   // for it), else nullopt; throws NotFound.
@@ -130,7 +139,8 @@ class SessionManager {
   // step or the end of a run, from the thread that did it.
   std::mutex watch_mutex_;
   std::map<std::string, std::map<const void*, std::function<void()>>> watchers_;
-  std::deque<std::string> ended_;  // ended sessions kept in memory, oldest first
+  EventTextCache texts_{32u << 20};  // the events streams send, shared
+  std::deque<std::string> ended_;    // ended sessions kept in memory, oldest first
   std::atomic<std::uint64_t> counter_{0};
   std::atomic<bool> shutting_down_{false};
   SessionExecutor executor_;  // last: destroyed (joined) first

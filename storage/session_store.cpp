@@ -49,7 +49,8 @@ void update_session(Connection& c, const SessionRow& row,
   st.bind(5, row.reason).bind(6, row.summary).bind(7, row.running ? 1 : 0).run();
   auto ev = c.prepare(
       "INSERT OR IGNORE INTO session_events(session_id, id, kind, from_state, to_state, message, "
-      "details) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+      "details, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
+      "coalesce(nullif(?8, ''), strftime('%Y-%m-%dT%H:%M:%fZ','now')))");
   for (const auto& e : events) {
     ev.bind(1, row.id)
         .bind(2, e.id)
@@ -58,6 +59,7 @@ void update_session(Connection& c, const SessionRow& row,
         .bind(5, e.to_state)
         .bind(6, e.message)
         .bind(7, e.details)
+        .bind(8, e.created_at)
         .run();
   }
   auto rc = c.prepare(

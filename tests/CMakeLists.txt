@@ -1,4 +1,6 @@
-# One Catch2 main, compiled once and linked into every test binary.
+# One Catch2 main, compiled once and linked into every test binary. Every discovered test runs
+# with -w NoTests: a name ctest cannot pass through (a ';' splits it) fails instead of passing
+# without running anything.
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 add_library(asr_catch_main OBJECT support/catch_main.cpp)
@@ -26,7 +28,7 @@ add_executable(unit_engine
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})
-catch_discover_tests(unit_engine TEST_PREFIX "unit_engine: ")
+catch_discover_tests(unit_engine TEST_PREFIX "unit_engine: " EXTRA_ARGS -w NoTests)
 
 add_executable(unit_storage
   support/temp_dir.cpp
@@ -36,7 +38,7 @@ add_executable(unit_storage
 )
 target_link_libraries(unit_storage PRIVATE asr_catch_main asr_storage SQLite::SQLite3)
 target_compile_definitions(unit_storage PRIVATE ${ASR_TEST_DEFINES})
-catch_discover_tests(unit_storage TEST_PREFIX "unit_storage: ")
+catch_discover_tests(unit_storage TEST_PREFIX "unit_storage: " EXTRA_ARGS -w NoTests)
 
 # A test binary that runs the real asr-server over HTTP on loopback (the support files for
 # that, the contract validator, the server's path); its tests are listed as "PREFIX: name".
@@ -54,7 +56,8 @@ function(asr_http_test_binary name prefix)
     ASR_OPENAPI_JSON="${CMAKE_BINARY_DIR}/openapi.json"
     ASR_ROBOT_PROTOCOL_JSON="${CMAKE_BINARY_DIR}/robot-protocol.json")
   add_dependencies(${name} asr-server)
-  catch_discover_tests(${name} TEST_PREFIX "${prefix}: " PROPERTIES TIMEOUT 900)
+  catch_discover_tests(${name} TEST_PREFIX "${prefix}: " EXTRA_ARGS -w NoTests
+    PROPERTIES TIMEOUT 900)
 endfunction()
 
 asr_http_test_binary(integration_http integration
@@ -89,14 +92,14 @@ add_executable(component_recognition
 target_link_libraries(component_recognition PRIVATE asr_catch_main asr_storage asr_robot_adapters
   asr_session_matrix)
 target_compile_definitions(component_recognition PRIVATE ${ASR_TEST_DEFINES})
-catch_discover_tests(component_recognition TEST_PREFIX "component: ")
+catch_discover_tests(component_recognition TEST_PREFIX "component: " EXTRA_ARGS -w NoTests)
 
 add_executable(unit_robot_adapters
   unit/robot_adapters/test_sim_robot.cpp
   unit/robot_adapters/test_protocol.cpp
 )
 target_link_libraries(unit_robot_adapters PRIVATE asr_catch_main asr_robot_adapters)
-catch_discover_tests(unit_robot_adapters TEST_PREFIX "unit_robot_adapters: ")
+catch_discover_tests(unit_robot_adapters TEST_PREFIX "unit_robot_adapters: " EXTRA_ARGS -w NoTests)
 
 # Checks of the repository itself (self-contained, licenses beside the data).
 add_executable(repository_checks
@@ -104,7 +107,7 @@ add_executable(repository_checks
 )
 target_link_libraries(repository_checks PRIVATE asr_catch_main)
 target_compile_definitions(repository_checks PRIVATE ${ASR_TEST_DEFINES})
-catch_discover_tests(repository_checks TEST_PREFIX "repository: ")
+catch_discover_tests(repository_checks TEST_PREFIX "repository: " EXTRA_ARGS -w NoTests)
 
 # The ROS 1 bridge (clients/ros1_bridge): roscore on loopback, stand-in ROS nodes acting on an
 # `asr-server sim-robot`, the bridge and the server, a short session through them all. Debian's

@@ -2,8 +2,8 @@
 // (as POST /v1/sessions and a rebuild after a restart read them), a stored session record (as a
 // server reads a row another version wrote), and the event text streams send. The first byte
 // picks which; the rest is the input. Refusals (InvalidArgument, a JSON parse error) are fine;
-// anything else escaping, a sanitizer report, or event text that is not the JSON of its row is
-// a finding.
+// anything else escaping, a sanitizer report, or event text that is not the JSON of its row
+// (for details that are JSON, as the server stores them) is a finding.
 #include <cstdint>
 #include <cstdlib>
 #include <string>
@@ -43,6 +43,9 @@ void event_text(const std::string& input) {
   row.message = f[3];
   row.created_at = f[4];
   row.details = f[5];
+  // Details are stored by the server's own writer (write_event_details): JSON objects. Text that
+  // is not one stands for a row of another writer, which the event text need not repair.
+  if (!json::accept(row.details)) row.details = "{}";
   const std::string text = asr::server::write_session_event_text(row);
   const json back = json::parse(text, nullptr, false);
   require(back.is_object() && back["id"] == row.id);

@@ -37,7 +37,7 @@ TEST_CASE("sha256 gives the FIPS 180-4 digests", "[auth]") {
   CHECK(sha256(std::string(63, 'x')) != sha256(std::string(64, 'x')));
 }
 
-TEST_CASE("roles: read, operate, admin; 401 without or with a wrong token, 403 below the role",
+TEST_CASE("roles: read, operate, admin, 401 without or with a wrong token, 403 below the role",
           "[http][auth]") {
   TempDir dir;
   // The file keeps digests only; ASR_TOKENS-style plain tokens are hashed by the server.

@@ -258,7 +258,7 @@ TEST_CASE(
   CHECK(out.find(R"({"detection_seconds":2.5,"bounding_box_default":false})") != std::string::npos);
 }
 
-TEST_CASE("healthcheck: 0 for a ready server, 1 for none; serve --seed seeds an empty database",
+TEST_CASE("healthcheck: 0 for a ready server, 1 for none, serve --seed seeds an empty database",
           "[cli][docker]") {
   TempDir dir;
   const std::string db = dir.file("image.sqlite");

@@ -20,7 +20,7 @@ std::string read_file(const std::string& path) {
 
 }  // namespace
 
-TEST_CASE("conventions: Date, request ids and the access log; 204 has no body headers",
+TEST_CASE("conventions: Date, request ids and the access log, 204 has no body headers",
           "[http][conventions]") {
   TestServer s;
   const auto r = s.request("GET", "/livez", "", "", {{"X-Request-Id", "trace-42"}});

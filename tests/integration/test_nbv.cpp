@@ -61,7 +61,7 @@ TEST_CASE("next-best-view over HTTP: a cluster ahead, then invalidation moves it
   CHECK(used.json()["found"] == next.json()["found"]);
 }
 
-TEST_CASE("next-best-view: bad inputs are 422; nothing to see is found:false", "[http][nbv]") {
+TEST_CASE("next-best-view: bad inputs are 422, nothing to see is found:false", "[http][nbv]") {
   TestServer s;
   const json robot = {{"x", 0}, {"y", 0}, {"theta", 0}};
   const json preds = cluster("Cup", 2.0, 0.0, 0.8, {-1, 0, 0.3}, 3);

@@ -58,7 +58,7 @@ TEST_CASE("predict from objects: the missing object is predicted where it was",
   CHECK(again.json()["predictions"] == j["predictions"]);
 }
 
-TEST_CASE("predict from instances; complete instances predict nothing; errors",
+TEST_CASE("predict from instances, complete instances predict nothing, errors",
           "[http][prediction]") {
   TestServer s;
   REQUIRE(s.request("POST", "/v1/imports", slurp(asr_ros_data("recordings/breakfast_merge.sqlite")),

@@ -110,7 +110,7 @@ TEST_CASE("work past its compute deadline is stopped with a 503 naming the limit
   CHECK(s.post_json("/v1/recognize", heavy_recognition(s, 3)).status == 200);
 }
 
-TEST_CASE("an import past its deadline is stopped with a 503 naming the limit; nothing stored",
+TEST_CASE("an import past its deadline is stopped with a 503 naming the limit, nothing stored",
           "[http][reliability]") {
   TempDir dir;
   TestServer s({"--db", dir.file("asr.sqlite"), "--import-deadline", "0.001"});
@@ -194,7 +194,7 @@ TEST_CASE("stopping the server is a hard limit: running work is stopped after th
   CHECK(stopped >= 2);
 }
 
-TEST_CASE("numbers are finite after normalisation and physical; names are path-safe",
+TEST_CASE("numbers are finite after normalisation and physical, names are path-safe",
           "[http][reliability][validation]") {
   TestServer s;
   // A huge but finite direction is a direction (the diagonal), not an overflow to [0, 0, 0].
@@ -231,7 +231,7 @@ TEST_CASE("numbers are finite after normalisation and physical; names are path-s
   CHECK(s.get("/v1/scene-categories").json()["scene_categories"].empty());
 }
 
-TEST_CASE("duplicate keys are refused; parse errors do not echo the body",
+TEST_CASE("duplicate keys are refused, parse errors do not echo the body",
           "[http][reliability][validation]") {
   TestServer s;
   auto dup =

@@ -129,7 +129,7 @@ TEST_CASE("event streams hold no worker: 200 open streams, health and compute st
   CHECK(wait_metric(s, "asr_event_streams_open", 0, 5000));
 }
 
-TEST_CASE("a client that stops reading is dropped; the others are not", "[http][streaming]") {
+TEST_CASE("a client that stops reading is dropped, the others are not", "[http][streaming]") {
   TempDir dir;
   TestServer s({"--db", import_story_db(dir), "--stream-write-timeout-ms", "1000",
                 "--stream-send-buffer", "4096"});

@@ -50,15 +50,16 @@ void make_sqlite(const std::string& path, const std::string& sql) {
   REQUIRE(run_command("sqlite3 " + path + " < " + script).first == 0);
 }
 
-// The asr-ros tables an upload needs, with recorded_patterns.name computed by `name_expr`.
+// The asr-ros tables an upload needs, with recorded_patterns.name computed by `name_expr` (a
+// virtual generated column added after the rows: computed on every read, never on insert).
 std::string crafted_recording(const std::string& name_expr, int rows) {
-  return "CREATE TABLE recorded_patterns(id INTEGER PRIMARY KEY, n INTEGER, name TEXT GENERATED "
-         "ALWAYS AS (" +
-         name_expr +
-         "));\n"
+  return "CREATE TABLE recorded_patterns(id INTEGER PRIMARY KEY, n INTEGER);\n"
          "WITH RECURSIVE k(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM k WHERE i < " +
          std::to_string(rows) +
          ") INSERT INTO recorded_patterns(id, n) SELECT i, i FROM k;\n"
+         "ALTER TABLE recorded_patterns ADD COLUMN name TEXT GENERATED ALWAYS AS (" +
+         name_expr +
+         ") VIRTUAL;\n"
          "CREATE TABLE recorded_sets(id INTEGER PRIMARY KEY, patternId INTEGER);\n"
          "CREATE TABLE recorded_objects(id INTEGER PRIMARY KEY, type TEXT, observedId TEXT, "
          "setId INTEGER, px REAL, py REAL, pz REAL, qw REAL, qx REAL, qy REAL, qz REAL);\n";
@@ -249,7 +250,7 @@ TEST_CASE("descriptors: 200 idle connections under a limit of 128 leave health a
   CHECK(alive(s.pid()));
 }
 
-TEST_CASE("--max-connections: beyond it a waiting connection is closed, else a 503",
+TEST_CASE("the connection limit: beyond it a waiting connection is closed, else a 503",
           "[reliability][connections]") {
   TempDir dir;
   TestServer s({"--db", import_story_db(dir), "--max-connections", "20"});
@@ -274,7 +275,7 @@ TEST_CASE("--max-connections: beyond it a waiting connection is closed, else a 5
   CHECK(http_get_within(s.port(), "/livez", 3000).status == 200);
 }
 
-TEST_CASE("framing: an unknown transfer coding is refused; a stalled request gets 408",
+TEST_CASE("framing: an unknown transfer coding is refused, a stalled request gets 408",
           "[reliability][http]") {
   TestServer s({"--read-timeout", "1"});
   const std::string te =
@@ -402,4 +403,24 @@ TEST_CASE("a full disk: deletes still free space through the API", "[reliability
   CHECK(s.get("/v1/scene-categories/Gedeck_Ende").status == 404);
   CHECK(!std::filesystem::exists(db + ".reserve"));
   CHECK(s.stop() == 0);
+}
+
+TEST_CASE("stopping with hundreds of connections open exits cleanly, every time",
+          "[reliability][connections]") {
+  TempDir dir;
+  const std::string db = import_story_db(dir);
+  raise_fd_limit(8192);
+  for (int round = 0; round < 5; ++round) {
+    TestServer s({"--db", db, "--shutdown-grace", "2"});
+    const std::string id =
+        s.post_json("/v1/sessions", story_session_request(4).dump()).json()["id"];
+    RawConnections idle(s.port(), 300, "");
+    RawConnections partial(s.port(), 100, "GET /livez HTTP/1.1\r\nHost: x\r\n");
+    RawConnections streams(s.port(), 100,
+                           "GET /v1/sessions/" + id +
+                               "/events HTTP/1.1\r\nHost: x\r\nAccept: text/event-stream\r\n\r\n");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    INFO("round " << round);
+    CHECK(s.stop() == 0);  // a double free in the connections' teardown aborted it (-6)
+  }
 }

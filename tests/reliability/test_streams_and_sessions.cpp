@@ -115,7 +115,8 @@ TEST_CASE("a finished session reads without its models: GET and events after its
     before = s.get("/v1/sessions/" + id).json();
     events_before = s.get("/v1/sessions/" + id + "/events?limit=10000").body;
     // Every category it searched for is deleted.
-    for (const auto& c : s.get("/v1/scene-categories").json()["scene_categories"])
+    const json categories = s.get("/v1/scene-categories").json();  // alive through the loop
+    for (const auto& c : categories["scene_categories"])
       REQUIRE(s.del("/v1/scene-categories/" + c["name"].get<std::string>()).status == 204);
     REQUIRE(s.stop() == 0);
   }

@@ -70,8 +70,8 @@ TEST_CASE("the data the tests read is in the repository, each folder with its li
 }
 
 TEST_CASE(
-    "the Dockerfile: pinned base, a user, entrypoint, healthcheck, volume; every source "
-    "folder of the build is copied; .dockerignore keeps the image lean",
+    "the Dockerfile: pinned base, a user, entrypoint, healthcheck, volume, every source "
+    "folder of the build is copied, .dockerignore keeps the image lean",
     "[repository][docker]") {
   const fs::path root = ASR_SOURCE_DIR;
   const std::string docker = read_all(root / "Dockerfile");

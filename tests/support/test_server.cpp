@@ -1,5 +1,6 @@
 #include "tests/support/test_server.hpp"
 
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -44,9 +45,19 @@ unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid,
     throw std::runtime_error("cannot start " + std::string(binary));
   }
   // Read up to the line "... listening on HOST:PORT" (a seeding server prints its reports first).
+  // A server that neither says so nor exits within two minutes is a failure, not a wait.
   std::string line, all;
   char c;
-  while (::read(out[0], &c, 1) == 1) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(2);
+  while (true) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        give_up - std::chrono::steady_clock::now());
+    pollfd p{out[0], POLLIN, 0};
+    if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) {
+      line += " (no listening line within 2 minutes)";
+      break;
+    }
+    if (::read(out[0], &c, 1) != 1) break;
     if (c != '\n') {
       line += c;
       continue;

@@ -46,7 +46,7 @@ TEST_CASE("pose compose and inverse round-trip", "[geometry]") {
   }
 }
 
-TEST_CASE("angular distance is sign-invariant and in [0, pi]", "[geometry]") {
+TEST_CASE("angular distance is sign-invariant and between 0 and pi", "[geometry]") {
   std::mt19937_64 rng(7);
   for (int i = 0; i < 200; ++i) {
     const auto q1 = random_quaternion(rng);
@@ -93,7 +93,7 @@ TEST_CASE("angle between vectors, zero-length vectors", "[geometry]") {
   CHECK(angle_between(Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY()) == 0.0);
 }
 
-TEST_CASE("planar angle wrap stays in (-pi, pi]", "[geometry]") {
+TEST_CASE("planar angle wrap stays above -pi and at most pi", "[geometry]") {
   CHECK(wrap_angle(kPi) == Approx(kPi));
   CHECK(wrap_angle(-kPi) == Approx(kPi));
   CHECK(wrap_angle(3 * kPi) == Approx(kPi));

@@ -89,7 +89,7 @@ TEST_CASE("votes reproduce the reference and back-project the member", "[ism][vo
   CHECK(self.is_self_vote());
 }
 
-TEST_CASE("a rigidly coupled pair forms the sub-ISM; the third object stays at the root",
+TEST_CASE("a rigidly coupled pair forms the sub-ISM, the third object stays at the root",
           "[ism][learn]") {
   std::mt19937_64 rng(5);
   scene::Demonstration d;
@@ -156,7 +156,7 @@ TEST_CASE("learning rejects bad parameters and empty demonstrations", "[ism][lea
   CHECK_THROWS_AS(learn_tree(empty, {}), Conflict);
 }
 
-TEST_CASE("training snapshots are recognized with confidence 1; a missing object costs its share",
+TEST_CASE("training snapshots are recognized with confidence 1, a missing object costs its share",
           "[ism][recognize]") {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const auto d = rigid_demo("table", 5, 20, seed);
@@ -214,7 +214,7 @@ TEST_CASE("recognition is invariant under rigid transforms and input order",
   }
 }
 
-TEST_CASE("unrelated or scattered objects give low confidence; no objects give no instances",
+TEST_CASE("unrelated or scattered objects give low confidence, no objects give no instances",
           "[ism][recognize]") {
   const auto d = rigid_demo("table", 6, 20, 4);
   const Recognizer r(learn_tree(d, {}));
@@ -234,7 +234,7 @@ TEST_CASE("unrelated or scattered objects give low confidence; no objects give n
   CHECK(r.recognize({}, simple()).empty());
 }
 
-TEST_CASE("instances report matched, missing and sub-instances; weight = c·E", "[ism][recognize]") {
+TEST_CASE("instances report matched, missing and sub-instances, weight = c·E", "[ism][recognize]") {
   const auto d = rigid_demo("table", 4, 20, 6);
   const Recognizer r(learn_tree(d, {}));
   auto input = d.snapshots[3];

@@ -137,7 +137,7 @@ TEST_CASE("preselection keeps the m best per category", "[prediction][sampling]"
   CHECK(all.preselected.size() == 5);
 }
 
-TEST_CASE("a round removes the drawn instances; the next round uses the rest",
+TEST_CASE("a round removes the drawn instances, the next round uses the rest",
           "[prediction][sampling]") {
   const auto tree = branching_tree();
   const PosePredictor p(tree);
@@ -170,7 +170,7 @@ TEST_CASE("a round removes the drawn instances; the next round uses the rest",
   }
 }
 
-TEST_CASE("rounds are deterministic; empty and complete buffers give no predictions",
+TEST_CASE("rounds are deterministic, empty and complete buffers give no predictions",
           "[prediction]") {
   const auto tree = branching_tree();
   const PosePredictor p(tree);

@@ -22,7 +22,7 @@ Pose view_at(double x, double yaw_deg) {
 }
 }  // namespace
 
-TEST_CASE("detections 5 cm apart merge; 15 cm apart stay two hypotheses", "[world_model]") {
+TEST_CASE("detections 5 cm apart merge, 15 cm apart stay two hypotheses", "[world_model]") {
   WorldModel wm;
   CHECK(wm.add_detection(at("Cup", 0.0)));
   CHECK_FALSE(wm.add_detection(at("Cup", 0.05)));  // merged: nothing new

@@ -87,7 +87,7 @@ TEST_CASE("normalizing a quaternion twice changes nothing", "[protocol][geometry
   }
 }
 
-TEST_CASE("capabilities and move results round-trip; bad fields are named", "[protocol]") {
+TEST_CASE("capabilities and move results round-trip, bad fields are named", "[protocol]") {
   search::RobotCapabilities c;
   c.name = "test";
   c.robot.tilt_min_rad = -0.5;

@@ -135,7 +135,7 @@ TEST_CASE("levels.sqlite is an 18-object, 17-level chain", "[import]") {
   CHECK(model->tree.root_ism().expected_max_weight == 18);
 }
 
-TEST_CASE("re-importing skips present categories; replace rebuilds without duplicates",
+TEST_CASE("re-importing skips present categories, replace rebuilds without duplicates",
           "[import]") {
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
@@ -373,7 +373,7 @@ TEST_CASE("regression: a P2 map with non-numeric or too large samples is a clean
   CHECK(load_ros_map(dir.file("m.yaml")).cells.size() == 2);
 }
 
-TEST_CASE("an import stops when asked and stores nothing; categories per import are capped",
+TEST_CASE("an import stops when asked and stores nothing, categories per import are capped",
           "[import]") {
   test::TempDir dir;
   Database db(dir.file("asr.sqlite"));
