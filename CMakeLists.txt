@@ -44,6 +44,7 @@ add_library(asr_engine STATIC
   engine/ism/ism_model.cpp
   engine/ism/vote_math.cpp
   engine/ism/recognizer.cpp
+  engine/ism/tracks.cpp
   engine/ism/trainer.cpp
   engine/ism/orientation_stability.cpp
   engine/prediction/pose_predictor.cpp
@@ -57,6 +58,10 @@ add_library(asr_engine STATIC
   engine/search/world_model.cpp
   engine/search/coverage_search.cpp
   engine/search/asr_session.cpp
+  engine/topology/topology.cpp
+  engine/topology/cost.cpp
+  engine/topology/search.cpp
+  engine/topology/combinatorial_trainer.cpp
 )
 target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(asr_engine PUBLIC Eigen3::Eigen Threads::Threads)
@@ -70,6 +75,7 @@ add_library(asr_storage STATIC
   storage/model_store.cpp
   storage/environment_store.cpp
   storage/session_store.cpp
+  storage/job_store.cpp
   storage/idempotency_store.cpp
   storage/import/xml_lite.cpp
   storage/import/text_numbers.cpp
@@ -122,6 +128,7 @@ add_library(asr_server_lib STATIC
   server/session_codec.cpp
   server/session_executor.cpp
   server/session_manager.cpp
+  server/job_manager.cpp
   server/event_stream.cpp
   server/event_text_cache.cpp
   server/static_files.cpp
@@ -130,6 +137,7 @@ add_library(asr_server_lib STATIC
   server/sim_world.cpp
   server/sim_robot_service.cpp
   server/handlers_sessions.cpp
+  server/handlers_jobs.cpp
   server/codecs_ism.cpp
   server/recognizer_cache.cpp
   server/app.cpp
@@ -172,6 +180,8 @@ add_executable(bench_sessions bench/bench_sessions.cpp)
 target_link_libraries(bench_sessions PRIVATE asr_storage asr_robot_adapters)
 add_executable(bench_session_matrix bench/bench_session_matrix.cpp)
 target_link_libraries(bench_session_matrix PRIVATE asr_session_matrix)
+add_executable(bench_topology bench/bench_topology.cpp)
+target_link_libraries(bench_topology PRIVATE asr_storage)
 add_executable(bench_prediction_accuracy bench/bench_prediction_accuracy.cpp)
 target_link_libraries(bench_prediction_accuracy PRIVATE asr_storage)
 

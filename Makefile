@@ -56,6 +56,7 @@ bench: build
 	$(BUILD_DIR)/bin/bench_nbv data
 	$(BUILD_DIR)/bin/bench_sessions data
 	$(BUILD_DIR)/bin/bench_session_matrix data
+	$(BUILD_DIR)/bin/bench_topology data
 	python3 bench/bench_streams.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 	python3 bench/bench_load.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 	python3 bench/bench_hostile.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt

@@ -43,6 +43,8 @@ tags:
     description: next-best-view estimation and line-of-sight invalidation
   - name: sessions
     description: ASR sessions driving a robot through the search
+  - name: jobs
+    description: background work (learning a model by relation-topology optimisation)
   - name: environments
     description: rooms (occupancy grid, furniture, simulated object placements)
   - name: imports
@@ -741,16 +743,22 @@ paths:
       operationId: learnModel
       summary: Learn the category's ISM tree from its stored demonstrations
       description: |
-        Runs the heuristic trainer (ALGORITHMS.md §2) over all snapshots of all demonstrations
-        of the category, in order, and stores the tree in one transaction, replacing any model
-        (imported or learned) the category had. The body is optional; omitted parameters take
-        their defaults.
+        `trainer: heuristic` (the default) runs the heuristic trainer (ALGORITHMS.md §2.4) over
+        all snapshots of all demonstrations of the category, in order, and stores the tree in
+        one transaction (201), replacing any model (imported or learned) the category had.
+        `trainer: combinatorial` queues a job (202, `Location: /v1/jobs/{id}`) that searches
+        for the relation topology of least cost (ALGORITHMS.md §2.5: false positives,
+        recognition work and prediction error) and stores its tree when it succeeds; bad
+        parameters are refused now (422 naming the field), not in the job. The body is
+        optional; omitted parameters take their defaults.
       requestBody:
         required: false
         content:
           application/json:
             schema:
-              $ref: '#/components/schemas/TrainerParameters'
+              anyOf:  # told apart by trainer (heuristic when absent)
+                - $ref: '#/components/schemas/TrainerParameters'
+                - $ref: '#/components/schemas/CombinatorialParameters'
             example: {use_clustering: true, max_angle_deviation_deg: 45}
       parameters:
         - $ref: '#/components/parameters/RequestId'
@@ -764,7 +772,7 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
         '201':
-          description: learned and stored
+          description: learned and stored (the heuristic trainer)
           headers:
             Location:
               $ref: '#/components/headers/Location'
@@ -772,6 +780,17 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ModelSummary'
+        '202':
+          description: queued as a job (the combinatorial trainer); follow Location
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '429':
+          $ref: '#/components/responses/TooManyRequests'
         '400':
           $ref: '#/components/responses/BadRequest'
         '404':
@@ -839,6 +858,181 @@ paths:
           $ref: '#/components/responses/NotAcceptable'
         '412':
           $ref: '#/components/responses/PreconditionFailed'
+  /v1/jobs:
+    get:
+      tags: [jobs]
+      operationId: listJobs
+      summary: Jobs, newest first
+      description: |
+        Every job the server keeps (the newest 1000 ended ones and all queued or running), newest
+        first, at most `limit`.
+      parameters:
+        - name: limit
+          in: query
+          required: false
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 1000
+            default: 100
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
+      responses:
+        '200':
+          description: the jobs
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [jobs]
+                additionalProperties: false
+                properties:
+                  jobs:
+                    type: array
+                    items:
+                      $ref: '#/components/schemas/Job'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '422':
+          $ref: '#/components/responses/Invalid'
+        '304':
+          $ref: '#/components/responses/NotModified'
+  /v1/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: getJob
+      summary: A job's state, progress and (once it succeeded) result
+      description: |
+        `state` is queued, running, succeeded, failed or cancelled. While it runs, `progress`
+        tells the phase, the topologies evaluated, the best cost so far and the time elapsed; a
+        job that a server stop cut short says `interrupted` and runs again (or, after a start
+        with --no-resume, has failed).
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - $ref: '#/components/parameters/RequestId'
+      responses:
+        '200':
+          description: the job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '304':
+          $ref: '#/components/responses/NotModified'
+    delete:
+      tags: [jobs]
+      operationId: deleteJob
+      summary: Forget an ended job (its model stays)
+      description: 409 while the job is queued or running (cancel it first).
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
+      responses:
+        '204':
+          description: deleted
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
+  /v1/jobs/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Ask a job to end
+      description: |
+        A queued job ends `cancelled` at once; a running one at its next check (within a
+        second), storing nothing — the answer may still say `running`. 409 once it has ended.
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
+      responses:
+        '200':
+          description: the job as it is now
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '409':
+          $ref: '#/components/responses/Conflict'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
+  /v1/jobs/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: A job's changes as server-sent events
+      description: |
+        With `Accept: text/event-stream`: `event: job` with the job (data: the Job) at once and
+        after every change (progress at most every 200 ms, a new phase at once), a `: heartbeat`
+        comment after 15 s of quiet, and `event: end` (data `{"state": …}`) once the job has
+        ended; then the response ends. Counts against the event-stream limit (503 beyond).
+        With `Accept: application/json`: the job, as GET /v1/jobs/{id}.
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
+      responses:
+        '200':
+          description: the job's changes
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+            text/event-stream:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '406':
+          $ref: '#/components/responses/NotAcceptable'
+        '503':
+          $ref: '#/components/responses/Unavailable'
   /v1/recognize:
     post:
       tags: [recognition]
@@ -1804,6 +1998,13 @@ components:
       description: session id
       schema:
         type: string
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: job id
+      schema:
+        type: string
   headers:
     Location:
       description: path of the created resource
@@ -2190,6 +2391,11 @@ components:
       type: object
       additionalProperties: false
       properties:
+        trainer:
+          type: string
+          enum: [heuristic]
+          default: heuristic
+          description: the heuristic trainer (ALGORITHMS.md §2.4), answered at once
         use_clustering:
           type: boolean
           default: true
@@ -2269,9 +2475,278 @@ components:
           minimum: 0
           description: of those, mapped back before learning (unfold_flips)
         rotation_invariant: {type: boolean}
+    CombinatorialParameters:
+      type: object
+      required: [trainer]
+      additionalProperties: false
+      description: |
+        The relation-topology optimiser (ALGORITHMS.md §2.5; docs/ALGORITHMS.md "Topology
+        optimisation"). cost = alpha·FP + beta·work + gamma·prediction error, each normalised
+        between the stars and the fully meshed topology.
+      properties:
+        trainer:
+          type: string
+          enum: [combinatorial]
+        seed:
+          type: integer
+          minimum: 0
+          maximum: 9007199254740992
+          default: 1
+          description: the test sets, folds and search draw from it; same seed, same tree
+        search:
+          type: string
+          enum: [record_hunt, hill_climbing, annealing]
+          default: record_hunt
+        start:
+          type: string
+          enum: [random, best_star]
+          default: random
+        deadline_s:
+          type: number
+          minimum: 1
+          maximum: 86400
+          default: 900
+          description: the job fails (nothing stored) when it runs longer
+        skips:
+          type: integer
+          minimum: 0
+          maximum: 100000
+          default: 0
+        alpha:
+          type: number
+          minimum: 0
+          maximum: 1000
+          default: 5
+        beta:
+          type: number
+          minimum: 0
+          maximum: 1000
+          default: 1
+        gamma:
+          type: number
+          minimum: 0
+          maximum: 1000
+          default: 1
+          description: weight of the prediction error (ours; 0 is the original's cost)
+        test_sets:
+          type: integer
+          minimum: 10
+          maximum: 10000
+          default: 200
+        accept:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1
+          default: 0.99
+        held_out:
+          type: integer
+          minimum: 0
+          maximum: 1000
+          default: 15
+        evaluation_snapshots:
+          type: integer
+          minimum: 4
+          maximum: 1000
+          default: 30
+        predictions:
+          type: integer
+          minimum: 1
+          maximum: 100
+          default: 3
+        max_levels:
+          type: integer
+          minimum: 1
+          maximum: 10
+          default: 3
+        max_neighbours:
+          type: integer
+          minimum: 1
+          maximum: 1000
+          default: 30
+        restarts:
+          type: integer
+          minimum: 0
+          maximum: 100
+          default: 0
+        record_delta:
+          type: number
+          minimum: 0
+          maximum: 1
+          default: 0.02
+        temperature:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1000
+          default: 1
+        cooling:
+          type: number
+          exclusiveMinimum: 0
+          exclusiveMaximum: 1
+          default: 0.85
+        cooling_every:
+          type: integer
+          minimum: 1
+          maximum: 1000
+          default: 8
+        min_temperature:
+          type: number
+          exclusiveMinimum: 0
+          default: 0.005
+        max_evaluations:
+          type: integer
+          minimum: 1
+          maximum: 100000
+          default: 2000
+    TopologyOutcome:
+      type: object
+      required: [terms, bounds, relations, topologies_evaluated, steps, levels, job]
+      additionalProperties: false
+      properties:
+        job:
+          type: string
+          description: the job that learnt the model
+        terms:
+          type: object
+          required: [false_positives, work, prediction_error_m, cost]
+          additionalProperties: false
+          properties:
+            false_positives:
+              type: integer
+              minimum: 0
+            work:
+              type: number
+              minimum: 0
+            prediction_error_m:
+              type: number
+              minimum: 0
+            cost:
+              type: [number, 'null']
+        bounds:
+          type: object
+          additionalProperties:
+            type: array
+            minItems: 2
+            maxItems: 2
+            items:
+              type: number
+        relations:
+          type: array
+          items:
+            $ref: '#/components/schemas/Relation'
+        topologies_evaluated:
+          type: integer
+          minimum: 0
+        steps:
+          type: integer
+          minimum: 0
+        levels:
+          type: integer
+          minimum: 0
+    Relation:
+      type: array
+      minItems: 2
+      maxItems: 2
+      items:
+        type: object
+        required: [type, id]
+        additionalProperties: false
+        properties:
+          type:
+            type: string
+          id:
+            type: string
+    Job:
+      type: object
+      required: [id, kind, category, state, request, progress, result, error, attempts, created_at, started_at, finished_at, links]
+      additionalProperties: false
+      properties:
+        id:
+          type: string
+        kind:
+          type: string
+          enum: [learn_model]
+        category:
+          type: string
+        state:
+          type: string
+          enum: [queued, running, succeeded, failed, cancelled]
+        request:
+          description: the parameters with their defaults filled in, and deadline_s
+          $ref: '#/components/schemas/CombinatorialParameters'
+        progress:
+          $ref: '#/components/schemas/JobProgress'
+        result:
+          description: the stored model once the job succeeded, else null
+          oneOf:
+            - $ref: '#/components/schemas/ModelSummary'
+            - type: 'null'
+        error:
+          description: why the job failed (a problem; 503 for its deadline), else null
+          oneOf:
+            - $ref: '#/components/schemas/Problem'
+            - type: 'null'
+        attempts:
+          type: integer
+          minimum: 0
+          description: runs started; more than one when a restart cut a run short
+        created_at:
+          type: string
+          format: date-time
+        started_at:
+          type: [string, 'null']
+          format: date-time
+        finished_at:
+          type: [string, 'null']
+          format: date-time
+        links:
+          type: object
+          required: [self, events, cancel, model]
+          additionalProperties: false
+          properties:
+            self:
+              type: string
+            events:
+              type: string
+            cancel:
+              type: string
+            model:
+              type: string
+    JobProgress:
+      type: object
+      required: [phase]
+      additionalProperties: false
+      properties:
+        phase:
+          type: string
+          enum: [queued, starting, loading, bounds, search, ended]
+          description: |
+            bounds: evaluating the stars and the fully meshed topology; search: the topology
+            search (evaluated, best_cost, … change)
+        interrupted:
+          type: boolean
+          description: a restart cut a run short; the job runs (or ran) again from its request
+        elapsed_s:
+          type: number
+          minimum: 0
+        max_evaluations:
+          type: integer
+        evaluated:
+          type: integer
+          minimum: 0
+        steps:
+          type: integer
+          minimum: 0
+        best_cost:
+          type: [number, 'null']
+        current_cost:
+          type: [number, 'null']
+        remaining_s_at_most:
+          type: number
+          minimum: 0
+          description: from the evaluation cap (the search often ends sooner)
     ModelSummary:
       type: object
-      required: [category, source, created_at, parameters, root, height, ism_count, vote_count, objects, isms]
+      required: [category, source, trainer, created_at, parameters, optimisation, relations, relation_count, root, height, ism_count, vote_count, objects, isms]
       additionalProperties: false
       properties:
         category:
@@ -2279,14 +2754,38 @@ components:
         source:
           type: string
           enum: [imported, learned]
+        trainer:
+          description: which trainer learnt the model; null for imported ones
+          oneOf:
+            - type: string
+              enum: [heuristic, combinatorial]
+            - type: 'null'
         created_at:
           type: string
           format: date-time
         parameters:
-          description: the trainer parameters of a learned model; null for imported ones
-          oneOf:
+          description: |
+            the trainer parameters of a learned model (for the combinatorial trainer with the
+            outcome of its search and the job that ran it); null for imported ones
+          anyOf:
             - $ref: '#/components/schemas/TrainerParameters'
+            - $ref: '#/components/schemas/CombinatorialParameters'
             - type: 'null'
+        optimisation:
+          description: what the combinatorial trainer's search found, and its job; null otherwise
+          oneOf:
+            - $ref: '#/components/schemas/TopologyOutcome'
+            - type: 'null'
+        relations:
+          type: array
+          description: |
+            the relations the tree models (its topology): in every ISM each member with the
+            reference, child ISMs standing for their reference object; each pair once
+          items:
+            $ref: '#/components/schemas/Relation'
+        relation_count:
+          type: integer
+          minimum: 0
         root:
           type: string
         height:

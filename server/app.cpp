@@ -37,6 +37,18 @@ std::string prepare_import_dir(const std::string& db_path) {
 }
 }  // namespace
 
+HttpResponse event_stream_response(App& app, std::shared_ptr<ResponseStream> stream) {
+  HttpResponse r;
+  r.content_type = "text/event-stream";
+  r.headers.emplace_back("Cache-Control", "no-cache");
+  r.headers.emplace_back("X-Accel-Buffering", "no");
+  r.body = "retry: 1000\n\n";
+  r.stream = std::move(stream);
+  r.heartbeat = ": heartbeat\n\n";
+  r.heartbeat_interval = app.options().sse_heartbeat;
+  return r;
+}
+
 HttpResponse no_content() {
   HttpResponse r;
   r.status = 204;
@@ -48,7 +60,10 @@ App::App(storage::Database& db, AppOptions options)
     : db_(db),
       options_(std::move(options)),
       web_(options_.web_root),
-      sessions_(*this, options_.session_threads) {
+      sessions_(*this, options_.session_threads),
+      jobs_(
+          db_, [this](const JobContext& ctx) { return run_job(*this, ctx); },
+          JobOptions{options_.max_queued_jobs}) {
   import_dir_ = prepare_import_dir(db_.path());
   register_system_routes(*this);
   register_catalog_routes(*this);
@@ -56,6 +71,7 @@ App::App(storage::Database& db, AppOptions options)
   register_ism_routes(*this);
   register_nbv_routes(*this);
   register_session_routes(*this);
+  register_job_routes(*this);
 }
 
 HttpResponse App::handle(const HttpRequest& req) {

@@ -14,6 +14,7 @@
 #include "server/auth.hpp"
 #include "server/cost_grid_cache.hpp"
 #include "server/http_server.hpp"
+#include "server/job_manager.hpp"
 #include "server/json_io.hpp"
 #include "server/metrics.hpp"
 #include "server/recognizer_cache.hpp"
@@ -39,6 +40,7 @@ struct AppOptions {
   std::function<void(const std::string&)> access_log;  // one JSON line per request; null = off
   std::chrono::milliseconds sse_heartbeat{15000};      // a comment on a quiet event stream
   int max_event_streams = 1000;       // held-open event streams at once (503 beyond)
+  int max_queued_jobs = 16;           // background jobs waiting to run (429 beyond)
   int max_sessions = 10000;           // stored sessions (creating more is a 409)
   int max_running_sessions = 64;      // sessions with a run or step in progress (429 beyond)
   double session_retention_days = 0;  // > 0: ended sessions older than this are deleted
@@ -67,6 +69,7 @@ class App {
   // The threads a request's parallel loops (next-best-view candidates) borrow, shared by all.
   Executor& compute_pool() { return compute_pool_; }
   SessionManager& sessions() { return sessions_; }
+  JobManager& jobs() { return jobs_; }
   storage::Database& db() { return db_; }
   const AppOptions& options() const { return options_; }
   // Where uploads wait while they are imported: `<database>.imports/`, emptied at start (what
@@ -100,7 +103,8 @@ class App {
   CostGridCache cost_grids_;
   ThreadPool compute_pool_{
       std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, kMaxComputeThreads)};
-  SessionManager sessions_;  // last: its running sessions stop first
+  SessionManager sessions_;
+  JobManager jobs_;  // last: its running job stops first
   std::atomic<bool> draining_{false};
   std::atomic<int> event_streams_{0};
   std::string import_dir_;
@@ -109,6 +113,8 @@ class App {
 
 HttpResponse json_response(int status, const json& body);
 HttpResponse no_content();
+// A held-open text/event-stream response of `stream` (a retry hint first, heartbeats when quiet).
+HttpResponse event_stream_response(App& app, std::shared_ptr<ResponseStream> stream);
 
 // Route registration, one function per handler file.
 void register_system_routes(App& app);
@@ -117,5 +123,12 @@ void register_import_routes(App& app);
 void register_ism_routes(App& app);
 void register_nbv_routes(App& app);
 void register_session_routes(App& app);
+void register_job_routes(App& app);
+
+// A background job's work, by its kind (handlers_jobs.cpp).
+json run_job(App& app, const JobContext& ctx);
+// POST …/model with a trainer that runs as a job: 202 and the job (handlers_jobs.cpp).
+HttpResponse queue_learning(App& app, const HttpRequest& req, const std::string& category,
+                            const json& body);
 
 }  // namespace asr::server

@@ -121,7 +121,8 @@ std::optional<HttpResponse> Authenticator::refuse(const HttpRequest& req,
                                                   bool metrics_need_token) const {
   if (req.query_param("access_token") && !takes_access_token(req.method, req.path))
     return problem(400,
-                   "access_token is taken only by event streams (GET /v1/sessions/{id}/events); "
+                   "access_token is taken only by event streams (GET /v1/sessions/{id}/events, "
+                   "GET /v1/jobs/{id}/events); "
                    "send the token as Authorization: Bearer TOKEN",
                    "access_token", req.path);
   if (!enabled()) return std::nullopt;
@@ -154,14 +155,17 @@ std::optional<HttpResponse> Authenticator::refuse(const HttpRequest& req,
 }
 
 bool takes_access_token(const std::string& method, const std::string& path) {
-  // GET /v1/sessions/{id}/events
-  const std::string prefix = "/v1/sessions/", suffix = "/events";
-  if ((method != "GET" && method != "HEAD") || !starts_with(path, prefix.c_str()) ||
-      path.size() <= prefix.size() + suffix.size() ||
-      path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
-    return false;
-  const auto id = path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
-  return id.find('/') == std::string::npos;
+  // GET /v1/sessions/{id}/events and GET /v1/jobs/{id}/events
+  if (method != "GET" && method != "HEAD") return false;
+  const std::string suffix = "/events";
+  for (const std::string prefix : {"/v1/sessions/", "/v1/jobs/"}) {
+    if (!starts_with(path, prefix.c_str()) || path.size() <= prefix.size() + suffix.size() ||
+        path.compare(path.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const auto id = path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
+    return id.find('/') == std::string::npos;
+  }
+  return false;
 }
 
 bool is_loopback_host(const std::string& host) {

@@ -3,6 +3,7 @@
 #include "engine/ism/recognizer.hpp"
 #include "engine/ism/trainer.hpp"
 #include "engine/prediction/scene_sampler.hpp"
+#include "engine/topology/combinatorial_trainer.hpp"
 #include "server/json_io.hpp"
 #include "storage/model_store.hpp"
 
@@ -20,6 +21,26 @@ constexpr std::size_t kMaxCategoriesPerRequest = 1000;
 
 ism::TrainerParameters read_trainer_parameters(const json& body);
 json write_trainer_parameters(const ism::TrainerParameters& p);
+// The trainers of POST …/model: the heuristic (synchronous) or the relation-topology optimiser
+// (a job).
+enum class Trainer { Heuristic, Combinatorial };
+inline constexpr EnumNames<Trainer, 2> kTrainerNames{
+    {{{Trainer::Heuristic, "heuristic"}, {Trainer::Combinatorial, "combinatorial"}}}};
+// The body's "trainer" (heuristic when absent); 422 naming /trainer for another name.
+Trainer read_trainer(const json& body);
+// A job's deadline from the body's deadline_s (default kDefaultLearningDeadlineS).
+constexpr double kDefaultLearningDeadlineS = 900.0;
+constexpr double kMaxLearningDeadlineS = 86400.0;
+double read_learning_deadline(const json& body);
+// The optimiser's parameters from a POST …/model body (fields at the top level, each named in
+// the 422 of a bad value).
+topology::CombinatorialParameters read_combinatorial_parameters(const json& body);
+json write_combinatorial_parameters(const topology::CombinatorialParameters& p);
+// The optimiser's outcome as a stored model remembers it: cost terms, bounds, relations.
+json write_combinatorial_outcome(const topology::CombinatorialResult& r);
+// The relations an ISM tree models, as pairs of objects (the viewer's topology graph).
+json write_relations(const ism::IsmTree& tree);
+
 // What learning measured per object (the POST …/model answer's "tracks").
 json write_track_reports(const std::vector<ism::TrackReport>& report);
 

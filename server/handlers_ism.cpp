@@ -35,7 +35,9 @@ std::vector<std::string> rotation_invariant_types(App& app) {
 }
 
 HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
-  const json body = parse_optional_json_body(req);
+  json body = parse_optional_json_body(req);
+  if (read_trainer(body) == Trainer::Combinatorial) return queue_learning(app, req, name, body);
+  if (body.is_object()) body.erase("trainer");
   ism::TrainerParameters params = read_trainer_parameters(body);
   params.stop = req.stop;
   scene::Demonstration demo;

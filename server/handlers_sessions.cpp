@@ -50,16 +50,10 @@ HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
                        " event streams; poll with Accept: application/json or retry later",
                    "", req.path);
   // One held-open response: the stored events, then each new one, then `end`.
-  HttpResponse r;
-  r.content_type = "text/event-stream";
-  r.headers.emplace_back("Cache-Control", "no-cache");
-  r.headers.emplace_back("X-Accel-Buffering", "no");
-  r.body = "retry: 1000\n\n";
-  r.stream = std::make_shared<SessionEventStream>(
-      app.sessions(), id, after, req.query_param("limit") ? limit : 0, app.event_stream_counter());
-  r.heartbeat = ": heartbeat\n\n";
-  r.heartbeat_interval = app.options().sse_heartbeat;
-  return r;
+  return event_stream_response(
+      app, std::make_shared<SessionEventStream>(app.sessions(), id, after,
+                                                req.query_param("limit") ? limit : 0,
+                                                app.event_stream_counter()));
 }
 
 }  // namespace

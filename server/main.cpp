@@ -137,6 +137,7 @@ int serve(const asr::server::ServeConfig& cfg) {
   else
     std::cerr << "asr-server: viewer at http://" << cfg.host << ":" << port << "/ui/ (from "
               << options.web_root << ")" << std::endl;
+  app.jobs().recover(cfg.resume);
   if (cfg.resume) app.sessions().resume_interrupted();
   server.run(/*handle_signals=*/true);
   std::cerr << "asr-server: stopped" << std::endl;

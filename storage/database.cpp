@@ -175,12 +175,33 @@ constexpr const char* kSchemaV6 = R"SQL(
 ALTER TABLE sessions ADD COLUMN running INTEGER NOT NULL DEFAULT 0;
 )SQL";
 
+// Version 7: background jobs (learning a model by topology optimisation): what was asked, how
+// far it got and how it ended, so that a job survives a restart (resumed or ended interrupted).
+constexpr const char* kSchemaV7 = R"SQL(
+CREATE TABLE jobs (
+  id TEXT PRIMARY KEY,
+  kind TEXT NOT NULL,
+  category TEXT NOT NULL,
+  state TEXT NOT NULL,
+  request TEXT NOT NULL,
+  progress TEXT NOT NULL DEFAULT '{}',
+  result TEXT NOT NULL DEFAULT '{}',
+  error TEXT NOT NULL DEFAULT '',
+  attempts INTEGER NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now')),
+  started_at TEXT NOT NULL DEFAULT '',
+  finished_at TEXT NOT NULL DEFAULT '',
+  updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now'))
+);
+CREATE INDEX jobs_by_state ON jobs(state, created_at);
+)SQL";
+
 struct Migration {
   int version;
   const char* sql;
 };
-constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3},
-                                     {4, kSchemaV4}, {5, kSchemaV5}, {6, kSchemaV6}};
+constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4},
+                                     {5, kSchemaV5}, {6, kSchemaV6}, {7, kSchemaV7}};
 
 }  // namespace
 

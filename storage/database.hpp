@@ -12,7 +12,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 6;
+constexpr int kSchemaVersion = 7;
 
 class Database {
  public:

@@ -25,6 +25,7 @@ add_executable(unit_engine
   unit/engine/test_world_model.cpp
   unit/engine/test_coverage_search.cpp
   unit/engine/test_orientation.cpp
+  unit/engine/test_topology.cpp
 )
 target_link_libraries(unit_engine PRIVATE asr_catch_main asr_engine)
 target_compile_definitions(unit_engine PRIVATE ${ASR_TEST_DEFINES})
@@ -67,6 +68,7 @@ asr_http_test_binary(integration_http integration
   integration/test_bad_input.cpp
   integration/test_recognition.cpp
   integration/test_prediction.cpp
+  integration/test_jobs.cpp
   integration/test_nbv.cpp
   integration/test_sessions.cpp
   integration/test_cli.cpp

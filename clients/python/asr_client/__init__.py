@@ -148,6 +148,41 @@ class Client:
         """Learns (replaces) the category's ISM tree from its demonstrations."""
         return self.request("POST", "/v1/scene-categories/%s/model" % _q(category), parameters or None)
 
+    def learn_job(self, category: str, **parameters: Any) -> Json:
+        """Queues learning by relation-topology optimisation (trainer combinatorial): the job."""
+        return self.request("POST", "/v1/scene-categories/%s/model" % _q(category),
+                            dict(parameters, trainer="combinatorial"))
+
+    def get_job(self, job_id: str) -> Json:
+        return self.request("GET", "/v1/jobs/%s" % _q(job_id))
+
+    def list_jobs(self, limit: int = 100) -> List[Json]:
+        return self.request("GET", "/v1/jobs?limit=%d" % limit)["jobs"]
+
+    def cancel_job(self, job_id: str) -> Json:
+        return self.request("POST", "/v1/jobs/%s/cancel" % _q(job_id), {})
+
+    def iter_job(self, job_id: str) -> Iterator[Json]:
+        """The job as it changes (server-sent events), ending once it has ended; a lost
+        connection is opened again (each event is the whole job, so nothing is missed)."""
+        while True:
+            try:
+                for kind, data in self._sse("/v1/jobs/%s/events" % _q(job_id), {}):
+                    if kind == "end":
+                        return
+                    if kind == "job":
+                        yield json.loads(data)
+                return
+            except (ConnectionError, TimeoutError, urllib.error.URLError):
+                time.sleep(0.5)
+
+    def wait_job(self, job_id: str, on_progress: Optional[Any] = None) -> Json:
+        """Follows the job to its end (calling on_progress(job) on every change); the ended job."""
+        for job in self.iter_job(job_id):
+            if on_progress:
+                on_progress(job)
+        return self.get_job(job_id)
+
     def get_model(self, category: str) -> Json:
         return self.request("GET", "/v1/scene-categories/%s/model" % _q(category))
 
@@ -233,6 +268,30 @@ class Client:
                 raise TimeoutError("session %s still going after %s s" % (session_id, timeout_s))
             time.sleep(poll_s)
 
+    def _sse(self, path: str, headers: Dict[str, str]) -> Iterator[Any]:
+        """(event kind, data) of a text/event-stream response; ("heartbeat", "") for comments.
+        Raises ProblemError for an error answer, ConnectionError & co. when the stream breaks."""
+        h = dict(headers, Accept="text/event-stream")
+        if self.token:
+            h["Authorization"] = "Bearer " + self.token
+        req = urllib.request.Request(self.base_url + path, headers=h)
+        try:
+            with urllib.request.urlopen(req, timeout=max(self.timeout, 60)) as r:
+                kind, data = None, []
+                for raw in r:
+                    line = raw.decode().rstrip("\n")
+                    if line.startswith("event: "):
+                        kind = line[len("event: "):]
+                    elif line.startswith("data: "):
+                        data.append(line[len("data: "):])
+                    elif line.startswith(":"):
+                        yield "heartbeat", ""
+                    elif line == "" and data:
+                        yield kind, "\n".join(data)
+                        kind, data = None, []
+        except urllib.error.HTTPError as e:
+            raise ProblemError(e.code, json.loads(e.read() or b"{}")) from None
+
     def iter_events(self, session_id: str, after: int = 0, until_finished: bool = True) -> Iterator[Json]:
         """The session's events as server-sent events, from after `after`, as they happen: the
         server holds the response open and ends it with an `end` event once the session will add
@@ -240,30 +299,16 @@ class Client:
         With until_finished=False, stops at the first quiet heartbeat instead of waiting."""
         last = after
         while True:
-            url = self.base_url + "/v1/sessions/%s/events" % _q(session_id)
-            h = {"Accept": "text/event-stream", "Last-Event-ID": str(last)}
-            if self.token:
-                h["Authorization"] = "Bearer " + self.token
-            req = urllib.request.Request(url, headers=h)
             try:
-                with urllib.request.urlopen(req, timeout=max(self.timeout, 60)) as r:
-                    kind, data = None, []
-                    for raw in r:
-                        line = raw.decode().rstrip("\n")
-                        if line.startswith("event: "):
-                            kind = line[len("event: "):]
-                        elif line.startswith("data: "):
-                            data.append(line[len("data: "):])
-                        elif line.startswith(":") and not until_finished:
-                            return  # a heartbeat: nothing new right now
-                        elif line == "" and data:
-                            if kind == "end":
-                                return
-                            event = json.loads("\n".join(data))
-                            last = event["id"]
-                            kind, data = None, []
-                            yield event
-            except urllib.error.HTTPError as e:
-                raise ProblemError(e.code, json.loads(e.read() or b"{}")) from None
+                for kind, data in self._sse("/v1/sessions/%s/events" % _q(session_id), {"Last-Event-ID": str(last)}):
+                    if kind == "heartbeat":
+                        if not until_finished:
+                            return  # nothing new right now
+                        continue
+                    if kind == "end":
+                        return
+                    event = json.loads(data)
+                    last = event["id"]
+                    yield event
             except (ConnectionError, TimeoutError, urllib.error.URLError):
                 time.sleep(0.5)  # the server went away: resume after the last event received

@@ -68,6 +68,55 @@ def _watch(client: Client, args: argparse.Namespace, session_id: str) -> int:
     return 0 if s["outcome"] in SUCCESS else 1
 
 
+def _job_line(job: Any) -> str:
+    p = job.get("progress", {})
+    line = "%-9s %-8s" % (job["state"], p.get("phase", ""))
+    if "evaluated" in p:
+        cap = max(1, p.get("max_evaluations", 1))
+        bar = int(20 * min(1.0, p["evaluated"] / cap))
+        line += " [%s%s] %d topologies" % ("#" * bar, "." * (20 - bar), p["evaluated"])
+        if p.get("best_cost") is not None:
+            line += ", best cost %.3f" % p["best_cost"]
+    if "elapsed_s" in p:
+        line += ", %.0f s" % p["elapsed_s"]
+    return line
+
+
+def _follow_job(client: Client, args: argparse.Namespace, job_id: str) -> int:
+    tty = sys.stdout.isatty() and not args.json
+
+    def show(job: Any) -> None:
+        if tty:
+            sys.stdout.write("\r" + ("%s: %s" % (job_id, _job_line(job)))[:110].ljust(110))
+            sys.stdout.flush()
+
+    job = client.wait_job(job_id, show)
+    if tty:
+        sys.stdout.write("\n")
+    result = job.get("result") or {}
+    text = "%s: %s" % (job_id, job["state"])
+    if job["state"] == "succeeded":
+        text += ", %s: %s ISMs, %s relations" % (job["category"], result.get("ism_count"), result.get("relation_count"))
+    elif job.get("error"):
+        text += " (%s)" % job["error"].get("detail", "")
+    _print(args, job, text)
+    return 0 if job["state"] == "succeeded" else 1
+
+
+def _job(client: Client, args: argparse.Namespace) -> int:
+    if args.action == "list":
+        jobs = client.list_jobs()
+        _print(args, jobs, "\n".join("%s %-12s %s" % (j["id"], j["category"], _job_line(j)) for j in jobs))
+        return 0
+    if not args.target:
+        return _usage_error("job %s needs the job id" % args.action)
+    if args.action == "watch":
+        return _follow_job(client, args, args.target)
+    job = client.cancel_job(args.target) if args.action == "cancel" else client.get_job(args.target)
+    _print(args, job, "%s: %s" % (job["id"], _job_line(job)))
+    return 0
+
+
 def _session(client: Client, args: argparse.Namespace) -> int:
     if args.action == "create":
         s = client.create_session(_load(args.target))
@@ -100,7 +149,15 @@ def _parser() -> argparse.ArgumentParser:
     imp.add_argument("--environment")
     imp.add_argument("--replace", action="store_true")
     imp.add_argument("--offset", help="X,Y,Z in metres")
-    sub.add_parser("learn", help="learn a category's ISM tree").add_argument("category")
+    learn = sub.add_parser("learn", help="learn a category's ISM tree")
+    learn.add_argument("category")
+    learn.add_argument("--optimise", action="store_true",
+                       help="by relation-topology optimisation (a job, with a progress bar)")
+    learn.add_argument("--seed", type=int, help="--optimise: the seed (same seed, same tree)")
+    learn.add_argument("--search", choices=["record_hunt", "hill_climbing", "annealing"])
+    job = sub.add_parser("job", help="background jobs")
+    job.add_argument("action", choices=["show", "watch", "cancel", "list"])
+    job.add_argument("target", nargs="?", help="the job id (not for list)")
     for name in ("recognize", "predict", "nbv"):
         sub.add_parser(name, help="POST the request in FILE.json").add_argument("file")
     sess = sub.add_parser("session", help="ASR sessions")
@@ -131,8 +188,14 @@ def main(argv: Optional[List[str]] = None) -> int:
                 r = client.import_file(f, environment=args.environment, replace=args.replace, offset=offset)
                 _print(args, r, "%s: %s, categories %s, skipped %s" % (f, r.get("kind"), r.get("categories"), r.get("skipped")))
         elif args.command == "learn":
-            r = client.learn(args.category)
-            _print(args, r, "%s: learned, %s ISMs" % (args.category, r.get("ism_count")))
+            if not args.optimise:
+                r = client.learn(args.category)
+                _print(args, r, "%s: learned, %s ISMs" % (args.category, r.get("ism_count")))
+                return 0
+            options = {k: v for k, v in (("seed", args.seed), ("search", args.search)) if v is not None}
+            return _follow_job(client, args, client.learn_job(args.category, **options)["id"])
+        elif args.command == "job":
+            return _job(client, args)
         elif args.command == "recognize":
             _print(args, client.request("POST", "/v1/recognize", _load(args.file)))
         elif args.command == "predict":

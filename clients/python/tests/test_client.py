@@ -60,6 +60,33 @@ class ClientTest(unittest.TestCase):
         p = self.asr.predict({"objects": [CUP], "categories": ["py_table"], "sample_size": 5, "seed": 1})
         self.assertTrue(all(x["type"] == "PlateDeep" for x in p["predictions"]))
 
+    def test_learning_job_with_progress(self):
+        self.asr.create_category("py_opt")
+        snapshots = []
+        for k in range(8):
+            d = 0.003 * k
+            snapshots.append({"objects": [
+                dict(CUP, pose={"position": [0.5 + d, 0.1, 0.75], "orientation": [1, 0, 0, 0]}),
+                dict(PLATE, pose={"position": [0.6, 0.0 + d, 0.74], "orientation": [1, 0, 0, 0]}),
+                {"type": "Fork", "id": "1", "pose": {"position": [0.7, 0.05, 0.74 + d], "orientation": [1, 0, 0, 0]}}]})
+        self.asr.add_demonstration("py_opt", snapshots)
+        job = self.asr.learn_job("py_opt", seed=3)
+        self.assertIn(job["state"], ("queued", "running"))
+        seen = []
+        done = self.asr.wait_job(job["id"], seen.append)
+        self.assertEqual(done["state"], "succeeded", done.get("error"))
+        self.assertTrue(seen and seen[-1]["state"] == "succeeded")
+        model = self.asr.get_model("py_opt")
+        self.assertEqual(model["trainer"], "combinatorial")
+        self.assertEqual(model["parameters"]["seed"], 3)
+        self.assertEqual(model["relations"], done["result"]["relations"])
+        self.assertIn(job["id"], [j["id"] for j in self.asr.list_jobs()])
+        code, out, err = asrctl("--json", "learn", "py_opt", "--optimise", "--seed", "3")
+        self.assertEqual(code, 0, err)
+        self.assertEqual(json.loads(out)["result"]["relations"], model["relations"])  # same seed, same tree
+        code, out, _ = asrctl("job", "show", json.loads(out)["id"])
+        self.assertIn("succeeded", out)
+
     def test_object_types_and_imports(self):
         self.asr.put_object_type("PyMug", {"detection_seconds": 2.0})
         self.assertEqual(self.asr.patch_object_type("PyMug", {"rotation_invariant": True})["detection_seconds"], 2.0)

@@ -3,6 +3,7 @@
 import { api, listAll } from './api.js';
 import { typeColour } from './geometry.js';
 import { initialState } from './reducer.js';
+import { drawTopology } from './topology.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -23,6 +24,14 @@ export class Playground {
     $('pg-recognize').addEventListener('click', () => this.recognize().catch((e) => this.fail(e)));
     $('pg-predict').addEventListener('click', () => this.predict().catch((e) => this.fail(e)));
     $('pg-nbv').addEventListener('click', () => this.nextBestView().catch((e) => this.fail(e)));
+    $('pg-categories').addEventListener('change', () => this.showTopology().catch((e) => this.fail(e)));
+  }
+
+  // The relation topology of the first chosen category (its model's relations as a graph).
+  async showTopology() {
+    const [first] = this.categories();
+    const model = first ? await api('GET', `/v1/scene-categories/${encodeURIComponent(first)}/model`) : null;
+    drawTopology($('pg-topology'), model, typeColour);
   }
 
   async open() {

@@ -154,6 +154,12 @@ async function main() {
     await page.waitForFunction(() => document.querySelector('#pg-result').textContent.includes('utility') || document.querySelector('#pg-error').textContent, null, { timeout: 30000 });
     const pgError = await page.textContent('#pg-error');
     check(pgError === '', `playground next best view answers (${pgError || 'ok'})`);
+    // The chosen category's relation topology, drawn from its model's relations.
+    await page.selectOption('#pg-categories', 'Gedeck_Schrank_2');
+    await page.waitForFunction(() => document.querySelectorAll('#pg-topology line.relation').length > 0, null, { timeout: 10000 });
+    const drawn = await page.$$eval('#pg-topology line.relation', (l) => l.length);
+    const model = await page.evaluate(() => fetch('/v1/scene-categories/Gedeck_Schrank_2/model').then((r) => r.json()));
+    check(drawn === model.relation_count, `the topology graph draws every relation of the model (${drawn} of ${model.relation_count})`);
     await page.screenshot({ path: join(out, 'viewer-playground.png') });
 
     // Drawing 10,000 predictions (measured, not asserted).
