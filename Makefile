@@ -57,6 +57,8 @@ bench: build
 	$(BUILD_DIR)/bin/bench_sessions data
 	$(BUILD_DIR)/bin/bench_session_matrix data
 	$(BUILD_DIR)/bin/bench_topology data
+	$(BUILD_DIR)/bin/bench_topology data --sweep
+	$(BUILD_DIR)/bin/bench_topology data --weights
 	python3 bench/bench_streams.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 	python3 bench/bench_load.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 	python3 bench/bench_hostile.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt

@@ -2532,7 +2532,7 @@ components:
           type: integer
           minimum: 10
           maximum: 10000
-          default: 200
+          default: 100
         accept:
           type: number
           exclusiveMinimum: 0
@@ -2542,12 +2542,12 @@ components:
           type: integer
           minimum: 0
           maximum: 1000
-          default: 15
+          default: 10
         evaluation_snapshots:
           type: integer
           minimum: 4
           maximum: 1000
-          default: 30
+          default: 20
         predictions:
           type: integer
           minimum: 1
@@ -2562,7 +2562,7 @@ components:
           type: integer
           minimum: 1
           maximum: 1000
-          default: 30
+          default: 20
         restarts:
           type: integer
           minimum: 0

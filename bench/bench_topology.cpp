@@ -5,8 +5,9 @@
 // recognition time of a full snapshot, and the share of best-instance predictions within 5 and
 // 10 cm of a dropped object (every object of held-out snapshots, two folds).
 //
-// Usage: bench_topology [DATA_DIR] [--sweep]   (--sweep: learning time and quality of the
-// combinatorial trainer for a few evaluation budgets, the measurement behind its defaults)
+// Usage: bench_topology [DATA_DIR] [--sweep | --weights]   (--sweep: learning time and quality
+// of the combinatorial trainer for a few evaluation budgets; --weights: for a few cost weights;
+// the measurements behind its defaults)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -225,6 +226,21 @@ void compare(const std::string& category, const scene::Demonstration& demo,
   }
 }
 
+// The optimiser with `p` (timed), its tree measured, its topology's tree re-learnt per fold.
+Row optimised_row(const Fixture& f, const topology::CombinatorialParameters& p,
+                  const std::string& label) {
+  const auto t0 = Clock::now();
+  const auto found = topology::learn_tree_combinatorial(f.demo, p);
+  Row row{label};
+  row.learn_s = seconds_since(t0);
+  measure_tree(f, found.tree, row);
+  for (int parity = 0; parity < 2; ++parity) {
+    if (const auto t = tree_of(fold_of(f.demo, 1 - parity), found.topology))
+      measure_prediction(f, *t, parity, row);
+  }
+  return row;
+}
+
 // Learning time and quality of the optimiser for a few evaluation budgets.
 void sweep(const std::string& category, const scene::Demonstration& demo,
            const std::vector<std::string>& invariant, Executor* pool) {
@@ -239,19 +255,31 @@ void sweep(const std::string& category, const scene::Demonstration& demo,
     p.cost.evaluation_snapshots = b.evaluation_snapshots;
     p.cost.held_out = b.held_out;
     p.search.max_neighbours = b.max_neighbours;
-    const auto t0 = Clock::now();
-    const auto found = topology::learn_tree_combinatorial(demo, p);
-    const double s = seconds_since(t0);
-    Row row{"test_sets " + std::to_string(b.test_sets) + ", snapshots " +
-            std::to_string(b.evaluation_snapshots) + ", held out " + std::to_string(b.held_out) +
-            ", neighbours " + std::to_string(b.max_neighbours)};
-    measure_tree(f, found.tree, row);
-    for (int parity = 0; parity < 2; ++parity) {
-      if (const auto t = tree_of(fold_of(demo, 1 - parity), found.topology))
-        measure_prediction(f, *t, parity, row);
-    }
-    row.learn_s = s;
-    print_row(category, f.tracks.size(), row);
+    print_row(category, f.tracks.size(),
+              optimised_row(f, p,
+                            "test_sets " + std::to_string(b.test_sets) + ", snapshots " +
+                                std::to_string(b.evaluation_snapshots) + ", held out " +
+                                std::to_string(b.held_out) + ", neighbours " +
+                                std::to_string(b.max_neighbours)));
+  }
+}
+
+// The cost weights: the original's cost (γ = 0) against ours, and heavier weights on each term.
+void weights(const std::string& category, const scene::Demonstration& demo,
+             const std::vector<std::string>& invariant, Executor* pool) {
+  const Fixture f = make_fixture(demo, invariant);
+  struct Weights {
+    double alpha, beta, gamma;
+  };
+  for (const Weights w : {Weights{5, 1, 0}, Weights{5, 1, 1}, Weights{5, 1, 3}, Weights{5, 3, 1},
+                          Weights{10, 1, 1}}) {
+    auto p = defaults(invariant, pool);
+    p.cost.alpha = w.alpha;
+    p.cost.beta = w.beta;
+    p.cost.gamma = w.gamma;
+    char label[80];
+    std::snprintf(label, sizeof label, "alpha %g, beta %g, gamma %g", w.alpha, w.beta, w.gamma);
+    print_row(category, f.tracks.size(), optimised_row(f, p, label));
   }
 }
 
@@ -259,10 +287,12 @@ void sweep(const std::string& category, const scene::Demonstration& demo,
 
 int main(int argc, char** argv) {
   std::string data_dir = "data";
-  bool do_sweep = false;
+  bool do_sweep = false, do_weights = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--sweep") == 0)
       do_sweep = true;
+    else if (std::strcmp(argv[i], "--weights") == 0)
+      do_weights = true;
     else
       data_dir = argv[i];
   }
@@ -272,7 +302,9 @@ int main(int argc, char** argv) {
       "\n\n| category | objects | tree | relations | ISMs | learning | false positives | "
       "recognition ms (full snapshot) | predictions ≤ 5 cm | ≤ 10 cm |\n"
       "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|\n",
-      do_sweep ? " --sweep" : "");
+      do_sweep     ? " --sweep"
+      : do_weights ? " --weights"
+                   : "");
   for (const char* file : {"story_1.sqlite", "breakfast_merge.sqlite"}) {
     const auto path = std::filesystem::temp_directory_path() / "asr-bench-topology.sqlite";
     for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + s);
@@ -284,8 +316,8 @@ int main(int argc, char** argv) {
     const auto invariant = storage::rotation_invariant_types(*c);
     for (const auto& category : r.categories) {
       const auto demo = storage::load_category_demonstration(*c, category);
-      if (do_sweep) {
-        sweep(category, demo, invariant, &pool);
+      if (do_sweep || do_weights) {
+        (do_sweep ? sweep : weights)(category, demo, invariant, &pool);
         continue;
       }
       std::optional<ism::IsmTree> imported;

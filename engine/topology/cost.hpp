@@ -21,15 +21,18 @@
 namespace asr::topology {
 
 struct CostParameters {
-  int test_sets = 200;   // generated scenes; the valid ones are those fully meshed accepts
+  // The defaults: the fastest budget of bench_topology --sweep that learns every bundled
+  // category within 60 s on 2 cores with false positives and predictions close to a budget
+  // twice as large (docs/PERFORMANCE.md).
+  int test_sets = 100;   // generated scenes; the valid ones are those fully meshed accepts
   double accept = 0.99;  // a scene is recognised at this confidence or more
   double alpha = 5.0;    // weight of false positives
   double beta = 1.0;     // weight of recognition work
   double gamma = 1.0;    // weight of prediction error (ours; 0 = the original's cost)
-  int held_out = 15;     // held-out snapshots per fold whose objects are predicted back
+  int held_out = 10;     // held-out snapshots per fold whose objects are predicted back
   // The evaluations learn from at most this many snapshots (evenly spaced): their work grows
   // with the square of the votes per member. The final tree learns from all of them.
-  int evaluation_snapshots = 30;
+  int evaluation_snapshots = 20;
   int predictions = 3;  // predictions per dropped object
   int max_levels = 3;   // ISM levels a topology's tree may have
   std::uint64_t seed = 1;

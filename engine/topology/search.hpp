@@ -28,7 +28,7 @@ struct SearchParameters {
   Search search = Search::RecordHunt;
   Start start = Start::Random;
   std::optional<Topology> given;  // Start::Given
-  int max_neighbours = 30;        // sampled per step
+  int max_neighbours = 20;        // sampled per step
   int restarts = 0;               // hill climbing: further runs from random topologies
   double record_delta = 0.02;     // record hunt: δ₀
   double temperature = 1.0;       // annealing: T₀, ×cooling every `cooling_every` neighbours

@@ -45,7 +45,8 @@ void event_text(const std::string& input) {
   row.details = f[5];
   // Details are stored by the server's own writer (write_event_details): JSON objects. Text that
   // is not one stands for a row of another writer, which the event text need not repair.
-  if (!json::accept(row.details)) row.details = "{}";
+  // (A NUL ends nlohmann's input early: text with one is not a JSON text either.)
+  if (row.details.find('\0') != std::string::npos || !json::accept(row.details)) row.details = "{}";
   const std::string text = asr::server::write_session_event_text(row);
   const json back = json::parse(text, nullptr, false);
   require(back.is_object() && back["id"] == row.id);

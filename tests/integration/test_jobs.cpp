@@ -25,6 +25,14 @@ json quick(int seed = 5) {
           {"max_evaluations", 30}};
 }
 
+// Parameters that keep a job on Gedeck_Ende busy for minutes (to cancel, stop or queue behind).
+json slow() {
+  return {{"trainer", "combinatorial"},
+          {"test_sets", 2000},
+          {"evaluation_snapshots", 200},
+          {"held_out", 100}};
+}
+
 std::string submit(TestServer& s, const std::string& category, const json& body) {
   const auto r = s.post_json("/v1/scene-categories/" + category + "/model", body.dump());
   INFO(r.body);
@@ -147,8 +155,8 @@ TEST_CASE("cancel and deadline end a job and store nothing", "[http][jobs]") {
   TestServer s({"--db", import_story_db(dir)});
   const json before = model(s, "Gedeck_Ende");
   SECTION("cancel while running, and a queued job behind it") {
-    const std::string running = submit(s, "Gedeck_Ende", {{"trainer", "combinatorial"}});
-    const std::string queued = submit(s, "Gedeck_Ende", {{"trainer", "combinatorial"}});
+    const std::string running = submit(s, "Gedeck_Ende", slow());
+    const std::string queued = submit(s, "Gedeck_Ende", slow());
     wait_searching(s, running);
     const auto q = s.post_json("/v1/jobs/" + queued + "/cancel", "{}");
     REQUIRE(q.status == 200);
@@ -160,8 +168,9 @@ TEST_CASE("cancel and deadline end a job and store nothing", "[http][jobs]") {
     CHECK(s.post_json("/v1/jobs/" + running + "/cancel", "{}").status == 409);
   }
   SECTION("a deadline") {
-    const std::string id =
-        submit(s, "Gedeck_Ende", {{"trainer", "combinatorial"}, {"deadline_s", 1}});
+    json body = slow();
+    body["deadline_s"] = 1;
+    const std::string id = submit(s, "Gedeck_Ende", body);
     const json r = wait_ended(s, id, 60);
     CHECK(r["state"] == "failed");
     CHECK(r["error"]["status"] == 503);
@@ -177,7 +186,7 @@ TEST_CASE("a job cut short by a restart runs again, or ends interrupted with --n
   std::string id;
   {
     TestServer s({"--db", db});
-    id = submit(s, "Gedeck_Ende", {{"trainer", "combinatorial"}});
+    id = submit(s, "Gedeck_Ende", slow());
     wait_searching(s, id);
     CHECK(s.stop() == 0);  // the job is stopped, not ended
   }
@@ -242,11 +251,9 @@ TEST_CASE("a full job queue answers 429 and keeps what it has", "[http][jobs]") 
   TempDir dir;
   TestServer s({"--db", import_story_db(dir)});
   std::vector<std::string> ids;
-  for (int i = 0; i < 17; ++i)
-    ids.push_back(submit(s, "Gedeck_Ende", {{"trainer", "combinatorial"}}));
+  for (int i = 0; i < 17; ++i) ids.push_back(submit(s, "Gedeck_Ende", slow()));
   // One runs, sixteen wait: the next is refused.
-  const auto r = s.post_json("/v1/scene-categories/Gedeck_Ende/model",
-                             json{{"trainer", "combinatorial"}}.dump());
+  const auto r = s.post_json("/v1/scene-categories/Gedeck_Ende/model", slow().dump());
   CHECK(r.status == 429);
   for (auto it = ids.rbegin(); it != ids.rend(); ++it)
     CHECK(s.post_json("/v1/jobs/" + *it + "/cancel", "{}").status == 200);
