@@ -2526,7 +2526,7 @@ components:
           type: number
           minimum: 0
           maximum: 1000
-          default: 1
+          default: 3
           description: weight of the prediction error (ours; 0 is the original's cost)
         test_sets:
           type: integer

@@ -28,8 +28,10 @@ struct CostParameters {
   double accept = 0.99;  // a scene is recognised at this confidence or more
   double alpha = 5.0;    // weight of false positives
   double beta = 1.0;     // weight of recognition work
-  double gamma = 1.0;    // weight of prediction error (ours; 0 = the original's cost)
-  int held_out = 10;     // held-out snapshots per fold whose objects are predicted back
+  // Weight of prediction error (ours; 0 = the original's cost): 3 predicted best on the bundled
+  // categories, with fewer false positives in all than 1 (bench_topology --weights).
+  double gamma = 3.0;
+  int held_out = 10;  // held-out snapshots per fold whose objects are predicted back
   // The evaluations learn from at most this many snapshots (evenly spaced): their work grows
   // with the square of the votes per member. The final tree learns from all of them.
   int evaluation_snapshots = 20;
