@@ -128,7 +128,6 @@ void register_job_routes(App& app);
 // A background job's work, by its kind (handlers_jobs.cpp).
 json run_job(App& app, const JobContext& ctx);
 // POST …/model with a trainer that runs as a job: 202 and the job (handlers_jobs.cpp).
-HttpResponse queue_learning(App& app, const HttpRequest& req, const std::string& category,
-                            const json& body);
+HttpResponse queue_learning(App& app, const std::string& category, const json& body);
 
 }  // namespace asr::server

@@ -36,7 +36,7 @@ std::vector<std::string> rotation_invariant_types(App& app) {
 
 HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
   json body = parse_optional_json_body(req);
-  if (read_trainer(body) == Trainer::Combinatorial) return queue_learning(app, req, name, body);
+  if (read_trainer(body) == Trainer::Combinatorial) return queue_learning(app, name, body);
   if (body.is_object()) body.erase("trainer");
   ism::TrainerParameters params = read_trainer_parameters(body);
   params.stop = req.stop;

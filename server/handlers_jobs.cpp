@@ -161,8 +161,7 @@ json run_job(App& app, const JobContext& ctx) {
   throw InvalidArgument("/kind", "unknown job kind '" + excerpt(ctx.row.kind) + "'");
 }
 
-HttpResponse queue_learning(App& app, const HttpRequest& req, const std::string& category,
-                            const json& body) {
+HttpResponse queue_learning(App& app, const std::string& category, const json& body) {
   const auto params = read_combinatorial_parameters(body);  // 422 now, not in the job
   const double deadline = read_learning_deadline(body);
   {
@@ -180,7 +179,6 @@ HttpResponse queue_learning(App& app, const HttpRequest& req, const std::string&
   json job = app.jobs().submit("learn_model", category, request);
   auto res = json_response(202, job);
   res.headers.emplace_back("Location", "/v1/jobs/" + job["id"].get<std::string>());
-  (void)req;
   return res;
 }
 
