@@ -34,6 +34,9 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(pugixml REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(CLI11 REQUIRED)
 
 # ---- engine: algorithms and domain types (Eigen only) ----
 add_library(asr_engine STATIC
@@ -77,7 +80,7 @@ add_library(asr_storage STATIC
   storage/session_store.cpp
   storage/job_store.cpp
   storage/idempotency_store.cpp
-  storage/import/xml_lite.cpp
+  storage/import/xml_reader.cpp
   storage/import/text_numbers.cpp
   storage/import/asr_ros_db.cpp
   storage/import/object_metadata.cpp
@@ -86,7 +89,7 @@ add_library(asr_storage STATIC
   storage/import/import_path.cpp
   storage/import/seed.cpp
 )
-target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3 yaml-cpp)
+target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3 yaml-cpp pugixml::pugixml)
 
 # ---- robot adapters: implementations of the engine's robot port ----
 add_library(asr_robot_adapters STATIC
@@ -132,7 +135,7 @@ add_library(asr_server_lib STATIC
   server/event_stream.cpp
   server/event_text_cache.cpp
   server/static_files.cpp
-  server/sha256.cpp
+  server/digest.cpp
   server/auth.cpp
   server/sim_world.cpp
   server/sim_robot_service.cpp
@@ -148,7 +151,8 @@ add_library(asr_server_lib STATIC
 )
 target_link_libraries(asr_server_lib
   PUBLIC asr_engine asr_storage asr_robot_adapters Boost::boost nlohmann_json::nlohmann_json
-         Threads::Threads)
+         Threads::Threads
+  PRIVATE OpenSSL::Crypto)
 target_compile_definitions(asr_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
 
 add_executable(asr-server server/main.cpp)

@@ -5,7 +5,7 @@ ARG BASE=debian:12.8-slim
 FROM ${BASE} AS build
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
       cmake ninja-build g++ libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev \
-      libyaml-cpp-dev \
+      libyaml-cpp-dev libpugixml-dev libcli11-dev libssl-dev \
       nodejs npm ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -24,7 +24,7 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DASR_BUILD_TESTS=OF
     && cmake --build build --target asr-server web_assets
 
 FROM ${BASE}
-RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends libsqlite3-0 libyaml-cpp0.7 \
+RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends libsqlite3-0 libyaml-cpp0.7 libpugixml1v5 libssl3 \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --system --uid 10001 --home-dir /var/lib/asr --shell /usr/sbin/nologin asr \
     && mkdir -p /var/lib/asr && chown asr:asr /var/lib/asr

@@ -6,8 +6,9 @@ set -euo pipefail
 PACKAGES=(
   cmake ninja-build make g++ pkg-config
   libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev catch2
-  # parsers of untrusted input and the command line: ROS map YAML
-  libyaml-cpp-dev
+  # libraries that do a job better than our own code would: ROS map YAML, the XML of asr-ros
+  # files (untrusted uploads), the command line, token digests (OpenSSL)
+  libyaml-cpp-dev libpugixml-dev libcli11-dev libssl-dev
   sqlite3 curl jq python3 nodejs npm
   # the viewer's end-to-end test (clients/web): headless Chromium driven by playwright-core
   chromium

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "server/http_server.hpp"
-#include "server/sha256.hpp"
+#include "server/digest.hpp"
 
 namespace asr::server {
 

@@ -18,7 +18,7 @@
 #include "server/http_conventions.hpp"
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
-#include "server/sha256.hpp"
+#include "server/digest.hpp"
 #include "server/sim_robot_service.hpp"
 #include "server/static_files.hpp"
 #include "storage/database.hpp"

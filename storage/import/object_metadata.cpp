@@ -7,7 +7,7 @@
 #include "engine/scene/observation.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/text_numbers.hpp"
-#include "storage/import/xml_lite.hpp"
+#include "storage/import/xml_reader.hpp"
 #include "storage/object_type_store.hpp"
 
 namespace asr::storage {

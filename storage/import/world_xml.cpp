@@ -5,7 +5,7 @@
 #include "storage/environment_store.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/text_numbers.hpp"
-#include "storage/import/xml_lite.hpp"
+#include "storage/import/xml_reader.hpp"
 
 namespace asr::storage {
 

@@ -5,7 +5,7 @@
 #include <catch2/catch.hpp>
 #include <fstream>
 
-#include "server/sha256.hpp"
+#include "server/digest.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/test_server.hpp"
 

@@ -8,7 +8,7 @@
 #include "storage/database.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/import/importers.hpp"
-#include "storage/import/xml_lite.hpp"
+#include "storage/import/xml_reader.hpp"
 #include "storage/model_store.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
@@ -351,9 +351,36 @@ TEST_CASE("the XML reader is strict", "[import]") {
   CHECK_THROWS_AS(storage::xml::parse("<a>"), InvalidArgument);
   CHECK_THROWS_AS(storage::xml::parse("<a></a><b/>"), InvalidArgument);
   CHECK_THROWS_AS(storage::xml::parse("<a x=1></a>"), InvalidArgument);
+  CHECK_THROWS_AS(storage::xml::parse(""), InvalidArgument);
   std::string deep;
   for (int i = 0; i < 100; ++i) deep += "<a>";
+  for (int i = 0; i < 100; ++i) deep += "</a>";
   CHECK_THROWS_AS(storage::xml::parse(deep), InvalidArgument);
+  std::string shallow;  // exactly the limit is fine
+  for (int i = 0; i < storage::xml::kMaxDepth; ++i) shallow += "<a>";
+  for (int i = 0; i < storage::xml::kMaxDepth; ++i) shallow += "</a>";
+  CHECK(storage::xml::parse(shallow).name == "a");
+}
+
+TEST_CASE("the XML reader understands character references and CDATA", "[import]") {
+  const auto e = storage::xml::parse("<a n=\"&#67;up&#x21;\">1&#32;2<![CDATA[ <3> ]]></a>");
+  CHECK(*e.attribute("n") == "Cup!");
+  CHECK(e.text == "1 2 <3> ");
+}
+
+TEST_CASE("the XML reader never expands a DTD's entities", "[import]") {
+  // The classic entity bomb: ten levels of ten references each. Skipped unread, the reference
+  // stays text of a few bytes.
+  std::string doc = "<?xml version=\"1.0\"?><!DOCTYPE a [<!ENTITY l0 \"lol\">";
+  for (int i = 1; i < 10; ++i) {
+    doc += "<!ENTITY l" + std::to_string(i) + " \"";
+    for (int k = 0; k < 10; ++k) doc += "&l" + std::to_string(i - 1) + ";";
+    doc += "\">";
+  }
+  doc += "]><a>&l9;</a>";
+  const auto e = storage::xml::parse(doc);
+  CHECK(e.name == "a");
+  CHECK(e.text.size() < 16);
 }
 
 // Found by tests/fuzz/fuzz_ros_map: an ASCII (P2) map whose samples are not numbers made
