@@ -147,12 +147,14 @@ add_library(asr_server_lib STATIC
   server/http_conventions.cpp
   server/pagination.cpp
   server/config.cpp
+  server/cli.cpp
+  server/did_you_mean.cpp
   ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp
 )
 target_link_libraries(asr_server_lib
   PUBLIC asr_engine asr_storage asr_robot_adapters Boost::boost nlohmann_json::nlohmann_json
          Threads::Threads
-  PRIVATE OpenSSL::Crypto)
+  PRIVATE OpenSSL::Crypto CLI11::CLI11)
 target_compile_definitions(asr_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
 
 add_executable(asr-server server/main.cpp)

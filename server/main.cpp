@@ -14,11 +14,11 @@
 #include "robot_adapters/http/http_transport.hpp"
 #include "server/app.hpp"
 #include "server/auth.hpp"
-#include "server/config.hpp"
+#include "server/cli.hpp"
+#include "server/digest.hpp"
 #include "server/http_conventions.hpp"
 #include "server/http_server.hpp"
 #include "server/problem.hpp"
-#include "server/digest.hpp"
 #include "server/sim_robot_service.hpp"
 #include "server/static_files.hpp"
 #include "storage/database.hpp"
@@ -240,50 +240,40 @@ int seed(const asr::server::SeedConfig& cfg) {
   return 0;
 }
 
+int hash_token(const asr::server::HashTokenConfig& cfg) {
+  std::cout << asr::server::to_hex(asr::server::sha256(cfg.token)) << std::endl;
+  return 0;
+}
+
+int run(const asr::server::CommandConfig& command) {
+  return std::visit(
+      [](const auto& cfg) {
+        using T = std::decay_t<decltype(cfg)>;
+        if constexpr (std::is_same_v<T, asr::server::ServeConfig>) return serve(cfg);
+        if constexpr (std::is_same_v<T, asr::server::ImportConfig>) return import_files(cfg);
+        if constexpr (std::is_same_v<T, asr::server::SeedConfig>) return seed(cfg);
+        if constexpr (std::is_same_v<T, asr::server::SimRobotConfig>) return sim_robot(cfg);
+        if constexpr (std::is_same_v<T, asr::server::HealthcheckConfig>) return healthcheck(cfg);
+        if constexpr (std::is_same_v<T, asr::server::HashTokenConfig>) return hash_token(cfg);
+      },
+      command);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   // A reader of our output that went away (a pipe closed by a supervisor, `| head`) is no reason
   // to die: the write fails instead of the process.
   ::signal(SIGPIPE, SIG_IGN);
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::cout << asr::server::usage();
-    return args.empty() ? 2 : 0;
-  }
-  if (args[0] == "--version") {
-    std::cout << "asr-server 0.1.0" << std::endl;
-    return 0;
-  }
-  const std::string command = args[0];
-  args.erase(args.begin());
-  const std::string help = asr::server::command_usage(command);
-  for (const auto& a : args) {
-    if (!help.empty() && (a == "--help" || a == "-h")) {
-      std::cout << help;
-      return 0;
-    }
+  const auto parsed = asr::server::parse_command_line({argv + 1, argv + argc});
+  if (const auto* exit = std::get_if<asr::server::CliExit>(&parsed)) {
+    (exit->code == 0 ? std::cout : std::cerr) << exit->text << std::flush;
+    return exit->code;
   }
   try {
-    if (command == "serve") return serve(asr::server::parse_serve_args(args));
-    if (command == "import") return import_files(asr::server::parse_import_args(args));
-    if (command == "seed") return seed(asr::server::parse_seed_args(args));
-    if (command == "sim-robot") return sim_robot(asr::server::parse_sim_robot_args(args));
-    if (command == "healthcheck") return healthcheck(asr::server::parse_healthcheck_args(args));
-    if (command == "hash-token") {
-      if (!args.empty() && args[0] == "--")
-        args.erase(args.begin());  // a token beginning with -
-      else if (!args.empty() && args[0].rfind("-", 0) == 0)
-        throw std::invalid_argument("unknown option '" + args[0] + "' for hash-token");
-      if (args.size() != 1 || args[0].empty())
-        throw std::invalid_argument("hash-token takes one token");
-      std::cout << asr::server::to_hex(asr::server::sha256(args[0])) << std::endl;
-      return 0;
-    }
-    std::cerr << "asr-server: unknown command '" << command << "'\n\n" << asr::server::usage();
-    return 2;
+    return run(std::get<asr::server::CommandConfig>(parsed));
   } catch (const std::invalid_argument& e) {
-    std::cerr << "asr-server: " << e.what() << "\n(see asr-server --help)" << std::endl;
+    std::cerr << "asr-server: " << e.what() << std::endl;
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "asr-server: " << e.what() << std::endl;

@@ -17,14 +17,15 @@ namespace {
 const std::string kBin = ASR_SERVER_BIN;
 const std::string kManifest = std::string(ASR_SOURCE_DIR) + "/data/demo-data.txt";
 
-// The subcommands the top-level usage lists ("  asr-server NAME ...").
+// The subcommands the top-level usage lists (under "Commands:", "  NAME  summary").
 std::set<std::string> listed_commands() {
   const auto [code, out] = run_command(kBin + " --help");
   REQUIRE(code == 0);
   std::set<std::string> names;
-  const std::regex line(R"(^  asr-server ([a-z][a-z-]*))");
-  std::istringstream in(out);
+  const std::regex line(R"(^  ([a-z][a-z-]*)  +\S)");
+  std::istringstream in(out.substr(out.find("Commands:")));
   for (std::string l; std::getline(in, l);) {
+    if (l.empty() && !names.empty()) break;  // the end of the list
     std::smatch m;
     if (std::regex_search(l, m, line)) names.insert(m[1]);
   }
@@ -65,6 +66,84 @@ TEST_CASE("every subcommand answers --help with its usage and exit 0", "[cli]") 
   CHECK(run_command(kBin + " 2>&1").first == 2);
   CHECK(run_command(kBin + " --help").first == 0);
   CHECK(run_command(kBin + " frobnicate 2>&1").first == 2);
+}
+
+TEST_CASE("a mistyped command or option is a short error that says what was meant", "[cli]") {
+  const auto lines = [](const std::string& text) {
+    return std::count(text.begin(), text.end(), '\n');
+  };
+  {
+    const auto [code, out] = run_command(kBin + " serv 2>&1");
+    CHECK(code == 2);
+    CHECK(out.find("unknown command 'serv' (did you mean serve?)") != std::string::npos);
+    CHECK(lines(out) <= 2);  // the error stays on screen: no help text after it
+  }
+  {
+    const auto [code, out] = run_command(kBin + " serve --max-event-stream 5 2>&1");
+    CHECK(code == 2);
+    CHECK(out.find("(did you mean --max-event-streams?)") != std::string::npos);
+    CHECK(out.find("asr-server serve --help") != std::string::npos);
+    CHECK(lines(out) <= 2);
+  }
+  {
+    const auto [code, out] = run_command(kBin + " import --environmnet x f.xml 2>&1");
+    CHECK(code == 2);
+    CHECK(out.find("did you mean --environment?") != std::string::npos);
+  }
+  {  // nothing close: no guess
+    const auto [code, out] = run_command(kBin + " serve --frobnicate 2>&1");
+    CHECK(code == 2);
+    CHECK(out.find("unknown option '--frobnicate'") != std::string::npos);
+    CHECK(out.find("did you mean") == std::string::npos);
+  }
+}
+
+TEST_CASE("numbers on the command line are decimal, finite and in range", "[cli]") {
+  for (const char* bad :
+       {"--port 0x10", "--port 70000", "--port 08x", "--workers -1", "--compute-deadline nan",
+        "--compute-deadline inf", "--compute-deadline 0", "--session-retention-days 1e9"}) {
+    INFO(bad);
+    const auto [code, out] = run_command(kBin + " serve " + bad + " 2>&1");
+    CHECK(code == 2);
+    const std::string flag = std::string(bad).substr(0, std::string(bad).find(' '));
+    CHECK(out.find(flag + ":") != std::string::npos);  // the message names the flag
+  }
+}
+
+TEST_CASE("a bad ASR_* variable is named in the error", "[cli]") {
+  const auto [code, out] = run_command("ASR_MAX_EVENT_STREAMS=0 " + kBin + " serve 2>&1");
+  CHECK(code == 2);
+  CHECK(out.find("--max-event-streams") != std::string::npos);
+  CHECK(out.find("(from ASR_MAX_EVENT_STREAMS)") != std::string::npos);
+  // The flag wins over the variable, and then the variable is not blamed.
+  const auto [code2, out2] = run_command("ASR_PORT=1 " + kBin + " serve --port 99999 2>&1");
+  CHECK(code2 == 2);
+  CHECK(out2.find("(from ASR_PORT)") == std::string::npos);
+}
+
+TEST_CASE("every serve flag has an ASR_* variable, a default and a line of help", "[cli]") {
+  const auto [code, out] = run_command(kBin + " serve --help");
+  REQUIRE(code == 0);
+  const std::regex option_line(R"(^ +(--[a-z-]+)(.*)$)");
+  std::istringstream in(out);
+  std::set<std::string> variables;
+  int options = 0;
+  for (std::string l; std::getline(in, l);) {
+    std::smatch m;
+    if (!std::regex_search(l, m, option_line)) continue;
+    ++options;
+    INFO(l);
+    const std::string rest = m[2];
+    const auto env = rest.find("(Env:ASR_");
+    CHECK(env != std::string::npos);
+    if (env != std::string::npos)
+      variables.insert(rest.substr(env + 5, rest.find(')', env) - env - 5));
+  }
+  CHECK(options >= 25);
+  CHECK(variables.size() == static_cast<std::size_t>(options));  // one variable per flag
+  for (const char* v :
+       {"ASR_DB", "ASR_PORT", "ASR_MAX_EVENT_STREAMS", "ASR_TOKENS_FILE", "ASR_NO_RESUME"})
+    CHECK(variables.count(v) == 1);
 }
 
 TEST_CASE("seed imports the demo data into a new database, with the object metadata",
