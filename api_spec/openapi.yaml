@@ -3301,6 +3301,8 @@ components:
           type: boolean
         reason:
           type: [string, 'null']
+          enum: [null, no_active_predictions, no_orientation_within_tilt_limits, predictions_outside_map,
+                 no_view_with_utility, no_reachable_view, utility_below_minimum]
           description: why no view was found (null when found)
         view:
           oneOf:

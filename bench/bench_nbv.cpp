@@ -67,12 +67,12 @@ double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive
   nbv::NbvRequest ex = req;
   ex.parameters.max_iterations = 1;
   ex.parameters.hex_radius_m = exhaustive_r;
-  if (ours.found) ex.extra_views = {ours.view};
+  if (ours.found()) ex.extra_views = {ours.view};
   const auto t1 = std::chrono::steady_clock::now();
   const nbv::NbvResult best = nbv::plan(ex);
   const double ex_ms = ms_since(t1);
   const double quality =
-      (ours.found && best.rating > 0) ? best.extra_ratings.at(0) / best.rating : 0.0;
+      (ours.found() && best.rating > 0) ? best.extra_ratings.at(0) / best.rating : 0.0;
   char original[32] = "n/a", ratio[32] = "n/a";
   if (c.original_s > 0) {
     std::snprintf(original, sizeof original, "%.2f", c.original_s);

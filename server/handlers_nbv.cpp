@@ -236,8 +236,8 @@ HttpResponse next_best_view(App& app, const HttpRequest& req) {
     r.cost_grid = grid.get();
   }
   const nbv::NbvResult res = nbv::plan(r);
-  json out = {{"found", res.found},
-              {"reason", res.found ? json(nullptr) : json(res.reason)},
+  json out = {{"found", res.found()},
+              {"reason", res.found() ? json(nullptr) : json(nbv::kNbvStatusNames.name(res.status))},
               {"iterations", res.iterations},
               {"candidates_evaluated", res.candidates_evaluated},
               {"predictions_used", res.predictions_used}};

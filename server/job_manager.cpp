@@ -166,6 +166,10 @@ json JobManager::cancel(const std::string& id) {
     std::lock_guard lock(mutex_);
     const auto it = active_.find(id);
     if (it != active_.end()) job = it->second;
+    // A job whose end is being stored is still in memory: it has ended all the same.
+    if (job && job_ended(state_of(job->row)))
+      throw Conflict("job '" + id + "' has ended (" + job->row.state +
+                     "): there is nothing to cancel");
     if (job && state_of(job->row) == JobState::Running) {
       if (job->why == Job::Why::None) job->why = Job::Why::Cancel;
       job->stop.request_stop();

@@ -278,10 +278,11 @@ std::vector<Candidate> rate_positions(const PlanContext& ctx,
 
 // Pass 2 (§6.5–6.7, §6.11): inverse kinematics, movement costs, the object set and the reward of
 // each candidate. Returns the best of the first `grid_count`; the rest are the request's extra
-// views, whose ratings go to `extra_ratings`.
+// views, whose ratings go to `extra_ratings`. `below_minimum`: a reachable view was passed over
+// because its object set falls short of min_utility.
 std::optional<Rated> choose_best(const PlanContext& ctx, const std::vector<Candidate>& candidates,
                                  std::size_t grid_count, double u_max,
-                                 std::vector<double>& extra_ratings) {
+                                 std::vector<double>& extra_ratings, bool& below_minimum) {
   const NbvParameters& p = ctx.p;
   const auto& current = ctx.request.current;
   std::optional<Rated> best;
@@ -308,7 +309,10 @@ std::optional<Rated> choose_best(const PlanContext& ctx, const std::vector<Candi
     // that sees next to nothing must not hide a worthwhile one.
     double chosen_utility = 0.0;
     for (auto i : choice.chosen) chosen_utility += cand.utility[i];
-    if (chosen_utility < p.min_utility) continue;
+    if (chosen_utility < p.min_utility) {
+      below_minimum = true;
+      continue;
+    }
     if (!best || choice.rating > best->choice.rating)
       best = Rated{cand, *config, costs, std::move(choice)};
   }
@@ -317,7 +321,7 @@ std::optional<Rated> choose_best(const PlanContext& ctx, const std::vector<Candi
 
 // The refinement (§6.9): rate a hexagonal grid around the alignment point, move the point to the
 // best view and halve the grid, until the rating changes by less than ε or the radius or the
-// steps run out. The best view of the last step, or nullopt with result.reason set.
+// steps run out. The best view of the last step, or nullopt with result.status set.
 std::optional<Rated> refine(const PlanContext& ctx, Eigen::Vector2d a, NbvResult& result) {
   const NbvParameters& p = ctx.p;
   double r = p.hex_radius_m, half_extent = ctx.area.half_extent;
@@ -336,16 +340,19 @@ std::optional<Rated> refine(const PlanContext& ctx, Eigen::Vector2d a, NbvResult
     }
     const std::size_t grid_count = candidates.size();
     if (candidates.empty()) {
-      if (first) result.reason = "no_view_with_utility";
+      if (first) result.status = NbvStatus::NoViewWithUtility;
       break;
     }
     for (const auto& extra : ctx.request.extra_views)
       candidates.push_back(ctx.rater.rate_view(extra.position.head<2>(), extra.orientation));
     double u_max = 0.0;
     for (const auto& c : candidates) u_max = std::max(u_max, c.total);
-    auto best = choose_best(ctx, candidates, grid_count, u_max, result.extra_ratings);
+    bool below_minimum = false;
+    auto best =
+        choose_best(ctx, candidates, grid_count, u_max, result.extra_ratings, below_minimum);
     if (!best) {
-      if (first) result.reason = "no_reachable_view";
+      if (first)
+        result.status = below_minimum ? NbvStatus::UtilityBelowMinimum : NbvStatus::NoReachableView;
       break;
     }
     result.utility_max = u_max;
@@ -380,16 +387,12 @@ NbvResult describe(const PlanContext& ctx, const Rated& b, NbvResult result) {
   result.costs.recognition = tau_sum > 0 ? 1.0 - tau_chosen / tau_sum : 1.0;
   result.utility = u;
   result.rating = b.choice.rating;
-  if (u < ctx.p.min_utility) {
-    result.reason = "utility_below_minimum";
-    return result;
-  }
-  result.found = true;
+  result.status = u < ctx.p.min_utility ? NbvStatus::UtilityBelowMinimum : NbvStatus::Found;
   return result;
 }
 
-NbvResult not_found(NbvResult result, const char* reason) {
-  result.reason = reason;
+NbvResult not_found(NbvResult result, NbvStatus status) {
+  result.status = status;
   return result;
 }
 
@@ -402,14 +405,14 @@ NbvResult plan(const NbvRequest& request) {
   NbvResult result;
   const TypedPredictions cloud = with_types(active_predictions(request));
   result.predictions_used = cloud.predictions.size();
-  if (cloud.predictions.empty()) return not_found(result, "no_active_predictions");
+  if (cloud.predictions.empty()) return not_found(result, NbvStatus::NoActivePredictions);
   auto orientations =
       spiral_orientations(p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad);
-  if (orientations.empty()) return not_found(result, "no_orientation_within_tilt_limits");
+  if (orientations.empty()) return not_found(result, NbvStatus::NoOrientationWithinTiltLimits);
   const ViewRater rater(cloud, std::move(orientations), p);
   const Eigen::Vector2d a0 = robot::view_pose(p.robot, request.current).position.head<2>();
   const auto area = search_area(cloud.predictions, p.frustum.fcp_m, request.cost_grid, a0);
-  if (!area) return not_found(result, "predictions_outside_map");
+  if (!area) return not_found(result, NbvStatus::PredictionsOutsideMap);
   std::vector<double> tau;
   for (const auto& t : cloud.types) tau.push_back(tau_of(p, t));
   const PlanContext ctx{request, p, cloud, rater, std::move(tau), *area};

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/enum_names.hpp"
 #include "engine/common/executor.hpp"
 #include "engine/geometry/frustum.hpp"
 #include "engine/geometry/pose.hpp"
@@ -94,9 +95,29 @@ struct NbvRequest {
   Executor* executor = nullptr;
 };
 
+// How a planning call ended. Found is the only status with a view; every other says why none.
+enum class NbvStatus {
+  Found,
+  NoActivePredictions,            // every prediction's lines of sight are deactivated
+  NoOrientationWithinTiltLimits,  // no sampled orientation fits the PTU's tilt range
+  PredictionsOutsideMap,          // no free cell of the map near the predictions
+  NoViewWithUtility,              // no position sees a prediction
+  NoReachableView,                // views with utility, none of them reachable
+  UtilityBelowMinimum,            // the best view's utility is below min_utility
+};
+inline constexpr EnumNames<NbvStatus, 7> kNbvStatusNames{{{
+    {NbvStatus::Found, "found"},
+    {NbvStatus::NoActivePredictions, "no_active_predictions"},
+    {NbvStatus::NoOrientationWithinTiltLimits, "no_orientation_within_tilt_limits"},
+    {NbvStatus::PredictionsOutsideMap, "predictions_outside_map"},
+    {NbvStatus::NoViewWithUtility, "no_view_with_utility"},
+    {NbvStatus::NoReachableView, "no_reachable_view"},
+    {NbvStatus::UtilityBelowMinimum, "utility_below_minimum"},
+}}};
+
 struct NbvResult {
-  bool found = false;
-  std::string reason;  // when not found
+  NbvStatus status = NbvStatus::NoViewWithUtility;
+  bool found() const { return status == NbvStatus::Found; }
   geometry::Pose view;
   robot::RobotConfiguration configuration;
   std::vector<std::string> object_types;  // S*

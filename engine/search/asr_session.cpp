@@ -129,6 +129,17 @@ void AsrSession::emit(EventKind kind, const std::string& message, EventDetails d
   events_.push_back(std::move(e));
 }
 
+namespace {
+
+// Why a planning call found no view, for an event's message.
+std::string why_no_view(const nbv::NbvResult& r) {
+  if (r.status == nbv::NbvStatus::UtilityBelowMinimum)
+    return "best utility " + std::to_string(r.utility) + " below the minimum";
+  return std::string(nbv::kNbvStatusNames.name(r.status));
+}
+
+}  // namespace
+
 EventDetails AsrSession::view_details(const nbv::NbvResult& planned) const {
   EventDetails d;
   d.configuration = planned.configuration;
@@ -494,10 +505,8 @@ State AsrSession::next_best_view_calc() {
   req.parameters = config_.nbv;
   req.stop = stop_;
   nbv::NbvResult res = nbv::plan(req);
-  if (!res.found || res.utility < config_.nbv.min_utility) {
-    emit(EventKind::View, res.found ? "no next best view: best utility " +
-                                          std::to_string(res.utility) + " below the minimum"
-                                    : "no next best view: " + res.reason);
+  if (!res.found()) {
+    emit(EventKind::View, "no next best view: " + why_no_view(res));
     return State::ObjectPosePrediction;
   }
   const auto remaining = world_.not_yet_searched(res.view, res.object_types);
@@ -583,17 +592,16 @@ State AsrSession::direct_search() {
       req.parameters = config_.nbv;
       req.stop = stop_;
       const nbv::NbvResult res = nbv::plan(req);
-      if (!res.found || res.utility < config_.nbv.min_utility) {
+      if (!res.found()) {
         // The uninformed search comes next: its candidates are built now, before this step
         // changes anything (building them may stop the step).
         if (!informed_before_weak_) prepare_uninformed();
-        emit(EventKind::View, "informed search: no view (" +
-                                  (res.found ? std::string("utility below minimum") : res.reason) +
-                                  ", " + std::to_string(res.predictions_used) + " of " +
+        emit(EventKind::View, "informed search: no view (" + why_no_view(res) + ", " +
+                                  std::to_string(res.predictions_used) + " of " +
                                   std::to_string(req.predictions.size()) +
                                   " demonstrated poses left)");
       }
-      if (res.found && res.utility >= config_.nbv.min_utility) {
+      if (res.found()) {
         const auto types = world_.not_yet_searched(res.view, res.object_types);
         // Types the viewport filter drops were searched from (almost) here: count this view
         // against them too, so that the planner moves on (§6.11).
@@ -626,7 +634,7 @@ State AsrSession::direct_search() {
         robot::inverse_kinematics(config_.nbv.robot, v->view, robot_.state().configuration);
     if (!config) continue;
     nbv::NbvResult planned;
-    planned.found = true;
+    planned.status = nbv::NbvStatus::Found;
     planned.view = v->view;
     planned.configuration = *config;
     planned.object_types = v->types;

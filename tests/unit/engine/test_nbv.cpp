@@ -140,7 +140,7 @@ TEST_CASE("one tight cluster 2 m ahead: the view sees it and searches its type",
   const Eigen::Vector3d centre(2.0, 0.0, 0.75);
   auto req = request_at(start, cluster("Cup", centre, Eigen::Vector3d(-1, 0, 0.3), 40, 1));
   const auto res = plan(req);
-  REQUIRE(res.found);
+  REQUIRE(res.found());
   CHECK(res.object_types == std::vector<std::string>{"Cup"});
   CHECK(res.utility >= 0.1);
   CHECK(res.rating > 0.0);
@@ -168,7 +168,7 @@ TEST_CASE("two clusters: the nearer wins unless the farther has much more utilit
   auto far_preds = cluster("Plate", far, Eigen::Vector3d(1, -0.5, 0.3), 10, 3);
   preds.insert(preds.end(), far_preds.begin(), far_preds.end());
   const auto res = plan(request_at(start, preds));
-  REQUIRE(res.found);
+  REQUIRE(res.found());
   CHECK(res.object_types == std::vector<std::string>{"Cup"});
   // Far cluster much denser (utility sums over its predictions).
   // A farther (but not far: driving 4 m costs more than any utility gain with σ = 2 m) and
@@ -178,7 +178,7 @@ TEST_CASE("two clusters: the nearer wins unless the farther has much more utilit
   auto dense = cluster("Plate", behind, Eigen::Vector3d(1, -0.3, 0.3), 400, 5);
   preds2.insert(preds2.end(), dense.begin(), dense.end());
   const auto res2 = plan(request_at(start, preds2));
-  REQUIRE(res2.found);
+  REQUIRE(res2.found());
   CHECK(res2.object_types == std::vector<std::string>{"Plate"});
 }
 
@@ -216,7 +216,7 @@ TEST_CASE("NBV after invalidating its own view moves on, and eventually finds no
   bool ended = false;
   for (int round = 0; round < 60 && !ended; ++round) {
     const auto res = plan(req);
-    if (!res.found) {
+    if (!res.found()) {
       ended = true;
       break;
     }
@@ -252,8 +252,8 @@ TEST_CASE("NBV results do not depend on the thread count", "[nbv]") {
   ThreadPool pool(3);
   three.executor = &pool;
   const auto a = plan(one), b = plan(three);
-  REQUIRE(a.found);
-  CHECK(b.found);
+  REQUIRE(a.found());
+  CHECK(b.found());
   CHECK(a.view.is_approx(b.view, 0.0, 0.0));
   CHECK(a.rating == b.rating);
   CHECK(a.object_types == b.object_types);
@@ -393,7 +393,7 @@ TEST_CASE("the planner's reward of a candidate equals reward() of its object set
   NbvRequest req = request_at({0.2, 0.1, 0.3, 0, 0}, preds);
   req.parameters.detection_seconds = {{"T0", 1.0}, {"T1", 4.0}, {"T2", 2.5}};
   const auto res = plan(req);
-  REQUIRE(res.found);
+  REQUIRE(res.found());
   const TypedPredictions cloud = with_types(preds);
   const ViewRater rater(
       cloud,
@@ -412,4 +412,38 @@ TEST_CASE("the planner's reward of a candidate equals reward() of its object set
   std::vector<std::string> chosen;
   for (auto i : brute.chosen) chosen.push_back(cloud.types[i]);
   CHECK(chosen == res.object_types);
+}
+
+TEST_CASE("a planning call that finds no view says why, as a status", "[nbv]") {
+  const RobotConfiguration start{0, 0, 0, 0, 0};
+  const auto preds =
+      cluster("Cup", Eigen::Vector3d(2.0, 0.2, 0.8), Eigen::Vector3d(-1, 0, 0.2), 20, 9, 0.05);
+  SECTION("found") {
+    const auto res = plan(request_at(start, preds));
+    CHECK(res.status == NbvStatus::Found);
+    CHECK(res.found());
+  }
+  SECTION("every line of sight deactivated") {
+    auto req = request_at(start, preds);
+    for (auto& p : req.predictions) std::fill(p.active.begin(), p.active.end(), 0);
+    const auto res = plan(req);
+    CHECK(res.status == NbvStatus::NoActivePredictions);
+    CHECK_FALSE(res.found());
+  }
+  SECTION("a tilt range no orientation fits") {
+    auto req = request_at(start, preds);
+    req.parameters.orientation_samples = 8;
+    req.parameters.robot.tilt_min_rad = deg_to_rad(-0.1);
+    req.parameters.robot.tilt_max_rad = deg_to_rad(0.1);
+    CHECK(plan(req).status == NbvStatus::NoOrientationWithinTiltLimits);
+  }
+  SECTION("a minimum utility above the best view's") {
+    auto req = request_at(start, preds);
+    req.parameters.min_utility = 1e9;
+    const auto res = plan(req);
+    CHECK(res.status == NbvStatus::UtilityBelowMinimum);
+    CHECK_FALSE(res.found());
+  }
+  for (NbvStatus s : {NbvStatus::Found, NbvStatus::NoReachableView, NbvStatus::UtilityBelowMinimum})
+    CHECK(kNbvStatusNames.parse(kNbvStatusNames.name(s)) == s);
 }
