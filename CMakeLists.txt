@@ -91,10 +91,15 @@ add_library(asr_storage STATIC
 )
 target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3 yaml-cpp pugixml::pugixml)
 
+# ---- codec: typed JSON fields and the geometry both the API and the robot protocol write ----
+add_library(asr_codec STATIC
+  codec/json_fields.cpp
+  codec/geometry_json.cpp
+)
+target_link_libraries(asr_codec PUBLIC asr_engine nlohmann_json::nlohmann_json)
+
 # ---- robot adapters: implementations of the engine's robot port ----
 add_library(asr_robot_adapters STATIC
-  robot_adapters/protocol/json_fields.cpp
-  robot_adapters/protocol/geometry_json.cpp
   robot_adapters/protocol/robot_protocol.cpp
   robot_adapters/sim/sim_robot.cpp
   robot_adapters/http/http_transport.cpp
@@ -103,7 +108,7 @@ add_library(asr_robot_adapters STATIC
   robot_adapters/recording_port.cpp
   robot_adapters/adapter_factory.cpp
 )
-target_link_libraries(asr_robot_adapters PUBLIC asr_engine nlohmann_json::nlohmann_json
+target_link_libraries(asr_robot_adapters PUBLIC asr_engine asr_codec
   PRIVATE Boost::boost Threads::Threads)
 target_compile_definitions(asr_robot_adapters PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 
@@ -114,50 +119,59 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DI
   ${CMAKE_SOURCE_DIR}/api_spec/robot-protocol.yaml)
 file(READ ${CMAKE_SOURCE_DIR}/api_spec/openapi.yaml ASR_OPENAPI_YAML)
 file(READ ${CMAKE_SOURCE_DIR}/api_spec/robot-protocol.yaml ASR_ROBOT_PROTOCOL_YAML)
-configure_file(server/openapi_spec.cpp.in ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp @ONLY)
+configure_file(server/api/openapi_spec.cpp.in ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp @ONLY)
+# server/http: the generic HTTP transport (server, router, problems, conventions, auth, metrics,
+# static files, JSON bodies); it knows no resource of the API.
+add_library(asr_http STATIC
+  server/http/http_server.cpp
+  server/http/router.cpp
+  server/http/json_io.cpp
+  server/http/problem.cpp
+  server/http/metrics.cpp
+  server/http/static_files.cpp
+  server/http/digest.cpp
+  server/http/auth.cpp
+  server/http/http_conventions.cpp
+  server/http/pagination.cpp
+)
+target_link_libraries(asr_http
+  PUBLIC asr_engine asr_codec Boost::boost nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE OpenSSL::Crypto)
+target_compile_definitions(asr_http PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
+
+# server/service (sessions, jobs, caches), server/api (the resources: thin handlers and their
+# codecs), server/sim (asr-server sim-robot), server/cli (the command line).
 add_library(asr_server_lib STATIC
-  server/http_server.cpp
-  server/router.cpp
-  server/json_io.cpp
-  server/problem.cpp
-  server/metrics.cpp
-  server/codecs.cpp
-  server/handlers_system.cpp
-  server/handlers_catalog.cpp
-  server/handlers_import.cpp
-  server/handlers_ism.cpp
-  server/handlers_nbv.cpp
-  server/cost_grid_cache.cpp
-  server/session_codec.cpp
-  server/session_executor.cpp
-  server/session_manager.cpp
-  server/job_manager.cpp
-  server/event_stream.cpp
-  server/event_text_cache.cpp
-  server/static_files.cpp
-  server/digest.cpp
-  server/auth.cpp
-  server/sim_world.cpp
-  server/sim_robot_service.cpp
-  server/handlers_sessions.cpp
-  server/handlers_jobs.cpp
-  server/codecs_ism.cpp
-  server/recognizer_cache.cpp
-  server/app.cpp
-  server/http_conventions.cpp
-  server/pagination.cpp
-  server/config.cpp
-  server/cli.cpp
-  server/did_you_mean.cpp
+  server/service/cost_grid_cache.cpp
+  server/service/recognizer_cache.cpp
+  server/service/session_executor.cpp
+  server/service/session_manager.cpp
+  server/service/job_manager.cpp
+  server/service/sim_world.cpp
+  server/api/app.cpp
+  server/api/codecs.cpp
+  server/api/codecs_ism.cpp
+  server/api/session_codec.cpp
+  server/api/event_stream.cpp
+  server/api/event_text_cache.cpp
+  server/api/handlers_system.cpp
+  server/api/handlers_catalog.cpp
+  server/api/handlers_import.cpp
+  server/api/handlers_ism.cpp
+  server/api/handlers_nbv.cpp
+  server/api/handlers_sessions.cpp
+  server/api/handlers_jobs.cpp
+  server/sim/sim_robot_service.cpp
+  server/cli/config.cpp
+  server/cli/cli.cpp
+  server/cli/did_you_mean.cpp
   ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp
 )
 target_link_libraries(asr_server_lib
-  PUBLIC asr_engine asr_storage asr_robot_adapters Boost::boost nlohmann_json::nlohmann_json
-         Threads::Threads
-  PRIVATE OpenSSL::Crypto CLI11::CLI11)
-target_compile_definitions(asr_server_lib PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
+  PUBLIC asr_http asr_engine asr_storage asr_robot_adapters
+  PRIVATE CLI11::CLI11)
 
-add_executable(asr-server server/main.cpp)
+add_executable(asr-server server/cli/main.cpp)
 target_link_libraries(asr-server PRIVATE asr_server_lib)
 
 # The web viewer beside the binary (bin/web), served at /ui.

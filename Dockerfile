@@ -12,6 +12,7 @@ WORKDIR /src
 COPY CMakeLists.txt ./
 COPY engine engine
 COPY storage storage
+COPY codec codec
 COPY robot_adapters robot_adapters
 COPY server server
 COPY api_spec api_spec

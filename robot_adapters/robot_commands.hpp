@@ -2,6 +2,7 @@
 // Robot commands that a client performs (the `external` adapter): what the session waits for
 // and how the client answers. The server reaches a client-driven robot only through this
 // interface, never through the concrete adapter.
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -31,6 +32,8 @@ class CommandChannel {
  public:
   virtual ~CommandChannel() = default;
   virtual std::optional<PendingCommand> pending() const = 0;
+  // `wake` is called (without the channel's lock) whenever a command becomes pending.
+  virtual void on_pending(std::function<void()> wake) = 0;
   // `result`: {"state": …} | {"move": …} | {"detect": …} in the robot protocol's JSON, or
   // {"failure": {"kind": "robot_unavailable" | "robot_error", "message": …}}. Throws
   // InvalidArgument naming the bad field (pointers below /result).

@@ -46,6 +46,18 @@ class Conflict : public Error {
   using Error::Error;
 };
 
+// Work refused for now because as much is running or waiting as allowed: retry later (429).
+class TooManyRunning : public Error {
+ public:
+  using Error::Error;
+};
+
+// The robot that work depends on did not answer or refused, naming the failure (502).
+class RobotUnavailable : public Error {
+ public:
+  using Error::Error;
+};
+
 // The database failed (I/O, corruption, constraint outside the caller's control).
 class StorageError : public Error {
  public:

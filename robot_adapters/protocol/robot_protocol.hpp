@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "codec/geometry_json.hpp"
 #include "engine/search/robot_port.hpp"
-#include "robot_adapters/protocol/geometry_json.hpp"
 
 namespace asr::robot_protocol {
 

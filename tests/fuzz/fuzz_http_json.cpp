@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "server/app.hpp"
+#include "server/api/app.hpp"
 
 namespace {
 

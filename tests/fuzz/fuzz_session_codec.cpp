@@ -9,7 +9,7 @@
 #include <string>
 
 #include "engine/common/error.hpp"
-#include "server/session_codec.hpp"
+#include "server/api/session_codec.hpp"
 
 using nlohmann::json;
 

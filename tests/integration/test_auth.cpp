@@ -5,7 +5,7 @@
 #include <catch2/catch.hpp>
 #include <fstream>
 
-#include "server/digest.hpp"
+#include "server/http/digest.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/test_server.hpp"
 

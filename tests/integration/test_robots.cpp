@@ -13,7 +13,7 @@
 #include "robot_adapters/http/http_robot.hpp"
 #include "robot_adapters/protocol/robot_protocol.hpp"
 #include "robot_adapters/sim/sim_robot.hpp"
-#include "server/sim_world.hpp"
+#include "server/service/sim_world.hpp"
 #include "storage/database.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/robot_support.hpp"

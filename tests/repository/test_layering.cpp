@@ -1,5 +1,6 @@
 // The layers of the house (docs/ARCHITECTURE.md), checked on every #include: dependencies point
 // inwards, and the inner layers know nothing of HTTP, JSON or SQL.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
@@ -49,8 +50,8 @@ std::vector<std::string> violations(const std::string& folder,
   return out;
 }
 
-const std::vector<std::string> kTransport = {"boost/", "nlohmann/", "sqlite3", "pugixml",
-                                             "yaml-cpp/", "CLI/", "openssl/"};
+const std::vector<std::string> kTransport = {"boost/",    "nlohmann/", "sqlite3", "pugixml",
+                                             "yaml-cpp/", "CLI/",      "openssl/"};
 
 std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -69,8 +70,8 @@ TEST_CASE("engine/ includes only itself, the standard library and Eigen", "[repo
     INFO(inc.file << ":" << inc.line << " " << inc.target);
     const bool own = inc.target.starts_with("engine/");
     const bool eigen = inc.target.starts_with("Eigen/");
-    const bool standard = inc.target.find('/') == std::string::npos &&
-                          inc.target.find('.') == std::string::npos;
+    const bool standard =
+        inc.target.find('/') == std::string::npos && inc.target.find('.') == std::string::npos;
     CHECK((own || eigen || standard));
   }
 }
@@ -104,8 +105,36 @@ TEST_CASE("server/http/ is generic transport: it knows no API, service or engine
 
 TEST_CASE("server/service/ is reached from the API, never the other way round",
           "[repository][layers]") {
-  const auto bad = violations("server/service", {"server/cli/", "boost/beast", "server/http/http_server",
-                                                 "server/http/router", "server/api/app"});
+  // What the session and job services still take from the edge: they answer with the API's
+  // JSON (docs/ARCHITECTURE.md "What is left"). The list may only shrink.
+  const std::vector<std::string> still_allowed = {
+      "server/service/session_manager.cpp includes server/api/session_codec.hpp",
+      "server/service/session_manager.hpp includes server/api/event_text_cache.hpp",
+      "server/service/session_manager.cpp includes server/http/http_conventions.hpp",
+      "server/service/session_manager.cpp includes server/http/problem.hpp",
+      "server/service/session_manager.hpp includes server/http/json_io.hpp",
+      "server/service/job_manager.cpp includes server/http/http_conventions.hpp",
+      "server/service/job_manager.cpp includes server/http/problem.hpp",
+      "server/service/job_manager.hpp includes server/http/json_io.hpp",
+  };
+  std::vector<std::string> bad;
+  for (const auto& v : violations("server/service", {"server/cli/", "server/sim/", "server/api/",
+                                                     "server/http/", "boost/"})) {
+    const std::string what = v.substr(0, v.find(':')) + v.substr(v.find(" includes "));
+    if (std::find(still_allowed.begin(), still_allowed.end(), what) == still_allowed.end())
+      bad.push_back(v);
+  }
   for (const auto& v : bad) UNSCOPED_INFO(v);
   CHECK(bad.empty());
+  // The back-arrow into the application object is gone for good.
+  for (const auto& inc : includes_under("server/service"))
+    CHECK(inc.target != "server/api/app.hpp");
+}
+
+TEST_CASE("server/ is in rooms: no source file lies in server/ itself", "[repository][layers]") {
+  const fs::path root = ASR_SOURCE_DIR;
+  for (const auto& e : fs::directory_iterator(root / "server")) {
+    INFO(e.path().string());
+    CHECK(e.is_directory());
+  }
 }

@@ -95,10 +95,11 @@ TEST_CASE(
   CHECK(has_line("EXPOSE 8080"));
   // Every folder the CMake build reads sources from is copied into the build stage.
   const std::string cmake = read_all(root / "CMakeLists.txt");
-  for (const char* folder : {"engine", "storage", "robot_adapters", "server", "api_spec", "bench"})
+  for (const char* folder :
+       {"engine", "codec", "storage", "robot_adapters", "server", "api_spec", "bench"})
     CHECK(cmake.find(std::string(folder) + "/") != std::string::npos);
   for (const char* folder :
-       {"engine", "storage", "robot_adapters", "server", "api_spec", "bench"}) {
+       {"engine", "codec", "storage", "robot_adapters", "server", "api_spec", "bench"}) {
     INFO(folder);
     CHECK(has_line(std::string("COPY ") + folder + " " + folder));
   }

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "robot_adapters/http/http_transport.hpp"
-#include "server/http_server.hpp"
+#include "server/http/http_server.hpp"
 #include "tests/contract/openapi_validator.hpp"
 #include "tests/support/test_server.hpp"
 

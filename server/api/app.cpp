@@ -1,0 +1,258 @@
+#include "server/api/app.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "server/http/http_conventions.hpp"
+#include "server/http/problem.hpp"
+#include "storage/idempotency_store.hpp"
+
+namespace asr::server {
+
+namespace {
+std::string prepare_import_dir(const std::string& db_path) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      db_path == ":memory:" || db_path.empty()
+          ? fs::temp_directory_path() / ("asr-imports-" + std::to_string(::getpid()))
+          : fs::path(db_path + ".imports");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator();
+       it.increment(ec)) {
+    if (it->path().filename().string().rfind("asr-import-", 0) == 0) fs::remove(it->path(), ec);
+  }
+  return dir.string();
+}
+}  // namespace
+
+HttpResponse event_stream_response(App& app, std::shared_ptr<ResponseStream> stream) {
+  HttpResponse r;
+  r.content_type = "text/event-stream";
+  r.headers.emplace_back("Cache-Control", "no-cache");
+  r.headers.emplace_back("X-Accel-Buffering", "no");
+  r.body = "retry: 1000\n\n";
+  r.stream = std::move(stream);
+  r.heartbeat = ": heartbeat\n\n";
+  r.heartbeat_interval = app.options().sse_heartbeat;
+  return r;
+}
+
+App::App(storage::Database& db, AppOptions options)
+    : db_(db),
+      options_(std::move(options)),
+      web_(options_.web_root),
+      sessions_(db, recognizers_, options_.sessions),
+      jobs_(
+          db_, [this](const JobContext& ctx) { return run_job(*this, ctx); },
+          JobOptions{options_.max_queued_jobs}) {
+  import_dir_ = prepare_import_dir(db_.path());
+  register_system_routes(*this);
+  register_catalog_routes(*this);
+  register_import_routes(*this);
+  register_ism_routes(*this);
+  register_nbv_routes(*this);
+  register_session_routes(*this);
+  register_job_routes(*this);
+}
+
+HttpResponse App::handle(const HttpRequest& req) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string request_id = request_id_of(req);
+  std::string label = "unmatched";
+  HttpResponse res = route(req, &label);
+  decorate(req, request_id, res);
+  if (req.method == "HEAD") {
+    res.body.clear();
+    res.stream.reset();
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  metrics_.observe(label, req.method, res.status, seconds);
+  if (options_.access_log)
+    options_.access_log(access_log_line(req, res, request_id, seconds * 1e3));
+  return res;
+}
+
+HttpResponse App::route(const HttpRequest& req, std::string* label) {
+  HttpResponse res = route_once(req, label);
+  // A delete on a full disk: the space kept beside the database makes room for it, once.
+  if (res.status == 507 && req.method == "DELETE" && db_.release_reserve()) {
+    std::cerr << "asr-server: the disk is full; released the reserve beside the database for "
+              << req.path << std::endl;
+    res = route_once(req, label);
+    if (res.status == 204) {
+      try {
+        db_.reclaim();
+      } catch (const std::exception& e) {
+        std::cerr << "asr-server: reclaiming space: " << e.what() << std::endl;
+      }
+    }
+  }
+  return res;
+}
+
+HttpResponse App::route_once(const HttpRequest& req, std::string* label) {
+  if (req.method == "OPTIONS" && !options_.cors_origin.empty()) return preflight(req);
+  if (auto refused = options_.auth.refuse(req, options_.metrics_need_token)) return *refused;
+  if (req.path == "/ui" || req.path.rfind("/ui/", 0) == 0) {
+    *label = "/ui";
+    return viewer(req);
+  }
+  if (!req.header("if-match").empty() &&
+      (req.method == "PUT" || req.method == "PATCH" || req.method == "DELETE"))
+    return conditional(req, label);
+  const bool idempotent_route =
+      req.method == "POST" && (req.path == "/v1/sessions" || req.path == "/v1/imports");
+  if (idempotent_route && !req.header("idempotency-key").empty()) return idempotent(req, label);
+  return dispatch(router_, req, label);
+}
+
+// CORS preflight: the methods the path takes and the headers clients send.
+HttpResponse App::preflight(const HttpRequest& req) {
+  const auto m = router_.match("OPTIONS", req.path);
+  if (m.kind == RouteMatch::Kind::NotFound)
+    return problem(404, "no resource at '" + req.path + "'", "", req.path);
+  std::string methods;
+  for (const auto& a : m.allowed) methods += (methods.empty() ? "" : ", ") + a;
+  HttpResponse r = no_content();
+  r.headers.emplace_back("Access-Control-Allow-Methods", methods);
+  r.headers.emplace_back("Access-Control-Allow-Headers",
+                         "Content-Type, Accept, If-Match, If-None-Match, Idempotency-Key, "
+                         "X-Request-Id, Last-Event-ID");
+  r.headers.emplace_back("Access-Control-Max-Age", "600");
+  return r;
+}
+
+// The viewer: /ui and /ui/ are its page (which links its files absolutely), /ui/FILE its files.
+HttpResponse App::viewer(const HttpRequest& req) {
+  if (req.method != "GET" && req.method != "HEAD") {
+    HttpResponse r = problem(405, "the viewer's files are only read (GET, HEAD)", "", req.path);
+    r.headers.emplace_back("Allow", "GET, HEAD");
+    return r;
+  }
+  if (web_.empty())
+    return problem(404,
+                   "the viewer is not installed: start the server with --web-root pointing at a "
+                   "built viewer (the build puts one in bin/web)",
+                   "", req.path);
+  if (auto r = web_.serve(req.path.size() > 4 ? req.path.substr(4) : "")) return *r;
+  return problem(404, "no viewer file at '" + req.path + "'", "", req.path);
+}
+
+// A write with If-Match: the check and the write in one transaction where the route allows it,
+// so that of two writers holding the same ETag exactly one wins and the other gets 412.
+HttpResponse App::conditional(const HttpRequest& req, std::string* label) {
+  const auto m = router_.match(req.method, req.path);
+  std::optional<storage::Database::WriteScope> scope;
+  if (m.kind == RouteMatch::Kind::Found && m.route->atomic_precondition) scope.emplace(db_);
+  if (auto refused = failed_precondition(req)) return *refused;
+  HttpResponse res = dispatch(router_, req, label);
+  if (scope && res.status >= 200 && res.status < 300) {
+    try {
+      scope->commit();
+    } catch (...) {
+      return problem_from_current_exception(req.path);
+    }
+  }
+  return res;
+}
+
+// If-Match on a write: the resource's current representation must carry one of the tags.
+std::optional<HttpResponse> App::failed_precondition(const HttpRequest& req) {
+  const std::string if_match = req.header("if-match");
+  HttpRequest get;
+  get.method = "GET";
+  get.path = req.path;
+  get.target = req.path;
+  const HttpResponse current = dispatch(router_, get);
+  if (current.status == 200 && etag_listed(if_match, strong_etag(current.body)))
+    return std::nullopt;
+  return problem(412,
+                 current.status == 200
+                     ? "the resource has changed: its ETag is now " + strong_etag(current.body)
+                     : "the resource does not exist, so If-Match cannot match",
+                 "If-Match", req.path);
+}
+
+// The first answer again for a repeated Idempotency-Key; another request under the same key is
+// a 422, the same key while its first request runs a 409.
+HttpResponse App::idempotent(const HttpRequest& req, std::string* label) {
+  const std::string key = req.header("idempotency-key");
+  if (key.size() > 200)
+    return problem(400, "Idempotency-Key must be at most 200 characters", "Idempotency-Key",
+                   req.path);
+  const std::string route = req.method + " " + req.path;
+  const std::string fingerprint = request_fingerprint(req);
+  const std::string slot = route + "\n" + key;
+  {
+    std::lock_guard lock(idempotency_mutex_);
+    if (!idempotency_in_progress_.insert(slot).second)
+      return problem(409, "a request with this Idempotency-Key is still in progress",
+                     "Idempotency-Key", req.path);
+  }
+  struct Release {
+    App& app;
+    const std::string& slot;
+    ~Release() {
+      std::lock_guard lock(app.idempotency_mutex_);
+      app.idempotency_in_progress_.erase(slot);
+    }
+  } release{*this, slot};
+  {
+    auto c = db_.acquire();
+    if (auto a = storage::get_stored_answer(*c, route, key)) {
+      *label = req.path;  // the pattern: these routes have no parameters
+      if (a->request_hash != fingerprint)
+        return problem(422, "this Idempotency-Key was used for another request", "Idempotency-Key",
+                       req.path);
+      HttpResponse r;
+      r.status = a->status;
+      r.content_type = a->content_type;
+      r.body = a->body;
+      if (!a->location.empty()) r.headers.emplace_back("Location", a->location);
+      r.headers.emplace_back("Idempotent-Replayed", "true");
+      return r;
+    }
+  }
+  HttpResponse res = dispatch(router_, req, label);
+  if (res.status >= 200 && res.status < 300) {
+    std::string location;
+    for (const auto& [k, v] : res.headers) {
+      if (k == "Location") location = v;
+    }
+    auto c = db_.acquire();
+    storage::store_answer(*c, route, key,
+                          {fingerprint, res.status, res.content_type, location, res.body});
+  }
+  return res;
+}
+
+// Headers every answer gets: ETag (and 304 for a matching If-None-Match) on GETs, CORS, the
+// request id.
+void App::decorate(const HttpRequest& req, const std::string& request_id, HttpResponse& res) const {
+  const bool get = req.method == "GET" || req.method == "HEAD";
+  if (get && res.status == 200 && res.content_type != "text/event-stream") {
+    const std::string etag = strong_etag(res.body);
+    res.headers.emplace_back("ETag", etag);
+    if (etag_listed(req.header("if-none-match"), etag)) {
+      res.status = 304;
+      res.body.clear();
+    }
+  }
+  const std::string origin = req.header("origin");
+  if (!options_.cors_origin.empty() && !origin.empty() &&
+      (options_.cors_origin == "*" || options_.cors_origin == origin)) {
+    res.headers.emplace_back("Access-Control-Allow-Origin",
+                             options_.cors_origin == "*" ? "*" : origin);
+    res.headers.emplace_back("Vary", "Origin");
+    res.headers.emplace_back("Access-Control-Expose-Headers",
+                             "ETag, Location, X-Request-Id, Idempotent-Replayed");
+  }
+  res.headers.emplace_back("X-Request-Id", request_id);
+}
+
+}  // namespace asr::server

@@ -1,0 +1,296 @@
+// Next-best-view estimation (/v1/next-best-view) and line-of-sight invalidation
+// (/v1/next-best-view/invalidate).
+#include <chrono>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "engine/common/error.hpp"
+#include "engine/nbv/planner.hpp"
+#include "server/api/app.hpp"
+#include "server/api/codecs.hpp"
+#include "server/http/problem.hpp"
+#include "storage/environment_store.hpp"
+#include "storage/object_type_store.hpp"
+
+namespace asr::server {
+
+namespace {
+
+using geometry::deg_to_rad;
+using geometry::rad_to_deg;
+using storage::Transaction;
+
+constexpr std::size_t kMaxPredictions = 50000;  // per request (the spec's maxItems)
+
+nbv::NbvParameters read_parameters(const json& body) {
+  nbv::NbvParameters p;
+  const json* v = optional_field(body, "parameters");
+  if (!v) return p;
+  const std::string base = "/parameters";
+  reject_unknown_fields(*v,
+                        {"fovx_deg",
+                         "fovy_deg",
+                         "ncp_m",
+                         "fcp_m",
+                         "frustum_mode",
+                         "normal_angle_deg",
+                         "update_angle_deg",
+                         "w_utility",
+                         "w_base",
+                         "w_pan",
+                         "w_tilt",
+                         "w_rot",
+                         "w_recog",
+                         "sigma_m",
+                         "hex_radius_m",
+                         "min_hex_radius_m",
+                         "orientation_samples",
+                         "rating_epsilon",
+                         "max_iterations",
+                         "occupancy_threshold",
+                         "min_utility",
+                         "deactivated_ratio_remove",
+                         "pan_min_deg",
+                         "pan_max_deg",
+                         "tilt_min_deg",
+                         "tilt_max_deg",
+                         "detection_seconds"},
+                        base);
+  auto num = [&](const char* key, double& out, double scale = 1.0) {
+    if (const auto* f = optional_field(*v, key)) out = as_number(*f, base + "/" + key) * scale;
+  };
+  const double deg = deg_to_rad(1.0);
+  num("fovx_deg", p.frustum.fovx_rad, deg);
+  num("fovy_deg", p.frustum.fovy_rad, deg);
+  num("ncp_m", p.frustum.ncp_m);
+  num("fcp_m", p.frustum.fcp_m);
+  num("normal_angle_deg", p.normal_angle_rad, deg);
+  num("update_angle_deg", p.update_angle_rad, deg);
+  num("w_utility", p.w_utility);
+  num("w_base", p.w_base);
+  num("w_pan", p.w_pan);
+  num("w_tilt", p.w_tilt);
+  num("w_rot", p.w_rot);
+  num("w_recog", p.w_recog);
+  num("sigma_m", p.sigma_m);
+  num("hex_radius_m", p.hex_radius_m);
+  num("min_hex_radius_m", p.min_hex_radius_m);
+  num("rating_epsilon", p.rating_epsilon);
+  num("min_utility", p.min_utility);
+  num("deactivated_ratio_remove", p.deactivated_ratio_remove);
+  num("pan_min_deg", p.robot.pan_min_rad, deg);
+  num("pan_max_deg", p.robot.pan_max_rad, deg);
+  num("tilt_min_deg", p.robot.tilt_min_rad, deg);
+  num("tilt_max_deg", p.robot.tilt_max_rad, deg);
+  if (const auto* f = optional_field(*v, "orientation_samples")) {
+    p.orientation_samples =
+        static_cast<int>(as_integer(*f, base + "/orientation_samples", 1, 100000));
+  }
+  if (const auto* f = optional_field(*v, "max_iterations")) {
+    p.max_iterations = static_cast<int>(as_integer(*f, base + "/max_iterations", 1, 100));
+  }
+  if (const auto* f = optional_field(*v, "occupancy_threshold")) {
+    p.occupancy_threshold = static_cast<int>(as_integer(*f, base + "/occupancy_threshold", 0, 100));
+  }
+  if (const auto* f = optional_field(*v, "frustum_mode")) {
+    const std::string m = as_string(*f, base + "/frustum_mode", 20);
+    if (m == "intersection")
+      p.frustum_mode = geometry::FrustumMode::Intersection;
+    else if (m == "left")
+      p.frustum_mode = geometry::FrustumMode::Left;
+    else if (m == "right")
+      p.frustum_mode = geometry::FrustumMode::Right;
+    else if (m == "union")
+      p.frustum_mode = geometry::FrustumMode::Union;
+    else
+      throw InvalidArgument(base + "/frustum_mode", "must be intersection, left, right or union");
+  }
+  if (const auto* f = optional_field(*v, "detection_seconds")) {
+    expect_object(*f, base + "/detection_seconds");
+    for (auto it = f->begin(); it != f->end(); ++it) {
+      p.detection_seconds[it.key()] =
+          as_number(it.value(), pointer_append(base + "/detection_seconds", it.key()));
+    }
+  }
+  p.validate();
+  return p;
+}
+
+// Predictions as /v1/predict returns them; lines of sight from the object types when absent.
+std::vector<nbv::NbvPrediction> read_predictions(App& app, const json& body) {
+  const auto& arr =
+      as_array(require_field(body, "predictions", ""), "/predictions", kMaxPredictions);
+  std::vector<nbv::NbvPrediction> out;
+  out.reserve(arr.size());
+  std::map<std::string, std::vector<Eigen::Vector3d>> lines_by_type;
+  auto c = app.db().acquire();
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const std::string p = pointer_append("/predictions", i);
+    reject_unknown_fields(
+        arr[i], {"type", "id", "pose", "category", "instance_id", "path_length", "lines_of_sight"},
+        p);
+    nbv::NbvPrediction pr;
+    pr.type = as_string(require_field(arr[i], "type", p), p + "/type", 200);
+    if (pr.type.empty()) throw InvalidArgument(p + "/type", "must not be empty");
+    if (const auto* id = optional_field(arr[i], "id"))
+      pr.instance_id = as_string(*id, p + "/id", 200);
+    const geometry::Pose pose = read_pose(require_field(arr[i], "pose", p), p + "/pose");
+    pr.position = pose.position;
+    if (const auto* los = optional_field(arr[i], "lines_of_sight")) {
+      const auto& l = as_array(*los, p + "/lines_of_sight", 10000);
+      for (std::size_t k = 0; k < l.size(); ++k) {
+        const std::string lp = pointer_append(p + "/lines_of_sight", k);
+        reject_unknown_fields(l[k], {"direction", "active"}, lp);
+        pr.lines.push_back(read_direction(require_field(l[k], "direction", lp), lp + "/direction"));
+        bool active = true;
+        if (const auto* a = optional_field(l[k], "active")) active = as_bool(*a, lp + "/active");
+        pr.active.push_back(active ? 1 : 0);
+      }
+    } else {
+      auto it = lines_by_type.find(pr.type);
+      if (it == lines_by_type.end()) {
+        auto info = storage::get_object_type(*c, pr.type);
+        it = lines_by_type
+                 .emplace(pr.type,
+                          info ? info->effective_lines_of_sight() : scene::default_lines_of_sight())
+                 .first;
+      }
+      for (const auto& l : it->second) {
+        pr.lines.push_back((pose.orientation * l).normalized());
+        pr.active.push_back(1);
+      }
+    }
+    out.push_back(std::move(pr));
+  }
+  return out;
+}
+
+json write_predictions(const std::vector<nbv::NbvPrediction>& preds, const json& original) {
+  json out = original;
+  for (std::size_t i = 0; i < preds.size(); ++i) {
+    json los = json::array();
+    for (std::size_t k = 0; k < preds[i].lines.size(); ++k) {
+      los.push_back(
+          {{"direction", write_vec3(preds[i].lines[k])}, {"active", preds[i].active[k] != 0}});
+    }
+    out[i]["lines_of_sight"] = std::move(los);
+  }
+  return out;
+}
+
+// Detection times of the cloud's types: stored object types, overridden by the request.
+void fill_detection_seconds(App& app, const std::vector<nbv::NbvPrediction>& preds,
+                            nbv::NbvParameters& p) {
+  auto c = app.db().acquire();
+  for (const auto& pr : preds) {
+    if (p.detection_seconds.count(pr.type)) continue;
+    auto info = storage::get_object_type(*c, pr.type);
+    p.detection_seconds[pr.type] = info ? info->detection_seconds : scene::kDefaultDetectionSeconds;
+  }
+}
+
+json write_view(const nbv::NbvParameters& p, const geometry::Pose& view) {
+  return {{"pose", write_pose(view)},
+          {"frustum",
+           {{"fovx_deg", rad_to_deg(p.frustum.fovx_rad)},
+            {"fovy_deg", rad_to_deg(p.frustum.fovy_rad)},
+            {"ncp_m", p.frustum.ncp_m},
+            {"fcp_m", p.frustum.fcp_m}}},
+          {"left_camera", write_pose(robot::left_camera_pose(p.robot, view))},
+          {"right_camera", write_pose(robot::right_camera_pose(p.robot, view))}};
+}
+
+HttpResponse next_best_view(App& app, const HttpRequest& req) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const json body = parse_json_body(req);
+  reject_unknown_fields(body, {"predictions", "robot", "environment", "used_views", "parameters"},
+                        "");
+  nbv::NbvRequest r;
+  r.stop = req.stop;
+  r.parameters = read_parameters(body);
+  r.predictions = read_predictions(app, body);
+  if (r.predictions.empty())
+    throw InvalidArgument("/predictions", "must hold at least one prediction");
+  r.current = read_robot_configuration(require_field(body, "robot", ""), "/robot");
+  if (const auto* uv = optional_field(body, "used_views")) {
+    const auto& arr = as_array(*uv, "/used_views", 100000);
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      const std::string p = pointer_append("/used_views", i);
+      reject_unknown_fields(arr[i], {"pose", "object_types"}, p);
+      nbv::UsedView v;
+      v.view = read_pose(require_field(arr[i], "pose", p), p + "/pose");
+      const auto& types =
+          as_array(require_field(arr[i], "object_types", p), p + "/object_types", 10000);
+      for (std::size_t k = 0; k < types.size(); ++k)
+        v.object_types.push_back(as_string(types[k], pointer_append(p + "/object_types", k), 200));
+      r.used_views.push_back(std::move(v));
+    }
+  }
+  fill_detection_seconds(app, r.predictions, r.parameters);
+  r.executor = &app.compute_pool();
+  std::shared_ptr<const scene::CostGrid> grid;
+  if (const auto* env = optional_field(body, "environment")) {
+    grid = app.cost_grids().get(app.db(), as_string(*env, "/environment", 200), r.parameters);
+    r.cost_grid = grid.get();
+  }
+  const nbv::NbvResult res = nbv::plan(r);
+  json out = {{"found", res.found()},
+              {"reason", res.found() ? json(nullptr) : json(nbv::kNbvStatusNames.name(res.status))},
+              {"iterations", res.iterations},
+              {"candidates_evaluated", res.candidates_evaluated},
+              {"predictions_used", res.predictions_used}};
+  const bool has_view = res.iterations > 0;
+  out["view"] = has_view ? write_view(r.parameters, res.view) : json(nullptr);
+  out["configuration"] = has_view ? write_robot_configuration(res.configuration) : json(nullptr);
+  out["object_types"] = res.object_types;
+  out["utility"] = res.utility;
+  out["utility_max"] = res.utility_max;
+  out["rating"] = res.rating;
+  out["inverse_costs"] = {{"base_translation", res.costs.base_translation},
+                          {"base_rotation", res.costs.base_rotation},
+                          {"ptu", res.costs.ptu},
+                          {"recognition", res.costs.recognition}};
+  out["elapsed_ms"] =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return json_response(200, out);
+}
+
+HttpResponse invalidate(App& app, const HttpRequest& req) {
+  const json body = parse_json_body(req);
+  reject_unknown_fields(body,
+                        {"predictions", "view", "configuration", "object_types", "parameters"}, "");
+  const nbv::NbvParameters p = read_parameters(body);
+  auto preds = read_predictions(app, body);
+  geometry::Pose view;
+  if (const auto* v = optional_field(body, "view")) {
+    view = read_pose(*v, "/view");
+  } else if (const auto* c = optional_field(body, "configuration")) {
+    view = robot::view_pose(p.robot, read_robot_configuration(*c, "/configuration"));
+  } else {
+    throw InvalidArgument("/view", "give the reached view (pose) or the robot configuration");
+  }
+  std::vector<std::string> types;
+  const auto& arr = as_array(require_field(body, "object_types", ""), "/object_types", 10000);
+  for (std::size_t k = 0; k < arr.size(); ++k)
+    types.push_back(as_string(arr[k], pointer_append("/object_types", k), 200));
+  const int n = nbv::invalidate(preds, view, types, p);
+  return json_response(
+      200, {{"deactivated", n}, {"predictions", write_predictions(preds, body.at("predictions"))}});
+}
+
+}  // namespace
+
+void register_nbv_routes(App& app) {
+  app.router().add(
+      "POST", "/v1/next-best-view",
+      [&app](const HttpRequest& req, const PathParams&) { return next_best_view(app, req); },
+      64u << 20);
+  app.router().add(
+      "POST", "/v1/next-best-view/invalidate",
+      [&app](const HttpRequest& req, const PathParams&) { return invalidate(app, req); },
+      64u << 20);
+}
+
+}  // namespace asr::server

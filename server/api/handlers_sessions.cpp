@@ -1,0 +1,108 @@
+// ASR sessions: /v1/sessions and their step/run/cancel/events sub-resources.
+#include "engine/common/error.hpp"
+#include "server/api/app.hpp"
+#include "server/api/event_stream.hpp"
+#include "server/http/pagination.hpp"
+#include "server/http/problem.hpp"
+
+namespace asr::server {
+
+namespace {
+
+int query_int(const HttpRequest& req, const char* key, int fallback, int min, int max) {
+  const auto* v = req.query_param(key);
+  if (!v) return fallback;
+  try {
+    std::size_t used = 0;
+    const int n = std::stoi(*v, &used);
+    if (used == v->size() && n >= min && n <= max) return n;
+  } catch (const std::exception&) {
+  }
+  throw InvalidArgument(key,
+                        "must be an integer in " + std::to_string(min) + "…" + std::to_string(max));
+}
+
+HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
+  const bool sse = req.header("accept").find("text/event-stream") != std::string::npos;
+  int after = query_int(req, "after", 0, 0, 1 << 30);
+  if (sse && !req.header("last-event-id").empty()) {
+    try {
+      std::size_t used = 0;
+      after = std::stoi(req.header("last-event-id"), &used);
+      if (used != req.header("last-event-id").size() || after < 0) throw std::invalid_argument("");
+    } catch (const std::exception&) {
+      throw InvalidArgument("Last-Event-ID", "must be an event id (a non-negative integer)");
+    }
+  }
+  const int limit = query_int(req, "limit", 1000, 1, 10000);
+  app.sessions().require(id);
+  if (!sse) {
+    const auto page = app.sessions().events(id, after, limit);
+    const int next = page.events.empty() ? after : page.events.back().id;
+    return json_response(200, {{"events", write_session_events(page.events)},
+                               {"next_after", next},
+                               {"finished", page.finished}});
+  }
+  if (app.event_streams() >= app.options().max_event_streams)
+    return problem(503,
+                   "the server holds its limit of " +
+                       std::to_string(app.options().max_event_streams) +
+                       " event streams; poll with Accept: application/json or retry later",
+                   "", req.path);
+  // One held-open response: the stored events, then each new one, then `end`.
+  return event_stream_response(
+      app, std::make_shared<SessionEventStream>(app.sessions(), id, after,
+                                                req.query_param("limit") ? limit : 0,
+                                                app.event_stream_counter()));
+}
+
+}  // namespace
+
+void register_session_routes(App& app) {
+  auto& r = app.router();
+  r.add("POST", "/v1/sessions", [&app](const HttpRequest& req, const PathParams&) {
+    auto out = app.sessions().create(parse_json_body(req));
+    auto res = json_response(201, out);
+    res.headers.emplace_back("Location", "/v1/sessions/" + out["id"].get<std::string>());
+    return res;
+  });
+  r.add("GET", "/v1/sessions", [&app](const HttpRequest& req, const PathParams&) {
+    return json_response(200, page_of(app.sessions().list(), req, "sessions", [](const json& s) {
+                           return s["created_at"].get<std::string>() + " " +
+                                  s["id"].get<std::string>();
+                         }));
+  });
+  r.add("GET", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
+    return json_response(200, app.sessions().summary(p.at("id")));
+  });
+  r.add("DELETE", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
+    app.sessions().remove(p.at("id"));
+    return no_content();
+  });
+  r.add("POST", "/v1/sessions/{id}/step", [&app](const HttpRequest&, const PathParams& p) {
+    return json_response(200, app.sessions().step(p.at("id")));
+  });
+  r.add("POST", "/v1/sessions/{id}/run", [&app](const HttpRequest&, const PathParams& p) {
+    auto res = json_response(202, app.sessions().run(p.at("id")));
+    res.headers.emplace_back("Location", "/v1/sessions/" + p.at("id"));
+    return res;
+  });
+  r.add("POST", "/v1/sessions/{id}/cancel", [&app](const HttpRequest&, const PathParams& p) {
+    return json_response(200, app.sessions().cancel(p.at("id")));
+  });
+  r.add("POST", "/v1/sessions/{id}/robot-results",
+        [&app](const HttpRequest& req, const PathParams& p) {
+          return json_response(200, app.sessions().robot_result(p.at("id"), parse_json_body(req)));
+        });
+  r.add("GET", "/v1/sessions/{id}/events", [&app](const HttpRequest& req, const PathParams& p) {
+    return events(app, req, p.at("id"));
+  });
+  r.route("GET", "/v1/sessions").with_query({"limit", "after"});
+  // Deleting waits for the session's step in progress, which writes to the database.
+  r.route("DELETE", "/v1/sessions/{id}").precondition_outside_transaction();
+  r.route("GET", "/v1/sessions/{id}/events")
+      .with_query({"after", "limit"})
+      .with_media({"application/json", "text/event-stream"});
+}
+
+}  // namespace asr::server

@@ -1,0 +1,282 @@
+// asr-server: parses options, wires storage, application and HTTP server, runs. The one
+// top-level catch of the program lives here.
+#include <signal.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "engine/common/error.hpp"
+#include "robot_adapters/http/http_transport.hpp"
+#include "server/api/app.hpp"
+#include "server/cli/cli.hpp"
+#include "server/http/auth.hpp"
+#include "server/http/digest.hpp"
+#include "server/http/http_conventions.hpp"
+#include "server/http/http_server.hpp"
+#include "server/http/problem.hpp"
+#include "server/http/static_files.hpp"
+#include "server/sim/sim_robot_service.hpp"
+#include "storage/database.hpp"
+#include "storage/import/importers.hpp"
+#include "storage/import/seed.hpp"
+
+namespace {
+
+int seed(const asr::server::SeedConfig& cfg);
+
+// The descriptors the process may open, raised to the hard limit; connections get all but a
+// reserve for the database, uploads, robot calls and logs.
+int default_max_connections() {
+  rlimit r{};
+  if (::getrlimit(RLIMIT_NOFILE, &r) != 0) return 1000;
+  const rlim_t cap = 1 << 20;
+  if (r.rlim_cur < std::min(r.rlim_max, cap)) {
+    r.rlim_cur = std::min(r.rlim_max, cap);
+    ::setrlimit(RLIMIT_NOFILE, &r);
+    ::getrlimit(RLIMIT_NOFILE, &r);
+  }
+  constexpr long kReserve = 128;
+  return static_cast<int>(
+      std::max<long>(16, static_cast<long>(std::min(r.rlim_cur, cap)) - kReserve));
+}
+
+int serve(const asr::server::ServeConfig& cfg) {
+  if (!cfg.seed.empty()) {  // first start of an image: the demo data into an empty database
+    asr::server::SeedConfig s;
+    s.db = cfg.db;
+    s.manifest = cfg.seed;
+    if (seed(s) != 0) return 1;
+  }
+  asr::storage::Database db(cfg.db);
+  db.keep_reserve(static_cast<std::uint64_t>(cfg.disk_reserve_mb) << 20);
+  asr::server::AppOptions options;
+  options.sessions.threads = cfg.session_threads;
+  options.cors_origin = cfg.cors_origin;
+  options.sse_heartbeat = std::chrono::milliseconds(cfg.sse_heartbeat_ms);
+  options.max_event_streams = cfg.max_event_streams;
+  options.sessions.max_sessions = cfg.max_sessions;
+  options.sessions.max_running_sessions = cfg.max_running_sessions;
+  options.sessions.retention_days = cfg.session_retention_days;
+  options.web_root = cfg.web_root.empty() ? asr::server::default_web_root() : cfg.web_root;
+  options.auth = asr::server::Authenticator::load(cfg.tokens_file, cfg.tokens);
+  options.metrics_need_token = cfg.metrics_need_token;
+  if (!options.auth.enabled() && !asr::server::is_loopback_host(cfg.host) && !cfg.insecure)
+    throw std::invalid_argument(
+        "refusing to serve " + cfg.host +
+        " without API tokens: set --tokens FILE or ASR_TOKENS, or pass --insecure");
+  auto log_mutex = std::make_shared<std::mutex>();
+  std::shared_ptr<std::ofstream> log_file;
+  if (cfg.access_log != "-" && cfg.access_log != "off") {
+    log_file = std::make_shared<std::ofstream>(cfg.access_log, std::ios::app);
+    if (!*log_file) throw std::runtime_error("cannot open the access log '" + cfg.access_log + "'");
+  }
+  if (cfg.access_log != "off") {
+    options.access_log = [log_mutex, log_file](const std::string& line) {
+      std::lock_guard lock(*log_mutex);
+      std::ostream& out = log_file ? static_cast<std::ostream&>(*log_file) : std::cerr;
+      out << line << '\n';
+      out.flush();
+    };
+  }
+  asr::server::App app(db, options);
+  asr::server::HttpServerOptions opt;
+  opt.host = cfg.host;
+  opt.port = static_cast<unsigned short>(cfg.port);
+  opt.io_threads = cfg.io_threads;
+  opt.worker_threads = cfg.worker_threads > 0
+                           ? cfg.worker_threads
+                           : std::max(4, 2 * static_cast<int>(std::thread::hardware_concurrency()));
+  opt.read_timeout = std::chrono::seconds(cfg.read_timeout_s);
+  opt.shutdown_grace = std::chrono::seconds(cfg.shutdown_grace_s);
+  opt.stream_write_timeout = std::chrono::milliseconds(cfg.stream_write_timeout_ms);
+  opt.stream_send_buffer = cfg.stream_send_buffer;
+  opt.body_limit = [&app](const std::string& m, const std::string& p) {
+    return app.body_limit(m, p);
+  };
+  opt.answer_inline = [](const std::string& m, const std::string& p) {
+    return asr::server::answered_inline(m, p);
+  };
+  opt.max_queued = static_cast<std::size_t>(cfg.max_queued);
+  opt.max_connections = cfg.max_connections > 0 ? cfg.max_connections : default_max_connections();
+  const auto ms = [](double s) {
+    return std::chrono::milliseconds(static_cast<long long>(s * 1000));
+  };
+  opt.compute_deadline = [compute = ms(cfg.compute_deadline_s), import = ms(cfg.import_deadline_s)](
+                             const std::string& m, const std::string& p) {
+    switch (asr::server::route_deadline(m, p)) {
+      case asr::server::RouteDeadline::Compute:
+        return compute;
+      case asr::server::RouteDeadline::Import:
+        return import;
+      case asr::server::RouteDeadline::None:
+        break;
+    }
+    return std::chrono::milliseconds(0);
+  };
+  opt.error_response = [](int status, const std::string& detail) {
+    return asr::server::problem(status, detail);
+  };
+  asr::server::HttpServer server(
+      opt, [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
+  app.set_http_counters([&server] { return server.counters(); });
+  const unsigned short port = server.start();
+  std::cout << "listening on " << cfg.host << ":" << port << std::endl;
+  if (options.auth.enabled())
+    std::cerr << "asr-server: authentication on (" << options.auth.tokens().size() << " API tokens)"
+              << std::endl;
+  else
+    std::cerr << "asr-server: authentication off: every client that reaches " << cfg.host
+              << " may read and change everything (see --tokens)" << std::endl;
+  if (options.web_root.empty())
+    std::cerr << "asr-server: no viewer files found; /ui is off (see --web-root)" << std::endl;
+  else
+    std::cerr << "asr-server: viewer at http://" << cfg.host << ":" << port << "/ui/ (from "
+              << options.web_root << ")" << std::endl;
+  app.jobs().recover(cfg.resume);
+  if (cfg.resume) app.sessions().resume_interrupted();
+  server.run(/*handle_signals=*/true);
+  std::cerr << "asr-server: stopped" << std::endl;
+  return 0;
+}
+
+int healthcheck(const asr::server::HealthcheckConfig& cfg) {
+  try {
+    const auto url = asr::robot_adapters::HttpUrl::parse(cfg.url);
+    const std::string path = url.base.empty() ? "/" : url.base;
+    auto u = url;
+    u.base = "";
+    const auto a = asr::robot_adapters::http_exchange(
+        u, {"GET", path, "", {}},
+        std::chrono::milliseconds(static_cast<long long>(cfg.timeout_s * 1000)));
+    if (a.status == 200) return 0;
+    std::cerr << "healthcheck: " << cfg.url << " answered " << a.status << std::endl;
+  } catch (const std::exception& e) {
+    std::cerr << "healthcheck: " << cfg.url << ": " << e.what() << std::endl;
+  }
+  return 1;
+}
+
+int sim_robot(const asr::server::SimRobotConfig& cfg) {
+  asr::storage::Database db(cfg.db);
+  const auto s = asr::server::parse_numbers(cfg.start, "--start", 3, 5);
+  asr::server::SimRobotServiceOptions o;
+  o.environment = cfg.environment;
+  o.start = {s[0], s[1], s[2], s.size() > 3 ? s[3] : 0.0, s.size() > 4 ? s[4] : 0.0};
+  o.seed = cfg.seed;
+  o.time_scale = cfg.time_scale;
+  asr::server::SimRobotService service(db, o);
+  asr::server::HttpServerOptions opt;
+  opt.host = cfg.host;
+  opt.port = static_cast<unsigned short>(cfg.port);
+  opt.worker_threads = 4;
+  opt.body_limit = [](const std::string&, const std::string&) { return std::size_t{1} << 20; };
+  opt.error_response = [](int status, const std::string& detail) {
+    return asr::server::problem(status, detail);
+  };
+  asr::server::HttpServer server(
+      opt, [&service](const asr::server::HttpRequest& r) { return service.handle(r); });
+  const unsigned short port = server.start();
+  std::cout << "sim-robot: environment " << cfg.environment << ", listening on " << cfg.host << ":"
+            << port << std::endl;
+  server.run(/*handle_signals=*/true);
+  return 0;
+}
+
+void print_report(const std::string& path, const asr::storage::ImportReport& r) {
+  std::cout << path << ": " << r.kind << ": " << r.categories.size() << " categories, "
+            << r.snapshots << " snapshots, " << r.observations << " observations, " << r.isms
+            << " ISMs, " << r.votes << " votes, " << r.object_types.size() << " object types, "
+            << r.environments.size() << " environments";
+  if (!r.skipped.empty()) {
+    std::cout << "; already present (skipped):";
+    for (const auto& s : r.skipped) std::cout << " " << s;
+  }
+  std::cout << std::endl;
+}
+
+int import_files(const asr::server::ImportConfig& cfg) {
+  const auto opt = asr::server::import_options(cfg);  // before the database file is created
+  asr::storage::Database db(cfg.db);
+  auto c = db.acquire();
+  int failures = 0;
+  for (const auto& f : cfg.files) {
+    try {
+      print_report(f, asr::storage::import_path(*c, f, opt));
+    } catch (const asr::Error& e) {
+      std::cerr << f << ": import failed, nothing stored: " << e.what() << std::endl;
+      ++failures;
+    }
+  }
+  return failures == 0 ? 0 : 1;
+}
+
+int seed(const asr::server::SeedConfig& cfg) {
+  std::vector<asr::storage::SeedStep> steps;
+  try {
+    steps = asr::server::read_seed_manifest(cfg.manifest);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "seed: " << e.what() << std::endl;
+    return 1;
+  }
+  asr::storage::SeedResult r;
+  try {
+    r = asr::storage::seed_database(cfg.db, steps, cfg.force);
+  } catch (const asr::Error& e) {
+    std::cerr << "seed: failed, " << cfg.db << " is unchanged: " << e.what() << std::endl;
+    return 1;
+  }
+  if (r.outcome == asr::storage::SeedOutcome::AlreadySeeded) {
+    std::cout << "seed: " << cfg.db << " already holds " << r.categories_before
+              << " scene categories; nothing imported (--force imports anyway)" << std::endl;
+    return 0;
+  }
+  for (const auto& [path, report] : r.reports) print_report(path, report);
+  std::cout << "seed: " << cfg.db << " seeded from " << cfg.manifest << std::endl;
+  return 0;
+}
+
+int hash_token(const asr::server::HashTokenConfig& cfg) {
+  std::cout << asr::server::to_hex(asr::server::sha256(cfg.token)) << std::endl;
+  return 0;
+}
+
+int run(const asr::server::CommandConfig& command) {
+  return std::visit(
+      [](const auto& cfg) {
+        using T = std::decay_t<decltype(cfg)>;
+        if constexpr (std::is_same_v<T, asr::server::ServeConfig>) return serve(cfg);
+        if constexpr (std::is_same_v<T, asr::server::ImportConfig>) return import_files(cfg);
+        if constexpr (std::is_same_v<T, asr::server::SeedConfig>) return seed(cfg);
+        if constexpr (std::is_same_v<T, asr::server::SimRobotConfig>) return sim_robot(cfg);
+        if constexpr (std::is_same_v<T, asr::server::HealthcheckConfig>) return healthcheck(cfg);
+        if constexpr (std::is_same_v<T, asr::server::HashTokenConfig>) return hash_token(cfg);
+      },
+      command);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // A reader of our output that went away (a pipe closed by a supervisor, `| head`) is no reason
+  // to die: the write fails instead of the process.
+  ::signal(SIGPIPE, SIG_IGN);
+  const auto parsed = asr::server::parse_command_line({argv + 1, argv + argc});
+  if (const auto* exit = std::get_if<asr::server::CliExit>(&parsed)) {
+    (exit->code == 0 ? std::cout : std::cerr) << exit->text << std::flush;
+    return exit->code;
+  }
+  try {
+    return run(std::get<asr::server::CommandConfig>(parsed));
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "asr-server: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "asr-server: " << e.what() << std::endl;
+    return 1;
+  }
+}

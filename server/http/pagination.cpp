@@ -1,0 +1,54 @@
+#include "server/http/pagination.hpp"
+
+#include <cstdio>
+
+#include "server/http/problem.hpp"
+
+namespace asr::server {
+
+namespace {
+
+int page_size(const HttpRequest& req) {
+  const auto* v = req.query_param("limit");
+  if (!v) return kDefaultPageSize;
+  try {
+    std::size_t used = 0;
+    const int n = std::stoi(*v, &used);
+    if (used == v->size() && n >= 1 && n <= kMaxPageSize) return n;
+  } catch (const std::exception&) {
+  }
+  throw HttpError(400, "limit must be an integer in 1…" + std::to_string(kMaxPageSize), "limit");
+}
+
+}  // namespace
+
+std::string sortable_id(long long id) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%020lld", id);
+  return buf;
+}
+
+json page_of(const json& items, const HttpRequest& req, const std::string& field,
+             const std::function<std::string(const json&)>& key) {
+  const int limit = page_size(req);
+  const auto* after = req.query_param("after");
+  json page = json::array();
+  std::string last;
+  bool more = false;
+  for (const auto& item : items) {
+    const std::string k = key(item);
+    if (after && !(k > *after)) continue;
+    if (static_cast<int>(page.size()) == limit) {
+      more = true;
+      break;
+    }
+    page.push_back(item);
+    last = k;
+  }
+  const json next =
+      more ? json(req.path + "?limit=" + std::to_string(limit) + "&after=" + percent_encode(last))
+           : json(nullptr);
+  return {{field, std::move(page)}, {"next", next}};
+}
+
+}  // namespace asr::server

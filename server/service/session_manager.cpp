@@ -1,0 +1,637 @@
+#include "server/service/session_manager.hpp"
+
+#include <chrono>
+#include <iostream>
+#include <random>
+#include <thread>
+
+#include "engine/common/error.hpp"
+#include "server/api/session_codec.hpp"
+#include "server/http/http_conventions.hpp"
+#include "server/http/problem.hpp"
+#include "server/service/sim_world.hpp"
+#include "storage/object_type_store.hpp"
+#include "storage/scene_store.hpp"
+#include "storage/session_store.hpp"
+
+namespace asr::server {
+
+namespace {
+
+using storage::Transaction;
+
+std::vector<robot_adapters::RobotCall> to_calls(
+    const std::vector<storage::SessionRobotCallRow>& rows) {
+  std::vector<robot_adapters::RobotCall> out;
+  for (const auto& r : rows)
+    out.push_back({robot_adapters::robot_call_kind_from(r.kind), r.payload});
+  return out;
+}
+
+std::vector<std::string> read_category_names(const json& r, storage::Connection& c) {
+  std::vector<std::string> names;
+  if (const auto* cats = optional_field(r, "categories")) {
+    const auto& list = as_array(*cats, "/categories", 1000);
+    for (std::size_t i = 0; i < list.size(); ++i)
+      names.push_back(as_string(list[i], pointer_append("/categories", i), 200));
+  } else {
+    for (const auto& cs : storage::list_categories(c)) {
+      if (cs.has_model) names.push_back(cs.name);
+    }
+  }
+  if (names.empty())
+    throw InvalidArgument("/categories", "no scene category with a model to search for");
+  return names;
+}
+
+void check_required_scenes(const search::SessionConfig& cfg,
+                           const std::vector<search::CategoryModel>& models) {
+  for (const auto& g : cfg.required_scenes) {
+    for (const auto& cat : g.categories) {
+      bool known = false;
+      for (const auto& m : models) known = known || m.name == cat;
+      if (!known)
+        throw InvalidArgument("/required_scenes",
+                              "'" + cat + "' is not one of the session's categories");
+    }
+  }
+}
+
+}  // namespace
+
+SessionManager::~SessionManager() {
+  shutting_down_ = true;
+  if (resumer_.joinable()) resumer_.join();  // it stops between sessions
+  std::lock_guard lock(mutex_);
+  for (auto& [id, s] : live_) {
+    s->stop_stepping();
+    if (s->robot.commands) s->robot.port->stop();  // a client-driven robot's wait ends now
+  }
+  // executor_ is destroyed next: it joins the steps in progress.
+}
+
+std::shared_ptr<LiveSession> SessionManager::build(
+    const std::string& id, const json& r, std::vector<robot_adapters::RobotCall> recorded) {
+  reject_unknown_fields(r,
+                        {"environment", "categories", "robot", "mode", "limits", "required_scenes",
+                         "seed", "rater", "sample_size", "initial_detection"},
+                        "");
+  auto s = std::make_shared<LiveSession>();
+  s->id = id;
+  s->request = r;
+  search::SessionConfig cfg = read_session_config(r);
+  const std::string env_name = as_string(require_field(r, "environment", ""), "/environment", 200);
+  auto spec = read_robot_spec(require_field(r, "robot", ""));
+  if (!recorded.empty()) spec.start.reset();  // the robot has moved since: it is asked
+
+  robot_adapters::AdapterContext context;
+  context.seed = cfg.seed;
+  std::vector<search::CategoryModel> models;
+  {
+    auto c = db_.acquire();
+    Transaction tx(*c, Transaction::Kind::Read);
+    SimWorld world = load_sim_world(*c, env_name, cfg.nbv);
+    if (spec.kind == robot_adapters::AdapterKind::Sim && world.objects.empty())
+      throw InvalidArgument("/environment", "the environment has no object placements to simulate");
+    s->grid = std::move(world.grid);
+    cfg.cost_grid = s->grid.get();
+    context.cost_grid = s->grid.get();
+    context.world = std::move(world.objects);
+    context.types = std::move(world.types);
+    for (const auto& n : read_category_names(r, *c)) {
+      auto m = recognizers_.get(*c, n);  // NotFound for an unknown category
+      if (!m) throw InvalidArgument("/categories", "scene category '" + n + "' has no model");
+      s->models.push_back(m);
+      s->demonstrations.push_back(
+          std::make_unique<scene::Demonstration>(storage::load_category_demonstration(*c, n)));
+      models.push_back({n, &m->recognizer, &m->predictor, s->demonstrations.back().get()});
+    }
+    cfg.recognition.rotation_invariant_types = storage::rotation_invariant_types(*c);
+  }
+  check_required_scenes(cfg, models);
+  search::apply_object_types(cfg, context.types);
+  s->robot = robot_adapters::make_adapter(spec, std::move(context));
+  if (s->robot.commands)  // the session owns its robot: the pointer outlives the callback
+    s->robot.commands->on_pending([raw = s.get()] { raw->wake_waiters(); });
+  if (!s->robot.deterministic)
+    s->recorder =
+        std::make_unique<robot_adapters::RecordingPort>(*s->robot.port, std::move(recorded));
+  try {
+    search::apply_capabilities(cfg, s->port().capabilities());
+  } catch (const search::RobotError& e) {
+    throw RobotUnavailable(std::string(search::robot_failure_name(e.failure())) + ": " + e.what() +
+                           " (the robot at /robot)");
+  }
+  s->session = std::make_unique<search::AsrSession>(std::move(models), cfg, s->port());
+  return s;
+}
+
+json SessionManager::create(const json& request) {
+  expect_object(request, "");
+  std::mt19937_64 rng(
+      static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count()) ^
+      (counter_.fetch_add(1) * 0x9E3779B97F4A7C15ull));
+  static const char* hex = "0123456789abcdef";
+  std::string id = "s-";
+  for (int i = 0; i < 12; ++i) id += hex[rng() & 15];
+  {
+    auto c = db_.acquire();
+    if (limits_.retention_days > 0) {
+      const auto gone = storage::delete_sessions_ended_before(*c, limits_.retention_days);
+      std::lock_guard lock(mutex_);
+      for (const auto& old : gone) live_.erase(old);
+    }
+    const int stored = storage::count_sessions(*c);
+    if (stored >= limits_.max_sessions)
+      throw Conflict("the server holds its limit of " + std::to_string(limits_.max_sessions) +
+                     " sessions; delete ended ones (DELETE /v1/sessions/{id}) or raise "
+                     "--max-sessions");
+  }
+  auto s = build(id, request, {});
+  {
+    auto c = db_.acquire();
+    Transaction tx(*c);
+    storage::SessionRow row;
+    row.id = id;
+    row.request = request.dump();
+    row.state = search::state_name(s->session->state());
+    row.summary = "{}";
+    storage::insert_session(*c, row);
+    tx.commit();
+  }
+  persist(*s);  // the robot's capabilities
+  std::lock_guard lock(mutex_);
+  live_[id] = s;
+  return resource(*s);
+}
+
+void SessionManager::replay(LiveSession& s, int steps) {
+  // The same seed, inputs and robot answers give the same state; a step that suspended the
+  // session on a robot failure was followed by a resume if more steps came after it.
+  for (int i = 0; i < steps; ++i) {
+    if (s.session->step()) continue;
+    if (!s.session->suspended() || i + 1 >= steps) break;
+    s.session->resume();
+  }
+  if (s.recorder) s.recorder->take_new_calls();  // nothing new: all of them were replayed
+  s.persisted_events = s.session->events().size();
+}
+
+std::shared_ptr<LiveSession> SessionManager::find_live(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  auto it = live_.find(id);
+  return it == live_.end() ? nullptr : it->second;
+}
+
+std::shared_ptr<LiveSession> SessionManager::load(const std::string& id) {
+  std::promise<std::shared_ptr<LiveSession>> mine;
+  std::shared_future<std::shared_ptr<LiveSession>> theirs;
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = live_.find(id); it != live_.end()) return it->second;
+    if (auto it = loading_.find(id); it != loading_.end()) {
+      theirs = it->second;
+    } else {
+      loading_.emplace(id, mine.get_future().share());
+    }
+  }
+  if (theirs.valid()) return theirs.get();  // another request rebuilds it; its error is ours
+  std::shared_ptr<LiveSession> s;
+  try {
+    s = rebuild(id);
+  } catch (...) {
+    mine.set_exception(std::current_exception());
+    std::lock_guard lock(mutex_);
+    loading_.erase(id);
+    throw;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    live_.emplace(id, s);
+    loading_.erase(id);
+  }
+  mine.set_value(s);
+  forget_if_ended(s);
+  return s;
+}
+
+std::shared_ptr<LiveSession> SessionManager::rebuild(const std::string& id) {
+  std::optional<storage::SessionRow> row;
+  std::vector<storage::SessionRobotCallRow> calls;
+  {
+    auto c = db_.acquire();
+    Transaction tx(*c, Transaction::Kind::Read);
+    row = storage::get_session(*c, id);
+    if (row) calls = storage::session_robot_calls(*c, id);
+  }
+  if (!row) throw NotFound("session", id);
+  auto s = build(id, json::parse(row->request), to_calls(calls));
+  s->persisted_calls = static_cast<int>(calls.size());
+  replay(*s, row->steps);
+  // Cancelled between steps: the steps do not say so.
+  if (row->outcome && s->session->reason() != row->reason) s->session->cancel(row->reason);
+  s->snapshot = resource(*s);
+  return s;
+}
+
+// Ended sessions stay in memory only while they are among the last few (a GET of an older one
+// rebuilds it from the database; event streams keep theirs alive until they end).
+void SessionManager::forget_if_ended(const std::shared_ptr<LiveSession>& s) {
+  constexpr std::size_t kEndedKept = 32;
+  if (s->running || s->session->state() != search::State::Finished || s->session->suspended())
+    return;
+  std::lock_guard lock(mutex_);
+  ended_.push_back(s->id);
+  while (ended_.size() > kEndedKept) {
+    auto it = live_.find(ended_.front());
+    if (it != live_.end() && !it->second->running) live_.erase(it);
+    ended_.pop_front();
+  }
+}
+
+void SessionManager::persist(LiveSession& s) {
+  const auto& ev = s.session->events();
+  std::vector<storage::SessionEventRow> rows;
+  const std::string now = utc_timestamp();
+  for (std::size_t i = s.persisted_events; i < ev.size(); ++i) {
+    rows.push_back({ev[i].id, search::event_kind_name(ev[i].kind), ev[i].from_state, ev[i].to_state,
+                    ev[i].message, now, write_event_details(ev[i].details).dump()});
+  }
+  std::vector<storage::SessionRobotCallRow> calls;
+  if (s.recorder) {
+    for (auto& call : s.recorder->take_new_calls())
+      calls.push_back({robot_adapters::robot_call_kind_name(call.kind), std::move(call.payload)});
+  }
+  storage::SessionRow row;
+  row.id = s.id;
+  row.steps = s.session->steps();
+  row.state = search::state_name(s.session->state());
+  if (s.session->outcome() != search::Outcome::None)
+    row.outcome = search::outcome_name(s.session->outcome());
+  row.reason = s.session->reason();
+  json snapshot = resource(s);
+  row.summary = session_record(snapshot).dump(-1, ' ', false, json::error_handler_t::replace);
+  row.running = s.running && !s.one_step;
+  {
+    auto c = db_.acquire();
+    Transaction tx(*c);
+    storage::update_session(*c, row, rows, calls, s.persisted_calls);
+    tx.commit();
+  }
+  s.persisted_events = ev.size();
+  s.persisted_calls += static_cast<int>(calls.size());
+  texts_.add(s.id, rows, static_cast<int>(ev.size()), /*only_if_streamed=*/true);
+  {
+    std::lock_guard lock(s.snapshot_mutex);
+    s.snapshot = std::move(snapshot);
+  }
+  notify(s.id);
+}
+
+void SessionManager::mark_run(LiveSession& s, bool running) {
+  auto c = db_.acquire();
+  storage::set_session_running(*c, s.id, running);
+}
+
+json SessionManager::resource(LiveSession& s) {
+  std::optional<robot_adapters::PendingCommand> pending;
+  if (s.robot.commands) pending = s.robot.commands->pending();
+  return write_session({s.id, *s.session, s.request, s.running.load(), pending});
+}
+
+json SessionManager::shown(LiveSession& s) {
+  std::unique_lock lock(s.mutex, std::try_to_lock);
+  if (lock.owns_lock()) return resource(s);
+  json out;
+  {
+    std::lock_guard l(s.snapshot_mutex);
+    out = s.snapshot;
+  }
+  out["running"] = s.running.load();
+  if (s.robot.commands) {  // thread-safe: the command a step in progress waits for
+    const auto p = s.robot.commands->pending();
+    out["pending"] = p ? robot_adapters::write_pending_command(*p) : json(nullptr);
+  }
+  return out;
+}
+
+bool SessionManager::step_once(LiveSession& s, std::stop_token stop) {
+  bool more = false;
+  try {
+    more = s.session->step(std::move(stop));
+  } catch (const std::exception& e) {
+    s.session->cancel(std::string("internal_error: ") + e.what());
+  }
+  if (s.session->interrupted()) {
+    // Stopped inside a computation: the step did not happen and runs again whole after a
+    // resume, so what it asked the robot (its state) is not part of the record.
+    if (s.recorder) s.recorder->take_new_calls();
+    return false;
+  }
+  // A client-driven robot's wait cut short by the shutdown is not a failure of the robot: the
+  // step is not recorded and runs again after the restart.
+  if (shutting_down_ && s.session->suspended()) return false;
+  persist(s);
+  return more;
+}
+
+void SessionManager::schedule(const std::shared_ptr<LiveSession>& s) {
+  executor_.submit([this, s](std::stop_token stop) {
+    bool more = false;
+    {
+      std::lock_guard lock(s->mutex);
+      // The step's computation ends when the server stops or the session is stopped.
+      std::stop_source step_stop;
+      const std::stop_callback on_shutdown(stop, [&step_stop] { step_stop.request_stop(); });
+      const std::stop_callback on_halt(s->halt.get_token(),
+                                       [&step_stop] { step_stop.request_stop(); });
+      if (!s->stop && !stop.stop_requested()) more = step_once(*s, step_stop.get_token());
+    }
+    if (more && !s->one_step && !s->stop && !stop.stop_requested()) {
+      schedule(s);
+      return;
+    }
+    // A run the server's stop ended stays marked: the next start resumes it.
+    if (!s->one_step && !stop.stop_requested()) mark_run(*s, false);
+    s->running = false;
+    s->wake_waiters();
+    notify(s->id);
+    forget_if_ended(s);
+  });
+}
+
+void SessionManager::wait_for_step(LiveSession& s) {
+  // Until the step is done, or waits for a command of a client-driven robot (the client sees it
+  // in the answer), or a minute has passed (the answer then says running).
+  std::unique_lock lock(s.wait_mutex);
+  s.step_news.wait_for(lock, std::chrono::seconds(60), [&s] {
+    return !s.running || (s.robot.commands && s.robot.commands->pending());
+  });
+}
+
+json SessionManager::summary(const std::string& id) {
+  if (auto s = find_live(id)) return shown(*s);
+  std::optional<storage::SessionRow> row;
+  {
+    auto c = db_.acquire();
+    row = storage::get_session(*c, id);
+  }
+  if (!row) throw NotFound("session", id);
+  if (auto from_record = session_from_record(*row)) return *from_record;
+  return shown(*load(id));  // stored by an older server: rebuilt once
+}
+
+void SessionManager::require(const std::string& id) {
+  if (find_live(id)) return;
+  auto c = db_.acquire();
+  if (!storage::get_session(*c, id)) throw NotFound("session", id);
+}
+
+json SessionManager::list() {
+  auto c = db_.acquire();
+  json out = json::array();
+  for (const auto& row : storage::list_sessions(*c)) out.push_back(write_session_row(row));
+  return out;
+}
+
+int SessionManager::running() {
+  std::lock_guard lock(mutex_);
+  int n = 0;
+  for (const auto& [id, s] : live_) n += s->running ? 1 : 0;
+  return n;
+}
+
+void SessionManager::admit_run() {
+  if (running() >= limits_.max_running_sessions)
+    throw TooManyRunning(std::to_string(limits_.max_running_sessions) +
+                         " sessions are running, the server's limit (--max-running-sessions); "
+                         "retry when one has ended");
+}
+
+std::optional<json> SessionManager::finished_record(const std::string& id) {
+  if (find_live(id)) return std::nullopt;
+  std::optional<storage::SessionRow> row;
+  {
+    auto c = db_.acquire();
+    row = storage::get_session(*c, id);
+  }
+  if (!row) throw NotFound("session", id);
+  auto record = session_from_record(*row);
+  if (record && (*record)["state"] == search::state_name(search::State::Finished)) return record;
+  return std::nullopt;
+}
+
+json SessionManager::step(const std::string& id) {
+  if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
+  auto s = load(id);
+  admit_run();
+  {
+    std::lock_guard lock(s->mutex);
+    if (s->running) throw Conflict("session '" + id + "' is running; cancel it or wait");
+    if (s->session->suspended()) {
+      s->session->resume();
+      persist(*s);
+    }
+    if (s->session->state() == search::State::Finished)
+      throw Conflict("session '" + id + "' has finished");
+    s->one_step = true;
+    s->running = true;
+  }
+  schedule(s);
+  wait_for_step(*s);
+  return shown(*s);
+}
+
+json SessionManager::run(const std::string& id) {
+  if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
+  auto s = load(id);
+  if (!s->running) admit_run();
+  {
+    std::lock_guard lock(s->mutex);
+    if (s->session->suspended()) {  // the robot failed before: try again where it stopped
+      s->session->resume();
+      persist(*s);
+    }
+    if (s->session->state() == search::State::Finished)
+      throw Conflict("session '" + id + "' has finished");
+    if (s->running.exchange(true)) return resource(*s);
+    s->one_step = false;
+    mark_run(*s, true);
+  }
+  schedule(s);
+  return shown(*s);
+}
+
+json SessionManager::cancel(const std::string& id) {
+  if (auto record = finished_record(id)) return *record;  // nothing to cancel
+  auto s = load(id);
+  s->stop_stepping();
+  s->port().stop();  // the robot stops; a call in progress returns
+  std::lock_guard lock(s->mutex);
+  s->session->cancel("cancelled");
+  persist(*s);
+  return resource(*s);
+}
+
+void SessionManager::remove(const std::string& id) {
+  std::shared_ptr<LiveSession> s;
+  {
+    std::lock_guard lock(mutex_);
+    resume_due_.erase(id);
+    auto it = live_.find(id);
+    if (it != live_.end()) {
+      s = it->second;
+      live_.erase(it);
+    }
+  }
+  if (s) {
+    s->stop_stepping();
+    if (s->running) s->port().stop();
+    std::lock_guard lock(s->mutex);  // waits for a step in progress
+  }
+  bool deleted = false;
+  {
+    auto c = db_.acquire();
+    Transaction tx(*c);
+    deleted = storage::delete_session(*c, id);
+    tx.commit();
+  }
+  texts_.forget(id);
+  notify(id);  // its streams end
+  if (!deleted) throw NotFound("session", id);
+}
+
+json SessionManager::robot_result(const std::string& id, const json& body) {
+  auto s = load(id);
+  if (!s->robot.commands)
+    throw Conflict("session '" + id + "' drives its robot itself (adapter '" +
+                   s->request["robot"]["adapter"].get<std::string>() +
+                   "'); only adapter 'external' takes robot results");
+  reject_unknown_fields(body, {"command_id", "result"}, "");
+  const std::string command = as_string(require_field(body, "command_id", ""), "/command_id", 100);
+  const json& result = require_field(body, "result", "");
+  switch (s->robot.commands->submit(command, result)) {
+    case robot_adapters::SubmitOutcome::Accepted:
+      return {{"command_id", command}, {"accepted", true}, {"duplicate", false}};
+    case robot_adapters::SubmitOutcome::AlreadyAccepted:
+      return {{"command_id", command}, {"accepted", true}, {"duplicate", true}};
+    case robot_adapters::SubmitOutcome::NotPending:
+      break;
+  }
+  const auto p = s->robot.commands->pending();
+  throw Conflict("command '" + command + "' is not pending" +
+                 (p ? " (the pending command is '" + p->id + "')" : " (no command is pending)"));
+}
+
+// Whether the session will add events: it is stepping or will step (a run, a rebuild or a
+// resumption is due). Checked before its events are read, so that an event persisted meanwhile
+// is still read.
+bool SessionManager::will_add_events(const std::string& id) {
+  if (auto s = find_live(id)) {
+    std::unique_lock lock(s->mutex, std::try_to_lock);  // a step in progress: more to come
+    return !lock.owns_lock() || s->running ||
+           (!s->stop && s->session->state() != search::State::Finished && !s->session->suspended());
+  }
+  std::lock_guard lock(mutex_);
+  return loading_.contains(id) || resume_due_.contains(id);
+}
+
+SessionManager::EventsPage SessionManager::events(const std::string& id, int after, int limit) {
+  const bool done = !will_add_events(id);
+  std::vector<storage::SessionEventRow> rows;
+  {
+    auto c = db_.acquire();
+    rows = storage::session_events(*c, id, after, limit);
+  }
+  const bool finished = done && static_cast<int>(rows.size()) < limit;
+  return {std::move(rows), finished};
+}
+
+SessionManager::StreamPage SessionManager::stream_events(const std::string& id, int after,
+                                                         int limit) {
+  const bool done = !will_add_events(id);
+  auto hit = texts_.find(id, after, limit);
+  StreamPage page;
+  page.events = std::move(hit.events);
+  const int want = limit - static_cast<int>(page.events.size());
+  if (hit.through_last || want == 0) {
+    page.finished = done && want > 0;
+    return page;
+  }
+  // The rest from the database, kept for the session's other streams.
+  const int from = page.events.empty() ? after : page.events.back().first;
+  std::vector<storage::SessionEventRow> rows;
+  {
+    auto c = db_.acquire();
+    rows = storage::session_events(*c, id, from, want);
+  }
+  const bool to_the_end = static_cast<int>(rows.size()) < want;
+  const int last = to_the_end ? (rows.empty() ? from : rows.back().id) : -1;
+  for (auto& e : texts_.add(id, rows, last)) page.events.push_back(std::move(e));
+  page.finished = done && to_the_end;
+  return page;
+}
+
+void SessionManager::watch(const std::string& id, const void* key, std::function<void()> wake) {
+  std::lock_guard lock(watch_mutex_);
+  watchers_[id][key] = std::move(wake);
+}
+
+void SessionManager::unwatch(const std::string& id, const void* key) {
+  std::lock_guard lock(watch_mutex_);
+  auto it = watchers_.find(id);
+  if (it == watchers_.end()) return;
+  it->second.erase(key);
+  if (it->second.empty()) watchers_.erase(it);
+}
+
+void SessionManager::notify(const std::string& id) {
+  std::map<const void*, std::function<void()>> woken;
+  {
+    std::lock_guard lock(watch_mutex_);
+    auto it = watchers_.find(id);
+    if (it == watchers_.end()) return;
+    woken.swap(it->second);
+    watchers_.erase(it);
+  }
+  for (const auto& [key, wake] : woken) wake();
+}
+
+void SessionManager::resume_interrupted() {
+  std::vector<std::string> ids;
+  {
+    auto c = db_.acquire();
+    ids = storage::running_session_ids(*c);
+  }
+  if (ids.empty()) return;
+  {
+    std::lock_guard lock(mutex_);
+    resume_due_.insert(ids.begin(), ids.end());
+  }
+  resumer_ = std::thread([this, ids] {
+    for (const auto& id : ids) {
+      if (shutting_down_) return;
+      {
+        std::lock_guard lock(mutex_);
+        if (!resume_due_.contains(id)) continue;  // deleted meanwhile
+      }
+      try {
+        auto s = load(id);
+        if (s->session->state() == search::State::Finished) {
+          mark_run(*s, false);
+        } else {
+          run(id);
+        }
+      } catch (const std::exception& e) {
+        std::cerr << "asr-server: cannot resume session " << id << ": " << e.what() << std::endl;
+      }
+      {
+        std::lock_guard lock(mutex_);
+        resume_due_.erase(id);
+      }
+      notify(id);
+    }
+  });
+}
+
+}  // namespace asr::server

@@ -1,0 +1,169 @@
+#pragma once
+// ASR sessions of the server: built from their creation request, stepped on request or run to
+// the end by the session executor, written to SQLite after every step, and rebuilt after a
+// restart by replaying the recorded steps — against a fresh simulator (deterministic), or
+// against the recorded answers of any other robot, which then takes over where it is.
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <stop_token>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/search/asr_session.hpp"
+#include "robot_adapters/adapter_factory.hpp"
+#include "robot_adapters/recording_port.hpp"
+#include "server/api/event_text_cache.hpp"
+#include "server/http/json_io.hpp"
+#include "server/service/recognizer_cache.hpp"
+#include "server/service/session_executor.hpp"
+#include "storage/database.hpp"
+#include "storage/session_store.hpp"
+
+namespace asr::server {
+
+// What a server allows its sessions (serve's --max-sessions, --max-running-sessions,
+// --session-retention-days, --session-threads).
+struct SessionLimits {
+  int threads = 4;                // sessions stepping at the same time (the others queue)
+  int max_sessions = 10000;       // stored sessions (creating more is a Conflict)
+  int max_running_sessions = 64;  // with a run or step in progress (TooManyRunning beyond)
+  double retention_days = 0;      // > 0: ended sessions older than this are deleted
+};
+
+struct LiveSession {
+  std::mutex mutex;  // held while stepping; guards everything below but the atomics and snapshot
+  std::string id;
+  json request;
+  std::vector<std::shared_ptr<const CompiledModel>> models;
+  std::vector<std::unique_ptr<scene::Demonstration>> demonstrations;
+  std::unique_ptr<scene::CostGrid> grid;
+  robot_adapters::Adapter robot;
+  std::unique_ptr<robot_adapters::RecordingPort> recorder;  // robots that are not deterministic
+  std::unique_ptr<search::AsrSession> session;
+  std::size_t persisted_events = 0;
+  int persisted_calls = 0;
+  std::atomic<bool> running{false};   // a run or step job is queued or in progress
+  std::atomic<bool> stop{false};      // cancel, delete or shutdown: no further steps
+  std::stop_source halt;              // the same, for the step in progress: its computation ends
+  std::atomic<bool> one_step{false};  // the job is a single step (POST step)
+
+  // A waiter for the step in progress (POST …/step) sleeps here until `running` ends or the
+  // robot waits for a command of the client.
+  std::mutex wait_mutex;
+  std::condition_variable step_news;
+  void wake_waiters() {
+    { std::lock_guard lock(wait_mutex); }
+    step_news.notify_all();
+  }
+
+  std::mutex snapshot_mutex;
+  json snapshot;  // the resource after the last step, shown while a step is in progress
+
+  search::RobotPort& port() { return recorder ? *recorder : *robot.port; }
+  // No further steps, and the computation of the one in progress ends (it runs again if the
+  // session is resumed).
+  void stop_stepping() {
+    stop = true;
+    halt.request_stop();
+  }
+};
+
+class SessionManager {
+ public:
+  SessionManager(storage::Database& db, RecognizerCache& recognizers, SessionLimits limits)
+      : db_(db), recognizers_(recognizers), limits_(limits), executor_(limits.threads) {}
+  ~SessionManager();  // stops running sessions between steps (their steps are persisted)
+  SessionManager(const SessionManager&) = delete;
+  SessionManager& operator=(const SessionManager&) = delete;
+
+  // Validates and creates; returns the resource. Throws InvalidArgument/NotFound/Conflict, and
+  // RobotUnavailable when the robot does not answer.
+  json create(const json& request);
+  // The session as it is now; one that is not in memory is read from its stored record (no
+  // models needed, nothing rebuilt).
+  json summary(const std::string& id);
+  json list();                       // every session, oldest first
+  int running();                     // sessions with a run or step in progress
+  json step(const std::string& id);  // one step (waits for it, or for its robot command)
+  json run(const std::string& id);   // queues the run; resumes a suspended session; 409 when over
+  json cancel(const std::string& id);
+  void remove(const std::string& id);
+  // The result of a client-driven robot's pending command (`adapter: external`).
+  json robot_result(const std::string& id, const json& body);
+  // Throws NotFound unless the session exists (in memory or stored).
+  void require(const std::string& id);
+  // The events after `after`, up to `limit`, and whether the session will add no more (it has
+  // finished, is suspended, deleted or not in memory, and no step is in progress or due).
+  // Never waits.
+  struct EventsPage {
+    std::vector<storage::SessionEventRow> events;
+    bool finished = false;
+  };
+  EventsPage events(const std::string& id, int after, int limit);
+  // The same as text/event-stream pieces, from the texts every stream of a session shares.
+  struct StreamPage {
+    std::vector<std::pair<int, EventTextCache::Text>> events;
+    bool finished = false;
+  };
+  StreamPage stream_events(const std::string& id, int after, int limit);
+  // `wake` once when session `id` may have news; `key` replaces an earlier wake of the same
+  // watcher. Works for sessions that are not in memory too (a later run wakes them).
+  void watch(const std::string& id, const void* key, std::function<void()> wake);
+  void unwatch(const std::string& id, const void* key);
+  // Sessions whose run was in progress when the server last stopped (or was killed) run on,
+  // rebuilt one after the other on a background thread. Call once, after start.
+  void resume_interrupted();
+
+ private:
+  // The session in memory, rebuilt from the database (replaying its steps) if it is not; one
+  // rebuild at a time per session, however many requests ask. Throws NotFound.
+  std::shared_ptr<LiveSession> load(const std::string& id);
+  std::shared_ptr<LiveSession> rebuild(const std::string& id);
+  std::shared_ptr<LiveSession> find_live(const std::string& id);
+  void notify(const std::string& id);
+  bool will_add_events(const std::string& id);  // a step is in progress or due           // wakes
+                                                // the watchers of the session
+  void mark_run(LiveSession& s, bool running);  // the stored `running` flag
+  // The record of a stored session that has finished and is not in memory (nothing to rebuild
+  // for it), else nullopt; throws NotFound.
+  std::optional<json> finished_record(const std::string& id);
+  std::shared_ptr<LiveSession> build(const std::string& id, const json& request,
+                                     std::vector<robot_adapters::RobotCall> recorded);
+  void replay(LiveSession& s, int steps);
+  void persist(LiveSession& s);
+  json resource(LiveSession& s);  // the current resource (the session's mutex held)
+  json shown(LiveSession& s);     // the resource, or the snapshot while a step is in progress
+  bool step_once(LiveSession& s, std::stop_token stop);
+  void schedule(const std::shared_ptr<LiveSession>& s);
+  void wait_for_step(LiveSession& s);
+  void admit_run();  // TooManyRunning when limits_.max_running_sessions run already
+  void forget_if_ended(const std::shared_ptr<LiveSession>& s);  // bounded memory of ended ones
+
+  storage::Database& db_;
+  RecognizerCache& recognizers_;
+  SessionLimits limits_;
+  std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<LiveSession>> live_;
+  std::map<std::string, std::shared_future<std::shared_ptr<LiveSession>>> loading_;
+  std::set<std::string> resume_due_;  // interrupted runs the resumer has not taken up yet
+  std::thread resumer_;
+  // Who waits for news (event streams), by session id: called once after the next persisted
+  // step or the end of a run, from the thread that did it.
+  std::mutex watch_mutex_;
+  std::map<std::string, std::map<const void*, std::function<void()>>> watchers_;
+  EventTextCache texts_{32u << 20};  // the events streams send, shared
+  std::deque<std::string> ended_;    // ended sessions kept in memory, oldest first
+  std::atomic<std::uint64_t> counter_{0};
+  std::atomic<bool> shutting_down_{false};
+  SessionExecutor executor_;  // last: destroyed (joined) first
+};
+
+}  // namespace asr::server

@@ -1,0 +1,174 @@
+#include "server/sim/sim_robot_service.hpp"
+
+#include <chrono>
+#include <ctime>
+
+#include "engine/common/error.hpp"
+#include "robot_adapters/protocol/robot_protocol.hpp"
+#include "server/http/json_io.hpp"
+#include "server/http/problem.hpp"
+#include "server/service/sim_world.hpp"
+
+namespace asr::server {
+
+namespace rp = robot_protocol;
+
+namespace {
+
+constexpr std::size_t kStoredAnswers = 1000;
+
+std::string utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// The 422 problem of an unreachable goal, carrying the move result's fields.
+HttpResponse unreachable(const search::MoveResult& m) {
+  json p = rp::write_move_result(m);
+  p["type"] = rp::kUnreachable;
+  p["title"] = "Goal unreachable";
+  p["status"] = 422;
+  p["detail"] = m.error.empty() ? "the goal cannot be reached" : m.error;
+  HttpResponse r;
+  r.status = 422;
+  r.content_type = "application/problem+json";
+  r.body = p.dump();
+  return r;
+}
+
+}  // namespace
+
+SimRobotService::SimRobotService(storage::Database& db, SimRobotServiceOptions options)
+    : options_(std::move(options)) {
+  SimWorld world;
+  {
+    auto c = db.acquire();
+    world = load_sim_world(*c, options_.environment, nbv::NbvParameters{});
+  }
+  if (world.objects.empty())
+    throw InvalidArgument("--environment", "environment '" + options_.environment +
+                                               "' has no object placements to simulate");
+  grid_ = std::move(world.grid);
+  robot_adapters::SimOptions sim;
+  sim.seed = options_.seed;
+  robot_ = std::make_unique<robot_adapters::SimRobot>(
+      std::move(world.objects), std::move(world.types), sim, options_.start, grid_.get());
+  router_.add("GET", "/capabilities", [this](const HttpRequest&, const PathParams&) {
+    std::lock_guard lock(mutex_);
+    return json_response(200, rp::write_capabilities(robot_->capabilities()));
+  });
+  router_.add("GET", "/state", [this](const HttpRequest&, const PathParams&) {
+    std::lock_guard lock(mutex_);
+    return json_response(200,
+                         rp::write_state(robot_->state(), robot_->capabilities().robot, utc_now()));
+  });
+  router_.add("POST", "/move", [this](const HttpRequest& r, const PathParams&) { return move(r); });
+  router_.add("POST", "/detect",
+              [this](const HttpRequest& r, const PathParams&) { return detect(r); });
+  router_.add("POST", "/stop", [this](const HttpRequest&, const PathParams&) {
+    std::lock_guard lock(mutex_);  // the simulator is never between two configurations
+    return json_response(
+        200,
+        {{"stopped", true},
+         {"configuration", json_fields::write_robot_configuration(robot_->state().configuration)}});
+  });
+  router_.add("GET", "/operations/{id}",
+              [this](const HttpRequest&, const PathParams& p) { return operation(p.at("id")); });
+}
+
+SimRobotService::~SimRobotService() {
+  movers_.clear();
+}
+
+void SimRobotService::sleep_scaled(double simulated_seconds) const {
+  if (options_.time_scale > 0)
+    std::this_thread::sleep_for(
+        std::chrono::duration<double>(simulated_seconds * options_.time_scale));
+}
+
+template <class F>
+HttpResponse SimRobotService::idempotent(const HttpRequest& req, F&& f) {
+  const std::string key = req.header("idempotency-key");
+  if (!key.empty()) {
+    std::lock_guard lock(state_mutex_);
+    if (auto it = answers_.find(key); it != answers_.end()) return it->second;
+  }
+  HttpResponse r = f();
+  if (!key.empty() && r.status < 500) {
+    std::lock_guard lock(state_mutex_);
+    answers_[key] = r;
+    answer_order_.push_back(key);
+    if (answer_order_.size() > kStoredAnswers) {
+      answers_.erase(answer_order_.front());
+      answer_order_.erase(answer_order_.begin());
+    }
+  }
+  return r;
+}
+
+HttpResponse SimRobotService::move(const HttpRequest& req) {
+  const auto goal = rp::read_move_request(parse_json_body(req));
+  return idempotent(req, [&] {
+    search::MoveResult m;
+    {
+      std::lock_guard lock(mutex_);
+      m = robot_->move_to(goal);
+    }
+    HttpResponse done = m.reached ? json_response(200, rp::write_move_result(m)) : unreachable(m);
+    const double real_s = m.seconds * options_.time_scale;
+    if (real_s <= options_.async_after_s) {
+      sleep_scaled(m.seconds);
+      return done;
+    }
+    auto op = std::make_shared<Operation>();
+    std::string id;
+    {
+      std::lock_guard lock(state_mutex_);
+      id = "op-" + std::to_string(++operation_counter_);
+      operations_[id] = op;
+      movers_.emplace_back([this, op, done, real_s](std::stop_token stop) {
+        const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(real_s);
+        while (!stop.stop_requested() && std::chrono::steady_clock::now() < end)
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        std::lock_guard l(state_mutex_);
+        op->result = done;
+        op->done = true;
+      });
+    }
+    HttpResponse r = json_response(202, {{"id", id}, {"status", "running"}});
+    r.headers.emplace_back("Location", "/operations/" + id);
+    return r;
+  });
+}
+
+HttpResponse SimRobotService::operation(const std::string& id) {
+  std::lock_guard lock(state_mutex_);
+  auto it = operations_.find(id);
+  if (it == operations_.end()) throw NotFound("operation", id);
+  const Operation& op = *it->second;
+  if (!op.done) return json_response(200, {{"id", id}, {"status", "running"}});
+  const json body = json::parse(op.result.body);
+  if (op.result.status == 200)
+    return json_response(200, {{"id", id}, {"status", "succeeded"}, {"result", body}});
+  return json_response(200, {{"id", id}, {"status", "failed"}, {"problem", body}});
+}
+
+HttpResponse SimRobotService::detect(const HttpRequest& req) {
+  const auto types = rp::read_detect_request(parse_json_body(req));
+  return idempotent(req, [&] {
+    search::DetectionResult d;
+    {
+      std::lock_guard lock(mutex_);
+      d = robot_->detect(types);
+    }
+    sleep_scaled(d.seconds);
+    return json_response(200, rp::write_detection_result(d));
+  });
+}
+
+}  // namespace asr::server
