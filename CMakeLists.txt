@@ -95,6 +95,7 @@ target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3 yaml
 add_library(asr_codec STATIC
   codec/json_fields.cpp
   codec/geometry_json.cpp
+  codec/did_you_mean.cpp
 )
 target_link_libraries(asr_codec PUBLIC asr_engine nlohmann_json::nlohmann_json)
 
@@ -142,6 +143,7 @@ target_compile_definitions(asr_http PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
 # server/service (sessions, jobs, caches), server/api (the resources: thin handlers and their
 # codecs), server/sim (asr-server sim-robot), server/cli (the command line).
 add_library(asr_server_lib STATIC
+  server/service/compute_service.cpp
   server/service/cost_grid_cache.cpp
   server/service/recognizer_cache.cpp
   server/service/session_executor.cpp
@@ -164,7 +166,6 @@ add_library(asr_server_lib STATIC
   server/sim/sim_robot_service.cpp
   server/cli/config.cpp
   server/cli/cli.cpp
-  server/cli/did_you_mean.cpp
   ${CMAKE_BINARY_DIR}/generated/openapi_spec.cpp
 )
 target_link_libraries(asr_server_lib

@@ -1,5 +1,10 @@
 #include "codec/json_fields.hpp"
 
+#include <algorithm>
+#include <vector>
+
+#include "codec/did_you_mean.hpp"
+
 #include <cmath>
 
 #include "engine/common/error.hpp"
@@ -41,14 +46,22 @@ void expect_object(const json& v, const std::string& ptr) {
   if (!v.is_object()) throw InvalidArgument(ptr.empty() ? "/" : ptr, "must be an object");
 }
 
-void reject_unknown_fields(const json& obj, std::initializer_list<const char*> allowed,
+void reject_unknown_fields(const json& obj, const std::vector<std::string_view>& allowed,
                            const std::string& ptr) {
   expect_object(obj, ptr);
   for (auto it = obj.begin(); it != obj.end(); ++it) {
-    bool ok = false;
-    for (const char* a : allowed) ok = ok || it.key() == a;
-    if (!ok) throw InvalidArgument(pointer_append(ptr, it.key()), "unknown field");
+    if (std::find(allowed.begin(), allowed.end(), it.key()) != allowed.end()) continue;
+    std::string message = "unknown field";
+    const std::vector<std::string> names(allowed.begin(), allowed.end());
+    if (auto near = codec::closest_name(it.key(), names))
+      message += " (did you mean '" + *near + "'?)";
+    throw InvalidArgument(pointer_append(ptr, it.key()), message);
   }
+}
+
+void reject_unknown_fields(const json& obj, std::initializer_list<const char*> allowed,
+                           const std::string& ptr) {
+  reject_unknown_fields(obj, std::vector<std::string_view>(allowed.begin(), allowed.end()), ptr);
 }
 
 std::string as_string(const json& v, const std::string& ptr, std::size_t max_len) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace asr::json_fields {
 
@@ -19,7 +20,10 @@ const json& require_field(const json& obj, const char* key, const std::string& p
 const json* optional_field(const json& obj, const char* key);
 void expect_object(const json& v, const std::string& ptr);
 // Fields not in `allowed` are an error, so that typos do not pass silently.
+// A near miss says which field was probably meant.
 void reject_unknown_fields(const json& obj, std::initializer_list<const char*> allowed,
+                           const std::string& ptr);
+void reject_unknown_fields(const json& obj, const std::vector<std::string_view>& allowed,
                            const std::string& ptr);
 std::string as_string(const json& v, const std::string& ptr, std::size_t max_len = 10000);
 double as_number(const json& v, const std::string& ptr);

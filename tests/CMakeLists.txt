@@ -107,6 +107,7 @@ catch_discover_tests(unit_robot_adapters TEST_PREFIX "unit_robot_adapters: " EXT
 add_executable(repository_checks
   repository/test_self_contained.cpp
   repository/test_layering.cpp
+  repository/test_function_length.cpp
 )
 target_link_libraries(repository_checks PRIVATE asr_catch_main)
 target_compile_definitions(repository_checks PRIVATE ${ASR_TEST_DEFINES})

@@ -17,6 +17,7 @@
 #include "server/http/metrics.hpp"
 #include "server/http/router.hpp"
 #include "server/http/static_files.hpp"
+#include "server/service/compute_service.hpp"
 #include "server/service/cost_grid_cache.hpp"
 #include "server/service/job_manager.hpp"
 #include "server/service/recognizer_cache.hpp"
@@ -62,6 +63,7 @@ class App {
   Router& router() { return router_; }
   Metrics& metrics() { return metrics_; }
   RecognizerCache& recognizers() { return recognizers_; }
+  ComputeService& compute() { return compute_; }
   CostGridCache& cost_grids() { return cost_grids_; }
   // The threads a request's parallel loops (next-best-view candidates) borrow, shared by all.
   Executor& compute_pool() { return compute_pool_; }
@@ -97,6 +99,7 @@ class App {
   StaticFiles web_;
   Metrics metrics_;
   RecognizerCache recognizers_;
+  ComputeService compute_{db_, recognizers_};
   CostGridCache cost_grids_;
   ThreadPool compute_pool_{
       std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, kMaxComputeThreads)};

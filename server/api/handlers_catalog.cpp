@@ -119,7 +119,10 @@ void category_routes(App& app) {
     tx.commit();
     return no_content();
   });
+}
 
+void demonstration_routes(App& app) {
+  auto& r = app.router();
   r.add(
       "POST", "/v1/scene-categories/{name}/demonstrations",
       [&app](const HttpRequest& req, const PathParams& p) {
@@ -239,6 +242,7 @@ void environment_routes(App& app) {
 void register_catalog_routes(App& app) {
   object_type_routes(app);
   category_routes(app);
+  demonstration_routes(app);
   environment_routes(app);
   auto& r = app.router();
   for (const char* list : {"/v1/object-types", "/v1/scene-categories",

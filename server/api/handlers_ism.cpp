@@ -4,6 +4,7 @@
 #include <chrono>
 #include <limits>
 #include <map>
+#include <set>
 
 #include "engine/common/error.hpp"
 #include "engine/ism/trainer.hpp"
@@ -30,8 +31,7 @@ storage::ModelRecord require_model(storage::Connection& c, const std::string& ca
 }
 
 std::vector<std::string> rotation_invariant_types(App& app) {
-  auto c = app.db().acquire();
-  return storage::rotation_invariant_types(*c);
+  return app.compute().rotation_invariant_types();
 }
 
 HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
@@ -71,31 +71,16 @@ HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
   return res;
 }
 
-using ModelList = std::vector<std::pair<std::string, std::shared_ptr<const CompiledModel>>>;
-
 // The models named in `categories` (404 unknown, 409 without a model), or every model.
 ModelList select_models(App& app, const json& body) {
-  ModelList models;
-  auto c = app.db().acquire();
-  Transaction tx(*c, Transaction::Kind::Read);
+  std::vector<std::string> names;
   if (const auto* cats = optional_field(body, "categories")) {
     const auto& list = as_array(*cats, "/categories", kMaxCategoriesPerRequest);
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const std::string name = as_string(list[i], pointer_append("/categories", i), 200);
-      auto r = app.recognizers().get(*c, name);
-      if (!r) {
-        throw Conflict("scene category '" + name + "' has no model: POST /v1/scene-categories/" +
-                       name + "/model to learn one");
-      }
-      models.emplace_back(name, std::move(r));
-    }
-  } else {
-    for (const auto& s : storage::list_categories(*c)) {
-      if (!s.has_model) continue;
-      if (auto r = app.recognizers().get(*c, s.name)) models.emplace_back(s.name, std::move(r));
-    }
+    for (std::size_t i = 0; i < list.size(); ++i)
+      names.push_back(as_string(list[i], pointer_append("/categories", i), 200));
+    if (names.empty()) return {};
   }
-  return models;
+  return app.compute().models(names);
 }
 
 std::vector<scene::ObjectObservation> read_objects(const json& body) {
@@ -169,36 +154,15 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
                              {"elapsed_ms", elapsed}});
 }
 
-// Lines of sight of the predicted types (object frame): stored metadata, else the defaults.
-std::map<std::string, std::vector<Eigen::Vector3d>> lines_for(
-    App& app, const std::vector<prediction::BufferedInstance>& buffer) {
-  std::map<std::string, std::vector<Eigen::Vector3d>> out;
-  auto c = app.db().acquire();
-  Transaction tx(*c, Transaction::Kind::Read);
-  for (const auto& inst : buffer) {
-    for (const auto& key : inst.missing) {
-      if (out.count(key.type)) continue;
-      auto info = storage::get_object_type(*c, key.type);
-      out[key.type] = info ? info->effective_lines_of_sight() : scene::default_lines_of_sight();
-    }
-  }
-  return out;
+// Lines of sight of the predicted types (object frame).
+LinesByType lines_for(App& app, const std::vector<prediction::BufferedInstance>& buffer) {
+  std::set<std::string> types;
+  for (const auto& inst : buffer)
+    for (const auto& key : inst.missing) types.insert(key.type);
+  return app.compute().lines_of_sight(types);
 }
 
-HttpResponse predict(App& app, const HttpRequest& req) {
-  const json body = parse_json_body(req);
-  reject_unknown_fields(
-      body,
-      {"objects", "instances", "categories", "sample_size", "predictions_per_object", "seed",
-       "equal_per_category", "rater", "bin_size", "max_projection_angle_deg", "min_confidence"},
-      "");
-  const bool has_objects = body.contains("objects");
-  const bool has_instances = body.contains("instances");
-  if (has_objects == has_instances) {
-    throw InvalidArgument(
-        has_objects ? "/instances" : "/objects",
-        "give either objects (recognized first) or instances, not both or neither");
-  }
+prediction::PredictionParameters read_prediction_parameters(const json& body) {
   prediction::PredictionParameters pp;
   if (const auto* v = optional_field(body, "sample_size")) {
     pp.sample_size = static_cast<int>(as_integer(*v, "/sample_size", 1, kMaxSampleSize));
@@ -218,79 +182,88 @@ HttpResponse predict(App& app, const HttpRequest& req) {
       kMaxPredictionDraws)
     throw InvalidArgument("/sample_size", "sample_size × predictions_per_object must be at most " +
                                               std::to_string(kMaxPredictionDraws));
-  pp.stop = req.stop;
+  return pp;
+}
 
-  const auto t0 = std::chrono::steady_clock::now();
-  double recognition_ms = 0.0;
+// The incomplete instances a prediction round draws from, and the models they belong to.
+struct PredictionInput {
   std::vector<prediction::BufferedInstance> buffer;
-  std::map<std::string, std::shared_ptr<const CompiledModel>> by_name;
-  if (has_objects) {
-    json recognition = body;
-    recognition.erase("sample_size");
-    const auto objects = read_objects(body);
-    ism::RecognitionParameters rp = read_recognition_parameters(recognition);
-    rp.rotation_invariant_types = rotation_invariant_types(app);
-    rp.stop = req.stop;
-    rp.executor = &app.compute_pool();
-    const ModelList models = select_models(app, body);
-    for (const auto& [name, m] : models) by_name[name] = m;
-    ism::RecognitionStats stats;
-    const auto instances = run_recognition(models, objects, rp, stats, nullptr);
-    recognition_ms = ms_since(t0);
-    for (const auto& inst : instances) {
-      if (inst.missing.empty()) continue;  // complete instances predict nothing
-      buffer.push_back(
-          {inst.id, inst.category, inst.confidence, inst.reference_pose, inst.missing});
-    }
-  } else {
-    const auto& arr = as_array(body.at("instances"), "/instances", kMaxRecognitionObjects);
-    auto c = app.db().acquire();
-    Transaction tx(*c, Transaction::Kind::Read);
-    for (std::size_t i = 0; i < arr.size(); ++i) {
-      const std::string p = pointer_append("/instances", i);
-      reject_unknown_fields(arr[i],
-                            {"id", "category", "confidence", "complete", "reference_pose",
-                             "objects", "missing", "sub_instances"},
-                            p);
-      prediction::BufferedInstance inst;
-      inst.category = as_string(require_field(arr[i], "category", p), p + "/category", 200);
-      inst.confidence = as_number(require_field(arr[i], "confidence", p), p + "/confidence");
-      if (inst.confidence < 0.0 || inst.confidence > 1.0)
-        throw InvalidArgument(p + "/confidence", "must be in [0, 1]");
-      inst.reference = read_pose(require_field(arr[i], "reference_pose", p), p + "/reference_pose");
-      const auto& missing = as_array(require_field(arr[i], "missing", p), p + "/missing", 10000);
-      for (std::size_t k = 0; k < missing.size(); ++k) {
-        const std::string mp = pointer_append(p + "/missing", k);
-        reject_unknown_fields(missing[k], {"type", "id"}, mp);
-        ism::MemberKey key{as_string(require_field(missing[k], "type", mp), mp + "/type", 200), ""};
-        if (const auto* id = optional_field(missing[k], "id"))
-          key.instance_id = as_string(*id, mp + "/id", 200);
-        inst.missing.push_back(std::move(key));
-      }
-      if (const auto* id = optional_field(arr[i], "id")) {
-        inst.id = as_string(*id, p + "/id", 200);
-      } else {
-        ism::SceneInstance tmp;
-        tmp.category = inst.category;
-        tmp.reference_pose = inst.reference;
-        inst.id = ism::instance_value_id(tmp);
-      }
-      if (!by_name.count(inst.category)) {
-        auto m = app.recognizers().get(*c, inst.category);
-        if (!m) throw Conflict("scene category '" + inst.category + "' has no model");
-        by_name[inst.category] = std::move(m);
-      }
-      buffer.push_back(std::move(inst));
-    }
-  }
-  std::map<std::string, prediction::CategoryModel> models;
-  for (const auto& [name, m] : by_name)
-    models[name] = prediction::CategoryModel{&m->predictor, m->demonstration_length};
-  const auto lines = lines_for(app, buffer);
-  const auto t1 = std::chrono::steady_clock::now();
-  const auto round = prediction::predict_round(buffer, models, lines, pp);
-  const double prediction_ms = ms_since(t1);
+  std::map<std::string, std::shared_ptr<const CompiledModel>> models;
+};
 
+// From `objects`: recognized first; complete instances predict nothing.
+PredictionInput recognized_input(App& app, const json& body, std::stop_token stop) {
+  PredictionInput in;
+  json recognition = body;
+  recognition.erase("sample_size");
+  const auto objects = read_objects(body);
+  ism::RecognitionParameters rp = read_recognition_parameters(recognition);
+  rp.rotation_invariant_types = rotation_invariant_types(app);
+  rp.stop = std::move(stop);
+  rp.executor = &app.compute_pool();
+  const ModelList models = select_models(app, body);
+  for (const auto& [name, m] : models) in.models[name] = m;
+  ism::RecognitionStats stats;
+  for (const auto& inst : run_recognition(models, objects, rp, stats, nullptr)) {
+    if (inst.missing.empty()) continue;
+    in.buffer.push_back(
+        {inst.id, inst.category, inst.confidence, inst.reference_pose, inst.missing});
+  }
+  return in;
+}
+
+// One entry of `instances` (a scene instance as recognize answers it; pointer `p`).
+prediction::BufferedInstance read_buffered_instance(const json& v, const std::string& p) {
+  reject_unknown_fields(v,
+                        {"id", "category", "confidence", "complete", "reference_pose", "objects",
+                         "missing", "sub_instances"},
+                        p);
+  prediction::BufferedInstance inst;
+  inst.category = as_string(require_field(v, "category", p), p + "/category", 200);
+  inst.confidence = as_number(require_field(v, "confidence", p), p + "/confidence");
+  if (inst.confidence < 0.0 || inst.confidence > 1.0)
+    throw InvalidArgument(p + "/confidence", "must be in [0, 1]");
+  inst.reference = read_pose(require_field(v, "reference_pose", p), p + "/reference_pose");
+  const auto& missing = as_array(require_field(v, "missing", p), p + "/missing", 10000);
+  for (std::size_t k = 0; k < missing.size(); ++k) {
+    const std::string mp = pointer_append(p + "/missing", k);
+    reject_unknown_fields(missing[k], {"type", "id"}, mp);
+    ism::MemberKey key{as_string(require_field(missing[k], "type", mp), mp + "/type", 200), ""};
+    if (const auto* id = optional_field(missing[k], "id"))
+      key.instance_id = as_string(*id, mp + "/id", 200);
+    inst.missing.push_back(std::move(key));
+  }
+  if (const auto* id = optional_field(v, "id")) {
+    inst.id = as_string(*id, p + "/id", 200);
+  } else {
+    ism::SceneInstance tmp;
+    tmp.category = inst.category;
+    tmp.reference_pose = inst.reference;
+    inst.id = ism::instance_value_id(tmp);
+  }
+  return inst;
+}
+
+// From `instances` the client recognized before: each category needs a model.
+PredictionInput given_input(App& app, const json& body) {
+  PredictionInput in;
+  const auto& arr = as_array(body.at("instances"), "/instances", kMaxRecognitionObjects);
+  auto c = app.db().acquire();
+  Transaction tx(*c, Transaction::Kind::Read);
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    auto inst = read_buffered_instance(arr[i], pointer_append("/instances", i));
+    if (!in.models.count(inst.category)) {
+      auto m = app.recognizers().get(*c, inst.category);
+      if (!m) throw Conflict("scene category '" + inst.category + "' has no model");
+      in.models[inst.category] = std::move(m);
+    }
+    in.buffer.push_back(std::move(inst));
+  }
+  return in;
+}
+
+json write_prediction_round(const prediction::PredictionRound& round,
+                            const std::vector<prediction::BufferedInstance>& buffer) {
   json predictions = json::array();
   for (const auto& p : round.predictions) {
     json los = json::array();
@@ -317,13 +290,42 @@ HttpResponse predict(App& app, const HttpRequest& req) {
                          {"category", buffer[i].category},
                          {"confidence", buffer[i].confidence}});
   }
-  return json_response(200, {{"predictions", std::move(predictions)},
-                             {"sampled_instances", std::move(sampled)},
-                             {"remaining_instances", std::move(remaining)},
-                             {"compositions", round.compositions},
-                             {"recognition_ms", recognition_ms},
-                             {"prediction_ms", prediction_ms},
-                             {"elapsed_ms", ms_since(t0)}});
+  return {{"predictions", std::move(predictions)},
+          {"sampled_instances", std::move(sampled)},
+          {"remaining_instances", std::move(remaining)},
+          {"compositions", round.compositions}};
+}
+
+HttpResponse predict(App& app, const HttpRequest& req) {
+  const json body = parse_json_body(req);
+  reject_unknown_fields(
+      body,
+      {"objects", "instances", "categories", "sample_size", "predictions_per_object", "seed",
+       "equal_per_category", "rater", "bin_size", "max_projection_angle_deg", "min_confidence"},
+      "");
+  const bool has_objects = body.contains("objects");
+  if (has_objects == body.contains("instances")) {
+    throw InvalidArgument(
+        has_objects ? "/instances" : "/objects",
+        "give either objects (recognized first) or instances, not both or neither");
+  }
+  prediction::PredictionParameters pp = read_prediction_parameters(body);
+  pp.stop = req.stop;
+  const auto t0 = std::chrono::steady_clock::now();
+  const PredictionInput in =
+      has_objects ? recognized_input(app, body, req.stop) : given_input(app, body);
+  const double recognition_ms = has_objects ? ms_since(t0) : 0.0;
+  std::map<std::string, prediction::CategoryModel> models;
+  for (const auto& [name, m] : in.models)
+    models[name] = prediction::CategoryModel{&m->predictor, m->demonstration_length};
+  const auto lines = lines_for(app, in.buffer);
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto round = prediction::predict_round(in.buffer, models, lines, pp);
+  json out = write_prediction_round(round, in.buffer);
+  out["recognition_ms"] = recognition_ms;
+  out["prediction_ms"] = ms_since(t1);
+  out["elapsed_ms"] = ms_since(t0);
+  return json_response(200, out);
 }
 
 }  // namespace

@@ -6,11 +6,13 @@
 #include <mutex>
 #include <thread>
 
+#include "engine/common/enum_names.hpp"
 #include "engine/common/error.hpp"
 #include "engine/nbv/planner.hpp"
 #include "server/api/app.hpp"
 #include "server/api/codecs.hpp"
 #include "server/http/problem.hpp"
+#include "server/service/compute_service.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/object_type_store.hpp"
 
@@ -24,88 +26,81 @@ using storage::Transaction;
 
 constexpr std::size_t kMaxPredictions = 50000;  // per request (the spec's maxItems)
 
+// The numbers of `parameters`, each named once: its key, where it goes, and whether the API
+// gives it in degrees (the engine works in radians).
+struct NumberParameter {
+  const char* key;
+  double& (*field)(nbv::NbvParameters&);
+  bool degrees = false;
+};
+const NumberParameter kNumberParameters[] = {
+    {"fovx_deg", [](nbv::NbvParameters& p) -> double& { return p.frustum.fovx_rad; }, true},
+    {"fovy_deg", [](nbv::NbvParameters& p) -> double& { return p.frustum.fovy_rad; }, true},
+    {"ncp_m", [](nbv::NbvParameters& p) -> double& { return p.frustum.ncp_m; }},
+    {"fcp_m", [](nbv::NbvParameters& p) -> double& { return p.frustum.fcp_m; }},
+    {"normal_angle_deg", [](nbv::NbvParameters& p) -> double& { return p.normal_angle_rad; }, true},
+    {"update_angle_deg", [](nbv::NbvParameters& p) -> double& { return p.update_angle_rad; }, true},
+    {"w_utility", [](nbv::NbvParameters& p) -> double& { return p.w_utility; }},
+    {"w_base", [](nbv::NbvParameters& p) -> double& { return p.w_base; }},
+    {"w_pan", [](nbv::NbvParameters& p) -> double& { return p.w_pan; }},
+    {"w_tilt", [](nbv::NbvParameters& p) -> double& { return p.w_tilt; }},
+    {"w_rot", [](nbv::NbvParameters& p) -> double& { return p.w_rot; }},
+    {"w_recog", [](nbv::NbvParameters& p) -> double& { return p.w_recog; }},
+    {"sigma_m", [](nbv::NbvParameters& p) -> double& { return p.sigma_m; }},
+    {"hex_radius_m", [](nbv::NbvParameters& p) -> double& { return p.hex_radius_m; }},
+    {"min_hex_radius_m", [](nbv::NbvParameters& p) -> double& { return p.min_hex_radius_m; }},
+    {"rating_epsilon", [](nbv::NbvParameters& p) -> double& { return p.rating_epsilon; }},
+    {"min_utility", [](nbv::NbvParameters& p) -> double& { return p.min_utility; }},
+    {"deactivated_ratio_remove",
+     [](nbv::NbvParameters& p) -> double& { return p.deactivated_ratio_remove; }},
+    {"pan_min_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.pan_min_rad; }, true},
+    {"pan_max_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.pan_max_rad; }, true},
+    {"tilt_min_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.tilt_min_rad; }, true},
+    {"tilt_max_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.tilt_max_rad; }, true},
+};
+struct IntegerParameter {
+  const char* key;
+  int nbv::NbvParameters::*field;
+  int min, max;
+};
+const IntegerParameter kIntegerParameters[] = {
+    {"orientation_samples", &nbv::NbvParameters::orientation_samples, 1, 100000},
+    {"max_iterations", &nbv::NbvParameters::max_iterations, 1, 100},
+    {"occupancy_threshold", &nbv::NbvParameters::occupancy_threshold, 0, 100},
+};
+constexpr EnumNames<geometry::FrustumMode, 4> kFrustumModeNames{{{
+    {geometry::FrustumMode::Intersection, "intersection"},
+    {geometry::FrustumMode::Left, "left"},
+    {geometry::FrustumMode::Right, "right"},
+    {geometry::FrustumMode::Union, "union"},
+}}};
+
+std::vector<std::string_view> parameter_keys() {
+  std::vector<std::string_view> keys = {"frustum_mode", "detection_seconds"};
+  for (const auto& n : kNumberParameters) keys.push_back(n.key);
+  for (const auto& n : kIntegerParameters) keys.push_back(n.key);
+  return keys;
+}
+
 nbv::NbvParameters read_parameters(const json& body) {
   nbv::NbvParameters p;
   const json* v = optional_field(body, "parameters");
   if (!v) return p;
   const std::string base = "/parameters";
-  reject_unknown_fields(*v,
-                        {"fovx_deg",
-                         "fovy_deg",
-                         "ncp_m",
-                         "fcp_m",
-                         "frustum_mode",
-                         "normal_angle_deg",
-                         "update_angle_deg",
-                         "w_utility",
-                         "w_base",
-                         "w_pan",
-                         "w_tilt",
-                         "w_rot",
-                         "w_recog",
-                         "sigma_m",
-                         "hex_radius_m",
-                         "min_hex_radius_m",
-                         "orientation_samples",
-                         "rating_epsilon",
-                         "max_iterations",
-                         "occupancy_threshold",
-                         "min_utility",
-                         "deactivated_ratio_remove",
-                         "pan_min_deg",
-                         "pan_max_deg",
-                         "tilt_min_deg",
-                         "tilt_max_deg",
-                         "detection_seconds"},
-                        base);
-  auto num = [&](const char* key, double& out, double scale = 1.0) {
-    if (const auto* f = optional_field(*v, key)) out = as_number(*f, base + "/" + key) * scale;
-  };
-  const double deg = deg_to_rad(1.0);
-  num("fovx_deg", p.frustum.fovx_rad, deg);
-  num("fovy_deg", p.frustum.fovy_rad, deg);
-  num("ncp_m", p.frustum.ncp_m);
-  num("fcp_m", p.frustum.fcp_m);
-  num("normal_angle_deg", p.normal_angle_rad, deg);
-  num("update_angle_deg", p.update_angle_rad, deg);
-  num("w_utility", p.w_utility);
-  num("w_base", p.w_base);
-  num("w_pan", p.w_pan);
-  num("w_tilt", p.w_tilt);
-  num("w_rot", p.w_rot);
-  num("w_recog", p.w_recog);
-  num("sigma_m", p.sigma_m);
-  num("hex_radius_m", p.hex_radius_m);
-  num("min_hex_radius_m", p.min_hex_radius_m);
-  num("rating_epsilon", p.rating_epsilon);
-  num("min_utility", p.min_utility);
-  num("deactivated_ratio_remove", p.deactivated_ratio_remove);
-  num("pan_min_deg", p.robot.pan_min_rad, deg);
-  num("pan_max_deg", p.robot.pan_max_rad, deg);
-  num("tilt_min_deg", p.robot.tilt_min_rad, deg);
-  num("tilt_max_deg", p.robot.tilt_max_rad, deg);
-  if (const auto* f = optional_field(*v, "orientation_samples")) {
-    p.orientation_samples =
-        static_cast<int>(as_integer(*f, base + "/orientation_samples", 1, 100000));
+  reject_unknown_fields(*v, parameter_keys(), base);
+  for (const auto& n : kNumberParameters) {
+    if (const auto* f = optional_field(*v, n.key))
+      n.field(p) = as_number(*f, base + "/" + n.key) * (n.degrees ? deg_to_rad(1.0) : 1.0);
   }
-  if (const auto* f = optional_field(*v, "max_iterations")) {
-    p.max_iterations = static_cast<int>(as_integer(*f, base + "/max_iterations", 1, 100));
-  }
-  if (const auto* f = optional_field(*v, "occupancy_threshold")) {
-    p.occupancy_threshold = static_cast<int>(as_integer(*f, base + "/occupancy_threshold", 0, 100));
+  for (const auto& n : kIntegerParameters) {
+    if (const auto* f = optional_field(*v, n.key))
+      p.*n.field = static_cast<int>(as_integer(*f, base + "/" + n.key, n.min, n.max));
   }
   if (const auto* f = optional_field(*v, "frustum_mode")) {
-    const std::string m = as_string(*f, base + "/frustum_mode", 20);
-    if (m == "intersection")
-      p.frustum_mode = geometry::FrustumMode::Intersection;
-    else if (m == "left")
-      p.frustum_mode = geometry::FrustumMode::Left;
-    else if (m == "right")
-      p.frustum_mode = geometry::FrustumMode::Right;
-    else if (m == "union")
-      p.frustum_mode = geometry::FrustumMode::Union;
-    else
-      throw InvalidArgument(base + "/frustum_mode", "must be intersection, left, right or union");
+    const auto mode = kFrustumModeNames.parse(as_string(*f, base + "/frustum_mode", 20));
+    if (!mode)
+      throw InvalidArgument(base + "/frustum_mode", "must be " + kFrustumModeNames.choices());
+    p.frustum_mode = *mode;
   }
   if (const auto* f = optional_field(*v, "detection_seconds")) {
     expect_object(*f, base + "/detection_seconds");
@@ -150,13 +145,8 @@ std::vector<nbv::NbvPrediction> read_predictions(App& app, const json& body) {
       }
     } else {
       auto it = lines_by_type.find(pr.type);
-      if (it == lines_by_type.end()) {
-        auto info = storage::get_object_type(*c, pr.type);
-        it = lines_by_type
-                 .emplace(pr.type,
-                          info ? info->effective_lines_of_sight() : scene::default_lines_of_sight())
-                 .first;
-      }
+      if (it == lines_by_type.end())
+        it = lines_by_type.emplace(pr.type, lines_of_sight(*c, {pr.type}).at(pr.type)).first;
       for (const auto& l : it->second) {
         pr.lines.push_back((pose.orientation * l).normalized());
         pr.active.push_back(1);

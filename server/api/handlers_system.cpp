@@ -17,10 +17,14 @@ namespace asr::server {
 
 namespace {
 
-// Gauges of the service besides the request metrics: sessions, the database, the build and the
-// process (Linux /proc).
-std::string service_metrics(App& app) {
-  std::ostringstream o;
+// One metric in the Prometheus text format: its help, its type and its value.
+template <class T>
+void metric(std::ostream& o, const char* name, const char* type, const char* help, T value) {
+  o << "# HELP " << name << " " << help << "\n# TYPE " << name << " " << type << "\n"
+    << name << " " << value << "\n";
+}
+
+void session_metrics(std::ostream& o, App& app) {
   std::map<std::string, int> by_outcome;
   {
     auto c = app.db().acquire();
@@ -28,64 +32,58 @@ std::string service_metrics(App& app) {
   }
   const int open = by_outcome.contains("") ? by_outcome[""] : 0;
   by_outcome.erase("");
-  o << "# HELP asr_sessions_running Sessions with a run or step in progress.\n"
-    << "# TYPE asr_sessions_running gauge\nasr_sessions_running " << app.sessions().running()
-    << "\n# HELP asr_sessions Stored sessions by outcome (open: none yet).\n"
+  metric(o, "asr_sessions_running", "gauge", "Sessions with a run or step in progress.",
+         app.sessions().running());
+  o << "# HELP asr_sessions Stored sessions by outcome (open: none yet).\n"
     << "# TYPE asr_sessions gauge\nasr_sessions{outcome=\"open\"} " << open << "\n";
   for (const auto& [outcome, n] : by_outcome)
     o << "asr_sessions{outcome=\"" << outcome << "\"} " << n << "\n";
+  metric(o, "asr_event_streams_open", "gauge", "Held-open session event streams.",
+         app.event_streams());
+}
+
+void http_metrics(std::ostream& o, const HttpServer::Counters& c) {
+  metric(o, "asr_http_streams_dropped_total", "counter",
+         "Streamed responses dropped because the client did not read them in time.",
+         c.streams_dropped);
+  metric(o, "asr_http_connections_open", "gauge", "Open HTTP connections.", c.connections_open);
+  metric(o, "asr_http_connections_refused_total", "counter",
+         "Connections answered 503 at the connection limit.", c.connections_refused);
+  metric(o, "asr_http_connections_evicted_total", "counter",
+         "Waiting connections closed to make room.", c.connections_evicted);
+  metric(o, "asr_http_queued_requests", "gauge", "Requests waiting for a worker.", c.queued);
+  metric(o, "asr_http_rejected_total", "counter",
+         "Requests refused with 503 because the queue was full.", c.rejected);
+  o << "# HELP asr_http_queue_seconds Time requests waited for a worker.\n"
+    << "# TYPE asr_http_queue_seconds summary\nasr_http_queue_seconds_sum " << c.queue_seconds
+    << "\nasr_http_queue_seconds_count " << c.dequeued << "\n";
+  metric(o, "asr_http_queue_seconds_max", "gauge", "The longest wait for a worker.",
+         c.queue_seconds_max);
+}
+
+std::uintmax_t database_bytes(const std::string& path) {
   std::error_code ec;
   std::uintmax_t bytes = 0;
   for (const char* suffix : {"", "-wal", "-shm"}) {
-    const auto size = std::filesystem::file_size(app.db().path() + suffix, ec);
+    const auto size = std::filesystem::file_size(path + suffix, ec);
     if (!ec) bytes += size;
   }
-  o << "# HELP asr_event_streams_open Held-open session event streams.\n"
-    << "# TYPE asr_event_streams_open gauge\nasr_event_streams_open " << app.event_streams()
-    << "\n";
-  if (app.http_counters()) {
-    const auto c = app.http_counters()();
-    o << "# HELP asr_http_streams_dropped_total Streamed responses dropped because the client did "
-         "not read them in time.\n"
-      << "# TYPE asr_http_streams_dropped_total counter\nasr_http_streams_dropped_total "
-      << c.streams_dropped << "\n"
-      << "# HELP asr_http_connections_open Open HTTP connections.\n"
-      << "# TYPE asr_http_connections_open gauge\nasr_http_connections_open " << c.connections_open
-      << "\n# HELP asr_http_connections_refused_total Connections answered 503 at the connection "
-         "limit.\n"
-      << "# TYPE asr_http_connections_refused_total counter\nasr_http_connections_refused_total "
-      << c.connections_refused
-      << "\n# HELP asr_http_connections_evicted_total Waiting connections closed to make room.\n"
-      << "# TYPE asr_http_connections_evicted_total counter\nasr_http_connections_evicted_total "
-      << c.connections_evicted << "\n"
-      << "# HELP asr_http_queued_requests Requests waiting for a worker.\n"
-      << "# TYPE asr_http_queued_requests gauge\nasr_http_queued_requests " << c.queued << "\n"
-      << "# HELP asr_http_rejected_total Requests refused with 503 because the queue was full.\n"
-      << "# TYPE asr_http_rejected_total counter\nasr_http_rejected_total " << c.rejected << "\n"
-      << "# HELP asr_http_queue_seconds Time requests waited for a worker.\n"
-      << "# TYPE asr_http_queue_seconds summary\nasr_http_queue_seconds_sum " << c.queue_seconds
-      << "\nasr_http_queue_seconds_count " << c.dequeued << "\n"
-      << "# HELP asr_http_queue_seconds_max The longest wait for a worker.\n"
-      << "# TYPE asr_http_queue_seconds_max gauge\nasr_http_queue_seconds_max "
-      << c.queue_seconds_max << "\n";
-  }
-  o << "# HELP asr_database_bytes Size of the SQLite database files.\n"
-    << "# TYPE asr_database_bytes gauge\nasr_database_bytes " << bytes << "\n"
-    << "# HELP asr_build_info The server's version.\n# TYPE asr_build_info gauge\n"
-    << "asr_build_info{version=\"0.1.0\"} 1\n";
+  return bytes;
+}
+
+// Linux /proc: resident memory, open descriptors, CPU time.
+void process_metrics(std::ostream& o) {
   std::ifstream statm("/proc/self/statm");
   long pages_total = 0, pages_resident = 0;
-  if (statm >> pages_total >> pages_resident) {
-    o << "# HELP process_resident_memory_bytes Resident memory.\n"
-      << "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes "
-      << pages_resident * ::sysconf(_SC_PAGESIZE) << "\n";
-  }
+  if (statm >> pages_total >> pages_resident)
+    metric(o, "process_resident_memory_bytes", "gauge", "Resident memory.",
+           pages_resident * ::sysconf(_SC_PAGESIZE));
+  std::error_code ec;
   std::size_t fds = 0;
   for (auto it = std::filesystem::directory_iterator("/proc/self/fd", ec);
        !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
     ++fds;
-  o << "# HELP process_open_fds Open file descriptors.\n# TYPE process_open_fds gauge\n"
-    << "process_open_fds " << fds << "\n";
+  metric(o, "process_open_fds", "gauge", "Open file descriptors.", fds);
   std::ifstream stat("/proc/self/stat");
   std::string line;
   if (std::getline(stat, line)) {  // fields after the command name in parentheses
@@ -93,11 +91,23 @@ std::string service_metrics(App& app) {
     std::vector<std::string> f((std::istream_iterator<std::string>(rest)), {});
     if (f.size() > 12) {
       const double ticks = static_cast<double>(::sysconf(_SC_CLK_TCK));
-      o << "# HELP process_cpu_seconds_total User and system CPU time.\n"
-        << "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total "
-        << (std::stod(f[11]) + std::stod(f[12])) / ticks << "\n";
+      metric(o, "process_cpu_seconds_total", "counter", "User and system CPU time.",
+             (std::stod(f[11]) + std::stod(f[12])) / ticks);
     }
   }
+}
+
+// Gauges of the service besides the request metrics: sessions, the database, the build and the
+// process.
+std::string service_metrics(App& app) {
+  std::ostringstream o;
+  session_metrics(o, app);
+  if (app.http_counters()) http_metrics(o, app.http_counters()());
+  metric(o, "asr_database_bytes", "gauge", "Size of the SQLite database files.",
+         database_bytes(app.db().path()));
+  o << "# HELP asr_build_info The server's version.\n# TYPE asr_build_info gauge\n"
+    << "asr_build_info{version=\"0.1.0\"} 1\n";
+  process_metrics(o);
   return o.str();
 }
 

@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "server/cli/did_you_mean.hpp"
+#include "codec/did_you_mean.hpp"
 
 namespace asr::server {
 
@@ -291,7 +291,8 @@ std::string unknown_option_message(const CLI::App& app) {
   if (!first.starts_with("-")) return "unexpected argument '" + first + "'";
   const std::string word = first.substr(0, first.find('='));
   std::string m = "unknown option '" + word + "'";
-  if (auto near = closest_name(word, option_names(app))) m += " (did you mean " + *near + "?)";
+  if (auto near = codec::closest_name(word, option_names(app)))
+    m += " (did you mean " + *near + "?)";
   return m;
 }
 
@@ -358,7 +359,7 @@ std::variant<CommandConfig, CliExit> parse_command_line(const std::vector<std::s
   std::vector<std::string> names;
   for (const auto& c : kCommands) names.emplace_back(c.name);
   std::string m = "unknown command '" + command + "'";
-  if (auto near = closest_name(command, names)) m += " (did you mean " + *near + "?)";
+  if (auto near = codec::closest_name(command, names)) m += " (did you mean " + *near + "?)";
   return CliExit{2, "asr-server: " + m + "\nRun 'asr-server --help' for the commands.\n"};
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -45,23 +46,32 @@ int default_max_connections() {
       std::max<long>(16, static_cast<long>(std::min(r.rlim_cur, cap)) - kReserve));
 }
 
-int serve(const asr::server::ServeConfig& cfg) {
-  if (!cfg.seed.empty()) {  // first start of an image: the demo data into an empty database
-    asr::server::SeedConfig s;
-    s.db = cfg.db;
-    s.manifest = cfg.seed;
-    if (seed(s) != 0) return 1;
+// One JSON line per request to stderr, a file, or nowhere.
+std::function<void(const std::string&)> access_log(const std::string& where) {
+  if (where == "off") return {};
+  auto mutex = std::make_shared<std::mutex>();
+  std::shared_ptr<std::ofstream> file;
+  if (where != "-") {
+    file = std::make_shared<std::ofstream>(where, std::ios::app);
+    if (!*file) throw std::runtime_error("cannot open the access log '" + where + "'");
   }
-  asr::storage::Database db(cfg.db);
-  db.keep_reserve(static_cast<std::uint64_t>(cfg.disk_reserve_mb) << 20);
+  return [mutex, file](const std::string& line) {
+    std::lock_guard lock(*mutex);
+    std::ostream& out = file ? static_cast<std::ostream&>(*file) : std::cerr;
+    out << line << '\n';
+    out.flush();
+  };
+}
+
+asr::server::AppOptions app_options(const asr::server::ServeConfig& cfg) {
   asr::server::AppOptions options;
   options.sessions.threads = cfg.session_threads;
-  options.cors_origin = cfg.cors_origin;
-  options.sse_heartbeat = std::chrono::milliseconds(cfg.sse_heartbeat_ms);
-  options.max_event_streams = cfg.max_event_streams;
   options.sessions.max_sessions = cfg.max_sessions;
   options.sessions.max_running_sessions = cfg.max_running_sessions;
   options.sessions.retention_days = cfg.session_retention_days;
+  options.cors_origin = cfg.cors_origin;
+  options.sse_heartbeat = std::chrono::milliseconds(cfg.sse_heartbeat_ms);
+  options.max_event_streams = cfg.max_event_streams;
   options.web_root = cfg.web_root.empty() ? asr::server::default_web_root() : cfg.web_root;
   options.auth = asr::server::Authenticator::load(cfg.tokens_file, cfg.tokens);
   options.metrics_need_token = cfg.metrics_need_token;
@@ -69,21 +79,12 @@ int serve(const asr::server::ServeConfig& cfg) {
     throw std::invalid_argument(
         "refusing to serve " + cfg.host +
         " without API tokens: set --tokens FILE or ASR_TOKENS, or pass --insecure");
-  auto log_mutex = std::make_shared<std::mutex>();
-  std::shared_ptr<std::ofstream> log_file;
-  if (cfg.access_log != "-" && cfg.access_log != "off") {
-    log_file = std::make_shared<std::ofstream>(cfg.access_log, std::ios::app);
-    if (!*log_file) throw std::runtime_error("cannot open the access log '" + cfg.access_log + "'");
-  }
-  if (cfg.access_log != "off") {
-    options.access_log = [log_mutex, log_file](const std::string& line) {
-      std::lock_guard lock(*log_mutex);
-      std::ostream& out = log_file ? static_cast<std::ostream&>(*log_file) : std::cerr;
-      out << line << '\n';
-      out.flush();
-    };
-  }
-  asr::server::App app(db, options);
+  options.access_log = access_log(cfg.access_log);
+  return options;
+}
+
+asr::server::HttpServerOptions http_options(const asr::server::ServeConfig& cfg,
+                                            asr::server::App& app) {
   asr::server::HttpServerOptions opt;
   opt.host = cfg.host;
   opt.port = static_cast<unsigned short>(cfg.port);
@@ -121,10 +122,11 @@ int serve(const asr::server::ServeConfig& cfg) {
   opt.error_response = [](int status, const std::string& detail) {
     return asr::server::problem(status, detail);
   };
-  asr::server::HttpServer server(
-      opt, [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
-  app.set_http_counters([&server] { return server.counters(); });
-  const unsigned short port = server.start();
+  return opt;
+}
+
+void announce(const asr::server::ServeConfig& cfg, const asr::server::AppOptions& options,
+              unsigned short port) {
   std::cout << "listening on " << cfg.host << ":" << port << std::endl;
   if (options.auth.enabled())
     std::cerr << "asr-server: authentication on (" << options.auth.tokens().size() << " API tokens)"
@@ -137,6 +139,23 @@ int serve(const asr::server::ServeConfig& cfg) {
   else
     std::cerr << "asr-server: viewer at http://" << cfg.host << ":" << port << "/ui/ (from "
               << options.web_root << ")" << std::endl;
+}
+
+int serve(const asr::server::ServeConfig& cfg) {
+  if (!cfg.seed.empty()) {  // first start of an image: the demo data into an empty database
+    asr::server::SeedConfig s;
+    s.db = cfg.db;
+    s.manifest = cfg.seed;
+    if (seed(s) != 0) return 1;
+  }
+  asr::storage::Database db(cfg.db);
+  db.keep_reserve(static_cast<std::uint64_t>(cfg.disk_reserve_mb) << 20);
+  const asr::server::AppOptions options = app_options(cfg);
+  asr::server::App app(db, options);
+  asr::server::HttpServer server(
+      http_options(cfg, app), [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
+  app.set_http_counters([&server] { return server.counters(); });
+  announce(cfg, options, server.start());
   app.jobs().recover(cfg.resume);
   if (cfg.resume) app.sessions().resume_interrupted();
   server.run(/*handle_signals=*/true);

@@ -42,6 +42,24 @@ TEST_CASE("malformed JSON, NaN and Infinity literals are 400", "[http][bad-input
       400);
 }
 
+TEST_CASE("an unknown field that is a near miss says which field was meant", "[http][bad-input]") {
+  TestServer s;
+  const auto r = s.post_json("/v1/scene-categories", R"({"name":"x","descripton":"a"})");
+  expect_problem(r, 422, "/descripton");
+  CHECK(r.json()["detail"].get<std::string>().find("did you mean 'description'?") !=
+        std::string::npos);
+  const auto far = s.post_json("/v1/scene-categories", R"({"name":"x","colour":"red"})");
+  expect_problem(far, 422, "/colour");
+  CHECK(far.json()["detail"].get<std::string>().find("did you mean") == std::string::npos);
+  // The next-best-view parameters are read from one table: a typo there is caught the same way.
+  const auto nbv = s.post_json("/v1/next-best-view",
+                               R"({"predictions":[{"type":"Cup","pose":{"position":[1,0,0.8],)"
+                               R"("orientation":[1,0,0,0]}}],"robot":{"x":0,"y":0,"theta":0,)"
+                               R"("pan":0,"tilt":0},"parameters":{"fcp":3}})");
+  expect_problem(nbv, 422, "/parameters/fcp");
+  CHECK(nbv.json()["detail"].get<std::string>().find("did you mean 'fcp_m'?") != std::string::npos);
+}
+
 TEST_CASE("number literals beyond the double range are 400, out-of-range values 422",
           "[http][bad-input]") {
   TestServer s;

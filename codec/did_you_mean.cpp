@@ -1,9 +1,9 @@
-#include "server/cli/did_you_mean.hpp"
+#include "codec/did_you_mean.hpp"
 
 #include <algorithm>
 #include <cctype>
 
-namespace asr::server {
+namespace asr::codec {
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   const auto same = [](char x, char y) {
@@ -34,7 +34,8 @@ std::optional<std::string> closest_name(const std::string& word,
   for (const auto& name : known) {
     if (name == word || name.size() > kLongest) continue;
     const std::size_t d = edit_distance(word, name);
-    const std::size_t allowed = std::max<std::size_t>(1, std::max(word.size(), name.size()) / 3);
+    const std::size_t allowed =
+        std::max<std::size_t>(1, (std::max(word.size(), name.size()) + 2) / 3);
     if (d > allowed) continue;
     if (!best || d < best_distance) {
       best = name;
@@ -44,4 +45,4 @@ std::optional<std::string> closest_name(const std::string& word,
   return best;
 }
 
-}  // namespace asr::server
+}  // namespace asr::codec
