@@ -134,6 +134,7 @@ add_library(asr_http STATIC
   server/http/auth.cpp
   server/http/http_conventions.cpp
   server/http/pagination.cpp
+  server/http/query.cpp
 )
 target_link_libraries(asr_http
   PUBLIC asr_engine asr_codec Boost::boost nlohmann_json::nlohmann_json Threads::Threads

@@ -7,6 +7,9 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/common/enum_names.hpp"
+#include "engine/common/error.hpp"
+
 namespace asr::json_fields {
 
 using json = nlohmann::json;
@@ -30,6 +33,14 @@ double as_number(const json& v, const std::string& ptr);
 long long as_integer(const json& v, const std::string& ptr, long long min, long long max);
 bool as_bool(const json& v, const std::string& ptr);
 const json& as_array(const json& v, const std::string& ptr, std::size_t max_len);
+
+// A string that names one value of an enum (its table, engine/common/enum_names.hpp); anything
+// else is an InvalidArgument listing the choices.
+template <class E, std::size_t N>
+E as_enum(const json& v, const std::string& ptr, const EnumNames<E, N>& names) {
+  if (const auto e = names.parse(as_string(v, ptr, 100))) return *e;
+  throw InvalidArgument(ptr, "must be " + names.choices());
+}
 
 // A finite-number JSON value for output (nlohmann would print NaN as null).
 json finite_or_null(double v);

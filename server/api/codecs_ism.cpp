@@ -8,6 +8,19 @@
 
 namespace asr::server {
 
+namespace {
+
+constexpr EnumNames<ism::ReferenceRule, 2> kReferenceRuleNames{{{
+    {ism::ReferenceRule::StableOrientation, "stable_orientation"},
+    {ism::ReferenceRule::Original, "original"},
+}}};
+constexpr EnumNames<ism::Rater, 2> kRaterNames{{{
+    {ism::Rater::Simple, "simple"},
+    {ism::Rater::Apo, "apo"},
+}}};
+
+}  // namespace
+
 ism::TrainerParameters read_trainer_parameters(const json& body) {
   reject_unknown_fields(
       body,
@@ -32,15 +45,8 @@ ism::TrainerParameters read_trainer_parameters(const json& body) {
     p.skips = static_cast<int>(as_integer(*v, "/skips", 0, 100000));
   if (const auto* v = optional_field(body, "reference_type"))
     p.reference_type = as_string(*v, "/reference_type", 200);
-  if (const auto* v = optional_field(body, "reference_rule")) {
-    const std::string rule = as_string(*v, "/reference_rule", 40);
-    if (rule == "stable_orientation")
-      p.reference_rule = ism::ReferenceRule::StableOrientation;
-    else if (rule == "original")
-      p.reference_rule = ism::ReferenceRule::Original;
-    else
-      throw InvalidArgument("/reference_rule", "must be stable_orientation or original");
-  }
+  if (const auto* v = optional_field(body, "reference_rule"))
+    p.reference_rule = as_enum(*v, "/reference_rule", kReferenceRuleNames);
   if (const auto* v = optional_field(body, "stable_orientation_deg"))
     p.stable_orientation_deg = as_number(*v, "/stable_orientation_deg");
   if (const auto* v = optional_field(body, "orientation_breaks"))
@@ -59,8 +65,7 @@ json write_trainer_parameters(const ism::TrainerParameters& p) {
           {"cluster_confidence_min", p.cluster_confidence_min},
           {"skips", p.skips},
           {"reference_type", p.reference_type},
-          {"reference_rule",
-           p.reference_rule == ism::ReferenceRule::Original ? "original" : "stable_orientation"},
+          {"reference_rule", kReferenceRuleNames.name(p.reference_rule)},
           {"stable_orientation_deg", p.stable_orientation_deg},
           {"orientation_breaks", p.orientation_breaks},
           {"unfold_flips", p.unfold_flips}};
@@ -299,15 +304,7 @@ json write_model_summary(const std::string& category, const storage::ModelRecord
 
 ism::RecognitionParameters read_recognition_parameters(const json& body) {
   ism::RecognitionParameters p;
-  if (const auto* v = optional_field(body, "rater")) {
-    const std::string r = as_string(*v, "/rater", 20);
-    if (r == "simple")
-      p.rater = ism::Rater::Simple;
-    else if (r == "apo")
-      p.rater = ism::Rater::Apo;
-    else
-      throw InvalidArgument("/rater", "must be 'simple' or 'apo'");
-  }
+  if (const auto* v = optional_field(body, "rater")) p.rater = as_enum(*v, "/rater", kRaterNames);
   if (const auto* v = optional_field(body, "bin_size")) p.bin_size_m = as_number(*v, "/bin_size");
   if (const auto* v = optional_field(body, "max_projection_angle_deg")) {
     p.max_projection_angle_deg = as_number(*v, "/max_projection_angle_deg");
@@ -342,6 +339,45 @@ json write_instance(const ism::SceneInstance& inst) {
           {"objects", std::move(objects)},
           {"missing", std::move(missing)},
           {"sub_instances", std::move(subs)}};
+}
+
+json write_prediction(const prediction::PosePrediction& p) {
+  json los = json::array();
+  for (const auto& l : p.lines_of_sight)
+    los.push_back({{"direction", write_vec3(l.direction)}, {"active", l.active}});
+  return {{"type", p.type},
+          {"id", p.instance_id},
+          {"pose", write_pose(p.pose)},
+          {"category", p.category},
+          {"instance_id", p.source_instance},
+          {"path_length", p.path_length},
+          {"lines_of_sight", std::move(los)}};
+}
+
+ReadPrediction read_prediction(const json& v, const std::string& p) {
+  reject_unknown_fields(
+      v, {"type", "id", "pose", "category", "instance_id", "path_length", "lines_of_sight"}, p);
+  ReadPrediction r;
+  nbv::NbvPrediction& pr = r.prediction;
+  pr.type = as_string(require_field(v, "type", p), p + "/type", 200);
+  if (pr.type.empty()) throw InvalidArgument(p + "/type", "must not be empty");
+  if (const auto* id = optional_field(v, "id")) pr.instance_id = as_string(*id, p + "/id", 200);
+  const geometry::Pose pose = read_pose(require_field(v, "pose", p), p + "/pose");
+  pr.position = pose.position;
+  r.orientation = pose.orientation;
+  const auto* los = optional_field(v, "lines_of_sight");
+  if (!los) return r;
+  r.has_lines = true;
+  const auto& l = as_array(*los, p + "/lines_of_sight", 10000);
+  for (std::size_t k = 0; k < l.size(); ++k) {
+    const std::string lp = pointer_append(p + "/lines_of_sight", k);
+    reject_unknown_fields(l[k], {"direction", "active"}, lp);
+    pr.lines.push_back(read_direction(require_field(l[k], "direction", lp), lp + "/direction"));
+    bool active = true;
+    if (const auto* a = optional_field(l[k], "active")) active = as_bool(*a, lp + "/active");
+    pr.active.push_back(active ? 1 : 0);
+  }
+  return r;
 }
 
 }  // namespace asr::server

@@ -2,6 +2,7 @@
 // JSON ⇄ ISM learning and recognition types.
 #include "engine/ism/recognizer.hpp"
 #include "engine/ism/trainer.hpp"
+#include "engine/nbv/planner.hpp"
 #include "engine/prediction/scene_sampler.hpp"
 #include "engine/topology/combinatorial_trainer.hpp"
 #include "server/http/json_io.hpp"
@@ -49,5 +50,16 @@ json write_model_summary(const std::string& category, const storage::ModelRecord
 // Recognition parameters from a request body (fields at the top level).
 ism::RecognitionParameters read_recognition_parameters(const json& body);
 json write_instance(const ism::SceneInstance& inst);
+
+// A predicted pose as POST /v1/predict answers it, and the same entry read back (the
+// predictions of POST /v1/next-best-view, pointer `ptr`). An entry without lines of sight is
+// read with none: `orientation` then turns the type's lines into the world.
+json write_prediction(const prediction::PosePrediction& p);
+struct ReadPrediction {
+  nbv::NbvPrediction prediction;
+  Eigen::Quaterniond orientation;
+  bool has_lines = false;
+};
+ReadPrediction read_prediction(const json& v, const std::string& ptr);
 
 }  // namespace asr::server

@@ -6,6 +6,7 @@
 #include "server/api/codecs.hpp"
 #include "server/http/pagination.hpp"
 #include "server/http/problem.hpp"
+#include "server/http/query.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
@@ -196,11 +197,7 @@ void environment_routes(App& app) {
                                       [](const json& e) { return e["name"].get<std::string>(); }));
   });
   r.add("GET", "/v1/environments/{name}", [&app](const HttpRequest& req, const PathParams& p) {
-    bool with_cells = true;
-    if (const auto* v = req.query_param("cells")) {
-      if (*v != "true" && *v != "false") throw InvalidArgument("cells", "must be true or false");
-      with_cells = *v == "true";
-    }
+    const bool with_cells = query_flag(req, "cells", true);
     auto c = app.db().acquire();
     Transaction tx(*c, Transaction::Kind::Read);
     auto env = storage::get_environment(*c, p.at("name"));

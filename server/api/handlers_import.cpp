@@ -10,6 +10,7 @@
 #include "server/api/app.hpp"
 #include "server/api/codecs.hpp"
 #include "server/http/problem.hpp"
+#include "server/http/query.hpp"
 #include "storage/import/importers.hpp"
 
 namespace asr::server {
@@ -22,14 +23,6 @@ std::string media_type(const HttpRequest& req) {
   while (!mt.empty() && mt.back() == ' ') mt.pop_back();
   for (auto& ch : mt) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   return mt;
-}
-
-bool query_flag(const HttpRequest& req, const char* key) {
-  const auto* v = req.query_param(key);
-  if (!v) return false;
-  if (*v == "true" || *v == "1") return true;
-  if (*v == "false" || *v == "0") return false;
-  throw InvalidArgument(key, "must be true or false");
 }
 
 // A private temporary file holding the body in the server's import folder, removed when this
@@ -82,7 +75,7 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
   }
   if (req.body.empty()) throw InvalidArgument("/", "the import file is empty");
   storage::ImportOptions options;
-  options.replace = query_flag(req, "replace");
+  options.replace = query_flag(req, "replace", false);
   options.stop = req.stop;
   if (const auto* e = req.query_param("environment")) options.environment = *e;
   if (const auto* o = req.query_param("offset"))
@@ -114,8 +107,8 @@ HttpResponse import_body(App& app, const HttpRequest& req) {
   } else if (kind == "lines_of_sight") {
     const auto* type = req.query_param("type");
     if (!type) throw InvalidArgument("type", "required query parameter for lines of sight");
-    report =
-        storage::import_lines_of_sight(*c, *type, req.body, query_flag(req, "rotation_invariant"));
+    report = storage::import_lines_of_sight(*c, *type, req.body,
+                                            query_flag(req, "rotation_invariant", false));
   } else {
     throw InvalidArgument("/",
                           "unknown import format: expected an asr-ros SQLite database, a "

@@ -265,18 +265,7 @@ PredictionInput given_input(App& app, const json& body) {
 json write_prediction_round(const prediction::PredictionRound& round,
                             const std::vector<prediction::BufferedInstance>& buffer) {
   json predictions = json::array();
-  for (const auto& p : round.predictions) {
-    json los = json::array();
-    for (const auto& l : p.lines_of_sight)
-      los.push_back({{"direction", write_vec3(l.direction)}, {"active", l.active}});
-    predictions.push_back({{"type", p.type},
-                           {"id", p.instance_id},
-                           {"pose", write_pose(p.pose)},
-                           {"category", p.category},
-                           {"instance_id", p.source_instance},
-                           {"path_length", p.path_length},
-                           {"lines_of_sight", std::move(los)}});
-  }
+  for (const auto& p : round.predictions) predictions.push_back(write_prediction(p));
   json sampled = json::array();
   for (const auto& [i, n] : round.drawn) {
     sampled.push_back({{"id", buffer[i].id},

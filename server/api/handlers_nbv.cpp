@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "engine/common/enum_names.hpp"
@@ -11,8 +12,8 @@
 #include "engine/nbv/planner.hpp"
 #include "server/api/app.hpp"
 #include "server/api/codecs.hpp"
+#include "server/api/codecs_ism.hpp"
 #include "server/http/problem.hpp"
-#include "server/service/compute_service.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/object_type_store.hpp"
 
@@ -96,12 +97,8 @@ nbv::NbvParameters read_parameters(const json& body) {
     if (const auto* f = optional_field(*v, n.key))
       p.*n.field = static_cast<int>(as_integer(*f, base + "/" + n.key, n.min, n.max));
   }
-  if (const auto* f = optional_field(*v, "frustum_mode")) {
-    const auto mode = kFrustumModeNames.parse(as_string(*f, base + "/frustum_mode", 20));
-    if (!mode)
-      throw InvalidArgument(base + "/frustum_mode", "must be " + kFrustumModeNames.choices());
-    p.frustum_mode = *mode;
-  }
+  if (const auto* f = optional_field(*v, "frustum_mode"))
+    p.frustum_mode = as_enum(*f, base + "/frustum_mode", kFrustumModeNames);
   if (const auto* f = optional_field(*v, "detection_seconds")) {
     expect_object(*f, base + "/detection_seconds");
     for (auto it = f->begin(); it != f->end(); ++it) {
@@ -117,42 +114,24 @@ nbv::NbvParameters read_parameters(const json& body) {
 std::vector<nbv::NbvPrediction> read_predictions(App& app, const json& body) {
   const auto& arr =
       as_array(require_field(body, "predictions", ""), "/predictions", kMaxPredictions);
-  std::vector<nbv::NbvPrediction> out;
-  out.reserve(arr.size());
-  std::map<std::string, std::vector<Eigen::Vector3d>> lines_by_type;
-  auto c = app.db().acquire();
+  std::vector<ReadPrediction> read;
+  read.reserve(arr.size());
+  std::set<std::string> without_lines;
   for (std::size_t i = 0; i < arr.size(); ++i) {
-    const std::string p = pointer_append("/predictions", i);
-    reject_unknown_fields(
-        arr[i], {"type", "id", "pose", "category", "instance_id", "path_length", "lines_of_sight"},
-        p);
-    nbv::NbvPrediction pr;
-    pr.type = as_string(require_field(arr[i], "type", p), p + "/type", 200);
-    if (pr.type.empty()) throw InvalidArgument(p + "/type", "must not be empty");
-    if (const auto* id = optional_field(arr[i], "id"))
-      pr.instance_id = as_string(*id, p + "/id", 200);
-    const geometry::Pose pose = read_pose(require_field(arr[i], "pose", p), p + "/pose");
-    pr.position = pose.position;
-    if (const auto* los = optional_field(arr[i], "lines_of_sight")) {
-      const auto& l = as_array(*los, p + "/lines_of_sight", 10000);
-      for (std::size_t k = 0; k < l.size(); ++k) {
-        const std::string lp = pointer_append(p + "/lines_of_sight", k);
-        reject_unknown_fields(l[k], {"direction", "active"}, lp);
-        pr.lines.push_back(read_direction(require_field(l[k], "direction", lp), lp + "/direction"));
-        bool active = true;
-        if (const auto* a = optional_field(l[k], "active")) active = as_bool(*a, lp + "/active");
-        pr.active.push_back(active ? 1 : 0);
-      }
-    } else {
-      auto it = lines_by_type.find(pr.type);
-      if (it == lines_by_type.end())
-        it = lines_by_type.emplace(pr.type, lines_of_sight(*c, {pr.type}).at(pr.type)).first;
-      for (const auto& l : it->second) {
-        pr.lines.push_back((pose.orientation * l).normalized());
-        pr.active.push_back(1);
+    read.push_back(read_prediction(arr[i], pointer_append("/predictions", i)));
+    if (!read.back().has_lines) without_lines.insert(read.back().prediction.type);
+  }
+  const LinesByType lines = app.compute().lines_of_sight(without_lines);
+  std::vector<nbv::NbvPrediction> out;
+  out.reserve(read.size());
+  for (auto& r : read) {
+    if (!r.has_lines) {
+      for (const auto& l : lines.at(r.prediction.type)) {
+        r.prediction.lines.push_back((r.orientation * l).normalized());
+        r.prediction.active.push_back(1);
       }
     }
-    out.push_back(std::move(pr));
+    out.push_back(std::move(r.prediction));
   }
   return out;
 }

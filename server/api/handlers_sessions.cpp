@@ -4,23 +4,11 @@
 #include "server/api/event_stream.hpp"
 #include "server/http/pagination.hpp"
 #include "server/http/problem.hpp"
+#include "server/http/query.hpp"
 
 namespace asr::server {
 
 namespace {
-
-int query_int(const HttpRequest& req, const char* key, int fallback, int min, int max) {
-  const auto* v = req.query_param(key);
-  if (!v) return fallback;
-  try {
-    std::size_t used = 0;
-    const int n = std::stoi(*v, &used);
-    if (used == v->size() && n >= min && n <= max) return n;
-  } catch (const std::exception&) {
-  }
-  throw InvalidArgument(key,
-                        "must be an integer in " + std::to_string(min) + "…" + std::to_string(max));
-}
 
 HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
   const bool sse = req.header("accept").find("text/event-stream") != std::string::npos;

@@ -9,19 +9,19 @@
 
 namespace asr::server {
 
+namespace {
+
+constexpr EnumNames<search::SearchMode, 3> kSearchModeNames{{{
+    {search::SearchMode::Combined, "combined"},
+    {search::SearchMode::Indirect, "indirect"},
+    {search::SearchMode::Direct, "direct"},
+}}};
+
+}  // namespace
+
 search::SessionConfig read_session_config(const json& r) {
   search::SessionConfig cfg;
-  if (const auto* m = optional_field(r, "mode")) {
-    const std::string mode = as_string(*m, "/mode", 20);
-    if (mode == "combined")
-      cfg.mode = search::SearchMode::Combined;
-    else if (mode == "indirect")
-      cfg.mode = search::SearchMode::Indirect;
-    else if (mode == "direct")
-      cfg.mode = search::SearchMode::Direct;
-    else
-      throw InvalidArgument("/mode", "must be combined, indirect or direct");
-  }
+  if (const auto* m = optional_field(r, "mode")) cfg.mode = as_enum(*m, "/mode", kSearchModeNames);
   if (const auto* l = optional_field(r, "limits")) {
     reject_unknown_fields(*l, {"max_views", "max_robot_seconds", "max_wall_seconds"}, "/limits");
     if (const auto* v = optional_field(*l, "max_views"))

@@ -46,6 +46,7 @@ HttpResponse no_content();
 
 using json_fields::as_array;
 using json_fields::as_bool;
+using json_fields::as_enum;
 using json_fields::as_integer;
 using json_fields::as_number;
 using json_fields::as_string;
