@@ -41,6 +41,15 @@ target_link_libraries(unit_storage PRIVATE asr_catch_main asr_storage SQLite::SQ
 target_compile_definitions(unit_storage PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(unit_storage TEST_PREFIX "unit_storage: " EXTRA_ARGS -w NoTests)
 
+# The application services (server/service) on their own: SQLite files, recordings, no server.
+add_executable(unit_service
+  support/temp_dir.cpp
+  unit/service/test_services.cpp
+)
+target_link_libraries(unit_service PRIVATE asr_catch_main asr_server_lib)
+target_compile_definitions(unit_service PRIVATE ${ASR_TEST_DEFINES})
+catch_discover_tests(unit_service TEST_PREFIX "unit_service: " EXTRA_ARGS -w NoTests)
+
 # A test binary that runs the real asr-server over HTTP on loopback (the support files for
 # that, the contract validator, the server's path); its tests are listed as "PREFIX: name".
 function(asr_http_test_binary name prefix)
