@@ -41,6 +41,11 @@ target_link_libraries(unit_storage PRIVATE asr_catch_main asr_storage SQLite::SQ
 target_compile_definitions(unit_storage PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(unit_storage TEST_PREFIX "unit_storage: " EXTRA_ARGS -w NoTests)
 
+# codec/: the JSON vocabulary both edges share.
+add_executable(unit_codec unit/codec/test_field_table.cpp)
+target_link_libraries(unit_codec PRIVATE asr_catch_main asr_codec)
+catch_discover_tests(unit_codec TEST_PREFIX "unit_codec: " EXTRA_ARGS -w NoTests)
+
 # The application services (server/service) on their own: SQLite files, recordings, no server.
 add_executable(unit_service
   support/temp_dir.cpp

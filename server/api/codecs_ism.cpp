@@ -1,5 +1,7 @@
 #include "server/api/codecs_ism.hpp"
 
+#include "codec/field_table.hpp"
+
 #include <cmath>
 
 #include "engine/common/error.hpp"
@@ -21,54 +23,49 @@ constexpr EnumNames<ism::Rater, 2> kRaterNames{{{
 
 }  // namespace
 
+namespace {
+
+// The heuristic trainer's parameters, each field once (codec/field_table.hpp).
+const json_fields::FieldTable<ism::TrainerParameters>& trainer_fields() {
+  static const auto table =
+      json_fields::FieldTable<ism::TrainerParameters>()
+          .boolean(
+              "use_clustering", [](auto& p) -> auto& { return p.use_clustering; })
+          .number(
+              "static_break_ratio", [](auto& p) -> auto& { return p.static_break_ratio; })
+          .number(
+              "together_ratio", [](auto& p) -> auto& { return p.together_ratio; })
+          .number(
+              "max_angle_deviation_deg", [](auto& p) -> auto& { return p.max_angle_deviation_deg; })
+          .number(
+              "cluster_confidence_min", [](auto& p) -> auto& { return p.cluster_confidence_min; })
+          .integer(
+              "skips", [](auto& p) -> auto& { return p.skips; }, 0, 100000)
+          .text(
+              "reference_type", [](auto& p) -> auto& { return p.reference_type; }, 200)
+          .choice(
+              "reference_rule", [](auto& p) -> auto& { return p.reference_rule; },
+              kReferenceRuleNames)
+          .number(
+              "stable_orientation_deg", [](auto& p) -> auto& { return p.stable_orientation_deg; })
+          .boolean(
+              "orientation_breaks", [](auto& p) -> auto& { return p.orientation_breaks; })
+          .boolean(
+              "unfold_flips", [](auto& p) -> auto& { return p.unfold_flips; });
+  return table;
+}
+
+}  // namespace
+
 ism::TrainerParameters read_trainer_parameters(const json& body) {
-  reject_unknown_fields(
-      body,
-      {"use_clustering", "static_break_ratio", "together_ratio", "max_angle_deviation_deg",
-       "cluster_confidence_min", "skips", "reference_type", "reference_rule",
-       "stable_orientation_deg", "orientation_breaks", "unfold_flips"},
-      "");
   ism::TrainerParameters p;
-  if (const auto* v = optional_field(body, "use_clustering"))
-    p.use_clustering = as_bool(*v, "/use_clustering");
-  if (const auto* v = optional_field(body, "static_break_ratio"))
-    p.static_break_ratio = as_number(*v, "/static_break_ratio");
-  if (const auto* v = optional_field(body, "together_ratio"))
-    p.together_ratio = as_number(*v, "/together_ratio");
-  if (const auto* v = optional_field(body, "max_angle_deviation_deg")) {
-    p.max_angle_deviation_deg = as_number(*v, "/max_angle_deviation_deg");
-  }
-  if (const auto* v = optional_field(body, "cluster_confidence_min")) {
-    p.cluster_confidence_min = as_number(*v, "/cluster_confidence_min");
-  }
-  if (const auto* v = optional_field(body, "skips"))
-    p.skips = static_cast<int>(as_integer(*v, "/skips", 0, 100000));
-  if (const auto* v = optional_field(body, "reference_type"))
-    p.reference_type = as_string(*v, "/reference_type", 200);
-  if (const auto* v = optional_field(body, "reference_rule"))
-    p.reference_rule = as_enum(*v, "/reference_rule", kReferenceRuleNames);
-  if (const auto* v = optional_field(body, "stable_orientation_deg"))
-    p.stable_orientation_deg = as_number(*v, "/stable_orientation_deg");
-  if (const auto* v = optional_field(body, "orientation_breaks"))
-    p.orientation_breaks = as_bool(*v, "/orientation_breaks");
-  if (const auto* v = optional_field(body, "unfold_flips"))
-    p.unfold_flips = as_bool(*v, "/unfold_flips");
+  trainer_fields().read(body, "", p);
   p.validate();
   return p;
 }
 
 json write_trainer_parameters(const ism::TrainerParameters& p) {
-  return {{"use_clustering", p.use_clustering},
-          {"static_break_ratio", p.static_break_ratio},
-          {"together_ratio", p.together_ratio},
-          {"max_angle_deviation_deg", p.max_angle_deviation_deg},
-          {"cluster_confidence_min", p.cluster_confidence_min},
-          {"skips", p.skips},
-          {"reference_type", p.reference_type},
-          {"reference_rule", kReferenceRuleNames.name(p.reference_rule)},
-          {"stable_orientation_deg", p.stable_orientation_deg},
-          {"orientation_breaks", p.orientation_breaks},
-          {"unfold_flips", p.unfold_flips}};
+  return trainer_fields().write(p);
 }
 
 json write_track_reports(const std::vector<ism::TrackReport>& report) {
@@ -106,108 +103,82 @@ double read_learning_deadline(const json& body) {
 
 namespace {
 
-template <class E, std::size_t N>
-E read_enum(const json& body, const char* key, const EnumNames<E, N>& names, E fallback) {
-  const auto* v = optional_field(body, key);
-  if (!v) return fallback;
-  const std::string pointer = std::string("/") + key;
-  const auto e = names.parse(as_string(*v, pointer, 40));
-  if (!e) throw InvalidArgument(pointer, "must be " + names.choices());
-  return *e;
-}
-
-void read_number(const json& body, const char* key, double& out) {
-  if (const auto* v = optional_field(body, key)) out = as_number(*v, std::string("/") + key);
-}
-
-void read_int(const json& body, const char* key, int& out, long long lo, long long hi) {
-  if (const auto* v = optional_field(body, key))
-    out = static_cast<int>(as_integer(*v, std::string("/") + key, lo, hi));
+// The combinatorial trainer's parameters but the seed (one value for the search and the cost),
+// each field once.
+const json_fields::FieldTable<topology::CombinatorialParameters>& combinatorial_fields() {
+  using P = topology::CombinatorialParameters;
+  static const auto table =
+      json_fields::FieldTable<P>()
+          .also("trainer")
+          .also("seed")
+          .also("deadline_s")
+          .choice(
+              "search", [](auto& p) -> auto& { return p.search.search; }, topology::kSearchNames)
+          .choice(
+              "start", [](auto& p) -> auto& { return p.search.start; }, topology::kStartNames)
+          .integer(
+              "skips", [](auto& p) -> auto& { return p.tracks.skips; }, 0, 100000)
+          .number(
+              "alpha", [](auto& p) -> auto& { return p.cost.alpha; })
+          .number(
+              "beta", [](auto& p) -> auto& { return p.cost.beta; })
+          .number(
+              "gamma", [](auto& p) -> auto& { return p.cost.gamma; })
+          .integer(
+              "test_sets", [](auto& p) -> auto& { return p.cost.test_sets; }, 0, 1000000)
+          .number(
+              "accept", [](auto& p) -> auto& { return p.cost.accept; })
+          .integer(
+              "held_out", [](auto& p) -> auto& { return p.cost.held_out; }, 0, 1000000)
+          .integer(
+              "evaluation_snapshots", [](auto& p) -> auto& { return p.cost.evaluation_snapshots; },
+              0, 1000000)
+          .integer(
+              "predictions", [](auto& p) -> auto& { return p.cost.predictions; }, 0, 1000000)
+          .integer(
+              "max_levels", [](auto& p) -> auto& { return p.cost.max_levels; }, 0, 1000)
+          .integer(
+              "max_neighbours", [](auto& p) -> auto& { return p.search.max_neighbours; }, 0,
+              1000000)
+          .integer(
+              "restarts", [](auto& p) -> auto& { return p.search.restarts; }, 0, 1000000)
+          .number(
+              "record_delta", [](auto& p) -> auto& { return p.search.record_delta; })
+          .number(
+              "temperature", [](auto& p) -> auto& { return p.search.temperature; })
+          .number(
+              "cooling", [](auto& p) -> auto& { return p.search.cooling; })
+          .integer(
+              "cooling_every", [](auto& p) -> auto& { return p.search.cooling_every; }, 0, 1000000)
+          .number(
+              "min_temperature", [](auto& p) -> auto& { return p.search.min_temperature; })
+          .integer(
+              "max_evaluations", [](auto& p) -> auto& { return p.search.max_evaluations; }, 0,
+              10000000);
+  return table;
 }
 
 }  // namespace
 
 topology::CombinatorialParameters read_combinatorial_parameters(const json& body) {
-  reject_unknown_fields(body,
-                        {"trainer",
-                         "seed",
-                         "search",
-                         "start",
-                         "deadline_s",
-                         "skips",
-                         "alpha",
-                         "beta",
-                         "gamma",
-                         "test_sets",
-                         "accept",
-                         "held_out",
-                         "evaluation_snapshots",
-                         "predictions",
-                         "max_levels",
-                         "max_neighbours",
-                         "restarts",
-                         "record_delta",
-                         "temperature",
-                         "cooling",
-                         "cooling_every",
-                         "min_temperature",
-                         "max_evaluations"},
-                        "");
   topology::CombinatorialParameters p;
+  combinatorial_fields().read(body, "", p);
   if (const auto* v = optional_field(body, "seed")) {
     const auto seed = static_cast<std::uint64_t>(as_integer(*v, "/seed", 0, (1ll << 53)));
     p.search.seed = seed;
     p.cost.seed = seed;
   }
-  p.search.search = read_enum(body, "search", topology::kSearchNames, p.search.search);
-  p.search.start = read_enum(body, "start", topology::kStartNames, p.search.start);
   if (p.search.start == topology::Start::Given)
     throw InvalidArgument("/start", "must be random or best_star over HTTP");
-  read_int(body, "skips", p.tracks.skips, 0, 100000);
-  read_number(body, "alpha", p.cost.alpha);
-  read_number(body, "beta", p.cost.beta);
-  read_number(body, "gamma", p.cost.gamma);
-  read_int(body, "test_sets", p.cost.test_sets, 0, 1000000);
-  read_number(body, "accept", p.cost.accept);
-  read_int(body, "held_out", p.cost.held_out, 0, 1000000);
-  read_int(body, "evaluation_snapshots", p.cost.evaluation_snapshots, 0, 1000000);
-  read_int(body, "predictions", p.cost.predictions, 0, 1000000);
-  read_int(body, "max_levels", p.cost.max_levels, 0, 1000);
-  read_int(body, "max_neighbours", p.search.max_neighbours, 0, 1000000);
-  read_int(body, "restarts", p.search.restarts, 0, 1000000);
-  read_number(body, "record_delta", p.search.record_delta);
-  read_number(body, "temperature", p.search.temperature);
-  read_number(body, "cooling", p.search.cooling);
-  read_int(body, "cooling_every", p.search.cooling_every, 0, 1000000);
-  read_number(body, "min_temperature", p.search.min_temperature);
-  read_int(body, "max_evaluations", p.search.max_evaluations, 0, 10000000);
   p.validate();
   return p;
 }
 
 json write_combinatorial_parameters(const topology::CombinatorialParameters& p) {
-  return {{"trainer", "combinatorial"},
-          {"seed", p.search.seed},
-          {"search", topology::kSearchNames.name(p.search.search)},
-          {"start", topology::kStartNames.name(p.search.start)},
-          {"skips", p.tracks.skips},
-          {"alpha", p.cost.alpha},
-          {"beta", p.cost.beta},
-          {"gamma", p.cost.gamma},
-          {"test_sets", p.cost.test_sets},
-          {"accept", p.cost.accept},
-          {"held_out", p.cost.held_out},
-          {"evaluation_snapshots", p.cost.evaluation_snapshots},
-          {"predictions", p.cost.predictions},
-          {"max_levels", p.cost.max_levels},
-          {"max_neighbours", p.search.max_neighbours},
-          {"restarts", p.search.restarts},
-          {"record_delta", p.search.record_delta},
-          {"temperature", p.search.temperature},
-          {"cooling", p.search.cooling},
-          {"cooling_every", p.search.cooling_every},
-          {"min_temperature", p.search.min_temperature},
-          {"max_evaluations", p.search.max_evaluations}};
+  json out = combinatorial_fields().write(p);
+  out["trainer"] = "combinatorial";
+  out["seed"] = p.search.seed;
+  return out;
 }
 
 namespace {
