@@ -96,6 +96,7 @@ add_library(asr_codec STATIC
   codec/json_fields.cpp
   codec/geometry_json.cpp
   codec/did_you_mean.cpp
+  codec/timestamp.cpp
 )
 target_link_libraries(asr_codec PUBLIC asr_engine nlohmann_json::nlohmann_json)
 

@@ -1,5 +1,7 @@
 #include "server/http/http_conventions.hpp"
 
+#include "codec/timestamp.hpp"
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -83,23 +85,9 @@ std::string redacted_target(const std::string& target) {
   return out;
 }
 
-std::string utc_timestamp() {
-  const auto now = std::chrono::system_clock::now();
-  const std::time_t t = std::chrono::system_clock::to_time_t(now);
-  const auto millis =
-      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char ts[40];
-  std::strftime(ts, sizeof ts, "%Y-%m-%dT%H:%M:%S", &tm);
-  char stamp[48];
-  std::snprintf(stamp, sizeof stamp, "%s.%03dZ", ts, static_cast<int>(millis));
-  return stamp;
-}
-
 std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
                             const std::string& request_id, double ms) {
-  nlohmann::json line = {{"ts", utc_timestamp()},
+  nlohmann::json line = {{"ts", codec::utc_timestamp()},
                          {"request_id", request_id},
                          {"method", req.method},
                          {"target", redacted_target(req.target)},

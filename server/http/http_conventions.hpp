@@ -26,10 +26,6 @@ bool answered_inline(const std::string& method, const std::string& path);
 enum class RouteDeadline { None, Compute, Import };
 RouteDeadline route_deadline(const std::string& method, const std::string& path);
 
-// One JSON line: time, request id, method, target, status, bytes, milliseconds.
-// Now as stored timestamps are written: "2026-12-18T05:31:40.123Z" (UTC, milliseconds).
-std::string utc_timestamp();
-
 std::string access_log_line(const HttpRequest& req, const HttpResponse& res,
                             const std::string& request_id, double ms);
 

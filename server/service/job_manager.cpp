@@ -2,8 +2,8 @@
 
 #include <random>
 
+#include "codec/timestamp.hpp"
 #include "engine/common/error.hpp"
-#include "server/http/http_conventions.hpp"
 #include "server/http/problem.hpp"
 
 namespace asr::server {
@@ -107,7 +107,7 @@ json JobManager::submit(const std::string& kind, const std::string& category, co
   job->row.state = std::string(kJobStateNames.name(JobState::Queued));
   job->row.request = request.dump();
   job->row.progress = json{{"phase", "queued"}}.dump();
-  job->row.created_at = utc_timestamp();
+  job->row.created_at = codec::utc_timestamp();
   std::lock_guard lock(mutex_);
   if (static_cast<int>(queue_.size()) >= options_.max_queued) {
     throw TooManyRunning(std::to_string(queue_.size()) +
@@ -214,7 +214,7 @@ void JobManager::recover(bool resume) {
     const std::string was = job->row.state;
     if (!resume) {
       job->row.state = std::string(kJobStateNames.name(JobState::Failed));
-      job->row.finished_at = utc_timestamp();
+      job->row.finished_at = codec::utc_timestamp();
       json progress = parsed_or(job->row.progress, json::object());
       progress["interrupted"] = true;
       job->row.progress = progress.dump();
@@ -284,7 +284,7 @@ void JobManager::work() {
       job = queue_.front();
       queue_.pop_front();
       job->row.state = std::string(kJobStateNames.name(JobState::Running));
-      job->row.started_at = utc_timestamp();
+      job->row.started_at = codec::utc_timestamp();
       job->row.attempts += 1;
       job->started = job->last_persisted = std::chrono::steady_clock::now();
       json progress = {{"phase", "starting"}, {"elapsed_s", 0.0}};
@@ -372,7 +372,7 @@ void JobManager::finish(const std::shared_ptr<Job>& job) {
     std::lock_guard lock(mutex_);
     if (!job_ended(state_of(job->row)))
       job->row.state = std::string(kJobStateNames.name(JobState::Cancelled));
-    job->row.finished_at = utc_timestamp();
+    job->row.finished_at = codec::utc_timestamp();
     json progress = parsed_or(job->row.progress, json::object());
     progress["phase"] = "ended";
     progress.erase("remaining_s_at_most");

@@ -16,12 +16,14 @@
 #include <string>
 #include <thread>
 
+#include "codec/json_fields.hpp"
 #include "engine/common/enum_names.hpp"
-#include "server/http/json_io.hpp"
 #include "storage/database.hpp"
 #include "storage/job_store.hpp"
 
 namespace asr::server {
+
+using json = nlohmann::json;
 
 enum class JobState { Queued, Running, Succeeded, Failed, Cancelled };
 inline constexpr EnumNames<JobState, 5> kJobStateNames{{{{JobState::Queued, "queued"},

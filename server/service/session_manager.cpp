@@ -5,10 +5,9 @@
 #include <random>
 #include <thread>
 
+#include "codec/timestamp.hpp"
 #include "engine/common/error.hpp"
 #include "server/api/session_codec.hpp"
-#include "server/http/http_conventions.hpp"
-#include "server/http/problem.hpp"
 #include "server/service/sim_world.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
@@ -252,7 +251,7 @@ void SessionManager::forget_if_ended(const std::shared_ptr<LiveSession>& s) {
 void SessionManager::persist(LiveSession& s) {
   const auto& ev = s.session->events();
   std::vector<storage::SessionEventRow> rows;
-  const std::string now = utc_timestamp();
+  const std::string now = codec::utc_timestamp();
   for (std::size_t i = s.persisted_events; i < ev.size(); ++i) {
     rows.push_back({ev[i].id, search::event_kind_name(ev[i].kind), ev[i].from_state, ev[i].to_state,
                     ev[i].message, now, write_event_details(ev[i].details).dump()});

@@ -17,17 +17,19 @@
 #include <thread>
 #include <vector>
 
+#include "codec/json_fields.hpp"
 #include "engine/search/asr_session.hpp"
 #include "robot_adapters/adapter_factory.hpp"
 #include "robot_adapters/recording_port.hpp"
 #include "server/api/event_text_cache.hpp"
-#include "server/http/json_io.hpp"
 #include "server/service/recognizer_cache.hpp"
 #include "server/service/session_executor.hpp"
 #include "storage/database.hpp"
 #include "storage/session_store.hpp"
 
 namespace asr::server {
+
+using json = nlohmann::json;
 
 // What a server allows its sessions (serve's --max-sessions, --max-running-sessions,
 // --session-retention-days, --session-threads).

@@ -110,13 +110,9 @@ TEST_CASE("server/service/ is reached from the API, never the other way round",
   const std::vector<std::string> still_allowed = {
       "server/service/session_manager.cpp includes server/api/session_codec.hpp",
       "server/service/session_manager.hpp includes server/api/event_text_cache.hpp",
-      "server/service/session_manager.cpp includes server/http/http_conventions.hpp",
-      "server/service/session_manager.cpp includes server/http/problem.hpp",
-      "server/service/session_manager.hpp includes server/http/json_io.hpp",
-      "server/service/job_manager.cpp includes server/http/http_conventions.hpp",
       "server/service/job_manager.cpp includes server/http/problem.hpp",
-      "server/service/job_manager.hpp includes server/http/json_io.hpp",
   };
+
   std::vector<std::string> bad;
   for (const auto& v : violations("server/service", {"server/cli/", "server/sim/", "server/api/",
                                                      "server/http/", "boost/"})) {
