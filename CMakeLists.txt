@@ -152,12 +152,13 @@ add_library(asr_server_lib STATIC
   server/service/session_manager.cpp
   server/service/job_manager.cpp
   server/service/sim_world.cpp
+  server/service/event_text_cache.cpp
   server/api/app.cpp
   server/api/codecs.cpp
   server/api/codecs_ism.cpp
   server/api/session_codec.cpp
   server/api/event_stream.cpp
-  server/api/event_text_cache.cpp
+  server/service/event_text_cache.cpp
   server/api/handlers_system.cpp
   server/api/handlers_catalog.cpp
   server/api/handlers_import.cpp

@@ -1,5 +1,7 @@
 #include "server/api/app.hpp"
 
+#include "server/api/event_stream.hpp"
+
 #include <unistd.h>
 
 #include <chrono>
@@ -45,7 +47,7 @@ App::App(storage::Database& db, AppOptions options)
     : db_(db),
       options_(std::move(options)),
       web_(options_.web_root),
-      sessions_(db, recognizers_, options_.sessions),
+      sessions_(db, recognizers_, options_.sessions, sse_event),
       jobs_(
           db_, [this](const JobContext& ctx) { return run_job(*this, ctx); },
           JobOptions{options_.max_queued_jobs}) {

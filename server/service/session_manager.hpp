@@ -21,7 +21,7 @@
 #include "engine/search/asr_session.hpp"
 #include "robot_adapters/adapter_factory.hpp"
 #include "robot_adapters/recording_port.hpp"
-#include "server/api/event_text_cache.hpp"
+#include "server/service/event_text_cache.hpp"
 #include "server/service/recognizer_cache.hpp"
 #include "server/service/session_executor.hpp"
 #include "storage/database.hpp"
@@ -80,8 +80,14 @@ struct LiveSession {
 
 class SessionManager {
  public:
-  SessionManager(storage::Database& db, RecognizerCache& recognizers, SessionLimits limits)
-      : db_(db), recognizers_(recognizers), limits_(limits), executor_(limits.threads) {}
+  // `event_text`: an event as event streams send it (the API's SSE form).
+  SessionManager(storage::Database& db, RecognizerCache& recognizers, SessionLimits limits,
+                 EventTextCache::Format event_text)
+      : db_(db),
+        recognizers_(recognizers),
+        limits_(limits),
+        texts_(32u << 20, std::move(event_text)),
+        executor_(limits.threads) {}
   ~SessionManager();  // stops running sessions between steps (their steps are persisted)
   SessionManager(const SessionManager&) = delete;
   SessionManager& operator=(const SessionManager&) = delete;
@@ -161,8 +167,8 @@ class SessionManager {
   // step or the end of a run, from the thread that did it.
   std::mutex watch_mutex_;
   std::map<std::string, std::map<const void*, std::function<void()>>> watchers_;
-  EventTextCache texts_{32u << 20};  // the events streams send, shared
-  std::deque<std::string> ended_;    // ended sessions kept in memory, oldest first
+  EventTextCache texts_;           // the events streams send, shared (32 MB)
+  std::deque<std::string> ended_;  // ended sessions kept in memory, oldest first
   std::atomic<std::uint64_t> counter_{0};
   std::atomic<bool> shutting_down_{false};
   SessionExecutor executor_;  // last: destroyed (joined) first

@@ -109,7 +109,6 @@ TEST_CASE("server/service/ is reached from the API, never the other way round",
   // JSON (docs/ARCHITECTURE.md "What is left"). The list may only shrink.
   const std::vector<std::string> still_allowed = {
       "server/service/session_manager.cpp includes server/api/session_codec.hpp",
-      "server/service/session_manager.hpp includes server/api/event_text_cache.hpp",
       "server/service/job_manager.cpp includes server/http/problem.hpp",
   };
 

@@ -91,7 +91,8 @@ TEST_CASE(
   RecognizerCache recognizers;
   SessionLimits limits;
   limits.max_running_sessions = 1;
-  SessionManager sessions(db, recognizers, limits);
+  SessionManager sessions(db, recognizers, limits,
+                          [](const storage::SessionEventRow& e) { return e.message; });
   const json request = {{"environment", "story_1"},
                         {"robot", {{"adapter", "external"}}},
                         {"limits", {{"max_views", 3}}},

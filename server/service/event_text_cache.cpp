@@ -1,6 +1,4 @@
-#include "server/api/event_text_cache.hpp"
-
-#include "server/api/event_stream.hpp"
+#include "server/service/event_text_cache.hpp"
 
 namespace asr::server {
 
@@ -35,7 +33,7 @@ std::vector<std::pair<int, EventTextCache::Text>> EventTextCache::add(
   for (const auto& row : rows) {
     auto [t, added] = e.texts.emplace(row.id, nullptr);
     if (added) {
-      t->second = std::make_shared<const std::string>(sse_event(row));
+      t->second = std::make_shared<const std::string>(format_(row));
       e.bytes += t->second->size();
       bytes_ += t->second->size();
     }

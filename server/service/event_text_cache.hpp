@@ -1,8 +1,10 @@
 #pragma once
-// The text/event-stream form of stored session events, shared by every stream of a session:
-// written once per event, not once per stream and event, and kept for the sessions streamed
-// most recently up to a byte budget (the least recently used leave first).
+// The text form of stored session events (the API's text/event-stream pieces, made by the
+// `Format` it is given), shared by every stream of a session: written once per event, not once
+// per stream and event, and kept for the sessions streamed most recently up to a byte budget
+// (the least recently used leave first).
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -16,7 +18,9 @@ namespace asr::server {
 class EventTextCache {
  public:
   using Text = std::shared_ptr<const std::string>;
-  explicit EventTextCache(std::size_t budget_bytes) : budget_(budget_bytes) {}
+  using Format = std::function<std::string(const storage::SessionEventRow&)>;
+  EventTextCache(std::size_t budget_bytes, Format format)
+      : budget_(budget_bytes), format_(std::move(format)) {}
 
   struct Hit {
     std::vector<std::pair<int, Text>> events;  // ascending ids after `after`, contiguous
@@ -43,6 +47,7 @@ class EventTextCache {
   void evict_for(const std::string& keep);
 
   std::size_t budget_;
+  Format format_;
   mutable std::mutex mutex_;
   std::map<std::string, Entry> entries_;
   std::size_t bytes_ = 0;
