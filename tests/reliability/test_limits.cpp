@@ -4,6 +4,7 @@
 #include <sys/mount.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cstdlib>
@@ -86,6 +87,49 @@ TEST_CASE("metric labels are bounded: 5,000 unique 6,000-character methods add o
   CHECK(metrics.body.find("XXXXXXXX") == std::string::npos);
   CHECK(metrics.body.find("method=\"other\",status=\"401\"} 5000") != std::string::npos);
   CHECK(rss_kib(s.pid()) - rss_before < 30 * 1024);
+}
+
+TEST_CASE(
+    "unknown fields cost what they weigh: 2,000 bodies of long, near-miss and countless "
+    "unknown keys are each one short 422, health answers",
+    "[reliability][validation]") {
+  TestServer s;
+  const long rss_before = rss_kib(s.pid());
+  const std::string long_key(100000, 'd');  // no typo of anything: never compared at length
+  json many = {{"name", "x"}};
+  for (int k = 0; k < 5000; ++k) many["descripton" + std::to_string(k)] = k;
+  const std::vector<std::string> bodies = {
+      json{{"name", "x"}, {long_key, 1}}.dump(),
+      json{{"name", "x"}, {"descripton", "a"}}.dump(),  // a near miss of "description"
+      many.dump(),
+  };
+  std::atomic<int> wrong{0}, amplified{0}, suggested{0};
+  std::vector<std::thread> clients;
+  for (int t = 0; t < 4; ++t) {
+    clients.emplace_back([&, t] {
+      for (int i = 0; i < 500; ++i) {
+        const std::string& body = bodies[static_cast<std::size_t>(t + i) % bodies.size()];
+        const auto r =
+            http_request(s.port(), "POST", "/v1/scene-categories", body, "application/json");
+        if (r.status != 422) ++wrong;
+        if (r.body.size() > body.size() + 1024) ++amplified;
+        if (r.body.find("did you mean 'description'?") != std::string::npos) ++suggested;
+      }
+    });
+  }
+  for (int i = 0; i < 20; ++i) {
+    CHECK(http_get_within(s.port(), "/livez", 5000).status == 200);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  for (auto& c : clients) c.join();
+  CHECK(wrong == 0);
+  CHECK(amplified == 0);  // an answer never outweighs its request by more than a problem's frame
+  // The near miss and the body whose first unknown key is one say what was meant; the long key
+  // does not (the rest of `many` is never looked at: the first unknown field ends the request).
+  CHECK(suggested > 0);
+  CHECK(suggested < 2000);
+  CHECK(s.get("/v1/scene-categories").json()["scene_categories"].empty());  // nothing stored
+  CHECK(rss_kib(s.pid()) - rss_before < 60 * 1024);
 }
 
 TEST_CASE("If-Match is atomic: of two writers holding one ETag exactly one wins",
