@@ -14,6 +14,7 @@
 
 #include "codec/json_fields.hpp"
 #include "engine/common/enum_names.hpp"
+#include "engine/geometry/pose.hpp"
 
 namespace asr::json_fields {
 
@@ -27,6 +28,16 @@ class FieldTable {
     return add(
         key, [at](const json& v, const std::string& p, T& s) { at(s) = as_number(v, p); },
         [at](const T& s) { return json(at(s)); });
+  }
+  // An angle the JSON gives in degrees and the struct holds in radians.
+  template <class At>
+  FieldTable&& angle(const char* key, At at) && {
+    return add(
+        key,
+        [at](const json& v, const std::string& p, T& s) {
+          at(s) = geometry::deg_to_rad(as_number(v, p));
+        },
+        [at](const T& s) { return json(geometry::rad_to_deg(at(s))); });
   }
   template <class At>
   FieldTable&& integer(const char* key, At at, long long min, long long max) && {

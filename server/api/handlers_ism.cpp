@@ -30,10 +30,6 @@ storage::ModelRecord require_model(storage::Connection& c, const std::string& ca
   return std::move(*rec);
 }
 
-std::vector<std::string> rotation_invariant_types(App& app) {
-  return app.compute().rotation_invariant_types();
-}
-
 HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
   json body = parse_optional_json_body(req);
   if (read_trainer(body) == Trainer::Combinatorial) return queue_learning(app, name, body);
@@ -125,7 +121,7 @@ HttpResponse recognize(App& app, const HttpRequest& req) {
                         "");
   const auto objects = read_objects(body);
   ism::RecognitionParameters params = read_recognition_parameters(body);
-  params.rotation_invariant_types = rotation_invariant_types(app);
+  params.rotation_invariant_types = app.compute().rotation_invariant_types();
   params.stop = req.stop;
   params.executor = &app.compute_pool();
   const ModelList models = select_models(app, body);
@@ -198,7 +194,7 @@ PredictionInput recognized_input(App& app, const json& body, std::stop_token sto
   recognition.erase("sample_size");
   const auto objects = read_objects(body);
   ism::RecognitionParameters rp = read_recognition_parameters(recognition);
-  rp.rotation_invariant_types = rotation_invariant_types(app);
+  rp.rotation_invariant_types = app.compute().rotation_invariant_types();
   rp.stop = std::move(stop);
   rp.executor = &app.compute_pool();
   const ModelList models = select_models(app, body);

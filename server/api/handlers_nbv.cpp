@@ -7,6 +7,7 @@
 #include <set>
 #include <thread>
 
+#include "codec/field_table.hpp"
 #include "engine/common/enum_names.hpp"
 #include "engine/common/error.hpp"
 #include "engine/nbv/planner.hpp"
@@ -21,54 +22,11 @@ namespace asr::server {
 
 namespace {
 
-using geometry::deg_to_rad;
 using geometry::rad_to_deg;
 using storage::Transaction;
 
 constexpr std::size_t kMaxPredictions = 50000;  // per request (the spec's maxItems)
 
-// The numbers of `parameters`, each named once: its key, where it goes, and whether the API
-// gives it in degrees (the engine works in radians).
-struct NumberParameter {
-  const char* key;
-  double& (*field)(nbv::NbvParameters&);
-  bool degrees = false;
-};
-const NumberParameter kNumberParameters[] = {
-    {"fovx_deg", [](nbv::NbvParameters& p) -> double& { return p.frustum.fovx_rad; }, true},
-    {"fovy_deg", [](nbv::NbvParameters& p) -> double& { return p.frustum.fovy_rad; }, true},
-    {"ncp_m", [](nbv::NbvParameters& p) -> double& { return p.frustum.ncp_m; }},
-    {"fcp_m", [](nbv::NbvParameters& p) -> double& { return p.frustum.fcp_m; }},
-    {"normal_angle_deg", [](nbv::NbvParameters& p) -> double& { return p.normal_angle_rad; }, true},
-    {"update_angle_deg", [](nbv::NbvParameters& p) -> double& { return p.update_angle_rad; }, true},
-    {"w_utility", [](nbv::NbvParameters& p) -> double& { return p.w_utility; }},
-    {"w_base", [](nbv::NbvParameters& p) -> double& { return p.w_base; }},
-    {"w_pan", [](nbv::NbvParameters& p) -> double& { return p.w_pan; }},
-    {"w_tilt", [](nbv::NbvParameters& p) -> double& { return p.w_tilt; }},
-    {"w_rot", [](nbv::NbvParameters& p) -> double& { return p.w_rot; }},
-    {"w_recog", [](nbv::NbvParameters& p) -> double& { return p.w_recog; }},
-    {"sigma_m", [](nbv::NbvParameters& p) -> double& { return p.sigma_m; }},
-    {"hex_radius_m", [](nbv::NbvParameters& p) -> double& { return p.hex_radius_m; }},
-    {"min_hex_radius_m", [](nbv::NbvParameters& p) -> double& { return p.min_hex_radius_m; }},
-    {"rating_epsilon", [](nbv::NbvParameters& p) -> double& { return p.rating_epsilon; }},
-    {"min_utility", [](nbv::NbvParameters& p) -> double& { return p.min_utility; }},
-    {"deactivated_ratio_remove",
-     [](nbv::NbvParameters& p) -> double& { return p.deactivated_ratio_remove; }},
-    {"pan_min_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.pan_min_rad; }, true},
-    {"pan_max_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.pan_max_rad; }, true},
-    {"tilt_min_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.tilt_min_rad; }, true},
-    {"tilt_max_deg", [](nbv::NbvParameters& p) -> double& { return p.robot.tilt_max_rad; }, true},
-};
-struct IntegerParameter {
-  const char* key;
-  int nbv::NbvParameters::*field;
-  int min, max;
-};
-const IntegerParameter kIntegerParameters[] = {
-    {"orientation_samples", &nbv::NbvParameters::orientation_samples, 1, 100000},
-    {"max_iterations", &nbv::NbvParameters::max_iterations, 1, 100},
-    {"occupancy_threshold", &nbv::NbvParameters::occupancy_threshold, 0, 100},
-};
 constexpr EnumNames<geometry::FrustumMode, 4> kFrustumModeNames{{{
     {geometry::FrustumMode::Intersection, "intersection"},
     {geometry::FrustumMode::Left, "left"},
@@ -76,11 +34,67 @@ constexpr EnumNames<geometry::FrustumMode, 4> kFrustumModeNames{{{
     {geometry::FrustumMode::Union, "union"},
 }}};
 
-std::vector<std::string_view> parameter_keys() {
-  std::vector<std::string_view> keys = {"frustum_mode", "detection_seconds"};
-  for (const auto& n : kNumberParameters) keys.push_back(n.key);
-  for (const auto& n : kIntegerParameters) keys.push_back(n.key);
-  return keys;
+// The fields of `parameters`, each named once (codec/field_table.hpp); the API gives angles in
+// degrees, the engine holds radians.
+const json_fields::FieldTable<nbv::NbvParameters>& parameter_fields() {
+  static const auto table =
+      json_fields::FieldTable<nbv::NbvParameters>()
+          .angle(
+              "fovx_deg", [](auto& p) -> auto& { return p.frustum.fovx_rad; })
+          .angle(
+              "fovy_deg", [](auto& p) -> auto& { return p.frustum.fovy_rad; })
+          .number(
+              "ncp_m", [](auto& p) -> auto& { return p.frustum.ncp_m; })
+          .number(
+              "fcp_m", [](auto& p) -> auto& { return p.frustum.fcp_m; })
+          .choice(
+              "frustum_mode", [](auto& p) -> auto& { return p.frustum_mode; }, kFrustumModeNames)
+          .angle(
+              "normal_angle_deg", [](auto& p) -> auto& { return p.normal_angle_rad; })
+          .angle(
+              "update_angle_deg", [](auto& p) -> auto& { return p.update_angle_rad; })
+          .number(
+              "w_utility", [](auto& p) -> auto& { return p.w_utility; })
+          .number(
+              "w_base", [](auto& p) -> auto& { return p.w_base; })
+          .number(
+              "w_pan", [](auto& p) -> auto& { return p.w_pan; })
+          .number(
+              "w_tilt", [](auto& p) -> auto& { return p.w_tilt; })
+          .number(
+              "w_rot", [](auto& p) -> auto& { return p.w_rot; })
+          .number(
+              "w_recog", [](auto& p) -> auto& { return p.w_recog; })
+          .number(
+              "sigma_m", [](auto& p) -> auto& { return p.sigma_m; })
+          .number(
+              "hex_radius_m", [](auto& p) -> auto& { return p.hex_radius_m; })
+          .number(
+              "min_hex_radius_m", [](auto& p) -> auto& { return p.min_hex_radius_m; })
+          .integer(
+              "orientation_samples", [](auto& p) -> auto& { return p.orientation_samples; }, 1,
+              100000)
+          .number(
+              "rating_epsilon", [](auto& p) -> auto& { return p.rating_epsilon; })
+          .integer(
+              "max_iterations", [](auto& p) -> auto& { return p.max_iterations; }, 1, 100)
+          .integer(
+              "occupancy_threshold", [](auto& p) -> auto& { return p.occupancy_threshold; }, 0, 100)
+          .number(
+              "min_utility", [](auto& p) -> auto& { return p.min_utility; })
+          .number(
+              "deactivated_ratio_remove",
+              [](auto& p) -> auto& { return p.deactivated_ratio_remove; })
+          .angle(
+              "pan_min_deg", [](auto& p) -> auto& { return p.robot.pan_min_rad; })
+          .angle(
+              "pan_max_deg", [](auto& p) -> auto& { return p.robot.pan_max_rad; })
+          .angle(
+              "tilt_min_deg", [](auto& p) -> auto& { return p.robot.tilt_min_rad; })
+          .angle(
+              "tilt_max_deg", [](auto& p) -> auto& { return p.robot.tilt_max_rad; })
+          .also("detection_seconds");
+  return table;
 }
 
 nbv::NbvParameters read_parameters(const json& body) {
@@ -88,17 +102,7 @@ nbv::NbvParameters read_parameters(const json& body) {
   const json* v = optional_field(body, "parameters");
   if (!v) return p;
   const std::string base = "/parameters";
-  reject_unknown_fields(*v, parameter_keys(), base);
-  for (const auto& n : kNumberParameters) {
-    if (const auto* f = optional_field(*v, n.key))
-      n.field(p) = as_number(*f, base + "/" + n.key) * (n.degrees ? deg_to_rad(1.0) : 1.0);
-  }
-  for (const auto& n : kIntegerParameters) {
-    if (const auto* f = optional_field(*v, n.key))
-      p.*n.field = static_cast<int>(as_integer(*f, base + "/" + n.key, n.min, n.max));
-  }
-  if (const auto* f = optional_field(*v, "frustum_mode"))
-    p.frustum_mode = as_enum(*f, base + "/frustum_mode", kFrustumModeNames);
+  parameter_fields().read(*v, base, p);
   if (const auto* f = optional_field(*v, "detection_seconds")) {
     expect_object(*f, base + "/detection_seconds");
     for (auto it = f->begin(); it != f->end(); ++it) {

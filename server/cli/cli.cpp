@@ -53,11 +53,13 @@ CLI::Validator number_in(double min, double max) {
   const std::string range = r.str();
   return CLI::Validator(
       [min, max, range](std::string& text) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) || v < min ||
-            v > max)
-          return "'" + text + "' is not a number in " + range;
+        double v = 0;
+        try {
+          v = parse_numbers(text, "the value", 1, 1)[0];  // finite, as every number we read
+        } catch (const std::invalid_argument&) {
+          v = min - 1;  // reported below with the range
+        }
+        if (!(v >= min && v <= max)) return "'" + text + "' is not a number in " + range;
         return "";
       },
       range);

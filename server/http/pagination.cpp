@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "server/http/problem.hpp"
+#include "server/http/query.hpp"
 
 namespace asr::server {
 
@@ -11,12 +12,7 @@ namespace {
 int page_size(const HttpRequest& req) {
   const auto* v = req.query_param("limit");
   if (!v) return kDefaultPageSize;
-  try {
-    std::size_t used = 0;
-    const int n = std::stoi(*v, &used);
-    if (used == v->size() && n >= 1 && n <= kMaxPageSize) return n;
-  } catch (const std::exception&) {
-  }
+  if (const auto n = decimal_int(*v, 1, kMaxPageSize)) return *n;
   throw HttpError(400, "limit must be an integer in 1…" + std::to_string(kMaxPageSize), "limit");
 }
 

@@ -105,9 +105,7 @@ HttpResponse problem_from_current_exception(const std::string& instance) {
   try {
     throw;
   } catch (const HttpError& e) {
-    HttpResponse r = problem(e.status(), e.detail(), e.pointer(), instance);
-    if (e.status() == 429) r.headers.emplace_back("Retry-After", "5");
-    return r;
+    return problem(e.status(), e.detail(), e.pointer(), instance);
   } catch (const InvalidArgument& e) {
     return problem(422, e.what(), e.pointer(), instance);
   } catch (const TooManyRunning& e) {

@@ -7,6 +7,8 @@
 
 namespace asr::server {
 
+namespace {
+
 ModelList select_models(storage::Connection& c, RecognizerCache& recognizers,
                         const std::vector<std::string>& categories) {
   storage::Transaction tx(c, storage::Transaction::Kind::Read);
@@ -28,7 +30,7 @@ ModelList select_models(storage::Connection& c, RecognizerCache& recognizers,
   return models;
 }
 
-LinesByType lines_of_sight(storage::Connection& c, const std::set<std::string>& types) {
+LinesByType stored_lines_of_sight(storage::Connection& c, const std::set<std::string>& types) {
   storage::Transaction tx(c, storage::Transaction::Kind::Read);
   LinesByType out;
   for (const auto& type : types) {
@@ -37,6 +39,8 @@ LinesByType lines_of_sight(storage::Connection& c, const std::set<std::string>& 
   }
   return out;
 }
+
+}  // namespace
 
 ModelList ComputeService::models(const std::vector<std::string>& categories) {
   auto c = db_.acquire();
@@ -50,7 +54,7 @@ std::vector<std::string> ComputeService::rotation_invariant_types() {
 
 LinesByType ComputeService::lines_of_sight(const std::set<std::string>& types) {
   auto c = db_.acquire();
-  return server::lines_of_sight(*c, types);
+  return stored_lines_of_sight(*c, types);
 }
 
 }  // namespace asr::server

@@ -18,22 +18,17 @@ namespace asr::server {
 using ModelList = std::vector<std::pair<std::string, std::shared_ptr<const CompiledModel>>>;
 using LinesByType = std::map<std::string, std::vector<Eigen::Vector3d>>;
 
-// The models of `categories`, in their order; Conflict for one without a model (NotFound for an
-// unknown one). Every category's model, by name, if `categories` is empty.
-ModelList select_models(storage::Connection& c, RecognizerCache& recognizers,
-                        const std::vector<std::string>& categories);
-
-// Lines of sight of each of `types` in its object frame: its stored metadata, else the
-// defaults (scene::default_lines_of_sight).
-LinesByType lines_of_sight(storage::Connection& c, const std::set<std::string>& types);
-
 class ComputeService {
  public:
   ComputeService(storage::Database& db, RecognizerCache& recognizers)
       : db_(db), recognizers_(recognizers) {}
 
+  // The models of `categories`, in their order; Conflict for one without a model (NotFound for
+  // an unknown one). Every category's model, by name, if `categories` is empty.
   ModelList models(const std::vector<std::string>& categories);
   std::vector<std::string> rotation_invariant_types();
+  // Lines of sight of each of `types` in its object frame: its stored metadata, else the
+  // defaults (scene::default_lines_of_sight).
   LinesByType lines_of_sight(const std::set<std::string>& types);
 
  private:
