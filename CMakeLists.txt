@@ -150,6 +150,7 @@ add_library(asr_server_lib STATIC
   server/service/recognizer_cache.cpp
   server/service/session_executor.cpp
   server/service/session_manager.cpp
+  server/service/session_types.cpp
   server/service/job_manager.cpp
   server/service/sim_world.cpp
   server/service/event_text_cache.cpp
@@ -157,8 +158,8 @@ add_library(asr_server_lib STATIC
   server/api/codecs.cpp
   server/api/codecs_ism.cpp
   server/api/session_codec.cpp
+  server/api/session_record.cpp
   server/api/event_stream.cpp
-  server/service/event_text_cache.cpp
   server/api/handlers_system.cpp
   server/api/handlers_catalog.cpp
   server/api/handlers_import.cpp

@@ -3388,7 +3388,10 @@ components:
           description: the environment (its object placements are what the simulator detects; its map prunes)
         categories:
           type: array
-          description: scene categories to decide on (default every category with a model)
+          description: |
+            scene categories to decide on (default every category with a model when the session is
+            created; a category learned later does not join it). At least one when given.
+          minItems: 1
           items:
             type: string
         robot:

@@ -111,6 +111,11 @@ void set_session_running(Connection& c, const std::string& id, bool running) {
   st.bind(1, id).bind(2, running ? 1 : 0).run();
 }
 
+void set_session_record(Connection& c, const std::string& id, const std::string& summary) {
+  auto st = c.prepare("UPDATE sessions SET summary = ?2 WHERE id = ?1");
+  st.bind(1, id).bind(2, summary).run();
+}
+
 std::map<std::string, int> count_sessions_by_outcome(Connection& c) {
   auto st = c.prepare("SELECT coalesce(outcome, ''), COUNT(*) FROM sessions GROUP BY 1");
   std::map<std::string, int> out;

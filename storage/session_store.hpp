@@ -55,6 +55,9 @@ std::vector<SessionRow> list_sessions(Connection& c);
 // The ids of the sessions whose row says a run was in progress, oldest first.
 std::vector<std::string> running_session_ids(Connection& c);
 void set_session_running(Connection& c, const std::string& id, bool running);
+// Replaces the record (`summary`) alone, the session unchanged (a record migrated to a newer
+// version): updated_at stays.
+void set_session_record(Connection& c, const std::string& id, const std::string& summary);
 // How many sessions have each outcome ("" = none yet).
 std::map<std::string, int> count_sessions_by_outcome(Connection& c);
 bool delete_session(Connection& c, const std::string& id);

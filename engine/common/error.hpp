@@ -58,6 +58,13 @@ class RobotUnavailable : public Error {
   using Error::Error;
 };
 
+// Work that cannot be done now — a deadline passed, the server stops — and may succeed when
+// tried again later (503).
+class Unavailable : public Error {
+ public:
+  using Error::Error;
+};
+
 // The database failed (I/O, corruption, constraint outside the caller's control).
 class StorageError : public Error {
  public:

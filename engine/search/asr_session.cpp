@@ -12,56 +12,8 @@ namespace asr::search {
 
 using geometry::Pose;
 
-const char* state_name(State s) {
-  switch (s) {
-    case State::ObjectSearchInit:
-      return "OBJECT_SEARCH_INIT";
-    case State::InitialDetection:
-      return "INITIAL_DETECTION";
-    case State::DirectSearch:
-      return "DIRECT_SEARCH";
-    case State::SceneRecognition:
-      return "SCENE_RECOGNITION";
-    case State::ObjectPosePrediction:
-      return "OBJECT_POSE_PREDICTION";
-    case State::NbvSetPointCloud:
-      return "NBV_SET_POINT_CLOUD";
-    case State::NextBestViewCalc:
-      return "NEXT_BEST_VIEW_CALC";
-    case State::MoveRobotToView:
-      return "MOVE_ROBOT_TO_VIEW";
-    case State::ObjectDetection:
-      return "OBJECT_DETECTION";
-    case State::UpdatePosePredictions:
-      return "UPDATE_POSE_PREDICTIONS";
-    case State::Finished:
-      return "FINISHED";
-  }
-  return "?";
-}
-
 const char* robot_failure_name(RobotFailure f) {
   return f == RobotFailure::Unavailable ? "robot_unavailable" : "robot_error";
-}
-
-const char* outcome_name(Outcome o) {
-  switch (o) {
-    case Outcome::None:
-      return "none";
-    case Outcome::FoundAllObjects:
-      return "found_all_objects";
-    case Outcome::FoundAllRequiredScenes:
-      return "found_all_required_scenes";
-    case Outcome::NoPredictionsLeft:
-      return "no_predictions_left";
-    case Outcome::NowhereLeftToSearch:
-      return "nowhere_left_to_search";
-    case Outcome::LimitReached:
-      return "limit_reached";
-    case Outcome::Aborted:
-      return "aborted";
-  }
-  return "?";
 }
 
 const char* event_kind_name(EventKind k) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/enum_names.hpp"
 #include "engine/ism/recognizer.hpp"
 #include "engine/nbv/planner.hpp"
 #include "engine/prediction/scene_sampler.hpp"
@@ -35,7 +36,22 @@ enum class State {
   UpdatePosePredictions,
   Finished,
 };
-const char* state_name(State s);
+inline constexpr EnumNames<State, 11> kStateNames{{{
+    {State::ObjectSearchInit, "OBJECT_SEARCH_INIT"},
+    {State::InitialDetection, "INITIAL_DETECTION"},
+    {State::DirectSearch, "DIRECT_SEARCH"},
+    {State::SceneRecognition, "SCENE_RECOGNITION"},
+    {State::ObjectPosePrediction, "OBJECT_POSE_PREDICTION"},
+    {State::NbvSetPointCloud, "NBV_SET_POINT_CLOUD"},
+    {State::NextBestViewCalc, "NEXT_BEST_VIEW_CALC"},
+    {State::MoveRobotToView, "MOVE_ROBOT_TO_VIEW"},
+    {State::ObjectDetection, "OBJECT_DETECTION"},
+    {State::UpdatePosePredictions, "UPDATE_POSE_PREDICTIONS"},
+    {State::Finished, "FINISHED"},
+}}};
+inline const char* state_name(State s) {
+  return kStateNames.name(s).data();  // the names are literals: terminated
+}
 
 enum class Outcome {
   None,
@@ -46,7 +62,18 @@ enum class Outcome {
   LimitReached,
   Aborted,
 };
-const char* outcome_name(Outcome o);
+inline constexpr EnumNames<Outcome, 7> kOutcomeNames{{{
+    {Outcome::None, "none"},
+    {Outcome::FoundAllObjects, "found_all_objects"},
+    {Outcome::FoundAllRequiredScenes, "found_all_required_scenes"},
+    {Outcome::NoPredictionsLeft, "no_predictions_left"},
+    {Outcome::NowhereLeftToSearch, "nowhere_left_to_search"},
+    {Outcome::LimitReached, "limit_reached"},
+    {Outcome::Aborted, "aborted"},
+}}};
+inline const char* outcome_name(Outcome o) {
+  return kOutcomeNames.name(o).data();
+}
 
 // A group is satisfied iff one of its categories is complete with confidence ≥ min (§10.3).
 struct RequiredScene {

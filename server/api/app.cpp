@@ -1,6 +1,7 @@
 #include "server/api/app.hpp"
 
 #include "server/api/event_stream.hpp"
+#include "server/api/session_record.hpp"
 
 #include <unistd.h>
 
@@ -47,9 +48,16 @@ App::App(storage::Database& db, AppOptions options)
     : db_(db),
       options_(std::move(options)),
       web_(options_.web_root),
-      sessions_(db, recognizers_, options_.sessions, sse_event),
+      sessions_(db, recognizers_, options_.sessions, session_codec(sse_event)),
       jobs_(
           db_, [this](const JobContext& ctx) { return run_job(*this, ctx); },
+          [](std::exception_ptr e, const std::string& instance) {
+            try {
+              std::rethrow_exception(std::move(e));
+            } catch (...) {
+              return problem_from_current_exception(instance).body;
+            }
+          },
           JobOptions{options_.max_queued_jobs}) {
   import_dir_ = prepare_import_dir(db_.path());
   register_system_routes(*this);

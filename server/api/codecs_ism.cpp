@@ -16,10 +16,6 @@ constexpr EnumNames<ism::ReferenceRule, 2> kReferenceRuleNames{{{
     {ism::ReferenceRule::StableOrientation, "stable_orientation"},
     {ism::ReferenceRule::Original, "original"},
 }}};
-constexpr EnumNames<ism::Rater, 2> kRaterNames{{{
-    {ism::Rater::Simple, "simple"},
-    {ism::Rater::Apo, "apo"},
-}}};
 
 }  // namespace
 

@@ -47,6 +47,10 @@ json write_track_reports(const std::vector<ism::TrackReport>& report);
 
 json write_model_summary(const std::string& category, const storage::ModelRecord& rec);
 
+inline constexpr EnumNames<ism::Rater, 2> kRaterNames{{{
+    {ism::Rater::Simple, "simple"},
+    {ism::Rater::Apo, "apo"},
+}}};
 // Recognition parameters from a request body (fields at the top level).
 ism::RecognitionParameters read_recognition_parameters(const json& body);
 json write_instance(const ism::SceneInstance& inst);

@@ -2,6 +2,7 @@
 #include "engine/common/error.hpp"
 #include "server/api/app.hpp"
 #include "server/api/event_stream.hpp"
+#include "server/api/session_codec.hpp"
 #include "server/http/pagination.hpp"
 #include "server/http/problem.hpp"
 #include "server/http/query.hpp"
@@ -44,43 +45,56 @@ HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
                                                 app.event_stream_counter()));
 }
 
+HttpResponse robot_result(App& app, const json& body, const std::string& id) {
+  app.sessions().require(id);
+  reject_unknown_fields(body, {"command_id", "result"}, "");
+  const std::string command = as_string(require_field(body, "command_id", ""), "/command_id", 100);
+  const bool duplicate =
+      app.sessions().robot_result(id, command, require_field(body, "result", ""));
+  return json_response(200,
+                       {{"command_id", command}, {"accepted", true}, {"duplicate", duplicate}});
+}
+
 }  // namespace
 
 void register_session_routes(App& app) {
   auto& r = app.router();
   r.add("POST", "/v1/sessions", [&app](const HttpRequest& req, const PathParams&) {
-    auto out = app.sessions().create(parse_json_body(req));
-    auto res = json_response(201, out);
-    res.headers.emplace_back("Location", "/v1/sessions/" + out["id"].get<std::string>());
+    const json body = parse_json_body(req);
+    const auto view = app.sessions().create(read_session_spec(body), body.dump());
+    auto res = json_response(201, write_session(view));
+    res.headers.emplace_back("Location", "/v1/sessions/" + view.id);
     return res;
   });
   r.add("GET", "/v1/sessions", [&app](const HttpRequest& req, const PathParams&) {
-    return json_response(200, page_of(app.sessions().list(), req, "sessions", [](const json& s) {
+    json rows = json::array();
+    for (const auto& row : app.sessions().list()) rows.push_back(write_session_row(row));
+    return json_response(200, page_of(std::move(rows), req, "sessions", [](const json& s) {
                            return s["created_at"].get<std::string>() + " " +
                                   s["id"].get<std::string>();
                          }));
   });
   r.add("GET", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
-    return json_response(200, app.sessions().summary(p.at("id")));
+    return json_response(200, write_session(app.sessions().summary(p.at("id"))));
   });
   r.add("DELETE", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
     app.sessions().remove(p.at("id"));
     return no_content();
   });
   r.add("POST", "/v1/sessions/{id}/step", [&app](const HttpRequest&, const PathParams& p) {
-    return json_response(200, app.sessions().step(p.at("id")));
+    return json_response(200, write_session(app.sessions().step(p.at("id"))));
   });
   r.add("POST", "/v1/sessions/{id}/run", [&app](const HttpRequest&, const PathParams& p) {
-    auto res = json_response(202, app.sessions().run(p.at("id")));
+    auto res = json_response(202, write_session(app.sessions().run(p.at("id"))));
     res.headers.emplace_back("Location", "/v1/sessions/" + p.at("id"));
     return res;
   });
   r.add("POST", "/v1/sessions/{id}/cancel", [&app](const HttpRequest&, const PathParams& p) {
-    return json_response(200, app.sessions().cancel(p.at("id")));
+    return json_response(200, write_session(app.sessions().cancel(p.at("id"))));
   });
   r.add("POST", "/v1/sessions/{id}/robot-results",
         [&app](const HttpRequest& req, const PathParams& p) {
-          return json_response(200, app.sessions().robot_result(p.at("id"), parse_json_body(req)));
+          return robot_result(app, parse_json_body(req), p.at("id"));
         });
   r.add("GET", "/v1/sessions/{id}/events", [&app](const HttpRequest& req, const PathParams& p) {
     return events(app, req, p.at("id"));

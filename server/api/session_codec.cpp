@@ -110,6 +110,68 @@ robot_adapters::AdapterSpec read_robot_spec(const json& robot) {
   return spec;
 }
 
+SessionSpec read_session_spec(const json& r) {
+  expect_object(r, "");
+  reject_unknown_fields(r,
+                        {"environment", "categories", "robot", "mode", "limits", "required_scenes",
+                         "seed", "rater", "sample_size", "initial_detection"},
+                        "");
+  SessionSpec spec;
+  // In this order: a bad setting is named before a missing robot.
+  spec.config = read_session_config(r);
+  spec.environment = as_string(require_field(r, "environment", ""), "/environment", 200);
+  spec.robot = read_robot_spec(require_field(r, "robot", ""));
+  if (const auto* cats = optional_field(r, "categories")) {
+    const auto& list = as_array(*cats, "/categories", 1000);
+    for (std::size_t i = 0; i < list.size(); ++i)
+      spec.categories.push_back(as_string(list[i], pointer_append("/categories", i), 200));
+    if (spec.categories.empty())
+      throw InvalidArgument("/categories",
+                            "names no category (leave it out to search for every category with a "
+                            "model)");
+  }
+  return spec;
+}
+
+namespace {
+
+json write_robot_spec(const robot_adapters::AdapterSpec& r) {
+  using robot_adapters::AdapterKind;
+  json out = {{"adapter", robot_adapters::adapter_kind_name(r.kind)}};
+  if (r.start) out["start"] = write_robot_configuration(*r.start);
+  if (r.kind == AdapterKind::Http) {
+    out["url"] = r.url;
+    out["retries"] = r.retries;
+  }
+  if (r.kind != AdapterKind::Sim) out["timeout_s"] = r.timeout_s;
+  if (r.kind == AdapterKind::External && r.capabilities)
+    out["capabilities"] = robot_protocol::write_capabilities(*r.capabilities);
+  return out;
+}
+
+}  // namespace
+
+json write_session_spec(const SessionSpec& spec) {
+  const auto& c = spec.config;
+  json required = json::array();
+  for (const auto& g : c.required_scenes)
+    required.push_back({{"categories", g.categories}, {"min_confidence", g.min_confidence}});
+  json out = {{"environment", spec.environment},
+              {"robot", write_robot_spec(spec.robot)},
+              {"mode", std::string(kSearchModeNames.name(c.mode))},
+              {"limits",
+               {{"max_views", c.limits.max_views},
+                {"max_robot_seconds", c.limits.max_robot_seconds},
+                {"max_wall_seconds", c.limits.max_wall_seconds}}},
+              {"required_scenes", std::move(required)},
+              {"seed", c.seed},
+              {"rater", std::string(kRaterNames.name(c.recognition.rater))},
+              {"sample_size", c.prediction.sample_size},
+              {"initial_detection", c.initial_detection}};
+  if (!spec.categories.empty()) out["categories"] = spec.categories;
+  return out;
+}
+
 json write_session_events(const std::vector<storage::SessionEventRow>& rows) {
   json out = json::array();
   for (const auto& e : rows) {
@@ -216,96 +278,185 @@ json write_session_row(const storage::SessionRow& row) {
           {"updated_at", row.updated_at}};
 }
 
-json write_session(const SessionView& v) {
-  const auto& sess = v.session;
+namespace {
+
+json write_required(const search::RequiredSceneStatus& g) {
+  return {{"categories", g.group.categories},
+          {"min_confidence", g.group.min_confidence},
+          {"met", g.met},
+          {"best", g.best_category.empty() ? json(nullptr)
+                                           : json{{"category", g.best_category},
+                                                  {"confidence", g.best_confidence},
+                                                  {"all_found", g.best_all_found}}},
+          {"confidence_short_by", std::max(0.0, g.group.min_confidence - g.best_confidence)}};
+}
+
+json write_category_state(const CategoryState& c) {
+  json best = nullptr;
+  if (c.best)
+    best = {{"id", c.best->id},
+            {"confidence", c.best->confidence},
+            {"reference_pose", write_pose(c.best->reference_pose)}};
+  return {{"confidence", c.confidence},
+          {"all_found", c.all_found},
+          {"instance_complete", c.instance_complete},
+          {"best", std::move(best)}};
+}
+
+}  // namespace
+
+json write_session_state(const SessionState& s) {
   json found = json::array();
-  for (const auto& o : sess.world_model().found_objects()) found.push_back(write_observation(o));
-  json scenes = json::object();
-  for (const auto& [cat, st] : sess.scenes()) {
-    json best = nullptr;
-    if (st.best)
-      best = {{"id", st.best->id},
-              {"confidence", st.best->confidence},
-              {"reference_pose", write_pose(st.best->reference_pose)}};
-    scenes[cat] = {{"confidence", st.confidence},
-                   {"all_found", st.all_found},
-                   {"instance_complete", st.instance_complete},
-                   {"best", best}};
-  }
-  json views = json::array();
-  for (const auto& vp : sess.world_model().viewports()) {
-    views.push_back({{"pose", write_pose(vp.view)},
-                     {"searched_types", vp.searched_types},
-                     {"found_types", vp.found_types},
-                     {"robot_seconds", vp.robot_seconds}});
-  }
-  json required = json::array();
-  for (const auto& g : sess.required_scenes()) {
-    required.push_back(
-        {{"categories", g.group.categories},
-         {"min_confidence", g.group.min_confidence},
-         {"met", g.met},
-         {"best", g.best_category.empty() ? json(nullptr)
-                                          : json{{"category", g.best_category},
-                                                 {"confidence", g.best_confidence},
-                                                 {"all_found", g.best_all_found}}},
-         {"confidence_short_by", std::max(0.0, g.group.min_confidence - g.best_confidence)}});
-  }
+  for (const auto& o : s.found) found.push_back(write_observation(o));
   json missing = json::array();
-  for (const auto& [key, n] : sess.world_model().missing())
-    missing.push_back({{"type", key.type}, {"id", key.instance_id}, {"count", n}});
-  const auto& st = sess.statistics();
+  for (const auto& m : s.missing)
+    missing.push_back({{"type", m.type}, {"id", m.id}, {"count", m.count}});
+  json required = json::array();
+  for (const auto& g : s.required) required.push_back(write_required(g));
+  json categories = json::object();
+  for (const auto& [name, c] : s.categories) categories[name] = write_category_state(c);
+  json views = json::array();
+  for (const auto& v : s.views)
+    views.push_back({{"pose", write_pose(v.pose)},
+                     {"searched_types", v.searched_types},
+                     {"found_types", v.found_types},
+                     {"robot_seconds", v.robot_seconds}});
+  const auto& st = s.statistics;
   json compute = json::object();
   for (const auto& [state, ms] : st.compute_ms) compute[state] = ms;
-  const bool finished = sess.outcome() != search::Outcome::None;
-  return {
-      {"id", v.id},
-      {"state", search::state_name(sess.state())},
-      {"outcome", finished ? json(search::outcome_name(sess.outcome())) : json(nullptr)},
-      {"reason", finished && !sess.reason().empty() ? json(sess.reason()) : json(nullptr)},
-      {"running", v.running},
-      {"interrupted", false},
-      {"resumable", sess.suspended()},
-      {"pending", v.pending ? robot_adapters::write_pending_command(*v.pending) : json(nullptr)},
-      {"steps", sess.steps()},
-      {"found_objects", std::move(found)},
-      {"missing_objects", std::move(missing)},
-      {"required_scenes", std::move(required)},
-      {"instances", std::move(scenes)},
-      {"views", std::move(views)},
-      {"predictions", sess.predictions()},
-      {"statistics",
-       {{"views", st.views},
-        {"robot_seconds", st.robot_seconds},
-        {"distance_m", st.distance_m},
-        {"compute_ms", compute}}},
-      {"request", v.request}};
+  const bool finished = s.outcome != search::Outcome::None;
+  return {{"state", search::state_name(s.state)},
+          {"outcome", finished ? json(search::outcome_name(s.outcome)) : json(nullptr)},
+          {"reason", finished && !s.reason.empty() ? json(s.reason) : json(nullptr)},
+          {"steps", s.steps},
+          {"found_objects", std::move(found)},
+          {"missing_objects", std::move(missing)},
+          {"required_scenes", std::move(required)},
+          {"instances", std::move(categories)},
+          {"views", std::move(views)},
+          {"predictions", s.predictions},
+          {"statistics",
+           {{"views", st.views},
+            {"robot_seconds", st.robot_seconds},
+            {"distance_m", st.distance_m},
+            {"compute_ms", std::move(compute)}}}};
 }
 
-json session_record(const json& resource) {
-  json record = resource;
-  for (const char* process : {"id", "request", "running", "interrupted", "pending"})
-    record.erase(process);
-  record["record_version"] = kSessionRecordVersion;
-  return record;
+namespace {
+
+std::vector<std::string> read_strings(const json& v, const std::string& ptr) {
+  std::vector<std::string> out;
+  const auto& list = as_array(v, ptr, 100000);
+  for (std::size_t i = 0; i < list.size(); ++i)
+    out.push_back(as_string(list[i], pointer_append(ptr, i), 200));
+  return out;
 }
 
-std::optional<json> session_from_record(const storage::SessionRow& row) {
-  json record = json::parse(row.summary, nullptr, false);
-  if (!record.is_object() || !record.contains("record_version") ||
-      record["record_version"] != kSessionRecordVersion)
-    return std::nullopt;
-  record.erase("record_version");
-  json request = json::parse(row.request, nullptr, false);
-  // A run was in progress when the server stopped: `run` (or the resumer at start) goes on.
-  const bool interrupted = row.running && !row.outcome;
-  record["id"] = row.id;
-  record["request"] = request.is_object() ? request : json::object();
-  record["running"] = false;
-  record["interrupted"] = interrupted;
-  record["resumable"] = record.value("resumable", false) || interrupted;
-  record["pending"] = nullptr;
-  return record;
+search::RequiredSceneStatus read_required(const json& v, const std::string& p) {
+  search::RequiredSceneStatus g;
+  g.group.categories = read_strings(require_field(v, "categories", p), p + "/categories");
+  g.group.min_confidence = as_number(require_field(v, "min_confidence", p), p + "/min_confidence");
+  g.met = as_bool(require_field(v, "met", p), p + "/met");
+  const json& best = require_field(v, "best", p);
+  if (!best.is_null()) {
+    g.best_category = as_string(require_field(best, "category", p + "/best"), p + "/best/category");
+    g.best_confidence =
+        as_number(require_field(best, "confidence", p + "/best"), p + "/best/confidence");
+    g.best_all_found =
+        as_bool(require_field(best, "all_found", p + "/best"), p + "/best/all_found");
+  }
+  return g;
+}
+
+CategoryState read_category_state(const json& v, const std::string& p) {
+  CategoryState c;
+  c.confidence = as_number(require_field(v, "confidence", p), p + "/confidence");
+  c.all_found = as_bool(require_field(v, "all_found", p), p + "/all_found");
+  c.instance_complete = as_bool(require_field(v, "instance_complete", p), p + "/instance_complete");
+  const json& best = require_field(v, "best", p);
+  if (!best.is_null()) {
+    const std::string b = p + "/best";
+    c.best =
+        BestInstance{as_string(require_field(best, "id", b), b + "/id"),
+                     as_number(require_field(best, "confidence", b), b + "/confidence"),
+                     read_pose(require_field(best, "reference_pose", b), b + "/reference_pose")};
+  }
+  return c;
+}
+
+VisitedView read_visited_view(const json& v, const std::string& p) {
+  return {read_pose(require_field(v, "pose", p), p + "/pose"),
+          read_strings(require_field(v, "searched_types", p), p + "/searched_types"),
+          read_strings(require_field(v, "found_types", p), p + "/found_types"),
+          as_number(require_field(v, "robot_seconds", p), p + "/robot_seconds")};
+}
+
+search::SessionStatistics read_statistics(const json& v) {
+  search::SessionStatistics st;
+  st.views = static_cast<int>(
+      as_integer(require_field(v, "views", "/statistics"), "/statistics/views", 0, 1 << 30));
+  st.robot_seconds =
+      as_number(require_field(v, "robot_seconds", "/statistics"), "/statistics/robot_seconds");
+  st.distance_m =
+      as_number(require_field(v, "distance_m", "/statistics"), "/statistics/distance_m");
+  const json& compute = require_field(v, "compute_ms", "/statistics");
+  expect_object(compute, "/statistics/compute_ms");
+  for (const auto& [state, ms] : compute.items())
+    st.compute_ms[state] = as_number(ms, pointer_append("/statistics/compute_ms", state));
+  return st;
+}
+
+// Each element of the array `key` of `v`, read by `read`.
+template <class T, class Read>
+std::vector<T> read_each(const json& v, const char* key, Read read) {
+  const std::string p = std::string("/") + key;
+  const auto& list = as_array(require_field(v, key, ""), p, 1000000);
+  std::vector<T> out;
+  for (std::size_t i = 0; i < list.size(); ++i) out.push_back(read(list[i], pointer_append(p, i)));
+  return out;
+}
+
+}  // namespace
+
+SessionState read_session_state(const json& v) {
+  expect_object(v, "");
+  SessionState s;
+  s.state = as_enum(require_field(v, "state", ""), "/state", search::kStateNames);
+  if (const json& o = require_field(v, "outcome", ""); !o.is_null())
+    s.outcome = as_enum(o, "/outcome", search::kOutcomeNames);
+  if (const json& r = require_field(v, "reason", ""); !r.is_null())
+    s.reason = as_string(r, "/reason");
+  s.steps = static_cast<int>(as_integer(require_field(v, "steps", ""), "/steps", 0, 1 << 30));
+  s.found = read_each<scene::ObjectObservation>(v, "found_objects", read_observation);
+  s.missing =
+      read_each<MissingObject>(v, "missing_objects", [](const json& m, const std::string& p) {
+        return MissingObject{
+            as_string(require_field(m, "type", p), p + "/type"),
+            as_string(require_field(m, "id", p), p + "/id"),
+            static_cast<int>(as_integer(require_field(m, "count", p), p + "/count", 0, 1 << 30))};
+      });
+  s.required = read_each<search::RequiredSceneStatus>(v, "required_scenes", read_required);
+  const json& categories = require_field(v, "instances", "");
+  expect_object(categories, "/instances");
+  for (const auto& [name, c] : categories.items())
+    s.categories[name] = read_category_state(c, pointer_append("/instances", name));
+  s.views = read_each<VisitedView>(v, "views", read_visited_view);
+  s.predictions = static_cast<std::size_t>(
+      as_integer(require_field(v, "predictions", ""), "/predictions", 0, 1ll << 40));
+  s.statistics = read_statistics(require_field(v, "statistics", ""));
+  return s;
+}
+
+json write_session(const SessionView& v) {
+  json out = write_session_state(v.state);
+  json request = json::parse(v.request, nullptr, false);
+  out["id"] = v.id;
+  out["running"] = v.running;
+  out["interrupted"] = v.interrupted;
+  out["resumable"] = v.resumable();
+  out["pending"] = v.pending ? robot_adapters::write_pending_command(*v.pending) : json(nullptr);
+  out["request"] = request.is_object() ? std::move(request) : json::object();
+  return out;
 }
 
 }  // namespace asr::server

@@ -1,6 +1,7 @@
 #pragma once
-// JSON of ASR sessions: the creation request (search settings and the robot) and the session
-// resource, its events and its pending robot command.
+// JSON of ASR sessions: the creation request (search settings and the robot), the session
+// resource, its events and its pending robot command. The database's record of a session is
+// written by session_record.hpp from the same pieces.
 #include <optional>
 #include <string>
 #include <vector>
@@ -8,31 +9,27 @@
 #include "engine/search/asr_session.hpp"
 #include "robot_adapters/adapter_factory.hpp"
 #include "server/http/json_io.hpp"
+#include "server/service/session_types.hpp"
 #include "storage/session_store.hpp"
 
 namespace asr::server {
 
+// A creation request, checked: unknown fields, environment, categories, robot and settings.
+SessionSpec read_session_spec(const json& request);
+// The spec as a request that reads back to it, every setting explicit (the session record keeps
+// it; read_session_spec(write_session_spec(s)) == s).
+json write_session_spec(const SessionSpec& spec);
 // The fields of a creation request other than environment, categories and robot.
 search::SessionConfig read_session_config(const json& request);
 // The `robot` object: adapter and its settings (pointers under /robot).
 robot_adapters::AdapterSpec read_robot_spec(const json& robot);
 
-// What the resource shows besides the engine's state.
-struct SessionView {
-  const std::string& id;
-  const search::AsrSession& session;
-  const json& request;
-  bool running = false;
-  std::optional<robot_adapters::PendingCommand> pending;
-};
+// What a session knows (state, outcome, found objects, scenes, views, statistics) as the
+// resource and the record both show it, and read back from a record.
+json write_session_state(const SessionState& s);
+SessionState read_session_state(const json& v);
+// The session resource: the state and the process around it.
 json write_session(const SessionView& v);
-// What a session stores of its resource after every step (storage::SessionRow::summary): all
-// but the fields that describe the process (id, request, running, interrupted, pending), with a
-// version. The resource of a session that is not in memory is made from it and its row.
-constexpr int kSessionRecordVersion = 1;
-json session_record(const json& resource);
-// nullopt when the row holds no record (written by an older server).
-std::optional<json> session_from_record(const storage::SessionRow& row);
 json write_session_events(const std::vector<storage::SessionEventRow>& rows);
 // One event as JSON text, the same object write_session_events makes, built around the stored
 // details text instead of parsing and writing it again (event streams send many of them).

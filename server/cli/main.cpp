@@ -14,6 +14,7 @@
 #include "engine/common/error.hpp"
 #include "robot_adapters/http/http_transport.hpp"
 #include "server/api/app.hpp"
+#include "server/api/session_record.hpp"
 #include "server/cli/cli.hpp"
 #include "server/http/auth.hpp"
 #include "server/http/digest.hpp"
@@ -152,6 +153,9 @@ int serve(const asr::server::ServeConfig& cfg) {
   db.keep_reserve(static_cast<std::uint64_t>(cfg.disk_reserve_mb) << 20);
   const asr::server::AppOptions options = app_options(cfg);
   asr::server::App app(db, options);
+  if (const int n = app.sessions().migrate_records(); n > 0)
+    std::cerr << "asr-server: " << n << " session records migrated to version "
+              << asr::server::kSessionRecordVersion << std::endl;
   asr::server::HttpServer server(
       http_options(cfg, app), [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
   app.set_http_counters([&server] { return server.counters(); });

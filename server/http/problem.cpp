@@ -114,6 +114,10 @@ HttpResponse problem_from_current_exception(const std::string& instance) {
     return r;
   } catch (const RobotUnavailable& e) {
     return problem(502, e.what(), "", instance);
+  } catch (const Unavailable& e) {
+    HttpResponse r = problem(503, e.what(), "", instance);
+    r.headers.emplace_back("Retry-After", "1");
+    return r;
   } catch (const NotFound& e) {
     return problem(404, e.what(), "", instance);
   } catch (const Conflict& e) {

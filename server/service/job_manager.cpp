@@ -4,7 +4,6 @@
 
 #include "codec/timestamp.hpp"
 #include "engine/common/error.hpp"
-#include "server/http/problem.hpp"
 
 namespace asr::server {
 
@@ -30,15 +29,11 @@ JobState state_of(const storage::JobRow& row) {
   return kJobStateNames.parse(row.state).value_or(JobState::Failed);
 }
 
-// The problem a job ended with, as the API shows problems.
-std::string problem_text(int status, const std::string& detail, const std::string& instance) {
-  return problem(status, detail, "", instance).body;
-}
-
 }  // namespace
 
-JobManager::JobManager(storage::Database& db, JobRunner runner, JobOptions options)
-    : db_(db), runner_(std::move(runner)), options_(options) {
+JobManager::JobManager(storage::Database& db, JobRunner runner, JobErrorText error_text,
+                       JobOptions options)
+    : db_(db), runner_(std::move(runner)), error_text_(std::move(error_text)), options_(options) {
   clock_ = std::thread([this] {
     std::unique_lock lock(mutex_);
     while (!stopping_) {
@@ -218,10 +213,10 @@ void JobManager::recover(bool resume) {
       json progress = parsed_or(job->row.progress, json::object());
       progress["interrupted"] = true;
       job->row.progress = progress.dump();
-      job->row.error = problem_text(503,
-                                    "the server stopped while the job was " + was +
-                                        " and was started with --no-resume; submit it again",
-                                    "/v1/jobs/" + job->row.id);
+      job->row.error = error_text_(std::make_exception_ptr(Unavailable(
+                                       "the server stopped while the job was " + was +
+                                       " and was started with --no-resume; submit it again")),
+                                   "/v1/jobs/" + job->row.id);
       persist(job->row);
       continue;
     }
@@ -331,7 +326,7 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
     ok = true;
   } catch (const Cancelled&) {
   } catch (...) {
-    error = problem_from_current_exception("/v1/jobs/" + job->row.id).body;
+    error = error_text_(std::current_exception(), "/v1/jobs/" + job->row.id);
   }
   {
     std::lock_guard lock(mutex_);
@@ -355,13 +350,14 @@ void JobManager::end_state(Job& job, bool ok, const json& result, std::string er
   }
   job.row.state = std::string(kJobStateNames.name(JobState::Failed));
   if (job.why == Job::Why::Deadline) {
-    error = problem_text(503,
-                         "the job ran past its deadline of " +
-                             json(deadline_of(job.row).count() / 1000.0).dump() +
-                             " s (deadline_s) and was stopped; nothing was stored",
-                         instance);
+    error = error_text_(
+        std::make_exception_ptr(Unavailable("the job ran past its deadline of " +
+                                            json(deadline_of(job.row).count() / 1000.0).dump() +
+                                            " s (deadline_s) and was stopped; nothing was stored")),
+        instance);
   } else if (error.empty()) {
-    error = problem_text(500, "the job stopped without a result", instance);
+    error = error_text_(
+        std::make_exception_ptr(std::logic_error("the job stopped without a result")), instance);
   }
   job.row.error = std::move(error);
 }

@@ -46,6 +46,11 @@ struct JobContext {
 // asr::Cancelled once `stop` is requested).
 using JobRunner = std::function<json(const JobContext&)>;
 
+// How a job's failure is written down (the API's problem text): the exception that ended it
+// (its work's, or the job service's own Unavailable when a deadline or a stop ended it) and the
+// job's path.
+using JobErrorText = std::function<std::string(std::exception_ptr, const std::string& instance)>;
+
 struct JobOptions {
   int max_queued = 16;    // jobs waiting to run (a 429 beyond)
   int keep_ended = 1000;  // ended jobs kept in the database, newest first
@@ -55,7 +60,8 @@ struct JobOptions {
 
 class JobManager {
  public:
-  JobManager(storage::Database& db, JobRunner runner, JobOptions options = {});
+  JobManager(storage::Database& db, JobRunner runner, JobErrorText error_text,
+             JobOptions options = {});
   ~JobManager();  // the running job stops and stays unfinished (resumed at the next start)
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
@@ -108,6 +114,7 @@ class JobManager {
 
   storage::Database& db_;
   JobRunner runner_;
+  JobErrorText error_text_;
   JobOptions options_;
   std::mutex mutex_;
   std::condition_variable cv_;

@@ -7,7 +7,6 @@
 
 #include "codec/timestamp.hpp"
 #include "engine/common/error.hpp"
-#include "server/api/session_codec.hpp"
 #include "server/service/sim_world.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
@@ -27,13 +26,10 @@ std::vector<robot_adapters::RobotCall> to_calls(
   return out;
 }
 
-std::vector<std::string> read_category_names(const json& r, storage::Connection& c) {
-  std::vector<std::string> names;
-  if (const auto* cats = optional_field(r, "categories")) {
-    const auto& list = as_array(*cats, "/categories", 1000);
-    for (std::size_t i = 0; i < list.size(); ++i)
-      names.push_back(as_string(list[i], pointer_append("/categories", i), 200));
-  } else {
+// The spec's categories, or every category with a model.
+std::vector<std::string> category_names(const SessionSpec& spec, storage::Connection& c) {
+  std::vector<std::string> names = spec.categories;
+  if (names.empty()) {
     for (const auto& cs : storage::list_categories(c)) {
       if (cs.has_model) names.push_back(cs.name);
     }
@@ -70,18 +66,14 @@ SessionManager::~SessionManager() {
 }
 
 std::shared_ptr<LiveSession> SessionManager::build(
-    const std::string& id, const json& r, std::vector<robot_adapters::RobotCall> recorded) {
-  reject_unknown_fields(r,
-                        {"environment", "categories", "robot", "mode", "limits", "required_scenes",
-                         "seed", "rater", "sample_size", "initial_detection"},
-                        "");
+    const std::string& id, SessionSpec spec, std::string request,
+    std::vector<robot_adapters::RobotCall> recorded) {
   auto s = std::make_shared<LiveSession>();
   s->id = id;
-  s->request = r;
-  search::SessionConfig cfg = read_session_config(r);
-  const std::string env_name = as_string(require_field(r, "environment", ""), "/environment", 200);
-  auto spec = read_robot_spec(require_field(r, "robot", ""));
-  if (!recorded.empty()) spec.start.reset();  // the robot has moved since: it is asked
+  s->request = std::move(request);
+  search::SessionConfig cfg = spec.config;
+  auto robot = spec.robot;
+  if (!recorded.empty()) robot.start.reset();  // the robot has moved since: it is asked
 
   robot_adapters::AdapterContext context;
   context.seed = cfg.seed;
@@ -89,15 +81,16 @@ std::shared_ptr<LiveSession> SessionManager::build(
   {
     auto c = db_.acquire();
     Transaction tx(*c, Transaction::Kind::Read);
-    SimWorld world = load_sim_world(*c, env_name, cfg.nbv);
-    if (spec.kind == robot_adapters::AdapterKind::Sim && world.objects.empty())
+    SimWorld world = load_sim_world(*c, spec.environment, cfg.nbv);
+    if (robot.kind == robot_adapters::AdapterKind::Sim && world.objects.empty())
       throw InvalidArgument("/environment", "the environment has no object placements to simulate");
     s->grid = std::move(world.grid);
     cfg.cost_grid = s->grid.get();
     context.cost_grid = s->grid.get();
     context.world = std::move(world.objects);
     context.types = std::move(world.types);
-    for (const auto& n : read_category_names(r, *c)) {
+    spec.categories = category_names(spec, *c);
+    for (const auto& n : spec.categories) {
       auto m = recognizers_.get(*c, n);  // NotFound for an unknown category
       if (!m) throw InvalidArgument("/categories", "scene category '" + n + "' has no model");
       s->models.push_back(m);
@@ -109,7 +102,7 @@ std::shared_ptr<LiveSession> SessionManager::build(
   }
   check_required_scenes(cfg, models);
   search::apply_object_types(cfg, context.types);
-  s->robot = robot_adapters::make_adapter(spec, std::move(context));
+  s->robot = robot_adapters::make_adapter(robot, std::move(context));
   if (s->robot.commands)  // the session owns its robot: the pointer outlives the callback
     s->robot.commands->on_pending([raw = s.get()] { raw->wake_waiters(); });
   if (!s->robot.deterministic)
@@ -122,11 +115,11 @@ std::shared_ptr<LiveSession> SessionManager::build(
                            " (the robot at /robot)");
   }
   s->session = std::make_unique<search::AsrSession>(std::move(models), cfg, s->port());
+  s->spec = std::move(spec);
   return s;
 }
 
-json SessionManager::create(const json& request) {
-  expect_object(request, "");
+SessionView SessionManager::create(SessionSpec spec, std::string request) {
   std::mt19937_64 rng(
       static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count()) ^
       (counter_.fetch_add(1) * 0x9E3779B97F4A7C15ull));
@@ -146,22 +139,22 @@ json SessionManager::create(const json& request) {
                      " sessions; delete ended ones (DELETE /v1/sessions/{id}) or raise "
                      "--max-sessions");
   }
-  auto s = build(id, request, {});
+  auto s = build(id, std::move(spec), std::move(request), {});
   {
     auto c = db_.acquire();
     Transaction tx(*c);
     storage::SessionRow row;
     row.id = id;
-    row.request = request.dump();
+    row.request = s->request;
     row.state = search::state_name(s->session->state());
-    row.summary = "{}";
+    row.summary = codec_.write_record({s->spec, capture_state(*s->session)});
     storage::insert_session(*c, row);
     tx.commit();
   }
   persist(*s);  // the robot's capabilities
   std::lock_guard lock(mutex_);
   live_[id] = s;
-  return resource(*s);
+  return view(*s);
 }
 
 void SessionManager::replay(LiveSession& s, int steps) {
@@ -224,12 +217,14 @@ std::shared_ptr<LiveSession> SessionManager::rebuild(const std::string& id) {
     if (row) calls = storage::session_robot_calls(*c, id);
   }
   if (!row) throw NotFound("session", id);
-  auto s = build(id, json::parse(row->request), to_calls(calls));
+  auto record = codec_.read_record(*row);
+  if (!record) throw std::runtime_error("the stored record of session '" + id + "' cannot be read");
+  auto s = build(id, std::move(record->spec), row->request, to_calls(calls));
   s->persisted_calls = static_cast<int>(calls.size());
   replay(*s, row->steps);
   // Cancelled between steps: the steps do not say so.
   if (row->outcome && s->session->reason() != row->reason) s->session->cancel(row->reason);
-  s->snapshot = resource(*s);
+  s->snapshot = capture_state(*s->session);
   return s;
 }
 
@@ -254,7 +249,7 @@ void SessionManager::persist(LiveSession& s) {
   const std::string now = codec::utc_timestamp();
   for (std::size_t i = s.persisted_events; i < ev.size(); ++i) {
     rows.push_back({ev[i].id, search::event_kind_name(ev[i].kind), ev[i].from_state, ev[i].to_state,
-                    ev[i].message, now, write_event_details(ev[i].details).dump()});
+                    ev[i].message, now, codec_.write_details(ev[i].details)});
   }
   std::vector<storage::SessionRobotCallRow> calls;
   if (s.recorder) {
@@ -268,8 +263,8 @@ void SessionManager::persist(LiveSession& s) {
   if (s.session->outcome() != search::Outcome::None)
     row.outcome = search::outcome_name(s.session->outcome());
   row.reason = s.session->reason();
-  json snapshot = resource(s);
-  row.summary = session_record(snapshot).dump(-1, ' ', false, json::error_handler_t::replace);
+  SessionState snapshot = capture_state(*s.session);
+  row.summary = codec_.write_record({s.spec, snapshot});
   row.running = s.running && !s.one_step;
   {
     auto c = db_.acquire();
@@ -292,26 +287,26 @@ void SessionManager::mark_run(LiveSession& s, bool running) {
   storage::set_session_running(*c, s.id, running);
 }
 
-json SessionManager::resource(LiveSession& s) {
-  std::optional<robot_adapters::PendingCommand> pending;
-  if (s.robot.commands) pending = s.robot.commands->pending();
-  return write_session({s.id, *s.session, s.request, s.running.load(), pending});
+SessionView SessionManager::view(LiveSession& s) {
+  SessionView v{s.id, capture_state(*s.session), s.running.load(), false, std::nullopt, s.request};
+  if (s.robot.commands) v.pending = s.robot.commands->pending();
+  return v;
 }
 
-json SessionManager::shown(LiveSession& s) {
+SessionView SessionManager::shown(LiveSession& s) {
   std::unique_lock lock(s.mutex, std::try_to_lock);
-  if (lock.owns_lock()) return resource(s);
-  json out;
+  if (lock.owns_lock()) return view(s);
+  SessionView v;
   {
     std::lock_guard l(s.snapshot_mutex);
-    out = s.snapshot;
+    v.state = s.snapshot;
   }
-  out["running"] = s.running.load();
-  if (s.robot.commands) {  // thread-safe: the command a step in progress waits for
-    const auto p = s.robot.commands->pending();
-    out["pending"] = p ? robot_adapters::write_pending_command(*p) : json(nullptr);
-  }
-  return out;
+  v.id = s.id;
+  v.request = s.request;
+  v.running = s.running.load();
+  // Thread-safe: the command a step in progress waits for.
+  if (s.robot.commands) v.pending = s.robot.commands->pending();
+  return v;
 }
 
 bool SessionManager::step_once(LiveSession& s, std::stop_token stop) {
@@ -368,7 +363,22 @@ void SessionManager::wait_for_step(LiveSession& s) {
   });
 }
 
-json SessionManager::summary(const std::string& id) {
+namespace {
+
+// A stored session that is not in memory, as its row and record show it.
+SessionView stored_view(const storage::SessionRow& row, SessionState state) {
+  SessionView v;
+  v.id = row.id;
+  v.state = std::move(state);
+  // A run was in progress when the server stopped: `run` (or the resumer at start) goes on.
+  v.interrupted = row.running && !row.outcome;
+  v.request = row.request;
+  return v;
+}
+
+}  // namespace
+
+SessionView SessionManager::summary(const std::string& id) {
   if (auto s = find_live(id)) return shown(*s);
   std::optional<storage::SessionRow> row;
   {
@@ -376,8 +386,9 @@ json SessionManager::summary(const std::string& id) {
     row = storage::get_session(*c, id);
   }
   if (!row) throw NotFound("session", id);
-  if (auto from_record = session_from_record(*row)) return *from_record;
-  return shown(*load(id));  // stored by an older server: rebuilt once
+  if (auto record = codec_.read_record(*row); record && record->state)
+    return stored_view(*row, std::move(*record->state));
+  return shown(*load(id));  // stored before records: rebuilt once
 }
 
 void SessionManager::require(const std::string& id) {
@@ -386,11 +397,9 @@ void SessionManager::require(const std::string& id) {
   if (!storage::get_session(*c, id)) throw NotFound("session", id);
 }
 
-json SessionManager::list() {
+std::vector<storage::SessionRow> SessionManager::list() {
   auto c = db_.acquire();
-  json out = json::array();
-  for (const auto& row : storage::list_sessions(*c)) out.push_back(write_session_row(row));
-  return out;
+  return storage::list_sessions(*c);
 }
 
 int SessionManager::running() {
@@ -407,7 +416,7 @@ void SessionManager::admit_run() {
                          "retry when one has ended");
 }
 
-std::optional<json> SessionManager::finished_record(const std::string& id) {
+std::optional<SessionView> SessionManager::finished_record(const std::string& id) {
   if (find_live(id)) return std::nullopt;
   std::optional<storage::SessionRow> row;
   {
@@ -415,12 +424,13 @@ std::optional<json> SessionManager::finished_record(const std::string& id) {
     row = storage::get_session(*c, id);
   }
   if (!row) throw NotFound("session", id);
-  auto record = session_from_record(*row);
-  if (record && (*record)["state"] == search::state_name(search::State::Finished)) return record;
+  auto record = codec_.read_record(*row);
+  if (record && record->state && record->state->state == search::State::Finished)
+    return stored_view(*row, std::move(*record->state));
   return std::nullopt;
 }
 
-json SessionManager::step(const std::string& id) {
+SessionView SessionManager::step(const std::string& id) {
   if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
   auto s = load(id);
   admit_run();
@@ -441,7 +451,7 @@ json SessionManager::step(const std::string& id) {
   return shown(*s);
 }
 
-json SessionManager::run(const std::string& id) {
+SessionView SessionManager::run(const std::string& id) {
   if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
   auto s = load(id);
   if (!s->running) admit_run();
@@ -453,7 +463,7 @@ json SessionManager::run(const std::string& id) {
     }
     if (s->session->state() == search::State::Finished)
       throw Conflict("session '" + id + "' has finished");
-    if (s->running.exchange(true)) return resource(*s);
+    if (s->running.exchange(true)) return view(*s);
     s->one_step = false;
     mark_run(*s, true);
   }
@@ -461,7 +471,7 @@ json SessionManager::run(const std::string& id) {
   return shown(*s);
 }
 
-json SessionManager::cancel(const std::string& id) {
+SessionView SessionManager::cancel(const std::string& id) {
   if (auto record = finished_record(id)) return *record;  // nothing to cancel
   auto s = load(id);
   s->stop_stepping();
@@ -469,7 +479,7 @@ json SessionManager::cancel(const std::string& id) {
   std::lock_guard lock(s->mutex);
   s->session->cancel("cancelled");
   persist(*s);
-  return resource(*s);
+  return view(*s);
 }
 
 void SessionManager::remove(const std::string& id) {
@@ -500,26 +510,40 @@ void SessionManager::remove(const std::string& id) {
   if (!deleted) throw NotFound("session", id);
 }
 
-json SessionManager::robot_result(const std::string& id, const json& body) {
+bool SessionManager::robot_result(const std::string& id, const std::string& command,
+                                  const nlohmann::json& result) {
   auto s = load(id);
   if (!s->robot.commands)
     throw Conflict("session '" + id + "' drives its robot itself (adapter '" +
-                   s->request["robot"]["adapter"].get<std::string>() +
+                   robot_adapters::adapter_kind_name(s->spec.robot.kind) +
                    "'); only adapter 'external' takes robot results");
-  reject_unknown_fields(body, {"command_id", "result"}, "");
-  const std::string command = as_string(require_field(body, "command_id", ""), "/command_id", 100);
-  const json& result = require_field(body, "result", "");
   switch (s->robot.commands->submit(command, result)) {
     case robot_adapters::SubmitOutcome::Accepted:
-      return {{"command_id", command}, {"accepted", true}, {"duplicate", false}};
+      return false;
     case robot_adapters::SubmitOutcome::AlreadyAccepted:
-      return {{"command_id", command}, {"accepted", true}, {"duplicate", true}};
+      return true;
     case robot_adapters::SubmitOutcome::NotPending:
       break;
   }
   const auto p = s->robot.commands->pending();
   throw Conflict("command '" + command + "' is not pending" +
                  (p ? " (the pending command is '" + p->id + "')" : " (no command is pending)"));
+}
+
+int SessionManager::migrate_records() {
+  auto c = db_.acquire();
+  Transaction tx(*c);
+  int migrated = 0;
+  for (const auto& listed : storage::list_sessions(*c)) {  // (without requests and records)
+    const auto row = storage::get_session(*c, listed.id);
+    if (!row || codec_.record_is_current(*row)) continue;
+    const auto record = codec_.read_record(*row);
+    if (!record || !record->state) continue;  // rebuilt when it is read
+    storage::set_session_record(*c, row->id, codec_.write_record(*record));
+    ++migrated;
+  }
+  tx.commit();
+  return migrated;
 }
 
 // Whether the session will add events: it is stepping or will step (a run, a rebuild or a

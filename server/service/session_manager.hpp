@@ -17,19 +17,17 @@
 #include <thread>
 #include <vector>
 
-#include "codec/json_fields.hpp"
 #include "engine/search/asr_session.hpp"
 #include "robot_adapters/adapter_factory.hpp"
 #include "robot_adapters/recording_port.hpp"
 #include "server/service/event_text_cache.hpp"
 #include "server/service/recognizer_cache.hpp"
 #include "server/service/session_executor.hpp"
+#include "server/service/session_types.hpp"
 #include "storage/database.hpp"
 #include "storage/session_store.hpp"
 
 namespace asr::server {
-
-using json = nlohmann::json;
 
 // What a server allows its sessions (serve's --max-sessions, --max-running-sessions,
 // --session-retention-days, --session-threads).
@@ -43,7 +41,8 @@ struct SessionLimits {
 struct LiveSession {
   std::mutex mutex;  // held while stepping; guards everything below but the atomics and snapshot
   std::string id;
-  json request;
+  SessionSpec spec;     // its categories resolved
+  std::string request;  // as the client sent it (JSON text)
   std::vector<std::shared_ptr<const CompiledModel>> models;
   std::vector<std::unique_ptr<scene::Demonstration>> demonstrations;
   std::unique_ptr<scene::CostGrid> grid;
@@ -67,7 +66,7 @@ struct LiveSession {
   }
 
   std::mutex snapshot_mutex;
-  json snapshot;  // the resource after the last step, shown while a step is in progress
+  SessionState snapshot;  // after the last step, shown while a step is in progress
 
   search::RobotPort& port() { return recorder ? *recorder : *robot.port; }
   // No further steps, and the computation of the one in progress ends (it runs again if the
@@ -80,32 +79,41 @@ struct LiveSession {
 
 class SessionManager {
  public:
-  // `event_text`: an event as event streams send it (the API's SSE form).
   SessionManager(storage::Database& db, RecognizerCache& recognizers, SessionLimits limits,
-                 EventTextCache::Format event_text)
+                 SessionCodec codec)
       : db_(db),
         recognizers_(recognizers),
         limits_(limits),
-        texts_(32u << 20, std::move(event_text)),
+        codec_(std::move(codec)),
+        texts_(32u << 20, codec_.event_text),
         executor_(limits.threads) {}
   ~SessionManager();  // stops running sessions between steps (their steps are persisted)
   SessionManager(const SessionManager&) = delete;
   SessionManager& operator=(const SessionManager&) = delete;
 
-  // Validates and creates; returns the resource. Throws InvalidArgument/NotFound/Conflict, and
-  // RobotUnavailable when the robot does not answer.
-  json create(const json& request);
+  // Creates a session from its checked spec; `request` is the creation request as sent (shown
+  // back). Throws InvalidArgument/NotFound/Conflict, and RobotUnavailable when the robot does
+  // not answer.
+  SessionView create(SessionSpec spec, std::string request);
   // The session as it is now; one that is not in memory is read from its stored record (no
   // models needed, nothing rebuilt).
-  json summary(const std::string& id);
-  json list();                       // every session, oldest first
-  int running();                     // sessions with a run or step in progress
-  json step(const std::string& id);  // one step (waits for it, or for its robot command)
-  json run(const std::string& id);   // queues the run; resumes a suspended session; 409 when over
-  json cancel(const std::string& id);
+  SessionView summary(const std::string& id);
+  std::vector<storage::SessionRow> list();  // every session, oldest first
+  int running();                            // sessions with a run or step in progress
+  SessionView step(const std::string& id);  // one step (waits for it, or for its robot command)
+  // Queues the run; resumes a suspended session. Conflict when it has finished.
+  SessionView run(const std::string& id);
+  SessionView cancel(const std::string& id);
   void remove(const std::string& id);
-  // The result of a client-driven robot's pending command (`adapter: external`).
-  json robot_result(const std::string& id, const json& body);
+  // The result of a client-driven robot's pending command (`adapter: external`), in the robot
+  // protocol's JSON. Returns whether the command had been answered before (the answer is
+  // idempotent); Conflict when it is not pending.
+  bool robot_result(const std::string& id, const std::string& command_id,
+                    const nlohmann::json& result);
+  // Rewrites the records that older servers wrote in the current version (those that hold a
+  // state; a session stored before records is rebuilt when it is read). Returns how many. Call
+  // once, before serving.
+  int migrate_records();
   // Throws NotFound unless the session exists (in memory or stored).
   void require(const std::string& id);
   // The events after `after`, up to `limit`, and whether the session will add no more (it has
@@ -136,19 +144,18 @@ class SessionManager {
   std::shared_ptr<LiveSession> load(const std::string& id);
   std::shared_ptr<LiveSession> rebuild(const std::string& id);
   std::shared_ptr<LiveSession> find_live(const std::string& id);
-  void notify(const std::string& id);
-  bool will_add_events(const std::string& id);  // a step is in progress or due           // wakes
-                                                // the watchers of the session
+  void notify(const std::string& id);           // wakes the watchers of the session
+  bool will_add_events(const std::string& id);  // a step is in progress or due
   void mark_run(LiveSession& s, bool running);  // the stored `running` flag
   // The record of a stored session that has finished and is not in memory (nothing to rebuild
   // for it), else nullopt; throws NotFound.
-  std::optional<json> finished_record(const std::string& id);
-  std::shared_ptr<LiveSession> build(const std::string& id, const json& request,
+  std::optional<SessionView> finished_record(const std::string& id);
+  std::shared_ptr<LiveSession> build(const std::string& id, SessionSpec spec, std::string request,
                                      std::vector<robot_adapters::RobotCall> recorded);
   void replay(LiveSession& s, int steps);
   void persist(LiveSession& s);
-  json resource(LiveSession& s);  // the current resource (the session's mutex held)
-  json shown(LiveSession& s);     // the resource, or the snapshot while a step is in progress
+  SessionView view(LiveSession& s);   // as it is now (the session's mutex held)
+  SessionView shown(LiveSession& s);  // the same, or the snapshot while a step is in progress
   bool step_once(LiveSession& s, std::stop_token stop);
   void schedule(const std::shared_ptr<LiveSession>& s);
   void wait_for_step(LiveSession& s);
@@ -158,6 +165,7 @@ class SessionManager {
   storage::Database& db_;
   RecognizerCache& recognizers_;
   SessionLimits limits_;
+  SessionCodec codec_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<LiveSession>> live_;
   std::map<std::string, std::shared_future<std::shared_ptr<LiveSession>>> loading_;

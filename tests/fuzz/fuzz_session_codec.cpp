@@ -1,6 +1,6 @@
-// libFuzzer: the session codecs (server/session_codec): a creation request's settings and robot
-// (as POST /v1/sessions and a rebuild after a restart read them), a stored session record (as a
-// server reads a row another version wrote), and the event text streams send. The first byte
+// libFuzzer: the session codecs (server/api/session_codec, session_record): a creation request
+// (as POST /v1/sessions reads it), a stored session record (as a server reads a row another
+// version wrote, and writes it again in its own), and the event text streams send. The first byte
 // picks which; the rest is the input. Refusals (InvalidArgument, a JSON parse error) are fine;
 // anything else escaping, a sanitizer report, or event text that is not the JSON of its row
 // (for details that are JSON, as the server stores them) is a finding.
@@ -10,6 +10,7 @@
 
 #include "engine/common/error.hpp"
 #include "server/api/session_codec.hpp"
+#include "server/api/session_record.hpp"
 
 using nlohmann::json;
 
@@ -63,9 +64,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string input(reinterpret_cast<const char*>(data) + 1, size - 1);
   try {
     switch (data[0] % 4) {
-      case 0:
-        (void)asr::server::read_session_config(json::parse(input));
+      case 0: {
+        // A spec that reads writes a request that reads back to it (the numbers to within a
+        // conversion, degrees and quaternions: the kinds and names exactly).
+        const auto spec = asr::server::read_session_spec(json::parse(input));
+        const auto back = asr::server::read_session_spec(asr::server::write_session_spec(spec));
+        require(back.environment == spec.environment && back.categories == spec.categories &&
+                back.robot.kind == spec.robot.kind && back.robot.url == spec.robot.url &&
+                back.config.seed == spec.config.seed && back.config.mode == spec.config.mode);
         break;
+      }
       case 1:
         (void)asr::server::read_robot_spec(json::parse(input));
         break;
@@ -77,8 +85,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         row.request = f[1];
         row.running = (data[0] & 4) != 0;
         if (data[0] & 8) row.outcome = "aborted";
-        const auto view = asr::server::session_from_record(row);
-        if (view) require((*view)["id"] == "s-fuzz" && (*view)["request"].is_object());
+        const auto record = asr::server::read_session_record(row);
+        if (!record) break;
+        // What reads is written in the current version, which reads back the same.
+        asr::storage::SessionRow again = row;
+        again.summary = asr::server::write_session_record(*record);
+        require(asr::server::session_record_is_current(again));
+        const auto back = asr::server::read_session_record(again);
+        require(back && back->state.has_value() == record->state.has_value());
+        require(back->spec.environment == record->spec.environment &&
+                back->spec.robot.kind == record->spec.robot.kind);
+        if (back->state)
+          require(back->state->state == record->state->state &&
+                  back->state->steps == record->state->steps &&
+                  back->state->found.size() == record->state->found.size() &&
+                  back->state->suspended == record->state->suspended);
         break;
       }
       default:

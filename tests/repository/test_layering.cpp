@@ -1,6 +1,5 @@
 // The layers of the house (docs/ARCHITECTURE.md), checked on every #include: dependencies point
 // inwards, and the inner layers know nothing of HTTP, JSON or SQL.
-#include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
@@ -105,25 +104,28 @@ TEST_CASE("server/http/ is generic transport: it knows no API, service or engine
 
 TEST_CASE("server/service/ is reached from the API, never the other way round",
           "[repository][layers]") {
-  // What the session and job services still take from the edge: they answer with the API's
-  // JSON (docs/ARCHITECTURE.md "What is left"). The list may only shrink.
-  const std::vector<std::string> still_allowed = {
-      "server/service/session_manager.cpp includes server/api/session_codec.hpp",
-      "server/service/job_manager.cpp includes server/http/problem.hpp",
-  };
-
-  std::vector<std::string> bad;
-  for (const auto& v : violations("server/service", {"server/cli/", "server/sim/", "server/api/",
-                                                     "server/http/", "boost/"})) {
-    const std::string what = v.substr(0, v.find(':')) + v.substr(v.find(" includes "));
-    if (std::find(still_allowed.begin(), still_allowed.end(), what) == still_allowed.end())
-      bad.push_back(v);
-  }
+  const auto bad = violations(
+      "server/service", {"server/cli/", "server/sim/", "server/api/", "server/http/", "boost/"});
   for (const auto& v : bad) UNSCOPED_INFO(v);
   CHECK(bad.empty());
   // The back-arrow into the application object is gone for good.
   for (const auto& inc : includes_under("server/service"))
     CHECK(inc.target != "server/api/app.hpp");
+}
+
+TEST_CASE("the session service speaks types: its files include no JSON and no JSON codec",
+          "[repository][layers]") {
+  // Specs, views and records are structs (server/service/session_types.hpp); the API's codecs
+  // write them, the database's record included (injected as a SessionCodec).
+  int files = 0;
+  for (const auto& inc : includes_under("server/service")) {
+    if (!inc.file.starts_with("server/service/session_")) continue;
+    ++files;
+    INFO(inc.file << ":" << inc.line << " includes " << inc.target);
+    CHECK_FALSE(inc.target.starts_with("nlohmann/"));
+    CHECK((!inc.target.starts_with("codec/") || inc.target == "codec/timestamp.hpp"));
+  }
+  CHECK(files > 10);  // the check sees the session files
 }
 
 TEST_CASE("server/ is in rooms: no source file lies in server/ itself", "[repository][layers]") {
