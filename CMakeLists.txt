@@ -104,6 +104,7 @@ target_link_libraries(asr_codec PUBLIC asr_engine nlohmann_json::nlohmann_json)
 add_library(asr_robot_adapters STATIC
   robot_adapters/protocol/robot_protocol.cpp
   robot_adapters/sim/sim_robot.cpp
+  robot_adapters/sim/sensing.cpp
   robot_adapters/http/http_transport.cpp
   robot_adapters/http/http_robot.cpp
   robot_adapters/external/external_robot.cpp

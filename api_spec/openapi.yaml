@@ -3378,6 +3378,47 @@ components:
             type: string
         parameters:
           $ref: '#/components/schemas/NbvParameters'
+    SimDetector:
+      type: object
+      description: |
+        sim: how the simulated detector errs (docs/ALGORITHMS.md "Simulated sensing"). A preset,
+        then the fields that override it. `original` is asr-ros's fake recognizer: position noise
+        σ 5 mm and orientation noise σ 0.02 rad per axis, 1 % invalid poses. Each detection
+        request is seeded by the session's seed: the same seed, the same errors.
+      additionalProperties: false
+      properties:
+        preset: {type: string, enum: [perfect, original], default: perfect}
+        position_noise_m: {type: number, minimum: 0, maximum: 0.5, description: σ per axis}
+        orientation_noise_rad: {type: number, minimum: 0, maximum: 1, description: σ of each of three small rotations}
+        invalid_pose_probability:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: a detection with a wrong pose (any orientation, the position up to 0.2 m off)
+        miss_probability: {type: number, minimum: 0, maximum: 1, description: a visible object missed anywhere in the view}
+        edge_miss_probability:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: 'added towards the edge of what the camera sees well: p = miss + edge · (1 − u), u the planner''s utility u_a·u_d·u_n of the object'
+        false_positive_rate:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: per detection request, one detection of a searched type (an id the world holds) at a random place in the view
+        range_m:
+          type: object
+          maxProperties: 1000
+          description: per object type, the farthest distance from the camera it is detected at
+          additionalProperties: {type: number, minimum: 0, maximum: 100}
+    SimMotion:
+      type: object
+      description: 'sim: how far the base and the PTU stop from their goal (normal, σ); the session plans from where the robot says it is'
+      additionalProperties: false
+      properties:
+        base_position_noise_m: {type: number, minimum: 0, maximum: 1, default: 0}
+        base_orientation_noise_rad: {type: number, minimum: 0, maximum: 1, default: 0}
+        ptu_noise_rad: {type: number, minimum: 0, maximum: 1, default: 0}
     SessionRequest:
       type: object
       required: [environment, robot]
@@ -3429,6 +3470,10 @@ components:
               description: 'http: further attempts of a call that got no answer (with backoff)'
             capabilities:
               $ref: './robot-protocol.yaml#/components/schemas/Capabilities'
+            detector:
+              $ref: '#/components/schemas/SimDetector'
+            motion:
+              $ref: '#/components/schemas/SimMotion'
         mode:
           type: string
           enum: [combined, indirect, direct]

@@ -25,11 +25,13 @@ double median(std::vector<double> v) {
 }
 
 struct Row {
-  int runs = 0, successes = 0;
-  std::vector<double> views, robot_s, per_object;
+  int runs = 0, successes = 0, false_successes = 0;
+  std::vector<double> views, robot_s, per_object, found_error;
   void add(const test::MatrixResult& r) {
     ++runs;
     successes += r.success();
+    false_successes += r.false_success();
+    found_error.insert(found_error.end(), r.found_error_m.begin(), r.found_error_m.end());
     views.push_back(r.views);
     robot_s.push_back(r.robot_seconds);
     if (!r.new_object_views.empty())
@@ -57,6 +59,49 @@ const Variant kVariants[] = {
     {"uninformed positions 0.75 m apart (before)",
      [](search::SessionConfig& c) { c.direct.grid_spacing_m = 0.75; }},
 };
+
+double mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / v.size();
+}
+
+// Each sensing of the noisy matrix over the default rater's cells.
+void print_sensing(const test::BundledWorlds& bundled, const std::vector<test::MatrixCell>& apo) {
+  std::vector<test::MatrixCell> cells;
+  for (const auto& sensing : test::sensing_variants()) {
+    for (auto c : apo) {
+      c.sensing = sensing;
+      cells.push_back(c);
+    }
+  }
+  std::map<std::pair<std::string, std::string>, Row> rows;
+  std::vector<std::string> failures;
+  for (const auto& r : test::run_cells(bundled, cells)) {
+    rows[{r.cell.world, r.cell.sensing.name}].add(r);
+    if (!r.success() || r.false_success()) failures.push_back(r.describe());
+  }
+  std::printf(
+      "\nSensing (default rater; seeds 1-5 x starts; found error = distance of each found object "
+      "from its placement)\n\n| world | sensing | success | false successes | median views | "
+      "median robot s | found error mean / max (mm) |\n|---|---|---:|---:|---:|---:|---:|\n");
+  for (const auto& w : bundled.worlds()) {
+    for (const auto& sensing : test::sensing_variants()) {
+      const auto it = rows.find({w.name, sensing.name});
+      if (it == rows.end()) continue;
+      const Row& row = it->second;
+      const double max_error = row.found_error.empty() ? 0.0
+                                                       : *std::max_element(row.found_error.begin(),
+                                                                           row.found_error.end());
+      std::printf("| %s | %s | %d/%d | %d | %.0f | %.0f | %.1f / %.1f |\n", w.name.c_str(),
+                  sensing.name.c_str(), row.successes, row.runs, row.false_successes,
+                  median(row.views), median(row.robot_s), 1000 * mean(row.found_error),
+                  1000 * max_error);
+    }
+  }
+  std::printf("\nSensing failures and false successes: %zu\n", failures.size());
+  for (const auto& f : failures) std::printf("- %s\n", f.c_str());
+}
 
 }  // namespace
 
@@ -115,5 +160,6 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
   }
+  print_sensing(bundled, apo);
   return 0;
 }

@@ -33,6 +33,8 @@ Adapter make_adapter(const AdapterSpec& spec, AdapterContext context) {
       if (!spec.start) throw InvalidArgument("/robot/start", "the simulated robot needs a start");
       SimOptions sim;
       sim.seed = context.seed;
+      sim.detector = spec.detector;
+      sim.motion = spec.motion;
       a.port = std::make_unique<SimRobot>(std::move(context.world), std::move(context.types), sim,
                                           *spec.start, context.cost_grid);
       a.deterministic = true;

@@ -13,6 +13,7 @@
 #include "engine/scene/object_type.hpp"
 #include "engine/search/robot_port.hpp"
 #include "robot_adapters/robot_commands.hpp"
+#include "robot_adapters/sim/sensing.hpp"
 
 namespace asr::robot_adapters {
 
@@ -31,6 +32,8 @@ struct AdapterSpec {
   double timeout_s = 10.0;                                // http: per call; external: per command
   int retries = 2;                                        // http
   std::optional<search::RobotCapabilities> capabilities;  // external: what the robot is
+  DetectorModel detector;                                 // sim: how its detection errs
+  MotionModel motion;                                     // sim: how its moves err
 };
 
 // What the simulator simulates (the environment's placements, metadata, occupancy).

@@ -13,6 +13,7 @@
 #include "engine/scene/environment.hpp"
 #include "engine/scene/object_type.hpp"
 #include "engine/search/robot_port.hpp"
+#include "robot_adapters/sim/sensing.hpp"
 
 namespace asr::robot_adapters {
 
@@ -27,9 +28,8 @@ struct SimOptions {
   double normal_rating_min = 0.2;
   double normal_max_angle_rad = geometry::deg_to_rad(90.0);
   int occupancy_threshold = 40;  // a goal cell above this cost fails the move
-  double pos_noise_m = 0.0;
-  double rot_noise_rad = 0.0;
-  double dropout = 0.0;
+  DetectorModel detector;        // how detection errs (sensing.hpp); perfect by default
+  MotionModel motion;            // how moves err; exact by default
   std::uint64_t seed = 1;
 };
 
@@ -51,6 +51,8 @@ class SimRobot final : public search::RobotPort {
                       const robot::RobotConfiguration& to) const;
   // Whether the placement would be detected from the current configuration (no noise).
   bool visible(const scene::ObjectPlacement& object) const;
+  // How well the current view sees it: the planner's utility u_a·u_d·u_n (0 outside the view).
+  double view_utility(const scene::ObjectPlacement& object) const;
 
  private:
   std::vector<scene::ObjectPlacement> world_;
@@ -58,7 +60,13 @@ class SimRobot final : public search::RobotPort {
   SimOptions options_;
   robot::RobotConfiguration current_;
   const scene::CostGrid* cost_grid_;
-  std::mt19937_64 rng_;
+  scene::ObjectTypeInfo info_of(const std::string& type) const;
+  // The detection of a visible object, with the detector's errors; nullopt when it is missed.
+  std::optional<search::Detection> detect_one(const scene::ObjectPlacement& object);
+  // A detection of one of `types` at a random place in the view, or nullopt (most calls).
+  std::optional<search::Detection> false_positive(const std::vector<std::string>& types);
+  std::mt19937_64 rng_;     // noise and misses: a fixed number of draws per visible object
+  std::mt19937_64 errors_;  // invalid poses, false positives and motion: their own stream
 };
 
 }  // namespace asr::robot_adapters

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "codec/field_table.hpp"
 #include "engine/common/error.hpp"
 #include "robot_adapters/protocol/robot_protocol.hpp"
 #include "server/api/codecs.hpp"
@@ -16,6 +17,73 @@ constexpr EnumNames<search::SearchMode, 3> kSearchModeNames{{{
     {search::SearchMode::Indirect, "indirect"},
     {search::SearchMode::Direct, "direct"},
 }}};
+
+// The simulated detector's and motion's settings, each field once (codec/field_table.hpp).
+const json_fields::FieldTable<robot_adapters::DetectorModel>& detector_fields() {
+  static const auto table =
+      json_fields::FieldTable<robot_adapters::DetectorModel>()
+          .also("preset")
+          .also("range_m")
+          .number(
+              "position_noise_m", [](auto& d) -> auto& { return d.position_noise_m; })
+          .number(
+              "orientation_noise_rad", [](auto& d) -> auto& { return d.orientation_noise_rad; })
+          .number(
+              "invalid_pose_probability",
+              [](auto& d) -> auto& { return d.invalid_pose_probability; })
+          .number(
+              "miss_probability", [](auto& d) -> auto& { return d.miss_probability; })
+          .number(
+              "edge_miss_probability", [](auto& d) -> auto& { return d.edge_miss_probability; })
+          .number(
+              "false_positive_rate", [](auto& d) -> auto& { return d.false_positive_rate; });
+  return table;
+}
+
+const json_fields::FieldTable<robot_adapters::MotionModel>& motion_fields() {
+  static const auto table =
+      json_fields::FieldTable<robot_adapters::MotionModel>()
+          .number(
+              "base_position_noise_m", [](auto& m) -> auto& { return m.base_position_noise_m; })
+          .number(
+              "base_orientation_noise_rad",
+              [](auto& m) -> auto& { return m.base_orientation_noise_rad; })
+          .number(
+              "ptu_noise_rad", [](auto& m) -> auto& { return m.ptu_noise_rad; });
+  return table;
+}
+
+// `detector`: a preset (default the server's), then the fields that override it.
+robot_adapters::DetectorModel read_detector(const json& v, const std::string& ptr) {
+  expect_object(v, ptr);
+  auto preset = robot_adapters::kDefaultDetectorPreset;
+  if (const auto* p = optional_field(v, "preset"))
+    preset = as_enum(*p, ptr + "/preset", robot_adapters::kDetectorPresetNames);
+  robot_adapters::DetectorModel d = robot_adapters::detector_preset(preset);
+  detector_fields().read(v, ptr, d);
+  if (const auto* r = optional_field(v, "range_m")) {
+    expect_object(*r, ptr + "/range_m");
+    if (r->size() > 1000) throw InvalidArgument(ptr + "/range_m", "holds more than 1000 types");
+    for (const auto& [type, metres] : r->items())
+      d.range_m[type] = as_number(metres, pointer_append(ptr + "/range_m", type));
+  }
+  robot_adapters::validate(d, ptr);
+  return d;
+}
+
+json write_detector(const robot_adapters::DetectorModel& d) {
+  json out = detector_fields().write(d);
+  out["range_m"] = d.range_m;
+  return out;
+}
+
+robot_adapters::MotionModel read_motion(const json& v, const std::string& ptr) {
+  expect_object(v, ptr);
+  robot_adapters::MotionModel m;
+  motion_fields().read(v, ptr, m);
+  robot_adapters::validate(m, ptr);
+  return m;
+}
 
 }  // namespace
 
@@ -69,8 +137,10 @@ search::SessionConfig read_session_config(const json& r) {
 
 robot_adapters::AdapterSpec read_robot_spec(const json& robot) {
   using robot_adapters::AdapterKind;
-  reject_unknown_fields(robot, {"adapter", "start", "url", "timeout_s", "retries", "capabilities"},
-                        "/robot");
+  reject_unknown_fields(
+      robot,
+      {"adapter", "start", "url", "timeout_s", "retries", "capabilities", "detector", "motion"},
+      "/robot");
   const std::string name =
       as_string(require_field(robot, "adapter", "/robot"), "/robot/adapter", 20);
   const auto kind = robot_adapters::adapter_kind_from(name);
@@ -100,6 +170,11 @@ robot_adapters::AdapterSpec read_robot_spec(const json& robot) {
   }
   if (only_for("retries", {AdapterKind::Http}))
     spec.retries = static_cast<int>(as_integer(robot["retries"], "/robot/retries", 0, 10));
+  spec.detector = robot_adapters::detector_preset(robot_adapters::kDefaultDetectorPreset);
+  if (only_for("detector", {AdapterKind::Sim}))
+    spec.detector = read_detector(robot["detector"], "/robot/detector");
+  if (only_for("motion", {AdapterKind::Sim}))
+    spec.motion = read_motion(robot["motion"], "/robot/motion");
   if (only_for("capabilities", {AdapterKind::External})) {
     try {
       spec.capabilities = robot_protocol::read_capabilities(robot["capabilities"]);
@@ -139,6 +214,10 @@ json write_robot_spec(const robot_adapters::AdapterSpec& r) {
   using robot_adapters::AdapterKind;
   json out = {{"adapter", robot_adapters::adapter_kind_name(r.kind)}};
   if (r.start) out["start"] = write_robot_configuration(*r.start);
+  if (r.kind == AdapterKind::Sim) {
+    out["detector"] = write_detector(r.detector);
+    out["motion"] = motion_fields().write(r.motion);
+  }
   if (r.kind == AdapterKind::Http) {
     out["url"] = r.url;
     out["retries"] = r.retries;

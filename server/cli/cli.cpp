@@ -219,6 +219,37 @@ void add_seed(CLI::App& app, SeedConfig& c) {
       "succeeded. make run seeds with data/demo-data.txt.");
 }
 
+// How the simulated robot errs (docs/ALGORITHMS.md "Simulated sensing").
+void add_sim_sensing(CLI::App& app, SimRobotConfig& c) {
+  option(app, "--detector", c.detector,
+         "the detector's errors: perfect, or original (asr-ros's fake recognizer); the values "
+         "below override it")
+      ->type_name("PRESET")
+      ->check(CLI::IsMember({"perfect", "original"}))
+      ->group("Sensing");
+  const auto value = [&app](const char* flag, std::optional<double>& v, double max,
+                            const char* help) {
+    app.add_option(flag, v, help)->type_name("X")->check(number_in(0, max))->group("Sensing");
+  };
+  value("--position-noise", c.position_noise_m, 0.5, "σ per axis of a detection's position, m");
+  value("--orientation-noise", c.orientation_noise_rad, 1, "σ per axis of its orientation, rad");
+  value("--invalid-pose-probability", c.invalid_pose_probability, 1,
+        "a detection with a wrong pose");
+  value("--miss-probability", c.miss_probability, 1, "a visible object missed");
+  value("--edge-miss-probability", c.edge_miss_probability, 1,
+        "added towards the edge of the view: · (1 − the planner's utility of the object)");
+  value("--false-positive-rate", c.false_positive_rate, 1,
+        "per detection request: one detection at a random place in the view");
+  number_option(app, "--base-position-noise", c.base_position_noise_m, 0, 1, "",
+                "σ per axis of where the base stops, m")
+      ->group("Sensing");
+  number_option(app, "--base-orientation-noise", c.base_orientation_noise_rad, 0, 1, "",
+                "σ of the base's heading where it stops, rad")
+      ->group("Sensing");
+  number_option(app, "--ptu-noise", c.ptu_noise_rad, 0, 1, "", "σ of pan and tilt, rad")
+      ->group("Sensing");
+}
+
 void add_sim_robot(CLI::App& app, SimRobotConfig& c) {
   option(app, "--environment", c.environment, "the environment of the database to simulate")
       ->type_name("NAME")
@@ -232,6 +263,7 @@ void add_sim_robot(CLI::App& app, SimRobotConfig& c) {
   int_option(app, "--seed", c.seed, 0, 1LL << 53, "", "the seed of the simulator's randomness");
   number_option(app, "--time-scale", c.time_scale, 0, 100, "",
                 "real seconds per simulated second of moves and detections (0: at once)");
+  add_sim_sensing(app, c);
   app.footer("Serves api_spec/robot-protocol.yaml, for sessions with adapter \"http\".");
 }
 

@@ -2,6 +2,7 @@
 // What each command of asr-server is configured with (read from the command line and the ASR_*
 // variables by server/cli/cli.hpp), and the seed manifest.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,11 @@ struct SimRobotConfig {
   std::string start = "0,0,0,0,0";  // x,y,theta[,pan,tilt] in metres and radians
   std::uint64_t seed = 1;
   double time_scale = 0.0;
+  // The detector's errors: a preset, then the values given override it (sensing.hpp).
+  std::string detector = "perfect";
+  std::optional<double> position_noise_m, orientation_noise_rad, invalid_pose_probability,
+      miss_probability, edge_miss_probability, false_positive_rate;
+  double base_position_noise_m = 0.0, base_orientation_noise_rad = 0.0, ptu_noise_rad = 0.0;
 };
 
 struct ImportConfig {

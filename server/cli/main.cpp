@@ -184,6 +184,24 @@ int healthcheck(const asr::server::HealthcheckConfig& cfg) {
   return 1;
 }
 
+// --detector's preset with the values given on the command line instead of its own.
+asr::robot_adapters::DetectorModel sim_detector(const asr::server::SimRobotConfig& cfg) {
+  using asr::robot_adapters::kDetectorPresetNames;
+  auto d = asr::robot_adapters::detector_preset(
+      kDetectorPresetNames.parse(cfg.detector)
+          .value_or(asr::robot_adapters::kDefaultDetectorPreset));
+  for (const auto& [given, field] :
+       {std::pair{cfg.position_noise_m, &d.position_noise_m},
+        std::pair{cfg.orientation_noise_rad, &d.orientation_noise_rad},
+        std::pair{cfg.invalid_pose_probability, &d.invalid_pose_probability},
+        std::pair{cfg.miss_probability, &d.miss_probability},
+        std::pair{cfg.edge_miss_probability, &d.edge_miss_probability},
+        std::pair{cfg.false_positive_rate, &d.false_positive_rate}}) {
+    if (given) *field = *given;
+  }
+  return d;
+}
+
 int sim_robot(const asr::server::SimRobotConfig& cfg) {
   asr::storage::Database db(cfg.db);
   const auto s = asr::server::parse_numbers(cfg.start, "--start", 3, 5);
@@ -192,6 +210,8 @@ int sim_robot(const asr::server::SimRobotConfig& cfg) {
   o.start = {s[0], s[1], s[2], s.size() > 3 ? s[3] : 0.0, s.size() > 4 ? s[4] : 0.0};
   o.seed = cfg.seed;
   o.time_scale = cfg.time_scale;
+  o.detector = sim_detector(cfg);
+  o.motion = {cfg.base_position_noise_m, cfg.base_orientation_noise_rad, cfg.ptu_noise_rad};
   asr::server::SimRobotService service(db, o);
   asr::server::HttpServerOptions opt;
   opt.host = cfg.host;

@@ -56,6 +56,8 @@ SimRobotService::SimRobotService(storage::Database& db, SimRobotServiceOptions o
   grid_ = std::move(world.grid);
   robot_adapters::SimOptions sim;
   sim.seed = options_.seed;
+  sim.detector = options_.detector;
+  sim.motion = options_.motion;
   robot_ = std::make_unique<robot_adapters::SimRobot>(
       std::move(world.objects), std::move(world.types), sim, options_.start, grid_.get());
   router_.add("GET", "/capabilities", [this](const HttpRequest&, const PathParams&) {

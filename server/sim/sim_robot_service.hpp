@@ -23,6 +23,8 @@ struct SimRobotServiceOptions {
   std::uint64_t seed = 1;
   double time_scale = 0.0;     // 0: answer at once
   double async_after_s = 1.0;  // real seconds
+  robot_adapters::DetectorModel detector;
+  robot_adapters::MotionModel motion;
 };
 
 class SimRobotService {

@@ -110,6 +110,22 @@ TEST_CASE("numbers on the command line are decimal, finite and in range", "[cli]
   }
 }
 
+TEST_CASE("sim-robot's sensing flags: a preset and values in range, each named when bad", "[cli]") {
+  const auto [help_code, help] = run_command(kBin + " sim-robot --help 2>&1");
+  CHECK(help_code == 0);
+  for (const char* flag : {"--detector", "--position-noise", "--false-positive-rate",
+                           "--edge-miss-probability", "--base-position-noise", "--ptu-noise"})
+    CHECK(help.find(flag) != std::string::npos);
+  for (const char* bad : {"--detector blurry", "--false-positive-rate 2", "--position-noise -1",
+                          "--ptu-noise nan", "--base-position-noise 5"}) {
+    INFO(bad);
+    const auto [code, out] = run_command(kBin + " sim-robot --environment e " + bad + " 2>&1");
+    CHECK(code == 2);
+    const std::string flag = std::string(bad).substr(0, std::string(bad).find(' '));
+    CHECK(out.find(flag) != std::string::npos);
+  }
+}
+
 TEST_CASE("a bad ASR_* variable is named in the error", "[cli]") {
   const auto [code, out] = run_command("ASR_MAX_EVENT_STREAMS=0 " + kBin + " serve 2>&1");
   CHECK(code == 2);

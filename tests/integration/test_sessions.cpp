@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <thread>
 
@@ -185,4 +186,72 @@ TEST_CASE("sessions: a run that hits a limit says which predicate it missed and 
       if (f["type"] == m["type"] && f["id"] == m["id"]) CHECK(m["count"].get<int>() >= 1);
     }
   }
+}
+
+TEST_CASE(
+    "sessions: a simulated detector and base that err, set per request, err the same for a seed "
+    "and replay after a kill",
+    "[http][sessions][sensing]") {
+  TempDir dir;
+  const std::string db = story_db(dir);
+  json r = request(10);
+  r["robot"]["detector"] = {{"preset", "original"}, {"position_noise_m", 0.01}};
+  r["robot"]["motion"] = {{"base_position_noise_m", 0.02}, {"ptu_noise_rad", 0.005}};
+  std::string id;
+  json stepped;
+  {
+    TestServer s({"--db", db});
+    // Each setting is checked and named.
+    for (const auto& [field, value] :
+         std::vector<std::pair<std::string, json>>{{"false_positive_rate", 2},
+                                                   {"position_noise_m", -0.1},
+                                                   {"preset", "blurry"},
+                                                   {"positon_noise_m", 0.01}}) {
+      json bad = r;
+      bad["robot"]["detector"][field] = value;
+      const auto answer = s.post_json("/v1/sessions", bad.dump());
+      INFO(answer.body);
+      CHECK(answer.status == 422);
+      CHECK(answer.json()["pointer"] == "/robot/detector/" + field);
+    }
+    json bad = r;
+    bad["robot"]["motion"]["ptu_noise_rad"] = 5;
+    CHECK(s.post_json("/v1/sessions", bad.dump()).json()["pointer"] ==
+          "/robot/motion/ptu_noise_rad");
+    bad = request(5);
+    bad["robot"] = {{"adapter", "external"}, {"detector", {{"preset", "original"}}}};
+    CHECK(s.post_json("/v1/sessions", bad.dump()).json()["pointer"] == "/robot/detector");
+    CHECK(s.get("/v1/sessions").json()["sessions"].empty());
+
+    id = s.post_json("/v1/sessions", r.dump()).json()["id"];
+    for (int i = 0; i < 12; ++i)
+      REQUIRE(s.request("POST", "/v1/sessions/" + id + "/step").status == 200);
+    stepped = s.get("/v1/sessions/" + id).json();
+    s.kill_hard();
+  }
+  TestServer s({"--db", db});
+  const auto resumed = run_to_end(s, id);
+  const std::string again = s.post_json("/v1/sessions", r.dump()).json()["id"];
+  const auto reference = run_to_end(s, again);
+  CHECK(resumed["found_objects"] == reference["found_objects"]);
+  // Where the base stopped too (the compute times are the replay's own).
+  CHECK(resumed["statistics"]["distance_m"] == reference["statistics"]["distance_m"]);
+  CHECK(resumed["statistics"]["robot_seconds"] == reference["statistics"]["robot_seconds"]);
+  // The detector erred: found objects lie near, not at, the world's placements.
+  r["robot"].erase("detector");
+  r["robot"].erase("motion");
+  const auto exact = run_to_end(s, s.post_json("/v1/sessions", r.dump()).json()["id"]);
+  int compared = 0;
+  for (const auto& f : reference["found_objects"]) {
+    for (const auto& e : exact["found_objects"]) {
+      if (e["type"] != f["type"] || e["id"] != f["id"]) continue;
+      const std::vector<double> a = f["pose"]["position"], b = e["pose"]["position"];
+      const double d = std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+      CHECK(d > 0.0);
+      CHECK(d < 0.2);  // 1 cm per axis, an invalid pose now and then
+      ++compared;
+    }
+  }
+  CHECK(compared > 0);
+  CHECK(stepped["request"]["robot"]["detector"]["preset"] == "original");
 }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -48,10 +49,11 @@ constexpr double kBreakfastLift = 1.41;
 
 std::string MatrixResult::describe() const {
   std::ostringstream s;
-  s << cell.world << " " << (cell.rater == ism::Rater::Simple ? "simple" : "apo") << " seed "
-    << cell.seed << " start " << cell.start << ": " << search::outcome_name(outcome)
-    << (reason.empty() ? "" : " " + reason) << ", " << views << " views, " << found << "/" << placed
-    << " objects";
+  s << cell.world << " " << cell.sensing.name << " "
+    << (cell.rater == ism::Rater::Simple ? "simple" : "apo") << " seed " << cell.seed << " start "
+    << cell.start << ": " << search::outcome_name(outcome) << (reason.empty() ? "" : " " + reason)
+    << ", " << views << " views, " << found << "/" << placed << " objects"
+    << (wrong_found ? ", " + std::to_string(wrong_found) + " wrong" : "");
   if (!missing.empty()) {
     s << " (missing";
     for (const auto& m : missing) s << " " << m;
@@ -151,6 +153,8 @@ MatrixResult BundledWorlds::run(const MatrixCell& cell,
   }
   robot_adapters::SimOptions sim;
   sim.seed = cell.seed;
+  sim.detector = cell.sensing.detector;
+  sim.motion = cell.sensing.motion;
   robot_adapters::SimRobot robot(w.placements, types_, sim, w.starts.at(cell.start), cfg.cost_grid);
   search::AsrSession session(std::move(categories), cfg, robot);
   MatrixResult r;
@@ -184,7 +188,41 @@ MatrixResult BundledWorlds::run(const MatrixCell& cell,
     else
       r.missing.push_back(p.type + "/" + p.instance_id);
   }
+  for (const auto& f : found) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const auto& p : w.placements) {
+      if (p.type == f.type && p.instance_id == f.instance_id)
+        nearest = std::min(nearest, (p.pose.position - f.pose.position).norm());
+    }
+    if (nearest > kWrongFoundM)
+      ++r.wrong_found;
+    else
+      r.found_error_m.push_back(nearest);
+  }
   return r;
+}
+
+std::vector<Sensing> sensing_variants() {
+  using robot_adapters::DetectorPreset;
+  const auto original = robot_adapters::detector_preset(DetectorPreset::Original);
+  std::vector<Sensing> out(5);
+  out[0].name = "perfect";
+  out[1].name = "original";
+  out[1].detector = original;
+  out[2].name = "original x2";
+  out[2].detector = original;
+  out[2].detector.position_noise_m *= 2;
+  out[2].detector.orientation_noise_rad *= 2;
+  out[2].detector.invalid_pose_probability *= 2;
+  out[3].name = "original + 1% false positives";
+  out[3].detector = original;
+  out[3].detector.false_positive_rate = 0.01;
+  out[4].name = "original + motion noise";
+  out[4].detector = original;
+  out[4].motion.base_position_noise_m = 0.03;
+  out[4].motion.base_orientation_noise_rad = geometry::deg_to_rad(2.0);
+  out[4].motion.ptu_noise_rad = geometry::deg_to_rad(0.5);
+  return out;
 }
 
 std::vector<MatrixCell> full_matrix(const BundledWorlds& worlds) {
@@ -192,7 +230,8 @@ std::vector<MatrixCell> full_matrix(const BundledWorlds& worlds) {
   for (const auto& w : worlds.worlds()) {
     for (auto rater : {ism::Rater::Simple, ism::Rater::Apo}) {
       for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-        for (std::size_t s = 0; s < w.starts.size(); ++s) cells.push_back({w.name, rater, seed, s});
+        for (std::size_t s = 0; s < w.starts.size(); ++s)
+          cells.push_back({w.name, rater, seed, s, {}});
       }
     }
   }

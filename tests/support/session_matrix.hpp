@@ -11,6 +11,7 @@
 #include "engine/ism/recognizer.hpp"
 #include "engine/prediction/pose_predictor.hpp"
 #include "engine/search/asr_session.hpp"
+#include "robot_adapters/sim/sensing.hpp"
 
 namespace asr::test {
 
@@ -23,11 +24,19 @@ struct SessionWorld {
   std::vector<robot::RobotConfiguration> starts;
 };
 
+// How the simulated MILD senses and moves in a run (sensing.hpp); perfect by default.
+struct Sensing {
+  std::string name = "perfect";
+  robot_adapters::DetectorModel detector;
+  robot_adapters::MotionModel motion;
+};
+
 struct MatrixCell {
   std::string world;
   ism::Rater rater = ism::Rater::Apo;
   std::uint64_t seed = 1;
   std::size_t start = 0;
+  Sensing sensing;
 };
 
 struct MatrixResult {
@@ -40,12 +49,21 @@ struct MatrixResult {
   std::size_t placed = 0;             // objects the world placed
   std::vector<int> new_object_views;  // the view count at which each object became found
   std::vector<std::string> missing;   // "type/id" of the placed objects not found
+  // Found objects: how far each lies from where the world placed its key (the nearest
+  // placement), and those farther than kWrongFoundM from every one (a false positive or an
+  // invalid pose taken for the object).
+  std::vector<double> found_error_m;
+  std::size_t wrong_found = 0;
   bool success() const {
     return outcome == search::Outcome::FoundAllObjects ||
            outcome == search::Outcome::FoundAllRequiredScenes;
   }
+  // A success that rests on an object the world does not hold there.
+  bool false_success() const { return success() && wrong_found > 0; }
   std::string describe() const;  // "world rater seed N start K: outcome reason, V views, F/P"
 };
+
+inline constexpr double kWrongFoundM = 0.1;
 
 // The demo data (recordings with their imported models, object metadata, worlds, the map).
 class BundledWorlds {
@@ -72,6 +90,11 @@ class BundledWorlds {
   std::map<std::string, scene::ObjectTypeInfo> types_;
   std::vector<SessionWorld> worlds_;
 };
+
+// The sensing of the noisy matrix: perfect; the original's detector; twice its noise; the
+// original's with false positives at 1 % per detection; the original's with a base that stops
+// within a few cm and degrees of its goal.
+std::vector<Sensing> sensing_variants();
 
 // Every cell: each world × {simple, apo} × seeds 1…5 × each start.
 std::vector<MatrixCell> full_matrix(const BundledWorlds& worlds);

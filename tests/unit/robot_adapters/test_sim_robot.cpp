@@ -1,5 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
+#include "engine/common/error.hpp"
 #include "robot_adapters/sim/sim_robot.hpp"
 
 using namespace asr;
@@ -75,8 +78,8 @@ TEST_CASE("move time = max(base, PTU) by the timing model", "[sim]") {
 
 TEST_CASE("noise is reproducible with a seed, and off by default", "[sim]") {
   SimOptions noisy;
-  noisy.pos_noise_m = 0.005;
-  noisy.rot_noise_rad = 0.02;
+  noisy.detector.position_noise_m = 0.005;
+  noisy.detector.orientation_noise_rad = 0.02;
   noisy.seed = 7;
   SimRobot a({box_ahead()}, box_type(0.02), noisy, {0, 0, 0, 0, 0});
   SimRobot b({box_ahead()}, box_type(0.02), noisy, {0, 0, 0, 0, 0});
@@ -86,7 +89,135 @@ TEST_CASE("noise is reproducible with a seed, and off by default", "[sim]") {
   CHECK(da.objects[0].pose.is_approx(db.objects[0].pose, 0.0, 0.0));
   CHECK_FALSE(da.objects[0].pose.is_approx(box_ahead().pose, 1e-6, 1e-6));
   SimOptions drop;
-  drop.dropout = 1.0;
+  drop.detector.miss_probability = 1.0;
   SimRobot c({box_ahead()}, box_type(0.02), drop, {0, 0, 0, 0, 0});
   CHECK(c.detect({"Box"}).objects.empty());
+}
+
+namespace {
+
+// The share of `n` detections of the box ahead (each from a fresh look) that `pred` accepts.
+template <class Pred>
+double share(SimRobot& sim, int n, Pred pred) {
+  int hits = 0;
+  for (int i = 0; i < n; ++i) {
+    for (const auto& d : sim.detect({"Box"}).objects) hits += pred(d) ? 1 : 0;
+  }
+  return static_cast<double>(hits) / n;
+}
+
+}  // namespace
+
+TEST_CASE("the original's detector: 5 mm and 0.02 rad of noise, 1 % invalid poses", "[sim]") {
+  SimOptions o;
+  o.detector = detector_preset(DetectorPreset::Original);
+  o.seed = 11;
+  SimRobot sim({box_ahead()}, box_type(0.02), o, {0, 0, 0, 0, 0});
+  const auto truth = box_ahead().pose;
+  double sum2 = 0;
+  int n = 0, invalid = 0;
+  for (int i = 0; i < 4000; ++i) {
+    for (const auto& d : sim.detect({"Box"}).objects) {
+      const double e = (d.pose.position - truth.position).norm();
+      if (e > 0.04) {  // 8 σ of 5 mm: only an invalid pose is this far off
+        ++invalid;
+        continue;
+      }
+      sum2 += e * e;
+      ++n;
+    }
+  }
+  // E|e|² = 3σ² for three axes of σ 5 mm.
+  CHECK(std::sqrt(sum2 / n / 3) == Approx(0.005).epsilon(0.05));
+  CHECK(invalid / 4000.0 == Approx(0.01 * 0.95).margin(0.005));  // 0.2·U: a few land close
+  CHECK(n + invalid == 4000);                                    // nothing missed, nothing invented
+}
+
+TEST_CASE("misses grow towards the edge of the view, and ranges are per type", "[sim]") {
+  SimOptions o;
+  o.detector.edge_miss_probability = 1.0;
+  SimRobot centre({box_ahead(0.0, 0.95)}, box_type(0.02), o, {0, 0, 0, 0, 0});
+  SimRobot edge({box_ahead(0.0, 1.4)}, box_type(0.02), o, {0, 0, 0, 0, 0});
+  const auto all = [](const search::Detection&) { return true; };
+  const double at_centre = share(centre, 2000, all);
+  const double at_edge = share(edge, 2000, all);
+  // At the middle depth facing the camera, u ≈ 1: nearly always seen; near the far plane, u is
+  // small: nearly always missed. Exactly the planner's utility decides.
+  CHECK(at_centre > 0.9);
+  CHECK(at_edge < 0.2);
+  CHECK(at_edge > 0.0);
+  CHECK(at_centre == Approx(centre.view_utility(box_ahead(0.0, 0.95))).margin(0.03));
+
+  SimOptions ranged;
+  ranged.detector.range_m["Box"] = 1.0;
+  SimRobot near({box_ahead(0.0, 0.95)}, box_type(0.02), ranged, {0, 0, 0, 0, 0});
+  SimRobot far({box_ahead(0.0, 1.2)}, box_type(0.02), ranged, {0, 0, 0, 0, 0});
+  CHECK(near.detect({"Box"}).objects.size() == 1);
+  CHECK(far.detect({"Box"}).objects.empty());
+}
+
+TEST_CASE("false positives: a searched type with a known id at a random place in the view",
+          "[sim]") {
+  SimOptions o;
+  o.detector.false_positive_rate = 0.3;
+  o.seed = 5;
+  // Nothing is placed where the camera looks: every detection is a false positive.
+  auto elsewhere = box_ahead();
+  elsewhere.pose.position = Eigen::Vector3d(-5, 0, 1.41);
+  SimRobot sim({elsewhere}, box_type(0.02), o, {0, 0, 0, 0, 0});
+  int fp = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const auto d = sim.detect({"Box"});
+    for (const auto& x : d.objects) {
+      ++fp;
+      CHECK(x.type == "Box");
+      CHECK(x.instance_id == "1");
+      const Eigen::Vector3d in_view =
+          robot::view_pose(robot::RobotDescription::mild(), {0, 0, 0, 0, 0})
+              .inverse()
+              .transform_point(x.pose.position);
+      CHECK(geometry::Frustum{}.contains(in_view, -1e-9));
+    }
+  }
+  CHECK(fp / 2000.0 == Approx(0.3).margin(0.04));
+  CHECK(sim.detect({}).objects.empty());  // nothing searched, nothing invented
+}
+
+TEST_CASE("motion noise: the robot stops near its goal and says where", "[sim]") {
+  SimOptions o;
+  o.motion.base_position_noise_m = 0.03;
+  o.motion.base_orientation_noise_rad = 0.03;
+  o.motion.ptu_noise_rad = 0.01;
+  o.seed = 9;
+  SimRobot a({}, {}, o, {0, 0, 0, 0, 0});
+  SimRobot b({}, {}, o, {0, 0, 0, 0, 0});
+  const robot::RobotConfiguration goal{1.0, 0.5, 0.3, 0.1, -0.2};
+  double sum2 = 0;
+  for (int i = 0; i < 500; ++i) {
+    const auto m = a.move_to(goal);
+    REQUIRE(m.reached);
+    CHECK(b.move_to(goal).configuration.x == m.configuration.x);  // the same seed, the same errors
+    CHECK(a.state().configuration.x == m.configuration.x);        // what it says is where it is
+    sum2 += std::pow(m.configuration.x - goal.x, 2) + std::pow(m.configuration.y - goal.y, 2);
+    CHECK(std::abs(m.configuration.pan - goal.pan) < 0.06);
+  }
+  CHECK(std::sqrt(sum2 / 1000) == Approx(0.03).epsilon(0.15));
+}
+
+TEST_CASE("detector and motion settings outside their range are refused by name", "[sim]") {
+  DetectorModel d;
+  d.false_positive_rate = 1.5;
+  try {
+    validate(d, "/robot/detector");
+    FAIL("accepted");
+  } catch (const InvalidArgument& e) {
+    CHECK(e.pointer() == "/robot/detector/false_positive_rate");
+  }
+  d = {};
+  d.range_m["a/b"] = -1;
+  CHECK_THROWS_WITH(validate(d, "/d"), Catch::Contains("[0, 100]"));
+  MotionModel m;
+  m.ptu_noise_rad = std::nan("");
+  CHECK_THROWS_AS(validate(m, "/m"), InvalidArgument);
+  CHECK(detector_preset(DetectorPreset::Perfect).position_noise_m == 0.0);
 }
