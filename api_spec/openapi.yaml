@@ -3510,6 +3510,17 @@ components:
           minimum: 1
           maximum: 10000
           default: 20
+        confirmations:
+          type: integer
+          minimum: 1
+          maximum: 5
+          default: 1
+          description: |
+            detections a found object needs before a success may rest on it. 1 (the seed's): one.
+            With 2 the session searches an object found once again wherever a view sees it and
+            looks at the unconfirmed ones before it ends in success; one that a view searched for
+            and should have seen but did not detect is dropped (a false positive or a wrong pose).
+            Use 2 with a detector that errs (docs/PERFORMANCE.md "Under realistic sensing").
         initial_detection:
           type: boolean
           default: true

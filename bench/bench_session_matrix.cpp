@@ -3,6 +3,7 @@
 // rater, the views spent per found object, and every failure with its reason; then, for the
 // default rater, the same matrix with each of our departures from the seed switched off or on.
 // Usage: bench_session_matrix [DATA_DIR] [WORLD [SEED]]   (only that world's / seed's cells)
+// ASR_BENCH_SENSING_ONLY=1 prints the sensing tables alone (=2: with confirmations 2 only).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -66,8 +67,10 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : sum / v.size();
 }
 
-// Each sensing of the noisy matrix over the default rater's cells.
-void print_sensing(const test::BundledWorlds& bundled, const std::vector<test::MatrixCell>& apo) {
+// Each sensing of the noisy matrix over the default rater's cells, with the world model's
+// confirmations as `tune` sets them.
+void print_sensing(const test::BundledWorlds& bundled, const std::vector<test::MatrixCell>& apo,
+                   const char* title, void (*tune)(search::SessionConfig&)) {
   std::vector<test::MatrixCell> cells;
   for (const auto& sensing : test::sensing_variants()) {
     for (auto c : apo) {
@@ -77,14 +80,16 @@ void print_sensing(const test::BundledWorlds& bundled, const std::vector<test::M
   }
   std::map<std::pair<std::string, std::string>, Row> rows;
   std::vector<std::string> failures;
-  for (const auto& r : test::run_cells(bundled, cells)) {
+  for (const auto& r : test::run_cells(bundled, cells, tune)) {
     rows[{r.cell.world, r.cell.sensing.name}].add(r);
     if (!r.success() || r.false_success()) failures.push_back(r.describe());
   }
   std::printf(
-      "\nSensing (default rater; seeds 1-5 x starts; found error = distance of each found object "
-      "from its placement)\n\n| world | sensing | success | false successes | median views | "
-      "median robot s | found error mean / max (mm) |\n|---|---|---:|---:|---:|---:|---:|\n");
+      "\nSensing, %s (default rater; seeds 1-5 x starts; found error = distance of each found "
+      "object from its placement)\n\n| world | sensing | success | false successes | median "
+      "views | median robot s | found error mean / max (mm) "
+      "|\n|---|---|---:|---:|---:|---:|---:|\n",
+      title);
   for (const auto& w : bundled.worlds()) {
     for (const auto& sensing : test::sensing_variants()) {
       const auto it = rows.find({w.name, sensing.name});
@@ -115,6 +120,20 @@ int main(int argc, char** argv) {
     if (!only.empty() && cell.world != only) continue;
     if (only_seed > 0 && cell.seed != static_cast<std::uint64_t>(only_seed)) continue;
     cells.push_back(cell);
+  }
+  if (std::getenv("ASR_BENCH_SENSING_ONLY")) {  // the sensing tables alone
+    std::vector<test::MatrixCell> apo;
+    for (const auto& c : cells)
+      if (c.rater == search::SessionConfig{}.recognition.rater) apo.push_back(c);
+    const bool only_two = std::string(std::getenv("ASR_BENCH_SENSING_ONLY")) == "2";
+    for (int k : {1, 2}) {
+      if (only_two && k == 1) continue;
+      print_sensing(
+          bundled, apo, k == 1 ? "confirmations 1" : "confirmations 2",
+          k == 1 ? [](search::SessionConfig& c) { c.world_model.confirmations = 1; }
+                 : [](search::SessionConfig& c) { c.world_model.confirmations = 2; });
+    }
+    return 0;
   }
   const auto t0 = std::chrono::steady_clock::now();
   std::map<std::pair<std::string, std::string>, Row> rows;
@@ -160,6 +179,9 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
   }
-  print_sensing(bundled, apo);
+  print_sensing(bundled, apo, "one detection per found object (confirmations 1)",
+                [](search::SessionConfig& c) { c.world_model.confirmations = 1; });
+  print_sensing(bundled, apo, "found objects confirmed by a second detection (confirmations 2)",
+                [](search::SessionConfig& c) { c.world_model.confirmations = 2; });
   return 0;
 }

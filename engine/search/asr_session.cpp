@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "engine/common/error.hpp"
+#include "engine/nbv/view_rating.hpp"
 #include "engine/scene/object_type.hpp"
 
 namespace asr::search {
@@ -235,6 +236,30 @@ nbv::NbvPrediction AsrSession::to_nbv(const std::string& type, const std::string
       config_.box_visibility && box != config_.boxes_by_type.end() ? &box->second : nullptr);
 }
 
+bool AsrSession::should_see(const Pose& view, const std::string& type, const Pose& pose) const {
+  auto it = config_.lines_by_type.find(type);
+  const auto lines =
+      it != config_.lines_by_type.end() ? it->second : scene::default_lines_of_sight();
+  const auto box = config_.boxes_by_type.find(type);
+  const auto p = nbv::make_prediction(type, "", pose, lines,
+                                      box != config_.boxes_by_type.end() ? &box->second : nullptr);
+  return nbv::in_view(nbv::view_geometry(view, config_.nbv), p, config_.nbv);
+}
+
+bool AsrSession::confirm_found() {
+  if (config_.world_model.confirmations <= 1 || confirm_given_up_ || confirm_stalls_ >= 3)
+    return false;
+  world_.drop_redundant();
+  const auto open = world_.unconfirmed();
+  if (open.empty()) return false;
+  cloud_.clear();
+  for (const auto& u : open) cloud_.push_back(to_nbv(u.key.type, u.key.instance_id, u.pose));
+  confirming_ = true;
+  emit(EventKind::Prediction,
+       std::to_string(open.size()) + " found objects to confirm before the success");
+  return true;
+}
+
 State AsrSession::init() {
   for (const auto& m : models_) {
     if (m.demonstration) world_.expect_from(*m.demonstration);
@@ -253,8 +278,17 @@ State AsrSession::init() {
   return State::InitialDetection;
 }
 
-bool AsrSession::detect_here(const std::vector<std::string>& types) {
+bool AsrSession::detect_here(const std::vector<std::string>& searched) {
   const auto s = robot_.state();
+  // Found objects not yet confirmed are searched again wherever a view sees them.
+  std::vector<std::string> types = searched;
+  if (config_.world_model.confirmations > 1) {
+    for (const auto& u : world_.unconfirmed()) {
+      if (std::find(types.begin(), types.end(), u.key.type) == types.end() &&
+          should_see(s.view, u.key.type, u.pose))
+        types.push_back(u.key.type);
+    }
+  }
   const DetectionResult d = robot_.detect(types);
   stats_.robot_seconds += d.seconds;
   ++stats_.views;
@@ -268,6 +302,7 @@ bool AsrSession::detect_here(const std::vector<std::string>& types) {
   details.view = s.view;
   details.cameras = robot::camera_poses(config_.nbv.robot, s.view);
   details.types = types;
+  world_.begin_view();
   for (const auto& obj : d.objects) {
     const Eigen::Vector3d x = left_inv.transform_point(obj.pose.position);
     if (!(std::abs(x.y()) < 0.4 && std::abs(x.z()) < 0.4 &&
@@ -284,6 +319,12 @@ bool AsrSession::detect_here(const std::vector<std::string>& types) {
     vp.found_types.push_back(obj.type);
     message += (message.empty() ? "" : ", ") + obj.type + ":" + obj.instance_id;
   }
+  // Found objects confirmed, or dropped as missed where this view should have seen them.
+  const bool changed = world_.end_view(types, [&](const std::string& type, const Pose& pose) {
+    return should_see(s.view, type, pose);
+  });
+  if (confirming_) confirm_stalls_ = changed || found_new ? 0 : confirm_stalls_ + 1;
+  found_new = found_new || changed;
   world_.record_viewport(std::move(vp));
   emit(EventKind::Detection,
        "searched " + std::to_string(types.size()) + " types, found [" + message + "]",
@@ -349,13 +390,16 @@ State AsrSession::scene_recognition() {
   }
   emit(EventKind::Recognition, message + "; buffer " + std::to_string(buffer_.size()),
        std::move(details));
+  confirming_ = false;
   if (world_.all_found()) {
+    if (confirm_found()) return State::NextBestViewCalc;
     finish(Outcome::FoundAllObjects, "");
     return State::Finished;
   }
   if (!config_.required_scenes.empty()) {
     const auto groups = required_scenes();
     if (std::all_of(groups.begin(), groups.end(), [](const auto& g) { return g.met; })) {
+      if (confirm_found()) return State::NextBestViewCalc;
       finish(Outcome::FoundAllRequiredScenes, "");
       return State::Finished;
     }
@@ -459,9 +503,15 @@ State AsrSession::next_best_view_calc() {
   nbv::NbvResult res = nbv::plan(req);
   if (!res.found()) {
     emit(EventKind::View, "no next best view: " + why_no_view(res));
+    if (confirming_) {  // nowhere to look again: the success stands
+      confirm_given_up_ = true;
+      return State::SceneRecognition;
+    }
     return State::ObjectPosePrediction;
   }
-  const auto remaining = world_.not_yet_searched(res.view, res.object_types);
+  // A confirmation searches the objects again where they were found.
+  const auto remaining =
+      confirming_ ? res.object_types : world_.not_yet_searched(res.view, res.object_types);
   EventDetails d = view_details(res);
   d.planned = res;
   d.planned->extra_ratings.clear();

@@ -262,6 +262,11 @@ class AsrSession {
   nbv::NbvPrediction to_nbv(const std::string& type, const std::string& id,
                             const geometry::Pose& pose) const;
   void prepare_uninformed();
+  // Whether the objects a success would rest on need another look (then the cloud holds them).
+  bool confirm_found();
+  // Whether the view `view` should have seen an object of `type` at `pose` (its whole box).
+  bool should_see(const geometry::Pose& view, const std::string& type,
+                  const geometry::Pose& pose) const;
   std::optional<CoverageView> next_uninformed_view();
 
   std::vector<CategoryModel> models_;
@@ -287,6 +292,12 @@ class AsrSession {
   std::vector<nbv::NbvPrediction> cloud_;
   std::optional<nbv::NbvResult> planned_;  // the view being visited
   bool visiting_for_direct_ = false;
+  // Confirming the found objects before a success (WorldModelParameters::confirmations): the
+  // cloud holds them, views that change nothing count, and after three of those (or with no
+  // view left to plan) the success stands as it is.
+  bool confirming_ = false;
+  int confirm_stalls_ = 0;
+  bool confirm_given_up_ = false;
   std::optional<geometry::Pose> reached_view_;
   bool informed_exhausted_ = false;
   bool informed_before_weak_ = false;          // direct search is visiting before weak instances

@@ -19,8 +19,12 @@ bool WorldModel::add_detection(const scene::ObjectObservation& d) {
   const int before = found_count(key);
   Hypothesis* nearest = nullptr;
   double best = params_.instance_separation_m;
+  const Eigen::Vector3d z = d.pose.orientation * Eigen::Vector3d::UnitZ();
   for (auto& h : hyps) {
     const double dist = (h.pose.position - d.pose.position).norm();
+    if (geometry::angle_between(h.pose.orientation * Eigen::Vector3d::UnitZ(), z) >
+        params_.orientation_gate_rad)
+      continue;
     if (dist <= best) {
       best = dist;
       nearest = &h;
@@ -36,10 +40,71 @@ bool WorldModel::add_detection(const scene::ObjectObservation& d) {
     mean.coeffs() = (nearest->pose.orientation.coeffs() * n + q.coeffs()) / (n + 1);
     nearest->pose = geometry::Pose(p, mean.normalized());
     ++nearest->count;
+    nearest->touched = true;
+    if (nearest->count == params_.confirmations) confirmed_in_view_ = true;
   } else {
-    hyps.push_back(Hypothesis{d.pose, 1});
+    hyps.push_back(Hypothesis{d.pose, 1, 0, true});
   }
   return found_count(key) > before;
+}
+
+void WorldModel::begin_view() {
+  confirmed_in_view_ = false;
+  for (auto& [key, hyps] : hypotheses_) {
+    for (auto& h : hyps) h.touched = false;
+  }
+}
+
+bool WorldModel::end_view(
+    const std::vector<std::string>& searched,
+    const std::function<bool(const std::string& type, const geometry::Pose&)>& seen) {
+  bool dropped = false;
+  if (params_.confirmations > 1) {
+    const std::set<std::string> types(searched.begin(), searched.end());
+    for (auto& [key, hyps] : hypotheses_) {
+      if (!types.count(key.type)) continue;
+      for (auto& h : hyps) {
+        if (!h.touched && h.count < params_.confirmations && seen(key.type, h.pose)) ++h.misses;
+      }
+      const auto before = hyps.size();
+      std::erase_if(hyps, [](const Hypothesis& h) { return h.misses >= h.count; });
+      dropped = dropped || hyps.size() != before;
+    }
+  }
+  return dropped || confirmed_in_view_;
+}
+
+namespace {
+
+int confirmed_count(const std::vector<Hypothesis>& hyps, int confirmations) {
+  return static_cast<int>(std::count_if(
+      hyps.begin(), hyps.end(), [&](const Hypothesis& h) { return h.count >= confirmations; }));
+}
+
+}  // namespace
+
+std::vector<Unconfirmed> WorldModel::unconfirmed() const {
+  std::vector<Unconfirmed> out;
+  for (const auto& [key, hyps] : hypotheses_) {
+    const auto e = expected_.find(key);
+    const int wanted = e == expected_.end() ? 1 : e->second;
+    if (confirmed_count(hyps, params_.confirmations) >= wanted) continue;
+    for (const auto& h : hyps) {
+      if (h.count >= params_.min_count && h.count < params_.confirmations)
+        out.push_back({key, h.pose});
+    }
+  }
+  return out;
+}
+
+void WorldModel::drop_redundant() {
+  if (params_.confirmations <= 1) return;
+  for (auto& [key, hyps] : hypotheses_) {
+    const auto e = expected_.find(key);
+    const int wanted = e == expected_.end() ? 1 : e->second;
+    if (confirmed_count(hyps, params_.confirmations) < wanted) continue;
+    std::erase_if(hyps, [this](const Hypothesis& h) { return h.count < params_.confirmations; });
+  }
 }
 
 int WorldModel::found_count(const ism::MemberKey& key) const {

@@ -2,6 +2,7 @@
 // The online world model of an ASR run (ALGORITHMS.md §8): found objects as merged detection
 // hypotheses, the expected objects of the run's categories and what is still missing, and the
 // viewports visited with the types searched there.
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -18,11 +19,29 @@ struct WorldModelParameters {
   int min_count = 1;                   // wm.min_count
   double viewport_filter_m = 0.225;    // wm.viewport_filter_m
   double viewport_filter_rad = geometry::deg_to_rad(15.0);
+  // Ours: the detections a found object needs before a success may rest on it (1: the seed's,
+  // one is enough). With more, a session looks again at each object found fewer times before
+  // it ends in success, and a found object that a view searched for and should have seen but
+  // did not detect counts a miss: missed as often as detected, it is dropped (a false positive
+  // or a wrong pose), and its key is missing again. Chosen in bench_session_matrix.
+  int confirmations = 1;
+  // Ours: a detection whose z axis lies farther than this from a hypothesis' is not merged into
+  // it (a wrong pose is weighed as a hypothesis of its own, not averaged in). The z axis, so that
+  // objects symmetric about it (cups, plates) may come back with any yaw.
+  double orientation_gate_rad = geometry::deg_to_rad(30.0);
 };
 
 struct Hypothesis {
   geometry::Pose pose;  // running mean
   int count = 0;
+  int misses = 0;        // views that searched for it, should have seen it and did not
+  bool touched = false;  // detected in the view being recorded
+};
+
+// A found object not yet detected `confirmations` times.
+struct Unconfirmed {
+  ism::MemberKey key;
+  geometry::Pose pose;
 };
 
 struct Viewport {
@@ -45,6 +64,20 @@ class WorldModel {
   // new instance of it).
   bool add_detection(const scene::ObjectObservation& detection);
 
+  // Around the detections of one view: begin, add_detection for each, then end with the types
+  // searched and whether the view should have seen an object of a type at a pose. Ending counts
+  // the misses (with confirmations > 1) and drops the hypotheses missed as often as detected;
+  // returns whether a hypothesis was dropped or became confirmed.
+  void begin_view();
+  bool end_view(const std::vector<std::string>& searched,
+                const std::function<bool(const std::string& type, const geometry::Pose&)>& seen);
+  // The unconfirmed hypotheses a success would rest on: those of keys that the confirmed ones
+  // do not already fill as often as expected.
+  std::vector<Unconfirmed> unconfirmed() const;
+  // Drops the unconfirmed hypotheses of keys that the confirmed ones already fill (a second
+  // "cup" where a confirmed cup stands is a false positive or a wrong pose).
+  void drop_redundant();
+
   // Found hypotheses (count ≥ min_count) as observations, by key then creation order.
   std::vector<scene::ObjectObservation> found_objects() const;
   int found_count(const ism::MemberKey& key) const;
@@ -64,6 +97,7 @@ class WorldModel {
   std::map<ism::MemberKey, int> expected_;
   std::map<ism::MemberKey, std::vector<Hypothesis>> hypotheses_;
   std::vector<Viewport> viewports_;
+  bool confirmed_in_view_ = false;  // a hypothesis reached `confirmations` in this view
 };
 
 }  // namespace asr::search

@@ -132,6 +132,8 @@ search::SessionConfig read_session_config(const json& r) {
         static_cast<int>(as_integer(*v, "/sample_size", 1, prediction::kMaxSampleSize));
   if (const auto* v = optional_field(r, "initial_detection"))
     cfg.initial_detection = as_bool(*v, "/initial_detection");
+  if (const auto* v = optional_field(r, "confirmations"))
+    cfg.world_model.confirmations = static_cast<int>(as_integer(*v, "/confirmations", 1, 5));
   return cfg;
 }
 
@@ -189,7 +191,7 @@ SessionSpec read_session_spec(const json& r) {
   expect_object(r, "");
   reject_unknown_fields(r,
                         {"environment", "categories", "robot", "mode", "limits", "required_scenes",
-                         "seed", "rater", "sample_size", "initial_detection"},
+                         "seed", "rater", "sample_size", "initial_detection", "confirmations"},
                         "");
   SessionSpec spec;
   // In this order: a bad setting is named before a missing robot.
@@ -246,7 +248,8 @@ json write_session_spec(const SessionSpec& spec) {
               {"seed", c.seed},
               {"rater", std::string(kRaterNames.name(c.recognition.rater))},
               {"sample_size", c.prediction.sample_size},
-              {"initial_detection", c.initial_detection}};
+              {"initial_detection", c.initial_detection},
+              {"confirmations", c.world_model.confirmations}};
   if (!spec.categories.empty()) out["categories"] = spec.categories;
   return out;
 }

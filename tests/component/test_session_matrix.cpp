@@ -1,5 +1,7 @@
 // The session matrix with the default rater: every bundled world × seeds 1…5 × two start poses
-// (bench_session_matrix prints it with both raters and our departures switched one at a time).
+// (bench_session_matrix prints it with both raters and our departures switched one at a time),
+// and the same under the original's detector noise with found objects confirmed.
+#include <algorithm>
 #include <catch2/catch.hpp>
 
 #include "tests/support/session_matrix.hpp"
@@ -20,4 +22,34 @@ TEST_CASE("session matrix, default rater: every run succeeds", "[real][session][
     // Whatever it reports, it found where the world placed it (checked within 5 cm).
     CHECK(r.found == r.new_object_views.size());
   }
+}
+
+TEST_CASE(
+    "session matrix under the original's detector noise, found objects confirmed: every run "
+    "succeeds, truly, with found objects within 3 cm",
+    "[real][session][matrix][sensing]") {
+  const test::BundledWorlds bundled(ASR_DATA_DIR);
+  std::vector<test::MatrixCell> cells;
+  test::Sensing original;
+  original.name = "original";
+  original.detector = robot_adapters::detector_preset(robot_adapters::DetectorPreset::Original);
+  for (auto c : test::full_matrix(bundled)) {
+    if (c.rater != search::SessionConfig{}.recognition.rater) continue;
+    c.sensing = original;
+    cells.push_back(c);
+  }
+  REQUIRE(cells.size() == 40);
+  const auto confirm = [](search::SessionConfig& c) { c.world_model.confirmations = 2; };
+  double worst = 0;
+  for (const auto& r : test::run_cells(bundled, cells, confirm)) {
+    INFO(r.describe());
+    CHECK(r.success());
+    CHECK_FALSE(r.false_success());
+    CHECK(r.wrong_found == 0);
+    for (double e : r.found_error_m) worst = std::max(worst, e);
+    // The noise is there: found objects are near, not at, their placements.
+    CHECK(std::any_of(r.found_error_m.begin(), r.found_error_m.end(),
+                      [](double e) { return e > 0.0; }));
+  }
+  CHECK(worst < 0.03);
 }

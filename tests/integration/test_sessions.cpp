@@ -197,6 +197,7 @@ TEST_CASE(
   json r = request(10);
   r["robot"]["detector"] = {{"preset", "original"}, {"position_noise_m", 0.01}};
   r["robot"]["motion"] = {{"base_position_noise_m", 0.02}, {"ptu_noise_rad", 0.005}};
+  r["confirmations"] = 2;
   std::string id;
   json stepped;
   {
@@ -218,6 +219,9 @@ TEST_CASE(
     bad["robot"]["motion"]["ptu_noise_rad"] = 5;
     CHECK(s.post_json("/v1/sessions", bad.dump()).json()["pointer"] ==
           "/robot/motion/ptu_noise_rad");
+    bad = r;
+    bad["confirmations"] = 0;
+    CHECK(s.post_json("/v1/sessions", bad.dump()).json()["pointer"] == "/confirmations");
     bad = request(5);
     bad["robot"] = {{"adapter", "external"}, {"detector", {{"preset", "original"}}}};
     CHECK(s.post_json("/v1/sessions", bad.dump()).json()["pointer"] == "/robot/detector");

@@ -93,3 +93,70 @@ TEST_CASE("a partial instance is contradicted by an object found elsewhere, not 
   inst.objects.push_back(cup);
   CHECK_FALSE(search::contradicted_by_found(inst, still));
 }
+
+TEST_CASE("a detection tilted beyond the gate is a hypothesis of its own, any yaw merges",
+          "[world_model]") {
+  WorldModel wm;
+  wm.add_detection(at("Plate", 0.0));
+  auto yawed = at("Plate", 0.02);
+  yawed.pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()));
+  CHECK_FALSE(wm.add_detection(yawed));  // symmetric about z: the same plate
+  auto tilted = at("Plate", 0.02);
+  tilted.pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitX()));
+  CHECK(wm.add_detection(tilted));  // 57° off: weighed on its own, not averaged in
+  CHECK(wm.found_count({"Plate", "1"}) == 2);
+  const auto found = wm.found_objects();
+  CHECK(found[0].pose.position.x() == Approx(0.01));  // the mean of the two that agree
+}
+
+TEST_CASE(
+    "with two confirmations, an object found once that a view should have seen again and did "
+    "not is dropped, one seen again is confirmed",
+    "[world_model]") {
+  WorldModelParameters p;
+  p.confirmations = 2;
+  WorldModel wm(p);
+  scene::Demonstration demo;
+  demo.snapshots.push_back({at("Cup", 0.0), at("Plate", 1.0)});
+  wm.expect_from(demo);
+  wm.begin_view();
+  wm.add_detection(at("Cup", 0.0));
+  wm.add_detection(at("Plate", 1.0));
+  const auto everywhere = [](const std::string&, const Pose&) { return true; };
+  CHECK(wm.end_view({"Cup", "Plate"}, everywhere) == false);  // found, not confirmed, not missed
+  CHECK(wm.unconfirmed().size() == 2);
+  CHECK(wm.missing().empty());
+  // The next view sees both places: the cup is there again, the plate is not.
+  wm.begin_view();
+  wm.add_detection(at("Cup", 0.004));
+  CHECK(wm.end_view({"Cup", "Plate"}, everywhere));
+  CHECK(wm.unconfirmed().empty());
+  CHECK(wm.found_count({"Cup", "1"}) == 1);
+  CHECK(wm.missing() == std::map<ism::MemberKey, int>{{{"Plate", "1"}, 1}});
+  // A view that does not search a type, or cannot see the place, counts no miss.
+  wm.begin_view();
+  wm.add_detection(at("Plate", 1.0));
+  wm.end_view({"Plate"}, everywhere);
+  wm.begin_view();
+  CHECK_FALSE(wm.end_view({"Cup"}, everywhere));
+  CHECK_FALSE(wm.end_view({"Plate"}, [](const std::string&, const Pose&) { return false; }));
+  CHECK(wm.found_count({"Plate", "1"}) == 1);
+  // A second cup far from the confirmed one fills no need: not to confirm, and dropped.
+  wm.begin_view();
+  wm.add_detection(at("Cup", 0.6));
+  wm.end_view({"Cup"}, [](const std::string&, const Pose&) { return false; });
+  CHECK(wm.found_count({"Cup", "1"}) == 2);
+  CHECK(wm.unconfirmed().size() == 1);  // the plate only
+  wm.drop_redundant();
+  CHECK(wm.found_count({"Cup", "1"}) == 1);
+  CHECK(wm.found_objects().front().pose.position.x() == Approx(0.002));
+  // With one confirmation (the seed's) nothing is ever dropped.
+  WorldModel seed;
+  seed.begin_view();
+  seed.add_detection(at("Cup", 0.0));
+  seed.end_view({"Cup"}, everywhere);
+  seed.begin_view();
+  seed.end_view({"Cup"}, everywhere);
+  CHECK(seed.found_count({"Cup", "1"}) == 1);
+  CHECK(seed.unconfirmed().empty());
+}
