@@ -226,24 +226,24 @@ std::vector<nbv::UsedView> AsrSession::used_views() const {
 }
 
 nbv::NbvPrediction AsrSession::to_nbv(const std::string& type, const std::string& id,
-                                      const Pose& pose) const {
+                                      const Pose& pose, bool whole_box) const {
   auto it = config_.lines_by_type.find(type);
   const auto lines =
       it != config_.lines_by_type.end() ? it->second : scene::default_lines_of_sight();
   const auto box = config_.boxes_by_type.find(type);
   return nbv::make_prediction(
       type, id, pose, lines,
-      config_.box_visibility && box != config_.boxes_by_type.end() ? &box->second : nullptr);
+      whole_box && box != config_.boxes_by_type.end() ? &box->second : nullptr);
+}
+
+nbv::NbvPrediction AsrSession::to_nbv(const std::string& type, const std::string& id,
+                                      const Pose& pose) const {
+  return to_nbv(type, id, pose, config_.box_visibility);
 }
 
 bool AsrSession::should_see(const Pose& view, const std::string& type, const Pose& pose) const {
-  auto it = config_.lines_by_type.find(type);
-  const auto lines =
-      it != config_.lines_by_type.end() ? it->second : scene::default_lines_of_sight();
-  const auto box = config_.boxes_by_type.find(type);
-  const auto p = nbv::make_prediction(type, "", pose, lines,
-                                      box != config_.boxes_by_type.end() ? &box->second : nullptr);
-  return nbv::in_view(nbv::view_geometry(view, config_.nbv), p, config_.nbv);
+  return nbv::in_view(nbv::view_geometry(view, config_.nbv), to_nbv(type, "", pose, true),
+                      config_.nbv);
 }
 
 bool AsrSession::confirm_found() {

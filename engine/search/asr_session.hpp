@@ -261,6 +261,9 @@ class AsrSession {
   std::vector<nbv::UsedView> used_views() const;
   nbv::NbvPrediction to_nbv(const std::string& type, const std::string& id,
                             const geometry::Pose& pose) const;
+  // The same with the type's box whatever box_visibility says (`whole_box`) or without it.
+  nbv::NbvPrediction to_nbv(const std::string& type, const std::string& id,
+                            const geometry::Pose& pose, bool whole_box) const;
   void prepare_uninformed();
   // Whether the objects a success would rest on need another look (then the cloud holds them).
   bool confirm_found();

@@ -64,8 +64,13 @@ robot_adapters::DetectorModel read_detector(const json& v, const std::string& pt
   if (const auto* r = optional_field(v, "range_m")) {
     expect_object(*r, ptr + "/range_m");
     if (r->size() > 1000) throw InvalidArgument(ptr + "/range_m", "holds more than 1000 types");
-    for (const auto& [type, metres] : r->items())
+    for (const auto& [type, metres] : r->items()) {
+      if (type.empty() || type.size() > 200)  // named by the object: the name is not echoed
+        throw InvalidArgument(
+            ptr + "/range_m",
+            "holds a type name of " + std::to_string(type.size()) + " characters; names are 1–200");
       d.range_m[type] = as_number(metres, pointer_append(ptr + "/range_m", type));
+    }
   }
   robot_adapters::validate(d, ptr);
   return d;

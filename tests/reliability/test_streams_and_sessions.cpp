@@ -138,3 +138,46 @@ TEST_CASE("a finished session reads without its models: GET and events after its
   CHECK(s.del("/v1/sessions/" + id).status == 204);
   CHECK(s.get("/v1/sessions/" + id).status == 404);
 }
+
+TEST_CASE(
+    "crafted sensing settings: 2,000 session requests with bad detector and motion values, "
+    "1,000 long type names and extreme confirmations are each one 4xx naming the field",
+    "[http][reliability][hostile]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir)});
+  const std::string long_name(100000, 'x');
+  json huge_range = json::object();
+  for (int i = 0; i < 1000; ++i) huge_range["T" + std::to_string(i)] = 1e6;  // beyond 100 m
+  const std::vector<std::pair<json, std::string>> crafted = {
+      {{{"false_positive_rate", 1e308}}, "/robot/detector/false_positive_rate"},
+      {{{"position_noise_m", -1e-300}}, "/robot/detector/position_noise_m"},
+      {{{"orientation_noise_rad", 2}}, "/robot/detector/orientation_noise_rad"},
+      {{{"preset", long_name}}, "/robot/detector/preset"},
+      {{{"range_m", {{long_name, 1.0}}}}, ""},  // the pointer echoes no 100 kB name: checked below
+      {{{"range_m", huge_range}}, ""},
+      {{{"miss_probability", "0.5"}}, "/robot/detector/miss_probability"},
+  };
+  const auto t0 = Clock::now();
+  for (int i = 0; i < 2000; ++i) {
+    json r = story_session_request(3);
+    const auto& [detector, pointer] = crafted[i % crafted.size()];
+    r["robot"]["detector"] = detector;
+    if (i % 11 == 0) r["confirmations"] = i % 2 ? 0 : 1000000;
+    if (i % 13 == 0) r["robot"]["motion"] = {{"ptu_noise_rad", 1e300}};
+    const auto a = s.post_json("/v1/sessions", r.dump());
+    INFO(i << ": " << a.body.substr(0, 300));
+    REQUIRE(a.status == 422);
+    CHECK(a.body.size() < 2000);  // a long name is cut, never echoed whole
+    const std::string at = a.json()["pointer"];
+    if (i % 11 == 0)
+      CHECK(at == "/confirmations");
+    else if (i % 13 == 0 || pointer.empty())
+      CHECK(at.rfind("/robot/", 0) == 0);
+    else
+      CHECK(at == pointer);
+    if (i % 200 == 0) CHECK(http_get_within(s.port(), "/livez", 2000).status == 200);
+  }
+  CHECK(Clock::now() - t0 < std::chrono::minutes(3));
+  CHECK(s.get("/v1/sessions").json()["sessions"].empty());  // nothing stored half-way
+  CHECK(alive(s.pid()));
+}
