@@ -3514,13 +3514,16 @@ components:
           type: integer
           minimum: 1
           maximum: 5
-          default: 1
           description: |
-            detections a found object needs before a success may rest on it. 1 (the seed's): one.
+            detections a found object needs before a success may rest on it. Absent: chosen by
+            the robot — 1 (the seed's: one is enough) for a robot whose detections are the truth
+            (capability exact_detector: a sim robot without sensing errors), 2 for every other.
             With 2 the session searches an object found once again wherever a view sees it and
-            looks at the unconfirmed ones before it ends in success; one that a view searched for
-            and should have seen but did not detect is dropped (a false positive or a wrong pose).
-            Use 2 with a detector that errs (docs/PERFORMANCE.md "Under realistic sensing").
+            looks at the unconfirmed ones before it ends in success (from where each was first
+            seen when no view of them is planned); one that a view searched for and should have
+            seen but did not detect, or that is still unconfirmed after that, is dropped (a false
+            positive or a wrong pose) and its key searched again: a success never rests on an
+            unconfirmed object (docs/PERFORMANCE.md "Under realistic sensing").
         initial_detection:
           type: boolean
           default: true

@@ -252,6 +252,13 @@ components:
           type: array
           description: the object types the detectors know (empty = any)
           items: {type: string}
+        exact_detector:
+          type: boolean
+          default: false
+          description: |
+            the detections are the truth (a simulator without sensing errors): a session whose
+            request leaves `confirmations` out then confirms no found object; any real detector
+            leaves this false.
     State:
       type: object
       required: [configuration]

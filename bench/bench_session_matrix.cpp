@@ -1,15 +1,19 @@
 // The session matrix: every bundled world × {simple, apo} × seeds 1…5 × two start poses, with the
 // default limits. Prints the success rate, median and max views and robot time per world and
 // rater, the views spent per found object, and every failure with its reason; then, for the
-// default rater, the same matrix with each of our departures from the seed switched off or on.
+// default rater, the same matrix with each of our departures from the seed switched off or on,
+// our search beside an oracle's and uninformed search, and the matrix under five sensings with
+// each world model.
 // Usage: bench_session_matrix [DATA_DIR] [WORLD [SEED]]   (only that world's / seed's cells)
-// ASR_BENCH_SENSING_ONLY=1 prints the sensing tables alone (=2: with confirmations 2 only).
+// ASR_BENCH_INFORMANTS_ONLY=1 prints the table of our search beside the oracle's alone;
+// ASR_BENCH_SENSING_ONLY=1 prints the sensing tables alone (=24: those of world models 2 and 4).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "tests/support/session_matrix.hpp"
@@ -108,6 +112,69 @@ void print_sensing(const test::BundledWorlds& bundled, const std::vector<test::M
   for (const auto& f : failures) std::printf("- %s\n", f.c_str());
 }
 
+// Our search beside the oracle's (the planner's lower bound) and uninformed search, with a
+// perfect detector and the original's, the default world model.
+void print_informants(const test::BundledWorlds& bundled,
+                      const std::vector<test::MatrixCell>& apo) {
+  const auto sensings = test::sensing_variants();
+  const test::Informant informants[] = {test::Informant::Ours, test::Informant::Oracle,
+                                        test::Informant::Uninformed};
+  std::vector<test::MatrixCell> cells;
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (auto i : informants) {
+      for (auto c : apo) {
+        c.sensing = sensings[s];
+        c.informant = i;
+        cells.push_back(c);
+      }
+    }
+  }
+  std::map<std::tuple<std::string, std::string, test::Informant>, Row> rows;
+  std::vector<std::string> failures;
+  for (const auto& r : test::run_cells(bundled, cells)) {
+    rows[{r.cell.world, r.cell.sensing.name, r.cell.informant}].add(r);
+    if (!r.success() || r.false_success()) failures.push_back(r.describe());
+  }
+  std::printf(
+      "\nOur search, the oracle's and uninformed search (default rater and world model; seeds 1-5 "
+      "x starts)\n\n| world | sensing | informant | success | false successes | median views | "
+      "median robot s | median views / oracle's |\n|---|---|---|---:|---:|---:|---:|---:|\n");
+  for (const auto& w : bundled.worlds()) {
+    for (std::size_t s = 0; s < 2; ++s) {
+      const auto oracle = rows.find({w.name, sensings[s].name, test::Informant::Oracle});
+      for (auto i : informants) {
+        const auto it = rows.find({w.name, sensings[s].name, i});
+        if (it == rows.end()) continue;
+        const Row& row = it->second;
+        const double base = oracle == rows.end() ? 0.0 : median(oracle->second.views);
+        std::printf("| %s | %s | %s | %d/%d | %d | %.0f | %.0f | %.2f |\n", w.name.c_str(),
+                    sensings[s].name.c_str(), std::string(test::kInformantNames.name(i)).c_str(),
+                    row.successes, row.runs, row.false_successes, median(row.views),
+                    median(row.robot_s), base > 0 ? median(row.views) / base : 0.0);
+      }
+    }
+  }
+  std::printf("\nFailures and false successes: %zu\n", failures.size());
+  for (const auto& f : failures) std::printf("- %s\n", f.c_str());
+}
+
+// The world models the sensing tables compare.
+const Variant kWorldModels[] = {
+    {"one detection per found object (confirmations 1)",
+     [](search::SessionConfig& c) { c.world_model.confirmations = 1; }},
+    {"found objects confirmed by a second detection (confirmations 2)",
+     [](search::SessionConfig& c) { c.world_model.confirmations = 2; }},
+};
+
+// `which`: "1" every world model, otherwise the digits of those to print (1-based: "24").
+void print_world_models(const test::BundledWorlds& bundled,
+                        const std::vector<test::MatrixCell>& apo, const std::string& which) {
+  for (std::size_t i = 0; i < std::size(kWorldModels); ++i) {
+    if (which != "1" && which.find(static_cast<char>('1' + i)) == std::string::npos) continue;
+    print_sensing(bundled, apo, kWorldModels[i].name, kWorldModels[i].tune);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -121,18 +188,15 @@ int main(int argc, char** argv) {
     if (only_seed > 0 && cell.seed != static_cast<std::uint64_t>(only_seed)) continue;
     cells.push_back(cell);
   }
-  if (std::getenv("ASR_BENCH_SENSING_ONLY")) {  // the sensing tables alone
-    std::vector<test::MatrixCell> apo;
-    for (const auto& c : cells)
-      if (c.rater == search::SessionConfig{}.recognition.rater) apo.push_back(c);
-    const bool only_two = std::string(std::getenv("ASR_BENCH_SENSING_ONLY")) == "2";
-    for (int k : {1, 2}) {
-      if (only_two && k == 1) continue;
-      print_sensing(
-          bundled, apo, k == 1 ? "confirmations 1" : "confirmations 2",
-          k == 1 ? [](search::SessionConfig& c) { c.world_model.confirmations = 1; }
-                 : [](search::SessionConfig& c) { c.world_model.confirmations = 2; });
-    }
+  std::vector<test::MatrixCell> apo;  // the default rater's cells
+  for (const auto& c : cells)
+    if (c.rater == search::SessionConfig{}.recognition.rater) apo.push_back(c);
+  if (const char* only_sensing = std::getenv("ASR_BENCH_SENSING_ONLY")) {
+    print_world_models(bundled, apo, only_sensing);
+    return 0;
+  }
+  if (std::getenv("ASR_BENCH_INFORMANTS_ONLY")) {
+    print_informants(bundled, apo);
     return 0;
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -157,10 +221,6 @@ int main(int argc, char** argv) {
   for (const auto& f : failures) std::printf("- %s\n", f.c_str());
 
   // Our departures from the seed, each on its own, with the default rater.
-  std::vector<test::MatrixCell> apo;
-  for (const auto& c : cells) {
-    if (c.rater == search::SessionConfig{}.recognition.rater) apo.push_back(c);
-  }
   std::printf("\nDepartures from the seed (default rater; success, median views)\n\n| variant |");
   for (const auto& w : bundled.worlds()) std::printf(" %s |", w.name.c_str());
   std::printf("\n|---|");
@@ -179,9 +239,7 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
   }
-  print_sensing(bundled, apo, "one detection per found object (confirmations 1)",
-                [](search::SessionConfig& c) { c.world_model.confirmations = 1; });
-  print_sensing(bundled, apo, "found objects confirmed by a second detection (confirmations 2)",
-                [](search::SessionConfig& c) { c.world_model.confirmations = 2; });
+  print_informants(bundled, apo);
+  print_world_models(bundled, apo, "1");
   return 0;
 }

@@ -40,6 +40,12 @@ const char* event_kind_name(EventKind k) {
 void apply_capabilities(SessionConfig& config, const RobotCapabilities& capabilities) {
   config.nbv.robot = capabilities.robot;
   config.nbv.frustum = capabilities.frustum;
+  choose_confirmations(config.world_model, capabilities);
+}
+
+void choose_confirmations(WorldModelParameters& params, const RobotCapabilities& capabilities) {
+  if (params.confirmations == 0)
+    params.confirmations = capabilities.exact_detector ? 1 : kConfirmationsForErringDetectors;
 }
 
 void apply_object_types(SessionConfig& config,
@@ -246,18 +252,48 @@ bool AsrSession::should_see(const Pose& view, const std::string& type, const Pos
                       config_.nbv);
 }
 
-bool AsrSession::confirm_found() {
-  if (config_.world_model.confirmations <= 1 || confirm_given_up_ || confirm_stalls_ >= 3)
-    return false;
+std::optional<State> AsrSession::confirm_found() {
+  if (config_.world_model.confirmations <= 1) return std::nullopt;
   world_.drop_redundant();
+  if (confirm_stalls_ >= kConfirmStalls && drop_unconfirmed("looked at in vain"))
+    return State::SceneRecognition;
   const auto open = world_.unconfirmed();
-  if (open.empty()) return false;
+  if (open.empty()) return std::nullopt;
   cloud_.clear();
   for (const auto& u : open) cloud_.push_back(to_nbv(u.key.type, u.key.instance_id, u.pose));
   confirming_ = true;
   emit(EventKind::Prediction,
        std::to_string(open.size()) + " found objects to confirm before the success");
-  return true;
+  return State::NextBestViewCalc;
+}
+
+State AsrSession::look_again() {
+  for (const auto& u : world_.unconfirmed()) {
+    if (u.looked_again) continue;
+    world_.mark_looked_again(u);
+    nbv::NbvResult back;
+    back.status = nbv::NbvStatus::Found;
+    back.configuration = u.seen_from;
+    back.view = robot::view_pose(config_.nbv.robot, u.seen_from);
+    back.object_types = {u.key.type};
+    EventDetails d = view_details(back);
+    emit(EventKind::View, "no view planned: back to where " + u.key.type + " was seen",
+         std::move(d));
+    planned_ = back;
+    visiting_for_direct_ = false;
+    return State::MoveRobotToView;
+  }
+  drop_unconfirmed("not seen again");
+  return State::SceneRecognition;
+}
+
+bool AsrSession::drop_unconfirmed(const std::string& why) {
+  confirm_stalls_ = 0;
+  const std::size_t n = world_.drop_unconfirmed();
+  if (n > 0)
+    emit(EventKind::Prediction,
+         std::to_string(n) + " unconfirmed found objects dropped (" + why + "): searched again");
+  return n > 0;
 }
 
 State AsrSession::init() {
@@ -302,7 +338,7 @@ bool AsrSession::detect_here(const std::vector<std::string>& searched) {
   details.view = s.view;
   details.cameras = robot::camera_poses(config_.nbv.robot, s.view);
   details.types = types;
-  world_.begin_view();
+  world_.begin_view(s.configuration);
   for (const auto& obj : d.objects) {
     const Eigen::Vector3d x = left_inv.transform_point(obj.pose.position);
     if (!(std::abs(x.y()) < 0.4 && std::abs(x.z()) < 0.4 &&
@@ -347,6 +383,7 @@ State AsrSession::scene_recognition() {
   const auto missing = world_.missing();
   buffer_.clear();
   informed_before_weak_ = false;
+  oracle_asked_ = false;
   std::string message;
   EventDetails details;
   for (const auto& m : models_) {
@@ -392,14 +429,14 @@ State AsrSession::scene_recognition() {
        std::move(details));
   confirming_ = false;
   if (world_.all_found()) {
-    if (confirm_found()) return State::NextBestViewCalc;
+    if (const auto next = confirm_found()) return *next;
     finish(Outcome::FoundAllObjects, "");
     return State::Finished;
   }
   if (!config_.required_scenes.empty()) {
     const auto groups = required_scenes();
     if (std::all_of(groups.begin(), groups.end(), [](const auto& g) { return g.met; })) {
-      if (confirm_found()) return State::NextBestViewCalc;
+      if (const auto next = confirm_found()) return *next;
       finish(Outcome::FoundAllRequiredScenes, "");
       return State::Finished;
     }
@@ -439,8 +476,17 @@ std::vector<RequiredSceneStatus> AsrSession::required_scenes() const {
   return out;
 }
 
+bool AsrSession::oracle_prediction() {
+  oracle_asked_ = true;
+  for (const auto& o : config_.oracle(world_.missing(), world_.found_objects()))
+    cloud_.push_back(to_nbv(o.type, o.instance_id, o.pose));
+  emit(EventKind::Prediction, std::to_string(cloud_.size()) + " poses from the oracle");
+  return !cloud_.empty();
+}
+
 State AsrSession::object_pose_prediction() {
   cloud_.clear();
+  if (config_.oracle && !oracle_asked_ && oracle_prediction()) return State::NbvSetPointCloud;
   if (config_.mode == SearchMode::Combined && !informed_exhausted_ && !buffer_.empty() &&
       std::all_of(buffer_.begin(), buffer_.end(), [this](const auto& b) {
         return b.confidence < config_.weak_instance_confidence;
@@ -503,10 +549,7 @@ State AsrSession::next_best_view_calc() {
   nbv::NbvResult res = nbv::plan(req);
   if (!res.found()) {
     emit(EventKind::View, "no next best view: " + why_no_view(res));
-    if (confirming_) {  // nowhere to look again: the success stands
-      confirm_given_up_ = true;
-      return State::SceneRecognition;
-    }
+    if (confirming_) return look_again();
     return State::ObjectPosePrediction;
   }
   // A confirmation searches the objects again where they were found.

@@ -4,6 +4,7 @@
 // step-driven loop (one transition per step, each emitting an event) until all objects are
 // found, the required scenes are, nothing is left, or a limit ends it.
 #include <chrono>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -135,6 +136,14 @@ struct SessionConfig {
   // evaluates again the ISMs the newly found objects reach; the same results, less work
   // (bench_sessions prints the time per recognition step with and without).
   bool incremental_recognition = true;
+  // For benchmarks, not sessions: the poses of the keys still missing as an oracle knows them
+  // (the world's placements not found yet), used before pose prediction once per recognition.
+  // bench_session_matrix's oracle row: what the search costs with perfect recognition and
+  // prediction, the planner's lower bound.
+  std::function<std::vector<scene::ObjectObservation>(
+      const std::map<ism::MemberKey, int>& missing,
+      const std::vector<scene::ObjectObservation>& found)>
+      oracle;
 };
 
 // Whether a partial instance leaves unmatched an object that the world model has found as often
@@ -149,8 +158,11 @@ bool contradicted_by_found(const ism::SceneInstance& instance,
 void apply_object_types(SessionConfig& config,
                         const std::map<std::string, scene::ObjectTypeInfo>& types);
 
-// Plans with the robot's kinematics and frustum (instead of MILD's defaults).
+// Plans with the robot's kinematics and frustum (instead of MILD's defaults), and chooses the
+// confirmations its detector needs if the configuration leaves them to the robot.
 void apply_capabilities(SessionConfig& config, const RobotCapabilities& capabilities);
+// WorldModelParameters::confirmations 0 → 1 for an exact detector, 2 for one that errs.
+void choose_confirmations(WorldModelParameters& params, const RobotCapabilities& capabilities);
 
 // What an event reports. Every step emits one Transition; the others say what the step did.
 enum class EventKind {
@@ -266,7 +278,15 @@ class AsrSession {
                             const geometry::Pose& pose, bool whole_box) const;
   void prepare_uninformed();
   // Whether the objects a success would rest on need another look (then the cloud holds them).
-  bool confirm_found();
+  // Before a success: the state that confirms the found objects it would rest on (a view of
+  // them, or a recognition without those dropped), or none when they are confirmed.
+  std::optional<State> confirm_found();
+  // With no view planned to confirm them: back to where an unconfirmed object was first seen, or,
+  // once each was looked at from there, the unconfirmed ones dropped.
+  State look_again();
+  // Drops the unconfirmed found objects (their keys are missing again); whether there were any.
+  bool drop_unconfirmed(const std::string& why);
+  bool oracle_prediction();  // the cloud from SessionConfig::oracle; whether it holds any
   // Whether the view `view` should have seen an object of `type` at `pose` (its whole box).
   bool should_see(const geometry::Pose& view, const std::string& type,
                   const geometry::Pose& pose) const;
@@ -296,13 +316,15 @@ class AsrSession {
   std::optional<nbv::NbvResult> planned_;  // the view being visited
   bool visiting_for_direct_ = false;
   // Confirming the found objects before a success (WorldModelParameters::confirmations): the
-  // cloud holds them, views that change nothing count, and after three of those (or with no
-  // view left to plan) the success stands as it is.
+  // cloud holds them, views that change nothing count, and after kConfirmStalls of those (or
+  // with no view left to plan, after looking again from where each was seen) the unconfirmed
+  // ones are dropped: a success never rests on them.
+  static constexpr int kConfirmStalls = 3;
   bool confirming_ = false;
   int confirm_stalls_ = 0;
-  bool confirm_given_up_ = false;
   std::optional<geometry::Pose> reached_view_;
   bool informed_exhausted_ = false;
+  bool oracle_asked_ = false;                  // SessionConfig::oracle, since the last recognition
   bool informed_before_weak_ = false;          // direct search is visiting before weak instances
   std::vector<nbv::UsedView> filtered_views_;  // planned views whose types the filter dropped
   std::optional<CoverageSearch> coverage_;     // built on first use

@@ -50,6 +50,9 @@ struct RobotCapabilities {
   // restart by repeating its steps against a fresh robot. Other robots are rebuilt from the
   // answers they gave, recorded with the session.
   bool deterministic = false;
+  // Its detections are the truth (a simulator without sensing errors): a session's found objects
+  // need no confirmation (WorldModelParameters::confirmations).
+  bool exact_detector = false;
 };
 
 // Why a robot call failed. A session suspends on either (outcome aborted, resumable by run).

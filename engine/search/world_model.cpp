@@ -43,13 +43,14 @@ bool WorldModel::add_detection(const scene::ObjectObservation& d) {
     nearest->touched = true;
     if (nearest->count == params_.confirmations) confirmed_in_view_ = true;
   } else {
-    hyps.push_back(Hypothesis{d.pose, 1, 0, true});
+    hyps.push_back(Hypothesis{d.pose, 1, 0, true, view_from_, false});
   }
   return found_count(key) > before;
 }
 
-void WorldModel::begin_view() {
+void WorldModel::begin_view(const robot::RobotConfiguration& from) {
   confirmed_in_view_ = false;
+  view_from_ = from;
   for (auto& [key, hyps] : hypotheses_) {
     for (auto& h : hyps) h.touched = false;
   }
@@ -64,7 +65,7 @@ bool WorldModel::end_view(
     for (auto& [key, hyps] : hypotheses_) {
       if (!types.count(key.type)) continue;
       for (auto& h : hyps) {
-        if (!h.touched && h.count < params_.confirmations && seen(key.type, h.pose)) ++h.misses;
+        if (!h.touched && !confirmed(h) && seen(key.type, h.pose)) ++h.misses;
       }
       const auto before = hyps.size();
       std::erase_if(hyps, [](const Hypothesis& h) { return h.misses >= h.count; });
@@ -74,24 +75,24 @@ bool WorldModel::end_view(
   return dropped || confirmed_in_view_;
 }
 
-namespace {
-
-int confirmed_count(const std::vector<Hypothesis>& hyps, int confirmations) {
-  return static_cast<int>(std::count_if(
-      hyps.begin(), hyps.end(), [&](const Hypothesis& h) { return h.count >= confirmations; }));
+bool WorldModel::confirmed(const Hypothesis& h) const {
+  return h.count >= params_.confirmations;
 }
 
-}  // namespace
+int WorldModel::confirmed_count(const std::vector<Hypothesis>& hyps) const {
+  return static_cast<int>(std::count_if(hyps.begin(), hyps.end(),
+                                        [this](const Hypothesis& h) { return confirmed(h); }));
+}
 
 std::vector<Unconfirmed> WorldModel::unconfirmed() const {
   std::vector<Unconfirmed> out;
   for (const auto& [key, hyps] : hypotheses_) {
     const auto e = expected_.find(key);
     const int wanted = e == expected_.end() ? 1 : e->second;
-    if (confirmed_count(hyps, params_.confirmations) >= wanted) continue;
+    if (confirmed_count(hyps) >= wanted) continue;
     for (const auto& h : hyps) {
-      if (h.count >= params_.min_count && h.count < params_.confirmations)
-        out.push_back({key, h.pose});
+      if (h.count >= params_.min_count && !confirmed(h))
+        out.push_back({key, h.pose, h.seen_from, h.looked_again});
     }
   }
   return out;
@@ -102,8 +103,27 @@ void WorldModel::drop_redundant() {
   for (auto& [key, hyps] : hypotheses_) {
     const auto e = expected_.find(key);
     const int wanted = e == expected_.end() ? 1 : e->second;
-    if (confirmed_count(hyps, params_.confirmations) < wanted) continue;
-    std::erase_if(hyps, [this](const Hypothesis& h) { return h.count < params_.confirmations; });
+    if (confirmed_count(hyps) < wanted) continue;
+    std::erase_if(hyps, [this](const Hypothesis& h) { return !confirmed(h); });
+  }
+}
+
+std::size_t WorldModel::drop_unconfirmed() {
+  std::size_t n = 0;
+  for (const auto& u : unconfirmed()) {
+    auto& hyps = hypotheses_.at(u.key);
+    const auto before = hyps.size();
+    std::erase_if(hyps, [&](const Hypothesis& h) {
+      return !confirmed(h) && (h.pose.position - u.pose.position).norm() < 1e-9;
+    });
+    n += before - hyps.size();
+  }
+  return n;
+}
+
+void WorldModel::mark_looked_again(const Unconfirmed& u) {
+  for (auto& h : hypotheses_[u.key]) {
+    if ((h.pose.position - u.pose.position).norm() < 1e-9) h.looked_again = true;
   }
 }
 

@@ -14,17 +14,22 @@
 
 namespace asr::search {
 
+inline constexpr int kConfirmationsForErringDetectors = 2;
+
 struct WorldModelParameters {
   double instance_separation_m = 0.1;  // wm.instance_separation_m
   int min_count = 1;                   // wm.min_count
   double viewport_filter_m = 0.225;    // wm.viewport_filter_m
   double viewport_filter_rad = geometry::deg_to_rad(15.0);
   // Ours: the detections a found object needs before a success may rest on it (1: the seed's,
-  // one is enough). With more, a session looks again at each object found fewer times before
-  // it ends in success, and a found object that a view searched for and should have seen but
-  // did not detect counts a miss: missed as often as detected, it is dropped (a false positive
-  // or a wrong pose), and its key is missing again. Chosen in bench_session_matrix.
-  int confirmations = 1;
+  // one is enough). With more, a session searches an unconfirmed object again wherever a view
+  // sees it and, before it ends in success, looks at the unconfirmed ones (from where each was
+  // first seen when no view is planned); a found object that a view searched for and should have
+  // seen but did not detect counts a miss: missed as often as detected, it is dropped (a false
+  // positive or a wrong pose), and its key is missing again. A success never rests on an
+  // unconfirmed object. 0: chosen by the robot (apply_capabilities: 1 with an exact detector,
+  // kConfirmationsForErringDetectors otherwise), by bench_session_matrix.
+  int confirmations = 0;
   // Ours: a detection whose z axis lies farther than this from a hypothesis' is not merged into
   // it (a wrong pose is weighed as a hypothesis of its own, not averaged in). The z axis, so that
   // objects symmetric about it (cups, plates) may come back with any yaw.
@@ -36,12 +41,16 @@ struct Hypothesis {
   int count = 0;
   int misses = 0;        // views that searched for it, should have seen it and did not
   bool touched = false;  // detected in the view being recorded
+  robot::RobotConfiguration seen_from;  // where the robot stood when it was first detected
+  bool looked_again = false;            // the robot went back there to confirm it
 };
 
 // A found object not yet detected `confirmations` times.
 struct Unconfirmed {
   ism::MemberKey key;
   geometry::Pose pose;
+  robot::RobotConfiguration seen_from;
+  bool looked_again = false;
 };
 
 struct Viewport {
@@ -68,7 +77,7 @@ class WorldModel {
   // searched and whether the view should have seen an object of a type at a pose. Ending counts
   // the misses (with confirmations > 1) and drops the hypotheses missed as often as detected;
   // returns whether a hypothesis was dropped or became confirmed.
-  void begin_view();
+  void begin_view(const robot::RobotConfiguration& from = {});
   bool end_view(const std::vector<std::string>& searched,
                 const std::function<bool(const std::string& type, const geometry::Pose&)>& seen);
   // The unconfirmed hypotheses a success would rest on: those of keys that the confirmed ones
@@ -77,6 +86,11 @@ class WorldModel {
   // Drops the unconfirmed hypotheses of keys that the confirmed ones already fill (a second
   // "cup" where a confirmed cup stands is a false positive or a wrong pose).
   void drop_redundant();
+  // Drops every hypothesis unconfirmed() lists; returns how many.
+  std::size_t drop_unconfirmed();
+  // Marks an unconfirmed hypothesis (as unconfirmed() gave it) as looked at again from where it
+  // was first seen.
+  void mark_looked_again(const Unconfirmed& u);
 
   // Found hypotheses (count ≥ min_count) as observations, by key then creation order.
   std::vector<scene::ObjectObservation> found_objects() const;
@@ -93,11 +107,15 @@ class WorldModel {
                                             const std::vector<std::string>& types) const;
 
  private:
+  bool confirmed(const Hypothesis& h) const;
+  int confirmed_count(const std::vector<Hypothesis>& hyps) const;
+
   WorldModelParameters params_;
   std::map<ism::MemberKey, int> expected_;
   std::map<ism::MemberKey, std::vector<Hypothesis>> hypotheses_;
   std::vector<Viewport> viewports_;
-  bool confirmed_in_view_ = false;  // a hypothesis reached `confirmations` in this view
+  bool confirmed_in_view_ = false;       // a hypothesis reached `confirmations` in this view
+  robot::RobotConfiguration view_from_;  // where the view being recorded was taken
 };
 
 }  // namespace asr::search

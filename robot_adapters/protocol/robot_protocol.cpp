@@ -103,12 +103,15 @@ json write_capabilities(const search::RobotCapabilities& c) {
            {{"base_m_s", c.base_speed_m_s},
             {"base_rad_s", c.base_rot_speed_rad_s},
             {"ptu_rad_s", c.ptu_speed_rad_s}}},
-          {"detectable_types", c.detectable_types}};
+          {"detectable_types", c.detectable_types},
+          {"exact_detector", c.exact_detector}};
 }
 
 search::RobotCapabilities read_capabilities(const json& v) {
-  reject_unknown_fields(
-      v, {"protocol_version", "name", "robot", "frustum", "speeds", "detectable_types"}, "");
+  reject_unknown_fields(v,
+                        {"protocol_version", "name", "robot", "frustum", "speeds",
+                         "detectable_types", "exact_detector"},
+                        "");
   search::RobotCapabilities c;
   const long long version =
       as_integer(require_field(v, "protocol_version", ""), "/protocol_version", 1, 1000);
@@ -129,6 +132,8 @@ search::RobotCapabilities read_capabilities(const json& v) {
   }
   if (const auto* t = optional_field(v, "detectable_types"))
     c.detectable_types = read_types(*t, "/detectable_types");
+  if (const auto* e = optional_field(v, "exact_detector"))
+    c.exact_detector = as_bool(*e, "/exact_detector");
   c.deterministic = false;  // a robot in another process keeps its own state
   return c;
 }

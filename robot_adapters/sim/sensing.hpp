@@ -26,6 +26,11 @@ struct DetectorModel {
   double false_positive_rate = 0.0;
   // Per type: objects farther from the camera are not detected (types absent: the far plane).
   std::map<std::string, double> range_m;
+  // Every detection is an object where it stands (misses aside): nothing to confirm.
+  bool exact() const {
+    return position_noise_m == 0 && orientation_noise_rad == 0 && invalid_pose_probability == 0 &&
+           false_positive_rate == 0;
+  }
 };
 
 enum class DetectorPreset {

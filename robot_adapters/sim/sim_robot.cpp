@@ -44,6 +44,7 @@ search::RobotCapabilities SimRobot::capabilities() {
   for (const auto& o : world_) types.insert(o.type);
   c.detectable_types.assign(types.begin(), types.end());
   c.deterministic = true;
+  c.exact_detector = options_.detector.exact();
   return c;
 }
 

@@ -253,8 +253,9 @@ json write_session_spec(const SessionSpec& spec) {
               {"seed", c.seed},
               {"rater", std::string(kRaterNames.name(c.recognition.rater))},
               {"sample_size", c.prediction.sample_size},
-              {"initial_detection", c.initial_detection},
-              {"confirmations", c.world_model.confirmations}};
+              {"initial_detection", c.initial_detection}};
+  // Absent: chosen by the robot when the session starts (search::choose_confirmations).
+  if (c.world_model.confirmations > 0) out["confirmations"] = c.world_model.confirmations;
   if (!spec.categories.empty()) out["categories"] = spec.categories;
   return out;
 }

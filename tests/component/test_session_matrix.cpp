@@ -25,8 +25,8 @@ TEST_CASE("session matrix, default rater: every run succeeds", "[real][session][
 }
 
 TEST_CASE(
-    "session matrix under the original's detector noise, found objects confirmed: every run "
-    "succeeds, truly, with found objects within 3 cm",
+    "session matrix under the original's detector noise, with the defaults (found objects "
+    "confirmed): every run succeeds, truly, with found objects within 3 cm",
     "[real][session][matrix][sensing]") {
   const test::BundledWorlds bundled(ASR_DATA_DIR);
   std::vector<test::MatrixCell> cells;
@@ -39,9 +39,8 @@ TEST_CASE(
     cells.push_back(c);
   }
   REQUIRE(cells.size() == 40);
-  const auto confirm = [](search::SessionConfig& c) { c.world_model.confirmations = 2; };
   double worst = 0;
-  for (const auto& r : test::run_cells(bundled, cells, confirm)) {
+  for (const auto& r : test::run_cells(bundled, cells)) {
     INFO(r.describe());
     CHECK(r.success());
     CHECK_FALSE(r.false_success());
@@ -52,4 +51,33 @@ TEST_CASE(
                       [](double e) { return e > 0.0; }));
   }
   CHECK(worst < 0.03);
+}
+
+TEST_CASE(
+    "session matrix with false positives at 1 % per detection, with the defaults: no success "
+    "rests on an object the world does not hold there",
+    "[real][session][matrix][sensing]") {
+  const test::BundledWorlds bundled(ASR_DATA_DIR);
+  const auto variants = test::sensing_variants();
+  const auto fp = std::find_if(variants.begin(), variants.end(), [](const test::Sensing& s) {
+    return s.detector.false_positive_rate > 0;
+  });
+  REQUIRE(fp != variants.end());
+  std::vector<test::MatrixCell> cells;
+  for (auto c : test::full_matrix(bundled)) {
+    if (c.rater != search::SessionConfig{}.recognition.rater) continue;
+    c.sensing = *fp;
+    cells.push_back(c);
+  }
+  REQUIRE(cells.size() == 40);
+  for (const auto& r : test::run_cells(bundled, cells)) {
+    INFO(r.describe());
+    CHECK_FALSE(r.false_success());
+  }
+  // The false positives are there to be taken: the seed's world model (one detection is enough)
+  // ends some of the same runs in a false success, or this test says nothing.
+  const auto seed = [](search::SessionConfig& c) { c.world_model.confirmations = 1; };
+  int fooled = 0;
+  for (const auto& r : test::run_cells(bundled, cells, seed)) fooled += r.false_success();
+  CHECK(fooled > 0);
 }

@@ -47,13 +47,42 @@ constexpr double kBreakfastLift = 1.41;
 
 }  // namespace
 
+namespace {
+
+// The oracle: every placement of a missing key that no found object of the key stands near.
+std::vector<scene::ObjectObservation> oracle_poses(
+    const std::vector<scene::ObjectPlacement>& placements,
+    const std::map<ism::MemberKey, int>& missing,
+    const std::vector<scene::ObjectObservation>& found) {
+  std::vector<scene::ObjectObservation> out;
+  for (const auto& p : placements) {
+    if (!missing.count(ism::MemberKey{p.type, p.instance_id})) continue;
+    const bool near_found = std::any_of(found.begin(), found.end(), [&p](const auto& f) {
+      return f.type == p.type && f.instance_id == p.instance_id &&
+             (f.pose.position - p.pose.position).norm() < kWrongFoundM;
+    });
+    if (near_found) continue;
+    scene::ObjectObservation o;
+    o.type = p.type;
+    o.instance_id = p.instance_id;
+    o.pose = p.pose;
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string MatrixResult::describe() const {
   std::ostringstream s;
   s << cell.world << " " << cell.sensing.name << " "
+    << (cell.informant == Informant::Ours ? ""
+                                          : std::string(kInformantNames.name(cell.informant)) + " ")
     << (cell.rater == ism::Rater::Simple ? "simple" : "apo") << " seed " << cell.seed << " start "
     << cell.start << ": " << search::outcome_name(outcome) << (reason.empty() ? "" : " " + reason)
     << ", " << views << " views, " << found << "/" << placed << " objects"
-    << (wrong_found ? ", " + std::to_string(wrong_found) + " wrong" : "");
+    << (wrong_found ? ", " + std::to_string(wrong_found) + " wrong" : "")
+    << (wrong_rested_on ? " (" + std::to_string(wrong_rested_on) + " rested on)" : "");
   if (!missing.empty()) {
     s << " (missing";
     for (const auto& m : missing) s << " " << m;
@@ -146,6 +175,12 @@ MatrixResult BundledWorlds::run(const MatrixCell& cell,
   cfg.seed = cell.seed;
   cfg.recognition.rater = cell.rater;
   if (tune) tune(cfg);
+  if (cell.informant == Informant::Uninformed) cfg.mode = search::SearchMode::Direct;
+  if (cell.informant == Informant::Oracle) {
+    cfg.oracle = [&w](const auto& missing, const auto& found) {
+      return oracle_poses(w.placements, missing, found);
+    };
+  }
   std::vector<search::CategoryModel> categories;
   for (const auto& name : w.categories) {
     const Model& m = models_.at(name);
@@ -156,6 +191,7 @@ MatrixResult BundledWorlds::run(const MatrixCell& cell,
   sim.detector = cell.sensing.detector;
   sim.motion = cell.sensing.motion;
   robot_adapters::SimRobot robot(w.placements, types_, sim, w.starts.at(cell.start), cfg.cost_grid);
+  search::choose_confirmations(cfg.world_model, robot.capabilities());  // as a session does
   search::AsrSession session(std::move(categories), cfg, robot);
   MatrixResult r;
   std::size_t known = 0;
@@ -188,16 +224,30 @@ MatrixResult BundledWorlds::run(const MatrixCell& cell,
     else
       r.missing.push_back(p.type + "/" + p.instance_id);
   }
-  for (const auto& f : found) {
+  const auto from_placement = [&w](const std::string& type, const std::string& id,
+                                   const geometry::Pose& pose) {
     double nearest = std::numeric_limits<double>::infinity();
     for (const auto& p : w.placements) {
-      if (p.type == f.type && p.instance_id == f.instance_id)
-        nearest = std::min(nearest, (p.pose.position - f.pose.position).norm());
+      if (p.type == type && p.instance_id == id)
+        nearest = std::min(nearest, (p.pose.position - pose.position).norm());
     }
+    return nearest;
+  };
+  for (const auto& f : found) {
+    const double nearest = from_placement(f.type, f.instance_id, f.pose);
     if (nearest > kWrongFoundM)
       ++r.wrong_found;
     else
       r.found_error_m.push_back(nearest);
+  }
+  if (r.outcome == search::Outcome::FoundAllObjects) r.wrong_rested_on = r.wrong_found;
+  if (r.outcome == search::Outcome::FoundAllRequiredScenes) {
+    for (const auto& g : session.required_scenes()) {
+      const auto& best = session.scenes().at(g.best_category).best;
+      if (!g.met || !best) continue;
+      for (const auto& o : best->objects)
+        r.wrong_rested_on += from_placement(o.type, o.instance_id, o.pose) > kWrongFoundM;
+    }
   }
   return r;
 }

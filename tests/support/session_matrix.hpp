@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/enum_names.hpp"
 #include "engine/ism/recognizer.hpp"
 #include "engine/prediction/pose_predictor.hpp"
 #include "engine/search/asr_session.hpp"
@@ -31,12 +32,22 @@ struct Sensing {
   robot_adapters::MotionModel motion;
 };
 
+// Who tells the planner where to look: our recognition and prediction; an oracle that knows
+// where the missing objects are (the planner's lower bound); nobody (uninformed search alone).
+enum class Informant { Ours, Oracle, Uninformed };
+inline constexpr EnumNames<Informant, 3> kInformantNames{{{
+    {Informant::Ours, "ours"},
+    {Informant::Oracle, "oracle"},
+    {Informant::Uninformed, "uninformed"},
+}}};
+
 struct MatrixCell {
   std::string world;
   ism::Rater rater = ism::Rater::Apo;
   std::uint64_t seed = 1;
   std::size_t start = 0;
   Sensing sensing;
+  Informant informant = Informant::Ours;
 };
 
 struct MatrixResult {
@@ -54,12 +65,16 @@ struct MatrixResult {
   // invalid pose taken for the object).
   std::vector<double> found_error_m;
   std::size_t wrong_found = 0;
+  // Of those, the ones the success rests on: with every object found, all of them; with the
+  // required scenes, the objects matched in each met group's best instance. A wrong object
+  // elsewhere (a false positive beside a scene that holds without it) leaves the success true.
+  std::size_t wrong_rested_on = 0;
   bool success() const {
     return outcome == search::Outcome::FoundAllObjects ||
            outcome == search::Outcome::FoundAllRequiredScenes;
   }
   // A success that rests on an object the world does not hold there.
-  bool false_success() const { return success() && wrong_found > 0; }
+  bool false_success() const { return success() && wrong_rested_on > 0; }
   std::string describe() const;  // "world rater seed N start K: outcome reason, V views, F/P"
 };
 

@@ -160,3 +160,55 @@ TEST_CASE(
   CHECK(seed.found_count({"Cup", "1"}) == 1);
   CHECK(seed.unconfirmed().empty());
 }
+
+TEST_CASE(
+    "unconfirmed objects remember where the robot stood when they were seen, and dropping them "
+    "drops only them",
+    "[world_model]") {
+  WorldModelParameters p;
+  p.confirmations = 2;
+  WorldModel wm(p);
+  scene::Demonstration demo;
+  demo.snapshots.push_back({at("Cup", 0.0), at("Plate", 1.0)});
+  wm.expect_from(demo);
+  const robot::RobotConfiguration there{1.0, 2.0, 0.5, 0.1, -0.3};
+  const auto nowhere = [](const std::string&, const Pose&) { return false; };
+  wm.begin_view(there);
+  wm.add_detection(at("Cup", 0.0));
+  wm.add_detection(at("Plate", 1.0));
+  wm.end_view({"Cup", "Plate"}, nowhere);
+  wm.begin_view({});
+  wm.add_detection(at("Cup", 0.004));  // the cup is confirmed
+  wm.end_view({"Cup"}, nowhere);
+  auto open = wm.unconfirmed();
+  REQUIRE(open.size() == 1);
+  CHECK(open[0].key.type == "Plate");
+  CHECK(open[0].seen_from.x == 1.0);
+  CHECK(open[0].seen_from.tilt == -0.3);
+  CHECK_FALSE(open[0].looked_again);
+  wm.mark_looked_again(open[0]);
+  CHECK(wm.unconfirmed().at(0).looked_again);
+  CHECK(wm.drop_unconfirmed() == 1);
+  CHECK(wm.found_count({"Cup", "1"}) == 1);
+  CHECK(wm.missing() == std::map<ism::MemberKey, int>{{{"Plate", "1"}, 1}});
+  CHECK(wm.drop_unconfirmed() == 0);
+}
+
+TEST_CASE(
+    "confirmations left to the robot: one for an exact detector, two for one that errs, and a "
+    "number chosen stays",
+    "[world_model]") {
+  RobotCapabilities exact, erring;
+  exact.exact_detector = true;
+  WorldModelParameters p;
+  REQUIRE(p.confirmations == 0);
+  choose_confirmations(p, exact);
+  CHECK(p.confirmations == 1);
+  WorldModelParameters q;
+  choose_confirmations(q, erring);
+  CHECK(q.confirmations == 2);
+  WorldModelParameters chosen;
+  chosen.confirmations = 3;
+  choose_confirmations(chosen, exact);
+  CHECK(chosen.confirmations == 3);
+}

@@ -103,6 +103,10 @@ TEST_CASE("capabilities and move results round-trip, bad fields are named", "[pr
   CHECK(back.base_speed_m_s == 0.5);
   CHECK(back.detectable_types == c.detectable_types);
   CHECK_FALSE(back.deterministic);  // a robot elsewhere is never replayed by repetition
+  CHECK_FALSE(back.exact_detector);
+  c.exact_detector = true;
+  CHECK(rp::read_capabilities(rp::write_capabilities(c)).exact_detector);
+  c.exact_detector = false;
 
   json j = rp::write_capabilities(c);
   j["protocol_version"] = 2;
@@ -113,6 +117,11 @@ TEST_CASE("capabilities and move results round-trip, bad fields are named", "[pr
   j = rp::write_capabilities(c);
   j["speeds"]["warp"] = 9;
   CHECK(pointer_of([&] { rp::read_capabilities(j); }) == "/speeds/warp");
+  j = rp::write_capabilities(c);
+  j["exact_detector"] = "yes";
+  CHECK(pointer_of([&] { rp::read_capabilities(j); }) == "/exact_detector");
+  j.erase("exact_detector");  // optional: a robot that does not say is not exact
+  CHECK_FALSE(rp::read_capabilities(j).exact_detector);
 
   search::MoveResult m{false, {1, 2, 0.5, 0.1, -0.2}, 3.5, "blocked"};
   const auto mb = rp::read_move_result(rp::write_move_result(m));

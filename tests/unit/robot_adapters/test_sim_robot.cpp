@@ -131,6 +131,18 @@ TEST_CASE("the original's detector: 5 mm and 0.02 rad of noise, 1 % invalid pose
   CHECK(std::sqrt(sum2 / n / 3) == Approx(0.005).epsilon(0.05));
   CHECK(invalid / 4000.0 == Approx(0.01 * 0.95).margin(0.005));  // 0.2·U: a few land close
   CHECK(n + invalid == 4000);                                    // nothing missed, nothing invented
+  // A detector that errs says so: sessions then confirm what it finds.
+  CHECK_FALSE(sim.capabilities().exact_detector);
+  SimOptions misses_only;
+  misses_only.detector.miss_probability = 0.5;  // misses put nothing wrong among found objects
+  CHECK(SimRobot({box_ahead()}, box_type(0.02), misses_only, {0, 0, 0, 0, 0})
+            .capabilities()
+            .exact_detector);
+  SimOptions false_positives;
+  false_positives.detector.false_positive_rate = 0.01;
+  CHECK_FALSE(SimRobot({box_ahead()}, box_type(0.02), false_positives, {0, 0, 0, 0, 0})
+                  .capabilities()
+                  .exact_detector);
 }
 
 TEST_CASE("misses grow towards the edge of the view, and ranges are per type", "[sim]") {
