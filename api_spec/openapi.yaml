@@ -3387,7 +3387,7 @@ components:
         request is seeded by the session's seed: the same seed, the same errors.
       additionalProperties: false
       properties:
-        preset: {type: string, enum: [perfect, original], default: perfect}
+        preset: {type: string, enum: [perfect, original], default: original}
         position_noise_m: {type: number, minimum: 0, maximum: 0.5, description: σ per axis}
         orientation_noise_rad: {type: number, minimum: 0, maximum: 1, description: σ of each of three small rotations}
         invalid_pose_probability:

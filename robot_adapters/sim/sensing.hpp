@@ -44,7 +44,7 @@ inline constexpr EnumNames<DetectorPreset, 2> kDetectorPresetNames{{{
 DetectorModel detector_preset(DetectorPreset preset);
 // What a session's simulated robot detects with when its request names no preset (chosen by
 // bench_session_matrix, docs/PERFORMANCE.md).
-inline constexpr DetectorPreset kDefaultDetectorPreset = DetectorPreset::Perfect;
+inline constexpr DetectorPreset kDefaultDetectorPreset = DetectorPreset::Original;
 
 struct MotionModel {
   double base_position_noise_m = 0.0;       // σ per axis of where the base stops

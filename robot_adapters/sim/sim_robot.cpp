@@ -89,9 +89,14 @@ search::MoveResult SimRobot::move_to(const robot::RobotConfiguration& goal) {
   std::normal_distribution<double> gauss(0.0, 1.0);
   const double ex = gauss(errors_), ey = gauss(errors_), et = gauss(errors_);
   const double ep = gauss(errors_), el = gauss(errors_);
-  target.x += m.base_position_noise_m * ex;
-  target.y += m.base_position_noise_m * ey;
-  target.theta = geometry::wrap_angle(target.theta + m.base_orientation_noise_rad * et);
+  // A base that is not asked to move stays where it is (only the head turns).
+  const bool base_moves = std::hypot(goal.x - current_.x, goal.y - current_.y) > 1e-6 ||
+                          std::abs(geometry::wrap_angle(goal.theta - current_.theta)) > 1e-9;
+  if (base_moves) {
+    target.x += m.base_position_noise_m * ex;
+    target.y += m.base_position_noise_m * ey;
+    target.theta = geometry::wrap_angle(target.theta + m.base_orientation_noise_rad * et);
+  }
   target.pan = std::clamp(target.pan + m.ptu_noise_rad * ep, options_.robot.pan_min_rad,
                           options_.robot.pan_max_rad);
   target.tilt = std::clamp(target.tilt + m.ptu_noise_rad * el, options_.robot.tilt_min_rad,

@@ -268,10 +268,10 @@ TEST_CASE("sessions: http + sim-robot, external + a client, and sim reach the sa
   const auto over_http = run_session(s, session_request(http_robot(robot.url()), 25));
   // external: this test is the client, forwarding each command to a second sim-robot.
   SimRobotProcess robot2(db, "story_1", kStart, 3);
-  // The client tells the session what robot it forwards to (its detector is exact: no
-  // confirmations, as for the other two).
+  // The client tells the session what robot it forwards to: its detector errs (the sim's
+  // default), so the session confirms what it finds, as the other two do.
   const json caps = http_request(robot2.port(), "GET", "/capabilities").json();
-  REQUIRE(caps["exact_detector"] == true);
+  REQUIRE(caps["exact_detector"] == false);
   const auto c =
       s.post_json("/v1/sessions",
                   session_request({{"adapter", "external"}, {"capabilities", caps}}, 25).dump());

@@ -101,7 +101,9 @@ def main():
         spawn(["roscore", "-p", str(master)])
         started(procs[-1], "started core service", 60)
         sim_port = started(spawn([args.server, "sim-robot", "--db", db, "--environment", "story_1", "--port", "0",
-                                  "--start", ",".join(map(str, START)), "--seed", "3"]), "listening on")
+                                  "--start", ",".join(map(str, START)), "--seed", "3",
+                                  # exact detections: this test follows poses through ROS and back
+                                  "--detector", "perfect"]), "listening on")
         sim = "http://127.0.0.1:%d" % sim_port
         standins = os.path.join(args.source, "tests/ros1/standins.py")
         for node in ("move_base", "ptu", "detector"):  # a goal takes 1.2 s: longer than the bridge waits

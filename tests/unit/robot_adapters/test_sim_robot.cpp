@@ -214,6 +214,13 @@ TEST_CASE("motion noise: the robot stops near its goal and says where", "[sim]")
     CHECK(std::abs(m.configuration.pan - goal.pan) < 0.06);
   }
   CHECK(std::sqrt(sum2 / 1000) == Approx(0.03).epsilon(0.15));
+  // Only the head asked to turn: the base stays exactly where it stood.
+  auto head_only = a.state().configuration;
+  head_only.pan += 0.05;
+  const auto turned = a.move_to(head_only).configuration;
+  CHECK(turned.x == head_only.x);
+  CHECK(turned.theta == head_only.theta);
+  CHECK(std::abs(turned.pan - head_only.pan) < 0.06);
 }
 
 TEST_CASE("detector and motion settings outside their range are refused by name", "[sim]") {
