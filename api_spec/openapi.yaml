@@ -3521,9 +3521,9 @@ components:
             With 2 the session searches an object found once again wherever a view sees it and
             looks at the unconfirmed ones before it ends in success (from where each was first
             seen when no view of them is planned); one that a view searched for and should have
-            seen but did not detect, or that is still unconfirmed after that, is dropped (a false
-            positive or a wrong pose) and its key searched again: a success never rests on an
-            unconfirmed object (docs/PERFORMANCE.md "Under realistic sensing").
+            seen but did not detect is dropped (a false positive or a wrong pose); one still
+            unconfirmed after that is set aside until one more detection at its place confirms
+            it, and its key is searched again: a success never rests on an unconfirmed object (docs/PERFORMANCE.md "Under realistic sensing").
         initial_detection:
           type: boolean
           default: true

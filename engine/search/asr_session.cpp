@@ -255,7 +255,7 @@ bool AsrSession::should_see(const Pose& view, const std::string& type, const Pos
 std::optional<State> AsrSession::confirm_found() {
   if (config_.world_model.confirmations <= 1) return std::nullopt;
   world_.drop_redundant();
-  if (confirm_stalls_ >= kConfirmStalls && drop_unconfirmed("looked at in vain"))
+  if (confirm_stalls_ >= kConfirmStalls && set_aside_unconfirmed("looked at in vain"))
     return State::SceneRecognition;
   const auto open = world_.unconfirmed();
   if (open.empty()) return std::nullopt;
@@ -283,16 +283,16 @@ State AsrSession::look_again() {
     visiting_for_direct_ = false;
     return State::MoveRobotToView;
   }
-  drop_unconfirmed("not seen again");
+  set_aside_unconfirmed("not seen again");
   return State::SceneRecognition;
 }
 
-bool AsrSession::drop_unconfirmed(const std::string& why) {
+bool AsrSession::set_aside_unconfirmed(const std::string& why) {
   confirm_stalls_ = 0;
-  const std::size_t n = world_.drop_unconfirmed();
+  const std::size_t n = world_.suspend_unconfirmed();
   if (n > 0)
-    emit(EventKind::Prediction,
-         std::to_string(n) + " unconfirmed found objects dropped (" + why + "): searched again");
+    emit(EventKind::Prediction, std::to_string(n) + " unconfirmed found objects set aside (" + why +
+                                    "): searched again, one more detection there confirms them");
   return n > 0;
 }
 

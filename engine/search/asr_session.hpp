@@ -282,10 +282,11 @@ class AsrSession {
   // them, or a recognition without those dropped), or none when they are confirmed.
   std::optional<State> confirm_found();
   // With no view planned to confirm them: back to where an unconfirmed object was first seen, or,
-  // once each was looked at from there, the unconfirmed ones dropped.
+  // once each was looked at from there, the unconfirmed ones set aside.
   State look_again();
-  // Drops the unconfirmed found objects (their keys are missing again); whether there were any.
-  bool drop_unconfirmed(const std::string& why);
+  // Sets the unconfirmed found objects aside (WorldModel::suspend_unconfirmed: their keys are
+  // missing again, one more detection confirms them); whether there were any.
+  bool set_aside_unconfirmed(const std::string& why);
   bool oracle_prediction();  // the cloud from SessionConfig::oracle; whether it holds any
   // Whether the view `view` should have seen an object of `type` at `pose` (its whole box).
   bool should_see(const geometry::Pose& view, const std::string& type,
@@ -318,7 +319,7 @@ class AsrSession {
   // Confirming the found objects before a success (WorldModelParameters::confirmations): the
   // cloud holds them, views that change nothing count, and after kConfirmStalls of those (or
   // with no view left to plan, after looking again from where each was seen) the unconfirmed
-  // ones are dropped: a success never rests on them.
+  // ones are set aside: a success never rests on them.
   static constexpr int kConfirmStalls = 3;
   bool confirming_ = false;
   int confirm_stalls_ = 0;

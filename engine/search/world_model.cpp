@@ -41,9 +41,10 @@ bool WorldModel::add_detection(const scene::ObjectObservation& d) {
     nearest->pose = geometry::Pose(p, mean.normalized());
     ++nearest->count;
     nearest->touched = true;
+    nearest->suspended = false;
     if (nearest->count == params_.confirmations) confirmed_in_view_ = true;
   } else {
-    hyps.push_back(Hypothesis{d.pose, 1, 0, true, view_from_, false});
+    hyps.push_back(Hypothesis{d.pose, 1, 0, true, view_from_, false, false});
   }
   return found_count(key) > before;
 }
@@ -75,6 +76,10 @@ bool WorldModel::end_view(
   return dropped || confirmed_in_view_;
 }
 
+bool WorldModel::counts_as_found(const Hypothesis& h) const {
+  return !h.suspended && h.count >= params_.min_count;
+}
+
 bool WorldModel::confirmed(const Hypothesis& h) const {
   return h.count >= params_.confirmations;
 }
@@ -91,7 +96,7 @@ std::vector<Unconfirmed> WorldModel::unconfirmed() const {
     const int wanted = e == expected_.end() ? 1 : e->second;
     if (confirmed_count(hyps) >= wanted) continue;
     for (const auto& h : hyps) {
-      if (h.count >= params_.min_count && !confirmed(h))
+      if (counts_as_found(h) && !confirmed(h))
         out.push_back({key, h.pose, h.seen_from, h.looked_again});
     }
   }
@@ -108,15 +113,16 @@ void WorldModel::drop_redundant() {
   }
 }
 
-std::size_t WorldModel::drop_unconfirmed() {
+std::size_t WorldModel::suspend_unconfirmed() {
   std::size_t n = 0;
   for (const auto& u : unconfirmed()) {
-    auto& hyps = hypotheses_.at(u.key);
-    const auto before = hyps.size();
-    std::erase_if(hyps, [&](const Hypothesis& h) {
-      return !confirmed(h) && (h.pose.position - u.pose.position).norm() < 1e-9;
-    });
-    n += before - hyps.size();
+    for (auto& h : hypotheses_.at(u.key)) {
+      if (!h.suspended && !confirmed(h) && (h.pose.position - u.pose.position).norm() < 1e-9) {
+        h.suspended = true;
+        h.looked_again = false;  // found again later, it may be looked at again
+        ++n;
+      }
+    }
   }
   return n;
 }
@@ -132,14 +138,14 @@ int WorldModel::found_count(const ism::MemberKey& key) const {
   if (it == hypotheses_.end()) return 0;
   return static_cast<int>(
       std::count_if(it->second.begin(), it->second.end(),
-                    [&](const Hypothesis& h) { return h.count >= params_.min_count; }));
+                    [this](const Hypothesis& h) { return counts_as_found(h); }));
 }
 
 std::vector<scene::ObjectObservation> WorldModel::found_objects() const {
   std::vector<scene::ObjectObservation> out;
   for (const auto& [key, hyps] : hypotheses_) {
     for (const auto& h : hyps) {
-      if (h.count < params_.min_count) continue;
+      if (!counts_as_found(h)) continue;
       scene::ObjectObservation o;
       o.type = key.type;
       o.instance_id = key.instance_id;

@@ -43,6 +43,9 @@ struct Hypothesis {
   bool touched = false;  // detected in the view being recorded
   robot::RobotConfiguration seen_from;  // where the robot stood when it was first detected
   bool looked_again = false;            // the robot went back there to confirm it
+  // Not confirmed where the robot could look again: not found (its key is searched again), but
+  // its detections stay, so that one more detection here confirms it.
+  bool suspended = false;
 };
 
 // A found object not yet detected `confirmations` times.
@@ -86,8 +89,8 @@ class WorldModel {
   // Drops the unconfirmed hypotheses of keys that the confirmed ones already fill (a second
   // "cup" where a confirmed cup stands is a false positive or a wrong pose).
   void drop_redundant();
-  // Drops every hypothesis unconfirmed() lists; returns how many.
-  std::size_t drop_unconfirmed();
+  // Suspends every hypothesis unconfirmed() lists (see Hypothesis::suspended); returns how many.
+  std::size_t suspend_unconfirmed();
   // Marks an unconfirmed hypothesis (as unconfirmed() gave it) as looked at again from where it
   // was first seen.
   void mark_looked_again(const Unconfirmed& u);
@@ -107,6 +110,7 @@ class WorldModel {
                                             const std::vector<std::string>& types) const;
 
  private:
+  bool counts_as_found(const Hypothesis& h) const;
   bool confirmed(const Hypothesis& h) const;
   int confirmed_count(const std::vector<Hypothesis>& hyps) const;
 

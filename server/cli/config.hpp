@@ -58,8 +58,8 @@ struct SimRobotConfig {
   std::uint64_t seed = 1;
   double time_scale = 0.0;
   // The detector's errors: a preset, then the values given override it (sensing.hpp).
-  std::string detector{robot_adapters::kDetectorPresetNames.name(
-      robot_adapters::kDefaultDetectorPreset)};
+  std::string detector{
+      robot_adapters::kDetectorPresetNames.name(robot_adapters::kDefaultDetectorPreset)};
   std::optional<double> position_noise_m, orientation_noise_rad, invalid_pose_probability,
       miss_probability, edge_miss_probability, false_positive_rate;
   double base_position_noise_m = 0.0, base_orientation_noise_rad = 0.0, ptu_noise_rad = 0.0;

@@ -162,8 +162,9 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "unconfirmed objects remember where the robot stood when they were seen, and dropping them "
-    "drops only them",
+    "unconfirmed objects remember where the robot stood when they were seen, and set aside they "
+    "are "
+    "missing until one more detection there confirms them",
     "[world_model]") {
   WorldModelParameters p;
   p.confirmations = 2;
@@ -188,10 +189,19 @@ TEST_CASE(
   CHECK_FALSE(open[0].looked_again);
   wm.mark_looked_again(open[0]);
   CHECK(wm.unconfirmed().at(0).looked_again);
-  CHECK(wm.drop_unconfirmed() == 1);
+  CHECK(wm.suspend_unconfirmed() == 1);
   CHECK(wm.found_count({"Cup", "1"}) == 1);
   CHECK(wm.missing() == std::map<ism::MemberKey, int>{{{"Plate", "1"}, 1}});
-  CHECK(wm.drop_unconfirmed() == 0);
+  CHECK(wm.unconfirmed().empty());
+  CHECK(wm.found_objects().size() == 1);
+  CHECK(wm.suspend_unconfirmed() == 0);
+  // Seen there once more, much later: the two detections confirm it.
+  wm.begin_view({});
+  CHECK(wm.add_detection(at("Plate", 1.003)));
+  wm.end_view({"Plate"}, nowhere);
+  CHECK(wm.missing().empty());
+  CHECK(wm.unconfirmed().empty());
+  CHECK(wm.found_objects().size() == 2);
 }
 
 TEST_CASE(
