@@ -28,6 +28,19 @@ std::optional<SessionState> read_state(const json& state, const char* suspended_
   }
 }
 
+// A spec written before version 3 ran with the defaults of its time: a sim robot that named no
+// detector detected exactly, and one detection confirmed a found object. Today's defaults (the
+// original's detector, confirmations chosen by the robot) would rebuild another session.
+json with_legacy_defaults(json spec) {
+  if (!spec.is_object()) return spec;
+  auto robot = spec.find("robot");
+  if (robot != spec.end() && robot->is_object() && robot->value("adapter", "") == "sim" &&
+      !robot->contains("detector"))
+    (*robot)["detector"] = {{"preset", "perfect"}};
+  if (!spec.contains("confirmations")) spec["confirmations"] = 1;
+  return spec;
+}
+
 }  // namespace
 
 std::string write_session_record(const SessionRecord& r) {
@@ -43,15 +56,17 @@ std::optional<SessionRecord> read_session_record(const storage::SessionRow& row)
   const json record = parsed(row.summary);
   const int version = version_of(record);
   try {
-    if (version == kSessionRecordVersion) {
-      SessionRecord r{read_session_spec(record.at("spec")), std::nullopt};
+    if (version == kSessionRecordVersion || version == 2) {
+      const json& spec = record.at("spec");
+      SessionRecord r{read_session_spec(version == 2 ? with_legacy_defaults(spec) : spec),
+                      std::nullopt};
       if (record.contains("state") && record["state"].is_object())
         r.state = read_state(record["state"], "suspended");
       return r;
     }
     // Version 1 (the resource without its process fields, in which `resumable` was
     // `suspended`) and rows without a record: the spec is the request.
-    SessionRecord r{read_session_spec(parsed(row.request)), std::nullopt};
+    SessionRecord r{read_session_spec(with_legacy_defaults(parsed(row.request))), std::nullopt};
     if (version == 1) r.state = read_state(record, "resumable");
     return r;
   } catch (const InvalidArgument&) {

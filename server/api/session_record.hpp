@@ -14,7 +14,7 @@
 
 namespace asr::server {
 
-constexpr int kSessionRecordVersion = 2;
+constexpr int kSessionRecordVersion = 3;
 
 std::string write_session_record(const SessionRecord& record);
 // The record of a row in any version; nullopt when not even the spec can be read.

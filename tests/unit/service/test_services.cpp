@@ -201,9 +201,10 @@ TEST_CASE(
   test::TempDir dir;
   storage::Database db(dir.file("asr.sqlite"));
   import_story(db);
+  // As a server of version 1 ran it: the sim detected exactly, one detection was enough.
   const std::string request =
-      R"({"environment":"story_1","robot":{"adapter":"sim","start":{"x":0,"y":0,"theta":0}},)"
-      R"("limits":{"max_views":3},"seed":5})";
+      R"({"environment":"story_1","robot":{"adapter":"sim","start":{"x":0,"y":0,"theta":0},)"
+      R"("detector":{"preset":"perfect"}},"limits":{"max_views":3},"seed":5,"confirmations":1})";
   std::string v1_id, v0_id, live;
   {
     RecognizerCache recognizers;
@@ -249,6 +250,41 @@ TEST_CASE(
   CHECK(replayed_text(rebuilt) == replayed_text(sessions.summary(v1_id).state));
   CHECK(rebuilt.statistics.compute_ms.size() > 1);
   CHECK(sessions.step(v1_id).state.steps == 6);
+}
+
+TEST_CASE(
+    "a record written before version 3 keeps the defaults it ran with: an exact sim detector and "
+    "one confirmation",
+    "[service]") {
+  const std::string request =
+      R"({"environment":"e","robot":{"adapter":"sim","start":{"x":0,"y":0,"theta":0}}})";
+  storage::SessionRow row;
+  row.request = request;
+  row.summary = "{}";
+  const auto old = read_session_record(row);
+  REQUIRE(old);
+  CHECK(old->spec.robot.detector.exact());
+  CHECK(old->spec.config.world_model.confirmations == 1);
+  // Version 2, the spec as its server wrote it (no detector then, no confirmations).
+  nlohmann::json spec = write_session_spec(read_session_spec(nlohmann::json::parse(request)));
+  spec["robot"].erase("detector");
+  spec.erase("confirmations");
+  row.summary = nlohmann::json{{"record_version", 2}, {"spec", spec}, {"state", nullptr}}.dump();
+  const auto v2 = read_session_record(row);
+  REQUIRE(v2);
+  CHECK(v2->spec.robot.detector.exact());
+  CHECK(v2->spec.config.world_model.confirmations == 1);
+  CHECK_FALSE(session_record_is_current(row));
+  // Today's request: the original's detector, confirmations left to the robot.
+  const SessionSpec now = read_session_spec(nlohmann::json::parse(request));
+  CHECK_FALSE(now.robot.detector.exact());
+  CHECK(now.config.world_model.confirmations == 0);
+  row.summary = write_session_record({now, std::nullopt});
+  CHECK(session_record_is_current(row));
+  const auto current = read_session_record(row);
+  REQUIRE(current);
+  CHECK_FALSE(current->spec.robot.detector.exact());
+  CHECK(current->spec.config.world_model.confirmations == 0);
 }
 
 TEST_CASE("a session spec reads back from its written form, for every robot adapter", "[service]") {
