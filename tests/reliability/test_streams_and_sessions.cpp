@@ -181,3 +181,32 @@ TEST_CASE(
   CHECK(s.get("/v1/sessions").json()["sessions"].empty());  // nothing stored half-way
   CHECK(alive(s.pid()));
 }
+
+TEST_CASE(
+    "crafted robot capabilities: 2,000 external sessions claiming an exact detector in every "
+    "wrong shape are each one 4xx naming the field, and nothing is stored",
+    "[http][reliability][hostile]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir)});
+  json caps = {{"protocol_version", 1}, {"name", "crafted"}};
+  // (null is not among them: an optional field that is null reads as absent, codec/json_fields)
+  std::vector<json> crafted;
+  for (const char* text : {R"("yes")", "1", "1e308", "[true]", R"({"exact": true})"})
+    crafted.push_back(json::parse(text));
+  crafted.push_back(std::string(100000, 't'));
+  const auto t0 = Clock::now();
+  for (int i = 0; i < 2000; ++i) {
+    json r = story_session_request(3);
+    caps["exact_detector"] = crafted[i % crafted.size()];
+    r["robot"] = {{"adapter", "external"}, {"capabilities", caps}};
+    const auto a = s.post_json("/v1/sessions", r.dump());
+    INFO(i << ": " << a.body.substr(0, 300));
+    REQUIRE(a.status == 422);
+    CHECK(a.body.size() < 2000);  // a 100 kB value is never echoed
+    CHECK(a.json()["pointer"] == "/robot/capabilities/exact_detector");
+    if (i % 200 == 0) CHECK(http_get_within(s.port(), "/livez", 2000).status == 200);
+  }
+  CHECK(Clock::now() - t0 < std::chrono::minutes(3));
+  CHECK(s.get("/v1/sessions").json()["sessions"].empty());
+  CHECK(alive(s.pid()));
+}
