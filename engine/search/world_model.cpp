@@ -89,16 +89,24 @@ int WorldModel::confirmed_count(const std::vector<Hypothesis>& hyps) const {
                                         [this](const Hypothesis& h) { return confirmed(h); }));
 }
 
-std::vector<Unconfirmed> WorldModel::unconfirmed() const {
-  std::vector<Unconfirmed> out;
+std::vector<std::pair<ism::MemberKey, std::size_t>> WorldModel::unconfirmed_indices() const {
+  std::vector<std::pair<ism::MemberKey, std::size_t>> out;
   for (const auto& [key, hyps] : hypotheses_) {
     const auto e = expected_.find(key);
     const int wanted = e == expected_.end() ? 1 : e->second;
     if (confirmed_count(hyps) >= wanted) continue;
-    for (const auto& h : hyps) {
-      if (counts_as_found(h) && !confirmed(h))
-        out.push_back({key, h.pose, h.seen_from, h.looked_again});
+    for (std::size_t i = 0; i < hyps.size(); ++i) {
+      if (counts_as_found(hyps[i]) && !confirmed(hyps[i])) out.emplace_back(key, i);
     }
+  }
+  return out;
+}
+
+std::vector<Unconfirmed> WorldModel::unconfirmed() const {
+  std::vector<Unconfirmed> out;
+  for (const auto& [key, i] : unconfirmed_indices()) {
+    const Hypothesis& h = hypotheses_.at(key)[i];
+    out.push_back({key, h.pose, h.seen_from, h.looked_again});
   }
   return out;
 }
@@ -114,17 +122,13 @@ void WorldModel::drop_redundant() {
 }
 
 std::size_t WorldModel::suspend_unconfirmed() {
-  std::size_t n = 0;
-  for (const auto& u : unconfirmed()) {
-    for (auto& h : hypotheses_.at(u.key)) {
-      if (!h.suspended && !confirmed(h) && (h.pose.position - u.pose.position).norm() < 1e-9) {
-        h.suspended = true;
-        h.looked_again = false;  // found again later, it may be looked at again
-        ++n;
-      }
-    }
+  const auto open = unconfirmed_indices();
+  for (const auto& [key, i] : open) {
+    Hypothesis& h = hypotheses_.at(key)[i];
+    h.suspended = true;
+    h.looked_again = false;  // found again later, it may be looked at again
   }
-  return n;
+  return open.size();
 }
 
 void WorldModel::mark_looked_again(const Unconfirmed& u) {

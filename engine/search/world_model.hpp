@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/geometry/pose.hpp"
@@ -111,6 +112,8 @@ class WorldModel {
 
  private:
   bool counts_as_found(const Hypothesis& h) const;
+  // The hypotheses unconfirmed() lists, as (key, index into its hypotheses).
+  std::vector<std::pair<ism::MemberKey, std::size_t>> unconfirmed_indices() const;
   bool confirmed(const Hypothesis& h) const;
   int confirmed_count(const std::vector<Hypothesis>& hyps) const;
 
