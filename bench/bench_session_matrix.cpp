@@ -6,7 +6,8 @@
 // each world model.
 // Usage: bench_session_matrix [DATA_DIR] [WORLD [SEED]]   (only that world's / seed's cells)
 // ASR_BENCH_INFORMANTS_ONLY=1 prints the table of our search beside the oracle's alone;
-// ASR_BENCH_SENSING_ONLY=1 prints the sensing tables alone (=24: those of world models 2 and 4).
+// ASR_BENCH_SENSING_ONLY=1 prints the sensing tables alone (=2: that of world model 2);
+// ASR_BENCH_EVERY_RUN=1 lists each run of them.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -84,8 +85,10 @@ void print_sensing(const test::BundledWorlds& bundled, const std::vector<test::M
   }
   std::map<std::pair<std::string, std::string>, Row> rows;
   std::vector<std::string> failures;
+  const bool every_run = std::getenv("ASR_BENCH_EVERY_RUN") != nullptr;
   for (const auto& r : test::run_cells(bundled, cells, tune)) {
     rows[{r.cell.world, r.cell.sensing.name}].add(r);
+    if (every_run) std::printf("run %s (%s)\n", r.describe().c_str(), r.cell.sensing.name.c_str());
     if (!r.success() || r.false_success()) failures.push_back(r.describe());
   }
   std::printf(

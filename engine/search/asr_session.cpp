@@ -267,22 +267,64 @@ std::optional<State> AsrSession::confirm_found() {
   return State::NextBestViewCalc;
 }
 
-State AsrSession::look_again() {
-  for (const auto& u : world_.unconfirmed()) {
+int AsrSession::unconfirmed_seen(const Pose& view, const std::vector<Unconfirmed>& open) const {
+  return static_cast<int>(std::count_if(open.begin(), open.end(), [&](const Unconfirmed& u) {
+    return should_see(view, u.key.type, u.pose);
+  }));
+}
+
+bool AsrSession::looks_back_at(const robot::RobotConfiguration& from, const Pose& view,
+                               const Unconfirmed& u) const {
+  const auto& s = u.seen_from;
+  const bool seen_there = s.x == from.x && s.y == from.y && s.theta == from.theta &&
+                          s.pan == from.pan && s.tilt == from.tilt;
+  return seen_there || should_see(view, u.key.type, u.pose);
+}
+
+std::optional<AsrSession::LookBack> AsrSession::best_look_back(
+    const std::vector<Unconfirmed>& open) const {
+  std::optional<LookBack> best;
+  double best_distance = 0.0;
+  const auto here = robot_.state().configuration;
+  for (const auto& u : open) {
     if (u.looked_again) continue;
-    world_.mark_looked_again(u);
-    nbv::NbvResult back;
-    back.status = nbv::NbvStatus::Found;
-    back.configuration = u.seen_from;
-    back.view = robot::view_pose(config_.nbv.robot, u.seen_from);
-    back.object_types = {u.key.type};
-    EventDetails d = view_details(back);
-    emit(EventKind::View, "no view planned: back to where " + u.key.type + " was seen",
-         std::move(d));
-    planned_ = back;
-    visiting_for_direct_ = false;
-    return State::MoveRobotToView;
+    const Pose view = robot::view_pose(config_.nbv.robot, u.seen_from);
+    const int sees = static_cast<int>(std::count_if(open.begin(), open.end(), [&](const auto& o) {
+      return looks_back_at(u.seen_from, view, o);
+    }));
+    const double distance = std::hypot(u.seen_from.x - here.x, u.seen_from.y - here.y);
+    if (!best || sees > best->sees || (sees == best->sees && distance < best_distance)) {
+      best = LookBack{u.seen_from, view, sees};
+      best_distance = distance;
+    }
   }
+  return best;
+}
+
+State AsrSession::look_back(const LookBack& back, const std::string& why) {
+  nbv::NbvResult res;
+  for (const auto& u : world_.unconfirmed()) {
+    if (!looks_back_at(back.from, back.view, u)) continue;
+    world_.mark_looked_again(u);
+    if (std::find(res.object_types.begin(), res.object_types.end(), u.key.type) ==
+        res.object_types.end())
+      res.object_types.push_back(u.key.type);
+  }
+  res.status = nbv::NbvStatus::Found;
+  res.configuration = back.from;
+  res.view = back.view;
+  EventDetails d = view_details(res);
+  emit(EventKind::View,
+       why + ": back to where " + std::to_string(back.sees) + " unconfirmed objects were seen",
+       std::move(d));
+  planned_ = res;
+  visiting_for_direct_ = false;
+  return State::MoveRobotToView;
+}
+
+State AsrSession::look_again() {
+  if (const auto back = best_look_back(world_.unconfirmed()))
+    return look_back(*back, "no view planned");
   set_aside_unconfirmed("not seen again");
   return State::SceneRecognition;
 }
@@ -551,6 +593,14 @@ State AsrSession::next_best_view_calc() {
     emit(EventKind::View, "no next best view: " + why_no_view(res));
     if (confirming_) return look_again();
     return State::ObjectPosePrediction;
+  }
+  if (confirming_) {
+    // A confirmation goes where it sees the most unconfirmed objects: the planned view, or a
+    // place one of them was found from when that sees more.
+    const auto open = world_.unconfirmed();
+    const auto back = best_look_back(open);
+    if (back && back->sees > unconfirmed_seen(res.view, open))
+      return look_back(*back, "the planned view sees fewer");
   }
   // A confirmation searches the objects again where they were found.
   const auto remaining =

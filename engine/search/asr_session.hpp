@@ -284,6 +284,23 @@ class AsrSession {
   // With no view planned to confirm them: back to where an unconfirmed object was first seen, or,
   // once each was looked at from there, the unconfirmed ones set aside.
   State look_again();
+  // A place an unconfirmed object was first seen from, its view, and how many unconfirmed
+  // objects that view should see.
+  struct LookBack {
+    robot::RobotConfiguration from;
+    geometry::Pose view;
+    int sees = 0;
+  };
+  // Of the places the unconfirmed objects not yet looked back at were first seen from, the one
+  // whose view sees the most of them (the nearest of those); none when each was looked back at.
+  std::optional<LookBack> best_look_back(const std::vector<Unconfirmed>& open) const;
+  // Moves there to detect again; the objects its view should see count as looked back at.
+  State look_back(const LookBack& back, const std::string& why);
+  // Whether looking back from `from` (whose view is `view`) looks at `u`: it was first seen
+  // there, or the view should see it.
+  bool looks_back_at(const robot::RobotConfiguration& from, const geometry::Pose& view,
+                     const Unconfirmed& u) const;
+  int unconfirmed_seen(const geometry::Pose& view, const std::vector<Unconfirmed>& open) const;
   // Sets the unconfirmed found objects aside (WorldModel::suspend_unconfirmed: their keys are
   // missing again, one more detection confirms them); whether there were any.
   bool set_aside_unconfirmed(const std::string& why);

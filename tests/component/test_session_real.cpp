@@ -1,5 +1,6 @@
 // Whole ASR runs with the simulated MILD in the asr-ros worlds.
 #include <catch2/catch.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <set>
@@ -67,6 +68,7 @@ struct RunOptions {
   bool incremental_recognition = true;
   // Every step is first tried with its stop already requested, then run again unstopped.
   bool interrupt_every_step = false;
+  robot_adapters::DetectorModel detector;  // perfect unless set
 };
 
 Run run_session(const std::string& recordings, const World& w,
@@ -104,7 +106,11 @@ Run run_session(const std::string& recordings, const World& w,
     grid.emplace(*w.map, cfg.nbv.occupancy_threshold, cfg.nbv.robot_radius_m, cfg.nbv.inflation_m);
     cfg.cost_grid = &*grid;
   }
-  robot_adapters::SimRobot sim(w.objects, w.types, {}, start, cfg.cost_grid);
+  robot_adapters::SimOptions sim_options;
+  sim_options.detector = opt.detector;
+  sim_options.seed = opt.seed;
+  robot_adapters::SimRobot sim(w.objects, w.types, sim_options, start, cfg.cost_grid);
+  search::choose_confirmations(cfg.world_model, sim.capabilities());  // as a session does
   search::AsrSession session(models, cfg, sim);
   std::stop_source stopped;
   stopped.request_stop();
@@ -355,6 +361,49 @@ TEST_CASE("breakfast worlds: every placed object is found", "[real][session]") {
     CHECK(own.outcome == search::Outcome::FoundAllObjects);
     check_found_where_placed(own, w);
   }
+}
+
+TEST_CASE(
+    "breakfast worlds under the original's noise: looking back at a place searches every "
+    "unconfirmed object first seen there",
+    "[real][session][sensing]") {
+  const Eigen::Vector3d lift(0, 0, robot::RobotDescription::mild().head_height_m);
+  const robot::RobotConfiguration start{0, 0, 0, 0, geometry::deg_to_rad(-30)};
+  int several = 0;
+  for (const auto& [world, category] : {std::pair{"worlds/scene_a_correct.xml", "scene_a"},
+                                        std::pair{"worlds/scene_b_correct.xml", "scene_b"}}) {
+    World w = load_world(world, false);
+    for (auto& o : w.objects) o.pose.position += lift;
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+      RunOptions opt;
+      opt.demo_offset = lift;
+      opt.rater = ism::Rater::Apo;
+      opt.required = {{{category}, 0.85}};
+      opt.seed = seed;
+      opt.detector = robot_adapters::detector_preset(robot_adapters::DetectorPreset::Original);
+      const auto r = run_session("recordings/breakfast_merge.sqlite", w, start,
+                                 search::SearchMode::Combined, opt);
+      INFO(world << " seed " << seed << ": " << describe(r));
+      CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
+      check_found_where_placed(r, w);
+      // Each look back announces how many unconfirmed objects its view looks at; the detection
+      // there searches at least as many types (each type stands once in these worlds).
+      for (std::size_t i = 0; i < r.events.size(); ++i) {
+        int announced = 0, searched = 0;
+        if (std::sscanf(r.events[i].c_str(), "view %*[^:]: back to where %d", &announced) != 1)
+          continue;
+        several += announced >= 2;
+        std::size_t j = i + 1;
+        while (j < r.events.size() && r.events[j].rfind("detection ", 0) != 0) ++j;
+        REQUIRE(j < r.events.size());
+        REQUIRE(std::sscanf(r.events[j].c_str(), "detection searched %d", &searched) == 1);
+        INFO(r.events[i] << " / " << r.events[j]);
+        CHECK(searched >= announced);
+      }
+    }
+  }
+  // Objects found together are confirmed together: some look back covers several.
+  CHECK(several > 0);
 }
 
 TEST_CASE("sessions with incremental recognition run exactly as those recognizing from scratch",
