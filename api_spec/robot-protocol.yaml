@@ -6,7 +6,7 @@ info:
   description: |
     The ASR server's `http` adapter calls these endpoints on the robot's side: a bridge that
     moves the base and the pan-tilt unit and runs the object detectors. `asr-server sim-robot`
-    serves the simulated MILD this way, and `clients/ros1_bridge/` maps it onto ROS 1.
+    serves the simulated MILD this way, and `clients/ros1/asr_ros/` (robot_bridge) maps it onto ROS 1.
 
     Conventions:
     - Every pose is in the world (map) frame: `{"position":[x,y,z],"orientation":[w,x,y,z]}`.

@@ -16,8 +16,11 @@ PACKAGES=(
   wrk
   # make fuzz (and its short pass in make test): libFuzzer with clang's sanitizers
   clang libclang-rt-14-dev
-  # the ROS 1 bridge and its test (clients/ros1_bridge): roscore, rospy, actionlib, tf2, move_base
+  # the ROS 1 package clients/ros1/asr_ros and its tests: roscore, rospy, actionlib, tf2,
+  # move_base; catkin and genmsg to build it (the messages' CMake configs are in lib*-msgs-dev);
+  # rosbag to record and write bags
   ros-core python3-rospy python3-actionlib python3-tf2-ros python3-move-base-msgs python3-visualization-msgs python3-sensor-msgs python3-yaml
+  catkin ros-message-generation python3-genpy libstd-msgs-dev libgeometry-msgs-dev libactionlib-msgs-dev python3-rosbag rosbash rospack-tools
 )
 
 missing=()

@@ -127,14 +127,22 @@ target_link_libraries(repository_checks PRIVATE asr_catch_main)
 target_compile_definitions(repository_checks PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(repository_checks TEST_PREFIX "repository: " EXTRA_ARGS -w NoTests)
 
-# The ROS 1 bridge (clients/ros1_bridge): roscore on loopback, stand-in ROS nodes acting on an
-# `asr-server sim-robot`, the bridge and the server, a short session through them all. Debian's
+# The ROS 1 bridge (clients/ros1/asr_ros, built in a fresh workspace): roscore on loopback, its
+# sim_mild node acting on an `asr-server sim-robot`, the bridge and the server, a short session. Debian's
 # python3 (the one that sees python3-rospy) runs it.
 add_test(NAME "ros1: a session through the http adapter, the ROS 1 bridge and ROS stand-in nodes"
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/ros1/test_ros1_bridge.py
           --server $<TARGET_FILE:asr-server> --data ${ASR_DATA_DIR} --source ${CMAKE_SOURCE_DIR})
 set_tests_properties("ros1: a session through the http adapter, the ROS 1 bridge and ROS stand-in nodes"
   PROPERTIES TIMEOUT 600)
+
+# The asr_ros catkin package (clients/ros1/asr_ros) built in a fresh workspace; demo.launch with a
+# SearchScenes goal, its feedback and cancel, the session monitor's events and markers, bags.
+add_test(NAME "ros1: the asr_ros package builds, and demo.launch serves the SearchScenes action, markers and bags"
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/ros1/test_ros1_package.py
+          --server $<TARGET_FILE:asr-server> --source ${CMAKE_SOURCE_DIR})
+set_tests_properties("ros1: the asr_ros package builds, and demo.launch serves the SearchScenes action, markers and bags"
+  PROPERTIES TIMEOUT 900)
 
 # The Python client (clients/python) and asrctl against a live server on the demo data.
 add_test(NAME "python client and asrctl against a live server on the demo data"

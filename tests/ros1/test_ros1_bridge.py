@@ -1,15 +1,15 @@
 #!/usr/bin/python3
 """A short ASR session through server -> http adapter -> ROS 1 bridge -> ROS: roscore on
-loopback, stand-in nodes for move_base, the PTU and the detector (tests/ros1/standins.py, acting
-on an `asr-server sim-robot` of the story_1 world), the bridge, and the real server. Exits 0 on
-success; prints what failed otherwise.
+loopback, the asr_ros package built in a fresh workspace, its sim_mild node (move_base, the PTU
+and the detector, acting on an `asr-server sim-robot` of the story_1 world), its robot_bridge
+with the parameters of config/bridge.yaml, and the real server. Exits 0 on success; prints what
+failed otherwise.
 
   test_ros1_bridge.py --server BUILD/bin/asr-server --data DATA_DIR --source SOURCE_DIR
 """
 import argparse
 import json
 import os
-import socket
 import subprocess
 import sys
 import tempfile
@@ -17,22 +17,10 @@ import time
 import urllib.error
 import urllib.request
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ros_support import Processes, build_workspace, check, free_port  # noqa: E402
+
 START = [-1.1, -0.34, 1.9199, 0.0, -0.6109]
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAILED: " + what, flush=True)
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def http(method, url, body=None):
     req = urllib.request.Request(url, method=method, data=None if body is None else json.dumps(body).encode(),
                                  headers={"Content-Type": "application/json"})
@@ -75,10 +63,13 @@ def main():
     ap.add_argument("--data", required=True)
     ap.add_argument("--source", required=True)
     args = ap.parse_args()
+    args.server, args.source = os.path.abspath(args.server), os.path.abspath(args.source)
     tmp = tempfile.mkdtemp(prefix="asr-ros1-")
+    ws, env = build_workspace(args.source, tmp)
     master = free_port()
-    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % master, ROS_HOSTNAME="127.0.0.1",
+    env.update(ROS_MASTER_URI="http://127.0.0.1:%d" % master, ROS_HOSTNAME="127.0.0.1",
                ROS_HOME=tmp, ROS_LOG_DIR=os.path.join(tmp, "log"), PYTHONUNBUFFERED="1")
+    node = lambda name: os.path.join(ws, "devel/lib/asr_ros", name)
     db = os.path.join(tmp, "story.sqlite")
     d = lambda rel: os.path.join(args.data, rel)
     subprocess.run([args.server, "import", "--db", db, d("asr-ros/recordings/story_1.sqlite"),
@@ -87,30 +78,21 @@ def main():
     subprocess.run([args.server, "import", "--db", db, "--environment", "story_1", d("asr-ros/worlds/story_1.xml"),
                     d("asr-ros/environment/map_labor_manual_rearranged_anteroom.yaml")], check=True,
                    stdout=subprocess.DEVNULL)
-    procs = []
-
-    def spawn(cmd):
-        log = os.path.join(tmp, "process-%d.log" % len(procs))
-        with open(log, "w") as out:
-            p = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
-        p.log = log
-        procs.append(p)
-        return p
+    processes = Processes(tmp, env)
+    spawn = processes.spawn
 
     try:
-        spawn(["roscore", "-p", str(master)])
-        started(procs[-1], "started core service", 60)
+        started(spawn(["roscore", "-p", str(master)]), "started core service", 60)
         sim_port = started(spawn([args.server, "sim-robot", "--db", db, "--environment", "story_1", "--port", "0",
                                   "--start", ",".join(map(str, START)), "--seed", "3",
                                   # exact detections: this test follows poses through ROS and back
                                   "--detector", "perfect"]), "listening on")
         sim = "http://127.0.0.1:%d" % sim_port
-        standins = os.path.join(args.source, "tests/ros1/standins.py")
-        for node in ("move_base", "ptu", "detector"):  # a goal takes 1.2 s: longer than the bridge waits
-            started(spawn([sys.executable, standins, node, "--sim", sim, "--seconds-per-goal", "1.2"]), "ready")
-        bridge_port = started(spawn([sys.executable, os.path.join(args.source, "clients/ros1_bridge/asr_ros1_bridge.py"),
-                                     "--config", os.path.join(args.source, "clients/ros1_bridge/config.yaml"),
-                                     "--port", "0"]), "listening on")
+        # A goal takes 1.2 s: longer than the bridge waits before it answers 202.
+        started(spawn([node("sim_mild"), "_sim_url:=" + sim, "_seconds_per_goal:=1.2"]), "ready")
+        subprocess.run(["rosparam", "load", os.path.join(args.source, "clients/ros1/asr_ros/config/bridge.yaml"),
+                        "/robot_bridge"], env=env, check=True)
+        bridge_port = started(spawn([node("robot_bridge"), "--port", "0"]), "listening on")
         bridge = "http://127.0.0.1:%d" % bridge_port
 
         # The protocol, straight at the bridge.
@@ -168,22 +150,8 @@ def main():
             check(p is not None and max(abs(a - b) for a, b in zip(p, o["pose"]["position"])) < 0.01,
                   "%s/%s found at %s, placed at %s" % (o["type"], o["id"], o["pose"]["position"], p))
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-    if failures:
-        for p in procs:  # what each process said, for the diagnosis
-            with open(p.log, errors="replace") as f:
-                tail = f.read()[-3000:]
-            print("---- %s\n%s" % (" ".join(map(str, p.args[:3])), tail))
-        print("%d failures" % len(failures))
-        return 1
-    print("ros1 bridge: ok")
-    return 0
+        processes.stop()
+    return processes.finish("ros1 bridge")
 
 
 if __name__ == "__main__":

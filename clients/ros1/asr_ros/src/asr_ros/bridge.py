@@ -1,22 +1,19 @@
-#!/usr/bin/python3
-"""asr_ros1_bridge: serves the ASR robot protocol (api_spec/robot-protocol.yaml) for a ROS 1 robot.
+"""robot_bridge: serves the ASR robot protocol (api_spec/robot-protocol.yaml) for a ROS 1 robot.
 
 The ASR server's `http` adapter calls this node; the node maps each call onto ROS:
 
-  GET  /capabilities  the `capabilities` section of the config (MILD's numbers by default)
+  GET  /capabilities  the `~capabilities` parameter (MILD's numbers by default)
   GET  /state         tf map -> base frame (x, y, yaw) and the PTU's sensor_msgs/JointState
   POST /move          a move_base goal (actionlib) for the base, then a JointState command for
                       the PTU, waiting until the PTU state is within tolerance
-  POST /detect        a std_msgs/String request {"request_id", "types"} to the detector; the
-                      next visualization_msgs/MarkerArray on the result topic is the answer (one
-                      marker per object: ns = type, text = instance id, pose in header.frame_id,
-                      color.a = confidence)
+  POST /detect        an asr_ros/DetectionRequest (request id, types, the camera poses from tf
+                      when ~frames/cameras names them) to the detector; the asr_ros/DetectionResult
+                      with that request id is the answer (poses in its header.frame_id)
   POST /stop          cancels the move_base goals and holds the PTU where it is
 
-Topic, action and frame names come from a YAML file (config.yaml beside this file).
+Names of topics, the action and frames are private parameters (config/bridge.yaml holds the
+defaults); the URL it serves is set as ~url once it listens.
 Quaternions: ROS messages hold x, y, z, w; the protocol writes [w, x, y, z]. This node reorders.
-
-Run:  /usr/bin/python3 asr_ros1_bridge.py --config config.yaml   (with a ROS master running)
 """
 import argparse
 import json
@@ -28,12 +25,12 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 import actionlib
 import rospy
 import tf2_ros
-import yaml
 from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import Pose
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
-from visualization_msgs.msg import MarkerArray
+
+from asr_ros.msg import DetectionRequest, DetectionResult
 
 MILD_CAPABILITIES = {
     "protocol_version": 1,
@@ -52,7 +49,7 @@ MILD_CAPABILITIES = {
 
 DEFAULTS = {
     "listen": {"host": "127.0.0.1", "port": 8091},
-    "frames": {"map": "map", "base": "base_link"},
+    "frames": {"map": "map", "base": "base_link", "cameras": []},
     "move_base": {"action": "move_base", "timeout_s": 120.0},
     "ptu": {"command_topic": "/ptu/command", "state_topic": "/ptu/state",
             "pan_joint": "ptu_pan", "tilt_joint": "ptu_tilt",
@@ -173,8 +170,8 @@ class Bridge:
         self.ptu_command = rospy.Publisher(ptu["command_topic"], JointState, queue_size=1, latch=True)
         rospy.Subscriber(ptu["state_topic"], JointState, self.on_ptu_state)
         det = config["detection"]
-        self.detect_request = rospy.Publisher(det["request_topic"], String, queue_size=1)
-        rospy.Subscriber(det["result_topic"], MarkerArray, self.on_detections)
+        self.detect_request = rospy.Publisher(det["request_topic"], DetectionRequest, queue_size=1)
+        rospy.Subscriber(det["result_topic"], DetectionResult, self.on_detections)
         self.move_base = actionlib.SimpleActionClient(config["move_base"]["action"], MoveBaseAction)
 
     # ---- ROS callbacks
@@ -192,8 +189,9 @@ class Bridge:
 
     def on_detections(self, msg):
         with self.detect_event:
-            self.detections = msg
-            self.detect_event.notify_all()
+            if msg.request_id == self.request_counter:  # an answer to an earlier request is late
+                self.detections = msg
+                self.detect_event.notify_all()
 
     # ---- robot state
     def base_pose(self, after=None):
@@ -274,21 +272,40 @@ class Bridge:
         deadline = start + self.config["detection"]["timeout_s"]
         while self.detect_request.get_num_connections() == 0 and time.monotonic() < deadline:
             time.sleep(0.01)  # a message published before the detector subscribed is lost
+        request = DetectionRequest(request_id=self.request_counter, types=types)
+        request.header.stamp = rospy.Time.now()
+        request.header.frame_id = self.config["frames"]["map"]
+        request.camera_views = self.camera_views()
         with self.detect_event:
             self.detections = None
-            self.detect_request.publish(String(data=json.dumps({"request_id": self.request_counter, "types": types})))
+            self.detect_request.publish(request)
             if not self.detect_event.wait_for(lambda: self.detections is not None,
                                               timeout=self.config["detection"]["timeout_s"]):
                 raise RobotFailure(503, "urn:asr:robot:detector-failure", "no answer on " + self.config["detection"]["result_topic"])
-            markers = self.detections.markers
+            result = self.detections
         objects = []
-        for m in markers:
-            if m.ns not in types:
+        for o in result.objects:
+            if o.type not in types:
                 continue
-            objects.append({"type": m.ns, "id": m.text,
-                            "pose": self.in_map(m.header.frame_id, m.pose),
-                            "confidence": min(1.0, max(0.0, m.color.a)) if m.color.a > 0 else 1.0})
+            objects.append({"type": o.type, "id": o.instance_id,
+                            "pose": self.in_map(result.header.frame_id, o.pose),
+                            "confidence": min(1.0, max(0.0, o.confidence))})
         return {"objects": objects, "seconds": time.monotonic() - start}
+
+    def camera_views(self):
+        """The poses of the frames ~frames/cameras names, in the map frame, from tf."""
+        views = []
+        for frame in self.config["frames"]["cameras"]:
+            try:
+                t = self.tf_buffer.lookup_transform(self.config["frames"]["map"], frame, rospy.Time(0),
+                                                    rospy.Duration(0.5)).transform
+            except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+                return []
+            view = Pose()
+            view.position.x, view.position.y, view.position.z = t.translation.x, t.translation.y, t.translation.z
+            view.orientation = t.rotation
+            views.append(view)
+        return views
 
     def in_map(self, frame, pose):
         """A ROS pose in `frame` as a protocol pose in the map frame ([w, x, y, z])."""
@@ -357,7 +374,7 @@ def make_handler(bridge):
             except RobotFailure as e:
                 self.problem(e.status, e.kind, e.detail, None, e.extra)
             except Exception as e:  # the node keeps serving whatever one call did
-                rospy.logerr("asr_ros1_bridge: %s %s failed: %r", self.command, self.path, e)
+                rospy.logerr("robot_bridge: %s %s failed: %r", self.command, self.path, e)
                 self.problem(500, "urn:asr:robot:internal", str(e))
 
         def idempotent(self, action):
@@ -378,7 +395,7 @@ def make_handler(bridge):
                     if e.status >= 500:
                         return  # not stored: a retry may succeed
                 except Exception as e:
-                    rospy.logerr("asr_ros1_bridge: %s %s failed: %r", self.command, self.path, e)
+                    rospy.logerr("robot_bridge: %s %s failed: %r", self.command, self.path, e)
                     self.problem(500, "urn:asr:robot:internal", str(e))
                     return
                 if key:
@@ -444,22 +461,25 @@ def make_handler(bridge):
     return Handler
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--config", help="YAML config (see config.yaml)")
-    parser.add_argument("--port", type=int, help="overrides listen.port (0 picks a free port)")
-    args, _ = parser.parse_known_args()  # ROS may add remappings
-    given = {}
-    if args.config:
-        with open(args.config) as f:
-            given = yaml.safe_load(f) or {}
-    config = merged(DEFAULTS, given)
+def read_config():
+    """The private parameters over the defaults; --port overrides ~listen/port."""
+    parser = argparse.ArgumentParser(description="serves the ASR robot protocol for a ROS 1 robot")
+    parser.add_argument("--port", type=int, help="overrides ~listen/port (0 picks a free port)")
+    args, _ = parser.parse_known_args(rospy.myargv()[1:])
+    config = merged(DEFAULTS, rospy.get_param("~", {}))
     if args.port is not None:
         config["listen"]["port"] = args.port
-    rospy.init_node("asr_ros1_bridge", disable_signals=True)
+    return config
+
+
+def main():
+    rospy.init_node("robot_bridge", disable_signals=True)
+    config = read_config()
     bridge = Bridge(config)
-    server = ThreadingHTTPServer((config["listen"]["host"], config["listen"]["port"]), make_handler(bridge))
-    print("asr_ros1_bridge: listening on %s:%d" % server.server_address[:2], flush=True)
+    server = ThreadingHTTPServer((config["listen"]["host"], int(config["listen"]["port"])), make_handler(bridge))
+    host, port = server.server_address[:2]
+    rospy.set_param("~url", "http://%s:%d" % (host, port))
+    print("robot_bridge: listening on %s:%d" % (host, port), flush=True)
     try:
         server.serve_forever()
     except KeyboardInterrupt:
@@ -467,7 +487,3 @@ def main():
     finally:
         server.server_close()
         rospy.signal_shutdown("stopped")
-
-
-if __name__ == "__main__":
-    main()

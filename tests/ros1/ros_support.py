@@ -1,0 +1,78 @@
+"""Shared by the ROS 1 tests: a catkin workspace with the asr_ros package, built with Debian's
+catkin in a temporary folder, and the environment its devel space sets up; checks that collect
+their failures; free loopback ports."""
+import os
+import signal
+import socket
+import subprocess
+
+DEBIAN_PATH = "/usr/sbin:/usr/bin:/sbin:/bin"  # Debian's python3, the one that sees catkin_pkg
+
+
+def build_workspace(source, root):
+    """Builds clients/ros1/asr_ros of `source` in root/ws; returns the devel space's environment."""
+    ws = os.path.join(root, "ws")
+    os.makedirs(os.path.join(ws, "src"))
+    os.symlink(os.path.join(source, "clients/ros1/asr_ros"), os.path.join(ws, "src/asr_ros"))
+    env = dict(os.environ, PATH=DEBIAN_PATH, PWD=ws)
+    with open(os.path.join(root, "catkin_make.log"), "w") as log:
+        subprocess.run(["catkin_make", "-C", ws, "-DPYTHON_EXECUTABLE=/usr/bin/python3", "-DCATKIN_ENABLE_TESTING=OFF"],
+                       cwd=ws, env=env, stdout=log, stderr=subprocess.STDOUT, check=True, timeout=600)
+    out = subprocess.run(["bash", "-c", "source devel/setup.bash && env -0"], cwd=ws, env=env,
+                         stdout=subprocess.PIPE, check=True).stdout
+    devel = dict(item.split("=", 1) for item in out.decode().split("\0") if "=" in item)
+    devel["PATH"] = DEBIAN_PATH
+    return ws, devel
+
+
+failures = []
+
+
+def check(cond, what):
+    """Records a failed check (the test goes on, and reports them all at its end)."""
+    if not cond:
+        failures.append(what)
+        print("FAILED: " + what, flush=True)
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Processes:
+    """Children of a test, each writing to a log file of its own in `folder` (never to a pipe
+    that nobody reads: a full pipe would block it); stopped in reverse order of their start."""
+
+    def __init__(self, folder, env):
+        self.folder, self.env, self.procs = folder, env, []
+
+    def spawn(self, cmd):
+        log = os.path.join(self.folder, "process-%d.log" % len(self.procs))
+        with open(log, "w") as out:
+            p = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT)
+        p.log = log
+        self.procs.append(p)
+        return p
+
+    def stop(self, timeout_s=20):
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+    def finish(self, name):
+        """The test's exit status: 0 without failures; else 1, after what each process said."""
+        if not failures:
+            print("%s: ok" % name)
+            return 0
+        for p in self.procs:
+            with open(p.log, errors="replace") as f:
+                print("---- %s\n%s" % (" ".join(map(str, p.args[:3])), f.read()[-3000:]))
+        print("%d failures" % len(failures))
+        return 1
