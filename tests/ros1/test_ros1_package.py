@@ -165,11 +165,20 @@ def main():
         check([e.id for e in mine] == [e["id"] for e in events],
               "monitor events %d, session events %d" % (len(mine), len(events)))
         check(all(e.header.frame_id == "map" for e in mine), "events in the map frame")
-        boxes = sorted((m.ns, round(m.pose.position.x, 6), round(m.pose.position.y, 6))
-                       for m in (found.markers if found else []) if m.type == Marker.CUBE)
-        want_boxes = sorted(("found", round(o["pose"]["position"][0], 6), round(o["pose"]["position"][1], 6))
-                            for o in session["found_objects"])
-        check(boxes == want_boxes, "found markers %s, session %s" % (boxes, want_boxes))
+        found_markers = found.markers if found else []
+        labels = sorted((m.text, round(m.pose.position.x, 6), round(m.pose.position.y, 6))
+                        for m in found_markers if m.type == Marker.TEXT_VIEW_FACING)
+        want_labels = sorted(("%s %s" % (o["type"], o["id"]), round(o["pose"]["position"][0], 6),
+                              round(o["pose"]["position"][1], 6)) for o in session["found_objects"])
+        check(labels == want_labels, "found labels %s, session %s" % (labels, want_labels))
+        boxes = [m for m in found_markers if m.type == Marker.CUBE]
+        check(len(boxes) == len(want_labels), "a box per found object: %d" % len(boxes))
+        for m in boxes:  # each its type's bounding box
+            o = session["found_objects"][m.id]
+            corners = get("%s/v1/object-types/%s" % (asr, o["type"]))["bounding_box"]
+            extent = [max(c[k] for c in corners) - min(c[k] for c in corners) for k in range(3)]
+            check(all(abs(a - b) < 1e-6 for a, b in zip(extent, (m.scale.x, m.scale.y, m.scale.z))),
+                  "%s's box %s, its type's %s" % (o["type"], (m.scale.x, m.scale.y, m.scale.z), extent))
         clouds = [e for e in events if e["kind"] == "prediction" and "cloud" in e["details"]]
         spheres = sum(len(m.points) for m in (predictions.markers if predictions else []) if m.type == Marker.SPHERE_LIST)
         check(clouds and spheres == len(clouds[-1]["details"]["cloud"]["points"]),
@@ -192,6 +201,15 @@ def main():
             recorded = [m.id for _, m, _ in bag.read_messages(topics=["/session_monitor/events"])
                         if m.session_id == result.session_id]
         check(recorded == [e["id"] for e in events], "recorded bag: %d events of %d" % (len(recorded), len(events)))
+        replayed = []
+        rospy.Subscriber("/replayed/events", SessionEvent, lambda m: replayed.append(m.id))
+        time.sleep(1.0)
+        subprocess.run(["rosbag", "play", "-q", bag_path, "/session_monitor/events:=/replayed/events"], env=env,
+                       check=True, timeout=120, stdout=subprocess.DEVNULL)
+        deadline = time.time() + 10
+        while len(replayed) < len(recorded) and time.time() < deadline:
+            time.sleep(0.1)
+        check(replayed == recorded, "the bag replays: %d events of %d" % (len(replayed), len(recorded)))
         exported = os.path.join(tmp, "exported.bag")
         subprocess.run([os.path.join(ws, "devel/lib/asr_ros/session_to_bag"), "--server", asr,
                         "--session", result.session_id, "--out", exported], env=env, check=True)

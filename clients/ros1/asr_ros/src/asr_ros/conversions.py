@@ -18,6 +18,16 @@ def pose_from_msg(msg):
     return {"position": [msg.position.x, msg.position.y, msg.position.z], "orientation": [q.w, q.x, q.y, q.z]}
 
 
+def to_world(pose, v):
+    """The point v of a frame at `pose` (server JSON) in the pose's frame: rotated, translated."""
+    w, x, y, z = pose["orientation"]
+    vx, vy, vz = v
+    tx, ty, tz = 2 * (y * vz - z * vy), 2 * (z * vx - x * vz), 2 * (x * vy - y * vx)
+    px, py, pz = pose["position"]
+    return (px + vx + w * tx + (y * tz - z * ty), py + vy + w * ty + (z * tx - x * tz),
+            pz + vz + w * tz + (x * ty - y * tx))
+
+
 def found_objects(objects):
     """The server's found objects (type, id, pose, confidence) as DetectedObject messages."""
     return [DetectedObject(type=o["type"], instance_id=o.get("id", ""), pose=pose_to_msg(o["pose"]),

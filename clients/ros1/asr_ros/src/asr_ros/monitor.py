@@ -8,13 +8,15 @@ Publishes (latched, in ~frame):
   ~predictions  visualization_msgs/MarkerArray: the planner's cloud, a sphere list per object
                 type, and each prediction's lines of sight (green active, red deactivated)
   ~view         MarkerArray: the next best view (an arrow) and both cameras' frustums
-  ~found        MarkerArray: each found object as a box with its type and id as label
+  ~found        MarkerArray: each found object as its type's bounding box (the server's object
+                types) with its type and id as label
   ~scenes       MarkerArray: one text of every category's confidence
 and a tf frame asr/<type>/<id> per found object.
 """
 import colorsys
 import json
 import math
+import urllib.parse
 import zlib
 
 import rospy
@@ -23,7 +25,7 @@ from geometry_msgs.msg import Point, TransformStamped
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from asr_ros.conversions import pose_to_msg
+from asr_ros.conversions import pose_to_msg, to_world
 from asr_ros.msg import SearchScenesActionFeedback, SessionEvent
 from asr_ros.server_api import Server, ServerError
 
@@ -70,17 +72,8 @@ def cloud_markers(frame, cloud, active_lines):
 
 def frustum_points(pose, frustum):
     """The 12 edges of a camera's frustum (camera looking along its x axis) as point pairs."""
-    w, x, y, z = pose["orientation"]
-    px, py, pz = pose["position"]
-
-    def to_world(v):  # rotate v by (w, x, y, z), then translate
-        vx, vy, vz = v
-        tx, ty, tz = 2 * (y * vz - z * vy), 2 * (z * vx - x * vz), 2 * (x * vy - y * vx)
-        return Point(px + vx + w * tx + (y * tz - z * ty), py + vy + w * ty + (z * tx - x * tz),
-                     pz + vz + w * tz + (x * ty - y * tx))
-
     tx, ty = math.tan(math.radians(frustum["fovx_deg"]) / 2), math.tan(math.radians(frustum["fovy_deg"]) / 2)
-    corners = [[to_world((d, sy * d * tx, sz * d * ty)) for sy, sz in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+    corners = [[Point(*to_world(pose, (d, sy * d * tx, sz * d * ty))) for sy, sz in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
                for d in (frustum["ncp_m"], frustum["fcp_m"])]
     edges = []
     for k in range(4):
@@ -102,22 +95,34 @@ def view_markers(frame, view, cameras, frustum):
     return out
 
 
-def found_markers(frame, objects):
+def box_of(corners):
+    """The centre and size of an object type's bounding box (its 8 corners, object frame)."""
+    if not corners:
+        return (0.0, 0.0, 0.0), (OBJECT_SIZE_M,) * 3
+    lo = [min(c[k] for c in corners) for k in range(3)]
+    hi = [max(c[k] for c in corners) for k in range(3)]
+    return tuple((a + b) / 2 for a, b in zip(lo, hi)), tuple(max(b - a, 0.005) for a, b in zip(lo, hi))
+
+
+def found_markers(frame, objects, boxes):
+    """Each found object as its type's box (`boxes`: type -> corners) and a label above it."""
     out = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
     for i, o in enumerate(objects):
-        box = marker(frame, "found", i, Marker.CUBE, (OBJECT_SIZE_M,) * 3, type_color(o["type"]))
+        centre, size = box_of(boxes.get(o["type"]))
+        box = marker(frame, "found", i, Marker.CUBE, size, type_color(o["type"]))
         box.pose = pose_to_msg(o["pose"])
+        box.pose.position.x, box.pose.position.y, box.pose.position.z = to_world(o["pose"], centre)
         label = marker(frame, "labels", i, Marker.TEXT_VIEW_FACING, (0, 0, 0.05), ColorRGBA(1, 1, 1, 1))
         label.pose = pose_to_msg(o["pose"])
-        label.pose.position.z += 0.1
+        label.pose.position.z += max(size) / 2 + 0.05
         label.text = "%s %s" % (o["type"], o.get("id", ""))
         out.markers += [box, label]
     return out
 
 
 def scene_markers(frame, confidences, at):
-    text = marker(frame, "scenes", 0, Marker.TEXT_VIEW_FACING, (0, 0, 0.1), ColorRGBA(1, 1, 1, 1))
-    text.pose.position.x, text.pose.position.y, text.pose.position.z = at[0], at[1], at[2] + 0.6
+    text = marker(frame, "scenes", 0, Marker.TEXT_VIEW_FACING, (0, 0, 0.06), ColorRGBA(1, 1, 1, 1))
+    text.pose.position.x, text.pose.position.y, text.pose.position.z = at[0], at[1], at[2] + 0.3
     text.text = "\n".join("%s %.2f" % (c, v) for c, v in sorted(confidences.items()))
     return MarkerArray(markers=[text])
 
@@ -134,6 +139,7 @@ class SessionMonitor:
         self.found, self.scenes = pub("found", MarkerArray), pub("scenes", MarkerArray)
         self.tf = tf2_ros.TransformBroadcaster()
         self.after, self.frustum, self.robot_at, self.cloud = 0, None, (0.0, 0.0, 0.0), None
+        self.boxes = {}  # object type -> its bounding box corners (the server's object types)
         rospy.Subscriber(rospy.get_param("~feedback_topic", "/search_scenes/feedback"), SearchScenesActionFeedback,
                          self.on_feedback)
 
@@ -177,8 +183,18 @@ class SessionMonitor:
         elif e["kind"] == "recognition" and "confidences" in d:
             self.scenes.publish(scene_markers(self.frame, d["confidences"], self.robot_at))
 
+    def box_corners(self, name):
+        if name not in self.boxes:
+            try:
+                self.boxes[name] = self.server.call("GET", "/v1/object-types/" + urllib.parse.quote(name, safe=""))[
+                    "bounding_box"]
+            except (ServerError, OSError, KeyError):
+                self.boxes[name] = None  # a box of OBJECT_SIZE_M
+        return self.boxes[name]
+
     def show_found(self, objects):
-        self.found.publish(found_markers(self.frame, objects))
+        boxes = {o["type"]: self.box_corners(o["type"]) for o in objects}
+        self.found.publish(found_markers(self.frame, objects, boxes))
         now = rospy.Time.now()
         for o in objects:
             t = TransformStamped()
