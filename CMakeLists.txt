@@ -154,6 +154,7 @@ add_library(asr_server_lib STATIC
   server/service/session_types.cpp
   server/service/job_manager.cpp
   server/service/sim_world.cpp
+  server/service/references.cpp
   server/service/event_text_cache.cpp
   server/api/app.cpp
   server/api/codecs.cpp

@@ -1044,6 +1044,8 @@ paths:
         default), sorted by confidence. Models imported from asr-ros are evaluated as the
         original library does (orientation test on the rotated x axes); learned models as
         ALGORITHMS.md specifies (docs/ALGORITHMS.md). 4 MiB body; at most 10,000 objects.
+        A category of `categories` the database lacks is a 422 at its pointer whose detail
+        names the closest categories (names are case-sensitive).
       requestBody:
         required: true
         content:
@@ -1075,8 +1077,6 @@ paths:
                 $ref: '#/components/schemas/RecognizeResponse'
         '400':
           $ref: '#/components/responses/BadRequest'
-        '404':
-          $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
         '413':
@@ -1136,8 +1136,6 @@ paths:
                 $ref: '#/components/schemas/PredictResponse'
         '400':
           $ref: '#/components/responses/BadRequest'
-        '404':
-          $ref: '#/components/responses/NotFound'
         '409':
           $ref: '#/components/responses/Conflict'
         '413':
@@ -1161,7 +1159,8 @@ paths:
         the object types to search there exactly. `used_views` count against the cloud
         first; objects with ≥ 80 % of their lines deactivated drop out. With `environment`,
         its occupancy grid (inflated for the robot) prunes camera and base positions. No view
-        with utility above the minimum is `found: false` with a `reason`, not an error.
+        with utility above the minimum is `found: false` with a `reason`, not an error. An
+        `environment` the database lacks is a 422 at `/environment` naming the closest ones.
         Angles in `robot` are radians; parameters ending in `_deg` are degrees.
       requestBody:
         required: true
@@ -1195,8 +1194,6 @@ paths:
                 $ref: '#/components/schemas/NbvResponse'
         '400':
           $ref: '#/components/responses/BadRequest'
-        '404':
-          $ref: '#/components/responses/NotFound'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':
@@ -1316,6 +1313,9 @@ paths:
         background. Every step is written to the database; after a restart a session continues
         where it was: a `sim` session is rebuilt by replaying its steps with the same seed, any
         other from the recorded answers of its robot, which is then asked where it is.
+        An `environment`, a category of `categories` or of `required_scenes` that the
+        database (or the session) lacks is a 422 at its pointer whose detail names the closest
+        names (names are case-sensitive); nothing is stored.
         When the robot fails (no answer, an error), the session ends `aborted` with reason
         `robot_unavailable: …` or `robot_error: …` naming the call, `resumable: true`; `run`
         (or `step`) tries the failed call again.
@@ -1353,8 +1353,6 @@ paths:
                 $ref: '#/components/schemas/Session'
         '400':
           $ref: '#/components/responses/BadRequest'
-        '404':
-          $ref: '#/components/responses/NotFound'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':

@@ -13,6 +13,7 @@
 #include "server/api/codecs.hpp"
 #include "server/api/codecs_ism.hpp"
 #include "server/http/problem.hpp"
+#include "server/service/references.hpp"
 #include "storage/model_store.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
@@ -67,7 +68,7 @@ HttpResponse learn(App& app, const HttpRequest& req, const std::string& name) {
   return res;
 }
 
-// The models named in `categories` (404 unknown, 409 without a model), or every model.
+// The models named in `categories` (422 unknown, 409 without a model), or every model.
 ModelList select_models(App& app, const json& body) {
   std::vector<std::string> names;
   if (const auto* cats = optional_field(body, "categories")) {
@@ -249,6 +250,7 @@ PredictionInput given_input(App& app, const json& body) {
   for (std::size_t i = 0; i < arr.size(); ++i) {
     auto inst = read_buffered_instance(arr[i], pointer_append("/instances", i));
     if (!in.models.count(inst.category)) {
+      require_category_reference(*c, inst.category, pointer_append("/instances", i) + "/category");
       auto m = app.recognizers().get(*c, inst.category);
       if (!m) throw Conflict("scene category '" + inst.category + "' has no model");
       in.models[inst.category] = std::move(m);

@@ -2,6 +2,7 @@
 
 #include "engine/common/error.hpp"
 #include "engine/scene/object_type.hpp"
+#include "server/service/references.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
 
@@ -20,8 +21,10 @@ ModelList select_models(storage::Connection& c, RecognizerCache& recognizers,
     }
     return models;
   }
-  for (const auto& name : categories) {
-    auto r = recognizers.get(c, name);  // NotFound for an unknown category
+  for (std::size_t i = 0; i < categories.size(); ++i) {
+    const auto& name = categories[i];
+    require_category_reference(c, name, "/categories/" + std::to_string(i));
+    auto r = recognizers.get(c, name);
     if (!r)
       throw Conflict("scene category '" + name + "' has no model: POST /v1/scene-categories/" +
                      name + "/model to learn one");

@@ -1,5 +1,7 @@
 #include "server/service/session_manager.hpp"
 
+#include "server/service/references.hpp"
+
 #include <chrono>
 #include <iostream>
 #include <random>
@@ -41,13 +43,17 @@ std::vector<std::string> category_names(const SessionSpec& spec, storage::Connec
 
 void check_required_scenes(const search::SessionConfig& cfg,
                            const std::vector<search::CategoryModel>& models) {
-  for (const auto& g : cfg.required_scenes) {
-    for (const auto& cat : g.categories) {
-      bool known = false;
-      for (const auto& m : models) known = known || m.name == cat;
-      if (!known)
-        throw InvalidArgument("/required_scenes",
-                              "'" + cat + "' is not one of the session's categories");
+  std::vector<std::string> names;
+  for (const auto& m : models) names.push_back(m.name);
+  for (std::size_t i = 0; i < cfg.required_scenes.size(); ++i) {
+    const auto& cats = cfg.required_scenes[i].categories;
+    for (std::size_t k = 0; k < cats.size(); ++k) {
+      if (std::find(names.begin(), names.end(), cats[k]) != names.end()) continue;
+      const auto hints = closest_names(cats[k], names);
+      throw InvalidArgument(
+          "/required_scenes/" + std::to_string(i) + "/categories/" + std::to_string(k),
+          "'" + cats[k] + "' is not one of the session's categories" +
+              (hints.empty() ? "" : " (did you mean '" + hints.front() + "'?)"));
     }
   }
 }
@@ -81,6 +87,9 @@ std::shared_ptr<LiveSession> SessionManager::build(
   {
     auto c = db_.acquire();
     Transaction tx(*c, Transaction::Kind::Read);
+    require_environment_reference(*c, spec.environment, "/environment");
+    for (std::size_t i = 0; i < spec.categories.size(); ++i)
+      require_category_reference(*c, spec.categories[i], "/categories/" + std::to_string(i));
     SimWorld world = load_sim_world(*c, spec.environment, cfg.nbv);
     if (robot.kind == robot_adapters::AdapterKind::Sim && world.objects.empty())
       throw InvalidArgument("/environment", "the environment has no object placements to simulate");

@@ -86,9 +86,12 @@ TEST_CASE("next-best-view: bad inputs are 422, nothing to see is found:false", "
           .json()["pointer"] == "/parameters/fovx_deg");
   CHECK(s.post_json("/v1/next-best-view", json{{"predictions", preds}}.dump()).json()["pointer"] ==
         "/robot");
-  CHECK(s.post_json("/v1/next-best-view",
-                    json{{"predictions", preds}, {"robot", robot}, {"environment", "nope"}}.dump())
-            .status == 404);
+  // An environment the body names but the database lacks: its mistake, at its pointer.
+  const auto unknown_env =
+      s.post_json("/v1/next-best-view",
+                  json{{"predictions", preds}, {"robot", robot}, {"environment", "nope"}}.dump());
+  CHECK(unknown_env.status == 422);
+  CHECK(unknown_env.json()["pointer"] == "/environment");
   // Lines facing away from every reachable camera position: nothing to see.
   const json away = cluster("Cup", 2.0, 0.0, 0.2, {0, 0, -1}, 3);
   auto r = s.post_json("/v1/next-best-view", json{{"predictions", away}, {"robot", robot}}.dump());

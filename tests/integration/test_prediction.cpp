@@ -90,7 +90,9 @@ TEST_CASE("predict from instances, complete instances predict nothing, errors",
 
   json unknown = partial["instances"];
   unknown[0]["category"] = "nope";
-  CHECK(s.post_json("/v1/predict", json{{"instances", unknown}}.dump()).status == 404);
+  const auto unknown_category = s.post_json("/v1/predict", json{{"instances", unknown}}.dump());
+  CHECK(unknown_category.status == 422);
+  CHECK(unknown_category.json()["pointer"] == "/instances/0/category");
   CHECK(s.post_json("/v1/predict",
                     json{{"instances", partial["instances"]}, {"sample_size", 0}}.dump())
             .json()["pointer"] == "/sample_size");

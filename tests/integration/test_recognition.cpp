@@ -116,7 +116,16 @@ TEST_CASE("recognize: empty input, unknown category, missing model, bad paramete
   auto empty = s.post_json("/v1/recognize", R"({"objects": []})");
   REQUIRE(empty.status == 200);
   CHECK(empty.json()["instances"].empty());
-  CHECK(s.post_json("/v1/recognize", R"({"objects": [], "categories": ["nope"]})").status == 404);
+  const auto nope = s.post_json("/v1/recognize", R"({"objects": [], "categories": ["nope"]})");
+  CHECK(nope.status == 422);
+  CHECK(nope.json()["pointer"] == "/categories/0");
+  // Names are case-sensitive; the problem names the one meant.
+  const auto upper =
+      s.post_json("/v1/recognize", R"({"objects": [], "categories": ["scene_a", "Scene_B"]})");
+  CHECK(upper.status == 422);
+  CHECK(upper.json()["pointer"] == "/categories/1");
+  CHECK(upper.json()["detail"].get<std::string>().find("did you mean 'scene_b'?") !=
+        std::string::npos);
   s.post_json("/v1/scene-categories", R"({"name":"empty"})");
   CHECK(s.post_json("/v1/recognize", R"({"objects": [], "categories": ["empty"]})").status == 409);
   auto bad = s.post_json("/v1/recognize", R"({"objects": [], "bin_size": 0})");

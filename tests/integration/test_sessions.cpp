@@ -109,11 +109,30 @@ TEST_CASE("sessions: bad requests", "[http][sessions]") {
   TempDir dir;
   TestServer s({"--db", story_db(dir)});
   json r = request(5);
-  r["environment"] = "nope";
-  CHECK(s.post_json("/v1/sessions", r.dump()).status == 404);
+  // Names the body refers to: 422 at the field, with the closest names (a 404 is for the URL).
+  r["environment"] = "story1";
+  auto bad = s.post_json("/v1/sessions", r.dump());
+  CHECK(bad.status == 422);
+  CHECK(bad.json()["pointer"] == "/environment");
+  CHECK(bad.json()["detail"] == "environment 'story1' not found; did you mean 'story_1'?");
   r = request(5);
-  r["categories"] = {"nope"};
-  CHECK(s.post_json("/v1/sessions", r.dump()).status == 404);
+  r["categories"] = {"gedeck", "Gedeck_Ende", "nope"};
+  bad = s.post_json("/v1/sessions", r.dump());
+  CHECK(bad.status == 422);
+  CHECK(bad.json()["pointer"] == "/categories/2");
+  CHECK(bad.json()["detail"] == "scene category 'nope' not found");
+  r["categories"] = {"Gedeck"};
+  bad = s.post_json("/v1/sessions", r.dump());
+  CHECK(bad.json()["pointer"] == "/categories/0");
+  CHECK(bad.json()["detail"] ==
+        "scene category 'Gedeck' not found; did you mean 'gedeck'? (names are case-sensitive)");
+  r = request(5);
+  r["required_scenes"] =
+      json::array({{{"categories", {"gedeck", "gedek"}}, {"min_confidence", 0.5}}});
+  bad = s.post_json("/v1/sessions", r.dump());
+  CHECK(bad.status == 422);
+  CHECK(bad.json()["pointer"] == "/required_scenes/0/categories/1");
+  CHECK(s.get("/v1/sessions").json()["sessions"].empty());  // nothing stored
   r = request(5);
   r["robot"]["adapter"] = "teleport";
   CHECK(s.post_json("/v1/sessions", r.dump()).json()["pointer"] == "/robot/adapter");

@@ -222,6 +222,13 @@ def main():
               and topics["/asr/session/views"].message_count == len(detections),
               "exported bag: a view per detection")
 
+        # A goal the server refuses: aborted, naming the field.
+        client.send_goal(SearchScenesGoal(environment="", categories=["scene_a"]))
+        check(client.wait_for_result(rospy.Duration(30)), "the refused goal ended")
+        refused = client.get_result()
+        check(client.get_state() == GoalStatus.ABORTED and refused.outcome == "rejected"
+              and "/environment" in refused.reason, "a refused goal: %s %s" % (client.get_state(), refused))
+
         # A cancelled goal cancels its session.
         feedback.clear()
         client.send_goal(SearchScenesGoal(environment="scene_a", categories=["scene_a", "scene_b"], seed=2),

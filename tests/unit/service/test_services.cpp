@@ -9,6 +9,7 @@
 #include "server/api/session_codec.hpp"
 #include "server/api/session_record.hpp"
 #include "server/service/compute_service.hpp"
+#include "server/service/references.hpp"
 #include "server/service/session_manager.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
@@ -316,4 +317,26 @@ TEST_CASE("a session spec reads back from its written form, for every robot adap
   CHECK_THROWS_AS(read_session_spec(nlohmann::json::parse(
                       R"({"environment":"e","categories":[],"robot":{"adapter":"external"}})")),
                   InvalidArgument);
+}
+
+TEST_CASE("closest names: equal but for case first, then the nearest by edits, at most three",
+          "[service][references]") {
+  using server::closest_names;
+  const std::vector<std::string> known = {
+      "story_1", "story_1_all_in_schrank", "scene_a", "scene_b", "gedeck", "Gedeck_Ende"};
+  CHECK(closest_names("story1", known) == std::vector<std::string>{"story_1"});
+  CHECK(closest_names("Gedeck", known) == std::vector<std::string>{"gedeck"});
+  CHECK(closest_names("scene_c", known) == std::vector<std::string>{"scene_a", "scene_b"});
+  CHECK(closest_names("kitchen", known).empty());
+  CHECK(closest_names(std::string(300, 's'), known).empty());
+  CHECK(closest_names("x", {}).empty());
+  // Never more than three, nearest first: one edit before two.
+  const std::vector<std::string> many = {"a", "xyz", "abcd", "abc1", "abc2", "abc3"};
+  const auto near = closest_names("abc", many);
+  CHECK(near.size() == 3);
+  CHECK(near == std::vector<std::string>{"abcd", "abc1", "abc2"});
+  CHECK(server::unknown_name_detail("environment", "story1", known) ==
+        "environment 'story1' not found; did you mean 'story_1'?");
+  CHECK(server::unknown_name_detail("environment", "x", {}) ==
+        "environment 'x' not found; none exists yet");
 }

@@ -6,7 +6,8 @@ Parameters (private): ~server_url (default http://127.0.0.1:8080), ~robot (the s
 A goal creates and runs a session; each batch of its events publishes feedback; the session's
 end is the result (succeeded for found_all_required_scenes and found_all_objects, aborted
 otherwise; a request the server refuses aborts with outcome "rejected" and its problem as
-reason). Cancelling the goal cancels the session and waits for its end.
+reason; a server that stops answering for MAX_ERRORS polls, with "server_unreachable").
+Cancelling the goal cancels the session and waits for its end.
 """
 import actionlib
 import rospy
@@ -16,6 +17,7 @@ from asr_ros.msg import SearchScenesAction, SearchScenesFeedback, SearchScenesRe
 from asr_ros.server_api import Server, ServerError
 
 SUCCESSES = ("found_all_required_scenes", "found_all_objects")
+MAX_ERRORS = 25  # polls in a row the server may fail before the goal is aborted
 
 
 def session_request(goal, robot):
@@ -66,26 +68,45 @@ class SearchScenesServer:
         except (ServerError, OSError) as e:
             self.action.set_aborted(SearchScenesResult(outcome="rejected", reason=str(e)), str(e))
             return
-        sid, after = session["id"], 0
+        sid = session["id"]
         rospy.loginfo("search_scenes: session %s", sid)
-        while not rospy.is_shutdown():
-            if self.action.is_preempt_requested():
+        try:
+            if not self.follow(sid):
                 self.server.cancel_session(sid)
                 self.action.set_preempted(result_of(self.wait_for_end(sid)), "cancelled")
                 return
-            events, after, finished = self.server.events(sid, after)
-            if events:
-                session = self.server.session(sid)
-                self.publish_feedback(session, events[-1])
-            if finished:
-                break
-            rospy.sleep(self.poll_s)
-        session = self.wait_for_end(sid)
-        result = result_of(session)
+            result = result_of(self.wait_for_end(sid))
+        except (ServerError, OSError) as e:  # the server went away for longer than MAX_ERRORS polls
+            self.action.set_aborted(SearchScenesResult(session_id=sid, outcome="server_unreachable", reason=str(e)),
+                                    "the server did not answer: %s" % e)
+            return
         if result.outcome in SUCCESSES:
             self.action.set_succeeded(result, result.outcome)
         else:
             self.action.set_aborted(result, "%s %s" % (result.outcome, result.reason))
+
+    def follow(self, sid):
+        """Feedback after each batch of the session's events until it ends (True) or the goal is
+        cancelled (False). A server that does not answer is asked again, up to MAX_ERRORS times
+        in a row."""
+        after, errors = 0, 0
+        while not rospy.is_shutdown():
+            if self.action.is_preempt_requested():
+                return False
+            try:
+                events, after, finished = self.server.events(sid, after)
+                if events:
+                    self.publish_feedback(self.server.session(sid), events[-1])
+                errors = 0
+            except (ServerError, OSError):
+                errors += 1
+                if errors >= MAX_ERRORS:
+                    raise
+                finished = False
+            if finished:
+                return True
+            rospy.sleep(self.poll_s)
+        return False
 
     def wait_for_end(self, sid):
         while True:

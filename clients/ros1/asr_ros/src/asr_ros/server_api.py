@@ -9,7 +9,8 @@ class ServerError(Exception):
     """A problem answer of the server: its status and problem+json body."""
 
     def __init__(self, status, problem):
-        super().__init__("%s: %s" % (status, problem.get("detail", problem)))
+        where = " " + problem["pointer"] if problem.get("pointer") else ""
+        super().__init__("%s%s: %s" % (status, where, problem.get("detail", problem)))
         self.status, self.problem = status, problem
 
 
