@@ -11,7 +11,7 @@ SPECTRAL := $(CONTRACT_DIR)/node_modules/.bin/spectral
 PRISM := $(CONTRACT_DIR)/node_modules/.bin/prism
 WEB_DIR := clients/web
 
-.PHONY: crash-test fuzz docker-check deps build test run demo bench lint clean contract-tools web-tools spec format
+.PHONY: crash-test fuzz docker-check deps build build-server test run demo bench lint clean contract-tools web-tools spec format
 
 deps:
 	@bash scripts/install-deps.sh
@@ -39,7 +39,11 @@ spec: contract-tools
 test: build spec
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
-run: build
+# What `make run` needs and no more: the server and the viewer it serves (not the tests).
+build-server: deps web-tools $(BUILD_DIR)/build.ninja
+	cmake --build $(BUILD_DIR) -j $(JOBS) --target asr-server web_assets
+
+run: build-server
 	@bash scripts/run-demo.sh "$(BUILD_DIR)/bin/asr-server" "$(DB)" "$(HOST)" "$(PORT)"
 
 # In a second terminal while `make run` serves: an ASR session in a bundled world, with progress

@@ -1266,7 +1266,7 @@ paths:
       tags: [sessions]
       operationId: listSessions
       summary: List ASR sessions
-      description: 'Every session (id, state, outcome, steps, times), oldest first, a page at a time.'
+      description: 'Every session (id, environment, state, outcome, steps, times), oldest first, a page at a time (`asrctl session list` prints them newest first).'
       parameters:
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/After'
@@ -3527,10 +3527,11 @@ components:
           default: true
     SessionListItem:
       type: object
-      required: [id, state, outcome, steps, created_at, updated_at]
+      required: [id, environment, state, outcome, steps, created_at, updated_at]
       additionalProperties: false
       properties:
         id: {type: string}
+        environment: {type: string, description: the environment the session searches}
         state: {type: string}
         outcome: {type: [string, 'null']}
         steps: {type: integer}

@@ -151,6 +151,45 @@ paths:
                   stopped: {type: boolean}
                   configuration:
                     $ref: '#/components/schemas/Configuration'
+  /reset:
+    post:
+      operationId: reset
+      summary: 'The simulator only (asr-server sim-robot): back to a start, seeded afresh'
+      description: |
+        Not part of what a robot serves: `asr-server sim-robot` has it so that a reused
+        simulator repeats a run. The robot stands at `start` (its `--start` if absent) with
+        its randomness seeded with `seed` (its `--seed` if absent), as when the process began;
+        stored Idempotency-Key answers are forgotten. A start off the map or in an obstacle is
+        a 422 at `/start`.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                start:
+                  $ref: '#/components/schemas/Configuration'
+                seed: {type: integer, minimum: 0, maximum: 9007199254740992}
+      responses:
+        '200':
+          description: reset
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [reset, seed, configuration]
+                additionalProperties: false
+                properties:
+                  reset: {type: boolean}
+                  seed: {type: integer, minimum: 0}
+                  configuration:
+                    $ref: '#/components/schemas/Configuration'
+        '400':
+          $ref: '#/components/responses/ProtocolProblem'
+        '422':
+          $ref: '#/components/responses/ProtocolProblem'
 components:
   parameters:
     IdempotencyKey:

@@ -32,6 +32,9 @@ Adapter make_adapter(const AdapterSpec& spec, AdapterContext context) {
     case AdapterKind::Sim: {
       if (!spec.start) throw InvalidArgument("/robot/start", "the simulated robot needs a start");
       SimOptions sim;
+      if (const auto why = standing_problem(context.cost_grid, sim.occupancy_threshold,
+                                            spec.start->x, spec.start->y))
+        throw InvalidArgument("/robot/start", "the start " + *why);
       sim.seed = context.seed;
       sim.detector = spec.detector;
       sim.motion = spec.motion;

@@ -126,6 +126,8 @@ add_executable(repository_checks
 target_link_libraries(repository_checks PRIVATE asr_catch_main)
 target_compile_definitions(repository_checks PRIVATE ${ASR_TEST_DEFINES})
 catch_discover_tests(repository_checks TEST_PREFIX "repository: " EXTRA_ARGS -w NoTests)
+add_test(NAME "repository: make run builds the server and its viewer, not the tests"
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/repository/make_run_builds_the_server.sh ${CMAKE_SOURCE_DIR})
 
 # The ROS 1 bridge (clients/ros1/asr_ros, built in a fresh workspace): roscore on loopback, its
 # sim_mild node acting on an `asr-server sim-robot`, the bridge and the server, a short session. Debian's

@@ -213,6 +213,7 @@ bool AsrSession::step(std::stop_token stop) {
   e.kind = EventKind::Transition;
   e.from_state = state_name(from);
   e.to_state = state_name(next);
+  e.message = e.from_state + " -> " + e.to_state;
   e.details.robot_seconds = stats_.robot_seconds;
   events_.push_back(std::move(e));
   state_ = next;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <set>
 
@@ -69,16 +70,35 @@ double SimRobot::move_seconds(const robot::RobotConfiguration& from,
   return std::max(base, ptu);
 }
 
+std::optional<std::string> standing_problem(const scene::CostGrid* cost_grid,
+                                            int occupancy_threshold, double x, double y) {
+  if (!cost_grid) return std::nullopt;
+  const auto m = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", v);
+    return std::string(buf);
+  };
+  const std::string at = "(" + m(x) + ", " + m(y) + ")";
+  if (x < cost_grid->min_x() || x >= cost_grid->max_x() || y < cost_grid->min_y() ||
+      y >= cost_grid->max_y()) {
+    return at + " is off the map (x " + m(cost_grid->min_x()) + " to " + m(cost_grid->max_x()) +
+           " m, y " + m(cost_grid->min_y()) + " to " + m(cost_grid->max_y()) + " m)";
+  }
+  const int v = cost_grid->value_at(x, y);
+  if (v < 0) return at + " is on an unknown cell of the map";
+  if (v > occupancy_threshold)
+    return at + " is in or too near an obstacle (cost " + std::to_string(v) + " above " +
+           std::to_string(occupancy_threshold) + ")";
+  return std::nullopt;
+}
+
 search::MoveResult SimRobot::move_to(const robot::RobotConfiguration& goal) {
   search::MoveResult r;
-  if (cost_grid_) {
-    const int v = cost_grid_->value_at(goal.x, goal.y);
-    if (v < 0 || v > options_.occupancy_threshold) {
-      r.reached = false;
-      r.configuration = current_;
-      r.error = "goal cell is occupied or unknown";
-      return r;
-    }
+  if (standing_problem(cost_grid_, options_.occupancy_threshold, goal.x, goal.y)) {
+    r.reached = false;
+    r.configuration = current_;
+    r.error = "goal cell is occupied or unknown";
+    return r;
   }
   robot::RobotConfiguration target = goal;
   target.pan = std::clamp(goal.pan, options_.robot.pan_min_rad, options_.robot.pan_max_rad);

@@ -33,6 +33,12 @@ struct SimOptions {
   std::uint64_t seed = 1;
 };
 
+// Why the base cannot stand at (x, y) on `cost_grid` — off the map, on an unknown cell, or on one
+// whose cost is above `occupancy_threshold` (an obstacle or too near one) — or nothing when it
+// can (anywhere without a grid). Moves and starts of the simulator are checked with it.
+std::optional<std::string> standing_problem(const scene::CostGrid* cost_grid,
+                                            int occupancy_threshold, double x, double y);
+
 class SimRobot final : public search::RobotPort {
  public:
   // `types` gives boxes, lines of sight and detection times (types absent use the defaults);

@@ -359,6 +359,7 @@ json write_event_details(const search::EventDetails& d) {
 
 json write_session_row(const storage::SessionRow& row) {
   return {{"id", row.id},
+          {"environment", row.environment},
           {"state", row.state},
           {"outcome", row.outcome ? json(*row.outcome) : json(nullptr)},
           {"steps", row.steps},

@@ -4,11 +4,14 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <boost/asio/ip/tcp.hpp>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "engine/common/error.hpp"
@@ -142,7 +145,29 @@ void announce(const asr::server::ServeConfig& cfg, const asr::server::AppOptions
               << options.web_root << ")" << std::endl;
 }
 
+// Why host:port cannot be listened on now (busy, not an address of this machine), or nothing;
+// port 0 (any free one) always can. Checked before anything is created, so that a busy port
+// fails without a database or its folders left behind.
+std::optional<std::string> port_problem(const std::string& host, int port) {
+  if (port == 0) return std::nullopt;
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::acceptor acceptor(io);
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(host, ec);
+  if (ec) return std::nullopt;  // a host name: the server resolves it and says what fails
+  const boost::asio::ip::tcp::endpoint endpoint(address, static_cast<unsigned short>(port));
+  acceptor.open(endpoint.protocol(), ec);
+  if (!ec) acceptor.set_option(boost::asio::socket_base::reuse_address(true), ec);
+  if (!ec) acceptor.bind(endpoint, ec);
+  if (!ec) return std::nullopt;
+  return "cannot listen on " + host + ":" + std::to_string(port) + ": " + ec.message();
+}
+
 int serve(const asr::server::ServeConfig& cfg) {
+  if (const auto why = port_problem(cfg.host, cfg.port)) {
+    std::cerr << "asr-server: " << *why << " (nothing created; --port picks another)" << std::endl;
+    return 1;
+  }
   if (!cfg.seed.empty()) {  // first start of an image: the demo data into an empty database
     asr::server::SeedConfig s;
     s.db = cfg.db;
@@ -202,7 +227,21 @@ asr::robot_adapters::DetectorModel sim_detector(const asr::server::SimRobotConfi
   return d;
 }
 
+// A command that only reads the database never creates one: a missing file is named.
+bool database_exists(const std::string& command, const std::string& path) {
+  if (std::filesystem::exists(path)) return true;
+  std::cerr << "asr-server " << command << ": no database at " << path
+            << " (--db or ASR_DB names it; `asr-server import` or `make run` creates one)"
+            << std::endl;
+  return false;
+}
+
 int sim_robot(const asr::server::SimRobotConfig& cfg) {
+  if (!database_exists("sim-robot", cfg.db)) return 1;
+  if (const auto why = port_problem(cfg.host, cfg.port)) {
+    std::cerr << "asr-server sim-robot: " << *why << std::endl;
+    return 1;
+  }
   asr::storage::Database db(cfg.db);
   const auto s = asr::server::parse_numbers(cfg.start, "--start", 3, 5);
   asr::server::SimRobotServiceOptions o;
@@ -212,7 +251,15 @@ int sim_robot(const asr::server::SimRobotConfig& cfg) {
   o.time_scale = cfg.time_scale;
   o.detector = sim_detector(cfg);
   o.motion = {cfg.base_position_noise_m, cfg.base_orientation_noise_rad, cfg.ptu_noise_rad};
-  asr::server::SimRobotService service(db, o);
+  std::unique_ptr<asr::server::SimRobotService> made;
+  try {
+    made = std::make_unique<asr::server::SimRobotService>(db, o);
+  } catch (const asr::InvalidArgument& e) {
+    std::cerr << "asr-server sim-robot: " << e.what() << " (database " << cfg.db << ")"
+              << std::endl;
+    return 2;
+  }
+  asr::server::SimRobotService& service = *made;
   asr::server::HttpServerOptions opt;
   opt.host = cfg.host;
   opt.port = static_cast<unsigned short>(cfg.port);

@@ -56,12 +56,9 @@ SimRobotService::SimRobotService(storage::Database& db, SimRobotServiceOptions o
     throw InvalidArgument("--environment", "environment '" + options_.environment +
                                                "' has no object placements to simulate");
   grid_ = std::move(world.grid);
-  robot_adapters::SimOptions sim;
-  sim.seed = options_.seed;
-  sim.detector = options_.detector;
-  sim.motion = options_.motion;
-  robot_ = std::make_unique<robot_adapters::SimRobot>(
-      std::move(world.objects), std::move(world.types), sim, options_.start, grid_.get());
+  objects_ = std::move(world.objects);
+  types_ = std::move(world.types);
+  robot_ = make_robot(options_.start, options_.seed, "--start");
   router_.add("GET", "/capabilities", [this](const HttpRequest&, const PathParams&) {
     std::lock_guard lock(mutex_);
     return json_response(200, rp::write_capabilities(robot_->capabilities()));
@@ -81,6 +78,8 @@ SimRobotService::SimRobotService(storage::Database& db, SimRobotServiceOptions o
         {{"stopped", true},
          {"configuration", json_fields::write_robot_configuration(robot_->state().configuration)}});
   });
+  router_.add("POST", "/reset",
+              [this](const HttpRequest& r, const PathParams&) { return reset(r); });
   router_.add("GET", "/operations/{id}",
               [this](const HttpRequest&, const PathParams& p) { return operation(p.at("id")); });
 }
@@ -160,6 +159,49 @@ HttpResponse SimRobotService::operation(const std::string& id) {
   if (op.result.status == 200)
     return json_response(200, {{"id", id}, {"status", "succeeded"}, {"result", body}});
   return json_response(200, {{"id", id}, {"status", "failed"}, {"problem", body}});
+}
+
+std::unique_ptr<robot_adapters::SimRobot> SimRobotService::make_robot(
+    const robot::RobotConfiguration& start, std::uint64_t seed, const std::string& pointer) const {
+  robot_adapters::SimOptions sim;
+  if (const auto why =
+          robot_adapters::standing_problem(grid_.get(), sim.occupancy_threshold, start.x, start.y))
+    throw InvalidArgument(pointer, "the start " + *why);
+  sim.seed = seed;
+  sim.detector = options_.detector;
+  sim.motion = options_.motion;
+  return std::make_unique<robot_adapters::SimRobot>(objects_, types_, sim, start, grid_.get());
+}
+
+HttpResponse SimRobotService::reset(const HttpRequest& req) {
+  const json body = req.body.empty() ? json::object() : parse_json_body(req);
+  if (!body.is_object()) throw InvalidArgument("", "must be an object");
+  for (const auto& [key, value] : body.items()) {
+    if (key != "start" && key != "seed") throw InvalidArgument("/" + key, "unknown field");
+  }
+  const auto start = body.contains("start")
+                         ? json_fields::read_robot_configuration(body["start"], "/start")
+                         : options_.start;
+  std::uint64_t seed = options_.seed;
+  if (body.contains("seed")) {
+    const json& s = body["seed"];
+    if (!s.is_number_unsigned() || s.get<std::uint64_t>() > (1ull << 53))
+      throw InvalidArgument("/seed", "must be an integer in 0…2^53");
+    seed = s.get<std::uint64_t>();
+  }
+  auto fresh = make_robot(start, seed, "/start");
+  std::lock_guard lock(mutex_);  // not between two configurations: no move is inside the robot
+  robot_ = std::move(fresh);
+  {
+    std::lock_guard answers(state_mutex_);
+    answers_.clear();  // answers of the last run are not this run's
+    answer_order_.clear();
+  }
+  return json_response(
+      200,
+      {{"reset", true},
+       {"seed", seed},
+       {"configuration", json_fields::write_robot_configuration(robot_->state().configuration)}});
 }
 
 HttpResponse SimRobotService::detect(const HttpRequest& req) {

@@ -44,6 +44,12 @@ class SimRobotService {
   HttpResponse move(const HttpRequest& req);
   HttpResponse detect(const HttpRequest& req);
   HttpResponse operation(const std::string& id);
+  // POST /reset {"start"?, "seed"?}: the robot back at a start (--start by default) with its
+  // randomness seeded afresh (--seed by default), as the process began; stored answers dropped.
+  HttpResponse reset(const HttpRequest& req);
+  std::unique_ptr<robot_adapters::SimRobot> make_robot(const robot::RobotConfiguration& start,
+                                                       std::uint64_t seed,
+                                                       const std::string& pointer) const;
   // The stored answer of a repeated Idempotency-Key, else runs `f` and stores its answer.
   template <class F>
   HttpResponse idempotent(const HttpRequest& req, F&& f);
@@ -51,6 +57,8 @@ class SimRobotService {
 
   SimRobotServiceOptions options_;
   std::unique_ptr<scene::CostGrid> grid_;
+  std::vector<scene::ObjectPlacement> objects_;
+  std::map<std::string, scene::ObjectTypeInfo> types_;
   std::unique_ptr<robot_adapters::SimRobot> robot_;
   Router router_;
   std::mutex mutex_;  // the robot is one: one command at a time

@@ -473,3 +473,62 @@ TEST_CASE("docs/ROBOTS.md: the curl walkthrough drives an external session as pa
   CHECK(code == 0);
   CHECK(out.find(R"("outcome":"found_all_required_scenes")") != std::string::npos);
 }
+
+TEST_CASE("a reused sim-robot repeats a run after POST /reset; starts off the map are refused",
+          "[robots][sessions]") {
+  TempDir dir;
+  const std::string db = import_story_db(dir);
+  TestServer s({"--db", db});
+  SimRobotProcess robot(db, "story_1", kStart, 3);
+  const auto first = run_session(s, session_request(http_robot(robot.url()), 12));
+  // Without a reset the robot stands where the first session left it.
+  const auto here = http_request(robot.port(), "GET", "/state").json()["configuration"];
+  CHECK(std::hypot(here["x"].get<double>() - kStartConfig.x,
+                   here["y"].get<double>() - kStartConfig.y) > 0.01);
+  const auto reset = http_request(robot.port(), "POST", "/reset", "", "application/json");
+  REQUIRE(reset.status == 200);
+  CHECK(reset.json()["seed"] == 3);
+  CHECK(reset.json()["configuration"]["x"] == Approx(kStartConfig.x));
+  CHECK(reset.json()["configuration"]["tilt"] == Approx(kStartConfig.tilt));
+  const auto again = run_session(s, session_request(http_robot(robot.url()), 12));
+  CHECK(again["outcome"] == first["outcome"]);
+  CHECK(again["statistics"]["views"] == first["statistics"]["views"]);
+  CHECK(again["found_objects"] == first["found_objects"]);
+  // A start of its own; a start off the map or in an obstacle is the field's mistake.
+  const auto elsewhere =
+      http_request(robot.port(), "POST", "/reset",
+                   R"({"start":{"x":-0.9,"y":-0.3,"theta":0},"seed":7})", "application/json");
+  CHECK(elsewhere.status == 200);
+  CHECK(elsewhere.json()["configuration"]["x"] == Approx(-0.9));
+  auto bad = http_request(robot.port(), "POST", "/reset", R"({"start":{"x":-100,"y":0,"theta":0}})",
+                          "application/json");
+  CHECK(bad.status == 422);
+  CHECK(bad.json()["pointer"] == "/start");
+  CHECK(bad.json()["detail"].get<std::string>().find("off the map") != std::string::npos);
+  bad = http_request(robot.port(), "POST", "/reset", R"({"seed":-1})", "application/json");
+  CHECK(bad.json()["pointer"] == "/seed");
+  bad = http_request(robot.port(), "POST", "/reset", R"({"teleport":true})", "application/json");
+  CHECK(bad.json()["pointer"] == "/teleport");
+  CHECK(http_request(robot.port(), "GET", "/state").json()["configuration"]["x"] == Approx(-0.9));
+  // The same rule for a sim session's start: off the map, and on an occupied cell of the map.
+  json off = session_request(sim_robot(), 5);
+  off["robot"]["start"]["x"] = -100;
+  auto refused = s.post_json("/v1/sessions", off.dump());
+  CHECK(refused.status == 422);
+  CHECK(refused.json()["pointer"] == "/robot/start");
+  const json env = s.get("/v1/environments/story_1").json();
+  const json& grid = env["occupancy_grid"];
+  const double res = grid["resolution"], ox = grid["origin"][0], oy = grid["origin"][1];
+  const int width = grid["width"];
+  const auto& cells = grid["cells"];
+  std::size_t wall = 0;
+  while (wall < cells.size() && cells[wall] != 100) ++wall;
+  REQUIRE(wall < cells.size());
+  json in_wall = session_request(sim_robot(), 5);
+  in_wall["robot"]["start"]["x"] = ox + (static_cast<double>(wall % width) + 0.5) * res;
+  in_wall["robot"]["start"]["y"] = oy + (static_cast<double>(wall / width) + 0.5) * res;
+  refused = s.post_json("/v1/sessions", in_wall.dump());
+  CHECK(refused.status == 422);
+  CHECK(refused.json()["pointer"] == "/robot/start");
+  CHECK(refused.json()["detail"].get<std::string>().find("obstacle") != std::string::npos);
+}

@@ -62,7 +62,12 @@ TEST_CASE("sessions: create, step, run to an outcome, events in order", "[http][
   int transitions = 0;
   for (std::size_t i = 0; i < events.size(); ++i) {
     CHECK(events[i]["id"] == static_cast<int>(i) + 1);
-    transitions += events[i]["kind"] == "transition";
+    CHECK(!events[i]["message"].get<std::string>().empty());  // every event says something
+    if (events[i]["kind"] == "transition") {
+      ++transitions;
+      CHECK(events[i]["message"] == events[i]["from_state"].get<std::string>() + " -> " +
+                                        events[i]["to_state"].get<std::string>());
+    }
   }
   CHECK(transitions == done["steps"].get<int>());
   CHECK(page["finished"] == true);

@@ -9,11 +9,15 @@
   asrctl session run ID [--watch]   (starts it; --watch follows it to its outcome)
   asrctl session watch ID           (a live progress line until the outcome)
   asrctl session show ID
-  asrctl session cancel ID
+  asrctl session cancel ID          (exit 1 if it had ended already: nothing was cancelled)
+  asrctl session list               (newest first, with environment and outcome)
+  asrctl categories | environments  (the scene categories, the environments)
 
---server defaults to $ASR_SERVER, else http://127.0.0.1:8080. Exit codes: 0 success, 1 the
-server said no (its problem is printed) or a watched session did not succeed, 2 usage.
+--server, --token and --json go before or after the command. --server defaults to
+$ASR_SERVER, else http://127.0.0.1:8080. Exit codes: 0 success, 1 the server said no (its
+problem is printed), a watched session did not succeed or a cancel found it ended, 2 usage.
 """
+import os
 import argparse
 import json
 import sys
@@ -118,6 +122,10 @@ def _job(client: Client, args: argparse.Namespace) -> int:
 
 
 def _session(client: Client, args: argparse.Namespace) -> int:
+    if args.action == "list":
+        return _session_list(client, args)
+    if not args.target:
+        return _usage_error("session %s needs %s" % (args.action, "FILE.json" if args.action == "create" else "the session id"))
     if args.action == "create":
         s = client.create_session(_load(args.target))
         _print(args, s, s["id"])
@@ -132,18 +140,64 @@ def _session(client: Client, args: argparse.Namespace) -> int:
         s = client.get_session(args.target)
         _print(args, s, _progress_line(s) + ("  -> %s" % s["outcome"] if s["outcome"] else ""))
     elif args.action == "cancel":
-        s = client.cancel_session(args.target)
-        _print(args, s, "%s: %s (%s)" % (s["id"], s["outcome"], s["reason"]))
+        return _cancel(client, args)
     return 0
+
+
+def _cancel(client: Client, args: argparse.Namespace) -> int:
+    before = client.get_session(args.target)
+    if before["outcome"] is not None and not before["running"]:
+        _print(args, before, "%s: had ended already (%s%s); nothing cancelled" % (
+            before["id"], before["outcome"], ", " + before["reason"] if before["reason"] else ""))
+        return 1
+    s = client.cancel_session(args.target)
+    _print(args, s, "%s: cancelled (%s%s)" % (s["id"], s["outcome"], ", " + s["reason"] if s["reason"] else ""))
+    return 0
+
+
+def _lists(client: Client, args: argparse.Namespace) -> int:
+    if args.command == "categories":
+        items = client.list_categories()
+        _print(args, items, "\n".join("%-24s %4d snapshots%s" % (
+            c["name"], c.get("snapshot_count", 0), ", model (%s)" % c.get("model_source") if c.get("has_model") else "")
+            for c in items))
+    else:
+        items = client.list_environments()
+
+        def grid(e: Any) -> str:
+            g = e.get("occupancy_grid")
+            return "map %sx%s" % (g.get("width"), g.get("height")) if g else "no map"
+        _print(args, items, "\n".join("%-28s %3d objects, %s" % (e["name"], e.get("object_count", 0), grid(e))
+                                       for e in items))
+    return 0
+
+
+def _session_list(client: Client, args: argparse.Namespace) -> int:
+    items = list(reversed(client.list_sessions()))  # newest first
+    _print(args, items, "\n".join("%s  %s  %-24s %-20s %-26s %3d steps" % (
+        s["id"], s["created_at"][:19].replace("T", " "), s.get("environment", ""), s["state"],
+        s["outcome"] or "-", s["steps"]) for s in items))
+    return 0
+
+
+def _common_options(p: argparse.ArgumentParser, default: Any) -> None:
+    """--server, --token, --json: on the top parser and on each command's, so that they go
+    before or after the command (a command's parser leaves them unset unless given)."""
+    p.add_argument("--server", default=default, help="the server (default $ASR_SERVER or http://127.0.0.1:8080)")
+    p.add_argument("--token", default=default, help="an API token (default $ASR_TOKEN)")
+    p.add_argument("--json", action="store_true", default=False if default is None else default,
+                   help="print JSON for scripts")
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="asrctl", description="The ASR server from the command line.",
                                 epilog="Exit codes: 0 success, 1 the server said no, 2 usage.")
-    p.add_argument("--server", help="the server (default $ASR_SERVER or http://127.0.0.1:8080)")
-    p.add_argument("--token", help="an API token (default $ASR_TOKEN)")
-    p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    _common_options(p, None)
+    common = argparse.ArgumentParser(add_help=False)
+    _common_options(common, argparse.SUPPRESS)
     sub = p.add_subparsers(dest="command", required=True)
+    real_add = sub.add_parser
+    sub.add_parser = lambda *a, **k: real_add(*a, parents=[common], **k)  # type: ignore
     imp = sub.add_parser("import", help="upload asr-ros files")
     imp.add_argument("files", nargs="+")
     imp.add_argument("--environment")
@@ -161,9 +215,11 @@ def _parser() -> argparse.ArgumentParser:
     for name in ("recognize", "predict", "nbv"):
         sub.add_parser(name, help="POST the request in FILE.json").add_argument("file")
     sess = sub.add_parser("session", help="ASR sessions")
-    sess.add_argument("action", choices=["create", "run", "watch", "show", "cancel"])
-    sess.add_argument("target", help="FILE.json for create, else the session id")
+    sess.add_argument("action", choices=["create", "run", "watch", "show", "cancel", "list"])
+    sess.add_argument("target", nargs="?", help="FILE.json for create, else the session id (not for list)")
     sess.add_argument("--watch", action="store_true", help="run: follow it to its outcome")
+    sub.add_parser("categories", help="list the scene categories")
+    sub.add_parser("environments", help="list the environments")
     return p
 
 
@@ -204,6 +260,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             _print(args, client.next_best_view(_load(args.file)))
         elif args.command == "session":
             return _session(client, args)
+        elif args.command in ("categories", "environments"):
+            return _lists(client, args)
         return 0
     except ProblemError as e:
         print("asrctl: the server said no: %s" % e, file=sys.stderr)
@@ -217,5 +275,18 @@ def main(argv: Optional[List[str]] = None) -> int:
         return int(e.code or 0)
 
 
+def run() -> int:
+    """main() for the console script: a reader that stopped reading (`asrctl … | head`) ends the
+    output quietly, without a traceback."""
+    try:
+        code = main()
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python's own flush at exit must not fail again
+        return 0
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run())

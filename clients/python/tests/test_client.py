@@ -112,6 +112,10 @@ class ClientTest(unittest.TestCase):
         self.assertEqual(done["steps"], sum(e["kind"] == "transition" for e in events))
 
 
+def self_client():
+    return Client()
+
+
 class CliTest(unittest.TestCase):
     def test_session_create_and_watch(self):
         with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
@@ -135,6 +139,52 @@ class CliTest(unittest.TestCase):
         code, out, _ = asrctl("--json", "session", "cancel", "s-nope")
         self.assertEqual(code, 1)
         self.assertEqual(json.loads(out)["status"], 404)
+
+    def test_lists_and_options_after_the_command(self):
+        with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+            json.dump(SESSION, f)
+        sid = asrctl("session", "create", f.name)[1].strip()
+        server = os.environ["ASR_SERVER"]
+        alone = dict(os.environ, ASR_SERVER="http://127.0.0.1:9")  # nothing listens there
+        r = subprocess.run(ASRCTL + ["session", "show", sid, "--server", server, "--json"], capture_output=True,
+                           text=True, timeout=60, env=alone)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(json.loads(r.stdout)["id"], sid)
+        code, out, err = asrctl("session", "list")
+        self.assertEqual(code, 0, err)
+        first = out.splitlines()[0]
+        self.assertTrue(first.startswith(sid), first)  # newest first
+        self.assertIn("story_1_all_in_schrank", first)
+        listed = json.loads(asrctl("session", "list", "--json")[1])
+        self.assertEqual(listed[0]["id"], sid)
+        self.assertEqual(listed[0]["environment"], "story_1_all_in_schrank")
+        self.assertEqual(len(listed), len(self_client().list_sessions()))
+        code, out, _ = asrctl("categories")
+        self.assertEqual(code, 0)
+        self.assertIn("Gedeck_Schrank_2", out)
+        code, out, _ = asrctl("environments")
+        self.assertRegex(out, r"story_1_all_in_schrank +9 objects, map 500x500")
+        self.assertEqual(asrctl("session", "show")[0], 2)  # the id is missing
+
+    def test_cancel_of_an_ended_session_cancels_nothing(self):
+        s = self_client().create_session(SESSION)
+        self_client().run_session(s["id"])
+        self_client().wait_session(s["id"])
+        code, out, _ = asrctl("session", "cancel", s["id"])
+        self.assertEqual(code, 1)
+        self.assertIn("had ended already (found_all_required_scenes)", out)
+        self.assertNotIn("None", out)
+        self.assertEqual(self_client().get_session(s["id"])["outcome"], "found_all_required_scenes")
+
+    def test_a_reader_that_stops_reading_gets_no_traceback(self):
+        self_client().create_session(SESSION)
+        p = subprocess.Popen(ASRCTL + ["session", "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        p.stdout.close()  # like `| head` that has had enough
+        err = p.stderr.read()
+        p.stderr.close()
+        p.wait(timeout=60)
+        self.assertNotIn("Traceback", err)
+        self.assertNotIn("BrokenPipe", err)
 
     def test_example_script(self):
         r = subprocess.run([sys.executable, os.path.join(HERE, "..", "examples", "sim_session.py")],
