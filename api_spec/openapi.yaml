@@ -482,7 +482,7 @@ paths:
       tags: [scene-categories]
       operationId: createSceneCategory
       summary: Create a scene category
-      description: 'Creates an empty category; demonstrations and a model follow. 409 if the name exists.'
+      description: 'Creates an empty category; demonstrations and a model follow. 409 if the name exists; the same request again under its Idempotency-Key gets the first answer.'
       requestBody:
         required: true
         content:
@@ -491,6 +491,7 @@ paths:
               $ref: '#/components/schemas/SceneCategoryCreate'
             example: {name: breakfast, description: a breakfast table}
       parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
         - $ref: '#/components/parameters/RequestId'
       responses:
         '507':
@@ -626,7 +627,8 @@ paths:
         1,000 objects per snapshot and 200,000 observations per request (422 naming
         `/snapshots` beyond); 64 MiB body. Each observation is checked as soon as it is read,
         so the first bad one ends the request (its pointer in the problem) without the rest of
-        the body being decoded.
+        the body being decoded. Under an Idempotency-Key, the same request again gets the first
+        answer and adds nothing.
       requestBody:
         required: true
         content:
@@ -643,6 +645,7 @@ paths:
                       id: '1'
                       pose: {position: [0.6, 0.0, 0.74], orientation: [1, 0, 0, 0]}
       parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
         - $ref: '#/components/parameters/RequestId'
       responses:
         '507':

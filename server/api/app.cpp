@@ -115,10 +115,20 @@ HttpResponse App::route_once(const HttpRequest& req, std::string* label) {
   if (!req.header("if-match").empty() &&
       (req.method == "PUT" || req.method == "PATCH" || req.method == "DELETE"))
     return conditional(req, label);
-  const bool idempotent_route =
-      req.method == "POST" && (req.path == "/v1/sessions" || req.path == "/v1/imports");
-  if (idempotent_route && !req.header("idempotency-key").empty()) return idempotent(req, label);
+  if (creates_with_key(req)) return idempotent(req, label);
   return dispatch(router_, req, label);
+}
+
+// The creating POSTs that take an Idempotency-Key: a session, an import, a scene category, a
+// demonstration (a request sent again, a README block pasted twice, creates nothing twice).
+bool App::creates_with_key(const HttpRequest& req) {
+  if (req.method != "POST" || req.header("idempotency-key").empty()) return false;
+  const std::string& p = req.path;
+  const std::string categories = "/v1/scene-categories", demos = "/demonstrations";
+  const bool demonstration = p.rfind(categories + "/", 0) == 0 && p.size() > demos.size() &&
+                             p.compare(p.size() - demos.size(), demos.size(), demos) == 0 &&
+                             p.find('/', categories.size() + 1) == p.size() - demos.size();
+  return p == "/v1/sessions" || p == "/v1/imports" || p == categories || demonstration;
 }
 
 // CORS preflight: the methods the path takes and the headers clients send.

@@ -89,6 +89,7 @@ class App {
   HttpResponse conditional(const HttpRequest& req, std::string* label);
   std::optional<HttpResponse> failed_precondition(const HttpRequest& req);
   HttpResponse idempotent(const HttpRequest& req, std::string* label);
+  static bool creates_with_key(const HttpRequest& req);
   void decorate(const HttpRequest& req, const std::string& request_id, HttpResponse& res) const;
 
   storage::Database& db_;

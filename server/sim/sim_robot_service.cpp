@@ -38,7 +38,7 @@ HttpResponse unreachable(const search::MoveResult& m) {
   HttpResponse r;
   r.status = 422;
   r.content_type = "application/problem+json";
-  r.body = p.dump();
+  r.body = p.dump() + "\n";
   return r;
 }
 

@@ -172,6 +172,32 @@ TEST_CASE("conventions: Idempotency-Key replays the first answer, once", "[http]
                             {{"Idempotency-Key", "w-1"}});
   CHECK(i2.body == i1.body);
   CHECK(i2.header("idempotent-replayed") == "true");
+  // A category and a demonstration (the README's block pasted twice): the same answers, once.
+  const std::string category = R"({"name":"my_table","description":"cup beside a plate"})";
+  const auto c1 = s.request("POST", "/v1/scene-categories", category, "application/json",
+                            {{"Idempotency-Key", "readme-my_table"}});
+  const auto c2 = s.request("POST", "/v1/scene-categories", category, "application/json",
+                            {{"Idempotency-Key", "readme-my_table"}});
+  CHECK(c1.status == 201);
+  CHECK(c2.status == 201);
+  CHECK(c2.json()["name"] == "my_table");
+  CHECK(s.post_json("/v1/scene-categories", category).status == 409);  // without a key
+  const std::string demo =
+      R"({"snapshots":[{"objects":[{"type":"Cup","id":"1","pose":{"position":[0.5,0.1,0.75],)"
+      R"("orientation":[1,0,0,0]}}]}]})";
+  const auto d1 = s.request("POST", "/v1/scene-categories/my_table/demonstrations", demo,
+                            "application/json", {{"Idempotency-Key", "readme-demo"}});
+  const auto d2 = s.request("POST", "/v1/scene-categories/my_table/demonstrations", demo,
+                            "application/json", {{"Idempotency-Key", "readme-demo"}});
+  CHECK(d1.status == 201);
+  CHECK(d2.json()["id"] == d1.json()["id"]);
+  CHECK(d2.header("idempotent-replayed") == "true");
+  CHECK(s.get("/v1/scene-categories/my_table/demonstrations").json()["demonstrations"].size() == 1);
+  // Other POSTs ignore the header: a recognition is no creation.
+  CHECK(s.request("POST", "/v1/recognize", R"({"objects":[]})", "application/json",
+                  {{"Idempotency-Key", "readme-demo"}})
+            .header("idempotent-replayed")
+            .empty());
 }
 
 TEST_CASE("conventions: CORS only when asked for, with preflights", "[http][conventions]") {

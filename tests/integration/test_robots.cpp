@@ -474,7 +474,7 @@ TEST_CASE("docs/ROBOTS.md: the curl walkthrough drives an external session as pa
   CHECK(out.find(R"("outcome":"found_all_required_scenes")") != std::string::npos);
 }
 
-TEST_CASE("a reused sim-robot repeats a run after POST /reset; starts off the map are refused",
+TEST_CASE("a reused sim-robot repeats a run after POST /reset, and starts off the map are refused",
           "[robots][sessions]") {
   TempDir dir;
   const std::string db = import_story_db(dir);

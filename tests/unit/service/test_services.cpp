@@ -73,8 +73,8 @@ TEST_CASE(
   const auto two = compute.models({with_model[1], with_model[0]});  // in the order asked
   CHECK(two.at(0).first == with_model[1]);
   CHECK(two.at(1).first == with_model[0]);
-  CHECK(two.at(0).second == all.at(1).second);  // compiled once, shared
-  CHECK_THROWS_AS(compute.models({"no_such_category"}), NotFound);
+  CHECK(two.at(0).second == all.at(1).second);                             // compiled once, shared
+  CHECK_THROWS_AS(compute.models({"no_such_category"}), InvalidArgument);  // a 422 at /categories/0
   CHECK_THROWS_AS(compute.models({"empty"}), Conflict);
 
   const auto lines = compute.lines_of_sight({"Cup", "NeverSeen"});
