@@ -167,8 +167,10 @@ def main():
         call(base, "POST", "/v1/sessions/%s/run" % sid)
         after, views, last_line = 0, 0, 0.0
         while True:
-            s = call(base, "GET", "/v1/sessions/" + sid)
+            # The events first, then the session: the progress line is never older than the
+            # events printed before it.
             page = call(base, "GET", "/v1/sessions/%s/events?after=%d&limit=1000" % (sid, after))
+            s = call(base, "GET", "/v1/sessions/" + sid)
             for e in page["events"]:
                 after = e["id"]
                 views += e["kind"] == "detection"

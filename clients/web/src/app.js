@@ -308,11 +308,24 @@ function wire() {
   $('tab-playground').addEventListener('click', () => setMode('playground'));
   $('top-down').addEventListener('click', (e) => {
     if (ui.mode !== 'playground') return;
-    const r = e.target.getBoundingClientRect();
-    const sx = e.target.width / r.width;
-    playground.place(view.toWorld((e.clientX - r.left) * sx, (e.clientY - r.top) * sx));
+    playground.place(worldAt(e));
+  });
+  // The world coordinates under the cursor, in metres.
+  $('top-down').addEventListener('mousemove', (e) => {
+    if (!view.toWorld) return;
+    const [x, y] = worldAt(e);
+    $('cursor-xy').textContent = `x ${x.toFixed(2)} m, y ${y.toFixed(2)} m`;
+  });
+  $('top-down').addEventListener('mouseleave', () => {
+    $('cursor-xy').textContent = '';
   });
   document.addEventListener('keydown', onKey);
+}
+
+function worldAt(e) {
+  const r = e.target.getBoundingClientRect();
+  const sx = e.target.width / r.width;
+  return view.toWorld((e.clientX - r.left) * sx, (e.clientY - r.top) * sx);
 }
 
 function zoom(f) {

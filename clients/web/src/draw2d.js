@@ -43,6 +43,14 @@ export function worldBounds(environment, model, extra = []) {
   return { x0: Math.min(...xs) - 1, y0: Math.min(...ys) - 1, x1: Math.max(...xs) + 1, y1: Math.max(...ys) + 1 };
 }
 
+// The round length (1, 2 or 5 × a power of ten metres) whose bar is nearest 100 px at `scale`
+// pixels per metre.
+export function scaleBarMetres(scale) {
+  const want = 100 / scale;
+  const p = 10 ** Math.floor(Math.log10(want));
+  return [1, 2, 5, 10].map((k) => k * p).reduce((a, b) => (Math.abs(b - want) < Math.abs(a - want) ? b : a));
+}
+
 export class TopDownView {
   constructor(canvas) {
     this.canvas = canvas;
@@ -72,6 +80,7 @@ export class TopDownView {
     this.setBounds(scene.bounds);
     const o = scene.options;
     if (scene.environment) this.drawEnvironment(scene.environment, o.groundTruth);
+    this.drawAxes();
     const m = scene.model;
     if (m) {
       if (o.predictions && m.cloud) this.drawCloud(m.cloud, m.active, o.lines);
@@ -85,6 +94,72 @@ export class TopDownView {
       if (m.configuration) this.drawRobot(m.configuration);
     }
     for (const layer of scene.overlays || []) layer(this);
+    this.drawLegend(scene);
+    this.drawScaleBar();
+  }
+
+  // The world's x (red) and y (green) axes at the origin, 1 m long.
+  drawAxes() {
+    const { ctx } = this;
+    const [ox, oy] = this.toPx(0, 0);
+    ctx.lineWidth = 2;
+    for (const [style, [x, y]] of [['rgb(200,40,40)', this.toPx(1, 0)], ['rgb(0,150,60)', this.toPx(0, 1)]]) {
+      ctx.strokeStyle = style;
+      ctx.beginPath();
+      ctx.moveTo(ox, oy);
+      ctx.lineTo(x, y);
+      ctx.stroke();
+    }
+    ctx.lineWidth = 1;
+    ctx.fillStyle = '#333';
+    ctx.font = '11px sans-serif';
+    ctx.fillText('x', this.toPx(1.05, 0)[0], this.toPx(1.05, 0)[1] + 4);
+    ctx.fillText('y', this.toPx(0, 1.05)[0] - 3, this.toPx(0, 1.05)[1]);
+  }
+
+  // A bar of a round length (0.1, 0.2, 0.5, 1, 2, 5 … m) near 100 px, bottom left.
+  drawScaleBar() {
+    const { ctx, canvas } = this;
+    const metres = scaleBarMetres(this.scale);
+    this.scaleBar = metres;
+    const px = metres * this.scale;
+    const x = 12;
+    const y = canvas.height - 14;
+    ctx.strokeStyle = '#222';
+    ctx.lineWidth = 2;
+    ctx.beginPath();
+    ctx.moveTo(x, y - 5);
+    ctx.lineTo(x, y);
+    ctx.lineTo(x + px, y);
+    ctx.lineTo(x + px, y - 5);
+    ctx.stroke();
+    ctx.lineWidth = 1;
+    ctx.fillStyle = '#222';
+    ctx.font = '11px sans-serif';
+    ctx.fillText(metres >= 1 ? `${metres} m` : `${Math.round(metres * 100)} cm`, x + px + 6, y);
+  }
+
+  // One line per object type on the canvas (found, predicted or placed), in its colour.
+  drawLegend(scene) {
+    const types = new Set();
+    const m = scene.model;
+    for (const o of Object.values((m && m.found) || {})) types.add(o.type);
+    if (m && m.cloud && scene.options.predictions) for (const t of m.cloud.types) types.add(t);
+    if (scene.environment && scene.options.groundTruth) for (const o of scene.environment.objects || []) types.add(o.type);
+    this.legend = [...types].sort();
+    const { ctx, canvas } = this;
+    ctx.font = '11px sans-serif';
+    const width = Math.max(0, ...this.legend.map((t) => ctx.measureText(t).width)) + 26;
+    const x = canvas.width - width - 8;
+    this.legend.forEach((t, i) => {
+      const y = 12 + i * 15;
+      ctx.fillStyle = 'rgba(255,255,255,0.8)';
+      ctx.fillRect(x - 4, y - 6, width + 4, 15);
+      ctx.fillStyle = typeColour(t);
+      ctx.fillRect(x, y - 3, 10, 10);
+      ctx.fillStyle = '#222';
+      ctx.fillText(t, x + 16, y + 6);
+    });
   }
 
   drawEnvironment(env, groundTruth) {
@@ -225,6 +300,23 @@ export class TopDownView {
       ctx.moveTo(x, y);
       ctx.lineTo(x + Math.cos(a) * 10, y - Math.sin(a) * 10);
       ctx.stroke();
+    }
+    // Labels beside them, each moved down until it overlaps none drawn before it.
+    ctx.font = '11px sans-serif';
+    const placed = [];
+    this.labels = [];
+    for (const o of found) {
+      const text = o.id && o.id !== '0' ? `${o.type} ${o.id.slice(0, 6)}` : o.type;
+      const [x, y] = this.toPx(o.pose.position[0], o.pose.position[1]);
+      const w = ctx.measureText(text).width;
+      const box = { x: x + 9, y: y - 14, w, h: 13 };
+      while (placed.some((b) => box.x < b.x + b.w && b.x < box.x + box.w && box.y < b.y + b.h && b.y < box.y + box.h)) box.y += 13;
+      placed.push(box);
+      ctx.fillStyle = 'rgba(255,255,255,0.75)';
+      ctx.fillRect(box.x - 1, box.y, w + 2, 13);
+      ctx.fillStyle = '#111';
+      ctx.fillText(text, box.x, box.y + 10);
+      this.labels.push({ text, ...box });
     }
   }
 

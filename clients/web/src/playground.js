@@ -43,6 +43,7 @@ export class Playground {
       listAll('/v1/object-types', 'object_types'),
     ]);
     fill($('pg-environment'), envs.map((e) => e.name));
+    $('pg-environment').value = startEnvironment(envs);
     fill($('pg-categories'), cats.filter((c) => c.has_model).map((c) => c.name));
     fill($('pg-type'), types.map((t) => t.type));
     await this.loadEnvironment();
@@ -50,6 +51,7 @@ export class Playground {
 
   async loadEnvironment() {
     const name = $('pg-environment').value;
+    if (name) remember(LAST_ENVIRONMENT, name);
     this.environment = name ? await api('GET', `/v1/environments/${encodeURIComponent(name)}`) : null;
     this.onChange();
   }
@@ -189,6 +191,35 @@ export class Playground {
 
 function round(v) {
   return Math.round(v * 1000) / 1000;
+}
+
+const LAST_ENVIRONMENT = 'asr.playground.environment';
+const DEMO_ENVIRONMENT = 'story_1_all_in_schrank'; // make demo's world
+
+function remember(key, value) {
+  try {
+    localStorage.setItem(key, value);
+  } catch {
+    // storage refused (private mode): the playground just opens on the default again
+  }
+}
+
+function recalled(key) {
+  try {
+    return localStorage.getItem(key);
+  } catch {
+    return null;
+  }
+}
+
+// The environment the playground opens on: the one used last, else the demo world, else the
+// first with a map (one without draws an empty canvas), else the first.
+export function startEnvironment(envs) {
+  const names = envs.map((e) => e.name);
+  const last = recalled(LAST_ENVIRONMENT);
+  if (last && names.includes(last)) return last;
+  if (names.includes(DEMO_ENVIRONMENT)) return DEMO_ENVIRONMENT;
+  return (envs.find((e) => e.occupancy_grid) || envs[0] || { name: '' }).name;
 }
 
 function fill(select, names) {

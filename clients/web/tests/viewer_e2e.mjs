@@ -111,6 +111,16 @@ async function main() {
       return { colours: colours.size, drawn: drawn / (d.length / 4) };
     });
     check(pixels.colours > 20 && pixels.drawn > 0.2, `the top-down view is drawn (${pixels.colours} colours, ${(pixels.drawn * 100).toFixed(0)} % non-background)`);
+    // The cursor's world coordinates: x grows to the right, y upwards.
+    const box = await page.$eval('#top-down', (c) => { const r = c.getBoundingClientRect(); return { x: r.x, y: r.y, w: r.width, h: r.height }; });
+    const readAt = async (fx, fy) => {
+      await page.mouse.move(box.x + box.w * fx, box.y + box.h * fy);
+      const m = /x (-?[0-9.]+) m, y (-?[0-9.]+) m/.exec(await page.textContent('#cursor-xy'));
+      return m ? [Number(m[1]), Number(m[2])] : null;
+    };
+    const c0 = await readAt(0.5, 0.5);
+    const c1 = await readAt(0.75, 0.25);
+    check(c0 && c1 && c1[0] > c0[0] + 0.5 && c1[1] > c0[1] + 0.5, `cursor coordinates follow the mouse (${c0} -> ${c1})`);
     await page.screenshot({ path: join(out, 'viewer-finished.png') });
 
     // Replay: an early position shows an earlier state with fewer found objects.
@@ -138,6 +148,16 @@ async function main() {
     // Playground: ground truth objects, recognize, predict, next best view.
     await page.click('#tab-playground');
     await page.waitForFunction(() => document.querySelectorAll('#pg-environment option').length > 0);
+    // It opens on the demo world (a map to draw on), not on the alphabetically first (scene_a).
+    check((await page.$eval('#pg-environment', (s) => s.value)) === 'story_1_all_in_schrank',
+      `the playground opens on the demo world (${await page.$eval('#pg-environment', (s) => s.value)})`);
+    await page.selectOption('#pg-environment', 'story_1');
+    await page.waitForTimeout(200);
+    await page.reload();
+    await page.click('#tab-playground');
+    await page.waitForFunction(() => document.querySelectorAll('#pg-environment option').length > 0);
+    await page.waitForTimeout(200);
+    check((await page.$eval('#pg-environment', (s) => s.value)) === 'story_1', 'and on the one used last after a reload');
     await page.selectOption('#pg-environment', 'story_1_all_in_schrank');
     await page.waitForTimeout(300);
     await page.click('#pg-from-truth');
@@ -183,6 +203,32 @@ async function main() {
       return (performance.now() - t0) / 10;
     });
     console.log(`# measured: 10,000 predictions with lines of sight drawn in ${ms.toFixed(1)} ms per frame`);
+
+    // Labels that never overlap, a legend of the types, a round scale bar.
+    const drawn2d = await page.evaluate(async () => {
+      const { TopDownView, scaleBarMetres } = await import('./draw2d.js');
+      const c = document.createElement('canvas');
+      c.width = 760;
+      c.height = 560;
+      const v = new TopDownView(c);
+      const at = (type, id, x) => ({ type, id, pose: { position: [x, 0.5, 0.8], orientation: [1, 0, 0, 0] } });
+      const found = { a: at('Cup', '1', 0.5), b: at('PlateDeep', '1', 0.5), c: at('Smacks', '0', 0.51) };
+      v.draw({ bounds: { x0: -3, y0: -3, x1: 3, y1: 3 }, environment: null, model: { path: [], views: [], found, cloud: null, active: null }, options: {} });
+      const overlap = (a, b) => a.x < b.x + b.w && b.x < a.x + a.w && a.y < b.y + b.h && b.y < a.y + a.h;
+      return {
+        labels: v.labels.map((l) => l.text),
+        overlaps: v.labels.some((a, i) => v.labels.some((b, j) => i < j && overlap(a, b))),
+        legend: v.legend,
+        bar: v.scaleBar,
+        barPx: v.scaleBar * v.scale,
+        rounds: [scaleBarMetres(1000), scaleBarMetres(90), scaleBarMetres(33)],
+      };
+    });
+    check(drawn2d.labels.length === 3 && !drawn2d.overlaps, `found objects are labelled without overlaps (${drawn2d.labels.join(', ')})`);
+    check(JSON.stringify(drawn2d.legend) === JSON.stringify(['Cup', 'PlateDeep', 'Smacks']), `a legend of the types (${drawn2d.legend})`);
+    check([0.1, 0.2, 0.5, 1, 2, 5].includes(drawn2d.bar) && drawn2d.barPx > 40 && drawn2d.barPx < 250,
+      `a round scale bar (${drawn2d.bar} m, ${drawn2d.barPx.toFixed(0)} px)`);
+    check(JSON.stringify(drawn2d.rounds) === JSON.stringify([0.1, 1, 2]), `scale bars round to 1, 2, 5 (${drawn2d.rounds})`);
 
     check(foreign.length === 0, `no request leaves the server's origin (${foreign.slice(0, 3).join(', ')})`);
     check(errors.length === 0, `no console errors (${errors.slice(0, 3).join(' | ')})`);
