@@ -1,8 +1,15 @@
 # The ASR server: `docker build -t asr-server . && docker run -p 8080:8080 -v asr-data:/var/lib/asr asr-server`
 # BASE is an exact Debian 12 point release (make docker-check builds it from a local base).
 ARG BASE=debian:12.8-slim
+# The npm registry the viewer's pinned packages come from (a mirror or proxy behind a firewall:
+# --build-arg NPM_REGISTRY=https://npm.example/), and the PEM text of CA certificates npm should
+# trust besides the system's (a TLS-inspecting proxy: --build-arg NPM_CA="$(cat proxy-ca.crt)").
+ARG NPM_REGISTRY=https://registry.npmjs.org/
+ARG NPM_CA=
 
 FROM ${BASE} AS build
+ARG NPM_REGISTRY
+ARG NPM_CA
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
       cmake ninja-build g++ libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev \
       libyaml-cpp-dev libpugixml-dev libcli11-dev libssl-dev \
@@ -20,7 +27,10 @@ COPY bench bench
 COPY tests/support tests/support
 # The viewer (/ui) with the pinned three.js from npm (package-lock.json).
 COPY clients/web clients/web
-RUN cd clients/web && npm ci --omit=dev --no-audit --no-fund --loglevel=error
+RUN cd clients/web \
+    && if [ -n "${NPM_CA}" ]; then printf '%s\n' "${NPM_CA}" > /tmp/npm-ca.pem; export NODE_EXTRA_CA_CERTS=/tmp/npm-ca.pem; fi \
+    && npm ci --omit=dev --no-audit --no-fund --loglevel=error --registry "${NPM_REGISTRY}" \
+    && rm -f /tmp/npm-ca.pem
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DASR_BUILD_TESTS=OFF \
     && cmake --build build --target asr-server web_assets
 

@@ -18,6 +18,7 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/asr-docker-XXXXXX")
 cleanup() {
   [ -n "${pid:-}" ] && kill "$pid" 2>/dev/null || true
   [ -n "${mnt:-}" ] && podman image unmount asr-server:check >/dev/null 2>&1 || true
+  podman image prune -f >/dev/null 2>&1 || true  # the build stage: no need to keep it
   umount "$work/root/proc" 2>/dev/null || true
   rm -rf "$work"
 }
@@ -27,7 +28,11 @@ echo "docker-check: a Debian 12 base from $mirror"
 mmdebstrap --quiet --variant=minbase --include=ca-certificates bookworm "$work/base.tar" "$mirror"
 podman import --quiet "$work/base.tar" "$base" >/dev/null
 echo "docker-check: podman build"
-podman build --quiet --format docker --isolation chroot --build-arg BASE="$base" -t asr-server:check "$src" >/dev/null
+# npm as this machine has it: its registry, and the CAs added to this machine's trust (a proxy's).
+registry=${NPM_REGISTRY:-$(npm config get registry 2>/dev/null || echo https://registry.npmjs.org/)}
+ca=${NPM_CA:-$(cat /usr/local/share/ca-certificates/*.crt 2>/dev/null || true)}
+podman build --quiet --format docker --isolation chroot --build-arg BASE="$base" \
+  --build-arg NPM_REGISTRY="$registry" --build-arg NPM_CA="$ca" -t asr-server:check "$src" >/dev/null
 mnt=$(podman image mount asr-server:check)
 root="$work/root"  # a writable copy of the image's root filesystem (the mount is read-only)
 mkdir "$root"
@@ -41,7 +46,8 @@ entry=$(podman image inspect --format '{{json .Config.Entrypoint}}' asr-server:c
 health=$(podman image inspect --format '{{json .Config.Healthcheck}}' asr-server:check)
 [ "$user" = asr ] && [ "$entry" = '["asr-server"]' ] && [[ "$health" == *healthcheck* ]] ||
   { echo "docker-check: user '$user', entrypoint $entry, healthcheck $health" >&2; exit 1; }
-port=18480
+# A free port (PORT=… to choose one).
+port=${PORT:-$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')}
 mount -t proc proc "$root/proc" 2>/dev/null || true
 chroot --userspec=asr:asr "$root" env ASR_DB=/var/lib/asr/asr.sqlite ASR_SEED=/usr/share/asr/data/demo-data.txt \
   HOME=/var/lib/asr /usr/local/bin/asr-server serve --host 127.0.0.1 --port $port --access-log off \
