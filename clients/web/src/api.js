@@ -48,13 +48,16 @@ export async function listAll(path, key) {
   return out;
 }
 
-// All stored events of a session, after `after`.
+// The events of a session stored after `after`, up to the last page that is not full: a running
+// session adds events while they are read, and chasing them would keep a live session "loading"
+// until it ends — what comes after is the event stream's (followEvents).
+export const EVENT_PAGE = 1000;
 export async function allEvents(id, after = 0) {
   const out = [];
   for (;;) {
-    const page = await api('GET', `/v1/sessions/${encodeURIComponent(id)}/events?after=${after}&limit=1000`);
+    const page = await api('GET', `/v1/sessions/${encodeURIComponent(id)}/events?after=${after}&limit=${EVENT_PAGE}`);
     out.push(...page.events);
-    if (!page.events.length) return { events: out, finished: page.finished };
+    if (page.events.length < EVENT_PAGE) return { events: out, finished: page.finished };
     after = page.next_after;
   }
 }
