@@ -115,6 +115,14 @@ std::optional<scene::Environment> get_environment(Connection& c, const std::stri
   return env;
 }
 
+std::vector<std::string> environment_names(Connection& c, int limit) {
+  auto st = c.prepare("SELECT name FROM environments ORDER BY name LIMIT ?1");
+  st.bind(1, limit);
+  std::vector<std::string> out;
+  while (st.step()) out.push_back(st.column_text(0));
+  return out;
+}
+
 std::vector<EnvironmentSummary> list_environments(Connection& c) {
   auto st = c.prepare(
       "SELECT e.name, e.created_at, e.grid_cells IS NOT NULL, e.grid_width, e.grid_height, "

@@ -25,6 +25,8 @@ struct EnvironmentSummary {
 bool put_environment(Connection& c, const scene::Environment& env);
 std::optional<scene::Environment> get_environment(Connection& c, const std::string& name);
 std::vector<EnvironmentSummary> list_environments(Connection& c);
+// The names alone (no counts), at most `limit`, in name order.
+std::vector<std::string> environment_names(Connection& c, int limit);
 bool delete_environment(Connection& c, const std::string& name);
 bool environment_exists(Connection& c, const std::string& name);
 // The row id of the environment (a new id for every put): a cache key.

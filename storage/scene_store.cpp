@@ -86,6 +86,14 @@ std::vector<CategorySummary> list_categories(Connection& c) {
   return out;
 }
 
+std::vector<std::string> category_names(Connection& c, int limit) {
+  auto st = c.prepare("SELECT name FROM scene_categories ORDER BY name LIMIT ?1");
+  st.bind(1, limit);
+  std::vector<std::string> out;
+  while (st.step()) out.push_back(st.column_text(0));
+  return out;
+}
+
 bool delete_category(Connection& c, const std::string& name) {
   auto st = c.prepare("DELETE FROM scene_categories WHERE name = ?1");
   st.bind(1, name).run();

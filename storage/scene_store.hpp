@@ -39,6 +39,8 @@ std::optional<std::int64_t> category_id(Connection& c, const std::string& name);
 std::int64_t require_category(Connection& c, const std::string& name);
 std::optional<CategorySummary> get_category(Connection& c, const std::string& name);
 std::vector<CategorySummary> list_categories(Connection& c);
+// The names alone (no counts), at most `limit`, in name order.
+std::vector<std::string> category_names(Connection& c, int limit);
 bool delete_category(Connection& c, const std::string& name);
 
 // Stores the snapshots in order. Returns the demonstration id.

@@ -12,7 +12,10 @@ namespace asr::server {
 namespace {
 
 constexpr std::size_t kMaxHints = 3;
-constexpr std::size_t kMaxComparedLength = 200;  // longer names are nobody's typo
+// What one hint may cost, whatever a client sends: names longer than this are nobody's typo,
+// and only this many stored names are compared (in name order).
+constexpr std::size_t kMaxComparedLength = 64;
+constexpr int kMaxComparedNames = 5000;
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
@@ -33,18 +36,6 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
     std::swap(prev, cur);
   }
   return prev[b.size()];
-}
-
-std::vector<std::string> environment_names(storage::Connection& c) {
-  std::vector<std::string> out;
-  for (const auto& e : storage::list_environments(c)) out.push_back(e.name);
-  return out;
-}
-
-std::vector<std::string> category_names(storage::Connection& c) {
-  std::vector<std::string> out;
-  for (const auto& s : storage::list_categories(c)) out.push_back(s.name);
-  return out;
 }
 
 }  // namespace
@@ -94,13 +85,17 @@ std::string unknown_name_detail(const std::string& kind, const std::string& name
 void require_environment_reference(storage::Connection& c, const std::string& name,
                                    const std::string& pointer) {
   if (storage::environment_version(c, name)) return;
-  throw InvalidArgument(pointer, unknown_name_detail("environment", name, environment_names(c)));
+  throw InvalidArgument(
+      pointer,
+      unknown_name_detail("environment", name, storage::environment_names(c, kMaxComparedNames)));
 }
 
 void require_category_reference(storage::Connection& c, const std::string& name,
                                 const std::string& pointer) {
   if (storage::get_category(c, name)) return;
-  throw InvalidArgument(pointer, unknown_name_detail("scene category", name, category_names(c)));
+  throw InvalidArgument(
+      pointer,
+      unknown_name_detail("scene category", name, storage::category_names(c, kMaxComparedNames)));
 }
 
 }  // namespace asr::server

@@ -210,3 +210,55 @@ TEST_CASE(
   CHECK(s.get("/v1/sessions").json()["sessions"].empty());
   CHECK(alive(s.pid()));
 }
+
+TEST_CASE(
+    "names a body refers to: 3,000 requests naming unknown categories and environments among "
+    "1,000 stored long names are each a 422 at the field, /livez answers throughout",
+    "[http][reliability][hostile]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir)});
+  // The database holds many long names, each a near miss of the next: the hints' worst case.
+  const auto stored = [](int i) { return std::string(52, 'n') + "_" + std::to_string(100000 + i); };
+  for (int i = 0; i < 1000; ++i)
+    REQUIRE(s.post_json("/v1/scene-categories", json{{"name", stored(i)}}.dump()).status == 201);
+  const std::vector<std::string> crafted = {
+      std::string(52, 'n') + "_1000x0",  // one edit from hundreds
+      std::string(64, 'N'),              // case and length at the limit
+      std::string(200, 'n'),             // the longest a name may be: no hint
+      "\xc3\xa9tag\xc3\xa8re",           // UTF-8
+      std::string(100000, 'n')};         // never echoed: the field's length limit
+  const auto t0 = Clock::now();
+  for (int i = 0; i < 3000; ++i) {
+    const std::string& name = crafted[i % crafted.size()];
+    HttpResult a;
+    std::string pointer;
+    switch (i % 3) {
+      case 0:
+        a = s.post_json("/v1/recognize",
+                        json{{"objects", json::array()}, {"categories", {name}}}.dump());
+        pointer = "/categories/0";
+        break;
+      case 1: {
+        json r = story_session_request(3);
+        r["environment"] = name;
+        a = s.post_json("/v1/sessions", r.dump());
+        pointer = "/environment";
+        break;
+      }
+      default: {
+        json r = story_session_request(3);
+        r["categories"] = {"gedeck", name};
+        a = s.post_json("/v1/sessions", r.dump());
+        pointer = "/categories/1";
+      }
+    }
+    INFO(i << ": " << a.body.substr(0, 300));
+    REQUIRE(a.status == 422);
+    CHECK(a.body.size() < 2000);
+    CHECK(a.json()["pointer"] == pointer);
+    if (i % 300 == 0) CHECK(http_get_within(s.port(), "/livez", 2000).status == 200);
+  }
+  CHECK(Clock::now() - t0 < std::chrono::minutes(3));
+  CHECK(s.get("/v1/sessions").json()["sessions"].empty());
+  CHECK(alive(s.pid()));
+}
