@@ -15,7 +15,6 @@
 #include "server/api/codecs.hpp"
 #include "server/api/codecs_ism.hpp"
 #include "server/http/problem.hpp"
-#include "server/service/references.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/object_type_store.hpp"
 
@@ -206,12 +205,8 @@ HttpResponse next_best_view(App& app, const HttpRequest& req) {
   r.executor = &app.compute_pool();
   std::shared_ptr<const scene::CostGrid> grid;
   if (const auto* env = optional_field(body, "environment")) {
-    const std::string name = as_string(*env, "/environment", 200);
-    {
-      auto c = app.db().acquire();
-      require_environment_reference(*c, name, "/environment");
-    }
-    grid = app.cost_grids().get(app.db(), name, r.parameters);
+    grid = app.cost_grids().get(app.db(), as_string(*env, "/environment", 200), r.parameters,
+                                "/environment");
     r.cost_grid = grid.get();
   }
   const nbv::NbvResult res = nbv::plan(r);

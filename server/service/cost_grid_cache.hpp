@@ -14,9 +14,11 @@ namespace asr::server {
 
 class CostGridCache {
  public:
-  // nullptr if the environment has no occupancy grid; NotFound if it does not exist.
+  // nullptr if the environment has no occupancy grid; one the database lacks, named by the
+  // request at `pointer`, is an InvalidArgument there (require_environment_reference).
   std::shared_ptr<const scene::CostGrid> get(storage::Database& db, const std::string& name,
-                                             const nbv::NbvParameters& p);
+                                             const nbv::NbvParameters& p,
+                                             const std::string& pointer);
 
  private:
   using Key = std::tuple<std::string, std::int64_t, int, double, double>;

@@ -87,10 +87,9 @@ std::shared_ptr<LiveSession> SessionManager::build(
   {
     auto c = db_.acquire();
     Transaction tx(*c, Transaction::Kind::Read);
-    require_environment_reference(*c, spec.environment, "/environment");
+    SimWorld world = load_sim_world(*c, spec.environment, cfg.nbv, "/environment");
     for (std::size_t i = 0; i < spec.categories.size(); ++i)
       require_category_reference(*c, spec.categories[i], "/categories/" + std::to_string(i));
-    SimWorld world = load_sim_world(*c, spec.environment, cfg.nbv);
     if (robot.kind == robot_adapters::AdapterKind::Sim && world.objects.empty())
       throw InvalidArgument("/environment", "the environment has no object placements to simulate");
     s->grid = std::move(world.grid);

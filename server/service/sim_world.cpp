@@ -1,15 +1,16 @@
 #include "server/service/sim_world.hpp"
 
 #include "engine/common/error.hpp"
+#include "server/service/references.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/object_type_store.hpp"
 
 namespace asr::server {
 
 SimWorld load_sim_world(storage::Connection& c, const std::string& environment,
-                        const nbv::NbvParameters& nbv) {
+                        const nbv::NbvParameters& nbv, const std::string& pointer) {
+  require_environment_reference(c, environment, pointer);
   auto env = storage::get_environment(c, environment);
-  if (!env) throw NotFound("environment", environment);
   SimWorld w;
   w.objects = env->objects;
   if (env->occupancy) {

@@ -19,8 +19,9 @@ struct SimWorld {
   std::unique_ptr<scene::CostGrid> grid;  // null without an occupancy map
 };
 
-// Throws NotFound for an unknown environment.
+// `environment` as the request names it at `pointer`: one the database lacks is an
+// InvalidArgument there with the closest names (require_environment_reference).
 SimWorld load_sim_world(storage::Connection& c, const std::string& environment,
-                        const nbv::NbvParameters& nbv);
+                        const nbv::NbvParameters& nbv, const std::string& pointer);
 
 }  // namespace asr::server

@@ -7,7 +7,6 @@
 #include "robot_adapters/protocol/robot_protocol.hpp"
 #include "server/http/json_io.hpp"
 #include "server/http/problem.hpp"
-#include "server/service/references.hpp"
 #include "server/service/sim_world.hpp"
 
 namespace asr::server {
@@ -49,8 +48,7 @@ SimRobotService::SimRobotService(storage::Database& db, SimRobotServiceOptions o
   SimWorld world;
   {
     auto c = db.acquire();
-    require_environment_reference(*c, options_.environment, "--environment");
-    world = load_sim_world(*c, options_.environment, nbv::NbvParameters{});
+    world = load_sim_world(*c, options_.environment, nbv::NbvParameters{}, "--environment");
   }
   if (world.objects.empty())
     throw InvalidArgument("--environment", "environment '" + options_.environment +

@@ -76,7 +76,7 @@ std::unique_ptr<robot_adapters::SimRobot> local_sim(const std::string& db, serve
                                                     int seed) {
   storage::Database d(db);
   auto c = d.acquire();
-  *world = server::load_sim_world(*c, "story_1", nbv::NbvParameters{});
+  *world = server::load_sim_world(*c, "story_1", nbv::NbvParameters{}, "/environment");
   robot_adapters::SimOptions o;
   o.seed = static_cast<std::uint64_t>(seed);
   return std::make_unique<robot_adapters::SimRobot>(world->objects, world->types, o, kStartConfig,

@@ -5,6 +5,7 @@ import os
 import signal
 import socket
 import subprocess
+import time
 
 DEBIAN_PATH = "/usr/sbin:/usr/bin:/sbin:/bin"  # Debian's python3, the one that sees catkin_pkg
 
@@ -76,3 +77,20 @@ class Processes:
                 print("---- %s\n%s" % (" ".join(map(str, p.args[:3])), f.read()[-3000:]))
         print("%d failures" % len(failures))
         return 1
+
+
+def started(proc, marker, timeout=30):
+    """Waits for the line of a child's log holding `marker` ("listening on HOST:PORT", ...);
+    returns the port it names, if any. Children write to log files, never to a pipe that
+    nobody reads (a full pipe would block them)."""
+    end = time.time() + timeout
+    while time.time() < end:
+        with open(proc.log) as f:
+            for line in f:
+                if marker in line and line.endswith("\n"):  # a whole line, not one being written
+                    tail = line.strip().rsplit(":", 1)[-1]
+                    return int(tail) if tail.isdigit() else None
+        if proc.poll() is not None:
+            raise RuntimeError("a process exited early: %s" % proc.args)
+        time.sleep(0.05)
+    raise RuntimeError("no '%s' from %s" % (marker, proc.args))

@@ -18,7 +18,7 @@ import urllib.error
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from ros_support import Processes, build_workspace, check, free_port  # noqa: E402
+from ros_support import Processes, build_workspace, check, free_port, started  # noqa: E402
 
 START = [-1.1, -0.34, 1.9199, 0.0, -0.6109]
 def http(method, url, body=None):
@@ -38,23 +38,6 @@ def finished_operation(bridge, op):
             return op
         time.sleep(0.05)
     return op
-
-
-def started(proc, marker, timeout=30):
-    """Waits for the line of a child's log holding `marker` ("listening on HOST:PORT", ...);
-    returns the port it names, if any. Children write to log files, never to a pipe that
-    nobody reads (a full pipe would block them)."""
-    end = time.time() + timeout
-    while time.time() < end:
-        with open(proc.log) as f:
-            for line in f:
-                if marker in line and line.endswith("\n"):  # a whole line, not one being written
-                    tail = line.strip().rsplit(":", 1)[-1]
-                    return int(tail) if tail.isdigit() else None
-        if proc.poll() is not None:
-            raise RuntimeError("a process exited early: %s" % proc.args)
-        time.sleep(0.05)
-    raise RuntimeError("no '%s' from %s" % (marker, proc.args))
 
 
 def main():

@@ -20,23 +20,11 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from ros_support import Processes, build_workspace, check, free_port  # noqa: E402
+from ros_support import Processes, build_workspace, check, free_port, started  # noqa: E402
 
 def get(url):
     with urllib.request.urlopen(url, timeout=30) as r:
         return json.loads(r.read())
-
-
-def wait_for_line(path, marker, proc, timeout=60):
-    end = time.time() + timeout
-    while time.time() < end:
-        with open(path, errors="replace") as f:
-            if marker in f.read():
-                return
-        if proc.poll() is not None:
-            raise RuntimeError("exited early: %s" % proc.args)
-        time.sleep(0.1)
-    raise RuntimeError("no '%s' in %s" % (marker, path))
 
 
 def api_events(asr, sid):
@@ -87,14 +75,14 @@ def main():
 
     try:
         core = processes.spawn(["roscore", "-p", str(master)])
-        wait_for_line(core.log, "started core service", core)
+        started(core, "started core service", 60)
         server = processes.spawn([args.server, "serve", "--db", db, "--port", str(asr_port)])
-        wait_for_line(server.log, "listening on", server)
+        started(server, "listening on", 60)
         asr = "http://127.0.0.1:%d" % asr_port
         launch = processes.spawn(["roslaunch", "asr_ros", "demo.launch"] + launch_args)
-        wait_for_line(launch.log, "search_scenes: ready", launch, 90)
-        wait_for_line(launch.log, "robot_bridge: listening on", launch, 30)
-        wait_for_line(launch.log, "session_monitor: ready", launch, 30)
+        started(launch, "search_scenes: ready", 90)
+        started(launch, "robot_bridge: listening on", 30)
+        started(launch, "session_monitor: ready", 30)
         bag_path = os.path.join(tmp, "recorded.bag")
         recorder = processes.spawn(["rosbag", "record", "-O", bag_path, "/session_monitor/events"])
 
