@@ -94,3 +94,35 @@ def started(proc, marker, timeout=30):
             raise RuntimeError("a process exited early: %s" % proc.args)
         time.sleep(0.05)
     raise RuntimeError("no '%s' from %s" % (marker, proc.args))
+
+
+def subscribed(recorder, topic, timeout_s):
+    """Waits until a `rosbag record` child of `recorder` subscribes to `topic` at the master (a
+    fixed sleep is not enough on a loaded host: the first events would be missed)."""
+    import rosgraph
+    master = rosgraph.Master("/test_waiter")
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        if recorder.poll() is not None:
+            raise RuntimeError("rosbag record ended early (see %s)" % recorder.log)
+        try:
+            _, subscribers, _ = master.getSystemState()
+        except Exception:  # the master is still starting
+            subscribers = []
+        if any(t == topic and any(n.startswith("/record") for n in nodes) for t, nodes in subscribers):
+            return
+        time.sleep(0.2)
+    raise RuntimeError("rosbag record did not subscribe to %s within %d s" % (topic, timeout_s))
+
+
+def stop_recording(recorder, bag_path, timeout_s):
+    """Stops `rosbag record` as Ctrl-C would and waits for its bag. The rosbag wrapper passes
+    SIGINT on to its `record` child and exits at once; the child closes the bag afterwards
+    (renaming `.bag.active` to `.bag`), so the wrapper's exit alone does not mean the bag is there."""
+    recorder.send_signal(signal.SIGINT)
+    recorder.wait(timeout=timeout_s)
+    deadline = time.time() + timeout_s
+    while not os.path.exists(bag_path) or os.path.exists(bag_path + ".active"):
+        if time.time() > deadline:
+            raise RuntimeError("no %s %d s after rosbag record was stopped" % (bag_path, timeout_s))
+        time.sleep(0.1)

@@ -11,7 +11,6 @@ exported after it; a cancelled goal that cancels its session. Exits 0 on success
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -20,7 +19,8 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from ros_support import Processes, build_workspace, check, free_port, started  # noqa: E402
+from ros_support import (Processes, build_workspace, check, free_port, started, stop_recording,  # noqa: E402
+                         subscribed)
 
 def get(url):
     with urllib.request.urlopen(url, timeout=30) as r:
@@ -115,7 +115,7 @@ def main():
             rospy.Subscriber("/session_monitor/" + name, MarkerArray, keep(name))
         client = actionlib.SimpleActionClient("search_scenes", SearchScenesAction)
         check(client.wait_for_server(rospy.Duration(30)), "the search_scenes action server is up")
-        time.sleep(2.0)  # rosbag record subscribes
+        subscribed(recorder, "/session_monitor/events", 60)
         feedback = []
         goal = SearchScenesGoal(environment="scene_a", categories=["scene_a", "scene_b"],
                                 required_scenes=[RequiredScene(categories=["scene_a"], min_confidence=0.85)], seed=1)
@@ -182,8 +182,7 @@ def main():
                   if m.action == Marker.ADD), "markers in the map frame")
 
         # The bag recorded during the session, and one exported from the API.
-        recorder.send_signal(signal.SIGINT)
-        recorder.wait(timeout=20)
+        stop_recording(recorder, bag_path, 30)
         import rosbag
         with rosbag.Bag(bag_path) as bag:
             recorded = [m.id for _, m, _ in bag.read_messages(topics=["/session_monitor/events"])
