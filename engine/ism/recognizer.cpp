@@ -186,6 +186,7 @@ struct RecognitionCache::Impl {
   double bin_size_m = 0.0, max_projection_angle_deg = 0.0;
   Rater rater = Rater::Apo;
   bool exhaustive = false;
+  TieBreak tie_break = TieBreak::First;
   std::vector<Entry> entries;                        // per ISM, in evaluation order
   std::atomic<std::size_t> reused{0}, evaluated{0};  // ISMs of one height run side by side
 
@@ -193,13 +194,15 @@ struct RecognitionCache::Impl {
   void prepare(const void* recognizer, std::size_t isms, const RecognitionParameters& p) {
     const bool same = owner == recognizer && bin_size_m == p.bin_size_m &&
                       max_projection_angle_deg == p.max_projection_angle_deg && rater == p.rater &&
-                      exhaustive == p.exhaustive && entries.size() == isms;
+                      exhaustive == p.exhaustive && tie_break == p.tie_break &&
+                      entries.size() == isms;
     if (same) return;
     owner = recognizer;
     bin_size_m = p.bin_size_m;
     max_projection_angle_deg = p.max_projection_angle_deg;
     rater = p.rater;
     exhaustive = p.exhaustive;
+    tie_break = p.tie_break;
     entries.assign(isms, Entry{});
   }
 };
@@ -361,6 +364,7 @@ class IsmEvaluation {
         asr_ros_(asr_ros),
         simple_rater_(params.rater == Rater::Simple),
         exhaustive_(params.exhaustive),
+        last_tie_(params.tie_break == TieBreak::Last),
         b_(params.bin_size_m),
         rho2_(0.75 * b_ * b_),  // ρ = (√3/2)·b, the bin diagonal's half
         alpha_(geometry::deg_to_rad(params.max_projection_angle_deg)),
@@ -565,13 +569,16 @@ class IsmEvaluation {
         continue;  // the same origin again: the same result
       }
       previous = &o;
-      const double bar = best ? best->confidence + kImprovementEps : -1.0;
+      // An origin must beat the best so far (First) or at least equal it (Last).
+      const double bar =
+          best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0;
       if (!exhaustive_ && best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
       ++stats_.origins_evaluated;
       candidates_.clear();
       if (!collect_supports(o, best ? bar * m_.expected_max_weight : -1.0, candidates_)) continue;
       IsmResult result = assign(o, candidates_);
       if (!best || result.confidence > bar) best = std::move(result);
+      if (last_tie_) continue;  // a later origin may still tie
       if (best->confidence >= kEarlyStopConfidence) break;
       if (!exhaustive_ && best->confidence >= bin_bound - kImprovementEps) break;
     }
@@ -729,7 +736,7 @@ class IsmEvaluation {
   const std::vector<Input>& inputs_;
   const RecognitionParameters& params_;
   RecognitionStats& stats_;
-  const bool asr_ros_, simple_rater_, exhaustive_;
+  const bool asr_ros_, simple_rater_, exhaustive_, last_tie_;
   const double b_, rho2_, alpha_, cos_alpha_, cos_half_alpha_, two_sigma2_;
 
   std::vector<VotedPose> vps_;

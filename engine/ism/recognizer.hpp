@@ -19,6 +19,12 @@ namespace asr::ism {
 
 enum class Rater { Simple, Apo };
 
+// Which of a bin's equally rated origins becomes its result (ALGORITHMS.md §3.3): the first in
+// origin order, or the last. Equal confidences, but different reference poses, so a parent ISM
+// may rate the two differently: Last is for tests that show a confidence hinging on such a tie
+// (where asr-ros, whose order among equal weights is that of an unstable sort, may differ).
+enum class TieBreak { First, Last };
+
 // How the back-projection compares orientations and orders origins.
 //  - Spec: ALGORITHMS.md §3.3 — ang(q_s, q̂) < α (the full rotation angle), neighbourhood
 //    |p_u − p_O| ≤ ρ, origins by weight, source, snapshot index.
@@ -52,6 +58,7 @@ struct RecognitionParameters {
   // Brute force, for tests and benchmarks: every voted pose is checked against every other
   // (no accumulator neighbourhood, no bounds, no skipping). Gives the same instances.
   bool exhaustive = false;
+  TieBreak tie_break = TieBreak::First;
   std::stop_token stop;  // recognize() throws Cancelled once it is requested
   // Where the ISMs of one height are evaluated side by side (inline when null); the result does
   // not depend on it.

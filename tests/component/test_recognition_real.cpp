@@ -1,4 +1,5 @@
 // Learning and recognition on the real asr-ros recordings and models (data/asr-ros).
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <map>
 #include <random>
@@ -340,4 +341,43 @@ TEST_CASE("recognition on an executor gives what inline recognition gives",
       }
     }
   }
+}
+
+TEST_CASE("story_1: a cross-category confidence that hinges on a tie among a sub-ISM's origins",
+          "[real][story_1][reference]") {
+  // gedeck's snapshot 8 rated against Gedeck_Schrank_2 (issue 28: ours 0.3125, asr-ros 0.25).
+  // A sub-ISM's bin holds origins of equal confidence at different reference poses; the bin's
+  // result is one of them, and the root rates the two differently. Either value is a result of
+  // the model; which one is reported depends only on the tie-break (ours: the first in origin
+  // order, a documented order that input order cannot change; asr-ros: the order of an unstable
+  // sort by weight, i.e. of the input). ALGORITHMS.md §3.3.
+  const auto& d = load("recordings/story_1.sqlite");
+  const Recognizer schrank(d.imported.at("Gedeck_Schrank_2"), Compatibility::AsrRos);
+  const auto& gedeck = d.demos.at("gedeck").snapshots;
+  const auto rated = [&](const scene::Snapshot& s, TieBreak tie, bool exhaustive) {
+    RecognitionParameters p;
+    p.rater = Rater::Simple;
+    p.tie_break = tie;
+    p.exhaustive = exhaustive;
+    const auto res = schrank.recognize(s, p);
+    return res.empty() ? 0.0 : res.front().confidence;
+  };
+  CHECK(rated(gedeck.at(8), TieBreak::First, false) == Approx(5.0 / 16).margin(1e-9));
+  CHECK(rated(gedeck.at(8), TieBreak::Last, false) == Approx(4.0 / 16).margin(1e-9));
+  // The bounded search breaks ties as brute force does, either way.
+  CHECK(rated(gedeck.at(8), TieBreak::Last, true) == Approx(4.0 / 16).margin(1e-9));
+  CHECK(rated(gedeck.at(8), TieBreak::First, true) == Approx(5.0 / 16).margin(1e-9));
+  // Ours does not depend on the order the objects come in.
+  scene::Snapshot shuffled = gedeck.at(8);
+  std::mt19937_64 rng(8);
+  for (int i = 0; i < 5; ++i) {
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    CHECK(rated(shuffled, TieBreak::First, false) == Approx(5.0 / 16).margin(1e-9));
+  }
+  // Not every snapshot has such a tie: most rate the same under both tie-breaks.
+  int hinging = 0;
+  for (std::size_t t = 0; t < gedeck.size(); t += 4)
+    hinging += rated(gedeck[t], TieBreak::First, false) != rated(gedeck[t], TieBreak::Last, false);
+  CHECK(hinging >= 1);
+  CHECK(hinging <= 3);
 }
