@@ -1269,10 +1269,14 @@ paths:
       tags: [sessions]
       operationId: listSessions
       summary: List ASR sessions
-      description: 'Every session (id, environment, state, outcome, steps, times), oldest first, a page at a time (`asrctl session list` prints them newest first).'
+      description: 'Every session (id, environment, state, outcome, steps, times), newest first unless `order=oldest`, a page at a time (each page''s `next` link keeps the order).'
       parameters:
         - $ref: '#/components/parameters/Limit'
         - $ref: '#/components/parameters/After'
+        - name: order
+          in: query
+          description: '`newest` (the default: the most recently created first) or `oldest`; ties of creation time go by id'
+          schema: {type: string, enum: [newest, oldest], default: newest}
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -1281,7 +1285,7 @@ paths:
         '403':
           $ref: '#/components/responses/Forbidden'
         '200':
-          description: all sessions, oldest first
+          description: all sessions in the order asked for (newest first by default)
           content:
             application/json:
               schema:

@@ -45,6 +45,14 @@ HttpResponse events(App& app, const HttpRequest& req, const std::string& id) {
                                                 app.event_stream_counter()));
 }
 
+// GET /v1/sessions lists the newest first unless `order=oldest`.
+PageOrder session_list_order(const HttpRequest& req) {
+  const auto* order = req.query_param("order");
+  if (!order || *order == "newest") return PageOrder::descending;
+  if (*order == "oldest") return PageOrder::ascending;
+  throw HttpError(400, "order must be 'newest' (the default) or 'oldest'", "order");
+}
+
 HttpResponse robot_result(App& app, const json& body, const std::string& id) {
   app.sessions().require(id);
   reject_unknown_fields(body, {"command_id", "result"}, "");
@@ -67,12 +75,16 @@ void register_session_routes(App& app) {
     return res;
   });
   r.add("GET", "/v1/sessions", [&app](const HttpRequest& req, const PathParams&) {
+    const PageOrder order = session_list_order(req);
     json rows = json::array();
     for (const auto& row : app.sessions().list()) rows.push_back(write_session_row(row));
-    return json_response(200, page_of(std::move(rows), req, "sessions", [](const json& s) {
-                           return s["created_at"].get<std::string>() + " " +
-                                  s["id"].get<std::string>();
-                         }));
+    return json_response(200, page_of(
+                                  std::move(rows), req, "sessions",
+                                  [](const json& s) {
+                                    return s["created_at"].get<std::string>() + " " +
+                                           s["id"].get<std::string>();
+                                  },
+                                  order));
   });
   r.add("GET", "/v1/sessions/{id}", [&app](const HttpRequest&, const PathParams& p) {
     return json_response(200, write_session(app.sessions().summary(p.at("id"))));
@@ -99,7 +111,7 @@ void register_session_routes(App& app) {
   r.add("GET", "/v1/sessions/{id}/events", [&app](const HttpRequest& req, const PathParams& p) {
     return events(app, req, p.at("id"));
   });
-  r.route("GET", "/v1/sessions").with_query({"limit", "after"});
+  r.route("GET", "/v1/sessions").with_query({"limit", "after", "order"});
   // Deleting waits for the session's step in progress, which writes to the database.
   r.route("DELETE", "/v1/sessions/{id}").precondition_outside_transaction();
   r.route("GET", "/v1/sessions/{id}/events")

@@ -25,15 +25,21 @@ std::string sortable_id(long long id) {
 }
 
 json page_of(const json& items, const HttpRequest& req, const std::string& field,
-             const std::function<std::string(const json&)>& key) {
+             const std::function<std::string(const json&)>& key, PageOrder order) {
   const int limit = page_size(req);
   const auto* after = req.query_param("after");
+  const bool descending = order == PageOrder::descending;
+  const auto beyond_cursor = [&](const std::string& k) {
+    return !after || (descending ? k < *after : k > *after);
+  };
   json page = json::array();
   std::string last;
   bool more = false;
-  for (const auto& item : items) {
+  const auto n = static_cast<std::ptrdiff_t>(items.size());
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const auto& item = items[static_cast<std::size_t>(descending ? n - 1 - i : i)];
     const std::string k = key(item);
-    if (after && !(k > *after)) continue;
+    if (!beyond_cursor(k)) continue;
     if (static_cast<int>(page.size()) == limit) {
       more = true;
       break;
@@ -41,9 +47,9 @@ json page_of(const json& items, const HttpRequest& req, const std::string& field
     page.push_back(item);
     last = k;
   }
-  const json next =
-      more ? json(req.path + "?limit=" + std::to_string(limit) + "&after=" + percent_encode(last))
-           : json(nullptr);
+  std::string link = req.path + "?limit=" + std::to_string(limit);
+  if (const auto* o = req.query_param("order")) link += "&order=" + percent_encode(*o);
+  const json next = more ? json(link + "&after=" + percent_encode(last)) : json(nullptr);
   return {{field, std::move(page)}, {"next", next}};
 }
 

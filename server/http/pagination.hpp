@@ -13,10 +13,15 @@ namespace asr::server {
 constexpr int kDefaultPageSize = 100;
 constexpr int kMaxPageSize = 1000;
 
-// `items` in the list's order; `key` gives each item's cursor, a string that sorts (bytewise) in
-// that order. Returns {field: page, "next": link or null}.
+// The direction a list is paged in: by ascending keys, or descending (newest first).
+enum class PageOrder { ascending, descending };
+
+// `items` in ascending order of `key`, each item's cursor, a string that sorts (bytewise) in that
+// order; `order` pages them as they are or reversed (then `after` takes keys below the cursor).
+// Returns {field: page, "next": link or null}; the link keeps the request's `order` parameter.
 json page_of(const json& items, const HttpRequest& req, const std::string& field,
-             const std::function<std::string(const json&)>& key);
+             const std::function<std::string(const json&)>& key,
+             PageOrder order = PageOrder::ascending);
 
 // The key of an integer id that sorts bytewise like the number.
 std::string sortable_id(long long id);

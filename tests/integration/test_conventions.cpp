@@ -141,6 +141,37 @@ TEST_CASE("conventions: every list pages with limit and an after cursor", "[http
   }
 }
 
+TEST_CASE("conventions: sessions list newest first, or oldest first, across pages",
+          "[http][conventions]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir)});
+  std::vector<std::string> created;  // in creation order
+  for (int i = 0; i < 7; ++i) {
+    const auto a =
+        s.post_json("/v1/sessions", R"({"environment":"story_1","seed":)" + std::to_string(i) +
+                                        R"(,"robot":{"adapter":"sim"}})");
+    REQUIRE(a.status == 201);
+    created.push_back(a.json()["id"]);
+  }
+  const auto walk = [&](std::string next) {
+    std::vector<std::string> ids;
+    while (!next.empty()) {
+      const auto page = s.get(next).json();
+      CHECK(page["sessions"].size() <= 3);
+      for (const auto& item : page["sessions"]) ids.push_back(item["id"]);
+      next = page["next"].is_null() ? "" : page["next"].get<std::string>();
+    }
+    return ids;
+  };
+  const std::vector<std::string> newest(created.rbegin(), created.rend());
+  CHECK(walk("/v1/sessions?limit=3") == newest);
+  CHECK(walk("/v1/sessions?limit=3&order=newest") == newest);
+  CHECK(walk("/v1/sessions?limit=3&order=oldest") == created);
+  const auto bad = s.get("/v1/sessions?order=recent");
+  CHECK(bad.status == 400);
+  CHECK(bad.json()["pointer"] == "order");
+}
+
 TEST_CASE("conventions: Idempotency-Key replays the first answer, once", "[http][conventions]") {
   TempDir dir;
   TestServer s({"--db", import_story_db(dir)});

@@ -322,7 +322,7 @@ TEST_CASE("sessions: http + sim-robot, external + a client, and sim reach the sa
       "/v1/sessions/" + done_id + "/robot-results",
       R"({"command_id":"c1-1","result":{"state":{"configuration":{"x":0,"y":0,"theta":0}}}})");
   CHECK(late.status == 409);
-  const std::string sim_id = s.get("/v1/sessions").json()["sessions"][0]["id"];
+  const std::string sim_id = s.get("/v1/sessions?order=oldest").json()["sessions"][0]["id"];
   late = s.post_json(
       "/v1/sessions/" + sim_id + "/robot-results",
       R"({"command_id":"c1-1","result":{"state":{"configuration":{"x":0,"y":0,"theta":0}}}})");

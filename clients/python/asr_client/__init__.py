@@ -91,9 +91,9 @@ class Client:
         except (urllib.error.URLError, OSError) as e:
             raise ConnectionFailed("%s %s: %s" % (method, url, getattr(e, "reason", e))) from None
 
-    def _pages(self, path: str, field: str, page_size: int = 100) -> Iterator[Json]:
+    def _pages(self, path: str, field: str, page_size: int = 100, query: str = "") -> Iterator[Json]:
         """Every item of a list, following its `next` links."""
-        target: Optional[str] = path + "?limit=%d" % page_size
+        target: Optional[str] = path + "?limit=%d" % page_size + query
         while target:
             page = self.request("GET", target)
             yield from page[field]
@@ -238,8 +238,9 @@ class Client:
     def get_session(self, session_id: str) -> Json:
         return self.request("GET", "/v1/sessions/" + _q(session_id))
 
-    def list_sessions(self) -> List[Json]:
-        return list(self._pages("/v1/sessions", "sessions"))
+    def list_sessions(self, order: str = "newest") -> List[Json]:
+        """Every session, the newest first (order="oldest" for the oldest first)."""
+        return list(self._pages("/v1/sessions", "sessions", query="&order=" + _q(order)))
 
     def step_session(self, session_id: str) -> Json:
         return self.request("POST", "/v1/sessions/%s/step" % _q(session_id))

@@ -173,7 +173,7 @@ def _lists(client: Client, args: argparse.Namespace) -> int:
 
 
 def _session_list(client: Client, args: argparse.Namespace) -> int:
-    items = list(reversed(client.list_sessions()))  # newest first
+    items = client.list_sessions()  # newest first
     _print(args, items, "\n".join("%s  %s  %-24s %-20s %-26s %3d steps" % (
         s["id"], s["created_at"][:19].replace("T", " "), s.get("environment", ""), s["state"],
         s["outcome"] or "-", s["steps"]) for s in items))

@@ -53,25 +53,22 @@ function options() {
 // ---- sessions -------------------------------------------------------------------------------
 
 async function loadSessions(selectNewest = false) {
-  const sessions = await listAll('/v1/sessions', 'sessions');
+  const sessions = await listAll('/v1/sessions?order=newest', 'sessions');
   const select = $('session-select');
   const current = ui.sessionId;
   select.replaceChildren(
-    ...sessions
-      .slice()
-      .reverse()
-      .map((s) => {
-        const o = document.createElement('option');
-        o.value = s.id;
-        o.textContent = `${s.id} · ${s.outcome || s.state} · ${s.steps} steps`;
-        return o;
-      }),
+    ...sessions.map((s) => {
+      const o = document.createElement('option');
+      o.value = s.id;
+      o.textContent = `${s.id} · ${s.outcome || s.state} · ${s.steps} steps`;
+      return o;
+    }),
   );
   if (!sessions.length) {
     status('no sessions yet: create one (README) or use the playground');
     return;
   }
-  const pick = selectNewest || !current ? sessions[sessions.length - 1].id : current;
+  const pick = selectNewest || !current ? sessions[0].id : current;
   select.value = pick;
   if (pick !== current) await openSession(pick);
 }

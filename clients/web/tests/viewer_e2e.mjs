@@ -57,6 +57,18 @@ async function post(base, path, body) {
   return r.json();
 }
 
+// At the test's 1280 px the page needs no horizontal scrolling and the side panel is wholly inside
+// the window (the issue: it was clipped behind a horizontal scrollbar).
+async function checkFits(page, panel) {
+  const fit = await page.evaluate((id) => {
+    const r = document.getElementById(id).getBoundingClientRect();
+    const root = document.documentElement;
+    return { right: r.right, left: r.left, width: root.clientWidth, scroll: root.scrollWidth };
+  }, panel);
+  check(fit.scroll <= fit.width && fit.left >= 0 && fit.right <= fit.width,
+    `#${panel} fits the window (${fit.left.toFixed(0)}…${fit.right.toFixed(0)} of ${fit.width} px, page ${fit.scroll} px wide)`);
+}
+
 async function main() {
   const { proc, base } = await startServer();
   let browser;
@@ -122,6 +134,7 @@ async function main() {
     const c1 = await readAt(0.75, 0.25);
     check(c0 && c1 && c1[0] > c0[0] + 0.5 && c1[1] > c0[1] + 0.5, `cursor coordinates follow the mouse (${c0} -> ${c1})`);
     await page.screenshot({ path: join(out, 'viewer-finished.png') });
+    await checkFits(page, 'sessions-panel');
 
     // Replay: an early position shows an earlier state with fewer found objects.
     await page.$eval('#replay', (r) => {
@@ -181,6 +194,7 @@ async function main() {
     const model = await page.evaluate(() => fetch('/v1/scene-categories/Gedeck_Schrank_2/model').then((r) => r.json()));
     check(drawn === model.relation_count, `the topology graph draws every relation of the model (${drawn} of ${model.relation_count})`);
     await page.screenshot({ path: join(out, 'viewer-playground.png') });
+    await checkFits(page, 'playground-panel');
 
     // Drawing 10,000 predictions (measured, not asserted).
     const ms = await page.evaluate(async () => {
