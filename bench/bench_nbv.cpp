@@ -55,16 +55,27 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // whole area at `exhaustive_r`, our view rated alongside); prints a table row, returns the
 // quality (our view's reward / the exhaustive best's).
 double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive_r) {
-  std::vector<double> times;
-  nbv::NbvResult ours;
+  // Ours, and the same refinement rating every position (the search before its bounds), run
+  // alternately so that both see the same load; medians.
+  nbv::NbvRequest unbounded = req;
+  unbounded.exhaustive = true;
+  std::vector<double> times, all_times;
+  nbv::NbvResult ours, all;
   for (int i = 0; i < reps; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     ours = nbv::plan(req);
     times.push_back(ms_since(t0));
+    const auto t_all = std::chrono::steady_clock::now();
+    all = nbv::plan(unbounded);
+    all_times.push_back(ms_since(t_all));
   }
   std::sort(times.begin(), times.end());
-  const double ours_ms = times[times.size() / 2];
+  std::sort(all_times.begin(), all_times.end());
+  const double ours_ms = times[times.size() / 2], all_ms = all_times[all_times.size() / 2];
+  const bool same = all.status == ours.status && all.rating == ours.rating &&
+                    all.view.is_approx(ours.view, 0.0, 0.0);
   nbv::NbvRequest ex = req;
+  ex.exhaustive = true;
   ex.parameters.max_iterations = 1;
   ex.parameters.hex_radius_m = exhaustive_r;
   if (ours.found()) ex.extra_views = {ours.view};
@@ -78,10 +89,11 @@ double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive
     std::snprintf(original, sizeof original, "%.2f", c.original_s);
     std::snprintf(ratio, sizeof ratio, "%.0fx", c.original_s * 1000.0 / ours_ms);
   }
-  std::printf("| %s | %zu | %.1f | %d | %zu | %s | %s | %.0f | %zu | %.0fx | %.3f |\n",
-              c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations,
-              ours.candidates_evaluated, original, ratio, ex_ms, best.candidates_evaluated,
-              ex_ms / ours_ms, quality);
+  std::printf(
+      "| %s | %zu | %.1f | %d | %zu | %.1f | %zu | %s | %s | %s | %.0f | %zu | %.0fx | %.3f |\n",
+      c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations, ours.candidates_evaluated,
+      all_ms, all.candidates_evaluated, same ? "yes" : "NO", original, ratio, ex_ms,
+      best.candidates_evaluated, ex_ms / ours_ms, quality);
   return quality;
 }
 
@@ -143,12 +155,14 @@ int main(int argc, char** argv) {
       "orientations;\n",
       exhaustive_r);
   std::printf(
-      " quality = our view's reward / the exhaustive best, both under the exhaustive step's "
-      "normaliser)\n\n");
+      " unbounded = our refinement rating every position, the baseline of the bounds; candidates = "
+      "views rated;\n quality = our view's reward / the exhaustive best, both under the exhaustive "
+      "step's normaliser)\n\n");
   std::printf(
-      "| case | predictions | ours ms | iterations | candidates | original s | vs original | "
-      "exhaustive ms | exhaustive candidates | speed-up vs exhaustive | quality |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| case | predictions | ours ms | iterations | candidates | unbounded ms | unbounded "
+      "candidates | same view | original s | vs original | exhaustive ms | exhaustive candidates | "
+      "speed-up vs exhaustive | quality |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|\n");
   std::vector<double> qualities;
   ThreadPool two_threads(2);
   for (const auto& c : cases) {
@@ -181,9 +195,10 @@ int main(int argc, char** argv) {
       "\nNBV first call in the bundled lab map (robot at (0.9, -1.04)), clusters of 400 at the "
       "placements of the story_1 worlds\n\n");
   std::printf(
-      "| case | predictions | ours ms | iterations | candidates | original s | vs original | "
-      "exhaustive ms | exhaustive candidates | speed-up vs exhaustive | quality |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| case | predictions | ours ms | iterations | candidates | unbounded ms | unbounded "
+      "candidates | same view | original s | vs original | exhaustive ms | exhaustive candidates | "
+      "speed-up vs exhaustive | quality |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|\n");
   for (int clusters : {5, 15}) {
     const Case c{"lab map, " + std::to_string(clusters) + " clusters x 400", clusters, 400, 0, 0};
     nbv::NbvRequest req;

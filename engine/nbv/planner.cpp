@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 
 #include "engine/common/check.hpp"
@@ -248,75 +249,244 @@ bool position_ok(const PlanContext& ctx, const Eigen::Vector2d& xy, bool first_s
   return free_to_stand(ctx, xy.x(), xy.y()) && ctx.rater.near_predictions(xy);
 }
 
-// Pass 1 (§6.4): the candidates of every position with a utility. Positions are rated in chunks
-// on the request's executor and merged in position order, so the result does not depend on the
-// thread count.
-std::vector<Candidate> rate_positions(const PlanContext& ctx,
-                                      const std::vector<Eigen::Vector2d>& positions,
-                                      std::size_t& evaluated) {
+// Pass 1 (§6.4): the candidates (orientations with a utility) of the positions `which` picks,
+// one list per pick. Positions are rated in chunks on the request's executor and kept in pick
+// order, so the result does not depend on the thread count.
+std::vector<std::vector<Candidate>> rate_positions(const PlanContext& ctx,
+                                                   const std::vector<Eigen::Vector2d>& positions,
+                                                   const std::vector<std::size_t>& which,
+                                                   std::size_t& evaluated) {
   Executor& executor = ctx.request.executor ? *ctx.request.executor : inline_executor();
   const std::size_t parallel = executor.concurrency();
   const std::size_t chunks =
-      parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(4 * parallel, positions.size() / 64));
-  std::vector<std::vector<Candidate>> parts(chunks);
+      parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(4 * parallel, which.size() / 16));
+  std::vector<std::vector<Candidate>> out(which.size());
   executor.run(chunks, [&](std::size_t t) {
     ViewRater::Scratch scratch;
-    const std::size_t begin = positions.size() * t / chunks,
-                      end = positions.size() * (t + 1) / chunks;
+    const std::size_t begin = which.size() * t / chunks, end = which.size() * (t + 1) / chunks;
     for (std::size_t i = begin; i < end; ++i) {
       if ((i & 63) == 0) stop_if_requested(ctx.request.stop);
-      ctx.rater.rate_position(positions[i], parts[t], scratch);
+      ctx.rater.rate_position(positions[which[i]], out[i], scratch);
     }
   });
-  evaluated += positions.size() * ctx.rater.orientations().size();
-  std::vector<Candidate> out;
-  for (auto& part : parts)
-    out.insert(out.end(), std::make_move_iterator(part.begin()),
-               std::make_move_iterator(part.end()));
+  evaluated += which.size() * ctx.rater.orientations().size();
   return out;
 }
 
-// Pass 2 (§6.5–6.7, §6.11): inverse kinematics, movement costs, the object set and the reward of
-// each candidate. Returns the best of the first `grid_count`; the rest are the request's extra
-// views, whose ratings go to `extra_ratings`. `below_minimum`: a reachable view was passed over
-// because its object set falls short of min_utility.
-std::optional<Rated> choose_best(const PlanContext& ctx, const std::vector<Candidate>& candidates,
-                                 std::size_t grid_count, double u_max,
-                                 std::vector<double>& extra_ratings, bool& below_minimum) {
+// Pass 2 (§6.5–6.7): inverse kinematics, movement costs and the object set of one candidate;
+// nullopt if it cannot be reached or stood at, or has no object set.
+std::optional<Rated> rate_candidate(const PlanContext& ctx, const Candidate& cand, double u_max) {
   const NbvParameters& p = ctx.p;
   const auto& current = ctx.request.current;
+  if (cand.total <= 0) return std::nullopt;
+  const geometry::Pose view(Eigen::Vector3d(cand.xy.x(), cand.xy.y(), p.robot.head_height_m),
+                            cand.q);
+  const auto config = robot::inverse_kinematics(p.robot, view, current);
+  if (!config || !free_to_stand(ctx, config->x, config->y)) return std::nullopt;
+  robot::InverseCosts costs =
+      robot::movement_costs(p.robot, current, *config, p.sigma_m, p.w_pan, p.w_tilt);
+  const double movement =
+      p.w_base * costs.base_translation + costs.ptu + p.w_rot * costs.base_rotation;
+  SubsetChoice choice =
+      choose_object_set(ctx.cloud.types, cand.utility, ctx.tau, u_max, movement, p);
+  if (choice.chosen.empty()) return std::nullopt;
+  return Rated{cand, *config, costs, std::move(choice)};
+}
+
+// Only views whose searched set reaches the minimum utility compete (§6.11): a cheap view that
+// sees next to nothing must not hide a worthwhile one.
+bool reaches_minimum(const Rated& r, double min_utility) {
+  double chosen_utility = 0.0;
+  for (auto i : r.choice.chosen) chosen_utility += r.cand.utility[i];
+  return chosen_utility >= min_utility;
+}
+
+// What one step of the refinement finds among its candidate views: whether any has a utility,
+// U_max, and the best by rating, first in candidate order on a tie (grid positions in order,
+// each position's orientations in order, then the previous best rated again).
+struct StepOutcome {
+  bool any_candidate = false;
+  double u_max = 0.0;
   std::optional<Rated> best;
-  extra_ratings.assign(candidates.size() - grid_count, 0.0);
-  for (std::size_t ci = 0; ci < candidates.size(); ++ci) {
-    const Candidate& cand = candidates[ci];
-    if (cand.total <= 0) continue;
-    const geometry::Pose view(Eigen::Vector3d(cand.xy.x(), cand.xy.y(), p.robot.head_height_m),
-                              cand.q);
-    const auto config = robot::inverse_kinematics(p.robot, view, current);
-    if (!config || !free_to_stand(ctx, config->x, config->y)) continue;
-    robot::InverseCosts costs =
-        robot::movement_costs(p.robot, current, *config, p.sigma_m, p.w_pan, p.w_tilt);
-    const double movement =
-        p.w_base * costs.base_translation + costs.ptu + p.w_rot * costs.base_rotation;
-    SubsetChoice choice =
-        choose_object_set(ctx.cloud.types, cand.utility, ctx.tau, u_max, movement, p);
-    if (choice.chosen.empty()) continue;
-    if (ci >= grid_count) {
-      extra_ratings[ci - grid_count] = choice.rating;
-      continue;
-    }
-    // Only views whose searched set reaches the minimum utility compete (§6.11): a cheap view
-    // that sees next to nothing must not hide a worthwhile one.
-    double chosen_utility = 0.0;
-    for (auto i : choice.chosen) chosen_utility += cand.utility[i];
-    if (chosen_utility < p.min_utility) {
+  std::pair<std::size_t, std::size_t> best_rank{0, 0};  // (position, candidate), for ties
+  bool below_minimum = false;  // a reachable view was passed over for min_utility
+  std::vector<Candidate> extras;
+
+  void offer(const PlanContext& ctx, const Candidate& cand,
+             std::pair<std::size_t, std::size_t> rank) {
+    auto r = rate_candidate(ctx, cand, u_max);
+    if (!r) return;
+    if (!reaches_minimum(*r, ctx.p.min_utility)) {
       below_minimum = true;
-      continue;
+      return;
     }
-    if (!best || choice.rating > best->choice.rating)
-      best = Rated{cand, *config, costs, std::move(choice)};
+    if (!best || r->choice.rating > best->choice.rating ||
+        (r->choice.rating == best->choice.rating && rank < best_rank)) {
+      best = std::move(r);
+      best_rank = rank;
+    }
   }
-  return best;
+};
+
+// The extra views and the previous best rated again: they always count towards U_max.
+void rate_fixed_views(const PlanContext& ctx, const std::optional<Rated>& previous,
+                      std::optional<Candidate>& again, StepOutcome& out) {
+  if (previous) {  // the previous best competes again, rated as it is now
+    Candidate c = ctx.rater.rate_view(previous->cand.xy, previous->cand.q);
+    c.orientation = previous->cand.orientation;
+    if (c.total > 0) again = std::move(c);
+  }
+  for (const auto& extra : ctx.request.extra_views)
+    out.extras.push_back(ctx.rater.rate_view(extra.position.head<2>(), extra.orientation));
+  if (again) out.u_max = std::max(out.u_max, again->total);
+  for (const auto& c : out.extras) out.u_max = std::max(out.u_max, c.total);
+  out.any_candidate = again.has_value();
+}
+
+// Every position rated (NbvRequest::exhaustive, the baseline of the bounded step).
+StepOutcome rate_step_exhaustive(const PlanContext& ctx,
+                                 const std::vector<Eigen::Vector2d>& positions,
+                                 const std::optional<Rated>& previous, std::size_t& evaluated) {
+  StepOutcome out;
+  std::optional<Candidate> again;
+  rate_fixed_views(ctx, previous, again, out);
+  std::vector<std::size_t> all(positions.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const auto rated = rate_positions(ctx, positions, all, evaluated);
+  for (const auto& cands : rated) {
+    out.any_candidate = out.any_candidate || !cands.empty();
+    for (const auto& c : cands) out.u_max = std::max(out.u_max, c.total);
+  }
+  for (std::size_t i = 0; i < rated.size(); ++i)
+    for (std::size_t k = 0; k < rated[i].size(); ++k) out.offer(ctx, rated[i][k], {i, k});
+  if (again) out.offer(ctx, *again, {positions.size(), 0});
+  return out;
+}
+
+// The bounded step: the same outcome as rating every position, from fewer. The positions are
+// grouped in square cells (side kCellHexRadii × the step's hexagon radius) with one bound for
+// all of a cell's positions; cells are taken best bound first, a cell's positions rated
+// together (so the work done does not depend on the thread count): first by the cells' utility
+// bounds until none can raise U_max, then by their rating bounds until none can beat the best.
+constexpr double kCellHexRadii = 3.0;
+constexpr std::size_t kCellsPerBatch = 8;
+
+// An upper bound of the rating of every view at a camera position within `radius` of xy (§6.7's
+// reward with U(S) ≤ the utility bound, i_rec ≤ 1, i_R ≤ 1, P ≤ min(ω_pan, ω_tilt), and i_B for
+// the shortest drive the base can make: it stands within max_base_distance_from_view of the
+// camera position).
+double rating_bound(const PlanContext& ctx, const Eigen::Vector2d& xy, double radius,
+                    double utility_bound, double u_max) {
+  const NbvParameters& p = ctx.p;
+  const auto& c = ctx.request.current;
+  const double reach = robot::max_base_distance_from_view(p.robot) + radius;
+  const double drive = std::max(0.0, std::hypot(xy.x() - c.x, xy.y() - c.y) - reach);
+  const double i_b = std::exp(-drive * drive / (2.0 * p.sigma_m * p.sigma_m));
+  const double movement = p.w_base * i_b + std::max(0.0, std::min(p.w_pan, p.w_tilt)) + p.w_rot;
+  const double u = u_max > 0 ? p.w_utility * utility_bound / u_max : 0.0;
+  return ((u + movement + p.w_recog) / p.normalizer()) * (1.0 + 1e-9) + 1e-12;
+}
+
+struct PositionCell {
+  Eigen::Vector2d centre;
+  double radius;
+  std::vector<std::size_t> positions;
+  double utility_bound = 0.0;
+  bool rated = false;
+};
+
+std::vector<PositionCell> position_cells(const std::vector<Eigen::Vector2d>& positions,
+                                         double side) {
+  std::map<std::pair<long long, long long>, std::size_t> index;
+  std::vector<PositionCell> cells;
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const auto key = std::pair{static_cast<long long>(std::floor(positions[i].x() / side)),
+                               static_cast<long long>(std::floor(positions[i].y() / side))};
+    auto [it, inserted] = index.emplace(key, cells.size());
+    if (inserted) {
+      const Eigen::Vector2d centre((key.first + 0.5) * side, (key.second + 0.5) * side);
+      cells.push_back(PositionCell{centre, side * std::sqrt(0.5) + 1e-9, {}, 0.0, false});
+    }
+    cells[it->second].positions.push_back(i);
+  }
+  return cells;
+}
+
+StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::Vector2d>& positions,
+                              double hex_radius, const std::optional<Rated>& previous,
+                              std::size_t& evaluated) {
+  StepOutcome out;
+  std::optional<Candidate> again;
+  rate_fixed_views(ctx, previous, again, out);
+  auto cells = position_cells(positions, kCellHexRadii * hex_radius);
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    if ((c & 15) == 0) stop_if_requested(ctx.request.stop);
+    cells[c].utility_bound = ctx.rater.utility_bound(cells[c].centre, cells[c].radius);
+  }
+  std::vector<std::vector<Candidate>> rated(positions.size());
+  // Rates the positions of the cells together (on the executor).
+  const auto rate_cells = [&](const std::vector<std::size_t>& which) {
+    std::vector<std::size_t> batch;
+    for (std::size_t c : which) {
+      batch.insert(batch.end(), cells[c].positions.begin(), cells[c].positions.end());
+      cells[c].rated = true;
+    }
+    auto got = rate_positions(ctx, positions, batch, evaluated);
+    for (std::size_t j = 0; j < batch.size(); ++j) {
+      for (const auto& c : got[j]) out.u_max = std::max(out.u_max, c.total);
+      out.any_candidate = out.any_candidate || !got[j].empty();
+      rated[batch[j]] = std::move(got[j]);
+    }
+  };
+  const auto by = [&](const std::vector<double>& key) {
+    std::vector<std::size_t> order(cells.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return key[a] > key[b]; });
+    return order;
+  };
+  // 1. U_max: a cell whose utility bound is at most U_max cannot raise it (one whose bound is
+  // the bare margin sees nothing at all). U_max may come from an extra view alone: then whether
+  // the grid has a candidate at all is found by rating on until one has.
+  std::vector<double> ub(cells.size());
+  for (std::size_t c = 0; c < cells.size(); ++c) ub[c] = cells[c].utility_bound;
+  const auto by_utility = by(ub);
+  const auto can_raise = [&](std::size_t c) {
+    return ub[c] > 1e-12 && (ub[c] > out.u_max || !out.any_candidate);
+  };
+  for (std::size_t next = 0; next < cells.size() && can_raise(by_utility[next]);) {
+    std::vector<std::size_t> group;
+    for (; next < cells.size() && group.size() < kCellsPerBatch && can_raise(by_utility[next]);
+         ++next)
+      group.push_back(by_utility[next]);
+    rate_cells(group);
+  }
+  if (!out.any_candidate) return out;
+  // 2. The best view: what is rated competes; then cells by their rating bound.
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    for (std::size_t k = 0; k < rated[i].size(); ++k) out.offer(ctx, rated[i][k], {i, k});
+  if (again) out.offer(ctx, *again, {positions.size(), 0});
+  std::vector<double> rb(cells.size(), -std::numeric_limits<double>::infinity());
+  for (std::size_t c = 0; c < cells.size(); ++c)
+    if (ub[c] > 1e-12)
+      rb[c] = rating_bound(ctx, cells[c].centre, cells[c].radius, ub[c], out.u_max);
+  const auto by_rating = by(rb);
+  const auto may_win = [&](std::size_t c) {
+    return rb[c] != -std::numeric_limits<double>::infinity() &&
+           !(out.best && rb[c] < out.best->choice.rating);
+  };
+  for (std::size_t next = 0; next < cells.size() && may_win(by_rating[next]);) {
+    std::vector<std::size_t> group;
+    for (; next < cells.size() && group.size() < kCellsPerBatch && may_win(by_rating[next]); ++next)
+      if (!cells[by_rating[next]].rated) group.push_back(by_rating[next]);
+    const double u_max_before = out.u_max;
+    rate_cells(group);
+    ASR_ASSERT(out.u_max == u_max_before, "a cell rated for its rating bound raised U_max");
+    for (std::size_t c : group)
+      for (std::size_t i : cells[c].positions)
+        for (std::size_t k = 0; k < rated[i].size(); ++k) out.offer(ctx, rated[i][k], {i, k});
+  }
+  return out;
 }
 
 // The refinement (§6.9): rate a hexagonal grid around the alignment point, move the point to the
@@ -332,33 +502,29 @@ std::optional<Rated> refine(const PlanContext& ctx, Eigen::Vector2d a, NbvResult
     const auto positions = hex_positions(
         a, r, half_extent, [&](const Eigen::Vector2d& xy) { return position_ok(ctx, xy, first); },
         ctx.request.stop);
-    std::vector<Candidate> candidates = rate_positions(ctx, positions, result.candidates_evaluated);
-    if (previous) {  // the previous best competes again, rated as it is now
-      Candidate again = ctx.rater.rate_view(previous->cand.xy, previous->cand.q);
-      again.orientation = previous->cand.orientation;
-      if (again.total > 0) candidates.push_back(std::move(again));
-    }
-    const std::size_t grid_count = candidates.size();
-    if (candidates.empty()) {
+    StepOutcome o =
+        ctx.request.exhaustive
+            ? rate_step_exhaustive(ctx, positions, previous, result.candidates_evaluated)
+            : rate_step_bounded(ctx, positions, r, previous, result.candidates_evaluated);
+    if (!o.any_candidate) {
       if (first) result.status = NbvStatus::NoViewWithUtility;
       break;
     }
-    for (const auto& extra : ctx.request.extra_views)
-      candidates.push_back(ctx.rater.rate_view(extra.position.head<2>(), extra.orientation));
-    double u_max = 0.0;
-    for (const auto& c : candidates) u_max = std::max(u_max, c.total);
-    bool below_minimum = false;
-    auto best =
-        choose_best(ctx, candidates, grid_count, u_max, result.extra_ratings, below_minimum);
-    if (!best) {
+    result.extra_ratings.assign(o.extras.size(), 0.0);
+    for (std::size_t i = 0; i < o.extras.size(); ++i) {
+      if (auto e = rate_candidate(ctx, o.extras[i], o.u_max))
+        result.extra_ratings[i] = e->choice.rating;
+    }
+    if (!o.best) {
       if (first)
-        result.status = below_minimum ? NbvStatus::UtilityBelowMinimum : NbvStatus::NoReachableView;
+        result.status =
+            o.below_minimum ? NbvStatus::UtilityBelowMinimum : NbvStatus::NoReachableView;
       break;
     }
-    result.utility_max = u_max;
+    result.utility_max = o.u_max;
     const bool converged =
-        previous && std::abs(best->choice.rating - previous->choice.rating) < p.rating_epsilon;
-    previous = std::move(best);
+        previous && std::abs(o.best->choice.rating - previous->choice.rating) < p.rating_epsilon;
+    previous = std::move(o.best);
     if (converged || step + 1 >= p.max_iterations || r / 2 < p.min_hex_radius_m) {
       ++step;
       break;

@@ -91,6 +91,9 @@ struct NbvRequest {
   // Views rated in every step besides the grid (benchmarks compare a given view this way).
   std::vector<geometry::Pose> extra_views;
   std::stop_token stop;  // plan() throws Cancelled once it is requested
+  // Rate every candidate position of every step (the baseline of tests and benchmarks); by
+  // default positions whose bounds cannot win are skipped, with the same result.
+  bool exhaustive = false;
   // Where the candidate positions are rated (inline when null); the result does not depend on it.
   Executor* executor = nullptr;
 };
@@ -126,9 +129,9 @@ struct NbvResult {
   double rating = 0.0;                    // r ∈ [0, 1]
   robot::InverseCosts costs;
   int iterations = 0;
-  std::size_t candidates_evaluated = 0;
-  std::size_t predictions_used = 0;   // after the prefilter
-  std::vector<double> extra_ratings;  // r of each extra view in the last step (0 if unrated)
+  std::size_t candidates_evaluated = 0;  // views rated: positions rated × orientations
+  std::size_t predictions_used = 0;      // after the prefilter
+  std::vector<double> extra_ratings;     // r of each extra view in the last step (0 if unrated)
 };
 
 NbvResult plan(const NbvRequest& request);

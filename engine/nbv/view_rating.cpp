@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 
 #include "engine/geometry/kernel.hpp"
 
@@ -75,6 +76,8 @@ namespace {
 // Directions are looked up on a cube map: each face of the cube around the camera is split into
 // kFaceCells × kFaceCells cells (≤ 1.7° across), found from the direction's components alone.
 constexpr int kFaceCells = 48;
+// The side of the voxels utility_bound groups predictions in.
+constexpr double kBoundVoxelM = 0.1;
 
 // The direction through (u, v) ∈ [−1, 1]² of a face: 0/1 = ±x, 2/3 = ±y, 4/5 = ±z.
 Eigen::Vector3d face_direction(int face, double u, double v) {
@@ -125,6 +128,7 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaternio
         for (int ci : {i, i + 1})
           for (int cj : {j, j + 1})
             radius = std::max(radius, angle_between(centre, face_direction(f, edge(ci), edge(cj))));
+        line_slack_ = std::max(line_slack_, radius + 1e-9);
         const double cos_margin = std::cos(std::min(kPi, cone_ + radius + 1e-9));
         auto& cell = lookup_[(static_cast<std::size_t>(f) * kFaceCells + i) * kFaceCells + j];
         for (std::size_t k = 0; k < axes_.size(); ++k) {
@@ -133,6 +137,54 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaternio
       }
     }
   }
+  group_cell_ = std::max(0.25, reach_) + kBoundVoxelM;  // ≥ reach + a voxel's radius
+  build_bound_groups();
+}
+
+void ViewRater::build_bound_groups() {
+  // Voxels of predictions; within each, the active lines as cube-map cell centres.
+  const double side = kBoundVoxelM;
+  std::map<std::tuple<long long, long long, long long>, std::vector<std::size_t>> voxels;
+  for (std::size_t i = 0; i < cloud_.predictions.size(); ++i) {
+    const Eigen::Vector3d& x = cloud_.predictions[i].position;
+    voxels[{static_cast<long long>(std::floor(x.x() / side)),
+            static_cast<long long>(std::floor(x.y() / side)),
+            static_cast<long long>(std::floor(x.z() / side))}]
+        .push_back(i);
+  }
+  for (const auto& [key, members] : voxels) {
+    BoundGroup g;
+    const auto& [vx, vy, vz] = key;
+    g.centre = Eigen::Vector3d((vx + 0.5) * side, (vy + 0.5) * side, (vz + 0.5) * side);
+    g.count = static_cast<double>(members.size());
+    std::map<std::size_t, Eigen::Vector3d> cells;
+    for (std::size_t i : members) {
+      const NbvPrediction& pr = cloud_.predictions[i];
+      g.radius = std::max(g.radius, (pr.position - g.centre).norm());
+      for (std::size_t l = 0; l < pr.lines.size(); ++l) {
+        if (!pr.active[l]) continue;
+        const std::size_t c = direction_cell(pr.lines[l]);
+        if (!cells.count(c)) cells[c] = cell_centre(c);
+      }
+    }
+    for (const auto& [c, dir] : cells) g.lines.push_back(dir);
+    if (g.lines.empty()) continue;  // no active line: u_n = 0 everywhere
+    const double cell = group_cell_;
+    const auto cell_of = [cell](double v) { return static_cast<long long>(std::floor(v / cell)); };
+    const std::uint64_t k =
+        (static_cast<std::uint64_t>(cell_of(g.centre.x()) + (1ll << 31)) << 32) ^
+        static_cast<std::uint64_t>(cell_of(g.centre.y()) + (1ll << 31));
+    group_cells_[k].push_back(static_cast<int>(groups_.size()));
+    groups_.push_back(std::move(g));
+  }
+}
+
+Eigen::Vector3d ViewRater::cell_centre(std::size_t c) const {
+  const int f = static_cast<int>(c / (kFaceCells * kFaceCells));
+  const int i = static_cast<int>((c / kFaceCells) % kFaceCells),
+            j = static_cast<int>(c % kFaceCells);
+  const auto edge = [](int k) { return -1.0 + 2.0 * k / kFaceCells; };
+  return face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
 }
 
 std::size_t ViewRater::direction_cell(const Eigen::Vector3d& d) const {
@@ -169,6 +221,66 @@ bool ViewRater::stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box
   return seen_by(p_.frustum_mode, planes_.room(l, *box) >= 0, planes_.room(r, *box) >= 0);
 }
 
+double ViewRater::normal_utility(const NbvPrediction& pr, const Eigen::Vector3d& dn) const {
+  // u_n: the best active line towards the camera.
+  double best_dot = -2.0;
+  for (std::size_t l = 0; l < pr.lines.size(); ++l) {
+    if (pr.active[l]) best_dot = std::max(best_dot, -dn.dot(pr.lines[l]));
+  }
+  if (!(best_dot > cos_normal_)) return 0.0;
+  return un_kernel_(best_dot);
+}
+
+double ViewRater::utility_bound(const Eigen::Vector2d& xy, double radius) const {
+  const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
+  const double cell = group_cell_;
+  const auto cell_of = [cell](double v) { return static_cast<long long>(std::floor(v / cell)); };
+  const long long cx = cell_of(camera.x()), cy = cell_of(camera.y());
+  const long long around =
+      static_cast<long long>(std::ceil((reach_ + kBoundVoxelM + radius) / cell));
+  double bound = 0.0;
+  for (long long dx = -around; dx <= around; ++dx) {
+    for (long long dy = -around; dy <= around; ++dy) {
+      const std::uint64_t key = (static_cast<std::uint64_t>(cx + dx + (1ll << 31)) << 32) ^
+                                static_cast<std::uint64_t>(cy + dy + (1ll << 31));
+      auto it = group_cells_.find(key);
+      if (it == group_cells_.end()) continue;
+      for (int gi : it->second)
+        bound += group_bound(groups_[static_cast<std::size_t>(gi)], camera, radius);
+    }
+  }
+  // Summed in another order than the ratings: a margin far above rounding.
+  return bound * (1.0 + 1e-9) + 1e-12;
+}
+
+double ViewRater::group_bound(const BoundGroup& g, const Eigen::Vector3d& camera,
+                              double radius) const {
+  // Every member lies within `spread` of the group's centre as seen from any camera position
+  // within `radius` of `camera` (at the same height).
+  const double spread = g.radius + radius;
+  const Eigen::Vector3d d = g.centre - camera;
+  const double dist = d.norm();
+  if (dist - spread > reach_) return 0.0;
+  // Members lie at distances in [dist − spread, dist + spread]; along an axis within the cone
+  // their depth lies in [that·cos(cone), that].
+  const double near = std::max(0.0, dist - spread), far = dist + spread;
+  const double gap = std::max({0.0, best_depth_ - far, near * cos_cone_ - best_depth_});
+  const double ud = kernel(gap, depth_range_);
+  if (ud <= 0) return 0.0;
+  // The direction to a member is within asin(spread / dist) of the direction to the centre.
+  double un = 1.0;
+  if (dist > spread) {
+    const double slack = std::asin(std::min(1.0, spread / dist)) + line_slack_;
+    const Eigen::Vector3d to_camera = -d / dist;
+    double best = 0.0;
+    for (const auto& l : g.lines)
+      best = std::max(
+          best, kernel(std::max(0.0, angle_between(to_camera, l) - slack), p_.normal_angle_rad));
+    un = best;
+  }
+  return g.count * un * ud;
+}
+
 // Adds prediction i's utility to every orientation at `camera` that sees it.
 void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
                                Scratch& scratch) const {
@@ -177,13 +289,7 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
   const double dist = d.norm();
   if (dist < 1e-12) return;
   const Eigen::Vector3d dn = d / dist;
-  // u_n: the best active line towards the camera.
-  double best_dot = -2.0;
-  for (std::size_t l = 0; l < pr.lines.size(); ++l) {
-    if (pr.active[l]) best_dot = std::max(best_dot, -dn.dot(pr.lines[l]));
-  }
-  if (!(best_dot > cos_normal_)) return;
-  const double un = un_kernel_(best_dot);
+  const double un = normal_utility(pr, dn);
   if (un <= 0) return;
   const bool has_box = !pr.box_half_axes.isZero(0.0);
   const std::size_t types = cloud_.types.size();

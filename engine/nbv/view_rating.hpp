@@ -88,12 +88,25 @@ class ViewRater {
   // The candidates of every orientation at xy with a utility > 0, in orientation order.
   void rate_position(const Eigen::Vector2d& xy, std::vector<Candidate>& out,
                      Scratch& scratch) const;
+  // An upper bound of the total utility any orientation at xy can reach (the bounded search,
+  // ALGORITHMS.md as built), from groups of predictions (a voxel of side kBoundVoxelM, with the
+  // directions of its active lines on a cube map): per group its count times a bound of u_n
+  // (each line's angle to the camera less the voxel's and the direction cell's angular radius)
+  // times the best u_d the group's distance range allows along an axis within the u_a cone
+  // (u_a ≤ 1, frustum tests dropped). Holds for every camera position within `radius` of xy.
+  double utility_bound(const Eigen::Vector2d& xy, double radius = 0.0) const;
   // One view by the plain path: utility() of every prediction in reach, summed per type.
   Candidate rate_view(const Eigen::Vector2d& xy, const Eigen::Quaterniond& q) const;
 
  private:
   std::size_t direction_cell(const Eigen::Vector3d& unit) const;
   bool stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box) const;
+  // u_n of prediction i seen from `camera` along the unit direction dn (camera → prediction).
+  double normal_utility(const NbvPrediction& pr, const Eigen::Vector3d& dn) const;
+  struct BoundGroup;
+  void build_bound_groups();
+  double group_bound(const BoundGroup& g, const Eigen::Vector3d& camera, double radius) const;
+  Eigen::Vector3d cell_centre(std::size_t cell) const;
   void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch) const;
 
   const TypedPredictions& cloud_;
@@ -107,6 +120,17 @@ class ViewRater {
   geometry::CosKernel ua_kernel_, un_kernel_;
   geometry::FrustumPlanes planes_;
   PredictionIndex index_;
+  // Groups of predictions for utility_bound, and their xy cells (of size reach_).
+  struct BoundGroup {
+    Eigen::Vector3d centre;
+    double radius = 0.0;  // every member within it of the centre
+    double count = 0.0;
+    std::vector<Eigen::Vector3d> lines;  // cube-map cell centres of the members' active lines
+  };
+  std::vector<BoundGroup> groups_;
+  std::unordered_map<std::uint64_t, std::vector<int>> group_cells_;
+  double line_slack_ = 0.0;  // the angular radius of a cube-map cell
+  double group_cell_ = 1.0;  // the side of the cells of group_cells_
 };
 
 template <class F>

@@ -133,6 +133,29 @@ std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r, 
   return c;
 }
 
+double max_base_distance_from_view(const RobotDescription& r) {
+  // solve_head for a view at head height h, elevation e of its axis: the view centre lies
+  // d·sin(e) above h, so A·sin(tilt + β) = d·sin(e), and the tilt axis T lies
+  // d·cos(e) − A·cos(tilt + β) along the view's azimuth from the view position; the base is the
+  // pan axis offset away from T. For a ≥ 0 that distance grows with |e|, so the extremes are at
+  // the elevations of the tilt limits; sampled densely (with a margin) to hold for any (a, b).
+  const double d = r.view_distance_m, a = r.camera_forward_m, b = r.camera_up_m;
+  const double A = std::hypot(a + d, b), beta = std::atan2(b, a + d);
+  const auto elevation = [&](double tilt) {
+    return std::asin(std::clamp(A * std::sin(tilt + beta) / d, -1.0, 1.0));
+  };
+  const double lo = elevation(r.tilt_min_rad), hi = elevation(r.tilt_max_rad);
+  double farthest = 0.0;
+  constexpr int kSamples = 2000;
+  for (int i = 0; i <= kSamples; ++i) {
+    const double e = lo + (hi - lo) * i / kSamples;
+    const double s = d * std::sin(e);
+    const double l = std::sqrt(std::max(0.0, A * A - s * s));
+    farthest = std::max(farthest, std::abs(d * std::cos(e) - l));
+  }
+  return farthest + 1e-3 + r.pan_axis_offset_m.norm();
+}
+
 double base_rotation_angle(const RobotConfiguration& from, const RobotConfiguration& to) {
   const double D = std::hypot(to.x - from.x, to.y - from.y);
   if (D < 1e-3) return planar_angle_distance(from.theta, to.theta);

@@ -47,6 +47,12 @@ std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r,
                                                      const geometry::Pose& view,
                                                      const RobotConfiguration& current);
 
+// The farthest (horizontally) the base position inverse_kinematics gives for a view at head
+// height (the planner's views) can lie from the view's position, over every such view it can
+// reach: the planner's bound on how far the base must drive to take a view at a given camera
+// position. 1 mm for the MILD, whose camera sits on the axis intersection.
+double max_base_distance_from_view(const RobotDescription& r);
+
 struct InverseCosts {
   double base_translation = 0.0;  // i_B ∈ (0, 1]
   double base_rotation = 0.0;     // i_R ∈ [0, 1]

@@ -86,6 +86,36 @@ TEST_CASE("IK round trip: configuration → view → IK → the same view", "[nb
   CHECK_FALSE(robot::inverse_kinematics(robot, down, {}));
 }
 
+TEST_CASE("IK puts the base no farther from the view than max_base_distance_from_view",
+          "[nbv][robot][property]") {
+  auto robot = robot::RobotDescription::mild();
+  // A head whose camera sits off the axes (the MILD's sits on them: the base stands under it).
+  robot.camera_forward_m = 0.12;
+  robot.camera_up_m = 0.07;
+  robot.pan_axis_offset_m = Eigen::Vector2d(0.05, -0.011);
+  const double bound = robot::max_base_distance_from_view(robot);
+  CHECK(robot::max_base_distance_from_view(robot::RobotDescription::mild()) < 0.01);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  double farthest = 0.0;
+  int reached = 0;
+  for (int i = 0; i < 5000; ++i) {  // the planner's views: at head height, no roll
+    const double yaw = geometry::kPi * u(rng), pitch = geometry::kPi / 2 * u(rng);
+    const Pose view(Eigen::Vector3d(3 * u(rng), 3 * u(rng), robot.head_height_m),
+                    Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                                       Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY())));
+    RobotConfiguration from{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0, 0};
+    const auto ik = robot::inverse_kinematics(robot, view, from);
+    if (!ik) continue;
+    ++reached;
+    const double dist = std::hypot(ik->x - view.position.x(), ik->y - view.position.y());
+    CHECK(dist <= bound + 1e-9);
+    farthest = std::max(farthest, dist);
+  }
+  CHECK(reached > 1000);
+  CHECK(farthest > 0.8 * bound);  // a bound, not a wild overestimate
+}
+
 TEST_CASE("IK picks the fastest base yaw: no pan value on a 0.1° grid turns less", "[nbv][robot]") {
   const auto robot = robot::RobotDescription::mild();
   std::mt19937_64 rng(3);
@@ -446,4 +476,92 @@ TEST_CASE("a planning call that finds no view says why, as a status", "[nbv]") {
   }
   for (NbvStatus s : {NbvStatus::Found, NbvStatus::NoReachableView, NbvStatus::UtilityBelowMinimum})
     CHECK(kNbvStatusNames.parse(kNbvStatusNames.name(s)) == s);
+}
+
+namespace {
+
+// A random cloud: 1–4 clusters of 1–3 types at random places around the robot, each with random
+// facing, spread and size; some lines invalidated by an earlier view.
+NbvRequest random_request(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::uniform_int_distribution<int> clusters(1, 4), size(1, 80);
+  const char* types[] = {"Cup", "Plate", "Smacks"};
+  std::vector<NbvPrediction> preds;
+  const int k = clusters(rng);
+  for (int c = 0; c < k; ++c) {
+    auto more = cluster(types[static_cast<std::size_t>(c) % 3],
+                        Eigen::Vector3d(3 * u(rng), 3 * u(rng), 0.8 + 0.4 * u(rng)),
+                        Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng)), size(rng), rng(),
+                        0.02 + 0.2 * (0.5 + 0.5 * u(rng)));
+    preds.insert(preds.end(), more.begin(), more.end());
+  }
+  NbvRequest r = request_at({u(rng), u(rng), geometry::kPi * u(rng), 0, 0}, std::move(preds));
+  if (u(rng) > 0)
+    r.used_views.push_back({robot::view_pose(r.parameters.robot, r.current), {"Cup"}});
+  r.parameters.hex_radius_m = 0.3;  // fewer positions: many requests
+  r.parameters.orientation_samples = 128;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("the bounded search finds what rating every candidate finds", "[nbv][property]") {
+  std::mt19937_64 rng(2028);
+  int found = 0;
+  for (int i = 0; i < 150; ++i) {
+    NbvRequest bounded = random_request(rng);
+    bounded.parameters.frustum_mode = static_cast<FrustumMode>(i % 4);
+    if (i % 5 == 0)  // an extra view counts towards U_max and is rated alongside
+      bounded.extra_views.push_back(
+          Pose(Eigen::Vector3d(0.5, 0.0, bounded.parameters.robot.head_height_m),
+               Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * i, Eigen::Vector3d::UnitZ()))));
+    NbvRequest exhaustive = bounded;
+    exhaustive.exhaustive = true;
+    const auto a = plan(bounded), b = plan(exhaustive);
+    INFO("request " << i);
+    REQUIRE(a.status == b.status);
+    CHECK(a.extra_ratings == b.extra_ratings);
+    CHECK(a.iterations == b.iterations);
+    CHECK(a.candidates_evaluated <= b.candidates_evaluated);
+    if (!a.found()) continue;
+    ++found;
+    CHECK(a.view.is_approx(b.view, 0.0, 0.0));
+    CHECK(a.rating == b.rating);
+    CHECK(a.utility == b.utility);
+    CHECK(a.utility_max == b.utility_max);
+    CHECK(a.object_types == b.object_types);
+  }
+  CHECK(found > 75);
+}
+
+TEST_CASE("the bounded refinement rates no more views than one exhaustive step at its finest grid",
+          "[nbv]") {
+  // Two clusters 1.5 m and 3 m from the robot; the default 0.15 m grid halved down to 0.01875 m.
+  auto preds =
+      cluster("Cup", Eigen::Vector3d(1.5, 0.5, 0.8), Eigen::Vector3d(-1, -0.2, 0.3), 200, 21, 0.1);
+  auto more = cluster("Plate", Eigen::Vector3d(1.0, -3.0, 0.7), Eigen::Vector3d(-0.3, 1, 0.3), 200,
+                      22, 0.1);
+  preds.insert(preds.end(), more.begin(), more.end());
+  NbvRequest refined = request_at({0.2, 0.1, 0.3, 0, 0}, preds);
+  const auto a = plan(refined);
+  REQUIRE(a.found());
+  REQUIRE(a.iterations >= 3);
+  double finest = refined.parameters.hex_radius_m;
+  for (int s = 1; s < a.iterations; ++s) finest /= 2;
+  NbvRequest one_step = refined;
+  one_step.exhaustive = true;
+  one_step.parameters.hex_radius_m = finest;
+  one_step.parameters.min_hex_radius_m = std::min(finest, one_step.parameters.min_hex_radius_m);
+  one_step.parameters.max_iterations = 1;
+  const auto b = plan(one_step);
+  REQUIRE(b.found());
+  INFO("refinement " << a.candidates_evaluated << " views, one step at " << finest << " m "
+                     << b.candidates_evaluated);
+  CHECK(a.candidates_evaluated <= b.candidates_evaluated);
+  // And the bounds skip work: fewer views than the same refinement rating every position.
+  NbvRequest all = refined;
+  all.exhaustive = true;
+  const auto c = plan(all);
+  CHECK(c.view.is_approx(a.view, 0.0, 0.0));
+  CHECK(a.candidates_evaluated < c.candidates_evaluated);
 }
