@@ -17,10 +17,12 @@ PACKAGES=(
   # make fuzz (and its short pass in make test): libFuzzer with clang's sanitizers
   clang libclang-rt-14-dev
   # the ROS 1 package clients/ros1/asr_ros and its tests: roscore, rospy, actionlib, tf2,
-  # move_base; catkin and genmsg to build it (the messages' CMake configs are in lib*-msgs-dev);
+  # move_base; catkin and genmsg to build it (the messages' CMake configs are in lib*-msgs-dev,
+  # their .msg definitions in ros-*-msgs, which nothing above pulls in without recommends);
   # rosbag to record and write bags
   ros-core python3-rospy python3-actionlib python3-tf2-ros python3-move-base-msgs python3-visualization-msgs python3-sensor-msgs python3-yaml
   catkin ros-message-generation python3-genpy libstd-msgs-dev libgeometry-msgs-dev libactionlib-msgs-dev python3-rosbag rosbash rospack-tools
+  ros-std-msgs ros-geometry-msgs ros-actionlib-msgs
 )
 
 missing=()

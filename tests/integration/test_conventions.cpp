@@ -148,8 +148,10 @@ TEST_CASE("conventions: sessions list newest first, or oldest first, across page
   std::vector<std::string> created;  // in creation order
   for (int i = 0; i < 7; ++i) {
     const auto a =
-        s.post_json("/v1/sessions", R"({"environment":"story_1","seed":)" + std::to_string(i) +
-                                        R"(,"robot":{"adapter":"sim"}})");
+        s.post_json("/v1/sessions",
+                    R"({"environment":"story_1","seed":)" + std::to_string(i) +
+                        R"(,"robot":{"adapter":"sim","start":{"x":-1.1,"y":-0.34,"theta":1.92}}})");
+    INFO(a.body);
     REQUIRE(a.status == 201);
     created.push_back(a.json()["id"]);
   }

@@ -97,8 +97,12 @@ def started(proc, marker, timeout=30):
 
 
 def subscribed(recorder, topic, timeout_s):
-    """Waits until a `rosbag record` child of `recorder` subscribes to `topic` at the master (a
-    fixed sleep is not enough on a loaded host: the first events would be missed)."""
+    """Waits until a `rosbag record` child of `recorder` is connected to every publisher of
+    `topic`. Registering at the master is not enough (a fixed sleep neither, on a loaded host):
+    each publisher connects to a new subscriber afterwards, and what it publishes before is lost
+    to it. The publishers' bus info (XML-RPC getBusInfo) lists their connections."""
+    import xmlrpc.client
+
     import rosgraph
     master = rosgraph.Master("/test_waiter")
     deadline = time.time() + timeout_s
@@ -106,13 +110,20 @@ def subscribed(recorder, topic, timeout_s):
         if recorder.poll() is not None:
             raise RuntimeError("rosbag record ended early (see %s)" % recorder.log)
         try:
-            _, subscribers, _ = master.getSystemState()
-        except Exception:  # the master is still starting
-            subscribers = []
-        if any(t == topic and any(n.startswith("/record") for n in nodes) for t, nodes in subscribers):
-            return
+            publishers, subscribers, _ = master.getSystemState()
+            recorders = [n for t, nodes in subscribers if t == topic for n in nodes if n.startswith("/record")]
+            sources = [n for t, nodes in publishers if t == topic for n in nodes]
+            connected = bool(recorders) and bool(sources)
+            for node in sources:
+                code, _, info = xmlrpc.client.ServerProxy(master.lookupNode(node)).getBusInfo("/test_waiter")
+                connected = connected and code == 1 and any(
+                    c[4] == topic and c[1] in recorders for c in info)
+            if connected:
+                return
+        except Exception:  # the master or a node is still starting
+            pass
         time.sleep(0.2)
-    raise RuntimeError("rosbag record did not subscribe to %s within %d s" % (topic, timeout_s))
+    raise RuntimeError("rosbag record did not connect to %s within %d s" % (topic, timeout_s))
 
 
 def stop_recording(recorder, bag_path, timeout_s):

@@ -187,7 +187,8 @@ def main():
         with rosbag.Bag(bag_path) as bag:
             recorded = [m.id for _, m, _ in bag.read_messages(topics=["/session_monitor/events"])
                         if m.session_id == result.session_id]
-        check(recorded == [e["id"] for e in events], "recorded bag: %d events of %d" % (len(recorded), len(events)))
+        check(recorded == [e["id"] for e in events], "recorded bag: %d events of %d (ids %s…%s of %s…%s)" % (
+            len(recorded), len(events), recorded[:1], recorded[-1:], events[0]["id"], events[-1]["id"]))
         replayed = []
         rospy.Subscriber("/replayed/events", SessionEvent, lambda m: replayed.append(m.id))
         time.sleep(1.0)
