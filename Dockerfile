@@ -16,6 +16,13 @@ RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
       nodejs npm ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
+# The viewer's pinned three.js from npm (package-lock.json), first and alone: this layer is built
+# once and taken from the build cache until the lock file changes (not on every source change).
+COPY clients/web/package.json clients/web/package-lock.json clients/web/
+RUN cd clients/web \
+    && if [ -n "${NPM_CA}" ]; then printf '%s\n' "${NPM_CA}" > /tmp/npm-ca.pem; export NODE_EXTRA_CA_CERTS=/tmp/npm-ca.pem; fi \
+    && npm ci --omit=dev --no-audit --no-fund --loglevel=error --registry "${NPM_REGISTRY}" \
+    && rm -f /tmp/npm-ca.pem
 COPY CMakeLists.txt ./
 COPY engine engine
 COPY storage storage
@@ -25,12 +32,8 @@ COPY server server
 COPY api_spec api_spec
 COPY bench bench
 COPY tests/support tests/support
-# The viewer (/ui) with the pinned three.js from npm (package-lock.json).
+# The viewer (/ui) itself.
 COPY clients/web clients/web
-RUN cd clients/web \
-    && if [ -n "${NPM_CA}" ]; then printf '%s\n' "${NPM_CA}" > /tmp/npm-ca.pem; export NODE_EXTRA_CA_CERTS=/tmp/npm-ca.pem; fi \
-    && npm ci --omit=dev --no-audit --no-fund --loglevel=error --registry "${NPM_REGISTRY}" \
-    && rm -f /tmp/npm-ca.pem
 RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DASR_BUILD_TESTS=OFF \
     && cmake --build build --target asr-server web_assets
 
