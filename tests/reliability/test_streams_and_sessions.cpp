@@ -6,8 +6,10 @@
 
 #include <catch2/catch.hpp>
 #include <chrono>
+#include <set>
 #include <thread>
 
+#include "server/http/http_server.hpp"
 #include "tests/reliability/hostile_support.hpp"
 #include "tests/support/test_server.hpp"
 
@@ -260,5 +262,68 @@ TEST_CASE(
   }
   CHECK(Clock::now() - t0 < std::chrono::minutes(3));
   CHECK(s.get("/v1/sessions").json()["sessions"].empty());
+  CHECK(alive(s.pid()));
+}
+
+TEST_CASE(
+    "the session list: 2,000 requests with crafted order, after and limit values over 1,000 "
+    "sessions are each a page within its limit or a 400 naming the parameter, /livez answers",
+    "[http][reliability][hostile]") {
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir)});
+  for (int i = 0; i < 1000; ++i)
+    REQUIRE(s.post_json("/v1/sessions", story_session_request(3).dump()).status == 201);
+  const auto encode = [](const std::string& v) { return asr::server::percent_encode(v); };
+  const std::vector<std::string> orders = {"newest",
+                                           "oldest",
+                                           "",
+                                           "NEWEST",
+                                           "newest ",
+                                           std::string(1, '\0'),
+                                           "\xff\xfe",
+                                           std::string(2000, 'o'),
+                                           "newest&order=oldest"};
+  const std::vector<std::string> afters = {"",
+                                           "~",
+                                           std::string(1, '\x01'),
+                                           "9999-12-31",
+                                           "0000",
+                                           std::string(2000, 'z'),
+                                           "\xff",
+                                           "2026-01-01T00:00:00Z zzzz"};
+  const std::vector<std::string> limits = {"1", "3", "1000", "0", "-1", "1001", "1e3", "x", ""};
+  const auto t0 = Clock::now();
+  for (int i = 0; i < 2000; ++i) {
+    const std::string& order = orders[i % orders.size()];
+    const std::string& limit = limits[(i / 3) % limits.size()];
+    std::string target = "/v1/sessions?order=" + encode(order) + "&limit=" + encode(limit);
+    if (i % 2) target += "&after=" + encode(afters[(i / 7) % afters.size()]);
+    const auto a = s.get(target);
+    INFO(i << " " << target.substr(0, 200) << ": " << a.body.substr(0, 300));
+    REQUIRE((a.status == 200 || a.status == 400));
+    CHECK(a.body.size() < 2000000);
+    if (a.status == 400) {
+      const std::string pointer = a.json()["pointer"];
+      CHECK((pointer == "order" || pointer == "limit"));
+    } else {
+      CHECK(a.json()["sessions"].size() <= static_cast<std::size_t>(std::stoi(limit)));
+    }
+    if (i % 200 == 0) CHECK(http_get_within(s.port(), "/livez", 2000).status == 200);
+  }
+  // Following `next` from any cursor ends, in either order, and never repeats an item.
+  for (const char* order : {"newest", "oldest"}) {
+    std::set<std::string> seen;
+    std::string next = std::string("/v1/sessions?limit=7&order=") + order;
+    int pages = 0;
+    while (!next.empty() && pages < 200) {
+      const auto page = s.get(next).json();
+      for (const auto& item : page["sessions"]) CHECK(seen.insert(item["id"]).second);
+      next = page["next"].is_null() ? "" : page["next"].get<std::string>();
+      ++pages;
+    }
+    CHECK(next.empty());
+    CHECK(seen.size() == 1000);
+  }
+  CHECK(Clock::now() - t0 < std::chrono::minutes(3));
   CHECK(alive(s.pid()));
 }
