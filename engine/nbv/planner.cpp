@@ -218,6 +218,7 @@ struct PlanContext {
   const ViewRater& rater;
   std::vector<double> tau;  // detection seconds per type
   SearchArea area;
+  double base_reach;  // robot::max_base_distance_from_view, for the rating bound
 };
 
 // §6.2: earlier views count against the cloud; objects with most lines gone drop out.
@@ -325,6 +326,9 @@ struct StepOutcome {
       best = std::move(r);
       best_rank = rank;
     }
+  }  // Every candidate of grid position i.
+  void offer_position(const PlanContext& ctx, const std::vector<Candidate>& cands, std::size_t i) {
+    for (std::size_t k = 0; k < cands.size(); ++k) offer(ctx, cands[k], {i, k});
   }
 };
 
@@ -357,8 +361,7 @@ StepOutcome rate_step_exhaustive(const PlanContext& ctx,
     out.any_candidate = out.any_candidate || !cands.empty();
     for (const auto& c : cands) out.u_max = std::max(out.u_max, c.total);
   }
-  for (std::size_t i = 0; i < rated.size(); ++i)
-    for (std::size_t k = 0; k < rated[i].size(); ++k) out.offer(ctx, rated[i][k], {i, k});
+  for (std::size_t i = 0; i < rated.size(); ++i) out.offer_position(ctx, rated[i], i);
   if (again) out.offer(ctx, *again, {positions.size(), 0});
   return out;
 }
@@ -379,7 +382,7 @@ double rating_bound(const PlanContext& ctx, const Eigen::Vector2d& xy, double ra
                     double utility_bound, double u_max) {
   const NbvParameters& p = ctx.p;
   const auto& c = ctx.request.current;
-  const double reach = robot::max_base_distance_from_view(p.robot) + radius;
+  const double reach = ctx.base_reach + radius;
   const double drive = std::max(0.0, std::hypot(xy.x() - c.x, xy.y() - c.y) - reach);
   const double i_b = std::exp(-drive * drive / (2.0 * p.sigma_m * p.sigma_m));
   const double movement = p.w_base * i_b + std::max(0.0, std::min(p.w_pan, p.w_tilt)) + p.w_rot;
@@ -391,7 +394,6 @@ struct PositionCell {
   Eigen::Vector2d centre;
   double radius;
   std::vector<std::size_t> positions;
-  double utility_bound = 0.0;
   bool rated = false;
 };
 
@@ -405,7 +407,7 @@ std::vector<PositionCell> position_cells(const std::vector<Eigen::Vector2d>& pos
     auto [it, inserted] = index.emplace(key, cells.size());
     if (inserted) {
       const Eigen::Vector2d centre((key.first + 0.5) * side, (key.second + 0.5) * side);
-      cells.push_back(PositionCell{centre, side * std::sqrt(0.5) + 1e-9, {}, 0.0, false});
+      cells.push_back(PositionCell{centre, side * std::sqrt(0.5) + 1e-9, {}, false});
     }
     cells[it->second].positions.push_back(i);
   }
@@ -419,9 +421,10 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
   std::optional<Candidate> again;
   rate_fixed_views(ctx, previous, again, out);
   auto cells = position_cells(positions, kCellHexRadii * hex_radius);
+  std::vector<double> ub(cells.size());  // each cell's utility bound
   for (std::size_t c = 0; c < cells.size(); ++c) {
     if ((c & 15) == 0) stop_if_requested(ctx.request.stop);
-    cells[c].utility_bound = ctx.rater.utility_bound(cells[c].centre, cells[c].radius);
+    ub[c] = ctx.rater.utility_bound(cells[c].centre, cells[c].radius);
   }
   std::vector<std::vector<Candidate>> rated(positions.size());
   // Rates the positions of the cells together (on the executor).
@@ -448,8 +451,6 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
   // 1. U_max: a cell whose utility bound is at most U_max cannot raise it (one whose bound is
   // the bare margin sees nothing at all). U_max may come from an extra view alone: then whether
   // the grid has a candidate at all is found by rating on until one has.
-  std::vector<double> ub(cells.size());
-  for (std::size_t c = 0; c < cells.size(); ++c) ub[c] = cells[c].utility_bound;
   const auto by_utility = by(ub);
   const auto can_raise = [&](std::size_t c) {
     return ub[c] > 1e-12 && (ub[c] > out.u_max || !out.any_candidate);
@@ -463,8 +464,7 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
   }
   if (!out.any_candidate) return out;
   // 2. The best view: what is rated competes; then cells by their rating bound.
-  for (std::size_t i = 0; i < positions.size(); ++i)
-    for (std::size_t k = 0; k < rated[i].size(); ++k) out.offer(ctx, rated[i][k], {i, k});
+  for (std::size_t i = 0; i < positions.size(); ++i) out.offer_position(ctx, rated[i], i);
   if (again) out.offer(ctx, *again, {positions.size(), 0});
   std::vector<double> rb(cells.size(), -std::numeric_limits<double>::infinity());
   for (std::size_t c = 0; c < cells.size(); ++c)
@@ -483,8 +483,7 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
     rate_cells(group);
     ASR_ASSERT(out.u_max == u_max_before, "a cell rated for its rating bound raised U_max");
     for (std::size_t c : group)
-      for (std::size_t i : cells[c].positions)
-        for (std::size_t k = 0; k < rated[i].size(); ++k) out.offer(ctx, rated[i][k], {i, k});
+      for (std::size_t i : cells[c].positions) out.offer_position(ctx, rated[i], i);
   }
   return out;
 }
@@ -581,7 +580,8 @@ NbvResult plan(const NbvRequest& request) {
   if (!area) return not_found(result, NbvStatus::PredictionsOutsideMap);
   std::vector<double> tau;
   for (const auto& t : cloud.types) tau.push_back(tau_of(p, t));
-  const PlanContext ctx{request, p, cloud, rater, std::move(tau), *area};
+  const PlanContext ctx{
+      request, p, cloud, rater, std::move(tau), *area, robot::max_base_distance_from_view(p.robot)};
   const auto best = refine(ctx, a0, result);
   if (!best) return result;
   return describe(ctx, *best, std::move(result));

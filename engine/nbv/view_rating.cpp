@@ -64,13 +64,19 @@ TypedPredictions with_types(std::vector<NbvPrediction> predictions) {
   return out;
 }
 
-PredictionIndex::PredictionIndex(const std::vector<NbvPrediction>& preds, double cell)
-    : preds_(preds), cell_(cell) {
-  for (std::size_t i = 0; i < preds.size(); ++i) {
-    cells_[pack(cell_of(preds[i].position.x()), cell_of(preds[i].position.y()))].push_back(
-        static_cast<int>(i));
-  }
+PointIndex::PointIndex(std::vector<Eigen::Vector3d> points, double cell)
+    : points_(std::move(points)), cell_(cell) {
+  for (std::size_t i = 0; i < points_.size(); ++i)
+    cells_[pack(cell_of(points_[i].x()), cell_of(points_[i].y()))].push_back(static_cast<int>(i));
 }
+
+namespace {
+std::vector<Eigen::Vector3d> positions_of(const std::vector<NbvPrediction>& predictions) {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& pr : predictions) out.push_back(pr.position);
+  return out;
+}
+}  // namespace
 
 namespace {
 // Directions are looked up on a cube map: each face of the cube around the camera is split into
@@ -108,7 +114,7 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaternio
       ua_kernel_(cone_),
       un_kernel_(p.normal_angle_rad),
       planes_(p.frustum),
-      index_(cloud.predictions, std::max(0.25, reach_)) {
+      index_(positions_of(cloud.predictions), std::max(0.25, reach_)) {
   for (const auto& q : orientations_) {
     const Eigen::Matrix3d R = q.toRotationMatrix();
     axes_.push_back(R.col(0));
@@ -137,7 +143,6 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaternio
       }
     }
   }
-  group_cell_ = std::max(0.25, reach_) + kBoundVoxelM;  // ≥ reach + a voxel's radius
   build_bound_groups();
 }
 
@@ -169,14 +174,11 @@ void ViewRater::build_bound_groups() {
     }
     for (const auto& [c, dir] : cells) g.lines.push_back(dir);
     if (g.lines.empty()) continue;  // no active line: u_n = 0 everywhere
-    const double cell = group_cell_;
-    const auto cell_of = [cell](double v) { return static_cast<long long>(std::floor(v / cell)); };
-    const std::uint64_t k =
-        (static_cast<std::uint64_t>(cell_of(g.centre.x()) + (1ll << 31)) << 32) ^
-        static_cast<std::uint64_t>(cell_of(g.centre.y()) + (1ll << 31));
-    group_cells_[k].push_back(static_cast<int>(groups_.size()));
     groups_.push_back(std::move(g));
   }
+  std::vector<Eigen::Vector3d> centres;
+  for (const auto& g : groups_) centres.push_back(g.centre);
+  group_index_ = PointIndex(std::move(centres), std::max(0.25, reach_));
 }
 
 Eigen::Vector3d ViewRater::cell_centre(std::size_t c) const {
@@ -233,22 +235,12 @@ double ViewRater::normal_utility(const NbvPrediction& pr, const Eigen::Vector3d&
 
 double ViewRater::utility_bound(const Eigen::Vector2d& xy, double radius) const {
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
-  const double cell = group_cell_;
-  const auto cell_of = [cell](double v) { return static_cast<long long>(std::floor(v / cell)); };
-  const long long cx = cell_of(camera.x()), cy = cell_of(camera.y());
-  const long long around =
-      static_cast<long long>(std::ceil((reach_ + kBoundVoxelM + radius) / cell));
   double bound = 0.0;
-  for (long long dx = -around; dx <= around; ++dx) {
-    for (long long dy = -around; dy <= around; ++dy) {
-      const std::uint64_t key = (static_cast<std::uint64_t>(cx + dx + (1ll << 31)) << 32) ^
-                                static_cast<std::uint64_t>(cy + dy + (1ll << 31));
-      auto it = group_cells_.find(key);
-      if (it == group_cells_.end()) continue;
-      for (int gi : it->second)
-        bound += group_bound(groups_[static_cast<std::size_t>(gi)], camera, radius);
-    }
-  }
+  // A group with a member in reach of a camera within `radius` of xy has its centre within
+  // reach + the voxel's radius + `radius` (group_bound tests it exactly).
+  group_index_.within(camera, reach_ + kBoundVoxelM + radius, [&](int gi) {
+    bound += group_bound(groups_[static_cast<std::size_t>(gi)], camera, radius);
+  });
   // Summed in another order than the ratings: a margin far above rounding.
   return bound * (1.0 + 1e-9) + 1e-12;
 }

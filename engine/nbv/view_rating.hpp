@@ -50,11 +50,13 @@ struct Candidate {
   double total = 0.0;
 };
 
-// Predictions bucketed on xy cells of size `cell` for range queries.
-class PredictionIndex {
+// Points (the predictions' positions, the bound groups' centres) bucketed on xy cells of size
+// `cell` for range queries.
+class PointIndex {
  public:
-  PredictionIndex(const std::vector<NbvPrediction>& preds, double cell);
-  // Calls f(i) for each prediction i within `radius` of c.
+  PointIndex() = default;
+  PointIndex(std::vector<Eigen::Vector3d> points, double cell);
+  // Calls f(i) for each point i within `radius` of c.
   template <class F>
   void within(const Eigen::Vector3d& c, double radius, F&& f) const;
 
@@ -65,8 +67,8 @@ class PredictionIndex {
   }
   long long cell_of(double v) const { return static_cast<long long>(std::floor(v / cell_)); }
 
-  const std::vector<NbvPrediction>& preds_;
-  double cell_;
+  std::vector<Eigen::Vector3d> points_;
+  double cell_ = 1.0;
   std::unordered_map<std::uint64_t, std::vector<int>> cells_;
 };
 
@@ -119,8 +121,8 @@ class ViewRater {
   double reach_, cone_, cos_cone_, best_depth_, depth_range_, half_baseline_, cos_normal_;
   geometry::CosKernel ua_kernel_, un_kernel_;
   geometry::FrustumPlanes planes_;
-  PredictionIndex index_;
-  // Groups of predictions for utility_bound, and their xy cells (of size reach_).
+  PointIndex index_;  // of the predictions
+  // Groups of predictions for utility_bound, and an index of their centres.
   struct BoundGroup {
     Eigen::Vector3d centre;
     double radius = 0.0;  // every member within it of the centre
@@ -128,13 +130,12 @@ class ViewRater {
     std::vector<Eigen::Vector3d> lines;  // cube-map cell centres of the members' active lines
   };
   std::vector<BoundGroup> groups_;
-  std::unordered_map<std::uint64_t, std::vector<int>> group_cells_;
+  PointIndex group_index_;
   double line_slack_ = 0.0;  // the angular radius of a cube-map cell
-  double group_cell_ = 1.0;  // the side of the cells of group_cells_
 };
 
 template <class F>
-void PredictionIndex::within(const Eigen::Vector3d& c, double radius, F&& f) const {
+void PointIndex::within(const Eigen::Vector3d& c, double radius, F&& f) const {
   const long long cx = cell_of(c.x()), cy = cell_of(c.y());
   const long long reach = static_cast<long long>(std::ceil(radius / cell_));
   const double r2 = radius * radius;
@@ -143,7 +144,7 @@ void PredictionIndex::within(const Eigen::Vector3d& c, double radius, F&& f) con
       auto it = cells_.find(pack(cx + dx, cy + dy));
       if (it == cells_.end()) continue;
       for (int i : it->second) {
-        if ((preds_[static_cast<std::size_t>(i)].position - c).squaredNorm() <= r2) f(i);
+        if ((points_[static_cast<std::size_t>(i)] - c).squaredNorm() <= r2) f(i);
       }
     }
   }
