@@ -3,7 +3,7 @@
 workspace; its launch files' nodes and parameters; demo.launch (asr-server sim-robot of the
 scene_a world, sim_mild, the robot bridge, the SearchScenes action, the session monitor) against
 a real server on loopback; a goal that reaches found_all_required_scenes with feedback; the
-monitor's events and markers equal to the session's; a bag recorded during the session and one
+monitor's events, markers and tf frames equal to the session's; a bag recorded during the session and one
 exported after it; a cancelled goal that cancels its session. Exits 0 on success.
 
   test_ros1_package.py --server BUILD/bin/asr-server --source SOURCE_DIR
@@ -95,6 +95,7 @@ def main():
         import rospy
         from actionlib_msgs.msg import GoalStatus
         from visualization_msgs.msg import Marker, MarkerArray
+        from tf2_msgs.msg import TFMessage
         from asr_ros.msg import RequiredScene, SearchScenesAction, SearchScenesGoal, SessionEvent
 
         rospy.init_node("test_client", disable_signals=True)
@@ -111,6 +112,15 @@ def main():
             return on
 
         rospy.Subscriber("/session_monitor/events", SessionEvent, keep("events"))
+        frames = {}  # child frame -> its last translation on /tf
+
+        def on_tf(msg):
+            with lock:
+                for t in msg.transforms:
+                    if t.header.frame_id == "map":
+                        v = t.transform.translation
+                        frames[t.child_frame_id] = (round(v.x, 6), round(v.y, 6), round(v.z, 6))
+        rospy.Subscriber("/tf", TFMessage, on_tf)
         for name in ("found", "predictions", "view"):
             rospy.Subscriber("/session_monitor/" + name, MarkerArray, keep(name))
         client = actionlib.SimpleActionClient("search_scenes", SearchScenesAction)
@@ -159,6 +169,12 @@ def main():
         want_labels = sorted(("%s %s" % (o["type"], o["id"]), round(o["pose"]["position"][0], 6),
                               round(o["pose"]["position"][1], 6)) for o in session["found_objects"])
         check(labels == want_labels, "found labels %s, session %s" % (labels, want_labels))
+        with lock:
+            tf_frames = dict(frames)
+        for o in session["found_objects"]:
+            name = "asr/%s/%s" % (o["type"], o["id"] or "0")
+            check(tf_frames.get(name) == tuple(round(v, 6) for v in o["pose"]["position"]),
+                  "tf frame %s at %s, the session's object at %s" % (name, tf_frames.get(name), o["pose"]["position"]))
         boxes = [m for m in found_markers if m.type == Marker.CUBE]
         check(len(boxes) == len(want_labels), "a box per found object: %d" % len(boxes))
         for m in boxes:  # each its type's bounding box
