@@ -68,6 +68,10 @@ paths:
         `--web-root`); nothing is loaded from another origin. 404 when the server has no
         viewer files.
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: the page
           content:
@@ -90,6 +94,10 @@ paths:
       summary: A file of the web viewer
       description: 'Only the files found in the web folder at start are served (no other path).'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: the file
           content:
@@ -111,6 +119,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: alive
           content:
@@ -136,6 +148,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -162,6 +178,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: ready
           content:
@@ -190,6 +210,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -218,6 +242,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -249,6 +277,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -289,6 +321,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -329,6 +365,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -386,6 +426,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -421,6 +465,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -450,6 +498,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -494,6 +546,10 @@ paths:
         - $ref: '#/components/parameters/IdempotencyKey'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -533,6 +589,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -560,6 +620,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -590,6 +654,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -648,6 +716,10 @@ paths:
         - $ref: '#/components/parameters/IdempotencyKey'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -694,6 +766,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -721,6 +797,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -766,6 +846,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -817,6 +901,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -844,6 +932,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -881,6 +973,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: the jobs
           content:
@@ -922,6 +1018,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: the job
           content:
@@ -948,6 +1048,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '204':
           description: deleted
         '400':
@@ -975,6 +1079,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: the job as it is now
           content:
@@ -1015,6 +1123,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '200':
           description: the job's changes
           content:
@@ -1064,6 +1176,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1123,6 +1239,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1181,6 +1301,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1229,6 +1353,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1280,6 +1408,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1343,6 +1475,10 @@ paths:
         - $ref: '#/components/parameters/IdempotencyKey'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1384,6 +1520,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1411,6 +1551,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1438,6 +1582,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1471,6 +1619,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1507,6 +1659,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1550,6 +1706,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1624,6 +1784,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1672,6 +1836,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1724,6 +1892,10 @@ paths:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -1769,6 +1941,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1811,6 +1987,10 @@ paths:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -1909,6 +2089,10 @@ paths:
             schema:
               type: string
       responses:
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '431':
+          $ref: '#/components/responses/HeadersTooLarge'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
         '401':
@@ -2023,6 +2207,22 @@ components:
         An API token (docs/API.md "Authentication"), when the server has tokens configured;
         event streams also take it as the `access_token` query parameter.
   responses:
+    RequestTimeout:
+      description: >-
+        the request (line, headers or body) was not received within the read deadline; sent by the
+        HTTP layer before the request reaches any route, so it may answer every operation
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+    HeadersTooLarge:
+      description: >-
+        the request line and headers together exceed 8 KB (a long query string included); sent by
+        the HTTP layer before the request reaches any route, so it may answer every operation
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
     Unauthorized:
       description: no API token, or one the server does not know (the server has tokens configured)
       headers:

@@ -1,6 +1,6 @@
 // The HTTP conventions of every route: Date and request ids, the access log, 204 without body
 // headers, 406, 400 for unknown query parameters, ETags with If-None-Match and If-Match,
-// pagination, Idempotency-Key, Location on every 201, HEAD, CORS.
+// pagination, Idempotency-Key, Location on every 201, HEAD, CORS, 431 for headers over 8 KB.
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <set>
@@ -76,6 +76,32 @@ TEST_CASE("conventions: 406 for an Accept we cannot serve, 400 for an unknown qu
   CHECK(q.json()["detail"].get<std::string>().find("limit, after") != std::string::npos);
   CHECK(s.get("/livez?verbose=1").status == 400);
   CHECK(s.get("/v1/object-types?limit=0").status == 400);
+}
+
+TEST_CASE("conventions: headers over 8 KB get a 431 problem on every route, as the spec says",
+          "[http][conventions]") {
+  TestServer s;
+  const std::string long_value(10'000, 'a');
+  // A long query string and a long header, on routes of each kind (the contract check of every
+  // answer fails on a status the spec does not list for the operation).
+  const std::pair<const char*, const char*> routes[] = {{"GET", "/v1/sessions"},
+                                                        {"GET", "/v1/scene-categories"},
+                                                        {"POST", "/v1/recognize"},
+                                                        {"POST", "/v1/next-best-view"},
+                                                        {"GET", "/v1/sessions/s-1/events"},
+                                                        {"DELETE", "/v1/object-types/Cup"},
+                                                        {"GET", "/livez"}};
+  for (const auto& [method, path] : routes) {
+    const auto query =
+        s.request(method, std::string(path) + "?after=" + long_value, "{}", "application/json");
+    CHECK(query.status == 431);
+    CHECK(query.content_type == "application/problem+json");
+    CHECK(query.json()["status"] == 431);
+    const auto header =
+        s.request(method, path, "{}", "application/json", {{"X-Padding", long_value}});
+    CHECK(header.status == 431);
+  }
+  CHECK(s.get("/livez").status == 200);  // and the server goes on
 }
 
 TEST_CASE("conventions: strong ETags, If-None-Match -> 304, If-Match -> 412 on a stale write",
