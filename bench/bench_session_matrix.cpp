@@ -7,7 +7,8 @@
 // Usage: bench_session_matrix [DATA_DIR] [WORLD [SEED]]   (only that world's / seed's cells)
 // ASR_BENCH_INFORMANTS_ONLY=1 prints the table of our search beside the oracle's alone;
 // ASR_BENCH_SENSING_ONLY=1 prints the sensing tables alone (=2: that of world model 2);
-// ASR_BENCH_EVERY_RUN=1 lists each run of them.
+// ASR_BENCH_EVERY_RUN=1 lists each run of them; ASR_BENCH_VARIANTS_ONLY=1 prints the departures
+// alone (=TEXT: those whose name holds TEXT); ASR_BENCH_MATRIX_ONLY=1 the first table alone.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -64,6 +65,15 @@ const Variant kVariants[] = {
     {"prediction factor g = 2", [](search::SessionConfig& c) { c.prediction.factor = 2.0; }},
     {"uninformed positions 0.75 m apart (before)",
      [](search::SessionConfig& c) { c.direct.grid_spacing_m = 0.75; }},
+    {"uninformed facing by the demonstrated lines of sight",
+     [](search::SessionConfig& c) { c.direct.facing_by_lines = true; }},
+    {"uninformed search alone (mode direct)",
+     [](search::SessionConfig& c) { c.mode = search::SearchMode::Direct; }},
+    {"uninformed search alone, facing by the demonstrated lines of sight",
+     [](search::SessionConfig& c) {
+       c.mode = search::SearchMode::Direct;
+       c.direct.facing_by_lines = true;
+     }},
 };
 
 double mean(const std::vector<double>& v) {
@@ -178,6 +188,32 @@ void print_world_models(const test::BundledWorlds& bundled,
   }
 }
 
+// Our departures from the seed, each on its own, with the default rater.
+// `only`: the variants whose name holds it (empty or "1": every one).
+void print_variants(const test::BundledWorlds& bundled, const std::vector<test::MatrixCell>& apo,
+                    const std::string& only = "") {
+  std::printf("\nDepartures from the seed (default rater; success, median views)\n\n| variant |");
+  for (const auto& w : bundled.worlds()) std::printf(" %s |", w.name.c_str());
+  std::printf("\n|---|");
+  for (std::size_t i = 0; i < bundled.worlds().size(); ++i) std::printf("---:|");
+  std::printf("\n");
+  for (const auto& v : kVariants) {
+    if (!only.empty() && only != "1" && std::string(v.name).find(only) == std::string::npos)
+      continue;
+    std::map<std::string, Row> by_world;
+    for (const auto& r : test::run_cells(bundled, apo, v.tune)) by_world[r.cell.world].add(r);
+    std::printf("| %s |", v.name);
+    for (const auto& w : bundled.worlds()) {
+      const Row& row = by_world[w.name];
+      if (row.runs == 0)
+        std::printf(" – |");
+      else
+        std::printf(" %d/%d, %.0f |", row.successes, row.runs, median(row.views));
+    }
+    std::printf("\n");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -202,6 +238,10 @@ int main(int argc, char** argv) {
     print_informants(bundled, apo);
     return 0;
   }
+  if (const char* only_variants = std::getenv("ASR_BENCH_VARIANTS_ONLY")) {
+    print_variants(bundled, apo, only_variants);
+    return 0;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   std::map<std::pair<std::string, std::string>, Row> rows;
   std::vector<std::string> failures;
@@ -222,26 +262,9 @@ int main(int argc, char** argv) {
   }
   std::printf("\nFailures: %zu\n", failures.size());
   for (const auto& f : failures) std::printf("- %s\n", f.c_str());
+  if (std::getenv("ASR_BENCH_MATRIX_ONLY")) return 0;
 
-  // Our departures from the seed, each on its own, with the default rater.
-  std::printf("\nDepartures from the seed (default rater; success, median views)\n\n| variant |");
-  for (const auto& w : bundled.worlds()) std::printf(" %s |", w.name.c_str());
-  std::printf("\n|---|");
-  for (std::size_t i = 0; i < bundled.worlds().size(); ++i) std::printf("---:|");
-  std::printf("\n");
-  for (const auto& v : kVariants) {
-    std::map<std::string, Row> by_world;
-    for (const auto& r : test::run_cells(bundled, apo, v.tune)) by_world[r.cell.world].add(r);
-    std::printf("| %s |", v.name);
-    for (const auto& w : bundled.worlds()) {
-      const Row& row = by_world[w.name];
-      if (row.runs == 0)
-        std::printf(" – |");
-      else
-        std::printf(" %d/%d, %.0f |", row.successes, row.runs, median(row.views));
-    }
-    std::printf("\n");
-  }
+  print_variants(bundled, apo);
   print_informants(bundled, apo);
   print_world_models(bundled, apo, "1");
   return 0;

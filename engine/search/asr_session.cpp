@@ -90,6 +90,11 @@ void AsrSession::emit(EventKind kind, const std::string& message, EventDetails d
 
 namespace {
 
+// How far around a found object that was given up its type's places are searched again (the
+// target lattice is 0.1 m, heights 0.15 m apart, and the object lies on furniture beside its
+// detected centre: within 0.2 m a plate's place held 2 targets).
+constexpr double kReopenRadiusM = 0.3;
+
 // Why a planning call found no view, for an event's message.
 std::string why_no_view(const nbv::NbvResult& r) {
   if (r.status == nbv::NbvStatus::UtilityBelowMinimum)
@@ -765,10 +770,43 @@ void AsrSession::prepare_uninformed() {
       }
     }
     for (const auto& [key, n] : world_.expected()) types.insert(key.type);
-    coverage_.emplace(config_.direct, config_.nbv, config_.cost_grid, robot_.state().configuration,
+    CoverageParameters direct = config_.direct;
+    if (direct.facing_by_lines) direct.facing_lines_by_type = demonstrated_facing_lines();
+    coverage_.emplace(std::move(direct), config_.nbv, config_.cost_grid,
+                      robot_.state().configuration,
                       std::vector<std::string>(types.begin(), types.end()), z_min, z_max, stop_);
     coverage_announced_ = false;
   }
+}
+
+// Each demonstrated type's lines of sight under the orientations it was demonstrated in (at
+// most kFacingOrientations of them, evenly through the recordings): how it lies where it lies.
+std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>>
+AsrSession::demonstrated_facing_lines() const {
+  constexpr std::size_t kFacingOrientations = 8;
+  std::map<std::string, std::vector<Eigen::Quaterniond>> orientations;
+  for (const auto& m : models_) {
+    if (!m.demonstration) continue;
+    for (const auto& snapshot : m.demonstration->snapshots) {
+      for (const auto& o : snapshot) orientations[o.type].push_back(o.pose.orientation);
+    }
+  }
+  std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>> out;
+  for (const auto& [type, list] : orientations) {
+    const auto it = config_.lines_by_type.find(type);
+    const auto lines =
+        it != config_.lines_by_type.end() ? it->second : scene::default_lines_of_sight();
+    if (lines.empty()) continue;
+    const std::size_t stride = std::max<std::size_t>(1, list.size() / kFacingOrientations);
+    std::vector<Eigen::Quaterniond> sampled;
+    for (std::size_t i = 0; i < list.size(); i += stride) sampled.push_back(list[i]);
+    for (const auto& q : sampled) {
+      std::vector<Eigen::Vector3d> world;
+      for (const auto& l : lines) world.push_back(q * l);
+      out[type].push_back(std::move(world));
+    }
+  }
+  return out;
 }
 
 std::optional<CoverageView> AsrSession::next_uninformed_view() {
@@ -780,10 +818,25 @@ std::optional<CoverageView> AsrSession::next_uninformed_view() {
                               std::to_string(coverage_->positions().size()) + " positions over " +
                               std::to_string(coverage_->target_count()) + " target points");
   }
-  // Every viewport visited so far counts as searched for its types.
+  // Every viewport visited so far counts as searched for its types, and every place where a
+  // found object was given up after them is searched again.
   const auto& vps = world_.viewports();
-  for (; coverage_recorded_ < vps.size(); ++coverage_recorded_)
+  const auto& released = world_.released();
+  auto reopen_until = [&](std::size_t viewports) {
+    for (; coverage_reopened_ < released.size() &&
+           released[coverage_reopened_].after_viewports <= viewports;
+         ++coverage_reopened_) {
+      const auto& r = released[coverage_reopened_];
+      coverage_->reopen(r.type, r.position, kReopenRadiusM);
+      emit(EventKind::View, "uninformed search: the places around a " + r.type +
+                                " given up are searched for it again");
+    }
+  };
+  for (; coverage_recorded_ < vps.size(); ++coverage_recorded_) {
+    reopen_until(coverage_recorded_);
     coverage_->record(vps[coverage_recorded_].view, vps[coverage_recorded_].searched_types);
+  }
+  reopen_until(vps.size());
   return coverage_->next(missing_types(), robot_.state().configuration);
 }
 

@@ -309,6 +309,8 @@ class AsrSession {
   bool should_see(const geometry::Pose& view, const std::string& type,
                   const geometry::Pose& pose) const;
   std::optional<CoverageView> next_uninformed_view();
+  std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>> demonstrated_facing_lines()
+      const;
 
   std::vector<CategoryModel> models_;
   SessionConfig config_;
@@ -348,6 +350,7 @@ class AsrSession {
   std::optional<CoverageSearch> coverage_;     // built on first use
   bool coverage_announced_ = false;            // its event emitted
   std::size_t coverage_recorded_ = 0;          // viewports already counted in it
+  std::size_t coverage_reopened_ = 0;          // world_.released() applied to coverage_
 };
 
 }  // namespace asr::search

@@ -19,6 +19,7 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
                                std::stop_token stop)
     : params_(std::move(params)), nbv_(std::move(nbv)), types_(std::move(types)), stop_(stop) {
   prepare_types();
+  prepare_facing_masks();
   prepare_heights(z_min, z_max);
   if (grid) {
     place_positions_on_map(*grid);
@@ -28,6 +29,7 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
   }
   bucket_targets();
   searched_.assign(target_count() * types_.size(), 0);
+  reopened_.assign(searched_.size(), 0);
   collect_candidates();
 }
 
@@ -43,8 +45,67 @@ void CoverageSearch::prepare_types() {
                                              : *std::min_element(margins_.begin(), margins_.end());
   min_margin_ = static_cast<float>(std::max(0.0, min_margin));
   first_look_ = static_cast<int>(std::lround(params_.first_look_weight * params_.facing_sectors));
+  reopen_weight_ = std::max<std::int64_t>(1, std::llround(params_.reopen_weight));
   all_sectors_ = params_.facing_sectors == 32 ? ~std::uint32_t{0}
                                               : (std::uint32_t{1} << params_.facing_sectors) - 1;
+}
+
+namespace {
+// Directions to the camera in bins of elevation × azimuth.
+constexpr int kElevationBins = 36;  // 5° each, from −90° to 90°
+constexpr int kAzimuthBins = 72;    // 5° each
+
+Eigen::Vector3d bin_centre(int e, int a) {
+  const double el = geometry::deg_to_rad(-90.0 + (e + 0.5) * 180.0 / kElevationBins);
+  const double az = (a + 0.5) * 2.0 * geometry::kPi / kAzimuthBins;
+  return {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
+}
+}  // namespace
+
+std::uint32_t CoverageSearch::direction_bin(const Eigen::Vector3d& to_camera) {
+  const double n = to_camera.norm();
+  if (!(n > 0)) return 0;
+  const double el = std::asin(std::clamp(to_camera.z() / n, -1.0, 1.0));
+  double az = std::atan2(to_camera.y(), to_camera.x());
+  if (az < 0) az += 2.0 * geometry::kPi;
+  const int e =
+      std::clamp(static_cast<int>((el + geometry::kPi / 2) / geometry::kPi * kElevationBins), 0,
+                 kElevationBins - 1);
+  const int a =
+      std::clamp(static_cast<int>(az / (2.0 * geometry::kPi) * kAzimuthBins), 0, kAzimuthBins - 1);
+  return static_cast<std::uint32_t>(e * kAzimuthBins + a);
+}
+
+// For each type with demonstrated lines, the sectors covered from each direction bin: sector q
+// turns the object by its centre angle about the vertical; it is covered when under one of the
+// demonstrated orientations a line lies within facing_cover_deg of the direction (under every
+// one: story_1 took a median of 154 views instead of 90, bench_session_matrix).
+void CoverageSearch::prepare_facing_masks() {
+  const int ns = params_.facing_sectors;
+  const double sector = 2.0 * geometry::kPi / ns;
+  const double min_cos = std::cos(geometry::deg_to_rad(params_.facing_cover_deg));
+  facing_masks_.assign(types_.size(), {});
+  for (std::size_t b = 0; b < types_.size(); ++b) {
+    const auto it = params_.facing_lines_by_type.find(types_[b]);
+    if (it == params_.facing_lines_by_type.end() || it->second.empty()) continue;
+    auto& masks = facing_masks_[b];
+    masks.assign(static_cast<std::size_t>(kElevationBins) * kAzimuthBins, 0);
+    for (int q = 0; q < ns; ++q) {
+      // Turning the object by ψ is turning the direction by −ψ against its lines.
+      const Eigen::Matrix3d unturn =
+          Eigen::AngleAxisd(-(q + 0.5) * sector, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      for (int e = 0; e < kElevationBins; ++e) {
+        for (int a = 0; a < kAzimuthBins; ++a) {
+          const Eigen::Vector3d d = unturn * bin_centre(e, a);
+          bool seen = false;
+          for (const auto& lines : it->second) {
+            for (const auto& l : lines) seen = seen || l.dot(d) >= min_cos * l.norm();
+          }
+          if (seen) masks[static_cast<std::size_t>(e) * kAzimuthBins + a] |= std::uint32_t{1} << q;
+        }
+      }
+    }
+  }
 }
 
 void CoverageSearch::prepare_heights(double z_min, double z_max) {
@@ -234,6 +295,23 @@ void CoverageSearch::collect_candidates() {
   }
 }
 
+// Calls f(column) for each target column in the buckets within `reach` of `c` (a superset of
+// the columns within reach).
+template <class F>
+void CoverageSearch::for_columns_near(const Eigen::Vector2d& c, double reach, F&& f) const {
+  const int i0 = std::max(0, static_cast<int>((c.x() - reach - bucket_origin_.x()) / bucket_m_));
+  const int i1 =
+      std::min(bucket_w_ - 1, static_cast<int>((c.x() + reach - bucket_origin_.x()) / bucket_m_));
+  const int j0 = std::max(0, static_cast<int>((c.y() - reach - bucket_origin_.y()) / bucket_m_));
+  const int j1 =
+      std::min(bucket_h_ - 1, static_cast<int>((c.y() + reach - bucket_origin_.y()) / bucket_m_));
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      for (std::uint32_t col : buckets_[static_cast<std::size_t>(j) * bucket_w_ + i]) f(col);
+    }
+  }
+}
+
 std::vector<CoverageSearch::Look> CoverageSearch::targets_in(const Pose& view) const {
   std::vector<Look> out;
   if (columns_.empty()) return out;
@@ -243,12 +321,6 @@ std::vector<CoverageSearch::Look> CoverageSearch::targets_in(const Pose& view) c
   const Eigen::Matrix3d rt = right.orientation.toRotationMatrix().transpose();
   const double reach = nbv_.frustum.fcp_m + nbv_.robot.stereo_baseline_m;
   const Eigen::Vector2d c = view.position.head<2>();
-  const int i0 = std::max(0, static_cast<int>((c.x() - reach - bucket_origin_.x()) / bucket_m_));
-  const int i1 =
-      std::min(bucket_w_ - 1, static_cast<int>((c.x() + reach - bucket_origin_.x()) / bucket_m_));
-  const int j0 = std::max(0, static_cast<int>((c.y() - reach - bucket_origin_.y()) / bucket_m_));
-  const int j1 =
-      std::min(bucket_h_ - 1, static_cast<int>((c.y() + reach - bucket_origin_.y()) / bucket_m_));
   // The distance from a point (camera frame) to the frustum's border; negative outside.
   const geometry::FrustumPlanes planes(nbv_.frustum);
   auto room = [&planes](const Eigen::Vector3d& x) { return planes.room(x); };
@@ -256,35 +328,31 @@ std::vector<CoverageSearch::Look> CoverageSearch::targets_in(const Pose& view) c
   const int ns = params_.facing_sectors;
   const double sector = 2.0 * geometry::kPi / ns;
   const double cover = geometry::deg_to_rad(params_.facing_cover_deg);
-  for (int j = j0; j <= j1; ++j) {
-    for (int i = i0; i <= i1; ++i) {
-      for (std::uint32_t col : buckets_[static_cast<std::size_t>(j) * bucket_w_ + i]) {
-        if ((columns_[col] - c).norm() > reach) continue;
-        // The facing sectors a look from the camera's side covers.
-        const Eigen::Vector2d to_camera = c - columns_[col];
-        const double phi = std::atan2(to_camera.y(), to_camera.x());
-        std::uint32_t sectors = 0;
-        for (int q = 0; q < ns; ++q) {
-          if (geometry::planar_angle_distance(phi, (q + 0.5) * sector) <= cover + 1e-12)
-            sectors |= std::uint32_t{1} << q;
-        }
-        if (sectors == 0) continue;
-        for (std::size_t k = 0; k < nh; ++k) {
-          const Eigen::Vector3d p(columns_[col].x(), columns_[col].y(), heights_[k]);
-          const double l = room(lt * (p - left.position));
-          const double r = room(rt * (p - right.position));
-          double both = std::min(l, r);
-          if (nbv_.frustum_mode == geometry::FrustumMode::Union) both = std::max(l, r);
-          if (nbv_.frustum_mode == geometry::FrustumMode::Left) both = l;
-          if (nbv_.frustum_mode == geometry::FrustumMode::Right) both = r;
-          if (both >= min_margin_) {
-            out.push_back(
-                {static_cast<std::uint32_t>(col * nh + k), sectors, static_cast<float>(both)});
-          }
-        }
+  for_columns_near(c, reach, [&](std::uint32_t col) {
+    if ((columns_[col] - c).norm() > reach) return;
+    // The facing sectors a look from the camera's side covers.
+    const Eigen::Vector2d to_camera = c - columns_[col];
+    const double phi = std::atan2(to_camera.y(), to_camera.x());
+    std::uint32_t sectors = 0;
+    for (int q = 0; q < ns; ++q) {
+      if (geometry::planar_angle_distance(phi, (q + 0.5) * sector) <= cover + 1e-12)
+        sectors |= std::uint32_t{1} << q;
+    }
+    if (sectors == 0) return;
+    for (std::size_t k = 0; k < nh; ++k) {
+      const Eigen::Vector3d p(columns_[col].x(), columns_[col].y(), heights_[k]);
+      const double l = room(lt * (p - left.position));
+      const double r = room(rt * (p - right.position));
+      double both = std::min(l, r);
+      if (nbv_.frustum_mode == geometry::FrustumMode::Union) both = std::max(l, r);
+      if (nbv_.frustum_mode == geometry::FrustumMode::Left) both = l;
+      if (nbv_.frustum_mode == geometry::FrustumMode::Right) both = r;
+      if (both >= min_margin_) {
+        out.push_back({static_cast<std::uint32_t>(col * nh + k), sectors,
+                       direction_bin(view.position - p), static_cast<float>(both)});
       }
     }
-  }
+  });
   std::sort(out.begin(), out.end(),
             [](const Look& a, const Look& b) { return a.target < b.target; });
   return out;
@@ -308,7 +376,39 @@ void CoverageSearch::record(const Pose& view, const std::vector<std::string>& ty
   const std::size_t nt = types_.size();
   for (const Look& l : targets_in(view)) {
     for (std::size_t b : idx) {
-      if (l.room >= margins_[b]) searched_[l.target * nt + b] |= l.sectors;
+      const std::uint32_t covers = l.room >= margins_[b] ? sectors_for(b, l) : 0;
+      searched_[l.target * nt + b] |= covers;
+      if (covers != 0) reopened_[l.target * nt + b] = 0;
+    }
+  }
+}
+
+void CoverageSearch::reopen(const std::string& type, const Eigen::Vector3d& position,
+                            double radius) {
+  const auto idx = type_indices({type});
+  if (idx.empty() || columns_.empty()) return;
+  const std::size_t nt = types_.size(), nh = heights_.size();
+  const Eigen::Vector2d c = position.head<2>();
+  std::vector<std::uint32_t> opened;
+  for_columns_near(c, radius, [&](std::uint32_t col) {
+    for (std::size_t k = 0; k < nh; ++k) {
+      const Eigen::Vector3d p(columns_[col].x(), columns_[col].y(), heights_[k]);
+      if ((p - position).norm() > radius) continue;
+      const auto t = static_cast<std::uint32_t>(col * nh + k);
+      searched_[t * nt + idx[0]] = 0;
+      reopened_[t * nt + idx[0]] = 1;
+      opened.push_back(t);
+    }
+  });
+  // The views taken before may look at the place again.
+  std::sort(opened.begin(), opened.end());
+  for (auto& v : views_) {
+    if (!v.taken) continue;
+    for (const Look& l : v.covered) {
+      if (std::binary_search(opened.begin(), opened.end(), l.target)) {
+        v.taken = false;
+        break;
+      }
     }
   }
 }
@@ -334,24 +434,26 @@ std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>&
   std::int64_t best_gain = 0;
   for (std::size_t i = 0; i < views_.size(); ++i) {
     auto& v = views_[i];
-    if (v.done) continue;
+    if (v.done()) continue;
     std::int64_t gain = 0;
     std::fill(open.begin(), open.end(), 0);
     for (const Look& l : v.covered) {
       for (std::size_t k = 0; k < idx.size(); ++k) {
         if (l.room < margins_[idx[k]]) continue;
         const std::uint32_t before = searched_[l.target * nt + idx[k]];
-        const int n = std::popcount(l.sectors & ~before);
+        const int n = std::popcount(sectors_for(idx[k], l) & ~before);
+        if (n == 0) continue;
         // Most objects are detectable from most sides: a first look weighs more than the
-        // further sectors it covers.
-        gain += n + (before == 0 ? first_look_ : 0);
-        open[k] = open[k] || n > 0;
+        // further sectors it covers; a place where an object was given up more again.
+        const std::int64_t g = n + (before == 0 ? first_look_ : 0);
+        gain += reopened_[l.target * nt + idx[k]] ? reopen_weight_ * g : g;
+        open[k] = true;
       }
     }
     if (gain == 0) continue;
     const auto config = robot::inverse_kinematics(nbv_.robot, v.view, current);
     if (!config) {
-      v.done = true;
+      v.unreachable = true;
       continue;
     }
     double detect = params_.detection_setup_s;
@@ -370,7 +472,7 @@ std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>&
     }
   }
   if (best == views_.size()) return std::nullopt;
-  views_[best].done = true;
+  views_[best].taken = true;
   CoverageView out;
   out.view = views_[best].view;
   out.gain = best_gain;
@@ -382,7 +484,7 @@ std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>&
 
 std::size_t CoverageSearch::views_left() const {
   return static_cast<std::size_t>(
-      std::count_if(views_.begin(), views_.end(), [](const Candidate& c) { return !c.done; }));
+      std::count_if(views_.begin(), views_.end(), [](const Candidate& c) { return !c.done(); }));
 }
 
 }  // namespace asr::search

@@ -46,7 +46,22 @@ struct CoverageParameters {
   // searched for a type once all its sectors are covered (or no view can cover the rest).
   int facing_sectors = 8;
   double facing_cover_deg = 60.0;
-  double first_look_weight = 1.0;   // a target's first look also gains this × facing_sectors
+  // How a type lies, where the demonstrations show it: its lines of sight (world frame) under
+  // each demonstrated orientation. With them a look covers a facing sector (the object turned
+  // about the vertical by the sector's angle) when, under one of the orientations, one of the
+  // lines lies within facing_cover_deg of the direction to the camera — so a plate lying flat is
+  // seen from every side at once, and a look from below sees nothing of it. A type without them
+  // faces one horizontal direction (the planar rule above).
+  std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>> facing_lines_by_type;
+  // Whether a session fills facing_lines_by_type from its demonstrations. Off by default, by
+  // bench_session_matrix: on, story_1 needs a median of 90 views instead of 111, but the
+  // uninformed search alone (mode direct) finds everything in none of the breakfast runs instead
+  // of half (fewer looks per place: a look that just misses the object is not made up for).
+  bool facing_by_lines = false;
+  double first_look_weight = 1.0;  // a target's first look also gains this × facing_sectors
+  // The targets reopen() makes unsearched again count this many times what they cover (a place
+  // where a found object was given up is worth more than a place never looked at).
+  double reopen_weight = 10.0;
   double height_step_m = 0.15;      // target heights: the demonstrated z range …
   double height_margin_m = 0.15;    // … widened by this margin
   double no_map_half_size_m = 2.0;  // without a map: positions in this square around the start
@@ -76,6 +91,9 @@ class CoverageSearch {
 
   // Counts a visited viewport: the targets in its frustum are searched for `types`.
   void record(const geometry::Pose& view, const std::vector<std::string>& types);
+  // Makes the targets within `radius` of `position` unsearched for `type` again (a found object
+  // given up there: the place is worth another look).
+  void reopen(const std::string& type, const Eigen::Vector3d& position, double radius);
   // The best unused view for the `missing` types from `current`; nullopt when no view covers a
   // target not yet searched for one of them.
   std::optional<CoverageView> next(const std::vector<std::string>& missing,
@@ -89,17 +107,21 @@ class CoverageSearch {
  private:
   struct Look {
     std::uint32_t target;
-    std::uint32_t sectors;  // facing sectors this look covers
-    float room;             // distance from the target to the frustum's border
+    std::uint32_t sectors;    // facing sectors this look covers by the planar rule
+    std::uint32_t direction;  // bin of the direction to the camera (facing_masks_)
+    float room;               // distance from the target to the frustum's border
   };
   struct Candidate {
     geometry::Pose view;
     std::vector<Look> covered;
-    bool done = false;  // taken or unreachable
+    bool taken = false;
+    bool unreachable = false;
+    bool done() const { return taken || unreachable; }
   };
   enum class Cell : char { Other, Source, Blocked };
   // The stages of the constructor.
   void prepare_types();
+  void prepare_facing_masks();
   void prepare_heights(double z_min, double z_max);
   void place_positions_on_map(const scene::CostGrid& grid);
   void place_targets_on_map(const scene::CostGrid& grid);
@@ -110,6 +132,13 @@ class CoverageSearch {
   void collect_candidates();
 
   std::vector<Look> targets_in(const geometry::Pose& view) const;
+  template <class F>
+  void for_columns_near(const Eigen::Vector2d& c, double reach, F&& f) const;
+  static std::uint32_t direction_bin(const Eigen::Vector3d& to_camera);
+  // The facing sectors of type `b` that look `l` covers.
+  std::uint32_t sectors_for(std::size_t b, const Look& l) const {
+    return facing_masks_[b].empty() ? l.sectors : facing_masks_[b][l.direction];
+  }
   std::vector<std::size_t> type_indices(const std::vector<std::string>& types) const;
   double move_seconds(const robot::RobotConfiguration& from,
                       const robot::RobotConfiguration& to) const;
@@ -118,6 +147,9 @@ class CoverageSearch {
   nbv::NbvParameters nbv_;
   std::vector<std::string> types_;  // sorted
   std::vector<double> margins_;     // per type
+  // Per type: the sectors a look covers by the bin of its direction to the camera; empty: the
+  // planar rule.
+  std::vector<std::vector<std::uint32_t>> facing_masks_;
   std::uint32_t all_sectors_ = 0;
   float min_margin_ = 0.0f;
   int first_look_ = 0;
@@ -130,6 +162,8 @@ class CoverageSearch {
   int bucket_w_ = 0, bucket_h_ = 0;
   std::vector<std::vector<std::uint32_t>> buckets_;
   std::vector<std::uint32_t> searched_;  // covered facing sectors per target × type
+  std::vector<char> reopened_;           // per target × type: reopened, not covered since
+  std::int64_t reopen_weight_ = 1;
   std::vector<Candidate> views_;
   std::stop_token stop_;
 };

@@ -69,6 +69,9 @@ bool WorldModel::end_view(
         if (!h.touched && !confirmed(h) && seen(key.type, h.pose)) ++h.misses;
       }
       const auto before = hyps.size();
+      for (const auto& h : hyps) {
+        if (h.misses >= h.count) released_in_view_.push_back({key.type, h.pose.position, 0});
+      }
       std::erase_if(hyps, [](const Hypothesis& h) { return h.misses >= h.count; });
       dropped = dropped || hyps.size() != before;
     }
@@ -126,9 +129,19 @@ std::size_t WorldModel::suspend_unconfirmed() {
   for (const auto& [key, i] : open) {
     Hypothesis& h = hypotheses_.at(key)[i];
     h.suspended = true;
+    released_.push_back({key.type, h.pose.position, viewports_.size()});
     h.looked_again = false;  // found again later, it may be looked at again
   }
   return open.size();
+}
+
+void WorldModel::record_viewport(Viewport v) {
+  viewports_.push_back(std::move(v));
+  for (auto& r : released_in_view_) {
+    r.after_viewports = viewports_.size();
+    released_.push_back(std::move(r));
+  }
+  released_in_view_.clear();
 }
 
 void WorldModel::mark_looked_again(const Unconfirmed& u) {

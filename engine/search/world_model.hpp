@@ -57,6 +57,14 @@ struct Unconfirmed {
   bool looked_again = false;
 };
 
+// Where a found object was given up (dropped as missed as often as detected, or set aside):
+// the place is worth searching again for its type, whatever the viewports before said.
+struct ReleasedPlace {
+  std::string type;
+  Eigen::Vector3d position;
+  std::size_t after_viewports = 0;  // it counts after this many recorded viewports
+};
+
 struct Viewport {
   geometry::Pose view;
   std::vector<std::string> searched_types;
@@ -103,8 +111,11 @@ class WorldModel {
   std::map<ism::MemberKey, int> missing() const;
   bool all_found() const { return missing().empty(); }
 
-  void record_viewport(Viewport v) { viewports_.push_back(std::move(v)); }
+  // Records a visited viewport; the places the view that it ends gave up are released after it.
+  void record_viewport(Viewport v);
   const std::vector<Viewport>& viewports() const { return viewports_; }
+  // Every place given up so far, in order.
+  const std::vector<ReleasedPlace>& released() const { return released_; }
   // The types of `types` not yet searched from a recorded viewport within the filter distance
   // and angle of `view` (§6.11, §9.2).
   std::vector<std::string> not_yet_searched(const geometry::Pose& view,
@@ -121,6 +132,8 @@ class WorldModel {
   std::map<ism::MemberKey, int> expected_;
   std::map<ism::MemberKey, std::vector<Hypothesis>> hypotheses_;
   std::vector<Viewport> viewports_;
+  std::vector<ReleasedPlace> released_;
+  std::vector<ReleasedPlace> released_in_view_;  // by end_view, until its viewport is recorded
   bool confirmed_in_view_ = false;       // a hypothesis reached `confirmations` in this view
   robot::RobotConfiguration view_from_;  // where the view being recorded was taken
 };

@@ -88,3 +88,85 @@ TEST_CASE("coverage search: recorded viewports count as searched", "[coverage]")
   CHECK_FALSE(same);
   CHECK_FALSE(a.next({}, start));  // nothing missing: nothing to search
 }
+
+namespace {
+
+// Views taken until `type` is searched everywhere a view can search it.
+int views_until_searched(CoverageSearch& search, const std::string& type) {
+  int taken = 0;
+  const robot::RobotConfiguration at{0, 0, 0, 0, 0};
+  while (auto v = search.next({type}, at)) {
+    search.record(v->view, v->types);
+    ++taken;
+  }
+  return taken;
+}
+
+}  // namespace
+
+TEST_CASE("coverage search: how a type was demonstrated to lie decides which looks search it",
+          "[coverage]") {
+  const nbv::NbvParameters nbv;
+  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
+  const robot::RobotConfiguration start{0, 0, 0, 0, 0};
+  CoverageParameters p;
+  // Seen from above (a plate lying flat), from below only (under a shelf), and the planar rule.
+  p.facing_lines_by_type["Flat"] = {{Eigen::Vector3d(0, 0, 1)}};
+  p.facing_lines_by_type["Underside"] = {{Eigen::Vector3d(0, 0, -1)}};
+  // Targets below the head: every look at them is from above.
+  const double z = nbv.robot.head_height_m - 0.6;
+  CoverageSearch search(p, nbv, &grid, start, {"Flat", "Planar", "Underside"}, z, z);
+
+  // A look from above searches every facing of the flat type at once: a first look gains all
+  // sectors, and fewer views search everything than for a type that faces one way.
+  const auto first = search.next({"Flat"}, start);
+  REQUIRE(first);
+  CHECK(first->gain % (2 * p.facing_sectors) == 0);  // sectors + the first-look weight, per target
+  CoverageSearch flat(p, nbv, &grid, start, {"Flat", "Planar"}, z, z);
+  CoverageSearch planar(p, nbv, &grid, start, {"Flat", "Planar"}, z, z);
+  const int flat_views = views_until_searched(flat, "Flat");
+  const int planar_views = views_until_searched(planar, "Planar");
+  CHECK(flat_views > 0);
+  CHECK(flat_views < planar_views);
+  // A type seen only from below is searched by no look from a head above it.
+  CHECK_FALSE(search.next({"Underside"}, start));
+  // Several demonstrated orientations: a look searches what one of them shows.
+  CoverageParameters both = p;
+  both.facing_lines_by_type["Either"] = {{Eigen::Vector3d(0, 0, -1)}, {Eigen::Vector3d(0, 0, 1)}};
+  CoverageSearch either(both, nbv, &grid, start, {"Either", "Flat"}, z, z);
+  CoverageSearch flat_again(both, nbv, &grid, start, {"Either", "Flat"}, z, z);
+  CHECK(views_until_searched(either, "Either") == views_until_searched(flat_again, "Flat"));
+}
+
+TEST_CASE("coverage search: a reopened place is searched again, by a view taken before if need be",
+          "[coverage]") {
+  const nbv::NbvParameters nbv;
+  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
+  const robot::RobotConfiguration start{0, 0, 0, 0, 0};
+  CoverageSearch search({}, nbv, &grid, start, {"A", "B"}, 0.8, 0.8);
+  std::vector<geometry::Pose> taken;
+  while (auto v = search.next({"A"}, start)) {
+    search.record(v->view, v->types);
+    taken.push_back(v->view);
+  }
+  REQUIRE_FALSE(taken.empty());
+  // Reopening for another type, or where no target lies, changes nothing for A.
+  search.reopen("B", Eigen::Vector3d(2.7, 0, 0.8), 0.2);
+  search.reopen("A", Eigen::Vector3d(0, 0, 0.8), 0.2);  // the free middle of the room
+  CHECK_FALSE(search.next({"A"}, start));
+  // Reopened at the furniture: one view searches it again, one that was taken before.
+  search.reopen("A", Eigen::Vector3d(2.7, 0, 0.8), 0.2);
+  const auto again = search.next({"A"}, start);
+  REQUIRE(again);
+  CHECK(again->gain > 0);
+  CHECK(std::any_of(taken.begin(), taken.end(), [&](const geometry::Pose& t) {
+    return t.position.isApprox(again->view.position) &&
+           t.orientation.isApprox(again->view.orientation);
+  }));
+  search.record(again->view, again->types);
+  int more = 0;
+  while (auto v = search.next({"A"}, start)) {
+    search.record(v->view, v->types);
+    REQUIRE(++more < 50);
+  }
+}

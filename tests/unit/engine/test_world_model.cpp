@@ -20,6 +20,16 @@ Pose view_at(double x, double yaw_deg) {
               Eigen::Quaterniond(
                   Eigen::AngleAxisd(geometry::deg_to_rad(yaw_deg), Eigen::Vector3d::UnitZ())));
 }
+// Two confirmations; a demonstration of a cup at x = 0 and a plate at x = 1.
+WorldModel confirming_cup_and_plate() {
+  WorldModelParameters p;
+  p.confirmations = 2;
+  WorldModel wm(p);
+  scene::Demonstration demo;
+  demo.snapshots.push_back({at("Cup", 0.0), at("Plate", 1.0)});
+  wm.expect_from(demo);
+  return wm;
+}
 }  // namespace
 
 TEST_CASE("detections 5 cm apart merge, 15 cm apart stay two hypotheses", "[world_model]") {
@@ -113,12 +123,7 @@ TEST_CASE(
     "with two confirmations, an object found once that a view should have seen again and did "
     "not is dropped, one seen again is confirmed",
     "[world_model]") {
-  WorldModelParameters p;
-  p.confirmations = 2;
-  WorldModel wm(p);
-  scene::Demonstration demo;
-  demo.snapshots.push_back({at("Cup", 0.0), at("Plate", 1.0)});
-  wm.expect_from(demo);
+  WorldModel wm = confirming_cup_and_plate();
   wm.begin_view();
   wm.add_detection(at("Cup", 0.0));
   wm.add_detection(at("Plate", 1.0));
@@ -166,12 +171,7 @@ TEST_CASE(
     "are "
     "missing until one more detection there confirms them",
     "[world_model]") {
-  WorldModelParameters p;
-  p.confirmations = 2;
-  WorldModel wm(p);
-  scene::Demonstration demo;
-  demo.snapshots.push_back({at("Cup", 0.0), at("Plate", 1.0)});
-  wm.expect_from(demo);
+  WorldModel wm = confirming_cup_and_plate();
   const robot::RobotConfiguration there{1.0, 2.0, 0.5, 0.1, -0.3};
   const auto nowhere = [](const std::string&, const Pose&) { return false; };
   wm.begin_view(there);
@@ -221,4 +221,39 @@ TEST_CASE(
   chosen.confirmations = 3;
   choose_confirmations(chosen, exact);
   CHECK(chosen.confirmations == 3);
+}
+
+TEST_CASE(
+    "the places of objects given up are released for the search, after the view that gave "
+    "them up",
+    "[world_model]") {
+  WorldModel wm = confirming_cup_and_plate();
+  const auto everywhere = [](const std::string&, const Pose&) { return true; };
+  const auto nowhere = [](const std::string&, const Pose&) { return false; };
+  wm.begin_view();
+  wm.add_detection(at("Cup", 0.0));
+  wm.add_detection(at("Plate", 1.0));
+  wm.end_view({"Cup", "Plate"}, nowhere);
+  wm.record_viewport({view_at(0, 0), {"Cup", "Plate"}, {}, 0.0, {"Cup", "Plate"}});
+  CHECK(wm.released().empty());  // found, not given up
+  // A view that should have seen the plate again and did not drops it: its place is released
+  // once that view's viewport is recorded, not before.
+  wm.begin_view();
+  wm.add_detection(at("Cup", 0.003));
+  wm.end_view({"Cup", "Plate"}, everywhere);
+  CHECK(wm.released().empty());
+  wm.record_viewport({view_at(0.5, 0), {"Cup", "Plate"}, {}, 1.0, {"Cup"}});
+  REQUIRE(wm.released().size() == 1);
+  CHECK(wm.released()[0].type == "Plate");
+  CHECK(wm.released()[0].position.isApprox(Eigen::Vector3d(1.0, 0, 0.8)));
+  CHECK(wm.released()[0].after_viewports == 2);
+  // One set aside is released at once, after the viewports so far.
+  wm.begin_view();
+  wm.add_detection(at("Plate", 2.0));
+  wm.end_view({"Plate"}, nowhere);
+  wm.record_viewport({view_at(1.0, 0), {"Plate"}, {}, 2.0, {"Plate"}});
+  CHECK(wm.suspend_unconfirmed() == 1);
+  REQUIRE(wm.released().size() == 2);
+  CHECK(wm.released()[1].position.x() == Approx(2.0));
+  CHECK(wm.released()[1].after_viewports == 3);
 }
