@@ -46,8 +46,6 @@ void CoverageSearch::prepare_types() {
   min_margin_ = static_cast<float>(std::max(0.0, min_margin));
   first_look_ = static_cast<int>(std::lround(params_.first_look_weight * params_.facing_sectors));
   reopen_weight_ = std::max<std::int64_t>(1, std::llround(params_.reopen_weight));
-  all_sectors_ = params_.facing_sectors == 32 ? ~std::uint32_t{0}
-                                              : (std::uint32_t{1} << params_.facing_sectors) - 1;
 }
 
 namespace {

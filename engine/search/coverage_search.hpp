@@ -150,7 +150,6 @@ class CoverageSearch {
   // Per type: the sectors a look covers by the bin of its direction to the camera; empty: the
   // planar rule.
   std::vector<std::vector<std::uint32_t>> facing_masks_;
-  std::uint32_t all_sectors_ = 0;
   float min_margin_ = 0.0f;
   int first_look_ = 0;
   std::vector<Eigen::Vector2d> positions_;

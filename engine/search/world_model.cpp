@@ -69,10 +69,11 @@ bool WorldModel::end_view(
         if (!h.touched && !confirmed(h) && seen(key.type, h.pose)) ++h.misses;
       }
       const auto before = hyps.size();
+      const auto given_up = [](const Hypothesis& h) { return h.misses >= h.count; };
       for (const auto& h : hyps) {
-        if (h.misses >= h.count) released_in_view_.push_back({key.type, h.pose.position, 0});
+        if (given_up(h)) released_in_view_.push_back({key.type, h.pose.position, 0});
       }
-      std::erase_if(hyps, [](const Hypothesis& h) { return h.misses >= h.count; });
+      std::erase_if(hyps, given_up);
       dropped = dropped || hyps.size() != before;
     }
   }

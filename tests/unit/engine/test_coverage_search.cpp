@@ -32,13 +32,19 @@ scene::OccupancyGrid room() {
   return g;
 }
 
+// The room's cost grid with the default planner parameters, and a start in its middle.
+struct Room {
+  nbv::NbvParameters nbv;
+  scene::CostGrid grid{room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m};
+  robot::RobotConfiguration start{0, 0, 0, 0, 0};
+};
+
 }  // namespace
 
 TEST_CASE("coverage search: views are taken until every place is searched, then none",
           "[coverage]") {
-  const nbv::NbvParameters nbv;
-  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
-  const robot::RobotConfiguration start{0, 0, 0, 0, 0};
+  const Room r;
+  const auto& [nbv, grid, start] = r;
   CoverageSearch search({}, nbv, &grid, start, {"A", "B"}, 0.8, 0.8);
   REQUIRE(search.target_count() > 0);
   REQUIRE(search.view_count() > 0);
@@ -70,9 +76,8 @@ TEST_CASE("coverage search: views are taken until every place is searched, then 
 }
 
 TEST_CASE("coverage search: recorded viewports count as searched", "[coverage]") {
-  const nbv::NbvParameters nbv;
-  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
-  const robot::RobotConfiguration start{0, 0, 0, 0, 0};
+  const Room r;
+  const auto& [nbv, grid, start] = r;
   CoverageSearch a({}, nbv, &grid, start, {"A"}, 0.8, 0.8);
   CoverageSearch b({}, nbv, &grid, start, {"A"}, 0.8, 0.8);
   const auto first = a.next({"A"}, start);
@@ -106,9 +111,8 @@ int views_until_searched(CoverageSearch& search, const std::string& type) {
 
 TEST_CASE("coverage search: how a type was demonstrated to lie decides which looks search it",
           "[coverage]") {
-  const nbv::NbvParameters nbv;
-  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
-  const robot::RobotConfiguration start{0, 0, 0, 0, 0};
+  const Room r;
+  const auto& [nbv, grid, start] = r;
   CoverageParameters p;
   // Seen from above (a plate lying flat), from below only (under a shelf), and the planar rule.
   p.facing_lines_by_type["Flat"] = {{Eigen::Vector3d(0, 0, 1)}};
@@ -140,9 +144,8 @@ TEST_CASE("coverage search: how a type was demonstrated to lie decides which loo
 
 TEST_CASE("coverage search: a reopened place is searched again, by a view taken before if need be",
           "[coverage]") {
-  const nbv::NbvParameters nbv;
-  const scene::CostGrid grid(room(), nbv.occupancy_threshold, nbv.robot_radius_m, nbv.inflation_m);
-  const robot::RobotConfiguration start{0, 0, 0, 0, 0};
+  const Room r;
+  const auto& [nbv, grid, start] = r;
   CoverageSearch search({}, nbv, &grid, start, {"A", "B"}, 0.8, 0.8);
   std::vector<geometry::Pose> taken;
   while (auto v = search.next({"A"}, start)) {
