@@ -7,8 +7,9 @@
 // Usage: bench_session_matrix [DATA_DIR] [WORLD [SEED]]   (only that world's / seed's cells)
 // ASR_BENCH_INFORMANTS_ONLY=1 prints the table of our search beside the oracle's alone;
 // ASR_BENCH_SENSING_ONLY=1 prints the sensing tables alone (=2: that of world model 2);
-// ASR_BENCH_EVERY_RUN=1 lists each run of them; ASR_BENCH_VARIANTS_ONLY=1 prints the departures
-// alone (=TEXT: those whose name holds TEXT); ASR_BENCH_MATRIX_ONLY=1 the first table alone.
+// ASR_BENCH_EVERY_RUN=1 lists each run of them (of the departures: each failure, on stderr);
+// ASR_BENCH_VARIANTS_ONLY=1 prints the departures alone (=TEXT: those whose name holds TEXT);
+// ASR_BENCH_MATRIX_ONLY=1 the first table alone.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -201,7 +202,14 @@ void print_variants(const test::BundledWorlds& bundled, const std::vector<test::
     if (!only.empty() && only != "1" && std::string(v.name).find(only) == std::string::npos)
       continue;
     std::map<std::string, Row> by_world;
-    for (const auto& r : test::run_cells(bundled, apo, v.tune)) by_world[r.cell.world].add(r);
+    std::vector<std::string> failures;
+    for (const auto& r : test::run_cells(bundled, apo, v.tune)) {
+      by_world[r.cell.world].add(r);
+      if (!r.success()) failures.push_back(r.describe());
+    }
+    if (std::getenv("ASR_BENCH_EVERY_RUN")) {
+      for (const auto& f : failures) std::fprintf(stderr, "%s: %s\n", v.name, f.c_str());
+    }
     std::printf("| %s |", v.name);
     for (const auto& w : bundled.worlds()) {
       const Row& row = by_world[w.name];

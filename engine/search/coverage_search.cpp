@@ -29,6 +29,7 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
   }
   bucket_targets();
   searched_.assign(target_count() * types_.size(), 0);
+  glimpsed_.assign(searched_.size(), 0);
   reopened_.assign(searched_.size(), 0);
   collect_candidates();
 }
@@ -46,6 +47,9 @@ void CoverageSearch::prepare_types() {
   min_margin_ = static_cast<float>(std::max(0.0, min_margin));
   first_look_ = static_cast<int>(std::lround(params_.first_look_weight * params_.facing_sectors));
   reopen_weight_ = std::max<std::int64_t>(1, std::llround(params_.reopen_weight));
+  const double s = params_.target_spacing_m, h = params_.height_step_m;
+  slack_ = static_cast<float>(params_.line_look_slack_m >= 0 ? params_.line_look_slack_m
+                                                             : 0.5 * std::sqrt(2 * s * s + h * h));
 }
 
 namespace {
@@ -374,11 +378,21 @@ void CoverageSearch::record(const Pose& view, const std::vector<std::string>& ty
   const std::size_t nt = types_.size();
   for (const Look& l : targets_in(view)) {
     for (std::size_t b : idx) {
-      const std::uint32_t covers = l.room >= margins_[b] ? sectors_for(b, l) : 0;
-      searched_[l.target * nt + b] |= covers;
-      if (covers != 0) reopened_[l.target * nt + b] = 0;
+      const std::size_t i = l.target * nt + b;
+      const Cover c = cover_of(b, l);
+      const std::uint32_t now = c.sure | (c.glimpse & glimpsed_[i]);
+      glimpsed_[i] |= c.glimpse;
+      if ((now & ~searched_[i]) != 0) reopened_[i] = 0;
+      searched_[i] |= now;
     }
   }
+}
+
+CoverageSearch::Cover CoverageSearch::cover_of(std::size_t b, const Look& l) const {
+  if (l.room < margins_[b]) return {};
+  const std::uint32_t covers = sectors_for(b, l);
+  if (facing_masks_[b].empty() || l.room >= margins_[b] + slack_) return {covers, 0};
+  return {0, covers};
 }
 
 void CoverageSearch::reopen(const std::string& type, const Eigen::Vector3d& position,
@@ -394,6 +408,7 @@ void CoverageSearch::reopen(const std::string& type, const Eigen::Vector3d& posi
       if ((p - position).norm() > radius) continue;
       const auto t = static_cast<std::uint32_t>(col * nh + k);
       searched_[t * nt + idx[0]] = 0;
+      glimpsed_[t * nt + idx[0]] = 0;
       reopened_[t * nt + idx[0]] = 1;
       opened.push_back(t);
     }
@@ -437,14 +452,17 @@ std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>&
     std::fill(open.begin(), open.end(), 0);
     for (const Look& l : v.covered) {
       for (std::size_t k = 0; k < idx.size(); ++k) {
-        if (l.room < margins_[idx[k]]) continue;
-        const std::uint32_t before = searched_[l.target * nt + idx[k]];
-        const int n = std::popcount(sectors_for(idx[k], l) & ~before);
+        const std::size_t i = l.target * nt + idx[k];
+        const Cover c = cover_of(idx[k], l);
+        const std::uint32_t before = searched_[i];
+        // A sure sector counts 2, a glimpsed one (half of what two near looks cover) 1.
+        const int n = 2 * std::popcount(c.sure & ~before) + std::popcount(c.glimpse & ~before);
         if (n == 0) continue;
         // Most objects are detectable from most sides: a first look weighs more than the
         // further sectors it covers; a place where an object was given up more again.
-        const std::int64_t g = n + (before == 0 ? first_look_ : 0);
-        gain += reopened_[l.target * nt + idx[k]] ? reopen_weight_ * g : g;
+        const bool first = before == 0 && glimpsed_[i] == 0;
+        const std::int64_t g = n + (first ? (c.sure != 0 ? 2 : 1) * first_look_ : 0);
+        gain += reopened_[i] ? reopen_weight_ * g : g;
         open[k] = true;
       }
     }

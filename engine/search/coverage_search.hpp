@@ -54,10 +54,17 @@ struct CoverageParameters {
   // faces one horizontal direction (the planar rule above).
   std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>> facing_lines_by_type;
   // Whether a session fills facing_lines_by_type from its demonstrations. Off by default, by
-  // bench_session_matrix: on, story_1 needs a median of 90 views instead of 111, but the
-  // uninformed search alone (mode direct) finds everything in none of the breakfast runs instead
-  // of half (fewer looks per place: a look that just misses the object is not made up for).
+  // bench_session_matrix: on, story_1 needs a median of 74 views instead of 111 (81 instead of
+  // 116 under sensing with confirmations), but under realistic sensing 11 of 160 runs fail
+  // instead of 6 (false positives and motion noise in both story worlds), and the uninformed
+  // search alone (mode direct) finds everything in none of the breakfast runs instead of half.
   bool facing_by_lines = false;
+  // With lines of sight one look may cover every sector of a target at once, but the object lies
+  // anywhere between the lattice's targets: a look whose frustum leaves less than the margin
+  // plus line_look_slack_m around the target covers a sector only on its second such look (a
+  // near miss is made up for, as the planar rule's looks from several sides do). Negative: half
+  // the diagonal of a lattice cell (target_spacing_m across, height_step_m high).
+  double line_look_slack_m = -1.0;
   double first_look_weight = 1.0;  // a target's first look also gains this × facing_sectors
   // The targets reopen() makes unsearched again count this many times what they cover (a place
   // where a found object was given up is worth more than a place never looked at).
@@ -77,7 +84,9 @@ struct CoverageParameters {
 struct CoverageView {
   geometry::Pose view;
   std::vector<std::string> types;  // the missing types it can still find, by name
-  std::int64_t gain = 0;           // (target, type, facing sector) triples it newly covers
+  // (target, type, facing sector) triples it newly covers, weighted: 2 for a sure look, 1 for a
+  // near one (line_look_slack_m), more for first looks and reopened places.
+  std::int64_t gain = 0;
 };
 
 class CoverageSearch {
@@ -139,6 +148,12 @@ class CoverageSearch {
   std::uint32_t sectors_for(std::size_t b, const Look& l) const {
     return facing_masks_[b].empty() ? l.sectors : facing_masks_[b][l.direction];
   }
+  // What look `l` adds for type `b` at target×type index `i`: sectors it covers for sure and
+  // sectors it glimpses (a near look of a line-masked type, counted on the second).
+  struct Cover {
+    std::uint32_t sure = 0, glimpse = 0;
+  };
+  Cover cover_of(std::size_t b, const Look& l) const;
   std::vector<std::size_t> type_indices(const std::vector<std::string>& types) const;
   double move_seconds(const robot::RobotConfiguration& from,
                       const robot::RobotConfiguration& to) const;
@@ -161,6 +176,8 @@ class CoverageSearch {
   int bucket_w_ = 0, bucket_h_ = 0;
   std::vector<std::vector<std::uint32_t>> buckets_;
   std::vector<std::uint32_t> searched_;  // covered facing sectors per target × type
+  std::vector<std::uint32_t> glimpsed_;  // sectors one near look covered (line masks), per same
+  float slack_ = 0.0f;                   // line_look_slack_m resolved
   std::vector<char> reopened_;           // per target × type: reopened, not covered since
   std::int64_t reopen_weight_ = 1;
   std::vector<Candidate> views_;

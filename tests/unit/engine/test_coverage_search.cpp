@@ -142,6 +142,31 @@ TEST_CASE("coverage search: how a type was demonstrated to lie decides which loo
   CHECK(views_until_searched(either, "Either") == views_until_searched(flat_again, "Flat"));
 }
 
+TEST_CASE(
+    "coverage search: a near look searches a type with lines of sight only when a second one "
+    "comes",
+    "[coverage]") {
+  const Room r;
+  const auto& [nbv, grid, start] = r;
+  const double z = nbv.robot.head_height_m - 0.6;
+  auto views = [&](double slack, const std::string& type) {
+    CoverageParameters p;
+    p.facing_lines_by_type["Flat"] = {{Eigen::Vector3d(0, 0, 1)}};
+    p.line_look_slack_m = slack;
+    CoverageSearch search(p, nbv, &grid, start, {"Flat", "Planar"}, z, z);
+    return views_until_searched(search, type);
+  };
+  // With no slack every covering look is sure; with a slack wider than any frustum every look is
+  // near, and each place needs two of them.
+  const int sure = views(0.0, "Flat"), near = views(10.0, "Flat");
+  CHECK(sure > 0);
+  CHECK(near > sure);
+  CHECK(views(-1.0, "Flat") >= sure);  // the default: half a lattice cell
+  CHECK(views(-1.0, "Flat") <= near);
+  // A type without lines keeps the planar rule, whatever the slack.
+  CHECK(views(0.0, "Planar") == views(10.0, "Planar"));
+}
+
 TEST_CASE("coverage search: a reopened place is searched again, by a view taken before if need be",
           "[coverage]") {
   const Room r;
