@@ -32,6 +32,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PostgreSQL REQUIRED)
 find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(pugixml REQUIRED)
@@ -69,9 +70,11 @@ add_library(asr_engine STATIC
 target_include_directories(asr_engine PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(asr_engine PUBLIC Eigen3::Eigen Threads::Threads)
 
-# ---- storage: SQLite schema, repositories, importers ----
+# ---- storage: the schema on SQLite or PostgreSQL, repositories, importers ----
 add_library(asr_storage STATIC
+  storage/connection.cpp
   storage/sqlite.cpp
+  storage/postgres.cpp
   storage/database.cpp
   storage/object_type_store.cpp
   storage/scene_store.cpp
@@ -89,7 +92,8 @@ add_library(asr_storage STATIC
   storage/import/import_path.cpp
   storage/import/seed.cpp
 )
-target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3 yaml-cpp pugixml::pugixml)
+target_link_libraries(asr_storage PUBLIC asr_engine PRIVATE SQLite::SQLite3 PostgreSQL::PostgreSQL yaml-cpp
+                      pugixml::pugixml)
 
 # ---- codec: typed JSON fields and the geometry both the API and the robot protocol write ----
 add_library(asr_codec STATIC

@@ -12,7 +12,7 @@ ARG NPM_REGISTRY
 ARG NPM_CA
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
       cmake ninja-build g++ libeigen3-dev libboost-dev nlohmann-json3-dev libsqlite3-dev \
-      libyaml-cpp-dev libpugixml-dev libcli11-dev libssl-dev \
+      libyaml-cpp-dev libpugixml-dev libcli11-dev libssl-dev libpq-dev \
       nodejs npm ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -38,7 +38,7 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DASR_BUILD_TESTS=OF
     && cmake --build build --target asr-server web_assets
 
 FROM ${BASE}
-RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends libsqlite3-0 libyaml-cpp0.7 libpugixml1v5 libssl3 \
+RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends libsqlite3-0 libpq5 libyaml-cpp0.7 libpugixml1v5 libssl3 \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --system --uid 10001 --home-dir /var/lib/asr --shell /usr/sbin/nologin asr \
     && mkdir -p /var/lib/asr && chown asr:asr /var/lib/asr

@@ -9,6 +9,9 @@ PACKAGES=(
   # libraries that do a job better than our own code would: ROS map YAML, the XML of asr-ros
   # files (untrusted uploads), the command line, token digests (OpenSSL)
   libyaml-cpp-dev libpugixml-dev libcli11-dev libssl-dev
+  # PostgreSQL: the client library the server links (a fleet shares one database), the server
+  # the storage suite and the fleet tests start throw-away clusters of
+  libpq-dev postgresql
   sqlite3 curl jq python3 nodejs npm
   # the viewer's end-to-end test (clients/web): headless Chromium driven by playwright-core
   chromium

@@ -1,14 +1,17 @@
 #pragma once
-// The project database: one SQLite file in WAL mode with a schema_version table and forward
-// migrations, and a small pool of connections for the server's worker threads.
+// The project database: one SQLite file in WAL mode (the embedded default) or a PostgreSQL
+// database (postgresql://…, a fleet of servers sharing it), with a schema_version table and
+// forward migrations (one schema, written for SQLite and translated for PostgreSQL), and a
+// small pool of connections for the server's worker threads.
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <vector>
 
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::storage {
 
@@ -16,19 +19,27 @@ constexpr int kSchemaVersion = 7;
 
 class Database {
  public:
-  // Opens (creating if needed) and migrates the database at `path`.
-  explicit Database(std::string path);
+  // Opens (creating if needed) and migrates the database at `location`: a SQLite file's path,
+  // or a PostgreSQL URL (is_postgres_url), whose database must exist.
+  explicit Database(std::string location);
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
 
+  // The location as given (a URL with its password): for opening, not for messages.
   const std::string& path() const { return path_; }
+  Dialect dialect() const { return dialect_; }
+  // For messages and logs: the path, or the URL without its password.
+  std::string display_name() const;
+  // The bytes it takes: the SQLite file with its write-ahead log, or the PostgreSQL database.
+  std::uint64_t size_bytes();
   int schema_version();
 
   // Room for deletes on a full disk: a file of `bytes` beside the database (<db>.reserve),
   // written now if the disk has room for it and twice as much besides. release_reserve()
   // deletes it (true if there was one): a delete that failed for want of space is retried
   // with it gone. reclaim() then hands the space of deleted rows back (a truncating
-  // checkpoint of the write-ahead log, an incremental vacuum).
+  // checkpoint of the write-ahead log, an incremental vacuum). SQLite only: on PostgreSQL
+  // the three do nothing (its server manages its disk).
   void keep_reserve(std::uint64_t bytes);
   bool release_reserve();
   void reclaim();
@@ -78,12 +89,17 @@ class Database {
   void migrate(Connection& c);
 
   std::string path_;
+  Dialect dialect_;
   std::mutex mutex_;
   std::vector<std::unique_ptr<Connection>> idle_;
 };
 
-// Applies the connection settings every project connection uses (WAL, synchronous=FULL,
+// Applies the connection settings every project SQLite connection uses (synchronous=FULL,
 // foreign_keys=ON, busy_timeout).
 void configure_connection(Connection& c);
+
+// The schema's DDL (written for SQLite) for PostgreSQL: 64-bit integers, identity keys, double
+// precision, bytea, byte-order ("C") text, UTC timestamps.
+std::string postgres_ddl(std::string_view sqlite_ddl);
 
 }  // namespace asr::storage

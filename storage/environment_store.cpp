@@ -34,7 +34,7 @@ bool put_environment(Connection& c, const scene::Environment& env) {
   const bool created = !delete_environment(c, env.name);
   auto ins = c.prepare(
       "INSERT INTO environments(name, grid_resolution, grid_origin_x, grid_origin_y, grid_width, "
-      "grid_height, grid_cells) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+      "grid_height, grid_cells) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7) RETURNING id");
   ins.bind(1, env.name);
   if (env.occupancy) {
     const auto& g = *env.occupancy;
@@ -43,8 +43,7 @@ bool put_environment(Connection& c, const scene::Environment& env) {
   } else {
     for (int i = 2; i <= 7; ++i) ins.bind_null(i);
   }
-  ins.run();
-  const std::int64_t id = c.last_insert_rowid();
+  const std::int64_t id = ins.insert_returning_id();
   auto furn = c.prepare(
       "INSERT INTO environment_furniture(environment_id, name, px, py, pz, qw, qx, qy, qz, hx, hy, "
       "hz) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");

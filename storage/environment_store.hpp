@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "engine/scene/environment.hpp"
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::storage {
 

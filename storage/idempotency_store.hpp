@@ -4,7 +4,7 @@
 #include <optional>
 #include <string>
 
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::storage {
 

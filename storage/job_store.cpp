@@ -37,22 +37,21 @@ std::vector<JobRow> read_rows(Statement& st) {
 void insert_job(Connection& c, const JobRow& row) {
   auto st = c.prepare(
       "INSERT INTO jobs(id, kind, category, state, request, progress, created_at) VALUES (?1, ?2, "
-      "?3, ?4, ?5, ?6, coalesce(nullif(?7, ''), strftime('%Y-%m-%dT%H:%M:%fZ','now')))");
+      "?3, ?4, ?5, ?6, ?7)");
   st.bind(1, row.id)
       .bind(2, row.kind)
       .bind(3, row.category)
       .bind(4, row.state)
       .bind(5, row.request)
       .bind(6, row.progress)
-      .bind(7, row.created_at)
+      .bind(7, row.created_at.empty() ? utc_now_text() : row.created_at)
       .run();
 }
 
 void update_job(Connection& c, const JobRow& row) {
   auto st = c.prepare(
       "UPDATE jobs SET state = ?2, progress = ?3, result = ?4, error = ?5, attempts = ?6, "
-      "started_at = ?7, finished_at = ?8, updated_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') "
-      "WHERE id = ?1");
+      "started_at = ?7, finished_at = ?8, updated_at = ?9 WHERE id = ?1");
   st.bind(1, row.id)
       .bind(2, row.state)
       .bind(3, row.progress)
@@ -61,6 +60,7 @@ void update_job(Connection& c, const JobRow& row) {
       .bind(6, row.attempts)
       .bind(7, row.started_at)
       .bind(8, row.finished_at)
+      .bind(9, utc_now_text())
       .run();
 }
 

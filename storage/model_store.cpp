@@ -17,12 +17,13 @@ void save_model(Connection& c, std::int64_t category_id, const ism::IsmTree& tre
   auto del = c.prepare("DELETE FROM ism_models WHERE category_id = ?1");
   del.bind(1, category_id).run();
   auto model = c.prepare(
-      "INSERT INTO ism_models(category_id, root, source, parameters) VALUES (?1, ?2, ?3, ?4)");
-  model.bind(1, category_id).bind(2, tree.root).bind(3, source).bind(4, parameters).run();
-  const std::int64_t model_id = c.last_insert_rowid();
+      "INSERT INTO ism_models(category_id, root, source, parameters) VALUES (?1, ?2, ?3, ?4) "
+      "RETURNING id");
+  model.bind(1, category_id).bind(2, tree.root).bind(3, source).bind(4, parameters);
+  const std::int64_t model_id = model.insert_returning_id();
   auto ins_ism = c.prepare(
       "INSERT INTO isms(model_id, name, expected_max_weight, reference_type, reference_id) "
-      "VALUES (?1, ?2, ?3, ?4, ?5)");
+      "VALUES (?1, ?2, ?3, ?4, ?5) RETURNING id");
   auto ins_vote = c.prepare(
       "INSERT INTO ism_votes(ism_id, type, instance_id, radius, "
       "o2r_dir_w, o2r_dir_x, o2r_dir_y, o2r_dir_z, o2r_rot_w, o2r_rot_x, o2r_rot_y, o2r_rot_z, "
@@ -36,8 +37,7 @@ void save_model(Connection& c, std::int64_t category_id, const ism::IsmTree& tre
     } else {
       ins_ism.bind_null(4).bind_null(5);
     }
-    ins_ism.run();
-    const std::int64_t ism_id = c.last_insert_rowid();
+    const std::int64_t ism_id = ins_ism.insert_returning_id();
     for (const auto& [key, votes] : m.votes) {
       for (const auto& v : votes) {
         ins_vote.bind(1, ism_id).bind(2, key.type).bind(3, key.instance_id).bind(4, v.radius);

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "engine/ism/ism_model.hpp"
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::storage {
 

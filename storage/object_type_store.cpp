@@ -55,8 +55,7 @@ bool put_object_type(Connection& c, const scene::ObjectTypeInfo& info) {
       "rotation_invariant) VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT(name) DO UPDATE SET "
       "lines_of_sight = excluded.lines_of_sight, bounding_box = excluded.bounding_box, "
       "detection_seconds = excluded.detection_seconds, mesh = excluded.mesh, "
-      "rotation_invariant = excluded.rotation_invariant, "
-      "updated_at = strftime('%Y-%m-%dT%H:%M:%fZ','now')");
+      "rotation_invariant = excluded.rotation_invariant, updated_at = ?7");
   st.bind(1, info.type);
   std::vector<unsigned char> los, box;
   if (info.lines_of_sight) {
@@ -72,7 +71,7 @@ bool put_object_type(Connection& c, const scene::ObjectTypeInfo& info) {
     st.bind_null(3);
   }
   st.bind(4, info.detection_seconds).bind(5, info.mesh).bind(6, info.rotation_invariant ? 1 : 0);
-  st.run();
+  st.bind(7, utc_now_text()).run();
   return created;
 }
 

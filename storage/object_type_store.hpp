@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "engine/scene/object_type.hpp"
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::storage {
 

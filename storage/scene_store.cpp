@@ -54,9 +54,10 @@ DemonstrationSummary read_demo(const Statement& st) {
 std::int64_t create_category(Connection& c, const std::string& name,
                              const std::string& description) {
   if (category_id(c, name)) throw Conflict("scene category '" + name + "' already exists");
-  auto st = c.prepare("INSERT INTO scene_categories(name, description) VALUES (?1, ?2)");
-  st.bind(1, name).bind(2, description).run();
-  return c.last_insert_rowid();
+  auto st =
+      c.prepare("INSERT INTO scene_categories(name, description) VALUES (?1, ?2) RETURNING id");
+  st.bind(1, name).bind(2, description);
+  return st.insert_returning_id();
 }
 
 std::optional<std::int64_t> category_id(Connection& c, const std::string& name) {
@@ -103,16 +104,18 @@ bool delete_category(Connection& c, const std::string& name) {
 std::int64_t add_demonstration(Connection& c, std::int64_t category_id,
                                const std::vector<scene::Snapshot>& snapshots,
                                const std::string& source) {
-  auto demo = c.prepare("INSERT INTO demonstrations(category_id, source) VALUES (?1, ?2)");
-  demo.bind(1, category_id).bind(2, source).run();
-  const std::int64_t demo_id = c.last_insert_rowid();
-  auto snap = c.prepare("INSERT INTO snapshots(demonstration_id, idx) VALUES (?1, ?2)");
+  auto demo =
+      c.prepare("INSERT INTO demonstrations(category_id, source) VALUES (?1, ?2) RETURNING id");
+  demo.bind(1, category_id).bind(2, source);
+  const std::int64_t demo_id = demo.insert_returning_id();
+  auto snap =
+      c.prepare("INSERT INTO snapshots(demonstration_id, idx) VALUES (?1, ?2) RETURNING id");
   auto obs = c.prepare(
       "INSERT INTO observations(snapshot_id, type, instance_id, px, py, pz, qw, qx, qy, qz, "
       "confidence, weight) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
   for (std::size_t i = 0; i < snapshots.size(); ++i) {
-    snap.bind(1, demo_id).bind(2, static_cast<std::int64_t>(i)).run();
-    const std::int64_t snap_id = c.last_insert_rowid();
+    snap.bind(1, demo_id).bind(2, static_cast<std::int64_t>(i));
+    const std::int64_t snap_id = snap.insert_returning_id();
     for (const auto& o : snapshots[i]) {
       const auto& p = o.pose.position;
       const auto& q = o.pose.orientation;

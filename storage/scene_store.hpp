@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "engine/scene/observation.hpp"
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::storage {
 

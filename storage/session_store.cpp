@@ -3,9 +3,15 @@
 namespace asr::storage {
 
 namespace {
-constexpr const char* kColumns =
-    "id, request, steps, state, outcome, reason, summary, created_at, updated_at, running, "
-    "coalesce(json_extract(request, '$.environment'), '')";
+// The session's environment, from the request it was created with.
+std::string environment_column(const Connection& c) {
+  return c.dialect() == Dialect::Postgres ? "coalesce(request::jsonb ->> 'environment', '')"
+                                          : "coalesce(json_extract(request, '$.environment'), '')";
+}
+std::string columns(const Connection& c) {
+  return "id, request, steps, state, outcome, reason, summary, created_at, updated_at, running, " +
+         environment_column(c);
+}
 SessionRow read_row(const Statement& st) {
   SessionRow r;
   r.id = st.column_text(0);
@@ -39,18 +45,18 @@ void update_session(Connection& c, const SessionRow& row,
                     const std::vector<SessionRobotCallRow>& calls, int first_call) {
   auto st = c.prepare(
       "UPDATE sessions SET steps = ?2, state = ?3, outcome = ?4, reason = ?5, summary = ?6, "
-      "running = ?7, updated_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?1");
+      "running = ?7, updated_at = ?8 WHERE id = ?1");
   st.bind(1, row.id).bind(2, row.steps).bind(3, row.state);
   if (row.outcome) {
     st.bind(4, *row.outcome);
   } else {
     st.bind_null(4);
   }
-  st.bind(5, row.reason).bind(6, row.summary).bind(7, row.running ? 1 : 0).run();
+  const std::string now = utc_now_text();
+  st.bind(5, row.reason).bind(6, row.summary).bind(7, row.running ? 1 : 0).bind(8, now).run();
   auto ev = c.prepare(
-      "INSERT OR IGNORE INTO session_events(session_id, id, kind, from_state, to_state, message, "
-      "details, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
-      "coalesce(nullif(?8, ''), strftime('%Y-%m-%dT%H:%M:%fZ','now')))");
+      "INSERT INTO session_events(session_id, id, kind, from_state, to_state, message, "
+      "details, created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8) ON CONFLICT DO NOTHING");
   for (const auto& e : events) {
     ev.bind(1, row.id)
         .bind(2, e.id)
@@ -59,7 +65,7 @@ void update_session(Connection& c, const SessionRow& row,
         .bind(5, e.to_state)
         .bind(6, e.message)
         .bind(7, e.details)
-        .bind(8, e.created_at)
+        .bind(8, e.created_at.empty() ? now : e.created_at)
         .run();
   }
   auto rc = c.prepare(
@@ -83,7 +89,7 @@ std::vector<SessionRobotCallRow> session_robot_calls(Connection& c, const std::s
 }
 
 std::optional<SessionRow> get_session(Connection& c, const std::string& id) {
-  auto st = c.prepare(std::string("SELECT ") + kColumns + " FROM sessions WHERE id = ?1");
+  auto st = c.prepare("SELECT " + columns(c) + " FROM sessions WHERE id = ?1");
   st.bind(1, id);
   if (!st.step()) return std::nullopt;
   return read_row(st);
@@ -91,9 +97,8 @@ std::optional<SessionRow> get_session(Connection& c, const std::string& id) {
 
 std::vector<SessionRow> list_sessions(Connection& c) {
   auto st = c.prepare(
-      "SELECT id, '', steps, state, outcome, reason, '', created_at, updated_at, running, "
-      "coalesce(json_extract(request, '$.environment'), '') FROM sessions "
-      "ORDER BY created_at, id");
+      "SELECT id, '', steps, state, outcome, reason, '', created_at, updated_at, running, " +
+      environment_column(c) + " FROM sessions ORDER BY created_at, id");
   std::vector<SessionRow> out;
   while (st.step()) out.push_back(read_row(st));
   return out;
@@ -130,10 +135,9 @@ int count_sessions(Connection& c) {
 }
 
 std::vector<std::string> delete_sessions_ended_before(Connection& c, double days) {
-  auto st = c.prepare(
-      "DELETE FROM sessions WHERE outcome IS NOT NULL AND "
-      "julianday(updated_at) < julianday('now') - ?1 RETURNING id");
-  st.bind(1, days);
+  auto st =
+      c.prepare("DELETE FROM sessions WHERE outcome IS NOT NULL AND updated_at < ?1 RETURNING id");
+  st.bind(1, utc_now_text(days * 86400.0));
   std::vector<std::string> ids;
   while (st.step()) ids.push_back(st.column_text(0));
   return ids;

@@ -2,7 +2,6 @@
 
 #include <sqlite3.h>
 
-#include <bit>
 #include <cstdio>
 #include <cstring>
 
@@ -17,7 +16,7 @@ namespace {
 }
 }  // namespace
 
-Connection::Connection(const std::string& path, Mode mode) {
+SqliteConnection::SqliteConnection(const std::string& path, Mode mode) {
   int flags = SQLITE_OPEN_NOMUTEX | SQLITE_OPEN_URI;
   std::string target = path;
   switch (mode) {
@@ -55,11 +54,11 @@ Connection::Connection(const std::string& path, Mode mode) {
   sqlite3_extended_result_codes(db_, 1);
 }
 
-Connection::~Connection() {
+SqliteConnection::~SqliteConnection() {
   sqlite3_close_v2(db_);
 }
 
-void Connection::harden_for_untrusted_file(std::stop_token stop) {
+void SqliteConnection::harden_for_untrusted_file(std::stop_token stop) {
   stop_ = std::move(stop);
   sqlite3_db_config(db_, SQLITE_DBCONFIG_DEFENSIVE, 1, nullptr);
   sqlite3_db_config(db_, SQLITE_DBCONFIG_TRUSTED_SCHEMA, 0, nullptr);
@@ -84,12 +83,12 @@ void Connection::harden_for_untrusted_file(std::stop_token stop) {
   sqlite3_progress_handler(
       db_, 1000,
       [](void* self) -> int {
-        return static_cast<Connection*>(self)->stop_.stop_requested() ? 1 : 0;
+        return static_cast<SqliteConnection*>(self)->stop_.stop_requested() ? 1 : 0;
       },
       this);
 }
 
-void Connection::exec(const std::string& sql) {
+void SqliteConnection::exec(const std::string& sql) {
   char* err = nullptr;
   int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
   if (rc != SQLITE_OK) {
@@ -99,25 +98,89 @@ void Connection::exec(const std::string& sql) {
   }
 }
 
-Statement Connection::prepare(std::string_view sql) {
-  return Statement(db_, sql);
+namespace {
+
+class SqliteStatement final : public StatementBackend {
+ public:
+  SqliteStatement(sqlite3* db, std::string_view sql) : db_(db) {
+    int rc = sqlite3_prepare_v2(db, sql.data(), static_cast<int>(sql.size()), &stmt_, nullptr);
+    if (rc != SQLITE_OK) fail(db, rc, "prepare '" + std::string(sql.substr(0, 80)) + "'");
+  }
+  ~SqliteStatement() override { sqlite3_finalize(stmt_); }
+  SqliteStatement(const SqliteStatement&) = delete;
+  SqliteStatement& operator=(const SqliteStatement&) = delete;
+
+  void bind_double(int i, double v) override { check(sqlite3_bind_double(stmt_, i, v)); }
+  void bind_int(int i, std::int64_t v) override { check(sqlite3_bind_int64(stmt_, i, v)); }
+  void bind_text(int i, const std::string& v) override {
+    check(sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
+  }
+  void bind_blob(int i, const void* data, std::size_t size) override {
+    check(sqlite3_bind_blob64(stmt_, i, data, size, SQLITE_TRANSIENT));
+  }
+  void bind_null(int i) override { check(sqlite3_bind_null(stmt_, i)); }
+
+  bool step() override {
+    int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    fail(db_, rc, "step");
+  }
+  void reset() override {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+  }
+
+  double column_double(int i) const override { return sqlite3_column_double(stmt_, i); }
+  std::int64_t column_int(int i) const override { return sqlite3_column_int64(stmt_, i); }
+  std::string column_text(int i) const override {
+    const unsigned char* t = sqlite3_column_text(stmt_, i);
+    if (!t) return {};
+    return std::string(reinterpret_cast<const char*>(t),
+                       static_cast<std::size_t>(sqlite3_column_bytes(stmt_, i)));
+  }
+  std::vector<unsigned char> column_blob(int i) const override {
+    const void* p = sqlite3_column_blob(stmt_, i);
+    const int n = sqlite3_column_bytes(stmt_, i);
+    if (!p || n <= 0) return {};
+    const auto* b = static_cast<const unsigned char*>(p);
+    return std::vector<unsigned char>(b, b + n);
+  }
+  bool column_is_null(int i) const override { return sqlite3_column_type(stmt_, i) == SQLITE_NULL; }
+
+ private:
+  void check(int rc) const {
+    if (rc != SQLITE_OK) fail(db_, rc, "bind");
+  }
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+}  // namespace
+
+Statement SqliteConnection::prepare(std::string_view sql) {
+  return Statement(std::make_unique<SqliteStatement>(db_, sql));
 }
 
-std::int64_t Connection::last_insert_rowid() const {
-  return sqlite3_last_insert_rowid(db_);
-}
-
-int Connection::changes() const {
+int SqliteConnection::changes() const {
   return sqlite3_changes(db_);
 }
 
-bool Connection::table_exists(const std::string& name) {
+bool SqliteConnection::in_transaction() const {
+  return sqlite3_get_autocommit(db_) == 0;
+}
+
+void SqliteConnection::begin(TransactionKind kind) {
+  exec(kind == TransactionKind::Write ? "BEGIN IMMEDIATE" : "BEGIN DEFERRED");
+}
+
+bool SqliteConnection::table_exists(const std::string& name) {
   auto st = prepare("SELECT 1 FROM sqlite_master WHERE type='table' AND name=?1");
   st.bind(1, name);
   return st.step();
 }
 
-std::vector<std::string> Connection::column_names(const std::string& table) {
+std::vector<std::string> SqliteConnection::column_names(const std::string& table) {
   std::string quoted = "\"";
   for (char ch : table) {
     quoted += ch;
@@ -130,132 +193,13 @@ std::vector<std::string> Connection::column_names(const std::string& table) {
   return out;
 }
 
-Statement::Statement(sqlite3* db, std::string_view sql) : db_(db) {
-  int rc = sqlite3_prepare_v2(db, sql.data(), static_cast<int>(sql.size()), &stmt_, nullptr);
-  if (rc != SQLITE_OK) fail(db, rc, "prepare '" + std::string(sql.substr(0, 80)) + "'");
-}
-
-Statement::~Statement() {
-  sqlite3_finalize(stmt_);
-}
-
-Statement::Statement(Statement&& o) noexcept : db_(o.db_), stmt_(o.stmt_) {
-  o.stmt_ = nullptr;
-}
-
-Statement& Statement::bind(int i, double v) {
-  int rc = sqlite3_bind_double(stmt_, i, v);
-  if (rc != SQLITE_OK) fail(db_, rc, "bind");
-  return *this;
-}
-
-Statement& Statement::bind(int i, std::int64_t v) {
-  int rc = sqlite3_bind_int64(stmt_, i, v);
-  if (rc != SQLITE_OK) fail(db_, rc, "bind");
-  return *this;
-}
-
-Statement& Statement::bind(int i, const std::string& v) {
-  int rc = sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
-  if (rc != SQLITE_OK) fail(db_, rc, "bind");
-  return *this;
-}
-
-Statement& Statement::bind_blob(int i, const void* data, std::size_t size) {
-  int rc = sqlite3_bind_blob64(stmt_, i, data, size, SQLITE_TRANSIENT);
-  if (rc != SQLITE_OK) fail(db_, rc, "bind");
-  return *this;
-}
-
-Statement& Statement::bind_null(int i) {
-  int rc = sqlite3_bind_null(stmt_, i);
-  if (rc != SQLITE_OK) fail(db_, rc, "bind");
-  return *this;
-}
-
-bool Statement::step() {
-  int rc = sqlite3_step(stmt_);
-  if (rc == SQLITE_ROW) return true;
-  if (rc == SQLITE_DONE) return false;
-  fail(db_, rc, "step");
-}
-
-void Statement::run() {
-  step();
-  reset();
-}
-
-void Statement::reset() {
-  sqlite3_reset(stmt_);
-  sqlite3_clear_bindings(stmt_);
-}
-
-double Statement::column_double(int i) const {
-  return sqlite3_column_double(stmt_, i);
-}
-std::int64_t Statement::column_int(int i) const {
-  return sqlite3_column_int64(stmt_, i);
-}
-std::string Statement::column_text(int i) const {
-  const unsigned char* t = sqlite3_column_text(stmt_, i);
-  if (!t) return {};
-  return std::string(reinterpret_cast<const char*>(t),
-                     static_cast<std::size_t>(sqlite3_column_bytes(stmt_, i)));
-}
-std::vector<unsigned char> Statement::column_blob(int i) const {
-  const void* p = sqlite3_column_blob(stmt_, i);
-  const int n = sqlite3_column_bytes(stmt_, i);
-  if (!p || n <= 0) return {};
-  const auto* b = static_cast<const unsigned char*>(p);
-  return std::vector<unsigned char>(b, b + n);
-}
-bool Statement::column_is_null(int i) const {
-  return sqlite3_column_type(stmt_, i) == SQLITE_NULL;
-}
-
-Transaction::Transaction(Connection& c, Kind kind)
-    : c_(c), savepoint_(sqlite3_get_autocommit(c.raw()) == 0) {
-  c_.exec(savepoint_            ? "SAVEPOINT asr_tx"
-          : kind == Kind::Write ? "BEGIN IMMEDIATE"
-                                : "BEGIN DEFERRED");
-}
-
-Transaction::~Transaction() {
-  if (!done_) {
-    try {
-      c_.exec(savepoint_ ? "ROLLBACK TO asr_tx; RELEASE asr_tx" : "ROLLBACK");
-    } catch (const StorageError&) {
-      // The transaction may already have been rolled back by SQLite (e.g. on SQLITE_FULL).
-    }
-  }
-}
-
-void Transaction::commit() {
-  c_.exec(savepoint_ ? "RELEASE asr_tx" : "COMMIT");
-  done_ = true;
-}
-
-static_assert(std::endian::native == std::endian::little, "blob packing assumes little-endian");
-
-void backup_database(Connection& source, const std::string& dest_path) {
-  Connection dest(dest_path);
+void backup_database(SqliteConnection& source, const std::string& dest_path) {
+  SqliteConnection dest(dest_path);
   sqlite3_backup* b = sqlite3_backup_init(dest.raw(), "main", source.raw(), "main");
   if (!b) fail(dest.raw(), sqlite3_errcode(dest.raw()), "backup to '" + dest_path + "'");
   const int rc = sqlite3_backup_step(b, -1);
   sqlite3_backup_finish(b);
   if (rc != SQLITE_DONE) fail(dest.raw(), rc, "backup to '" + dest_path + "'");
-}
-
-std::vector<unsigned char> pack_doubles(const std::vector<double>& v) {
-  std::vector<unsigned char> out(v.size() * sizeof(double));
-  if (!v.empty()) std::memcpy(out.data(), v.data(), out.size());
-  return out;
-}
-
-std::vector<double> unpack_doubles(const std::vector<unsigned char>& b) {
-  std::vector<double> out(b.size() / sizeof(double));
-  if (!out.empty()) std::memcpy(out.data(), b.data(), out.size() * sizeof(double));
-  return out;
 }
 
 }  // namespace asr::storage

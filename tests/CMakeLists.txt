@@ -33,6 +33,8 @@ catch_discover_tests(unit_engine TEST_PREFIX "unit_engine: " EXTRA_ARGS -w NoTes
 
 add_executable(unit_storage
   support/temp_dir.cpp
+  support/command.cpp
+  support/test_database.cpp
   unit/storage/test_database.cpp
   unit/storage/test_stores.cpp
   unit/storage/test_import.cpp

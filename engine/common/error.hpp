@@ -65,14 +65,25 @@ class Unavailable : public Error {
   using Error::Error;
 };
 
-// The database failed (I/O, corruption, constraint outside the caller's control).
+// The database failed (I/O, corruption, constraint outside the caller's control). `kind` is
+// what the server answers by (507, 503, 500); the code is the backend's own (an SQLite result
+// code; 0 for PostgreSQL, whose SQLSTATE is in the message).
 class StorageError : public Error {
  public:
-  StorageError(int sqlite_code, const std::string& what) : Error(what), code_(sqlite_code) {}
+  enum class Kind { Other, Full, Busy };
+  StorageError(int sqlite_code, const std::string& what)
+      : Error(what), code_(sqlite_code), kind_(kind_of_sqlite(sqlite_code)) {}
+  StorageError(Kind kind, const std::string& what) : Error(what), code_(0), kind_(kind) {}
   int sqlite_code() const { return code_; }
+  Kind kind() const { return kind_; }
 
  private:
+  // SQLITE_FULL (13) is a full disk; SQLITE_BUSY (5) a lock held too long.
+  static Kind kind_of_sqlite(int code) {
+    return (code & 0xff) == 13 ? Kind::Full : (code & 0xff) == 5 ? Kind::Busy : Kind::Other;
+  }
   int code_;
+  Kind kind_;
 };
 
 // Long work was asked to stop (its std::stop_token): a deadline passed, the client left, or the

@@ -16,10 +16,11 @@
 namespace asr::server {
 
 namespace {
-std::string prepare_import_dir(const std::string& db_path) {
+std::string prepare_import_dir(const storage::Database& db) {
   namespace fs = std::filesystem;
+  const std::string& db_path = db.path();
   const fs::path dir =
-      db_path == ":memory:" || db_path.empty()
+      db_path == ":memory:" || db_path.empty() || db.dialect() != storage::Dialect::Sqlite
           ? fs::temp_directory_path() / ("asr-imports-" + std::to_string(::getpid()))
           : fs::path(db_path + ".imports");
   std::error_code ec;
@@ -59,7 +60,7 @@ App::App(storage::Database& db, AppOptions options)
             }
           },
           JobOptions{options_.max_queued_jobs}) {
-  import_dir_ = prepare_import_dir(db_.path());
+  import_dir_ = prepare_import_dir(db_);
   register_system_routes(*this);
   register_catalog_routes(*this);
   register_import_routes(*this);

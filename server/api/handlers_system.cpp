@@ -61,16 +61,6 @@ void http_metrics(std::ostream& o, const HttpServer::Counters& c) {
          c.queue_seconds_max);
 }
 
-std::uintmax_t database_bytes(const std::string& path) {
-  std::error_code ec;
-  std::uintmax_t bytes = 0;
-  for (const char* suffix : {"", "-wal", "-shm"}) {
-    const auto size = std::filesystem::file_size(path + suffix, ec);
-    if (!ec) bytes += size;
-  }
-  return bytes;
-}
-
 // Linux /proc: resident memory, open descriptors, CPU time.
 void process_metrics(std::ostream& o) {
   std::ifstream statm("/proc/self/statm");
@@ -103,8 +93,9 @@ std::string service_metrics(App& app) {
   std::ostringstream o;
   session_metrics(o, app);
   if (app.http_counters()) http_metrics(o, app.http_counters()());
-  metric(o, "asr_database_bytes", "gauge", "Size of the SQLite database files.",
-         database_bytes(app.db().path()));
+  metric(o, "asr_database_bytes", "gauge",
+         "Size of the database (the SQLite files, or the PostgreSQL database).",
+         app.db().size_bytes());
   o << "# HELP asr_build_info The server's version.\n# TYPE asr_build_info gauge\n"
     << "asr_build_info{version=\"0.1.0\"} 1\n";
   process_metrics(o);

@@ -16,6 +16,9 @@ namespace asr::server {
 namespace {
 
 constexpr const char* kVersion = "asr-server 0.1.0";
+constexpr const char* kDbHelp =
+    "the database: a SQLite file (created if missing), or postgresql://user@host:port/dbname "
+    "for servers that share one PostgreSQL database";
 
 struct CommandInfo {
   const char* name;
@@ -105,7 +108,7 @@ CLI::Option* flag(CLI::App& app, const std::string& name, bool& value, const std
 // ---- the commands' options ----
 
 void add_serve_network(CLI::App& app, ServeConfig& c) {
-  option(app, "--db", c.db, "the SQLite database file", "ASR_DB")->type_name("PATH");
+  option(app, "--db", c.db, kDbHelp, "ASR_DB")->type_name("PATH|URL");
   option(app, "--host", c.host, "the address to listen on", "ASR_HOST")->type_name("HOST");
   int_option(app, "--port", c.port, 0, 65535, "ASR_PORT", "the port (0: any free port)");
   int_option(app, "--io-threads", c.io_threads, 1, 256, "ASR_IO_THREADS",
@@ -192,7 +195,7 @@ void add_serve(CLI::App& app, ServeConfig& c) {
 }
 
 void add_import(CLI::App& app, ImportConfig& c) {
-  option(app, "--db", c.db, "the SQLite database file", "ASR_DB")->type_name("PATH");
+  option(app, "--db", c.db, kDbHelp, "ASR_DB")->type_name("PATH|URL");
   app.add_flag("--replace", c.replace, "replace categories already present (default: skip them)");
   option(app, "--environment", c.environment,
          "the environment a world file fills (default: its "
@@ -209,7 +212,7 @@ void add_import(CLI::App& app, ImportConfig& c) {
 }
 
 void add_seed(CLI::App& app, SeedConfig& c) {
-  option(app, "--db", c.db, "the SQLite database file", "ASR_DB")->type_name("PATH");
+  option(app, "--db", c.db, kDbHelp, "ASR_DB")->type_name("PATH|URL");
   app.add_flag("--force", c.force, "import even if the database holds scene categories");
   app.add_option("MANIFEST", c.manifest,
                  "one import per line: [--environment NAME] [--offset X,Y,Z] [--replace] FILE...")
@@ -254,7 +257,7 @@ void add_sim_robot(CLI::App& app, SimRobotConfig& c) {
   option(app, "--environment", c.environment, "the environment of the database to simulate")
       ->type_name("NAME")
       ->required();
-  option(app, "--db", c.db, "the SQLite database file", "ASR_DB")->type_name("PATH");
+  option(app, "--db", c.db, kDbHelp, "ASR_DB")->type_name("PATH|URL");
   option(app, "--host", c.host, "the address to listen on")->type_name("HOST");
   int_option(app, "--port", c.port, 0, 65535, "", "the port (0: any free port)");
   option(app, "--start", c.start, "the robot's start in metres and radians")

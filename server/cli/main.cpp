@@ -29,6 +29,7 @@
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/seed.hpp"
+#include "storage/postgres.hpp"
 
 namespace {
 
@@ -229,7 +230,7 @@ asr::robot_adapters::DetectorModel sim_detector(const asr::server::SimRobotConfi
 
 // A command that only reads the database never creates one: a missing file is named.
 bool database_exists(const std::string& command, const std::string& path) {
-  if (std::filesystem::exists(path)) return true;
+  if (asr::storage::is_postgres_url(path) || std::filesystem::exists(path)) return true;
   std::cerr << "asr-server " << command << ": no database at " << path
             << " (--db or ASR_DB names it; `asr-server import` or `make run` creates one)"
             << std::endl;
@@ -255,7 +256,7 @@ int sim_robot(const asr::server::SimRobotConfig& cfg) {
   try {
     made = std::make_unique<asr::server::SimRobotService>(db, o);
   } catch (const asr::InvalidArgument& e) {
-    std::cerr << "asr-server sim-robot: " << e.what() << " (database " << cfg.db << ")"
+    std::cerr << "asr-server sim-robot: " << e.what() << " (database " << db.display_name() << ")"
               << std::endl;
     return 2;
   }
@@ -314,19 +315,20 @@ int seed(const asr::server::SeedConfig& cfg) {
     return 1;
   }
   asr::storage::SeedResult r;
+  const std::string db = asr::storage::redact_url(cfg.db);
   try {
     r = asr::storage::seed_database(cfg.db, steps, cfg.force);
   } catch (const asr::Error& e) {
-    std::cerr << "seed: failed, " << cfg.db << " is unchanged: " << e.what() << std::endl;
+    std::cerr << "seed: failed, " << db << " is unchanged: " << e.what() << std::endl;
     return 1;
   }
   if (r.outcome == asr::storage::SeedOutcome::AlreadySeeded) {
-    std::cout << "seed: " << cfg.db << " already holds " << r.categories_before
+    std::cout << "seed: " << db << " already holds " << r.categories_before
               << " scene categories; nothing imported (--force imports anyway)" << std::endl;
     return 0;
   }
   for (const auto& [path, report] : r.reports) print_report(path, report);
-  std::cout << "seed: " << cfg.db << " seeded from " << cfg.manifest << std::endl;
+  std::cout << "seed: " << db << " seeded from " << cfg.manifest << std::endl;
   return 0;
 }
 

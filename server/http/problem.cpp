@@ -123,10 +123,10 @@ HttpResponse problem_from_current_exception(const std::string& instance) {
   } catch (const Conflict& e) {
     return problem(409, e.what(), "", instance);
   } catch (const StorageError& e) {
-    // SQLITE_FULL (13) is the disk being full; SQLITE_BUSY (5) a lock held too long.
-    const int primary = e.sqlite_code() & 0xff;
-    if (primary == 13) return problem(507, "the database is full", "", instance);
-    if (primary == 5) return problem(503, "the database is busy; retry", "", instance);
+    if (e.kind() == StorageError::Kind::Full)
+      return problem(507, "the database is full", "", instance);
+    if (e.kind() == StorageError::Kind::Busy)
+      return problem(503, "the database is busy; retry", "", instance);
     std::cerr << "asr-server: storage error: " << e.what() << std::endl;
     return problem(500, "storage error", "", instance);
   } catch (const std::exception& e) {

@@ -9,7 +9,7 @@
 
 #include "engine/ism/recognizer.hpp"
 #include "engine/prediction/pose_predictor.hpp"
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::server {
 

@@ -9,7 +9,7 @@
 #include "engine/nbv/planner.hpp"
 #include "engine/scene/environment.hpp"
 #include "engine/scene/object_type.hpp"
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::server {
 

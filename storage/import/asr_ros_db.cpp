@@ -12,6 +12,7 @@
 #include "storage/import/importers.hpp"
 #include "storage/model_store.hpp"
 #include "storage/scene_store.hpp"
+#include "storage/sqlite.hpp"
 
 namespace asr::storage {
 
@@ -54,7 +55,7 @@ class RowPacer {
   std::size_t rows_ = 0;
 };
 
-std::vector<Recording> read_recordings(Connection& src, bool legacy, RowPacer& pace) {
+std::vector<Recording> read_recordings(SqliteConnection& src, bool legacy, RowPacer& pace) {
   std::vector<Recording> out;
   std::map<std::int64_t, std::size_t> pattern_index;
   {
@@ -110,7 +111,7 @@ std::vector<Recording> read_recordings(Connection& src, bool legacy, RowPacer& p
 }
 
 // All ISM trees of the database, keyed by root name.
-std::map<std::string, ism::IsmTree> read_models(Connection& src, RowPacer& pace) {
+std::map<std::string, ism::IsmTree> read_models(SqliteConnection& src, RowPacer& pace) {
   if (!src.table_exists("model_patterns") || !src.table_exists("model_votes") ||
       !src.table_exists("model_objects")) {
     return {};
@@ -218,9 +219,9 @@ std::string what_sqlite_said(const StorageError& e) {
 
 ImportReport import_asr_ros_database(Connection& target, const std::string& source_path,
                                      const ImportOptions& options) {
-  std::unique_ptr<Connection> src;
+  std::unique_ptr<SqliteConnection> src;
   try {
-    src = std::make_unique<Connection>(source_path, Connection::Mode::Immutable);
+    src = std::make_unique<SqliteConnection>(source_path, SqliteConnection::Mode::Immutable);
     src->harden_for_untrusted_file(options.stop);
     src->exec("SELECT COUNT(*) FROM sqlite_master");
   } catch (const StorageError& e) {

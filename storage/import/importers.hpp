@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "engine/scene/environment.hpp"
-#include "storage/sqlite.hpp"
+#include "storage/connection.hpp"
 
 namespace asr::storage {
 

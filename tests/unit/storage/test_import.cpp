@@ -12,7 +12,9 @@
 #include "storage/model_store.hpp"
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
+#include "storage/sqlite.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/test_database.hpp"
 
 using namespace asr;
 using namespace asr::storage;
@@ -29,7 +31,7 @@ long long count(Connection& c, const std::string& table) {
 }
 
 long long source_count(const std::string& file, const std::string& sql) {
-  Connection src(file, Connection::Mode::Immutable);
+  SqliteConnection src(file, SqliteConnection::Mode::Immutable);
   auto st = src.prepare(sql);
   REQUIRE(st.step());
   return st.column_int(0);
@@ -38,8 +40,8 @@ long long source_count(const std::string& file, const std::string& sql) {
 }  // namespace
 
 TEST_CASE("story_1.sqlite imports with the documented counts", "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const auto r = import_asr_ros_database(*c, asr_ros_data("recordings/story_1.sqlite"), {});
   CHECK(r.kind == "asr_ros_database");
@@ -71,8 +73,8 @@ TEST_CASE("story_1.sqlite imports with the documented counts", "[import]") {
 }
 
 TEST_CASE("breakfast_merge.sqlite imports observation for observation", "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const std::string file = asr_ros_data("recordings/breakfast_merge.sqlite");
   const auto r = import_asr_ros_database(*c, file, {});
@@ -82,7 +84,7 @@ TEST_CASE("breakfast_merge.sqlite imports observation for observation", "[import
   CHECK(r.votes == 180);
   CHECK(r.isms == 2);
   // The first observation of the first set equals the source row (quaternion normalized).
-  Connection src(file, Connection::Mode::Immutable);
+  SqliteConnection src(file, SqliteConnection::Mode::Immutable);
   auto st = src.prepare(
       "SELECT o.type, o.observedId, p.px, p.py, p.pz, p.qw, p.qx, p.qy, p.qz FROM recorded_poses p "
       "JOIN recorded_objects o ON o.id = p.objectId JOIN recorded_sets s ON s.id = p.setId "
@@ -123,8 +125,8 @@ TEST_CASE("legacy databases import with the source's counts", "[import]") {
 }
 
 TEST_CASE("levels.sqlite is an 18-object, 17-level chain", "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   import_asr_ros_database(*c, asr_ros_data("recordings/legacy/levels.sqlite"), {});
   const auto model = load_model(*c, "pattern0");
@@ -137,8 +139,8 @@ TEST_CASE("levels.sqlite is an 18-object, 17-level chain", "[import]") {
 
 TEST_CASE("re-importing skips present categories, replace rebuilds without duplicates",
           "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const std::string file = asr_ros_data("recordings/breakfast_merge.sqlite");
   import_asr_ros_database(*c, file, {});
@@ -157,8 +159,8 @@ TEST_CASE("re-importing skips present categories, replace rebuilds without dupli
 }
 
 TEST_CASE("office2016 has recordings only", "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const auto r = import_asr_ros_database(*c, asr_ros_data("recordings/office2016.sqlite"), {});
   CHECK(r.categories == std::vector<std::string>{"office2016"});
@@ -168,8 +170,8 @@ TEST_CASE("office2016 has recordings only", "[import]") {
 }
 
 TEST_CASE("corrupt, truncated and foreign files are rejected and store nothing", "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const std::string story = slurp(asr_ros_data("recordings/story_1.sqlite"));
   const std::vector<std::pair<std::string, std::string>> cases = {
@@ -188,7 +190,7 @@ TEST_CASE("corrupt, truncated and foreign files are rejected and store nothing",
   }
   // A valid SQLite file without the asr-ros tables.
   {
-    Connection other(dir.file("other.sqlite"));
+    SqliteConnection other(dir.file("other.sqlite"));
     other.exec("CREATE TABLE foo(x)");
   }
   CHECK_THROWS_AS(import_asr_ros_database(*c, dir.file("other.sqlite"), {}), InvalidArgument);
@@ -198,8 +200,8 @@ TEST_CASE("corrupt, truncated and foreign files are rejected and store nothing",
 }
 
 TEST_CASE("world files become environment object placements", "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const std::string xml = slurp(asr_ros_data("worlds/story_1.xml"));
   std::size_t objects = 0;
@@ -239,8 +241,8 @@ TEST_CASE("euler world angles are degrees composed X*Y*Z", "[import]") {
 }
 
 TEST_CASE("bounding boxes and lines of sight become object types", "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const auto r =
       import_bounding_boxes_xml(*c, slurp(asr_ros_data("worlds/bounding_box_corners.xml")));
@@ -318,8 +320,8 @@ TEST_CASE("the lab map loads with ROS conventions", "[import]") {
   const int expected = p > 0.65 ? 100 : (p < 0.196 ? 0 : -1);
   CHECK(g.cells[499u * 500u] == expected);
 
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   import_ros_map(*c, yaml, "lab");
   import_world_xml(*c, slurp(asr_ros_data("worlds/story_1.xml")), "lab");
@@ -402,8 +404,8 @@ TEST_CASE("regression: a P2 map with non-numeric or too large samples is a clean
 
 TEST_CASE("an import stops when asked and stores nothing, categories per import are capped",
           "[import]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const std::string file = asr_ros_data("recordings/breakfast_merge.sqlite");
   std::stop_source stop;
@@ -416,7 +418,7 @@ TEST_CASE("an import stops when asked and stores nothing, categories per import 
   const std::string many = dir.file("many.sqlite");
   std::filesystem::copy_file(file, many);
   {
-    Connection w(many);
+    SqliteConnection w(many);
     for (std::size_t i = 0; i <= kMaxCategoriesPerImport; ++i)
       w.exec("INSERT INTO recorded_patterns (name) VALUES ('extra_" + std::to_string(i) + "')");
   }

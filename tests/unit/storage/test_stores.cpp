@@ -7,6 +7,7 @@
 #include "storage/object_type_store.hpp"
 #include "storage/scene_store.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/test_database.hpp"
 
 using namespace asr;
 using namespace asr::storage;
@@ -25,8 +26,8 @@ scene::ObjectObservation obs(const std::string& type, double x, double angle) {
 }  // namespace
 
 TEST_CASE("object types round-trip, defaults stay defaults", "[storage]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   scene::ObjectTypeInfo cup;
   cup.type = "Cup";
@@ -56,8 +57,8 @@ TEST_CASE("object types round-trip, defaults stay defaults", "[storage]") {
 }
 
 TEST_CASE("categories and demonstrations keep snapshot order and every field", "[storage]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const auto cat = create_category(*c, "setting", "a table");
   CHECK_THROWS_AS(create_category(*c, "setting", ""), Conflict);
@@ -98,8 +99,8 @@ TEST_CASE("categories and demonstrations keep snapshot order and every field", "
 }
 
 TEST_CASE("models round-trip vote for vote", "[storage]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   const auto cat = create_category(*c, "scene", "");
   ism::IsmTree t;
@@ -143,8 +144,8 @@ TEST_CASE("models round-trip vote for vote", "[storage]") {
 }
 
 TEST_CASE("environments round-trip and replace", "[storage]") {
-  test::TempDir dir;
-  Database db(dir.file("asr.sqlite"));
+  ASR_FOR_EACH_BACKEND(dir, location);
+  Database db(location);
   auto c = db.acquire();
   scene::Environment env;
   env.name = "lab";
