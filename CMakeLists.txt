@@ -155,6 +155,7 @@ add_library(asr_server_lib STATIC
   server/service/recognizer_cache.cpp
   server/service/session_executor.cpp
   server/service/session_manager.cpp
+  server/service/session_fleet.cpp
   server/service/session_types.cpp
   server/service/job_manager.cpp
   server/service/sim_world.cpp

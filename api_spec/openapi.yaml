@@ -1546,11 +1546,13 @@ paths:
       tags: [sessions]
       operationId: deleteSession
       summary: Stop and delete a session with its events
-      description: 'Stops the session between steps and deletes it with its events and robot answers.'
+      description: 'Stops the session between steps and deletes it with its events and robot answers. Servers sharing one database: a session another server is running is not deleted (409); cancel it first.'
       parameters:
         - $ref: '#/components/parameters/IfMatch'
         - $ref: '#/components/parameters/RequestId'
       responses:
+        '409':
+          $ref: '#/components/responses/Conflict'
         '408':
           $ref: '#/components/responses/RequestTimeout'
         '431':
@@ -1615,7 +1617,7 @@ paths:
       tags: [sessions]
       operationId: runSession
       summary: Run the session to its outcome in the background
-      description: 'Runs the session to its outcome on the session executor; a suspended session (robot failure) is resumed. Follow it with GET or the events.'
+      description: 'Runs the session to its outcome on the session executor; a suspended session (robot failure) is resumed. Follow it with GET or the events. Servers sharing one database: any of them takes the request; a session another server is running already answers as it stands (running), and a run whose server stopped is taken over by another one within a lease (--session-lease-seconds).'
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -1655,7 +1657,7 @@ paths:
       tags: [sessions]
       operationId: cancelSession
       summary: Stop a session (outcome aborted, reason cancelled)
-      description: 'Stops the robot and ends the session as aborted (reason cancelled).'
+      description: 'Stops the robot and ends the session as aborted (reason cancelled). Servers sharing one database: a session another server is running is cancelled by that server when it next looks for cancels (within a second); the answer shows it as it stands until then.'
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:

@@ -199,12 +199,21 @@ CREATE TABLE jobs (
 CREATE INDEX jobs_by_state ON jobs(state, created_at);
 )SQL";
 
+// Version 8: which server runs a session (servers sharing one database): the owner's instance
+// id and when its lease expires unless renewed, and a cancel another server asked for.
+constexpr const char* kSchemaV8 = R"SQL(
+ALTER TABLE sessions ADD COLUMN owner TEXT NOT NULL DEFAULT '';
+ALTER TABLE sessions ADD COLUMN lease_expires_at TEXT NOT NULL DEFAULT '';
+ALTER TABLE sessions ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0;
+)SQL";
+
 struct Migration {
   int version;
   const char* sql;
 };
-constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4},
-                                     {5, kSchemaV5}, {6, kSchemaV6}, {7, kSchemaV7}};
+constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3},
+                                     {4, kSchemaV4}, {5, kSchemaV5}, {6, kSchemaV6},
+                                     {7, kSchemaV7}, {8, kSchemaV8}};
 
 }  // namespace
 

@@ -15,7 +15,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 7;
+constexpr int kSchemaVersion = 8;
 
 class Database {
  public:

@@ -1,6 +1,7 @@
 #include "storage/postgres.hpp"
 
 #include <libpq-fe.h>
+#include <poll.h>
 
 #include <charconv>
 #include <memory>
@@ -236,6 +237,30 @@ void PostgresConnection::begin(TransactionKind kind) {
   } else {
     exec("BEGIN ISOLATION LEVEL REPEATABLE READ");
   }
+}
+
+void PostgresConnection::listen(const std::string& channel) {
+  exec("LISTEN " + channel);
+}
+
+std::vector<std::string> PostgresConnection::wait_for_notifications(int timeout_ms) {
+  std::vector<std::string> out;
+  auto drain = [&] {
+    while (PGnotify* n = PQnotifies(conn_)) {
+      out.emplace_back(n->extra ? n->extra : "");
+      PQfreemem(n);
+    }
+  };
+  drain();
+  if (!out.empty()) return out;
+  pollfd fd{PQsocket(conn_), POLLIN, 0};
+  if (fd.fd < 0) throw StorageError(StorageError::Kind::Busy, "the database connection is lost");
+  if (::poll(&fd, 1, timeout_ms) > 0 && PQconsumeInput(conn_) == 0) {
+    throw StorageError(StorageError::Kind::Busy,
+                       std::string("the database connection is lost: ") + PQerrorMessage(conn_));
+  }
+  drain();
+  return out;
 }
 
 bool PostgresConnection::broken() const {

@@ -7,6 +7,7 @@
 // lock timeouts, serialisation failures and a lost server Busy (503: retry).
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "storage/connection.hpp"
 
@@ -37,6 +38,11 @@ class PostgresConnection final : public Connection {
   bool in_transaction() const override;
   void begin(TransactionKind kind) override;
   bool broken() const override;
+
+  // LISTEN on `channel`; then wait_for_notifications returns the payloads sent to it (at most
+  // `timeout` of waiting; none when it passed). Throws StorageError when the server is lost.
+  void listen(const std::string& channel);
+  std::vector<std::string> wait_for_notifications(int timeout_ms);
 
   pg_conn* raw() { return conn_; }
   void set_changes(int n) { changes_ = n; }

@@ -93,8 +93,10 @@ asr_http_test_binary(integration_http integration
   integration/test_streaming.cpp
   integration/test_reliability.cpp
   integration/test_auth.cpp
+  integration/test_fleet.cpp
   support/robot_support.cpp
   support/stream_client.cpp
+  support/test_database.cpp
 )
 
 # Engine components on the real asr-ros data (loaded through storage).

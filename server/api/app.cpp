@@ -200,7 +200,8 @@ std::optional<HttpResponse> App::failed_precondition(const HttpRequest& req) {
 }
 
 // The first answer again for a repeated Idempotency-Key; another request under the same key is
-// a 422, the same key while its first request runs a 409.
+// a 422, the same key while its first request runs a 409 — on every server sharing the
+// database: the key is claimed there before the request runs.
 HttpResponse App::idempotent(const HttpRequest& req, std::string* label) {
   const std::string key = req.header("idempotency-key");
   if (key.size() > 200)
@@ -208,37 +209,24 @@ HttpResponse App::idempotent(const HttpRequest& req, std::string* label) {
                    req.path);
   const std::string route = req.method + " " + req.path;
   const std::string fingerprint = request_fingerprint(req);
-  const std::string slot = route + "\n" + key;
-  {
-    std::lock_guard lock(idempotency_mutex_);
-    if (!idempotency_in_progress_.insert(slot).second)
-      return problem(409, "a request with this Idempotency-Key is still in progress",
-                     "Idempotency-Key", req.path);
+  if (auto replayed = claim_idempotency_key(req, route, key, fingerprint)) {
+    *label = req.path;  // the pattern: these routes have no parameters
+    return *replayed;
   }
-  struct Release {
-    App& app;
-    const std::string& slot;
+  struct Release {  // the claim, unless an answer replaced it
+    storage::Database& db;
+    const std::string &route, &key;
+    bool stored = false;
     ~Release() {
-      std::lock_guard lock(app.idempotency_mutex_);
-      app.idempotency_in_progress_.erase(slot);
+      if (stored) return;
+      try {
+        auto c = db.acquire();
+        storage::release_key(*c, route, key);
+      } catch (const std::exception&) {
+        // It goes stale and is claimed again later.
+      }
     }
-  } release{*this, slot};
-  {
-    auto c = db_.acquire();
-    if (auto a = storage::get_stored_answer(*c, route, key)) {
-      *label = req.path;  // the pattern: these routes have no parameters
-      if (a->request_hash != fingerprint)
-        return problem(422, "this Idempotency-Key was used for another request", "Idempotency-Key",
-                       req.path);
-      HttpResponse r;
-      r.status = a->status;
-      r.content_type = a->content_type;
-      r.body = a->body;
-      if (!a->location.empty()) r.headers.emplace_back("Location", a->location);
-      r.headers.emplace_back("Idempotent-Replayed", "true");
-      return r;
-    }
-  }
+  } release{db_, route, key};
   HttpResponse res = dispatch(router_, req, label);
   if (res.status >= 200 && res.status < 300) {
     std::string location;
@@ -248,8 +236,38 @@ HttpResponse App::idempotent(const HttpRequest& req, std::string* label) {
     auto c = db_.acquire();
     storage::store_answer(*c, route, key,
                           {fingerprint, res.status, res.content_type, location, res.body});
+    release.stored = true;
   }
   return res;
+}
+
+// The stored answer to replay (or the 409/422 refusal) for `key`, else nullopt with the key
+// claimed for this request.
+std::optional<HttpResponse> App::claim_idempotency_key(const HttpRequest& req,
+                                                       const std::string& route,
+                                                       const std::string& key,
+                                                       const std::string& fingerprint) {
+  constexpr double kStaleClaimSeconds = 600;  // a claim its server never ended
+  auto c = db_.acquire();
+  storage::Transaction tx(*c);
+  if (storage::claim_key(*c, route, key, fingerprint, kStaleClaimSeconds)) {
+    tx.commit();
+    return std::nullopt;
+  }
+  const auto a = storage::get_stored_answer(*c, route, key);
+  if (!a || a->status == 0)
+    return problem(409, "a request with this Idempotency-Key is still in progress",
+                   "Idempotency-Key", req.path);
+  if (a->request_hash != fingerprint)
+    return problem(422, "this Idempotency-Key was used for another request", "Idempotency-Key",
+                   req.path);
+  HttpResponse r;
+  r.status = a->status;
+  r.content_type = a->content_type;
+  r.body = a->body;
+  if (!a->location.empty()) r.headers.emplace_back("Location", a->location);
+  r.headers.emplace_back("Idempotent-Replayed", "true");
+  return r;
 }
 
 // Headers every answer gets: ETag (and 304 for a matching If-None-Match) on GETs, CORS, the

@@ -89,13 +89,15 @@ class App {
   HttpResponse conditional(const HttpRequest& req, std::string* label);
   std::optional<HttpResponse> failed_precondition(const HttpRequest& req);
   HttpResponse idempotent(const HttpRequest& req, std::string* label);
+  std::optional<HttpResponse> claim_idempotency_key(const HttpRequest& req,
+                                                    const std::string& route,
+                                                    const std::string& key,
+                                                    const std::string& fingerprint);
   static bool creates_with_key(const HttpRequest& req);
   void decorate(const HttpRequest& req, const std::string& request_id, HttpResponse& res) const;
 
   storage::Database& db_;
   AppOptions options_;
-  std::mutex idempotency_mutex_;
-  std::set<std::string> idempotency_in_progress_;
   Router router_;
   StaticFiles web_;
   Metrics metrics_;

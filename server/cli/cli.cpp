@@ -151,6 +151,14 @@ void add_serve_work(CLI::App& app, ServeConfig& c) {
              "ASR_MAX_RUNNING_SESSIONS", "sessions running at once (429 beyond)");
   number_option(app, "--session-retention-days", c.session_retention_days, 0, 36500,
                 "ASR_SESSION_RETENTION_DAYS", "delete ended sessions older than this (0: keep)");
+  option(app, "--instance-id", c.instance_id,
+         "this server's name in the session leases of a shared (PostgreSQL) database "
+         "(default: host-pid-random)",
+         "ASR_INSTANCE_ID");
+  number_option(app, "--session-lease-seconds", c.session_lease_s, 0.5, 3600,
+                "ASR_SESSION_LEASE_SECONDS",
+                "shared database: a running session whose server has not renewed its lease for "
+                "this long is taken over by another server");
   app.add_flag_callback(
          "--no-resume", [&c] { c.resume = false; },
          "runs interrupted by a stop stay interrupted (default: they run on at start)")

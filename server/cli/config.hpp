@@ -33,6 +33,8 @@ struct ServeConfig {
   int max_sessions = 10000;
   int max_running_sessions = 64;
   double session_retention_days = 0;  // 0: keep ended sessions
+  std::string instance_id;            // "": host-pid-random (servers sharing a database)
+  double session_lease_s = 10;        // a running session's lease (servers sharing a database)
   std::string tokens_file;            // "ROLE NAME SHA256-HEX" lines
   std::string tokens;                 // "ROLE:TOKEN,..." (plain, hashed at start)
   bool metrics_need_token = false;

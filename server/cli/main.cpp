@@ -74,6 +74,7 @@ asr::server::AppOptions app_options(const asr::server::ServeConfig& cfg) {
   options.sessions.max_sessions = cfg.max_sessions;
   options.sessions.max_running_sessions = cfg.max_running_sessions;
   options.sessions.retention_days = cfg.session_retention_days;
+  options.sessions.fleet = {cfg.instance_id, cfg.session_lease_s};
   options.cors_origin = cfg.cors_origin;
   options.sse_heartbeat = std::chrono::milliseconds(cfg.sse_heartbeat_ms);
   options.max_event_streams = cfg.max_event_streams;

@@ -11,6 +11,7 @@
 #include "engine/common/error.hpp"
 #include "server/service/sim_world.hpp"
 #include "storage/object_type_store.hpp"
+#include "storage/postgres.hpp"
 #include "storage/scene_store.hpp"
 #include "storage/session_store.hpp"
 
@@ -62,6 +63,9 @@ void check_required_scenes(const search::SessionConfig& cfg,
 
 SessionManager::~SessionManager() {
   shutting_down_ = true;
+  { std::lock_guard lock(fleet_mutex_); }
+  fleet_wake_.notify_all();
+  for (auto& t : fleet_threads_) t.join();
   if (resumer_.joinable()) resumer_.join();  // it stops between sessions
   std::lock_guard lock(mutex_);
   for (auto& [id, s] : live_) {
@@ -277,7 +281,18 @@ void SessionManager::persist(LiveSession& s) {
   {
     auto c = db_.acquire();
     Transaction tx(*c);
+    if (leases_.shared()) {
+      // Written only while this server holds the lease: a server that lost it (another took the
+      // session over) stops here.
+      const auto lease = storage::session_lease(*c, s.id);
+      if (!lease || lease->owner != leases_.instance_id()) {
+        s.lease_lost = true;
+        s.stop_stepping();
+        return;
+      }
+    }
     storage::update_session(*c, row, rows, calls, s.persisted_calls);
+    storage::announce_session_change(*c, s.id);
     tx.commit();
   }
   s.persisted_events = ev.size();
@@ -353,8 +368,10 @@ void SessionManager::schedule(const std::shared_ptr<LiveSession>& s) {
       schedule(s);
       return;
     }
-    // A run the server's stop ended stays marked: the next start resumes it.
-    if (!s->one_step && !stop.stop_requested()) mark_run(*s, false);
+    // A run the server's stop ended stays marked: the next start (or another server sharing the
+    // database, at once: the lease is given back) resumes it.
+    if (!s->one_step && !stop.stop_requested() && !s->lease_lost) mark_run(*s, false);
+    if (!s->lease_lost) leases_.release(s->id);
     s->running = false;
     s->wake_waiters();
     notify(s->id);
@@ -373,6 +390,28 @@ void SessionManager::wait_for_step(LiveSession& s) {
 
 namespace {
 
+// A lease taken for a request, given back when it ends unless a run or step took it on.
+class LeaseGuard {
+ public:
+  LeaseGuard(SessionLeases& leases, std::string id) : leases_(leases), id_(std::move(id)) {}
+  ~LeaseGuard() {
+    if (kept_) return;
+    try {
+      leases_.release(id_);
+    } catch (const std::exception&) {
+      // It expires on its own.
+    }
+  }
+  LeaseGuard(const LeaseGuard&) = delete;
+  LeaseGuard& operator=(const LeaseGuard&) = delete;
+  void keep() { kept_ = true; }
+
+ private:
+  SessionLeases& leases_;
+  std::string id_;
+  bool kept_ = false;
+};
+
 // A stored session that is not in memory, as its row and record show it.
 SessionView stored_view(const storage::SessionRow& row, SessionState state) {
   SessionView v;
@@ -387,15 +426,21 @@ SessionView stored_view(const storage::SessionRow& row, SessionState state) {
 }  // namespace
 
 SessionView SessionManager::summary(const std::string& id) {
-  if (auto s = find_live(id)) return shown(*s);
+  if (auto s = find_live(id); s && (!leases_.shared() || s->running)) return shown(*s);
   std::optional<storage::SessionRow> row;
   {
     auto c = db_.acquire();
     row = storage::get_session(*c, id);
   }
   if (!row) throw NotFound("session", id);
-  if (auto record = codec_.read_record(*row); record && record->state)
-    return stored_view(*row, std::move(*record->state));
+  if (auto record = codec_.read_record(*row); record && record->state) {
+    SessionView v = stored_view(*row, std::move(*record->state));
+    if (v.interrupted && leases_.other_owner(id)) {  // another server runs it now
+      v.interrupted = false;
+      v.running = true;
+    }
+    return v;
+  }
   return shown(*load(id));  // stored before records: rebuilt once
 }
 
@@ -440,7 +485,9 @@ std::optional<SessionView> SessionManager::finished_record(const std::string& id
 
 SessionView SessionManager::step(const std::string& id) {
   if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
-  auto s = load(id);
+  claim_or_conflict(id, "is running on server");
+  LeaseGuard lease(leases_, id);
+  auto s = load_current(id);
   admit_run();
   {
     std::lock_guard lock(s->mutex);
@@ -454,6 +501,7 @@ SessionView SessionManager::step(const std::string& id) {
     s->one_step = true;
     s->running = true;
   }
+  lease.keep();  // the step's end gives it back
   schedule(s);
   wait_for_step(*s);
   return shown(*s);
@@ -461,7 +509,9 @@ SessionView SessionManager::step(const std::string& id) {
 
 SessionView SessionManager::run(const std::string& id) {
   if (finished_record(id)) throw Conflict("session '" + id + "' has finished");
-  auto s = load(id);
+  if (!leases_.claim(id)) return summary(id);  // another server runs it
+  LeaseGuard lease(leases_, id);
+  auto s = load_current(id);
   if (!s->running) admit_run();
   {
     std::lock_guard lock(s->mutex);
@@ -471,6 +521,7 @@ SessionView SessionManager::run(const std::string& id) {
     }
     if (s->session->state() == search::State::Finished)
       throw Conflict("session '" + id + "' has finished");
+    lease.keep();  // the run's end gives it back
     if (s->running.exchange(true)) return view(*s);
     s->one_step = false;
     mark_run(*s, true);
@@ -481,16 +532,24 @@ SessionView SessionManager::run(const std::string& id) {
 
 SessionView SessionManager::cancel(const std::string& id) {
   if (auto record = finished_record(id)) return *record;  // nothing to cancel
-  auto s = load(id);
+  if (!leases_.claim(id)) {  // its server cancels it at its next heartbeat
+    leases_.request_cancel(id);
+    return summary(id);
+  }
+  LeaseGuard lease(leases_, id);
+  auto s = load_current(id);
   s->stop_stepping();
   s->port().stop();  // the robot stops; a call in progress returns
   std::lock_guard lock(s->mutex);
   s->session->cancel("cancelled");
   persist(*s);
+  if (s->running) lease.keep();  // the run's end gives it back
   return view(*s);
 }
 
 void SessionManager::remove(const std::string& id) {
+  if (const auto owner = leases_.other_owner(id))
+    throw Conflict("session '" + id + "' is running on server '" + *owner + "'; cancel it first");
   std::shared_ptr<LiveSession> s;
   {
     std::lock_guard lock(mutex_);
@@ -520,6 +579,9 @@ void SessionManager::remove(const std::string& id) {
 
 bool SessionManager::robot_result(const std::string& id, const std::string& command,
                                   const nlohmann::json& result) {
+  if (const auto owner = leases_.other_owner(id))
+    throw Conflict("session '" + id + "' runs on server '" + *owner +
+                   "'; its robot results go to that server");
   auto s = load(id);
   if (!s->robot.commands)
     throw Conflict("session '" + id + "' drives its robot itself (adapter '" +
@@ -558,7 +620,9 @@ int SessionManager::migrate_records() {
 // resumption is due). Checked before its events are read, so that an event persisted meanwhile
 // is still read.
 bool SessionManager::will_add_events(const std::string& id) {
-  if (auto s = find_live(id)) {
+  auto s = find_live(id);
+  if (leases_.shared() && (!s || !s->running)) return leases_.runs_somewhere(id);
+  if (s) {
     std::unique_lock lock(s->mutex, std::try_to_lock);  // a step in progress: more to come
     return !lock.owns_lock() || s->running ||
            (!s->stop && s->session->state() != search::State::Finished && !s->session->suspended());
@@ -585,7 +649,11 @@ SessionManager::StreamPage SessionManager::stream_events(const std::string& id, 
   StreamPage page;
   page.events = std::move(hit.events);
   const int want = limit - static_cast<int>(page.events.size());
-  if (hit.through_last || want == 0) {
+  // The cache is kept up to the last event only by the server that persists them: for a session
+  // another server may step, the database has the last word.
+  const auto live = find_live(id);
+  const bool persisted_here = !leases_.shared() || (live && live->running);
+  if ((hit.through_last && persisted_here) || want == 0) {
     page.finished = done && want > 0;
     return page;
   }
@@ -629,6 +697,12 @@ void SessionManager::notify(const std::string& id) {
 }
 
 void SessionManager::resume_interrupted() {
+  if (leases_.shared()) {
+    fleet_threads_.emplace_back([this] { heartbeat_loop(); });
+    fleet_threads_.emplace_back([this] { takeover_loop(); });
+    fleet_threads_.emplace_back([this] { listen_loop(); });
+    return;
+  }
   std::vector<std::string> ids;
   {
     auto c = db_.acquire();
@@ -663,6 +737,99 @@ void SessionManager::resume_interrupted() {
       notify(id);
     }
   });
+}
+
+std::shared_ptr<LiveSession> SessionManager::load_current(const std::string& id) {
+  if (auto s = find_live(id); s && leases_.shared() && !s->running) {
+    std::optional<storage::SessionRow> row;
+    {
+      auto c = db_.acquire();
+      row = storage::get_session(*c, id);
+    }
+    std::unique_lock lock(s->mutex, std::try_to_lock);
+    const bool behind =
+        !row || !lock.owns_lock() || row->steps != s->session->steps() ||
+        row->outcome.has_value() != (s->session->outcome() != search::Outcome::None);
+    if (behind || s->lease_lost) {
+      std::lock_guard l(mutex_);
+      live_.erase(id);
+    }
+  }
+  return load(id);
+}
+
+void SessionManager::claim_or_conflict(const std::string& id, const char* what) {
+  if (leases_.claim(id)) return;
+  const auto owner = leases_.other_owner(id);
+  throw Conflict("session '" + id + "' " + what + " '" + owner.value_or("?") + "'");
+}
+
+void SessionManager::sleep_fleet(double seconds) {
+  std::unique_lock lock(fleet_mutex_);
+  fleet_wake_.wait_for(lock, std::chrono::duration<double>(seconds),
+                       [this] { return shutting_down_.load(); });
+}
+
+// Every third of a lease: this server's leases renewed; a run whose lease another server took
+// (this one was paused or cut off for longer than a lease) stops writing.
+void SessionManager::heartbeat_loop() {
+  while (!shutting_down_) {
+    try {
+      const auto held = leases_.renew();
+      std::lock_guard lock(mutex_);
+      for (auto& [id, s] : live_) {
+        if (s->running && std::find(held.begin(), held.end(), id) == held.end()) {
+          s->lease_lost = true;
+          s->stop_stepping();
+        }
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "asr-server: lease heartbeat failed: " << e.what() << std::endl;
+    }
+    sleep_fleet(leases_.lease_seconds() / 3);
+  }
+}
+
+// Every second (half a lease if that is shorter): the cancels other servers asked for, then the
+// runs whose server stopped renewing their leases (or gave them back when it stopped), resumed
+// here. A cheap query: a run given back by a server's SIGTERM moves within about a second.
+void SessionManager::takeover_loop() {
+  while (!shutting_down_) {
+    try {
+      for (const auto& id : leases_.cancel_requests()) cancel(id);
+      for (const auto& id : leases_.take_orphans(4)) {
+        if (shutting_down_) break;
+        std::cerr << "asr-server: taking over session " << id << std::endl;
+        try {
+          run(id);
+        } catch (const std::exception& e) {
+          leases_.release(id);
+          std::cerr << "asr-server: cannot take over session " << id << ": " << e.what()
+                    << std::endl;
+        }
+        notify(id);
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "asr-server: session takeover failed: " << e.what() << std::endl;
+    }
+    sleep_fleet(std::min(1.0, leases_.lease_seconds() / 2));
+  }
+}
+
+// The event streams here of sessions other servers run: woken by the database's notifications.
+void SessionManager::listen_loop() {
+  while (!shutting_down_) {
+    try {
+      storage::PostgresConnection c(db_.path());
+      c.listen(storage::kSessionChannel);
+      while (!shutting_down_) {
+        for (const auto& id : c.wait_for_notifications(250)) notify(id);
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "asr-server: session notifications lost: " << e.what() << std::endl;
+      sleep_fleet(1.0);
+    }
+  }
 }
 
 }  // namespace asr::server

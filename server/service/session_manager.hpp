@@ -23,6 +23,7 @@
 #include "server/service/event_text_cache.hpp"
 #include "server/service/recognizer_cache.hpp"
 #include "server/service/session_executor.hpp"
+#include "server/service/session_fleet.hpp"
 #include "server/service/session_types.hpp"
 #include "storage/database.hpp"
 #include "storage/session_store.hpp"
@@ -30,12 +31,14 @@
 namespace asr::server {
 
 // What a server allows its sessions (serve's --max-sessions, --max-running-sessions,
-// --session-retention-days, --session-threads).
+// --session-retention-days, --session-threads), and how it shares them with the other servers
+// of its database (--instance-id, --session-lease-seconds).
 struct SessionLimits {
   int threads = 4;                // sessions stepping at the same time (the others queue)
   int max_sessions = 10000;       // stored sessions (creating more is a Conflict)
   int max_running_sessions = 64;  // with a run or step in progress (TooManyRunning beyond)
   double retention_days = 0;      // > 0: ended sessions older than this are deleted
+  FleetOptions fleet;
 };
 
 struct LiveSession {
@@ -51,10 +54,11 @@ struct LiveSession {
   std::unique_ptr<search::AsrSession> session;
   std::size_t persisted_events = 0;
   int persisted_calls = 0;
-  std::atomic<bool> running{false};   // a run or step job is queued or in progress
-  std::atomic<bool> stop{false};      // cancel, delete or shutdown: no further steps
-  std::stop_source halt;              // the same, for the step in progress: its computation ends
-  std::atomic<bool> one_step{false};  // the job is a single step (POST step)
+  std::atomic<bool> running{false};     // a run or step job is queued or in progress
+  std::atomic<bool> stop{false};        // cancel, delete or shutdown: no further steps
+  std::stop_source halt;                // the same, for the step in progress: its computation ends
+  std::atomic<bool> one_step{false};    // the job is a single step (POST step)
+  std::atomic<bool> lease_lost{false};  // another server took it over: nothing more is written
 
   // A waiter for the step in progress (POST …/step) sleeps here until `running` ends or the
   // robot waits for a command of the client.
@@ -86,6 +90,7 @@ class SessionManager {
         limits_(limits),
         codec_(std::move(codec)),
         texts_(32u << 20, codec_.event_text),
+        leases_(db, limits_.fleet),
         executor_(limits.threads) {}
   ~SessionManager();  // stops running sessions between steps (their steps are persisted)
   SessionManager(const SessionManager&) = delete;
@@ -135,8 +140,12 @@ class SessionManager {
   void watch(const std::string& id, const void* key, std::function<void()> wake);
   void unwatch(const std::string& id, const void* key);
   // Sessions whose run was in progress when the server last stopped (or was killed) run on,
-  // rebuilt one after the other on a background thread. Call once, after start.
+  // rebuilt one after the other on a background thread. Call once, after start. With a shared
+  // database: the fleet's threads instead — heartbeats renewing this server's leases, the
+  // takeover of runs whose server stopped renewing (and cancels other servers asked for), and
+  // a listener that wakes the event streams of sessions other servers run.
   void resume_interrupted();
+  const SessionLeases& leases() const { return leases_; }
 
  private:
   // The session in memory, rebuilt from the database (replaying its steps) if it is not; one
@@ -144,6 +153,15 @@ class SessionManager {
   std::shared_ptr<LiveSession> load(const std::string& id);
   std::shared_ptr<LiveSession> rebuild(const std::string& id);
   std::shared_ptr<LiveSession> find_live(const std::string& id);
+  // Shared database: the session in memory only if no other server has stepped it since (a
+  // copy that is behind its row is dropped and rebuilt).
+  std::shared_ptr<LiveSession> load_current(const std::string& id);
+  // Shared database: the lease of `id` for this server, or Conflict naming its owner.
+  void claim_or_conflict(const std::string& id, const char* what);
+  void heartbeat_loop();
+  void takeover_loop();
+  void listen_loop();
+  void sleep_fleet(double seconds);             // returns early at shutdown
   void notify(const std::string& id);           // wakes the watchers of the session
   bool will_add_events(const std::string& id);  // a step is in progress or due
   void mark_run(LiveSession& s, bool running);  // the stored `running` flag
@@ -179,6 +197,10 @@ class SessionManager {
   std::deque<std::string> ended_;  // ended sessions kept in memory, oldest first
   std::atomic<std::uint64_t> counter_{0};
   std::atomic<bool> shutting_down_{false};
+  SessionLeases leases_;
+  std::vector<std::thread> fleet_threads_;
+  std::mutex fleet_mutex_;
+  std::condition_variable fleet_wake_;
   SessionExecutor executor_;  // last: destroyed (joined) first
 };
 

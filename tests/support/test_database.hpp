@@ -38,3 +38,13 @@ std::string fresh_database(Backend backend, const TempDir& dir, std::string* why
     return;                                                                                        \
   }                                                                                                \
   INFO("backend: " << ::asr::test::backend_name(asr_backend))
+
+// In a TEST_CASE that needs PostgreSQL: warns and passes on a machine without it.
+#define ASR_SKIP_WITHOUT_POSTGRES()                           \
+  do {                                                        \
+    std::string asr_why;                                      \
+    if (::asr::test::postgres_server_url(&asr_why).empty()) { \
+      WARN("skipped: " << asr_why);                           \
+      return;                                                 \
+    }                                                         \
+  } while (0)

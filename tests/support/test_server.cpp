@@ -123,6 +123,11 @@ nlohmann::json story_session_request(int max_views) {
 
 std::string import_story_db(const TempDir& dir) {
   const std::string db = dir.file("story.sqlite");
+  import_story_into(db);
+  return db;
+}
+
+void import_story_into(const std::string& db) {
   const std::string bin = server_binary();
   const std::string cmd =
       bin + " import --db " + db + " " + asr_ros_data("recordings/story_1.sqlite") + " " +
@@ -131,7 +136,6 @@ std::string import_story_db(const TempDir& dir) {
       asr_ros_data("worlds/story_1.xml") + " " +
       asr_ros_data("environment/map_labor_manual_rearranged_anteroom.yaml") + " > /dev/null";
   REQUIRE(std::system(cmd.c_str()) == 0);
-  return db;
 }
 
 void check_contract(const std::string& method, const std::string& target, const HttpResult& r) {

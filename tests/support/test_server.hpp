@@ -62,6 +62,8 @@ unsigned short spawn_asr_server(std::vector<std::string> args, pid_t* pid,
 // A database with story_1 (recordings and models, the world as environment "story_1" with the
 // lab map, the object metadata), imported by the real binary into `dir`.
 std::string import_story_db(const TempDir& dir);
+// The same into the database at `db` (a SQLite file or a PostgreSQL URL).
+void import_story_into(const std::string& db);
 
 // A session request on import_story_db's "story_1": the simulated MILD at the recorded start,
 // the simple rater, seed 3, at most `max_views` views.
