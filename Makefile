@@ -66,6 +66,7 @@ bench: build
 	python3 bench/bench_streams.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 	python3 bench/bench_load.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 	python3 bench/bench_hostile.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
+	/usr/bin/python3 bench/bench_fleet.py --server $(BUILD_DIR)/bin/asr-server --manifest data/demo-data.txt
 
 # libFuzzer targets (tests/fuzz) built with clang, ASan and UBSan in build-fuzz/, each run for
 # FUZZ_SECONDS; findings land in build-fuzz/findings/. `make test` runs a seeded short pass.

@@ -16,7 +16,8 @@ if [ -z "$bin" ] || [ ! -x "$bin/initdb" ]; then
 fi
 
 as_owner() {
-  if [ "$(id -u)" -eq 0 ]; then runuser -u postgres -- "$@"; else "$@"; fi
+  # From /: the caller's folder may be closed to the cluster's user.
+  if [ "$(id -u)" -eq 0 ]; then (cd / && runuser -u postgres -- "$@"); else "$@"; fi
 }
 
 free_port() {
@@ -25,7 +26,7 @@ free_port() {
 
 case "${1:-}" in
   start)
-    dir=${2:?usage: postgres-cluster.sh start DIR [PORT]}
+    dir=$(realpath -m "${2:?usage: postgres-cluster.sh start DIR [PORT]}")
     port=${3:-$(free_port)}
     if [ -e "$dir" ]; then
       echo "postgres-cluster: $dir exists" >&2
@@ -41,7 +42,7 @@ case "${1:-}" in
     echo "postgresql://asr@127.0.0.1:$port/postgres"
     ;;
   stop)
-    dir=${2:?usage: postgres-cluster.sh stop DIR}
+    dir=$(realpath -m "${2:?usage: postgres-cluster.sh stop DIR}")
     if [ -d "$dir/data" ]; then
       as_owner "$bin/pg_ctl" -D "$dir/data" -m immediate -w stop >/dev/null 2>&1 || true
     fi

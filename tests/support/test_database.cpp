@@ -18,8 +18,10 @@ class Cluster {
   Cluster() {
     dir_ = "/tmp/asr-pg-" + std::to_string(::getpid());
     const auto [rc, out] = run_command(script() + " start " + dir_ + " 2>&1");
-    if (rc == 0) {
-      url_ = out.substr(0, out.find('\n'));
+    // The URL is the line the script prints last (anything before it is a warning).
+    const auto at = out.rfind("postgresql://");
+    if (rc == 0 && at != std::string::npos) {
+      url_ = out.substr(at, out.find('\n', at) - at);
     } else {
       absent_ = rc == 3;
       why_ = rc == 3 ? "no PostgreSQL server binaries (apt-get install postgresql)"
