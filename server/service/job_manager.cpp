@@ -198,6 +198,9 @@ void JobManager::remove(const std::string& id) {
 }
 
 void JobManager::recover(bool resume) {
+  // A shared database's unfinished jobs may be running on another server (jobs have no leases
+  // yet): they are left alone.
+  if (db_.dialect() == storage::Dialect::Postgres) return;
   std::vector<storage::JobRow> rows;
   {
     auto c = db_.acquire();
