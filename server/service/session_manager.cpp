@@ -368,11 +368,16 @@ void SessionManager::schedule(const std::shared_ptr<LiveSession>& s) {
       schedule(s);
       return;
     }
-    // A run the server's stop ended stays marked: the next start (or another server sharing the
-    // database, at once: the lease is given back) resumes it.
-    if (!s->one_step && !stop.stop_requested() && !s->lease_lost) mark_run(*s, false);
-    if (!s->lease_lost) leases_.release(s->id);
-    s->running = false;
+    {
+      // Under the session's lock: a cancel sees the run either going on (its end gives the lease
+      // back later) or ended (the lease given back: the cancel claims it again).
+      std::lock_guard lock(s->mutex);
+      // A run the server's stop ended stays marked: the next start (or another server sharing
+      // the database, at once: the lease is given back) resumes it.
+      if (!s->one_step && !stop.stop_requested() && !s->lease_lost) mark_run(*s, false);
+      if (!s->lease_lost) leases_.release(s->id);
+      s->running = false;
+    }
     s->wake_waiters();
     notify(s->id);
     forget_if_ended(s);
@@ -541,6 +546,12 @@ SessionView SessionManager::cancel(const std::string& id) {
   s->stop_stepping();
   s->port().stop();  // the robot stops; a call in progress returns
   std::lock_guard lock(s->mutex);
+  // The run ended meanwhile and gave the lease back: it is claimed again (or another server
+  // took the session, which then cancels it).
+  if (!s->running && !leases_.claim(id)) {
+    leases_.request_cancel(id);
+    return view(*s);
+  }
   s->session->cancel("cancelled");
   persist(*s);
   if (s->running) lease.keep();  // the run's end gives it back

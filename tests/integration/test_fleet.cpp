@@ -26,7 +26,7 @@ std::string story_fleet_database() {
 }
 
 std::vector<std::string> fleet_args(const std::string& url, const std::string& name) {
-  return {"--db", url, "--instance-id", name, "--session-lease-seconds", "1.5"};
+  return {"--db", url, "--instance-id", name, "--session-lease-seconds", "3"};
 }
 
 // Three servers on one fresh story_1 database.
