@@ -1013,7 +1013,8 @@ paths:
         `state` is queued, running, succeeded, failed or cancelled. While it runs, `progress`
         tells the phase, the topologies evaluated, the best cost so far and the time elapsed; a
         job that a server stop cut short says `interrupted` and runs again (or, after a start
-        with --no-resume, has failed).
+        with --no-resume, has failed). Servers sharing a database show every job; one whose
+        server stopped is taken over by another (docs/FLEET.md).
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/RequestId'
@@ -1044,7 +1045,9 @@ paths:
       tags: [jobs]
       operationId: deleteJob
       summary: Forget an ended job (its model stays)
-      description: 409 while the job is queued or running (cancel it first).
+      description: |
+        409 while the job is queued or running (cancel it first), on any server of a fleet
+        (the detail names the server running it).
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -1076,6 +1079,8 @@ paths:
       description: |
         A queued job ends `cancelled` at once; a running one at its next check (within a
         second), storing nothing — the answer may still say `running`. 409 once it has ended.
+        Sent to a server that shares the database with the one running the job, the cancel
+        reaches that server through the database (within a second).
       parameters:
         - $ref: '#/components/parameters/RequestId'
       responses:
@@ -1696,6 +1701,9 @@ paths:
         robot protocol's JSON, or `{"failure": {"kind", "message"}}` if the robot could not do
         it (the session then suspends as for any robot failure). The same command answered
         again is accepted once (`duplicate: true`, nothing changes); another command id is a 409.
+        Servers sharing a database all show the pending command and take its result: one that
+        does not run the session relays it to the one that does and answers as that server
+        does (docs/FLEET.md).
       requestBody:
         required: true
         content:

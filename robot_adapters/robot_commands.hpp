@@ -40,7 +40,9 @@ class CommandChannel {
   virtual SubmitOutcome submit(const std::string& command_id, const nlohmann::json& result) = 0;
 };
 
-// JSON of a pending command (the `pending` field of a session).
+// JSON of a pending command (the `pending` field of a session), and back (as another server
+// wrote it; throws InvalidArgument).
 nlohmann::json write_pending_command(const PendingCommand& c);
+PendingCommand read_pending_command(const nlohmann::json& v);
 
 }  // namespace asr::robot_adapters

@@ -207,13 +207,34 @@ ALTER TABLE sessions ADD COLUMN lease_expires_at TEXT NOT NULL DEFAULT '';
 ALTER TABLE sessions ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0;
 )SQL";
 
+// Version 9: what servers sharing one database pass to each other besides leases: the command a
+// client-driven robot's session waits for (shown by every server), the robot results a client
+// sent to a server that does not run the session (relayed to the one that does, which writes
+// its answer), and the leases of background jobs.
+constexpr const char* kSchemaV9 = R"SQL(
+ALTER TABLE sessions ADD COLUMN pending_command TEXT NOT NULL DEFAULT '';
+CREATE TABLE session_robot_results (
+  session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  command_id TEXT NOT NULL,
+  result TEXT NOT NULL,
+  outcome INTEGER NOT NULL DEFAULT -1,
+  problem_pointer TEXT NOT NULL DEFAULT '',
+  problem TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ','now')),
+  PRIMARY KEY (session_id, command_id)
+);
+ALTER TABLE jobs ADD COLUMN owner TEXT NOT NULL DEFAULT '';
+ALTER TABLE jobs ADD COLUMN lease_expires_at TEXT NOT NULL DEFAULT '';
+ALTER TABLE jobs ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0;
+)SQL";
+
 struct Migration {
   int version;
   const char* sql;
 };
 constexpr Migration kMigrations[] = {{1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3},
                                      {4, kSchemaV4}, {5, kSchemaV5}, {6, kSchemaV6},
-                                     {7, kSchemaV7}, {8, kSchemaV8}};
+                                     {7, kSchemaV7}, {8, kSchemaV8}, {9, kSchemaV9}};
 
 }  // namespace
 

@@ -15,7 +15,7 @@
 
 namespace asr::storage {
 
-constexpr int kSchemaVersion = 8;
+constexpr int kSchemaVersion = 9;
 
 class Database {
  public:

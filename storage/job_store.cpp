@@ -6,7 +6,7 @@ namespace {
 
 constexpr const char* kColumns =
     "id, kind, category, state, request, progress, result, error, attempts, created_at, "
-    "started_at, finished_at, updated_at";
+    "started_at, finished_at, updated_at, owner";
 
 JobRow read_row(const Statement& st) {
   JobRow r;
@@ -23,6 +23,7 @@ JobRow read_row(const Statement& st) {
   r.started_at = st.column_text(10);
   r.finished_at = st.column_text(11);
   r.updated_at = st.column_text(12);
+  r.owner = st.column_text(13);
   return r;
 }
 
@@ -36,8 +37,8 @@ std::vector<JobRow> read_rows(Statement& st) {
 
 void insert_job(Connection& c, const JobRow& row) {
   auto st = c.prepare(
-      "INSERT INTO jobs(id, kind, category, state, request, progress, created_at) VALUES (?1, ?2, "
-      "?3, ?4, ?5, ?6, ?7)");
+      "INSERT INTO jobs(id, kind, category, state, request, progress, created_at, owner) VALUES "
+      "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
   st.bind(1, row.id)
       .bind(2, row.kind)
       .bind(3, row.category)
@@ -45,13 +46,18 @@ void insert_job(Connection& c, const JobRow& row) {
       .bind(5, row.request)
       .bind(6, row.progress)
       .bind(7, row.created_at.empty() ? utc_now_text() : row.created_at)
+      .bind(8, row.owner)
       .run();
 }
 
-void update_job(Connection& c, const JobRow& row) {
+namespace {
+
+void write_job(Connection& c, const JobRow& row, const std::string* owner) {
   auto st = c.prepare(
-      "UPDATE jobs SET state = ?2, progress = ?3, result = ?4, error = ?5, attempts = ?6, "
-      "started_at = ?7, finished_at = ?8, updated_at = ?9 WHERE id = ?1");
+      std::string("UPDATE jobs SET state = ?2, progress = ?3, result = ?4, error = ?5, "
+                  "attempts = ?6, started_at = ?7, finished_at = ?8, updated_at = ?9 WHERE "
+                  "id = ?1") +
+      (owner ? " AND owner = ?10" : ""));
   st.bind(1, row.id)
       .bind(2, row.state)
       .bind(3, row.progress)
@@ -60,8 +66,22 @@ void update_job(Connection& c, const JobRow& row) {
       .bind(6, row.attempts)
       .bind(7, row.started_at)
       .bind(8, row.finished_at)
-      .bind(9, utc_now_text())
-      .run();
+      .bind(9, utc_now_text());
+  if (owner) st.bind(10, *owner);
+  st.run();
+}
+
+constexpr const char* kUnfinished = "state IN ('queued', 'running')";
+
+}  // namespace
+
+void update_job(Connection& c, const JobRow& row) {
+  write_job(c, row, nullptr);
+}
+
+bool update_job_if_owner(Connection& c, const JobRow& row, const std::string& owner) {
+  write_job(c, row, &owner);
+  return c.changes() > 0;
 }
 
 std::optional<JobRow> get_job(Connection& c, const std::string& id) {
@@ -96,6 +116,56 @@ int prune_jobs(Connection& c, int keep) {
       "jobs ORDER BY created_at DESC, id DESC LIMIT ?1)");
   st.bind(1, keep).run();
   return c.changes();
+}
+
+bool claim_job_lease(Connection& c, const std::string& id, const std::string& owner,
+                     const std::string& now, const std::string& expires_at) {
+  auto st = c.prepare(
+      "UPDATE jobs SET owner = ?2, lease_expires_at = ?4 WHERE id = ?1 AND "
+      "(owner = '' OR owner = ?2 OR lease_expires_at < ?3)");
+  st.bind(1, id).bind(2, owner).bind(3, now).bind(4, expires_at).run();
+  return c.changes() > 0;
+}
+
+std::vector<std::string> renew_job_leases(Connection& c, const std::string& owner,
+                                          const std::string& expires_at) {
+  auto st = c.prepare(std::string("UPDATE jobs SET lease_expires_at = ?2 WHERE owner = ?1 AND ") +
+                      kUnfinished + " RETURNING id");
+  st.bind(1, owner).bind(2, expires_at);
+  std::vector<std::string> ids;
+  while (st.step()) ids.push_back(st.column_text(0));
+  return ids;
+}
+
+void release_job_leases(Connection& c, const std::string& owner) {
+  auto st = c.prepare(
+      std::string("UPDATE jobs SET owner = '', lease_expires_at = '' WHERE owner = ?1 AND ") +
+      kUnfinished);
+  st.bind(1, owner).run();
+}
+
+std::vector<JobRow> orphaned_jobs(Connection& c, const std::string& now, int limit) {
+  auto st = c.prepare(std::string("SELECT ") + kColumns + " FROM jobs WHERE " + kUnfinished +
+                      " AND (owner = '' OR lease_expires_at < ?1) ORDER BY created_at, id "
+                      "LIMIT ?2" +
+                      (c.dialect() == Dialect::Postgres ? " FOR UPDATE SKIP LOCKED" : ""));
+  st.bind(1, now).bind(2, limit);
+  return read_rows(st);
+}
+
+void request_job_cancel(Connection& c, const std::string& id) {
+  auto st = c.prepare("UPDATE jobs SET cancel_requested = 1 WHERE id = ?1");
+  st.bind(1, id).run();
+}
+
+std::vector<std::string> job_cancel_requests(Connection& c, const std::string& owner) {
+  auto st = c.prepare(std::string("SELECT id FROM jobs WHERE owner = ?1 AND cancel_requested = 1 "
+                                  "AND ") +
+                      kUnfinished + " ORDER BY id");
+  st.bind(1, owner);
+  std::vector<std::string> ids;
+  while (st.step()) ids.push_back(st.column_text(0));
+  return ids;
 }
 
 }  // namespace asr::storage

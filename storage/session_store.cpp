@@ -235,4 +235,78 @@ std::vector<std::string> cancel_requests(Connection& c, const std::string& owner
   return ids;
 }
 
+void set_session_pending_command(Connection& c, const std::string& id, const std::string& json) {
+  auto st = c.prepare("UPDATE sessions SET pending_command = ?2 WHERE id = ?1");
+  st.bind(1, id).bind(2, json).run();
+}
+
+std::string session_pending_command(Connection& c, const std::string& id) {
+  auto st = c.prepare("SELECT pending_command FROM sessions WHERE id = ?1");
+  st.bind(1, id);
+  return st.step() ? st.column_text(0) : std::string();
+}
+
+bool relay_robot_result(Connection& c, const std::string& session_id, const std::string& command_id,
+                        const std::string& result) {
+  auto st = c.prepare(
+      "INSERT INTO session_robot_results(session_id, command_id, result, created_at) "
+      "VALUES (?1, ?2, ?3, ?4) ON CONFLICT (session_id, command_id) DO UPDATE SET "
+      "result = excluded.result, outcome = -1, problem_pointer = '', problem = '', "
+      "created_at = excluded.created_at WHERE session_robot_results.outcome > 1");
+  st.bind(1, session_id).bind(2, command_id).bind(3, result).bind(4, utc_now_text()).run();
+  return c.changes() > 0;
+}
+
+namespace {
+
+RelayedRobotResult read_relayed(Statement& st) {
+  return {st.column_text(0), st.column_text(1), static_cast<int>(st.column_int(2)),
+          st.column_text(3), st.column_text(4)};
+}
+
+constexpr const char* kRelayedColumns =
+    "SELECT command_id, result, outcome, problem_pointer, problem FROM session_robot_results ";
+
+}  // namespace
+
+std::optional<RelayedRobotResult> relayed_robot_result(Connection& c, const std::string& session_id,
+                                                       const std::string& command_id) {
+  auto st = c.prepare(std::string(kRelayedColumns) + "WHERE session_id = ?1 AND command_id = ?2");
+  st.bind(1, session_id).bind(2, command_id);
+  if (!st.step()) return std::nullopt;
+  return read_relayed(st);
+}
+
+std::vector<RelayedRobotResult> unanswered_robot_results(Connection& c,
+                                                         const std::string& session_id) {
+  auto st = c.prepare(std::string(kRelayedColumns) +
+                      "WHERE session_id = ?1 AND outcome < 0 ORDER BY created_at, command_id");
+  st.bind(1, session_id);
+  std::vector<RelayedRobotResult> out;
+  while (st.step()) out.push_back(read_relayed(st));
+  return out;
+}
+
+void answer_robot_result(Connection& c, const std::string& session_id,
+                         const RelayedRobotResult& answer) {
+  auto st = c.prepare(
+      "UPDATE session_robot_results SET outcome = ?3, problem_pointer = ?4, problem = ?5 "
+      "WHERE session_id = ?1 AND command_id = ?2 AND outcome < 0");
+  st.bind(1, session_id)
+      .bind(2, answer.command_id)
+      .bind(3, answer.outcome)
+      .bind(4, answer.problem_pointer)
+      .bind(5, answer.problem)
+      .run();
+}
+
+bool withdraw_robot_result(Connection& c, const std::string& session_id,
+                           const std::string& command_id) {
+  auto st = c.prepare(
+      "DELETE FROM session_robot_results WHERE session_id = ?1 AND command_id = ?2 AND "
+      "outcome < 0");
+  st.bind(1, session_id).bind(2, command_id).run();
+  return c.changes() > 0;
+}
+
 }  // namespace asr::storage

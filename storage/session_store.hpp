@@ -98,4 +98,32 @@ std::vector<std::string> cancel_requests(Connection& c, const std::string& owner
 constexpr const char* kSessionChannel = "asr_sessions";
 void announce_session_change(Connection& c, const std::string& id);
 
+// The command a client-driven robot's session waits for, as JSON text ("" = none), written by
+// the server that runs it for the others to show.
+void set_session_pending_command(Connection& c, const std::string& id, const std::string& json);
+std::string session_pending_command(Connection& c, const std::string& id);
+
+// Robot results relayed between servers: a client's result for a session another server runs,
+// stored for that server, which answers it (`outcome` >= 0) for the first to read.
+struct RelayedRobotResult {
+  std::string command_id;
+  std::string result;  // JSON text of the request's `result`
+  int outcome = -1;    // -1: not answered yet; otherwise the answering server's code
+  std::string problem_pointer, problem;  // why it was refused, if it was
+};
+// Stores a result unless one for the same command is stored that is not answered yet or was
+// accepted (outcome 0 or 1; a refused one is replaced); whether it was stored.
+bool relay_robot_result(Connection& c, const std::string& session_id, const std::string& command_id,
+                        const std::string& result);
+std::optional<RelayedRobotResult> relayed_robot_result(Connection& c, const std::string& session_id,
+                                                       const std::string& command_id);
+// The results of `session_id` not answered yet, oldest first.
+std::vector<RelayedRobotResult> unanswered_robot_results(Connection& c,
+                                                         const std::string& session_id);
+void answer_robot_result(Connection& c, const std::string& session_id,
+                         const RelayedRobotResult& answer);
+// Deletes a result not answered yet (its sender gave up waiting); whether it did.
+bool withdraw_robot_result(Connection& c, const std::string& session_id,
+                           const std::string& command_id);
+
 }  // namespace asr::storage

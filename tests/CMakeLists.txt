@@ -37,6 +37,7 @@ add_executable(unit_storage
   support/test_database.cpp
   unit/storage/test_database.cpp
   unit/storage/test_stores.cpp
+  unit/storage/test_fleet_store.cpp
   unit/storage/test_import.cpp
 )
 target_link_libraries(unit_storage PRIVATE asr_catch_main asr_storage SQLite::SQLite3)

@@ -59,7 +59,9 @@ App::App(storage::Database& db, AppOptions options)
               return problem_from_current_exception(instance).body;
             }
           },
-          JobOptions{options_.max_queued_jobs}) {
+          JobOptions{
+              .max_queued = options_.max_queued_jobs,
+              .fleet = {sessions_.leases().instance_id(), sessions_.leases().lease_seconds()}}) {
   import_dir_ = prepare_import_dir(db_);
   register_system_routes(*this);
   register_catalog_routes(*this);

@@ -1,5 +1,8 @@
 #include "server/service/job_manager.hpp"
 
+#include <algorithm>
+#include <functional>
+#include <iostream>
 #include <random>
 
 #include "codec/timestamp.hpp"
@@ -33,7 +36,13 @@ JobState state_of(const storage::JobRow& row) {
 
 JobManager::JobManager(storage::Database& db, JobRunner runner, JobErrorText error_text,
                        JobOptions options)
-    : db_(db), runner_(std::move(runner)), error_text_(std::move(error_text)), options_(options) {
+    : db_(db),
+      runner_(std::move(runner)),
+      error_text_(std::move(error_text)),
+      options_(std::move(options)),
+      shared_(db.dialect() == storage::Dialect::Postgres) {
+  if (shared_ && options_.fleet.instance_id.empty())
+    options_.fleet.instance_id = default_instance_id();
   clock_ = std::thread([this] {
     std::unique_lock lock(mutex_);
     while (!stopping_) {
@@ -49,6 +58,7 @@ JobManager::JobManager(storage::Database& db, JobRunner runner, JobErrorText err
       }
     }
   });
+  if (shared_) fleet_ = std::thread([this] { fleet_loop(); });
   worker_ = std::thread([this] { work(); });
 }
 
@@ -64,6 +74,14 @@ JobManager::~JobManager() {
   cv_.notify_all();
   worker_.join();
   clock_.join();
+  if (!shared_) return;
+  fleet_.join();
+  try {  // another server takes the unfinished jobs over at once
+    auto c = db_.acquire();
+    storage::release_job_leases(*c, options_.fleet.instance_id);
+  } catch (const std::exception& e) {
+    std::cerr << "asr-server: cannot give back job leases (they expire): " << e.what() << std::endl;
+  }
 }
 
 std::chrono::milliseconds JobManager::deadline_of(const storage::JobRow& row) const {
@@ -110,11 +128,15 @@ json JobManager::submit(const std::string& kind, const std::string& category, co
                          "one has ended");
   }
   job->row.id = new_job_id(++counter_);
+  if (shared_) job->row.owner = options_.fleet.instance_id;
   {
     auto c = db_.acquire();
     storage::Transaction tx(*c);
     storage::prune_jobs(*c, options_.keep_ended);
     storage::insert_job(*c, job->row);
+    if (shared_)
+      storage::claim_job_lease(*c, job->row.id, job->row.owner, storage::utc_now_text(),
+                               lease_expiry());
     tx.commit();
   }
   active_.emplace(job->row.id, job);
@@ -137,7 +159,10 @@ JobManager::Observation JobManager::observe(const std::string& id) {
   const auto row = storage::get_job(*c, id);
   if (!row) throw NotFound("job", id);
   // A job in neither place has ended (or belongs to a server that is still recovering it).
-  return {std::numeric_limits<std::uint64_t>::max(), resource(*row), job_ended(state_of(*row))};
+  // Its version changes with what another server writes (its streams here poll the database).
+  const std::uint64_t version =
+      std::hash<std::string>{}(row->updated_at + row->state + row->progress) | (1ull << 63);
+  return {version, resource(*row), job_ended(state_of(*row))};
 }
 
 json JobManager::list(int limit) {
@@ -176,7 +201,14 @@ json JobManager::cancel(const std::string& id) {
     }
   }
   if (!job) {
-    const json stored = get(id);  // NotFound, or an ended job
+    const json stored = get(id);  // NotFound, an ended job, or one another server runs
+    if (shared_ &&
+        !job_ended(
+            kJobStateNames.parse(stored["state"].get<std::string>()).value_or(JobState::Failed))) {
+      auto c = db_.acquire();
+      storage::request_job_cancel(*c, id);  // its server cancels it within a second
+      return stored;
+    }
     throw Conflict("job '" + id + "' has ended (" + stored["state"].get<std::string>() +
                    "): there is nothing to cancel");
   }
@@ -185,22 +217,43 @@ json JobManager::cancel(const std::string& id) {
 }
 
 void JobManager::remove(const std::string& id) {
+  const auto refuse = [&id](const std::string& where) {
+    return Conflict("job '" + id + "' has not ended" + where + ": POST /v1/jobs/" + id +
+                    "/cancel first, then delete it");
+  };
   {
     std::lock_guard lock(mutex_);
-    if (active_.count(id))
-      throw Conflict("job '" + id + "' has not ended: POST /v1/jobs/" + id +
-                     "/cancel first, then delete it");
+    if (active_.count(id)) throw refuse("");
   }
   auto c = db_.acquire();
   storage::Transaction tx(*c);
-  if (!storage::delete_job(*c, id)) throw NotFound("job", id);
+  const auto row = storage::get_job(*c, id);
+  if (!row) throw NotFound("job", id);
+  if (!job_ended(state_of(*row)))  // another server runs it
+    throw refuse(row->owner.empty() ? "" : " (it runs on server '" + row->owner + "')");
+  storage::delete_job(*c, id);
   tx.commit();
 }
 
+// A job cut short (by a stop, or by the death of the server that ran it), queued to run again
+// from its request.
+void JobManager::requeue(Job& job) {
+  job.row.state = std::string(kJobStateNames.name(JobState::Queued));
+  job.interrupted = true;
+  json progress = parsed_or(job.row.progress, json::object());
+  progress["phase"] = "queued";
+  progress["interrupted"] = true;
+  job.row.progress = progress.dump();
+}
+
 void JobManager::recover(bool resume) {
-  // A shared database's unfinished jobs may be running on another server (jobs have no leases
-  // yet): they are left alone.
-  if (db_.dialect() == storage::Dialect::Postgres) return;
+  // A shared database's unfinished jobs may be running on another server: only those whose
+  // lease expired are taken over (by fleet_loop).
+  if (shared_) {
+    std::lock_guard lock(mutex_);
+    take_over_ = resume;
+    return;
+  }
   std::vector<storage::JobRow> rows;
   {
     auto c = db_.acquire();
@@ -223,12 +276,7 @@ void JobManager::recover(bool resume) {
       persist(job->row);
       continue;
     }
-    job->row.state = std::string(kJobStateNames.name(JobState::Queued));
-    job->interrupted = true;
-    json progress = parsed_or(job->row.progress, json::object());
-    progress["phase"] = "queued";
-    progress["interrupted"] = true;  // it runs again from its request
-    job->row.progress = progress.dump();
+    requeue(*job);
     persist(job->row);
     std::lock_guard lock(mutex_);
     active_.emplace(job->row.id, job);
@@ -255,11 +303,16 @@ int JobManager::active() {
   return static_cast<int>(active_.size());
 }
 
-void JobManager::persist(const storage::JobRow& row) {
+bool JobManager::persist(const storage::JobRow& row) {
   auto c = db_.acquire();
   storage::Transaction tx(*c);
-  storage::update_job(*c, row);
+  bool written = true;
+  if (shared_)
+    written = storage::update_job_if_owner(*c, row, options_.fleet.instance_id);
+  else
+    storage::update_job(*c, row);
   tx.commit();
+  return written;
 }
 
 void JobManager::changed(const std::shared_ptr<Job>& job) {
@@ -290,7 +343,11 @@ void JobManager::work() {
       job->row.progress = progress.dump();
       changed(job);
     }
-    persist(job->row);
+    if (!persist(job->row)) {
+      std::lock_guard lock(mutex_);
+      lose(job);
+      continue;
+    }
     run(job);
   }
 }
@@ -303,16 +360,23 @@ void JobManager::on_progress(const std::shared_ptr<Job>& job, json progress) {
   {
     std::lock_guard lock(mutex_);
     const std::string phase = progress.value("phase", "");
-    if (phase == job->phase && now - job->last_shown < options_.progress_interval) return;
+    const bool new_phase = phase != job->phase;
+    if (!new_phase && now - job->last_shown < options_.progress_interval) return;
     job->phase = phase;
     job->row.progress = progress.dump();
     changed(job);
-    if (now - job->last_persisted >= options_.persist_interval) {
+    // A new phase reaches the database at once (readers on other servers see it), the rest now
+    // and then.
+    if (new_phase || now - job->last_persisted >= options_.persist_interval) {
       job->last_persisted = now;
       to_persist = job->row;
     }
   }
-  if (to_persist) persist(*to_persist);
+  if (to_persist && !persist(*to_persist)) {
+    std::lock_guard lock(mutex_);
+    if (job->why == Job::Why::None) job->why = Job::Why::LeaseLost;
+    job->stop.request_stop();
+  }
 }
 
 void JobManager::run(const std::shared_ptr<Job>& job) {
@@ -334,6 +398,7 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
   {
     std::lock_guard lock(mutex_);
     if (job->why == Job::Why::Shutdown) return;  // stays unfinished: resumed at the next start
+    if (job->why == Job::Why::LeaseLost) return lose(job);
     end_state(*job, ok, result, error);
   }
   finish(job);
@@ -381,10 +446,125 @@ void JobManager::finish(const std::shared_ptr<Job>& job) {
     job->row.progress = progress.dump();
     row = job->row;
   }
-  persist(row);  // the end is stored before anyone reads it from memory no more
+  // The end is stored before anyone reads it from memory no more (unless another server took
+  // the job over: its end is that server's).
+  const bool written = persist(row);
   std::lock_guard lock(mutex_);
+  if (!written) return lose(job);
   active_.erase(row.id);
   changed(job);
+}
+
+std::string JobManager::lease_expiry() const {
+  return storage::utc_now_text(-options_.fleet.lease_seconds);
+}
+
+void JobManager::lose(const std::shared_ptr<Job>& job) {
+  std::cerr << "asr-server: job " << job->row.id << " runs on another server now" << std::endl;
+  std::erase(queue_, job);
+  active_.erase(job->row.id);
+  changed(job);  // its readers read the database
+}
+
+// Every third of a lease (a second at most): this server's leases renewed, the cancels other
+// servers asked for carried out, the jobs of servers that stopped renewing taken over, and the
+// event streams here of jobs other servers run woken (they read the database).
+void JobManager::fleet_loop() {
+  const auto period = std::chrono::milliseconds(
+      static_cast<long long>(std::min(1.0, options_.fleet.lease_seconds / 3) * 1000));
+  std::unique_lock lock(mutex_);
+  while (!stopping_) {
+    lock.unlock();
+    try {
+      renew_leases();
+      std::vector<std::string> cancels;
+      {
+        auto c = db_.acquire();
+        cancels = storage::job_cancel_requests(*c, options_.fleet.instance_id);
+      }
+      for (const auto& id : cancels) {
+        try {
+          cancel(id);
+        } catch (const Error&) {  // ended meanwhile
+        }
+      }
+      take_orphans();
+    } catch (const std::exception& e) {
+      std::cerr << "asr-server: job leases: " << e.what() << std::endl;
+    }
+    lock.lock();
+    wake_remote_watchers();
+    cv_.wait_for(lock, period, [this] { return stopping_; });
+  }
+}
+
+void JobManager::renew_leases() {
+  std::vector<std::string> held;
+  {
+    auto c = db_.acquire();
+    storage::Transaction tx(*c);
+    held = storage::renew_job_leases(*c, options_.fleet.instance_id, lease_expiry());
+    tx.commit();
+  }
+  std::lock_guard lock(mutex_);
+  std::vector<std::shared_ptr<Job>> lost;
+  for (auto& [id, job] : active_) {
+    if (std::find(held.begin(), held.end(), id) != held.end() || job_ended(state_of(job->row)))
+      continue;
+    if (state_of(job->row) == JobState::Running) {
+      if (job->why == Job::Why::None) job->why = Job::Why::LeaseLost;
+      job->stop.request_stop();  // its run ends without writing
+    } else {
+      lost.push_back(job);
+    }
+  }
+  for (const auto& job : lost) lose(job);
+}
+
+void JobManager::take_orphans() {
+  {
+    std::lock_guard lock(mutex_);
+    if (!take_over_ || stopping_ || static_cast<int>(queue_.size()) >= options_.max_queued) return;
+  }
+  std::vector<storage::JobRow> taken;
+  {
+    auto c = db_.acquire();
+    storage::Transaction tx(*c);
+    const std::string now = storage::utc_now_text();
+    for (auto& row : storage::orphaned_jobs(*c, now, 2)) {
+      if (!storage::claim_job_lease(*c, row.id, options_.fleet.instance_id, now, lease_expiry()))
+        continue;
+      row.owner = options_.fleet.instance_id;
+      taken.push_back(std::move(row));
+    }
+    tx.commit();
+  }
+  for (auto& row : taken) {
+    std::cerr << "asr-server: taking over job " << row.id << std::endl;
+    auto job = std::make_shared<Job>();
+    job->row = std::move(row);
+    requeue(*job);
+    if (!persist(job->row)) continue;
+    std::lock_guard lock(mutex_);
+    active_.emplace(job->row.id, job);
+    queue_.push_back(job);
+    changed(job);
+  }
+  cv_.notify_all();
+}
+
+// (mutex_ held)
+void JobManager::wake_remote_watchers() {
+  std::vector<std::function<void()>> wakes;
+  for (auto it = watchers_.begin(); it != watchers_.end();) {
+    if (active_.contains(it->first)) {
+      ++it;
+      continue;
+    }
+    for (auto& [key, wake] : it->second) wakes.push_back(std::move(wake));
+    it = watchers_.erase(it);
+  }
+  for (auto& wake : wakes) wake();  // each posts to its stream; never blocks
 }
 
 }  // namespace asr::server

@@ -1,9 +1,10 @@
 #pragma once
 // Background jobs (learning a model by topology optimisation, POST …/model with a trainer that
 // takes long): queued, run one at a time on a thread of their own, their progress kept in memory
-// for readers and written to SQLite now and then, their end written at once. A job that a stop
-// or a crash cut short is found at the next start and run again from its request (the work is
-// deterministic for its seed), or, with --no-resume, ended failed and `interrupted`.
+// for readers and written to the database now and then, their end written at once. A job that a
+// stop or a crash cut short is found at the next start and run again from its request (the work
+// is deterministic for its seed), or, with --no-resume, ended failed and `interrupted`. On a
+// database that servers share, leases say which server runs a job (JobOptions::fleet).
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -18,6 +19,7 @@
 
 #include "codec/json_fields.hpp"
 #include "engine/common/enum_names.hpp"
+#include "server/service/session_fleet.hpp"
 #include "storage/database.hpp"
 #include "storage/job_store.hpp"
 
@@ -56,6 +58,11 @@ struct JobOptions {
   int keep_ended = 1000;  // ended jobs kept in the database, newest first
   std::chrono::milliseconds progress_interval{200};  // readers see progress this often at most
   std::chrono::seconds persist_interval{2};          // progress reaches the database this often
+  // Servers sharing one database (PostgreSQL): this server's name and lease time. A job runs
+  // on the server it was submitted to, under a lease renewed by heartbeat; one whose server
+  // stopped renewing is taken over by another (run again from its request); a cancel sent
+  // elsewhere reaches its server through the database.
+  FleetOptions fleet;
 };
 
 class JobManager {
@@ -77,7 +84,8 @@ class JobManager {
   // Deletes an ended job; Conflict while it is queued or running, NotFound if unknown.
   void remove(const std::string& id);
   // Jobs that had not ended when the server last stopped: queued again (`resume`) or ended
-  // failed and interrupted. Call once, before serving.
+  // failed and interrupted. Call once, before serving. On a shared database: this server takes
+  // over the jobs of servers that stopped renewing their leases (`resume`), and nothing else.
   void recover(bool resume);
 
   // For event streams: the job's resource and a number that grows with every change.
@@ -96,7 +104,8 @@ class JobManager {
   struct Job {
     storage::JobRow row;
     std::stop_source stop;
-    enum class Why { None, Cancel, Deadline, Shutdown } why = Why::None;
+    // LeaseLost: another server took the job over (this one was cut off from the database).
+    enum class Why { None, Cancel, Deadline, Shutdown, LeaseLost } why = Why::None;
     std::uint64_t version = 1;
     std::string phase;         // of the progress shown last (a new phase is shown at once)
     bool interrupted = false;  // a restart cut a run of it short: every progress says so
@@ -106,7 +115,16 @@ class JobManager {
   void run(const std::shared_ptr<Job>& job);  // one job, start to end
   void end_state(Job& job, bool ok, const json& result, std::string error);
   void finish(const std::shared_ptr<Job>& job);  // writes its end, wakes its watchers
-  void persist(const storage::JobRow& row);
+  // Writes the row; false when another server took the job over (shared database).
+  bool persist(const storage::JobRow& row);
+  // Shared database: heartbeats, cancels asked elsewhere, takeover, streams of remote jobs.
+  void fleet_loop();
+  void renew_leases();
+  void take_orphans();
+  void wake_remote_watchers();
+  void lose(const std::shared_ptr<Job>& job);  // another server runs it now (mutex_ held)
+  std::string lease_expiry() const;
+  static void requeue(Job& job);                  // queued to run again, `interrupted`
   void changed(const std::shared_ptr<Job>& job);  // version + 1, wakes (mutex_ held)
   void on_progress(const std::shared_ptr<Job>& job, json progress);
   json resource(const storage::JobRow& row) const;
@@ -123,8 +141,11 @@ class JobManager {
   std::map<std::string, std::map<const void*, std::function<void()>>> watchers_;
   std::uint64_t counter_ = 0;
   bool stopping_ = false;
-  std::thread clock_;   // ends running jobs at their deadline
-  std::thread worker_;  // last: started when everything else exists
+  bool shared_ = false;     // the database is PostgreSQL: other servers may share it
+  bool take_over_ = false;  // recover(true) on a shared database
+  std::thread clock_;       // ends running jobs at their deadline
+  std::thread fleet_;       // shared database: fleet_loop
+  std::thread worker_;      // last: started when everything else exists
 };
 
 }  // namespace asr::server

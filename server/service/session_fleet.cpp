@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <random>
+#include <thread>
 
 #include "storage/session_store.hpp"
 
@@ -82,6 +84,100 @@ std::vector<std::string> SessionLeases::cancel_requests() {
 void SessionLeases::request_cancel(const std::string& id) {
   auto c = db_.acquire();
   storage::request_session_cancel(*c, id);
+}
+
+void SessionLeases::publish_pending(const std::string& id, const std::string& command_json) {
+  if (!shared_) return;
+  auto c = db_.acquire();
+  storage::Transaction tx(*c);
+  storage::set_session_pending_command(*c, id, command_json);
+  storage::announce_session_change(*c, id);
+  tx.commit();
+}
+
+std::string SessionLeases::pending_command(const std::string& id) {
+  if (!shared_) return {};
+  auto c = db_.acquire();
+  return storage::session_pending_command(*c, id);
+}
+
+namespace {
+
+constexpr auto kRelayPatience = std::chrono::seconds(30);          // then the sender gives up
+constexpr auto kRelayOwnerCheck = std::chrono::milliseconds(500);  // is the owner still there?
+
+}  // namespace
+
+std::optional<storage::RelayedRobotResult> SessionLeases::relay(const std::string& id,
+                                                                const std::string& command_id,
+                                                                const std::string& result) {
+  bool stored = false;
+  {
+    auto c = db_.acquire();
+    storage::Transaction tx(*c);
+    stored = storage::relay_robot_result(*c, id, command_id, result);
+    if (stored) storage::announce_session_change(*c, id);  // wakes the owner
+    tx.commit();
+  }
+  if (!stored)
+    if (auto earlier = earlier_answer(id, command_id)) return earlier;
+  const auto start = std::chrono::steady_clock::now();
+  auto checked = start;
+  auto pause = std::chrono::milliseconds(2);
+  for (;;) {
+    std::this_thread::sleep_for(pause);
+    pause = std::min(pause * 2, std::chrono::milliseconds(50));
+    {
+      auto c = db_.acquire();
+      const auto r = storage::relayed_robot_result(*c, id, command_id);
+      if (!r) return std::nullopt;  // deleted with its session
+      if (r->outcome >= 0) return r;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    const bool give_up = now - start > kRelayPatience;
+    if (!give_up && now - checked < kRelayOwnerCheck) continue;
+    checked = now;
+    if (!give_up && other_owner(id)) continue;
+    auto c = db_.acquire();
+    if (storage::withdraw_robot_result(*c, id, command_id)) return std::nullopt;
+    // Answered meanwhile: read at the next turn.
+  }
+}
+
+std::optional<storage::RelayedRobotResult> SessionLeases::earlier_answer(
+    const std::string& id, const std::string& command_id) {
+  if (!shared_) return std::nullopt;
+  auto c = db_.acquire();
+  auto earlier = storage::relayed_robot_result(*c, id, command_id);
+  if (!earlier || (earlier->outcome != static_cast<int>(RelayOutcome::Accepted) &&
+                   earlier->outcome != static_cast<int>(RelayOutcome::AlreadyAccepted)))
+    return std::nullopt;
+  earlier->outcome = static_cast<int>(RelayOutcome::AlreadyAccepted);
+  return earlier;
+}
+
+std::vector<storage::RelayedRobotResult> SessionLeases::relayed_results(const std::string& id) {
+  if (!shared_) return {};
+  auto c = db_.acquire();
+  return storage::unanswered_robot_results(*c, id);
+}
+
+void SessionLeases::answer(const std::string& id, const storage::RelayedRobotResult& answer) {
+  auto c = db_.acquire();
+  storage::answer_robot_result(*c, id, answer);
+}
+
+void SessionLeases::record_accepted(const std::string& id, const std::string& command_id,
+                                    const std::string& result) {
+  if (!shared_) return;
+  auto c = db_.acquire();
+  storage::Transaction tx(*c);
+  storage::relay_robot_result(*c, id, command_id, result);
+  storage::RelayedRobotResult accepted;
+  accepted.command_id = command_id;
+  accepted.outcome = static_cast<int>(RelayOutcome::Accepted);
+  storage::answer_robot_result(*c, id, accepted);
+  tx.commit();
 }
 
 std::string default_instance_id() {

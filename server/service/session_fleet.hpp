@@ -9,8 +9,18 @@
 #include <vector>
 
 #include "storage/database.hpp"
+#include "storage/session_store.hpp"
 
 namespace asr::server {
+
+// How the server running a session answered a robot result relayed to it (RelayedRobotResult's
+// outcome).
+enum class RelayOutcome : int {
+  Accepted = 0,         // the result of the pending command
+  AlreadyAccepted = 1,  // answered before
+  Refused = 2,          // a conflict (not pending, not a client-driven robot): `problem` says
+  Invalid = 3,          // a bad field: `problem_pointer`, `problem`
+};
 
 struct FleetOptions {
   std::string instance_id;    // this server's name in the leases (serve --instance-id)
@@ -42,6 +52,28 @@ class SessionLeases {
   std::vector<std::string> cancel_requests();
   // Asks the owner of `id` to cancel it (it does so at its next heartbeat).
   void request_cancel(const std::string& id);
+
+  // Client-driven robots (adapter external). The server running `id` publishes the command the
+  // session waits for ("" = none) for every server to show; the pending command's JSON text.
+  void publish_pending(const std::string& id, const std::string& command_json);
+  std::string pending_command(const std::string& id);
+  // Relays a client's robot result for `id` to the server running it and waits for that
+  // server's answer: nullopt when no answer came (the owner stopped, or gave the run up) and the
+  // result was withdrawn. A result accepted before (the same command sent again) is answered at
+  // once with AlreadyAccepted; one refused before is relayed again.
+  std::optional<storage::RelayedRobotResult> relay(const std::string& id,
+                                                   const std::string& command_id,
+                                                   const std::string& result);
+  // Whether the command's result was accepted before (on any server): AlreadyAccepted, or
+  // nullopt.
+  std::optional<storage::RelayedRobotResult> earlier_answer(const std::string& id,
+                                                            const std::string& command_id);
+  // The owner's side: results relayed to it, its answer to one, and its own acceptance of a
+  // result sent to it directly (so that the same result sent to another server is known).
+  std::vector<storage::RelayedRobotResult> relayed_results(const std::string& id);
+  void answer(const std::string& id, const storage::RelayedRobotResult& answer);
+  void record_accepted(const std::string& id, const std::string& command_id,
+                       const std::string& result);
 
  private:
   std::string expiry() const;

@@ -116,7 +116,10 @@ std::shared_ptr<LiveSession> SessionManager::build(
   search::apply_object_types(cfg, context.types);
   s->robot = robot_adapters::make_adapter(robot, std::move(context));
   if (s->robot.commands)  // the session owns its robot: the pointer outlives the callback
-    s->robot.commands->on_pending([raw = s.get()] { raw->wake_waiters(); });
+    s->robot.commands->on_pending([this, raw = s.get()] {
+      raw->wake_waiters();
+      publish_pending(*raw);
+    });
   if (!s->robot.deterministic)
     s->recorder =
         std::make_unique<robot_adapters::RecordingPort>(*s->robot.port, std::move(recorded));
@@ -130,6 +133,32 @@ std::shared_ptr<LiveSession> SessionManager::build(
   s->spec = std::move(spec);
   return s;
 }
+
+namespace {
+
+// A lease taken for a request, given back when it ends unless a run or step took it on.
+class LeaseGuard {
+ public:
+  LeaseGuard(SessionLeases& leases, std::string id) : leases_(leases), id_(std::move(id)) {}
+  ~LeaseGuard() {
+    if (kept_) return;
+    try {
+      leases_.release(id_);
+    } catch (const std::exception&) {
+      // It expires on its own.
+    }
+  }
+  LeaseGuard(const LeaseGuard&) = delete;
+  LeaseGuard& operator=(const LeaseGuard&) = delete;
+  void keep() { kept_ = true; }
+
+ private:
+  SessionLeases& leases_;
+  std::string id_;
+  bool kept_ = false;
+};
+
+}  // namespace
 
 SessionView SessionManager::create(SessionSpec spec, std::string request) {
   std::mt19937_64 rng(
@@ -163,7 +192,12 @@ SessionView SessionManager::create(SessionSpec spec, std::string request) {
     storage::insert_session(*c, row);
     tx.commit();
   }
-  persist(*s);  // the robot's capabilities
+  {
+    // A shared database: written under the new session's lease, as every write of a session.
+    leases_.claim(id);
+    LeaseGuard lease(leases_, id);
+    persist(*s);  // the robot's capabilities
+  }
   std::lock_guard lock(mutex_);
   live_[id] = s;
   return view(*s);
@@ -395,27 +429,16 @@ void SessionManager::wait_for_step(LiveSession& s) {
 
 namespace {
 
-// A lease taken for a request, given back when it ends unless a run or step took it on.
-class LeaseGuard {
- public:
-  LeaseGuard(SessionLeases& leases, std::string id) : leases_(leases), id_(std::move(id)) {}
-  ~LeaseGuard() {
-    if (kept_) return;
-    try {
-      leases_.release(id_);
-    } catch (const std::exception&) {
-      // It expires on its own.
-    }
+// The command another server published for its client-driven robot, if any.
+std::optional<robot_adapters::PendingCommand> published_command(const std::string& text) {
+  const auto v = nlohmann::json::parse(text, nullptr, false);
+  if (!v.is_object()) return std::nullopt;
+  try {
+    return robot_adapters::read_pending_command(v);
+  } catch (const InvalidArgument&) {
+    return std::nullopt;  // written by a newer server: shown by that one
   }
-  LeaseGuard(const LeaseGuard&) = delete;
-  LeaseGuard& operator=(const LeaseGuard&) = delete;
-  void keep() { kept_ = true; }
-
- private:
-  SessionLeases& leases_;
-  std::string id_;
-  bool kept_ = false;
-};
+}
 
 // A stored session that is not in memory, as its row and record show it.
 SessionView stored_view(const storage::SessionRow& row, SessionState state) {
@@ -440,9 +463,10 @@ SessionView SessionManager::summary(const std::string& id) {
   if (!row) throw NotFound("session", id);
   if (auto record = codec_.read_record(*row); record && record->state) {
     SessionView v = stored_view(*row, std::move(*record->state));
-    if (v.interrupted && leases_.other_owner(id)) {  // another server runs it now
+    if (leases_.shared() && leases_.other_owner(id)) {  // another server runs it now
+      if (v.interrupted) v.running = true;
       v.interrupted = false;
-      v.running = true;
+      v.pending = published_command(leases_.pending_command(id));
     }
     return v;
   }
@@ -588,27 +612,111 @@ void SessionManager::remove(const std::string& id) {
   if (!deleted) throw NotFound("session", id);
 }
 
+namespace {
+
+// What a client gets for a result the server running its session answered.
+bool relayed_answer(const storage::RelayedRobotResult& answer) {
+  switch (static_cast<RelayOutcome>(answer.outcome)) {
+    case RelayOutcome::Accepted:
+      return false;
+    case RelayOutcome::AlreadyAccepted:
+      return true;
+    case RelayOutcome::Invalid:
+      throw InvalidArgument(answer.problem_pointer, answer.problem);
+    case RelayOutcome::Refused:
+      break;
+  }
+  throw Conflict(answer.problem);
+}
+
+}  // namespace
+
 bool SessionManager::robot_result(const std::string& id, const std::string& command,
                                   const nlohmann::json& result) {
-  if (const auto owner = leases_.other_owner(id))
-    throw Conflict("session '" + id + "' runs on server '" + *owner +
-                   "'; its robot results go to that server");
-  auto s = load(id);
-  if (!s->robot.commands)
-    throw Conflict("session '" + id + "' drives its robot itself (adapter '" +
-                   robot_adapters::adapter_kind_name(s->spec.robot.kind) +
+  for (int attempt = 0; attempt < 3 && leases_.other_owner(id); ++attempt) {
+    if (const auto duplicate = relay_robot_result(id, command, result)) return *duplicate;
+  }
+  return submit_robot_result(*load(id), command, result);
+}
+
+bool SessionManager::submit_robot_result(LiveSession& s, const std::string& command,
+                                         const nlohmann::json& result) {
+  if (!s.robot.commands)
+    throw Conflict("session '" + s.id + "' drives its robot itself (adapter '" +
+                   robot_adapters::adapter_kind_name(s.spec.robot.kind) +
                    "'); only adapter 'external' takes robot results");
-  switch (s->robot.commands->submit(command, result)) {
+  switch (s.robot.commands->submit(command, result)) {
     case robot_adapters::SubmitOutcome::Accepted:
+      try {
+        leases_.record_accepted(s.id, command, result.dump());
+        publish_pending(s);
+      } catch (const std::exception& e) {
+        std::cerr << "asr-server: cannot share robot result of " << s.id << ": " << e.what()
+                  << std::endl;
+      }
       return false;
     case robot_adapters::SubmitOutcome::AlreadyAccepted:
       return true;
     case robot_adapters::SubmitOutcome::NotPending:
       break;
   }
-  const auto p = s->robot.commands->pending();
+  // Answered before, perhaps through another server (or before this server took the run over).
+  if (const auto earlier = leases_.earlier_answer(s.id, command)) return relayed_answer(*earlier);
+  const auto p = s.robot.commands->pending();
   throw Conflict("command '" + command + "' is not pending" +
                  (p ? " (the pending command is '" + p->id + "')" : " (no command is pending)"));
+}
+
+void SessionManager::publish_pending(LiveSession& s) {
+  if (!leases_.shared() || !s.robot.commands) return;
+  try {
+    std::lock_guard lock(s.publish_mutex);  // the last write shows the command pending now
+    const auto p = s.robot.commands->pending();
+    leases_.publish_pending(s.id, p ? robot_adapters::write_pending_command(*p).dump() : "");
+  } catch (const std::exception& e) {
+    std::cerr << "asr-server: cannot publish the robot command of " << s.id << ": " << e.what()
+              << std::endl;
+  }
+}
+
+// A result for a session another server runs: checked against the command that server
+// published, stored for it, and its answer awaited (so the client gets the answer the owner
+// gives, as if it had sent the result there).
+std::optional<bool> SessionManager::relay_robot_result(const std::string& id,
+                                                       const std::string& command,
+                                                       const nlohmann::json& result) {
+  const auto published = nlohmann::json::parse(leases_.pending_command(id), nullptr, false);
+  const std::string pending = published.is_object() ? published.value("id", "") : "";
+  if (pending != command) {  // sent again after its answer, or a conflict
+    if (const auto earlier = leases_.earlier_answer(id, command)) return relayed_answer(*earlier);
+    throw Conflict("command '" + command + "' is not pending" +
+                   (pending.empty() ? std::string(" (no command is pending)")
+                                    : " (the pending command is '" + pending + "')"));
+  }
+  const auto answer = leases_.relay(id, command, result.dump());
+  if (!answer) return std::nullopt;
+  return relayed_answer(*answer);
+}
+
+// The results other servers relayed for a session this server runs, answered as if they had
+// been sent here.
+void SessionManager::deliver_relayed_results(const std::string& id) {
+  const auto s = find_live(id);
+  if (!s || !s->running || !s->robot.commands || !s->robot.commands->pending()) return;
+  for (auto r : leases_.relayed_results(id)) {
+    try {
+      const bool before = submit_robot_result(*s, r.command_id, nlohmann::json::parse(r.result));
+      r.outcome = static_cast<int>(before ? RelayOutcome::AlreadyAccepted : RelayOutcome::Accepted);
+    } catch (const InvalidArgument& e) {
+      r.outcome = static_cast<int>(RelayOutcome::Invalid);
+      r.problem_pointer = e.pointer();
+      r.problem = e.what();
+    } catch (const Conflict& e) {
+      r.outcome = static_cast<int>(RelayOutcome::Refused);
+      r.problem = e.what();
+    }
+    leases_.answer(id, r);
+  }
 }
 
 int SessionManager::migrate_records() {
@@ -834,7 +942,10 @@ void SessionManager::listen_loop() {
       storage::PostgresConnection c(db_.path());
       c.listen(storage::kSessionChannel);
       while (!shutting_down_) {
-        for (const auto& id : c.wait_for_notifications(250)) notify(id);
+        for (const auto& id : c.wait_for_notifications(250)) {
+          deliver_relayed_results(id);
+          notify(id);
+        }
       }
     } catch (const std::exception& e) {
       std::cerr << "asr-server: session notifications lost: " << e.what() << std::endl;

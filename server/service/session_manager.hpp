@@ -69,6 +69,8 @@ struct LiveSession {
     step_news.notify_all();
   }
 
+  std::mutex publish_mutex;  // shared database: the pending command is published in order
+
   std::mutex snapshot_mutex;
   SessionState snapshot;  // after the last step, shown while a step is in progress
 
@@ -161,6 +163,15 @@ class SessionManager {
   void heartbeat_loop();
   void takeover_loop();
   void listen_loop();
+  // Client-driven robots on a shared database: the session's pending command for the other
+  // servers; a result for a session another server runs, relayed to it (nullopt: it did not
+  // answer); the results relayed to this server, answered.
+  void publish_pending(LiveSession& s);
+  std::optional<bool> relay_robot_result(const std::string& id, const std::string& command_id,
+                                         const nlohmann::json& result);
+  void deliver_relayed_results(const std::string& id);
+  bool submit_robot_result(LiveSession& s, const std::string& command_id,
+                           const nlohmann::json& result);
   void sleep_fleet(double seconds);             // returns early at shutdown
   void notify(const std::string& id);           // wakes the watchers of the session
   bool will_add_events(const std::string& id);  // a step is in progress or due

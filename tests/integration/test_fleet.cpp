@@ -9,6 +9,8 @@
 #include <set>
 #include <thread>
 
+#include "tests/support/http_client.hpp"
+#include "tests/support/robot_support.hpp"
 #include "tests/support/stream_client.hpp"
 #include "tests/support/test_database.hpp"
 #include "tests/support/test_server.hpp"
@@ -161,4 +163,165 @@ TEST_CASE(
   CHECK(done["reason"] == "cancelled");
   CHECK(c.del("/v1/sessions/" + id).status == 204);
   CHECK(a.get("/v1/sessions/" + id).status == 404);
+}
+
+namespace {
+
+// The result of a pending command, performed by the sim-robot at `robot_port` (as a client
+// that drives its robot would).
+json perform(unsigned short robot_port, const json& p) {
+  if (p["kind"] == "state")
+    return {
+        {"state",
+         {{"configuration", http_request(robot_port, "GET", "/state").json()["configuration"]}}}};
+  if (p["kind"] == "move") {
+    json m = http_request(robot_port, "POST", "/move", json{{"goal", p["goal"]}}.dump(),
+                          "application/json")
+                 .json();
+    for (const char* k : {"type", "title", "status", "detail"}) m.erase(k);  // a 422 problem
+    return {{"move", m}};
+  }
+  return {{"detect", http_request(robot_port, "POST", "/detect", json{{"types", p["types"]}}.dump(),
+                                  "application/json")
+                         .json()}};
+}
+
+}  // namespace
+
+TEST_CASE(
+    "fleet: a client drives its robot through any server: every server shows the pending "
+    "command and takes its result for the server running the session",
+    "[http][fleet][robots]") {
+  ASR_SKIP_WITHOUT_POSTGRES();
+  Fleet fleet;
+  auto &a = fleet.a, &b = fleet.b, &c = fleet.c;
+  const std::vector<TestServer*> servers = {&a, &b, &c};
+  const std::string ref =
+      a.post_json("/v1/sessions", story_session_request(12).dump()).json()["id"];
+  REQUIRE(a.request("POST", "/v1/sessions/" + ref + "/run").status == 202);
+  const json reference = wait_finished(a, ref, 300);
+
+  SimRobotProcess robot(fleet.url, "story_1", "-1.1,-0.34,1.9199,0,-0.6109", 3);
+  json body = story_session_request(12);
+  body["robot"] = {{"adapter", "external"},
+                   {"capabilities", http_request(robot.port(), "GET", "/capabilities").json()}};
+  const std::string id = b.post_json("/v1/sessions", body.dump()).json()["id"];
+  REQUIRE(b.request("POST", "/v1/sessions/" + id + "/run").status == 202);
+  const std::string path = "/v1/sessions/" + id + "/robot-results";
+  json done;
+  int relayed = 0;
+  bool refused_bad = false;
+  std::string last_command;
+  json last_result;
+  for (int i = 0; i < 20000 && done.is_null(); ++i) {
+    const json g = servers[i % 3]->get("/v1/sessions/" + id).json();  // read anywhere
+    if (g["running"] == false && !g["outcome"].is_null()) {
+      done = g;
+      break;
+    }
+    if (g["pending"].is_null()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      continue;
+    }
+    const json& p = g["pending"];
+    if (p["id"] == last_command) continue;   // shown before its answer reached every server
+    TestServer& to = *servers[(i + 1) % 3];  // sent anywhere
+    if (&to != &b) ++relayed;
+    if (!refused_bad && p["kind"] == "move" && &to != &b) {
+      // A bad result is refused by the server running the session, as it would be there.
+      const auto bad = to.post_json(
+          path, json{{"command_id", p["id"]}, {"result", {{"move", {{"reached", true}}}}}}.dump());
+      CHECK(bad.status == 422);
+      CHECK(bad.json()["pointer"] == "/result/move/configuration");
+      refused_bad = true;
+    }
+    last_result = perform(robot.port(), p);
+    last_command = p["id"];
+    const auto posted =
+        to.post_json(path, json{{"command_id", last_command}, {"result", last_result}}.dump());
+    REQUIRE(posted.status == 200);
+    CHECK(posted.json()["duplicate"] == false);
+    // Sent again to the next server: a duplicate, wherever it was taken first.
+    const auto again = servers[(i + 2) % 3]->post_json(
+        path, json{{"command_id", last_command}, {"result", last_result}}.dump());
+    CHECK(again.status == 200);
+    CHECK(again.json()["duplicate"] == true);
+  }
+  REQUIRE(!done.is_null());
+  CHECK(relayed > 5);
+  CHECK(refused_bad);
+  CHECK(done["outcome"] == reference["outcome"]);
+  CHECK(done["statistics"]["views"] == reference["statistics"]["views"]);
+  CHECK(done["found_objects"] == reference["found_objects"]);
+  const auto stale = c.post_json(
+      path, json{{"command_id", "c0-0"}, {"result", {{"state", {{"configuration", {}}}}}}}.dump());
+  CHECK(stale.status == 409);
+}
+
+namespace {
+
+// A learning job on Gedeck_Ende that runs for minutes (to kill its server or cancel it).
+std::string submit_slow_job(TestServer& s) {
+  const json body = {{"trainer", "combinatorial"},
+                     {"test_sets", 2000},
+                     {"evaluation_snapshots", 200},
+                     {"held_out", 100}};
+  const auto r = s.post_json("/v1/scene-categories/Gedeck_Ende/model", body.dump());
+  REQUIRE(r.status == 202);
+  return r.json()["id"];
+}
+
+// Polls `s` until `done(job)` holds (at most `seconds`).
+json wait_job(TestServer& s, const std::string& id, int seconds,
+              const std::function<bool(const json&)>& done) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+  json j;
+  while (std::chrono::steady_clock::now() < until) {
+    j = s.get("/v1/jobs/" + id).json();
+    if (done(j)) return j;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  FAIL("job " << id << " is still " << j.dump());
+  return {};
+}
+
+bool job_ended(const json& j) {
+  return j["state"] != "queued" && j["state"] != "running";
+}
+
+}  // namespace
+
+TEST_CASE(
+    "fleet: jobs are leased: a cancel or delete sent to another server reaches the one running "
+    "the job, and a job whose server was killed is taken over and run again",
+    "[http][fleet][jobs]") {
+  ASR_SKIP_WITHOUT_POSTGRES();
+  Fleet fleet;
+  auto &a = fleet.a, &b = fleet.b, &c = fleet.c;
+
+  // A job on b, cancelled through c: c cannot stop it itself, b does.
+  const std::string on_b = submit_slow_job(b);
+  wait_job(c, on_b, 60, [](const json& j) { return j["state"] == "running"; });
+  const auto refused = c.del("/v1/jobs/" + on_b);
+  CHECK(refused.status == 409);
+  CHECK(refused.json()["detail"].get<std::string>().find("'b'") != std::string::npos);
+  REQUIRE(c.post_json("/v1/jobs/" + on_b + "/cancel", "{}").status == 200);
+  CHECK(wait_job(a, on_b, 30, job_ended)["state"] == "cancelled");
+  CHECK(c.del("/v1/jobs/" + on_b).status == 204);
+
+  // A job on a, followed by a stream on c; a is killed while it runs.
+  const std::string on_a = submit_slow_job(a);
+  wait_job(b, on_a, 60, [](const json& j) {
+    return j["state"] == "running" && j["progress"].value("phase", "") != "starting";
+  });
+  StreamClient stream(c.port(), "/v1/jobs/" + on_a + "/events", {{"Accept", "text/event-stream"}});
+  a.kill_hard();
+  const json again = wait_job(
+      b, on_a, 60, [](const json& j) { return j["attempts"] == 2 && j["state"] == "running"; });
+  CHECK(again["progress"].value("interrupted", false));
+  REQUIRE(b.post_json("/v1/jobs/" + on_a + "/cancel", "{}").status == 200);
+  CHECK(wait_job(c, on_a, 30, job_ended)["state"] == "cancelled");
+  REQUIRE(stream.wait_for("event: end", 30000));
+  CHECK(stream.body().find("\"attempts\":2") != std::string::npos);  // it saw the takeover
+  CHECK(stream.body().find("\"state\":\"cancelled\"") != std::string::npos);
 }
