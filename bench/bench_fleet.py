@@ -23,6 +23,7 @@ ap.add_argument("--server", required=True)
 ap.add_argument("--manifest", required=True)
 ap.add_argument("--sessions", type=int, default=12)
 ap.add_argument("--seconds", type=int, default=5)
+ap.add_argument("--only-takeover", action="store_true", help="only the takeover tables")
 args = ap.parse_args()
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -144,9 +145,45 @@ def takeover(url, tmp, how):
             after = call(ports[1], "GET", "/v1/sessions/" + s["id"])[1]["steps"]
             if after <= steps:
                 time.sleep(0.02)
-        return time.perf_counter() - t0
+        seconds = time.perf_counter() - t0
+        call(ports[1], "POST", "/v1/sessions/%s/cancel" % s["id"])
+        return seconds
     finally:
         stop(servers)
+
+
+def job_takeover(url, tmp, how):
+    """Seconds from the signal to another server running the job again."""
+    servers = [start(url, "j%d-%s" % (i, how), tmp) for i in range(3)]
+    try:
+        ports = [p for _, p in servers]
+        categories = call(ports[0], "GET", "/v1/scene-categories")[1]["scene_categories"]
+        name = categories[0]["name"]
+        slow = {"trainer": "combinatorial", "test_sets": 2000, "evaluation_snapshots": 200, "held_out": 100}
+        _, job = call(ports[0], "POST", "/v1/scene-categories/%s/model" % name, slow)
+        path = "/v1/jobs/" + job["id"]
+        while call(ports[1], "GET", path)[1]["state"] != "running":
+            time.sleep(0.02)
+        t0 = time.perf_counter()
+        servers[0][0].send_signal(signal.SIGKILL if how == "SIGKILL" else signal.SIGTERM)
+        servers[0][0].wait(timeout=60)
+        while time.perf_counter() - t0 < 120:
+            j = call(ports[1], "GET", path)[1]
+            if j["attempts"] >= 2 and j["state"] == "running":
+                break
+            time.sleep(0.02)
+        seconds = time.perf_counter() - t0
+        call(ports[1], "POST", path + "/cancel", {})
+        return seconds
+    finally:
+        stop(servers)
+
+
+def takeovers(url, tmp):
+    print("\n| the server running the work is stopped by | session: s until another server writes its next step | job: s until another server runs it again |")
+    print("|---|---:|---:|")
+    for how in ("SIGKILL", "SIGTERM"):
+        print("| %s (lease 2 s) | %.2f | %.2f |" % (how, takeover(url, tmp, how), job_takeover(url, tmp, how)))
 
 
 def main():
@@ -160,6 +197,8 @@ def main():
             subprocess.run([args.server, "seed", "--db", url, args.manifest], check=True, stdout=subprocess.DEVNULL)
             return url
 
+        if args.only_takeover:
+            return takeovers(fresh("takeover"), tmp)
         lite = os.path.join(tmp, "fleet.sqlite")
         subprocess.run([args.server, "seed", "--db", lite, args.manifest], check=True, stdout=subprocess.DEVNULL)
         configs = [("SQLite", lite, 1), ("PostgreSQL", fresh("one"), 1), ("PostgreSQL", fresh("two"), 2),
@@ -179,11 +218,7 @@ def main():
                 print("| %s | %d | %.1f | %.0f | %.1f |" % (kind, n, spm, rec, nb))
             finally:
                 stop(servers)
-        url = fresh("takeover")
-        print("\n| the server running a session is stopped by | seconds until another server writes its next step |")
-        print("|---|---:|")
-        for how in ("SIGKILL", "SIGTERM"):
-            print("| %s (lease 2 s) | %.2f |" % (how, takeover(url, tmp, how)))
+        takeovers(fresh("takeover"), tmp)
     finally:
         subprocess.run([CLUSTER, "stop", cluster])
 
