@@ -204,6 +204,11 @@ void release_session_lease(Connection& c, const std::string& id, const std::stri
   st.bind(1, id).bind(2, owner).run();
 }
 
+void release_session_leases(Connection& c, const std::string& owner) {
+  auto st = c.prepare("UPDATE sessions SET owner = '', lease_expires_at = '' WHERE owner = ?1");
+  st.bind(1, owner).run();
+}
+
 std::vector<std::string> orphaned_sessions(Connection& c, const std::string& now, int limit) {
   auto st = c.prepare(
       std::string("SELECT id FROM sessions WHERE running = 1 AND outcome IS NULL AND "

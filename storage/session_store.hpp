@@ -86,6 +86,8 @@ bool claim_session_lease(Connection& c, const std::string& id, const std::string
 std::vector<std::string> renew_session_leases(Connection& c, const std::string& owner,
                                               const std::string& expires_at);
 void release_session_lease(Connection& c, const std::string& id, const std::string& owner);
+// Gives back every lease of `owner` (a server that starts again under the same name).
+void release_session_leases(Connection& c, const std::string& owner);
 // Sessions whose run is in progress (running, no outcome) but whose lease expired before `now`
 // or was never taken, oldest first, at most `limit` (PostgreSQL: rows other servers are taking
 // now are skipped).

@@ -188,7 +188,7 @@ int serve(const asr::server::ServeConfig& cfg) {
   app.set_http_counters([&server] { return server.counters(); });
   announce(cfg, options, server.start());
   app.jobs().recover(cfg.resume);
-  if (cfg.resume) app.sessions().resume_interrupted();
+  app.sessions().resume_interrupted(cfg.resume);
   server.run(/*handle_signals=*/true);
   std::cerr << "asr-server: stopped" << std::endl;
   return 0;

@@ -58,7 +58,17 @@ JobManager::JobManager(storage::Database& db, JobRunner runner, JobErrorText err
       }
     }
   });
-  if (shared_) fleet_ = std::thread([this] { fleet_loop(); });
+  if (shared_) {
+    // Jobs a former run of this server (the same instance id) held: free for takeover.
+    try {
+      auto c = db_.acquire();
+      storage::release_job_leases(*c, options_.fleet.instance_id);
+    } catch (const std::exception& e) {
+      std::cerr << "asr-server: cannot give back earlier job leases (they expire): " << e.what()
+                << std::endl;
+    }
+    fleet_ = std::thread([this] { fleet_loop(); });
+  }
   worker_ = std::thread([this] { work(); });
 }
 

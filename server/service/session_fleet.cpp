@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <iostream>
 #include <random>
 #include <thread>
 
@@ -13,6 +14,14 @@ namespace asr::server {
 SessionLeases::SessionLeases(storage::Database& db, FleetOptions options)
     : db_(db), options_(std::move(options)), shared_(db.dialect() == storage::Dialect::Postgres) {
   if (options_.instance_id.empty()) options_.instance_id = default_instance_id();
+  if (!shared_) return;
+  try {
+    auto c = db_.acquire();
+    storage::release_session_leases(*c, options_.instance_id);
+  } catch (const std::exception& e) {
+    std::cerr << "asr-server: cannot give back earlier session leases (they expire): " << e.what()
+              << std::endl;
+  }
 }
 
 std::string SessionLeases::expiry() const {

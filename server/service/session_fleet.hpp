@@ -29,6 +29,8 @@ struct FleetOptions {
 
 class SessionLeases {
  public:
+  // Shared: gives back the leases a former run of this server (the same instance id) held, so
+  // that their sessions are taken over.
   SessionLeases(storage::Database& db, FleetOptions options);
 
   // Whether other servers may share the database (PostgreSQL): only then are leases kept.

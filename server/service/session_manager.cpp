@@ -815,13 +815,14 @@ void SessionManager::notify(const std::string& id) {
   for (const auto& [key, wake] : woken) wake();
 }
 
-void SessionManager::resume_interrupted() {
+void SessionManager::resume_interrupted(bool resume) {
   if (leases_.shared()) {
     fleet_threads_.emplace_back([this] { heartbeat_loop(); });
-    fleet_threads_.emplace_back([this] { takeover_loop(); });
+    fleet_threads_.emplace_back([this, resume] { takeover_loop(resume); });
     fleet_threads_.emplace_back([this] { listen_loop(); });
     return;
   }
+  if (!resume) return;
   std::vector<std::string> ids;
   {
     auto c = db_.acquire();
@@ -912,11 +913,11 @@ void SessionManager::heartbeat_loop() {
 // Every second (half a lease if that is shorter): the cancels other servers asked for, then the
 // runs whose server stopped renewing their leases (or gave them back when it stopped), resumed
 // here. A cheap query: a run given back by a server's SIGTERM moves within about a second.
-void SessionManager::takeover_loop() {
+void SessionManager::takeover_loop(bool take_over) {
   while (!shutting_down_) {
     try {
       for (const auto& id : leases_.cancel_requests()) cancel(id);
-      for (const auto& id : leases_.take_orphans(4)) {
+      for (const auto& id : take_over ? leases_.take_orphans(4) : std::vector<std::string>{}) {
         if (shutting_down_) break;
         std::cerr << "asr-server: taking over session " << id << std::endl;
         try {

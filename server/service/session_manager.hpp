@@ -141,12 +141,13 @@ class SessionManager {
   // watcher. Works for sessions that are not in memory too (a later run wakes them).
   void watch(const std::string& id, const void* key, std::function<void()> wake);
   void unwatch(const std::string& id, const void* key);
-  // Sessions whose run was in progress when the server last stopped (or was killed) run on,
-  // rebuilt one after the other on a background thread. Call once, after start. With a shared
-  // database: the fleet's threads instead — heartbeats renewing this server's leases, the
-  // takeover of runs whose server stopped renewing (and cancels other servers asked for), and
-  // a listener that wakes the event streams of sessions other servers run.
-  void resume_interrupted();
+  // Sessions whose run was in progress when the server last stopped (or was killed) run on
+  // (`resume`), rebuilt one after the other on a background thread. Call once, after start.
+  // With a shared database: the fleet's threads instead — heartbeats renewing this server's
+  // leases, the takeover of runs whose server stopped renewing (`resume`; and cancels other
+  // servers asked for), and a listener that wakes the event streams of sessions other servers
+  // run.
+  void resume_interrupted(bool resume = true);
   const SessionLeases& leases() const { return leases_; }
 
  private:
@@ -161,7 +162,7 @@ class SessionManager {
   // Shared database: the lease of `id` for this server, or Conflict naming its owner.
   void claim_or_conflict(const std::string& id, const char* what);
   void heartbeat_loop();
-  void takeover_loop();
+  void takeover_loop(bool take_over);
   void listen_loop();
   // Client-driven robots on a shared database: the session's pending command for the other
   // servers; a result for a session another server runs, relayed to it (nullopt: it did not

@@ -325,3 +325,30 @@ TEST_CASE(
   CHECK(stream.body().find("\"attempts\":2") != std::string::npos);  // it saw the takeover
   CHECK(stream.body().find("\"state\":\"cancelled\"") != std::string::npos);
 }
+
+TEST_CASE(
+    "fleet: a server killed and started again under the same instance id gives back what it "
+    "held, and its session and job go on",
+    "[http][fleet][jobs]") {
+  ASR_SKIP_WITHOUT_POSTGRES();
+  Fleet fleet;
+  auto &a = fleet.a, &b = fleet.b;
+  const std::string id = a.post_json("/v1/sessions", story_session_request(12).dump()).json()["id"];
+  REQUIRE(a.request("POST", "/v1/sessions/" + id + "/run").status == 202);
+  const std::string job = submit_slow_job(a);
+  wait_job(b, job, 60, [](const json& j) { return j["state"] == "running"; });
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (b.get("/v1/sessions/" + id).json()["steps"].get<int>() < 2 &&
+         std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  a.kill_hard();
+  // At once, before its leases expire: its heartbeat must not keep them for work it lost.
+  TestServer again(fleet_args(fleet.url, "a"));
+  const json done = wait_finished(b, id, 120);
+  CHECK(done["outcome"].is_string());
+  const json rerun = wait_job(
+      b, job, 60, [](const json& j) { return j["attempts"] == 2 && j["state"] == "running"; });
+  CHECK(rerun["progress"].value("interrupted", false));
+  REQUIRE(again.post_json("/v1/jobs/" + job + "/cancel", "{}").status == 200);
+  CHECK(wait_job(b, job, 30, job_ended)["state"] == "cancelled");
+}
