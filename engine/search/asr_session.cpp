@@ -386,7 +386,8 @@ bool AsrSession::detect_here(const std::vector<std::string>& searched) {
   details.view = s.view;
   details.cameras = robot::camera_poses(config_.nbv.robot, s.view);
   details.types = types;
-  world_.begin_view(s.configuration);
+  world_.begin_view(reached_goal_.value_or(s.configuration));
+  reached_goal_.reset();
   for (const auto& obj : d.objects) {
     const Eigen::Vector3d x = left_inv.transform_point(obj.pose.position);
     if (!(std::abs(x.y()) < 0.4 && std::abs(x.z()) < 0.4 &&
@@ -638,6 +639,8 @@ State AsrSession::move_robot_to_view() {
   stats_.robot_seconds += m.seconds;
   stats_.distance_m += std::hypot(m.configuration.x - before.x, m.configuration.y - before.y);
   reached_view_ = robot_.state().view;
+  reached_goal_.reset();
+  if (m.reached) reached_goal_ = planned_->configuration;
   if (!m.reached) {
     world_.record_viewport(Viewport{*reached_view_, {}, m.configuration, stats_.robot_seconds, {}});
     EventDetails d;

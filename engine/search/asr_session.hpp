@@ -343,6 +343,10 @@ class AsrSession {
   bool confirming_ = false;
   int confirm_stalls_ = 0;
   std::optional<geometry::Pose> reached_view_;
+  // The goal of the move that reached the view being detected in (a standable configuration;
+  // where the robot stopped may not be, when it stops off its goal): what a found object is
+  // looked back at from.
+  std::optional<robot::RobotConfiguration> reached_goal_;
   bool informed_exhausted_ = false;
   bool oracle_asked_ = false;                  // SessionConfig::oracle, since the last recognition
   bool informed_before_weak_ = false;          // direct search is visiting before weak instances

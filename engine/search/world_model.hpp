@@ -42,8 +42,10 @@ struct Hypothesis {
   int count = 0;
   int misses = 0;        // views that searched for it, should have seen it and did not
   bool touched = false;  // detected in the view being recorded
-  robot::RobotConfiguration seen_from;  // where the robot stood when it was first detected
-  bool looked_again = false;            // the robot went back there to confirm it
+  // Where the robot was sent when it first detected it (the goal of its move; where it stood
+  // when it did not move since).
+  robot::RobotConfiguration seen_from;
+  bool looked_again = false;  // the robot went back there to confirm it
   // Not confirmed where the robot could look again: not found (its key is searched again), but
   // its detections stay, so that one more detection here confirms it.
   bool suspended = false;

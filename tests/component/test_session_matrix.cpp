@@ -81,3 +81,28 @@ TEST_CASE(
   for (const auto& r : test::run_cells(bundled, cells, seed)) fooled += r.false_success();
   CHECK(fooled > 0);
 }
+
+TEST_CASE(
+    "session matrix with a base that stops off its goal: the cupboard world's runs all succeed, "
+    "the robot looking back at unconfirmed objects from where it was sent, not where it stopped",
+    "[real][session][matrix][sensing]") {
+  const test::BundledWorlds bundled(ASR_DATA_DIR);
+  const auto variants = test::sensing_variants();
+  const auto noisy = std::find_if(variants.begin(), variants.end(), [](const test::Sensing& s) {
+    return s.motion.base_position_noise_m > 0;
+  });
+  REQUIRE(noisy != variants.end());
+  std::vector<test::MatrixCell> cells;
+  for (auto c : test::full_matrix(bundled)) {
+    if (c.rater != search::SessionConfig{}.recognition.rater) continue;
+    if (c.world != "story_1_all_in_schrank") continue;  // its plate is seen from a corridor
+    c.sensing = *noisy;
+    cells.push_back(c);
+  }
+  REQUIRE(cells.size() == 10);
+  for (const auto& r : test::run_cells(bundled, cells)) {
+    INFO(r.describe());
+    CHECK(r.success());
+    CHECK_FALSE(r.false_success());
+  }
+}
