@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "storage/database.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/support/robot_support.hpp"
 #include "tests/support/stream_client.hpp"
@@ -351,4 +352,75 @@ TEST_CASE(
   CHECK(rerun["progress"].value("interrupted", false));
   REQUIRE(again.post_json("/v1/jobs/" + job + "/cancel", "{}").status == 200);
   CHECK(wait_job(b, job, 30, job_ended)["state"] == "cancelled");
+}
+
+TEST_CASE(
+    "fleet, hostile client: 2,000 crafted robot results sent to a server that does not run the "
+    "session are each refused naming why, store at most one row, and leave health checks and "
+    "the real result unharmed",
+    "[http][fleet][robots][hostile]") {
+  ASR_SKIP_WITHOUT_POSTGRES();
+  Fleet fleet;
+  auto &a = fleet.a, &b = fleet.b, &c = fleet.c;
+  json body = story_session_request(12);
+  body["robot"] = {{"adapter", "external"}};  // no start: the first command asks for the state
+  const std::string id = b.post_json("/v1/sessions", body.dump()).json()["id"];
+  REQUIRE(b.request("POST", "/v1/sessions/" + id + "/run").status == 202);
+  json pending;
+  for (int i = 0; i < 5000 && pending.is_null(); ++i) {
+    pending = c.get("/v1/sessions/" + id).json()["pending"];
+    if (pending.is_null()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  REQUIRE(pending["kind"] == "state");
+  const std::string path = "/v1/sessions/" + id + "/robot-results";
+  std::vector<std::future<std::pair<int, int>>> workers;
+  for (int w = 0; w < 4; ++w) {
+    workers.push_back(std::async(std::launch::async, [&, w] {
+      int wrong = 0;
+      for (int i = 0; i < 500; ++i) {
+        const int n = w * 500 + i;
+        HttpResult r;
+        if (n % 2 == 0) {  // a command that is not pending, up to the 100 characters allowed
+          r = c.post_json(path,
+                          json{{"command_id", std::string(1 + n % 90, 'c') + std::to_string(n)},
+                               {"result", {{"state", {}}}}}
+                              .dump());
+          wrong += r.status != 409;
+        } else {  // the pending command with a bad configuration, relayed to b and refused
+          r = c.post_json(
+              path, json{{"command_id", pending["id"]},
+                         {"result",
+                          {{"state",
+                            {{"configuration",
+                              {{"x", "left-" + std::to_string(n)}, {"y", 0}, {"theta", 0}}}}}}}}
+                        .dump());
+          wrong += r.status != 422 || r.json()["pointer"] != "/result/state/configuration/x";
+        }
+      }
+      return std::pair{wrong, a.get("/livez").status};
+    }));
+  }
+  for (auto& f : workers) {
+    const auto [wrong, live] = f.get();
+    CHECK(wrong == 0);
+    CHECK(live == 200);
+  }
+  CHECK(c.get("/livez").status == 200);
+  {
+    asr::storage::Database db(fleet.url);
+    auto conn = db.acquire();
+    auto st = conn->prepare("SELECT COUNT(*) FROM session_robot_results WHERE session_id = ?1");
+    st.bind(1, id);
+    REQUIRE(st.step());
+    CHECK(st.column_int(0) <= 1);  // the refused result, replaced by each next one
+  }
+  // The real result, sent to the same server, is taken.
+  const auto ok = c.post_json(
+      path, json{{"command_id", pending["id"]},
+                 {"result",
+                  {{"state", {{"configuration", {{"x", -1.1}, {"y", -0.34}, {"theta", 1.92}}}}}}}}
+                .dump());
+  CHECK(ok.status == 200);
+  CHECK(ok.json()["duplicate"] == false);
+  REQUIRE(b.request("POST", "/v1/sessions/" + id + "/cancel").status == 200);
 }
