@@ -20,6 +20,7 @@ using geometry::Pose;
 
 constexpr double kEarlyStopConfidence = 1.0 - 1e-6;  // ism.early_stop_confidence
 constexpr double kImprovementEps = 1e-12;  // an origin replaces the best only if better by more
+constexpr double kBoxSlackM2 = 1e-12;      // m², far above the rounding of a squared distance
 
 struct CompiledVote {
   double radius;
@@ -395,10 +396,14 @@ class IsmEvaluation {
     int source;
     double weight;
     std::size_t begin, end;  // range in Bin::grouped
+    // The box around the group's voted positions: an origin farther than ρ from it has no
+    // vote of the group in its neighbourhood (a source's votes for one key cluster tightly).
+    Eigen::Vector3d lo, hi;
   };
   struct MemberRange {
     int member;
     std::size_t begin, end;  // range in Bin::groups
+    Eigen::Vector3d lo, hi;  // the box around its groups' boxes
   };
   struct Bin {
     BinKey key;
@@ -493,10 +498,19 @@ class IsmEvaluation {
         ++j;
       }
       if (bin.members.empty() || bin.members.back().member != first.member) {
-        bin.members.push_back(MemberRange{first.member, bin.groups.size(), bin.groups.size()});
+        bin.members.push_back(MemberRange{first.member, bin.groups.size(), bin.groups.size(),
+                                          bin.positions[i], bin.positions[i]});
       }
-      bin.groups.push_back(Group{first.member, first.source, first.weight, i, j});
-      bin.members.back().end = bin.groups.size();
+      Group grp{first.member, first.source, first.weight, i, j, bin.positions[i], bin.positions[i]};
+      for (std::size_t t = i + 1; t < j; ++t) {
+        grp.lo = grp.lo.cwiseMin(bin.positions[t]);
+        grp.hi = grp.hi.cwiseMax(bin.positions[t]);
+      }
+      bin.groups.push_back(grp);
+      MemberRange& range = bin.members.back();
+      range.end = bin.groups.size();
+      range.lo = range.lo.cwiseMin(grp.lo);
+      range.hi = range.hi.cwiseMax(grp.hi);
       i = j;
     }
   }
@@ -523,6 +537,7 @@ class IsmEvaluation {
           }
     }
     max_weight_.resize(m_.members.size(), 0.0);
+    reach_.resize(m_.members.size(), 0.0);
     member_lists_.resize(m_.members.size());
     for (int k : member_order_) {
       max_weight_[k] = 0.0;
@@ -550,6 +565,24 @@ class IsmEvaluation {
   double optimistic_weight(const VotedPose& o) const {
     return o.weight + total_weight_ - max_weight_[o.member];
   }
+  // The same bound for o alone, from the boxes of the keys' votes: a key counts only with the
+  // best weight of the bins where its votes come within ρ of o (reach_, per member; 0: none).
+  double reach_weight(const VotedPose& o) {
+    double sum = o.weight;
+    for (int k : member_order_) {
+      double best = 0.0;
+      if (k != o.member) {
+        for (const auto& [nb, r] : member_lists_[k]) {
+          const MemberRange& range = bins_[static_cast<std::size_t>(nb)].members[r];
+          const double w = bins_[static_cast<std::size_t>(nb)].groups[range.begin].weight;
+          if (w > best && near_box(o.p, range.lo, range.hi)) best = w;
+        }
+      }
+      reach_[k] = best;
+      sum += best;
+    }
+    return sum;
+  }
 
   // 3. The best origin of a bin (§3.3), by branch and bound over its origins.
   std::optional<IsmResult> best_origin(const Bin& here) {
@@ -573,6 +606,7 @@ class IsmEvaluation {
       const double bar =
           best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0;
       if (!exhaustive_ && best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
+      if (!exhaustive_ && reach_weight(o) / m_.expected_max_weight <= bar) continue;
       ++stats_.origins_evaluated;
       candidates_.clear();
       if (!collect_supports(o, best ? bar * m_.expected_max_weight : -1.0, candidates_)) continue;
@@ -590,9 +624,13 @@ class IsmEvaluation {
   // every key not yet examined contributed its best weight.
   bool collect_supports(const VotedPose& o, double target, std::vector<Support>& out) {
     const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
-    double optimistic = optimistic_weight(o);
+    const std::vector<double>& bound = exhaustive_ ? max_weight_ : reach_;
+    double optimistic = o.weight;
     for (int k : member_order_) {
-      if (k == o.member) continue;
+      if (k != o.member) optimistic += bound[k];
+    }
+    for (int k : member_order_) {
+      if (k == o.member || bound[k] == 0.0) continue;
       double best_k = 0.0;
       // The best score of a supporting source that no other key can claim: lighter sources of
       // this key cannot win the assignment against it (scores never exceed weights).
@@ -614,7 +652,7 @@ class IsmEvaluation {
           }
         }
       }
-      optimistic += best_k - max_weight_[k];
+      optimistic += best_k - bound[k];
       if (!exhaustive_ && optimistic <= target) return false;
     }
     return true;
@@ -626,9 +664,12 @@ class IsmEvaluation {
                      const Group& grp) {
     const Input& s = inputs_[static_cast<std::size_t>(grp.source)];
     double best = -std::numeric_limits<double>::infinity();
+    if (!exhaustive_ && !near_box(o.p, grp.lo, grp.hi)) return best;
+    const bool strict = asr_ros_;
+    const double rho2 = rho2_;
     for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
       const double d2 = (other.positions[idx] - o.p).squaredNorm();
-      if (asr_ros_ ? d2 >= rho2_ : d2 > rho2_) continue;
+      if (strict ? d2 >= rho2 : d2 > rho2) continue;
       const VotedPose& u = vps_[other.grouped[idx]];
       ++stats_.support_tests;
       const CompiledVote& v =
@@ -636,7 +677,7 @@ class IsmEvaluation {
       const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
       const double e2 = (s.pose.position - predicted).squaredNorm();
       if (e2 > rho2_) continue;
-      const auto angle = support_angle(s, o, R_o, v);
+      const auto angle = support_angle(s, o, R_o, v, !simple_rater_);
       if (!angle) continue;
       if (simple_rater_) {
         best = s.weight;
@@ -650,24 +691,35 @@ class IsmEvaluation {
     return best;
   }
 
+  // Whether the box [lo, hi] may hold a position within ρ of p. The box's distance is at most
+  // any inside position's, operation by operation in floating point too; the slack keeps the
+  // skip exact whatever order the squares are summed in.
+  bool near_box(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
+                const Eigen::Vector3d& hi) const {
+    const Eigen::Vector3d gap = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
+    return gap.squaredNorm() <= rho2_ + kBoxSlackM2;
+  }
+
   // The angle between the source's orientation and the one vote v predicts from origin o, if
   // within the projection angle α (only the x axis as asr-ros compares; only the symmetry axis
-  // of a rotation-invariant source; else the whole rotation).
+  // of a rotation-invariant source; else the whole rotation). Without `with_angle` (the Simple
+  // rater, which does not weigh it) only whether it is within: 0.
   std::optional<double> support_angle(const Input& s, const VotedPose& o,
-                                      const Eigen::Matrix3d& R_o, const CompiledVote& v) const {
+                                      const Eigen::Matrix3d& R_o, const CompiledVote& v,
+                                      bool with_angle) const {
     if (asr_ros_) {
       const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
       if (!(c > cos_alpha_)) return std::nullopt;
-      return std::acos(c);
+      return with_angle ? std::acos(c) : 0.0;
     }
     if (s.symmetry_axis.squaredNorm() > 0) {
       const double c = std::clamp((R_o * v.r2o_rot_y).dot(s.symmetry_axis), -1.0, 1.0);
       if (!(c > cos_alpha_)) return std::nullopt;
-      return std::acos(c);
+      return with_angle ? std::acos(c) : 0.0;
     }
     const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
     if (!(w > cos_half_alpha_)) return std::nullopt;
-    return 2.0 * std::acos(std::min(1.0, w));
+    return with_angle ? 2.0 * std::acos(std::min(1.0, w)) : 0.0;
   }
 
   // The assignment (§3.3): one supporting source per key, one key per source, greedy by score.
@@ -744,7 +796,8 @@ class IsmEvaluation {
   std::vector<Bin> bins_;
   std::unordered_map<BinKey, int, BinKeyHash> bin_of_;
   // The neighbourhood of the bin being evaluated.
-  std::vector<double> max_weight_;                                      // per member
+  std::vector<double> max_weight_;  // per member
+  std::vector<double> reach_;       // per member, for the origin in hand (reach_weight)
   std::vector<std::vector<std::pair<int, std::size_t>>> member_lists_;  // (bin, member range)
   std::vector<int> member_order_;
   double total_weight_ = 0.0;

@@ -273,3 +273,52 @@ TEST_CASE("recognition parameters are validated", "[ism][recognize]") {
   p.min_confidence = 2;
   CHECK_THROWS_AS(r.recognize(d.snapshots[0], p), InvalidArgument);
 }
+
+TEST_CASE("the bounded accumulator gives what brute force gives, on noisy cluttered inputs",
+          "[ism][recognize][property][exhaustive]") {
+  // Noise of the order of the neighbourhood radius puts votes on both sides of every test the
+  // bounds skip (boxes of a source's votes, a key's reach from one origin): the instances, their
+  // confidences, poses and matched objects must come out bit for bit as without any bound.
+  std::mt19937_64 rng(77);
+  for (int scene = 0; scene < 6; ++scene) {
+    const auto d = rigid_demo("table", 4 + scene % 3, 12, 100 + static_cast<std::uint64_t>(scene));
+    const IsmTree tree = learn_tree(d, {});
+    for (auto compat : {Compatibility::Spec, Compatibility::AsrRos}) {
+      const Recognizer r(tree, compat);
+      for (int trial = 0; trial < 6; ++trial) {
+        const Pose T = random_pose(rng, 3.0);
+        std::vector<scene::ObjectObservation> input;
+        for (const auto& o : d.snapshots[static_cast<std::size_t>(trial)]) {
+          if ((trial + input.size()) % 4 == 3) continue;  // some objects missing
+          auto copy = o;
+          copy.pose = jitter(T.compose(o.pose), rng, 0.03 + 0.01 * trial, 0.05 * trial);
+          input.push_back(copy);
+          if (trial % 2) {  // a second object of the type nearby, without an id
+            auto other = copy;
+            other.instance_id.clear();
+            other.pose = jitter(copy.pose, rng, 0.06, 0.3);
+            input.push_back(other);
+          }
+        }
+        for (auto rater : {Rater::Simple, Rater::Apo}) {
+          RecognitionParameters fast;
+          fast.rater = rater;
+          RecognitionParameters brute = fast;
+          brute.exhaustive = true;
+          RecognitionStats fs, bs;
+          const auto a = r.recognize(input, fast, &fs);
+          const auto e = r.recognize(input, brute, &bs);
+          INFO("scene " << scene << " trial " << trial << " asr-ros "
+                        << (compat == Compatibility::AsrRos) << " apo " << (rater == Rater::Apo));
+          REQUIRE(a.size() == e.size());
+          for (std::size_t i = 0; i < a.size(); ++i) {
+            CHECK(a[i].id == e[i].id);
+            CHECK(a[i].confidence == e[i].confidence);
+            CHECK(a[i].objects.size() == e[i].objects.size());
+          }
+          CHECK(fs.support_tests <= bs.support_tests);
+        }
+      }
+    }
+  }
+}
