@@ -68,8 +68,19 @@ const Variant kVariants[] = {
      [](search::SessionConfig& c) { c.direct.grid_spacing_m = 0.75; }},
     {"uninformed facing by the demonstrated lines of sight",
      [](search::SessionConfig& c) { c.direct.facing_by_lines = true; }},
+    {"uninformed places near a type's demonstrations weighed as any other (before)",
+     [](search::SessionConfig& c) { c.direct.demonstrated_weight = 1.0; }},
+    {"uninformed places near a type's demonstrations: within 0.5 m",
+     [](search::SessionConfig& c) { c.direct.demonstrated_radius_m = 0.5; }},
+    {"uninformed places near a type's demonstrations: x10",
+     [](search::SessionConfig& c) { c.direct.demonstrated_weight = 10.0; }},
     {"uninformed search alone (mode direct)",
      [](search::SessionConfig& c) { c.mode = search::SearchMode::Direct; }},
+    {"uninformed search alone, places near a type's demonstrations weighed as any other",
+     [](search::SessionConfig& c) {
+       c.mode = search::SearchMode::Direct;
+       c.direct.demonstrated_weight = 1.0;
+     }},
     {"uninformed search alone, facing by the demonstrated lines of sight",
      [](search::SessionConfig& c) {
        c.mode = search::SearchMode::Direct;

@@ -775,6 +775,15 @@ void AsrSession::prepare_uninformed() {
     for (const auto& [key, n] : world_.expected()) types.insert(key.type);
     CoverageParameters direct = config_.direct;
     if (direct.facing_by_lines) direct.facing_lines_by_type = demonstrated_facing_lines();
+    if (direct.demonstrated_weight != 1.0) {
+      for (const auto& m : models_) {
+        if (!m.demonstration) continue;
+        for (const auto& snapshot : m.demonstration->snapshots) {
+          for (const auto& o : snapshot)
+            direct.demonstrated_by_type[o.type].push_back(o.pose.position);
+        }
+      }
+    }
     coverage_.emplace(std::move(direct), config_.nbv, config_.cost_grid,
                       robot_.state().configuration,
                       std::vector<std::string>(types.begin(), types.end()), z_min, z_max, stop_);

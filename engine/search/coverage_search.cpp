@@ -31,7 +31,40 @@ CoverageSearch::CoverageSearch(CoverageParameters params, nbv::NbvParameters nbv
   searched_.assign(target_count() * types_.size(), 0);
   glimpsed_.assign(searched_.size(), 0);
   reopened_.assign(searched_.size(), 0);
+  weigh_demonstrated_places();
   collect_candidates();
+}
+
+void CoverageSearch::weigh_demonstrated_places() {
+  weight_.assign(searched_.size(), 1.0);
+  const double w = std::max(1.0, params_.demonstrated_weight);
+  if (w == 1.0 || columns_.empty()) return;
+  const std::size_t nt = types_.size(), nh = heights_.size();
+  const double radius = params_.demonstrated_radius_m;
+  for (const auto& [type, places] : params_.demonstrated_by_type) {
+    const auto idx = type_indices({type});
+    if (idx.empty()) continue;
+    // A place closer than a target cell to one already taken widens its ball by less than a
+    // cell: it is left out (recordings repeat a place hundreds of times).
+    std::vector<Eigen::Vector3d> distinct;
+    for (std::size_t n = 0; n < places.size(); ++n) {
+      if ((n & 255) == 0) stop_if_requested(stop_);
+      const Eigen::Vector3d& p = places[n];
+      const bool seen = std::any_of(distinct.begin(), distinct.end(), [&](const auto& d) {
+        return (d - p).norm() < params_.target_spacing_m;
+      });
+      if (!seen) distinct.push_back(p);
+    }
+    for (const auto& place : distinct) {
+      stop_if_requested(stop_);
+      for_columns_near(place.head<2>(), radius, [&](std::uint32_t col) {
+        for (std::size_t k = 0; k < nh; ++k) {
+          const Eigen::Vector3d t(columns_[col].x(), columns_[col].y(), heights_[k]);
+          if ((t - place).norm() <= radius) weight_[(col * nh + k) * nt + idx[0]] = w;
+        }
+      });
+    }
+  }
 }
 
 void CoverageSearch::prepare_types() {
@@ -46,7 +79,7 @@ void CoverageSearch::prepare_types() {
                                              : *std::min_element(margins_.begin(), margins_.end());
   min_margin_ = static_cast<float>(std::max(0.0, min_margin));
   first_look_ = static_cast<int>(std::lround(params_.first_look_weight * params_.facing_sectors));
-  reopen_weight_ = std::max<std::int64_t>(1, std::llround(params_.reopen_weight));
+  reopen_weight_ = std::max(1.0, params_.reopen_weight);
   const double s = params_.target_spacing_m, h = params_.height_step_m;
   slack_ = static_cast<float>(params_.line_look_slack_m >= 0 ? params_.line_look_slack_m
                                                              : 0.5 * std::sqrt(2 * s * s + h * h));
@@ -444,11 +477,11 @@ std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>&
   std::vector<char> open(idx.size()), best_open(idx.size());
   std::size_t best = views_.size();
   double best_score = -1.0;
-  std::int64_t best_gain = 0;
+  double best_gain = 0;
   for (std::size_t i = 0; i < views_.size(); ++i) {
     auto& v = views_[i];
     if (v.done()) continue;
-    std::int64_t gain = 0;
+    double gain = 0;
     std::fill(open.begin(), open.end(), 0);
     for (const Look& l : v.covered) {
       for (std::size_t k = 0; k < idx.size(); ++k) {
@@ -462,7 +495,8 @@ std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>&
         // further sectors it covers; a place where an object was given up more again.
         const bool first = before == 0 && glimpsed_[i] == 0;
         const std::int64_t g = n + (first ? (c.sure != 0 ? 2 : 1) * first_look_ : 0);
-        gain += reopened_[i] ? reopen_weight_ * g : g;
+        const double w = reopened_[i] ? std::max(reopen_weight_, weight_[i]) : weight_[i];
+        gain += w * static_cast<double>(g);
         open[k] = true;
       }
     }
@@ -491,7 +525,7 @@ std::optional<CoverageView> CoverageSearch::next(const std::vector<std::string>&
   views_[best].taken = true;
   CoverageView out;
   out.view = views_[best].view;
-  out.gain = best_gain;
+  out.gain = std::llround(best_gain);
   for (std::size_t k = 0; k < idx.size(); ++k) {
     if (best_open[k]) out.types.push_back(types_[idx[k]]);
   }

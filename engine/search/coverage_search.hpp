@@ -58,6 +58,7 @@ struct CoverageParameters {
   // 116 under sensing with confirmations), but under realistic sensing 11 of 160 runs fail
   // instead of 6 (false positives and motion noise in both story worlds), and the uninformed
   // search alone (mode direct) finds everything in none of the breakfast runs instead of half.
+  // (Measured before demonstrated_weight; with it: 52 views instead of 48 in story_1.)
   bool facing_by_lines = false;
   // With lines of sight one look may cover every sector of a target at once, but the object lies
   // anywhere between the lattice's targets: a look whose frustum leaves less than the margin
@@ -69,6 +70,16 @@ struct CoverageParameters {
   // The targets reopen() makes unsearched again count this many times what they cover (a place
   // where a found object was given up is worth more than a place never looked at).
   double reopen_weight = 10.0;
+  // Where each type was demonstrated (world frame; the session fills it from its models'
+  // demonstrations): targets within demonstrated_radius_m of one of its places count
+  // demonstrated_weight times what they cover for it. The informed search has looked at the
+  // places themselves; an object moved from there most likely lies near them, on the same
+  // furniture. 1: every place alike. 3 within 1 m, by bench_session_matrix: story_1 (its second
+  // plate 0.9 m from its recorded place) 48 views instead of 111, the other worlds the same or
+  // better; within 0.5 m, which leaves the plate outside, 155 (docs/PERFORMANCE.md).
+  std::map<std::string, std::vector<Eigen::Vector3d>> demonstrated_by_type;
+  double demonstrated_weight = 3.0;
+  double demonstrated_radius_m = 1.0;
   double height_step_m = 0.15;      // target heights: the demonstrated z range …
   double height_margin_m = 0.15;    // … widened by this margin
   double no_map_half_size_m = 2.0;  // without a map: positions in this square around the start
@@ -138,6 +149,7 @@ class CoverageSearch {
                                              double s) const;
   void place_around_start(const robot::RobotConfiguration& start);
   void bucket_targets();
+  void weigh_demonstrated_places();
   void collect_candidates();
 
   std::vector<Look> targets_in(const geometry::Pose& view) const;
@@ -179,7 +191,8 @@ class CoverageSearch {
   std::vector<std::uint32_t> glimpsed_;  // sectors one near look covered (line masks), per same
   float slack_ = 0.0f;                   // line_look_slack_m resolved
   std::vector<char> reopened_;           // per target × type: reopened, not covered since
-  std::int64_t reopen_weight_ = 1;
+  double reopen_weight_ = 1.0;
+  std::vector<double> weight_;  // per target × type: what a covered sector counts
   std::vector<Candidate> views_;
   std::stop_token stop_;
 };

@@ -68,7 +68,8 @@ struct RunOptions {
   bool incremental_recognition = true;
   // Every step is first tried with its stop already requested, then run again unstopped.
   bool interrupt_every_step = false;
-  robot_adapters::DetectorModel detector;  // perfect unless set
+  robot_adapters::DetectorModel detector;     // perfect unless set
+  std::optional<double> demonstrated_weight;  // the uninformed search's; unset: the default
 };
 
 Run run_session(const std::string& recordings, const World& w,
@@ -100,6 +101,7 @@ Run run_session(const std::string& recordings, const World& w,
   cfg.limits.max_robot_seconds = opt.max_robot_seconds;
   cfg.limits.max_wall_seconds = 600;
   cfg.incremental_recognition = opt.incremental_recognition;
+  if (opt.demonstrated_weight) cfg.direct.demonstrated_weight = *opt.demonstrated_weight;
   search::apply_object_types(cfg, w.types);
   std::optional<scene::CostGrid> grid;
   if (w.map) {
@@ -194,6 +196,32 @@ TEST_CASE("story_1: a combined session succeeds within the default limits", "[re
     CHECK(r.views <= 200);
     CHECK(r.found.size() == w.objects.size());
     check_found_where_placed(r, w);
+  }
+}
+
+TEST_CASE(
+    "story_1: the uninformed search looks near a type's demonstrations first and finds the "
+    "second plate, moved off the dish basket, in fewer views than weighing every place alike",
+    "[real][session]") {
+  const World w = load_world("worlds/story_1.xml", true);
+  // In front of the table, and at the door across the room.
+  const robot::RobotConfiguration door{0.9, -1.04, geometry::deg_to_rad(150), 0,
+                                       geometry::deg_to_rad(-20)};
+  for (const auto& start : {kStory1Start, door}) {
+    RunOptions opt;
+    opt.required = kStory1Predicate;
+    opt.rater = ism::Rater::Apo;
+    const auto near_first =
+        run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
+    opt.demonstrated_weight = 1.0;
+    const auto alike =
+        run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
+    INFO("start (" << start.x << ", " << start.y << "): near first " << describe(near_first)
+                   << "; alike " << describe(alike));
+    REQUIRE(near_first.found.size() == w.objects.size());
+    REQUIRE(alike.found.size() == w.objects.size());
+    CHECK(near_first.views < alike.views);
+    check_found_where_placed(near_first, w);
   }
 }
 

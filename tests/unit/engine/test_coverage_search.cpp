@@ -198,3 +198,48 @@ TEST_CASE("coverage search: a reopened place is searched again, by a view taken 
     REQUIRE(++more < 50);
   }
 }
+
+namespace {
+// How many views the search takes, from the start, before one looks at `place` (its axis passes
+// within 0.3 m of it, 0.4–3 m ahead).
+int views_before_looking_at(CoverageSearch& search, const Eigen::Vector3d& place,
+                            const robot::RobotConfiguration& start) {
+  int n = 0;
+  while (auto v = search.next({"A"}, start)) {
+    const Eigen::Vector3d axis = v->view.orientation * Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d to = place - v->view.position;
+    const double ahead = to.dot(axis);
+    if (ahead > 0.4 && ahead < 3.0 && (to - ahead * axis).norm() < 0.3) return n;
+    search.record(v->view, v->types);
+    ++n;
+  }
+  return n;
+}
+}  // namespace
+
+TEST_CASE("coverage search: places near where a type was demonstrated are searched first",
+          "[coverage]") {
+  const Room r;
+  const auto& [nbv, grid, start] = r;
+  // A was demonstrated at the far end of the furniture band; the robot starts in the middle.
+  const Eigen::Vector3d demonstrated(2.6, 2.2, 0.8);
+  const Eigen::Vector3d nearby(2.6, 1.6, 0.8);  // 0.6 m away, within the default 1 m
+  CoverageParameters plain;
+  plain.demonstrated_weight = 1.0;
+  plain.demonstrated_by_type["A"] = {demonstrated};
+  CoverageParameters weighed = plain;
+  weighed.demonstrated_weight = 3.0;
+  CoverageSearch a(plain, nbv, &grid, start, {"A"}, 0.8, 0.8);
+  CoverageSearch b(weighed, nbv, &grid, start, {"A"}, 0.8, 0.8);
+  const int before = views_before_looking_at(a, nearby, start);
+  const int now = views_before_looking_at(b, nearby, start);
+  INFO("views before one looks near the demonstrated place: " << before << " plain, " << now
+                                                              << " weighed");
+  CHECK(now < before);
+  CHECK(now <= 2);
+  // Another type's demonstrations change nothing for A.
+  CoverageParameters other = weighed;
+  other.demonstrated_by_type = {{"B", {demonstrated}}};
+  CoverageSearch c(other, nbv, &grid, start, {"A", "B"}, 0.8, 0.8);
+  CHECK(views_before_looking_at(c, nearby, start) == before);
+}
