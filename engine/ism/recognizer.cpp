@@ -69,6 +69,7 @@ struct VotedPose {
   int member;
   int source;
   int vote;
+  int snapshot;  // of the vote, for the origin order
   double weight;
   // A copy of a rotation-invariant source's vote turned about the source's symmetry axis: it
   // only finds the source as a supporter of nearby origins and is never an origin itself.
@@ -436,6 +437,7 @@ class IsmEvaluation {
           vp.member = k;
           vp.source = static_cast<int>(s);
           vp.vote = static_cast<int>(v);
+          vp.snapshot = cv.snapshot_index;
           vp.weight = in.weight;
           vps_.push_back(vp);
           if (in.symmetry_axis.squaredNorm() > 0) add_ring(in, cv, vp, rho2_, vps_);
@@ -452,16 +454,10 @@ class IsmEvaluation {
       if (asr_ros_ && a.member != c.member) return a.member < c.member;
       if (a.weight != c.weight) return a.weight > c.weight;
       if (a.source != c.source) return a.source < c.source;
-      const int ta = snapshot_of(a), tc = snapshot_of(c);
-      if (ta != tc) return ta < tc;
+      if (a.snapshot != c.snapshot) return a.snapshot < c.snapshot;
       if (a.member != c.member) return a.member < c.member;
       return a.vote < c.vote;
     });
-  }
-  int snapshot_of(const VotedPose& v) const {
-    return m_.members[static_cast<std::size_t>(v.member)]
-        .votes[static_cast<std::size_t>(v.vote)]
-        .snapshot_index;
   }
 
   // 2. The accumulator over positions (§3.2). Each bin keeps its votes grouped by member, then
@@ -751,7 +747,7 @@ class IsmEvaluation {
     r.weight = sum;
     r.origin_member = o.member;
     r.origin_source = o.source;
-    r.origin_snapshot = snapshot_of(o);
+    r.origin_snapshot = o.snapshot;
     r.origin_vote = o.vote;
     r.origin_weight = o.weight;
     return r;
