@@ -66,8 +66,8 @@ const Variant kVariants[] = {
     {"prediction factor g = 2", [](search::SessionConfig& c) { c.prediction.factor = 2.0; }},
     {"uninformed positions 0.75 m apart (before)",
      [](search::SessionConfig& c) { c.direct.grid_spacing_m = 0.75; }},
-    {"uninformed facing by the demonstrated lines of sight",
-     [](search::SessionConfig& c) { c.direct.facing_by_lines = true; }},
+    {"uninformed facing by sectors about the vertical (before)",
+     [](search::SessionConfig& c) { c.direct.facing_by_lines = false; }},
     {"uninformed places near a type's demonstrations weighed as any other (before)",
      [](search::SessionConfig& c) { c.direct.demonstrated_weight = 1.0; }},
     {"uninformed places near a type's demonstrations: within 0.5 m",
@@ -76,15 +76,21 @@ const Variant kVariants[] = {
      [](search::SessionConfig& c) { c.direct.demonstrated_weight = 10.0; }},
     {"uninformed search alone (mode direct)",
      [](search::SessionConfig& c) { c.mode = search::SearchMode::Direct; }},
+    {"uninformed search alone, facing by sectors about the vertical",
+     [](search::SessionConfig& c) {
+       c.mode = search::SearchMode::Direct;
+       c.direct.facing_by_lines = false;
+     }},
     {"uninformed search alone, places near a type's demonstrations weighed as any other",
      [](search::SessionConfig& c) {
        c.mode = search::SearchMode::Direct;
        c.direct.demonstrated_weight = 1.0;
      }},
-    {"uninformed search alone, facing by the demonstrated lines of sight",
+    {"uninformed search alone, both as before",
      [](search::SessionConfig& c) {
        c.mode = search::SearchMode::Direct;
-       c.direct.facing_by_lines = true;
+       c.direct.facing_by_lines = false;
+       c.direct.demonstrated_weight = 1.0;
      }},
 };
 

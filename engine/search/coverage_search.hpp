@@ -53,13 +53,14 @@ struct CoverageParameters {
   // seen from every side at once, and a look from below sees nothing of it. A type without them
   // faces one horizontal direction (the planar rule above).
   std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>> facing_lines_by_type;
-  // Whether a session fills facing_lines_by_type from its demonstrations. Off by default, by
-  // bench_session_matrix: on, story_1 needs a median of 74 views instead of 111 (81 instead of
-  // 116 under sensing with confirmations), but under realistic sensing 11 of 160 runs fail
-  // instead of 6 (false positives and motion noise in both story worlds), and the uninformed
-  // search alone (mode direct) finds everything in none of the breakfast runs instead of half.
-  // (Measured before demonstrated_weight; with it: 52 views instead of 48 in story_1.)
-  bool facing_by_lines = false;
+  // Whether a session fills facing_lines_by_type from its demonstrations. On by default since
+  // the sixteenth session, by bench_session_matrix with the places near a type's demonstrations
+  // weighed first: the uninformed search alone (mode direct) then finds everything in every run
+  // of story_1 and both breakfast worlds instead of none / half, and the combined search
+  // succeeds as often under every sensing (3 failures of 200 either way) at about the same views
+  // (story_1 52 instead of 48). Before that weighting it cost success under realistic sensing
+  // (11 of 160 runs failed instead of 6) and the search alone in the breakfast worlds.
+  bool facing_by_lines = true;
   // With lines of sight one look may cover every sector of a target at once, but the object lies
   // anywhere between the lattice's targets: a look whose frustum leaves less than the margin
   // plus line_look_slack_m around the target covers a sector only on its second such look (a
@@ -75,8 +76,9 @@ struct CoverageParameters {
   // demonstrated_weight times what they cover for it. The informed search has looked at the
   // places themselves; an object moved from there most likely lies near them, on the same
   // furniture. 1: every place alike. 3 within 1 m, by bench_session_matrix: story_1 (its second
-  // plate 0.9 m from its recorded place) 48 views instead of 111, the other worlds the same or
-  // better; within 0.5 m, which leaves the plate outside, 155 (docs/PERFORMANCE.md).
+  // plate 0.9 m from its recorded place) 52 views instead of 74 (planar facing: 48 instead of
+  // 111), the other worlds the same or better; within 0.5 m, which leaves the plate outside, 82
+  // (planar: 155) (docs/PERFORMANCE.md).
   std::map<std::string, std::vector<Eigen::Vector3d>> demonstrated_by_type;
   double demonstrated_weight = 3.0;
   double demonstrated_radius_m = 1.0;
