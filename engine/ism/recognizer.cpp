@@ -602,10 +602,12 @@ class IsmEvaluation {
       const double bar =
           best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0;
       if (!exhaustive_ && best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
-      if (!exhaustive_ && reach_weight(o) / m_.expected_max_weight <= bar) continue;
+      const double reach = exhaustive_ ? optimistic_weight(o) : reach_weight(o);
+      if (!exhaustive_ && reach / m_.expected_max_weight <= bar) continue;
       ++stats_.origins_evaluated;
       candidates_.clear();
-      if (!collect_supports(o, best ? bar * m_.expected_max_weight : -1.0, candidates_)) continue;
+      if (!collect_supports(o, reach, best ? bar * m_.expected_max_weight : -1.0, candidates_))
+        continue;
       IsmResult result = assign(o, candidates_);
       if (!best || result.confidence > bar) best = std::move(result);
       if (last_tie_) continue;  // a later origin may still tie
@@ -616,15 +618,13 @@ class IsmEvaluation {
   }
 
   // The supporting sources of origin o for each other member key nearby. False as soon as the
-  // bound proves o cannot reach `target` (a weight): `optimistic` is what o could still reach if
-  // every key not yet examined contributed its best weight.
-  bool collect_supports(const VotedPose& o, double target, std::vector<Support>& out) {
+  // bound proves o cannot reach `target` (a weight): `optimistic` starts as what o can reach at
+  // most (reach_weight) and is what it could still reach if every key not yet examined
+  // contributed its best weight.
+  bool collect_supports(const VotedPose& o, double optimistic, double target,
+                        std::vector<Support>& out) {
     const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
     const std::vector<double>& bound = exhaustive_ ? max_weight_ : reach_;
-    double optimistic = o.weight;
-    for (int k : member_order_) {
-      if (k != o.member) optimistic += bound[k];
-    }
     for (int k : member_order_) {
       if (k == o.member || bound[k] == 0.0) continue;
       double best_k = 0.0;

@@ -762,6 +762,8 @@ void AsrSession::prepare_uninformed() {
     std::set<std::string> types;
     double z_min = std::numeric_limits<double>::infinity();
     double z_max = -z_min;
+    CoverageParameters direct = config_.direct;
+    const bool places = direct.demonstrated_weight != 1.0;
     for (const auto& m : models_) {
       for (const auto& [key, n] : m.recognizer->tree().leaf_occurrences()) types.insert(key.type);
       if (!m.demonstration) continue;
@@ -769,21 +771,12 @@ void AsrSession::prepare_uninformed() {
         for (const auto& o : snapshot) {
           z_min = std::min(z_min, o.pose.position.z());
           z_max = std::max(z_max, o.pose.position.z());
+          if (places) direct.demonstrated_by_type[o.type].push_back(o.pose.position);
         }
       }
     }
     for (const auto& [key, n] : world_.expected()) types.insert(key.type);
-    CoverageParameters direct = config_.direct;
     if (direct.facing_by_lines) direct.facing_lines_by_type = demonstrated_facing_lines();
-    if (direct.demonstrated_weight != 1.0) {
-      for (const auto& m : models_) {
-        if (!m.demonstration) continue;
-        for (const auto& snapshot : m.demonstration->snapshots) {
-          for (const auto& o : snapshot)
-            direct.demonstrated_by_type[o.type].push_back(o.pose.position);
-        }
-      }
-    }
     coverage_.emplace(std::move(direct), config_.nbv, config_.cost_grid,
                       robot_.state().configuration,
                       std::vector<std::string>(types.begin(), types.end()), z_min, z_max, stop_);
