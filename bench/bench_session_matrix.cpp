@@ -70,6 +70,9 @@ const Variant kVariants[] = {
      [](search::SessionConfig& c) { c.direct.facing_by_lines = false; }},
     {"uninformed places near a type's demonstrations weighed as any other (before)",
      [](search::SessionConfig& c) { c.direct.demonstrated_weight = 1.0; }},
+    {"uninformed places near any demonstration of the type, not only the missing objects' "
+     "(before)",
+     [](search::SessionConfig& c) { c.direct.demonstrated_missing_objects = false; }},
     {"uninformed places near a type's demonstrations: within 0.5 m",
      [](search::SessionConfig& c) { c.direct.demonstrated_radius_m = 0.5; }},
     {"uninformed places near a type's demonstrations: x10",

@@ -764,6 +764,10 @@ void AsrSession::prepare_uninformed() {
     double z_max = -z_min;
     CoverageParameters direct = config_.direct;
     const bool places = direct.demonstrated_weight != 1.0;
+    // Where the missing objects themselves were demonstrated; a type none of whose missing
+    // objects was demonstrated falls back to where any object of it was.
+    const auto missing = world_.missing();
+    std::map<std::string, std::vector<Eigen::Vector3d>> of_missing, of_type;
     for (const auto& m : models_) {
       for (const auto& [key, n] : m.recognizer->tree().leaf_occurrences()) types.insert(key.type);
       if (!m.demonstration) continue;
@@ -771,10 +775,16 @@ void AsrSession::prepare_uninformed() {
         for (const auto& o : snapshot) {
           z_min = std::min(z_min, o.pose.position.z());
           z_max = std::max(z_max, o.pose.position.z());
-          if (places) direct.demonstrated_by_type[o.type].push_back(o.pose.position);
+          if (!places) continue;
+          of_type[o.type].push_back(o.pose.position);
+          if (direct.demonstrated_missing_objects && missing.count({o.type, o.instance_id}))
+            of_missing[o.type].push_back(o.pose.position);
         }
       }
     }
+    for (auto& [type, list] : of_type)
+      direct.demonstrated_by_type[type] =
+          of_missing.count(type) ? std::move(of_missing[type]) : std::move(list);
     for (const auto& [key, n] : world_.expected()) types.insert(key.type);
     if (direct.facing_by_lines) direct.facing_lines_by_type = demonstrated_facing_lines();
     coverage_.emplace(std::move(direct), config_.nbv, config_.cost_grid,

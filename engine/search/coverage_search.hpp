@@ -59,7 +59,10 @@ struct CoverageParameters {
   // of story_1 and both breakfast worlds instead of none / half, and the combined search
   // succeeds as often under every sensing (3 failures of 200 either way) at about the same views
   // (story_1 52 instead of 48). Before that weighting it cost success under realistic sensing
-  // (11 of 160 runs failed instead of 6) and the search alone in the breakfast worlds.
+  // (11 of 160 runs failed instead of 6) and the search alone in the breakfast worlds. With the
+  // missing objects' own places (seventeenth session) the planar rule needs fewer views in
+  // story_1 (26 instead of 34) but fails more under realistic sensing (3 of 200 instead of 2;
+  // the seed's world model 11 instead of 7): it stays on.
   bool facing_by_lines = true;
   // With lines of sight one look may cover every sector of a target at once, but the object lies
   // anywhere between the lattice's targets: a look whose frustum leaves less than the margin
@@ -80,6 +83,13 @@ struct CoverageParameters {
   // 111), the other worlds the same or better; within 0.5 m, which leaves the plate outside, 82
   // (planar: 155) (docs/PERFORMANCE.md).
   std::map<std::string, std::vector<Eigen::Vector3d>> demonstrated_by_type;
+  // Whether the session fills it, for a type, with the places of its objects still missing when
+  // the uninformed search starts (true; a type none of whose missing objects was demonstrated
+  // takes the places of all of its objects) or with the places of every object of the type.
+  // The missing plate of story_1 shares its type with a plate on the table: weighing the table's
+  // places too, the search looked there first (median 52 views instead of 34,
+  // bench_session_matrix).
+  bool demonstrated_missing_objects = true;
   double demonstrated_weight = 3.0;
   double demonstrated_radius_m = 1.0;
   double height_step_m = 0.15;      // target heights: the demonstrated z range …

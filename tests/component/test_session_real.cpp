@@ -70,6 +70,7 @@ struct RunOptions {
   bool interrupt_every_step = false;
   robot_adapters::DetectorModel detector;     // perfect unless set
   std::optional<double> demonstrated_weight;  // the uninformed search's; unset: the default
+  bool demonstrated_missing_objects = true;   // the uninformed search's places (its default)
 };
 
 Run run_session(const std::string& recordings, const World& w,
@@ -102,6 +103,7 @@ Run run_session(const std::string& recordings, const World& w,
   cfg.limits.max_wall_seconds = 600;
   cfg.incremental_recognition = opt.incremental_recognition;
   if (opt.demonstrated_weight) cfg.direct.demonstrated_weight = *opt.demonstrated_weight;
+  cfg.direct.demonstrated_missing_objects = opt.demonstrated_missing_objects;
   search::apply_object_types(cfg, w.types);
   std::optional<scene::CostGrid> grid;
   if (w.map) {
@@ -200,9 +202,12 @@ TEST_CASE("story_1: a combined session succeeds within the default limits", "[re
 }
 
 TEST_CASE(
-    "story_1: the uninformed search looks near a type's demonstrations first and finds the "
-    "second plate, moved off the dish basket, in fewer views than weighing every place alike",
+    "story_1: the uninformed search looks near the missing plate's own demonstrated places first "
+    "and finds it, moved off the dish basket, in fewer views than weighing every place alike or "
+    "every plate's places",
     "[real][session]") {
+  // Both plates are PlateDeep: the one on the table is found at once; the missing one was
+  // demonstrated in the dish basket only.
   const World w = load_world("worlds/story_1.xml", true);
   // In front of the table, and at the door across the room.
   const robot::RobotConfiguration door{0.9, -1.04, geometry::deg_to_rad(150), 0,
@@ -211,17 +216,22 @@ TEST_CASE(
     RunOptions opt;
     opt.required = kStory1Predicate;
     opt.rater = ism::Rater::Apo;
-    const auto near_first =
+    const auto own =
         run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
-    opt.demonstrated_weight = 1.0;
-    const auto alike =
-        run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, opt);
-    INFO("start (" << start.x << ", " << start.y << "): near first " << describe(near_first)
-                   << "; alike " << describe(alike));
-    REQUIRE(near_first.found.size() == w.objects.size());
-    REQUIRE(alike.found.size() == w.objects.size());
-    CHECK(near_first.views < alike.views);
-    check_found_where_placed(near_first, w);
+    RunOptions every_plate = opt;
+    every_plate.demonstrated_missing_objects = false;
+    const auto every = run_session("recordings/story_1.sqlite", w, start,
+                                   search::SearchMode::Combined, every_plate);
+    RunOptions alike = opt;
+    alike.demonstrated_weight = 1.0;
+    const auto plain =
+        run_session("recordings/story_1.sqlite", w, start, search::SearchMode::Combined, alike);
+    INFO("start (" << start.x << ", " << start.y << "): own places " << describe(own)
+                   << "; every plate's " << describe(every) << "; alike " << describe(plain));
+    for (const auto* r : {&own, &every, &plain}) REQUIRE(r->found.size() == w.objects.size());
+    CHECK(own.views < every.views);
+    CHECK(every.views < plain.views);
+    check_found_where_placed(own, w);
   }
 }
 
