@@ -82,6 +82,7 @@ add_library(asr_storage STATIC
   storage/environment_store.cpp
   storage/session_store.cpp
   storage/job_store.cpp
+  storage/lease_store.cpp
   storage/idempotency_store.cpp
   storage/import/xml_reader.cpp
   storage/import/text_numbers.cpp
@@ -155,6 +156,7 @@ add_library(asr_server_lib STATIC
   server/service/recognizer_cache.cpp
   server/service/session_executor.cpp
   server/service/session_manager.cpp
+  server/service/leases.cpp
   server/service/session_fleet.cpp
   server/service/session_types.cpp
   server/service/job_manager.cpp

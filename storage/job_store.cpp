@@ -71,8 +71,6 @@ void write_job(Connection& c, const JobRow& row, const std::string* owner) {
   st.run();
 }
 
-constexpr const char* kUnfinished = "state IN ('queued', 'running')";
-
 }  // namespace
 
 void update_job(Connection& c, const JobRow& row) {
@@ -116,56 +114,6 @@ int prune_jobs(Connection& c, int keep) {
       "jobs ORDER BY created_at DESC, id DESC LIMIT ?1)");
   st.bind(1, keep).run();
   return c.changes();
-}
-
-bool claim_job_lease(Connection& c, const std::string& id, const std::string& owner,
-                     const std::string& now, const std::string& expires_at) {
-  auto st = c.prepare(
-      "UPDATE jobs SET owner = ?2, lease_expires_at = ?4 WHERE id = ?1 AND "
-      "(owner = '' OR owner = ?2 OR lease_expires_at < ?3)");
-  st.bind(1, id).bind(2, owner).bind(3, now).bind(4, expires_at).run();
-  return c.changes() > 0;
-}
-
-std::vector<std::string> renew_job_leases(Connection& c, const std::string& owner,
-                                          const std::string& expires_at) {
-  auto st = c.prepare(std::string("UPDATE jobs SET lease_expires_at = ?2 WHERE owner = ?1 AND ") +
-                      kUnfinished + " RETURNING id");
-  st.bind(1, owner).bind(2, expires_at);
-  std::vector<std::string> ids;
-  while (st.step()) ids.push_back(st.column_text(0));
-  return ids;
-}
-
-void release_job_leases(Connection& c, const std::string& owner) {
-  auto st = c.prepare(
-      std::string("UPDATE jobs SET owner = '', lease_expires_at = '' WHERE owner = ?1 AND ") +
-      kUnfinished);
-  st.bind(1, owner).run();
-}
-
-std::vector<JobRow> orphaned_jobs(Connection& c, const std::string& now, int limit) {
-  auto st = c.prepare(std::string("SELECT ") + kColumns + " FROM jobs WHERE " + kUnfinished +
-                      " AND (owner = '' OR lease_expires_at < ?1) ORDER BY created_at, id "
-                      "LIMIT ?2" +
-                      (c.dialect() == Dialect::Postgres ? " FOR UPDATE SKIP LOCKED" : ""));
-  st.bind(1, now).bind(2, limit);
-  return read_rows(st);
-}
-
-void request_job_cancel(Connection& c, const std::string& id) {
-  auto st = c.prepare("UPDATE jobs SET cancel_requested = 1 WHERE id = ?1");
-  st.bind(1, id).run();
-}
-
-std::vector<std::string> job_cancel_requests(Connection& c, const std::string& owner) {
-  auto st = c.prepare(std::string("SELECT id FROM jobs WHERE owner = ?1 AND cancel_requested = 1 "
-                                  "AND ") +
-                      kUnfinished + " ORDER BY id");
-  st.bind(1, owner);
-  std::vector<std::string> ids;
-  while (st.step()) ids.push_back(st.column_text(0));
-  return ids;
 }
 
 }  // namespace asr::storage

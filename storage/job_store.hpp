@@ -37,23 +37,7 @@ bool delete_job(Connection& c, const std::string& id);
 // Deletes ended jobs beyond the newest `keep`; returns how many.
 int prune_jobs(Connection& c, int keep);
 
-// Leases (servers sharing one database), as for sessions: a server runs a job only while it
-// holds its lease, renewed by heartbeats; an unfinished job whose lease expired is taken over.
-// Takes (or renews) the lease of `id` for `owner` unless another owner's lease expires after
-// `now`; whether `owner` holds it.
-bool claim_job_lease(Connection& c, const std::string& id, const std::string& owner,
-                     const std::string& now, const std::string& expires_at);
-// Renews the leases of `owner`'s unfinished jobs; their ids.
-std::vector<std::string> renew_job_leases(Connection& c, const std::string& owner,
-                                          const std::string& expires_at);
-// Gives back every lease of `owner` (a server that stops): another server takes its jobs.
-void release_job_leases(Connection& c, const std::string& owner);
-// Unfinished jobs whose lease expired before `now` (or that have none), oldest first, at most
-// `limit` (PostgreSQL: rows other servers are taking now are skipped).
-std::vector<JobRow> orphaned_jobs(Connection& c, const std::string& now, int limit);
-// A cancel for the job's owner to carry out; the ids of `owner`'s jobs asked to cancel.
-void request_job_cancel(Connection& c, const std::string& id);
-std::vector<std::string> job_cancel_requests(Connection& c, const std::string& owner);
+// Leases: storage/lease_store (LeasedTable::Jobs).
 // Writes `row` as update_job does if `owner` still holds its lease; whether it did.
 bool update_job_if_owner(Connection& c, const JobRow& row, const std::string& owner);
 

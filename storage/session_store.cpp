@@ -180,64 +180,10 @@ std::optional<SessionLease> session_lease(Connection& c, const std::string& id) 
                       st.column_int(3) != 0, st.column_int(4) != 0};
 }
 
-bool claim_session_lease(Connection& c, const std::string& id, const std::string& owner,
-                         const std::string& now, const std::string& expires_at) {
-  auto st = c.prepare(
-      "UPDATE sessions SET owner = ?2, lease_expires_at = ?4 WHERE id = ?1 AND "
-      "(owner = '' OR owner = ?2 OR lease_expires_at < ?3)");
-  st.bind(1, id).bind(2, owner).bind(3, now).bind(4, expires_at).run();
-  return c.changes() > 0;
-}
-
-std::vector<std::string> renew_session_leases(Connection& c, const std::string& owner,
-                                              const std::string& expires_at) {
-  auto st = c.prepare("UPDATE sessions SET lease_expires_at = ?2 WHERE owner = ?1 RETURNING id");
-  st.bind(1, owner).bind(2, expires_at);
-  std::vector<std::string> ids;
-  while (st.step()) ids.push_back(st.column_text(0));
-  return ids;
-}
-
-void release_session_lease(Connection& c, const std::string& id, const std::string& owner) {
-  auto st = c.prepare(
-      "UPDATE sessions SET owner = '', lease_expires_at = '' WHERE id = ?1 AND owner = ?2");
-  st.bind(1, id).bind(2, owner).run();
-}
-
-void release_session_leases(Connection& c, const std::string& owner) {
-  auto st = c.prepare("UPDATE sessions SET owner = '', lease_expires_at = '' WHERE owner = ?1");
-  st.bind(1, owner).run();
-}
-
-std::vector<std::string> orphaned_sessions(Connection& c, const std::string& now, int limit) {
-  auto st = c.prepare(
-      std::string("SELECT id FROM sessions WHERE running = 1 AND outcome IS NULL AND "
-                  "(owner = '' OR lease_expires_at < ?1) ORDER BY updated_at, id LIMIT ?2") +
-      (c.dialect() == Dialect::Postgres ? " FOR UPDATE SKIP LOCKED" : ""));
-  st.bind(1, now).bind(2, limit);
-  std::vector<std::string> ids;
-  while (st.step()) ids.push_back(st.column_text(0));
-  return ids;
-}
-
-void request_session_cancel(Connection& c, const std::string& id) {
-  auto st = c.prepare("UPDATE sessions SET cancel_requested = 1 WHERE id = ?1");
-  st.bind(1, id).run();
-}
-
 void announce_session_change(Connection& c, const std::string& id) {
   if (c.dialect() != Dialect::Postgres) return;
   auto st = c.prepare(std::string("SELECT pg_notify('") + kSessionChannel + "', ?1)");
   st.bind(1, id).run();
-}
-
-std::vector<std::string> cancel_requests(Connection& c, const std::string& owner) {
-  auto st =
-      c.prepare("SELECT id FROM sessions WHERE owner = ?1 AND cancel_requested = 1 ORDER BY id");
-  st.bind(1, owner);
-  std::vector<std::string> ids;
-  while (st.step()) ids.push_back(st.column_text(0));
-  return ids;
 }
 
 void set_session_pending_command(Connection& c, const std::string& id, const std::string& json) {

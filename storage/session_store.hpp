@@ -68,8 +68,8 @@ std::vector<std::string> delete_sessions_ended_before(Connection& c, double days
 std::vector<SessionEventRow> session_events(Connection& c, const std::string& id, int after,
                                             int limit);
 
-// Leases (servers sharing one database): a server runs a session only while it holds its lease,
-// renewed by heartbeats; one whose lease expired is taken over by another server.
+// A session's lease as the servers sharing one database see it (storage/lease_store: taken,
+// renewed, given back and taken over there, LeasedTable::Sessions).
 struct SessionLease {
   std::string owner;       // "" = none
   std::string expires_at;  // UTC text, as utc_now_text
@@ -78,23 +78,6 @@ struct SessionLease {
   bool ended = false;  // it has an outcome
 };
 std::optional<SessionLease> session_lease(Connection& c, const std::string& id);
-// Takes (or renews) the lease of `id` for `owner` until `expires_at` when no other owner holds
-// one that expires after `now`; whether `owner` holds it now.
-bool claim_session_lease(Connection& c, const std::string& id, const std::string& owner,
-                         const std::string& now, const std::string& expires_at);
-// Renews every lease `owner` holds; returns the ids it still holds.
-std::vector<std::string> renew_session_leases(Connection& c, const std::string& owner,
-                                              const std::string& expires_at);
-void release_session_lease(Connection& c, const std::string& id, const std::string& owner);
-// Gives back every lease of `owner` (a server that starts again under the same name).
-void release_session_leases(Connection& c, const std::string& owner);
-// Sessions whose run is in progress (running, no outcome) but whose lease expired before `now`
-// or was never taken, oldest first, at most `limit` (PostgreSQL: rows other servers are taking
-// now are skipped).
-std::vector<std::string> orphaned_sessions(Connection& c, const std::string& now, int limit);
-// A cancel for the owner to carry out; the ids of `owner`'s sessions asked to cancel.
-void request_session_cancel(Connection& c, const std::string& id);
-std::vector<std::string> cancel_requests(Connection& c, const std::string& owner);
 // PostgreSQL: tells every server listening on kSessionChannel that session `id` changed (sent
 // when the transaction commits); SQLite: nothing (one server).
 constexpr const char* kSessionChannel = "asr_sessions";

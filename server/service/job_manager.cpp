@@ -40,9 +40,7 @@ JobManager::JobManager(storage::Database& db, JobRunner runner, JobErrorText err
       runner_(std::move(runner)),
       error_text_(std::move(error_text)),
       options_(std::move(options)),
-      shared_(db.dialect() == storage::Dialect::Postgres) {
-  if (shared_ && options_.fleet.instance_id.empty())
-    options_.fleet.instance_id = default_instance_id();
+      leases_(db, storage::LeasedTable::Jobs, options_.fleet) {
   clock_ = std::thread([this] {
     std::unique_lock lock(mutex_);
     while (!stopping_) {
@@ -58,17 +56,7 @@ JobManager::JobManager(storage::Database& db, JobRunner runner, JobErrorText err
       }
     }
   });
-  if (shared_) {
-    // Jobs a former run of this server (the same instance id) held: free for takeover.
-    try {
-      auto c = db_.acquire();
-      storage::release_job_leases(*c, options_.fleet.instance_id);
-    } catch (const std::exception& e) {
-      std::cerr << "asr-server: cannot give back earlier job leases (they expire): " << e.what()
-                << std::endl;
-    }
-    fleet_ = std::thread([this] { fleet_loop(); });
-  }
+  if (leases_.shared()) fleet_ = std::thread([this] { fleet_loop(); });
   worker_ = std::thread([this] { work(); });
 }
 
@@ -84,11 +72,10 @@ JobManager::~JobManager() {
   cv_.notify_all();
   worker_.join();
   clock_.join();
-  if (!shared_) return;
+  if (!leases_.shared()) return;
   fleet_.join();
   try {  // another server takes the unfinished jobs over at once
-    auto c = db_.acquire();
-    storage::release_job_leases(*c, options_.fleet.instance_id);
+    leases_.release_all();
   } catch (const std::exception& e) {
     std::cerr << "asr-server: cannot give back job leases (they expire): " << e.what() << std::endl;
   }
@@ -138,15 +125,15 @@ json JobManager::submit(const std::string& kind, const std::string& category, co
                          "one has ended");
   }
   job->row.id = new_job_id(++counter_);
-  if (shared_) job->row.owner = options_.fleet.instance_id;
+  if (leases_.shared()) job->row.owner = leases_.instance_id();
   {
     auto c = db_.acquire();
     storage::Transaction tx(*c);
     storage::prune_jobs(*c, options_.keep_ended);
     storage::insert_job(*c, job->row);
-    if (shared_)
-      storage::claim_job_lease(*c, job->row.id, job->row.owner, storage::utc_now_text(),
-                               lease_expiry());
+    if (leases_.shared())
+      storage::claim_lease(*c, storage::LeasedTable::Jobs, job->row.id, job->row.owner,
+                           storage::utc_now_text(), leases_.expiry());
     tx.commit();
   }
   active_.emplace(job->row.id, job);
@@ -212,11 +199,10 @@ json JobManager::cancel(const std::string& id) {
   }
   if (!job) {
     const json stored = get(id);  // NotFound, an ended job, or one another server runs
-    if (shared_ &&
+    if (leases_.shared() &&
         !job_ended(
             kJobStateNames.parse(stored["state"].get<std::string>()).value_or(JobState::Failed))) {
-      auto c = db_.acquire();
-      storage::request_job_cancel(*c, id);  // its server cancels it within a second
+      leases_.request_cancel(id);  // its server cancels it within a second
       return stored;
     }
     throw Conflict("job '" + id + "' has ended (" + stored["state"].get<std::string>() +
@@ -259,7 +245,7 @@ void JobManager::requeue(Job& job) {
 void JobManager::recover(bool resume) {
   // A shared database's unfinished jobs may be running on another server: only those whose
   // lease expired are taken over (by fleet_loop).
-  if (shared_) {
+  if (leases_.shared()) {
     std::lock_guard lock(mutex_);
     take_over_ = resume;
     return;
@@ -317,8 +303,8 @@ bool JobManager::persist(const storage::JobRow& row) {
   auto c = db_.acquire();
   storage::Transaction tx(*c);
   bool written = true;
-  if (shared_)
-    written = storage::update_job_if_owner(*c, row, options_.fleet.instance_id);
+  if (leases_.shared())
+    written = storage::update_job_if_owner(*c, row, leases_.instance_id());
   else
     storage::update_job(*c, row);
   tx.commit();
@@ -465,10 +451,6 @@ void JobManager::finish(const std::shared_ptr<Job>& job) {
   changed(job);
 }
 
-std::string JobManager::lease_expiry() const {
-  return storage::utc_now_text(-options_.fleet.lease_seconds);
-}
-
 void JobManager::lose(const std::shared_ptr<Job>& job) {
   std::cerr << "asr-server: job " << job->row.id << " runs on another server now" << std::endl;
   std::erase(queue_, job);
@@ -481,18 +463,13 @@ void JobManager::lose(const std::shared_ptr<Job>& job) {
 // event streams here of jobs other servers run woken (they read the database).
 void JobManager::fleet_loop() {
   const auto period = std::chrono::milliseconds(
-      static_cast<long long>(std::min(1.0, options_.fleet.lease_seconds / 3) * 1000));
+      static_cast<long long>(std::min(1.0, leases_.lease_seconds() / 3) * 1000));
   std::unique_lock lock(mutex_);
   while (!stopping_) {
     lock.unlock();
     try {
       renew_leases();
-      std::vector<std::string> cancels;
-      {
-        auto c = db_.acquire();
-        cancels = storage::job_cancel_requests(*c, options_.fleet.instance_id);
-      }
-      for (const auto& id : cancels) {
+      for (const auto& id : leases_.cancel_requests()) {
         try {
           cancel(id);
         } catch (const Error&) {  // ended meanwhile
@@ -509,13 +486,7 @@ void JobManager::fleet_loop() {
 }
 
 void JobManager::renew_leases() {
-  std::vector<std::string> held;
-  {
-    auto c = db_.acquire();
-    storage::Transaction tx(*c);
-    held = storage::renew_job_leases(*c, options_.fleet.instance_id, lease_expiry());
-    tx.commit();
-  }
+  const std::vector<std::string> held = leases_.renew();
   std::lock_guard lock(mutex_);
   std::vector<std::shared_ptr<Job>> lost;
   for (auto& [id, job] : active_) {
@@ -537,17 +508,9 @@ void JobManager::take_orphans() {
     if (!take_over_ || stopping_ || static_cast<int>(queue_.size()) >= options_.max_queued) return;
   }
   std::vector<storage::JobRow> taken;
-  {
+  for (const auto& id : leases_.take_orphans(2)) {
     auto c = db_.acquire();
-    storage::Transaction tx(*c);
-    const std::string now = storage::utc_now_text();
-    for (auto& row : storage::orphaned_jobs(*c, now, 2)) {
-      if (!storage::claim_job_lease(*c, row.id, options_.fleet.instance_id, now, lease_expiry()))
-        continue;
-      row.owner = options_.fleet.instance_id;
-      taken.push_back(std::move(row));
-    }
-    tx.commit();
+    if (auto row = storage::get_job(*c, id)) taken.push_back(std::move(*row));
   }
   for (auto& row : taken) {
     std::cerr << "asr-server: taking over job " << row.id << std::endl;

@@ -19,7 +19,7 @@
 
 #include "codec/json_fields.hpp"
 #include "engine/common/enum_names.hpp"
-#include "server/service/session_fleet.hpp"
+#include "server/service/leases.hpp"
 #include "storage/database.hpp"
 #include "storage/job_store.hpp"
 
@@ -122,8 +122,7 @@ class JobManager {
   void renew_leases();
   void take_orphans();
   void wake_remote_watchers();
-  void lose(const std::shared_ptr<Job>& job);  // another server runs it now (mutex_ held)
-  std::string lease_expiry() const;
+  void lose(const std::shared_ptr<Job>& job);     // another server runs it now (mutex_ held)
   static void requeue(Job& job);                  // queued to run again, `interrupted`
   void changed(const std::shared_ptr<Job>& job);  // version + 1, wakes (mutex_ held)
   void on_progress(const std::shared_ptr<Job>& job, json progress);
@@ -134,6 +133,7 @@ class JobManager {
   JobRunner runner_;
   JobErrorText error_text_;
   JobOptions options_;
+  Leases leases_;  // of the jobs table (shared database: the jobs this server runs)
   std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<std::shared_ptr<Job>> queue_;
@@ -141,7 +141,6 @@ class JobManager {
   std::map<std::string, std::map<const void*, std::function<void()>>> watchers_;
   std::uint64_t counter_ = 0;
   bool stopping_ = false;
-  bool shared_ = false;     // the database is PostgreSQL: other servers may share it
   bool take_over_ = false;  // recover(true) on a shared database
   std::thread clock_;       // ends running jobs at their deadline
   std::thread fleet_;       // shared database: fleet_loop

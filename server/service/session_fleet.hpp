@@ -1,13 +1,15 @@
 #pragma once
 // Servers that share one database (PostgreSQL) share its sessions: a server runs a session only
-// while it holds the session's lease (storage/session_store: owner, expiry), renews its leases by
-// heartbeat, and takes over a running session whose owner stopped renewing (it resumes from the
-// recorded steps, as a restart does). On one server's own SQLite file every lease is its own:
-// nothing here writes to the database.
+// while it holds the session's lease (server/service/leases, LeasedTable::Sessions), renews its
+// leases by heartbeat, and takes over a running session whose owner stopped renewing (it resumes
+// from the recorded steps, as a restart does); what is a session's own (who runs it, its pending
+// command, robot results relayed to its server) is here. On one server's own SQLite file every
+// lease is its own: nothing here writes to the database.
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "server/service/leases.hpp"
 #include "storage/database.hpp"
 #include "storage/session_store.hpp"
 
@@ -22,39 +24,15 @@ enum class RelayOutcome : int {
   Invalid = 3,          // a bad field: `problem_pointer`, `problem`
 };
 
-struct FleetOptions {
-  std::string instance_id;    // this server's name in the leases (serve --instance-id)
-  double lease_seconds = 10;  // a lease not renewed for this long may be taken over
-};
-
-class SessionLeases {
+class SessionLeases : public Leases {
  public:
-  // Shared: gives back the leases a former run of this server (the same instance id) held, so
-  // that their sessions are taken over.
-  SessionLeases(storage::Database& db, FleetOptions options);
+  SessionLeases(storage::Database& db, FleetOptions options)
+      : Leases(db, storage::LeasedTable::Sessions, std::move(options)) {}
 
-  // Whether other servers may share the database (PostgreSQL): only then are leases kept.
-  bool shared() const { return shared_; }
-  const std::string& instance_id() const { return options_.instance_id; }
-  double lease_seconds() const { return options_.lease_seconds; }
-
-  // Takes or renews the lease of `id`; false when another server holds a lease that has not
-  // expired. Always true when not shared.
-  bool claim(const std::string& id);
-  void release(const std::string& id);
   // The server that holds a live lease of `id` if it is not this one.
   std::optional<std::string> other_owner(const std::string& id);
   // Whether `id` is running (on any server) and will go on: a live lease or one due for takeover.
   bool runs_somewhere(const std::string& id);
-  // Renews this server's leases; the ids it still holds.
-  std::vector<std::string> renew();
-  // Running sessions whose lease expired, now claimed for this server (at most `limit`).
-  std::vector<std::string> take_orphans(int limit);
-  // This server's sessions another server asked to cancel.
-  std::vector<std::string> cancel_requests();
-  // Asks the owner of `id` to cancel it (it does so at its next heartbeat).
-  void request_cancel(const std::string& id);
-
   // Client-driven robots (adapter external). The server running `id` publishes the command the
   // session waits for ("" = none) for every server to show; the pending command's JSON text.
   void publish_pending(const std::string& id, const std::string& command_json);
@@ -76,16 +54,6 @@ class SessionLeases {
   void answer(const std::string& id, const storage::RelayedRobotResult& answer);
   void record_accepted(const std::string& id, const std::string& command_id,
                        const std::string& result);
-
- private:
-  std::string expiry() const;
-
-  storage::Database& db_;
-  FleetOptions options_;
-  bool shared_;
 };
-
-// A name for this server in the leases: the host name, the process id and a random suffix.
-std::string default_instance_id();
 
 }  // namespace asr::server

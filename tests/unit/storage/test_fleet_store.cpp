@@ -6,6 +6,7 @@
 
 #include "storage/database.hpp"
 #include "storage/job_store.hpp"
+#include "storage/lease_store.hpp"
 #include "storage/session_store.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "tests/support/test_database.hpp"
@@ -42,24 +43,37 @@ TEST_CASE("a lease has one owner until it expires, then another may take it", "[
   auto c = db.acquire();
   add_session(*c, "s1");
   const std::string now = utc_now_text(), later = utc_now_text(-60), past = utc_now_text(60);
-  CHECK(claim_session_lease(*c, "s1", "a", now, later));
-  CHECK_FALSE(claim_session_lease(*c, "s1", "b", now, later));  // a holds it
-  CHECK(claim_session_lease(*c, "s1", "a", now, later));        // renewed by its owner
+  CHECK(claim_lease(*c, LeasedTable::Sessions, "s1", "a", now, later));
+  CHECK_FALSE(claim_lease(*c, LeasedTable::Sessions, "s1", "b", now, later));  // a holds it
+  CHECK(claim_lease(*c, LeasedTable::Sessions, "s1", "a", now, later));  // renewed by its owner
   CHECK(session_lease(*c, "s1")->owner == "a");
-  CHECK(renew_session_leases(*c, "a", past) == std::vector<std::string>{"s1"});  // expired
-  CHECK(renew_session_leases(*c, "b", later).empty());
+  CHECK(renew_leases(*c, LeasedTable::Sessions, "a", past) ==
+        std::vector<std::string>{"s1"});  // expired
+  CHECK(renew_leases(*c, LeasedTable::Sessions, "b", later).empty());
   set_session_running(*c, "s1", true);
-  CHECK(orphaned_sessions(*c, now, 10) == std::vector<std::string>{"s1"});
-  CHECK(claim_session_lease(*c, "s1", "b", now, later));  // taken over
-  CHECK(orphaned_sessions(*c, now, 10).empty());
+  CHECK(orphaned(*c, LeasedTable::Sessions, now, 10) == std::vector<std::string>{"s1"});
+  CHECK(claim_lease(*c, LeasedTable::Sessions, "s1", "b", now, later));  // taken over
+  CHECK(orphaned(*c, LeasedTable::Sessions, now, 10).empty());
   CHECK(session_lease(*c, "s1")->owner == "b");
-  request_session_cancel(*c, "s1");
-  CHECK(cancel_requests(*c, "b") == std::vector<std::string>{"s1"});
-  CHECK(cancel_requests(*c, "a").empty());
-  release_session_lease(*c, "s1", "a");  // not a's to give back
+  request_cancel(*c, LeasedTable::Sessions, "s1");
+  CHECK(cancel_requests(*c, LeasedTable::Sessions, "b") == std::vector<std::string>{"s1"});
+  CHECK(cancel_requests(*c, LeasedTable::Sessions, "a").empty());
+  release_lease(*c, LeasedTable::Sessions, "s1", "a");  // not a's to give back
   CHECK(session_lease(*c, "s1")->owner == "b");
-  release_session_lease(*c, "s1", "b");
+  release_lease(*c, LeasedTable::Sessions, "s1", "b");
   CHECK(session_lease(*c, "s1")->owner.empty());
+  // A session holds its lease running or not; every lease of an owner is given back at once.
+  add_session(*c, "s2");
+  CHECK(claim_lease(*c, LeasedTable::Sessions, "s1", "a", now, later));
+  CHECK(claim_lease(*c, LeasedTable::Sessions, "s2", "a", now, later));
+  CHECK(renew_leases(*c, LeasedTable::Sessions, "a", later) ==
+        std::vector<std::string>{"s1", "s2"});
+  // Once both leases expired only the running one is taken over.
+  CHECK(orphaned(*c, LeasedTable::Sessions, utc_now_text(-120), 10) ==
+        std::vector<std::string>{"s1"});
+  release_leases(*c, LeasedTable::Sessions, "a");
+  CHECK(session_lease(*c, "s1")->owner.empty());
+  CHECK(session_lease(*c, "s2")->owner.empty());
 }
 
 TEST_CASE("relayed robot results: stored once, answered once, withdrawn only unanswered",
@@ -116,27 +130,25 @@ TEST_CASE("job leases: the submitting server runs a job, another takes it over a
   insert_job(*c, job("j1", "a"));
   insert_job(*c, job("j2", ""));
   CHECK(get_job(*c, "j1")->owner == "a");
-  CHECK(claim_job_lease(*c, "j1", "a", now, later));
-  CHECK_FALSE(claim_job_lease(*c, "j1", "b", now, later));
+  CHECK(claim_lease(*c, LeasedTable::Jobs, "j1", "a", now, later));
+  CHECK_FALSE(claim_lease(*c, LeasedTable::Jobs, "j1", "b", now, later));
   // j2 has no owner: an orphan; j1 is not while a renews it.
-  auto orphans = orphaned_jobs(*c, now, 10);
-  REQUIRE(orphans.size() == 1);
-  CHECK(orphans[0].id == "j2");
-  CHECK(renew_job_leases(*c, "a", past) == std::vector<std::string>{"j1"});
-  CHECK(orphaned_jobs(*c, now, 10).size() == 2);
-  CHECK(claim_job_lease(*c, "j1", "b", now, later));
+  CHECK(orphaned(*c, LeasedTable::Jobs, now, 10) == std::vector<std::string>{"j2"});
+  CHECK(renew_leases(*c, LeasedTable::Jobs, "a", past) == std::vector<std::string>{"j1"});
+  CHECK(orphaned(*c, LeasedTable::Jobs, now, 10) == std::vector<std::string>{"j1", "j2"});
+  CHECK(claim_lease(*c, LeasedTable::Jobs, "j1", "b", now, later));
   // a lost it: its writes are refused, b's are not.
   JobRow row = *get_job(*c, "j1");
   row.state = "succeeded";
   CHECK_FALSE(update_job_if_owner(*c, row, "a"));
   CHECK(get_job(*c, "j1")->state == "queued");
-  request_job_cancel(*c, "j1");
-  CHECK(job_cancel_requests(*c, "b") == std::vector<std::string>{"j1"});
+  request_cancel(*c, LeasedTable::Jobs, "j1");
+  CHECK(cancel_requests(*c, LeasedTable::Jobs, "b") == std::vector<std::string>{"j1"});
   CHECK(update_job_if_owner(*c, row, "b"));
-  CHECK(job_cancel_requests(*c, "b").empty());  // ended: nothing to cancel
-  CHECK(renew_job_leases(*c, "b", later).empty());
-  claim_job_lease(*c, "j2", "b", now, later);
-  release_job_leases(*c, "b");
+  CHECK(cancel_requests(*c, LeasedTable::Jobs, "b").empty());  // ended: nothing to cancel
+  CHECK(renew_leases(*c, LeasedTable::Jobs, "b", later).empty());
+  claim_lease(*c, LeasedTable::Jobs, "j2", "b", now, later);
+  release_leases(*c, LeasedTable::Jobs, "b");
   CHECK(get_job(*c, "j2")->owner.empty());
   CHECK(get_job(*c, "j1")->owner == "b");  // ended jobs keep who ran them
 }
