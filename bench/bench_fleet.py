@@ -2,11 +2,14 @@
 """Servers sharing one database (make bench; docs/FLEET.md): sessions completed per minute and
 recognize / next-best-view throughput with SQLite and one server, and PostgreSQL with 1, 2 and 3
 servers; then the time a run takes to move to another server after its server is SIGKILLed or
-SIGTERMed. A throw-away PostgreSQL cluster on loopback (scripts/postgres-cluster.sh), the demo
+SIGTERMed; then how long a client-driven robot's result takes when sent to a server that does not
+run its session (relayed through the database) against the server that does. A throw-away
+PostgreSQL cluster on loopback (scripts/postgres-cluster.sh), the demo
 data seeded. Asserts nothing. All servers share this machine's cores: with 2 cores, more servers
 add no CPU, only the cost of sharing.
 
   bench_fleet.py --server BUILD/bin/asr-server --manifest data/demo-data.txt [--sessions 12]
+                 [--only-takeover | --only-relay]
 """
 import argparse
 import http.client
@@ -24,6 +27,8 @@ ap.add_argument("--manifest", required=True)
 ap.add_argument("--sessions", type=int, default=12)
 ap.add_argument("--seconds", type=int, default=5)
 ap.add_argument("--only-takeover", action="store_true", help="only the takeover tables")
+ap.add_argument("--only-relay", action="store_true", help="only the relayed robot results' table")
+ap.add_argument("--results", type=int, default=60, help="robot results per row of the relay table")
 args = ap.parse_args()
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -186,6 +191,76 @@ def takeovers(url, tmp):
         print("| %s (lease 2 s) | %.2f | %.2f |" % (how, takeover(url, tmp, how), job_takeover(url, tmp, how)))
 
 
+def sim_robot(db, tmp):
+    """A simulated MILD behind the robot bridge protocol (asr-server sim-robot), instant."""
+    log = open(os.path.join(tmp, "sim-robot.log"), "w+")
+    start_pose = "%g,%g,%g,%g,%g" % (START["x"], START["y"], START["theta"], START["pan"], START["tilt"])
+    proc = subprocess.Popen([args.server, "sim-robot", "--db", db, "--environment", WORLD, "--port", "0",
+                             "--start", start_pose, "--seed", "1", "--time-scale", "0"],
+                            stdout=log, stderr=subprocess.STDOUT)
+    for _ in range(400):
+        log.seek(0)
+        for line in log:
+            m = re.search(r"listening on .*:(\d+)", line)
+            if m:
+                return proc, int(m.group(1))
+        time.sleep(0.05)
+    raise SystemExit("the simulated robot did not start")
+
+
+def perform(robot, command):
+    """What a client-driven robot answers to one pending command."""
+    if command["kind"] == "state":
+        return {"state": {"configuration": call(robot, "GET", "/state")[1]["configuration"]}}
+    if command["kind"] == "move":
+        _, m = call(robot, "POST", "/move", {"goal": command["goal"]})
+        return {"move": {k: v for k, v in m.items() if k not in ("type", "title", "status", "detail")}}
+    return {"detect": call(robot, "POST", "/detect", {"types": command["types"]})[1]}
+
+
+def relay_latency(url, tmp):
+    """A client-driven robot's results sent to the server running its session and to another one,
+    which relays them through the database and answers when the owner has: ms per result."""
+    servers = [start(url, "relay-%d" % i, tmp) for i in range(2)]
+    robot = sim_robot(url, tmp)
+    try:
+        owner, other = servers[0][1], servers[1][1]
+        _, caps = call(robot[1], "GET", "/capabilities")
+        body = session_body(3, max_views=200)
+        body["robot"] = {"adapter": "external", "capabilities": caps}
+        _, s = call(owner, "POST", "/v1/sessions", body)
+        call(owner, "POST", "/v1/sessions/%s/run" % s["id"])
+        times = {owner: [], other: []}
+        last = None
+        while min(len(v) for v in times.values()) < args.results:
+            g = call(owner, "GET", "/v1/sessions/" + s["id"])[1]
+            if g["outcome"] is not None and not g["running"]:
+                break
+            p = g.get("pending")
+            if not p or p["id"] == last:
+                time.sleep(0.001)
+                continue
+            result = perform(robot[1], p)
+            to = owner if len(times[owner]) <= len(times[other]) else other
+            t0 = time.perf_counter()
+            status, answer = call(to, "POST", "/v1/sessions/%s/robot-results" % s["id"],
+                                  {"command_id": p["id"], "result": result})
+            times[to].append(1000 * (time.perf_counter() - t0))
+            assert status == 200, (status, answer)
+            last = p["id"]
+        call(owner, "POST", "/v1/sessions/%s/cancel" % s["id"])
+    finally:
+        robot[0].kill()
+        robot[0].wait()
+        stop(servers)
+    print("\n| a robot result sent to | results | median ms | 90th percentile ms |")
+    print("|---|---:|---:|---:|")
+    for name, port in (("the server running the session (the baseline)", owner),
+                       ("another server (relayed through the database)", other)):
+        v = sorted(times[port])
+        print("| %s | %d | %.1f | %.1f |" % (name, len(v), v[len(v) // 2], v[int(0.9 * (len(v) - 1))]))
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="asr-bench-fleet-")
     cluster = "/tmp/asr-bench-pg-%d" % os.getpid()  # outside tmp: the cluster's user must reach it
@@ -199,6 +274,8 @@ def main():
 
         if args.only_takeover:
             return takeovers(fresh("takeover"), tmp)
+        if args.only_relay:
+            return relay_latency(fresh("relay"), tmp)
         lite = os.path.join(tmp, "fleet.sqlite")
         subprocess.run([args.server, "seed", "--db", lite, args.manifest], check=True, stdout=subprocess.DEVNULL)
         configs = [("SQLite", lite, 1), ("PostgreSQL", fresh("one"), 1), ("PostgreSQL", fresh("two"), 2),
@@ -219,6 +296,7 @@ def main():
             finally:
                 stop(servers)
         takeovers(fresh("takeover"), tmp)
+        relay_latency(fresh("relay"), tmp)
     finally:
         subprocess.run([CLUSTER, "stop", cluster])
 

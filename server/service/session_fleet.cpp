@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <iostream>
-#include <thread>
 
 #include "storage/session_store.hpp"
 
@@ -44,12 +43,14 @@ namespace {
 
 constexpr auto kRelayPatience = std::chrono::seconds(30);          // then the sender gives up
 constexpr auto kRelayOwnerCheck = std::chrono::milliseconds(500);  // is the owner still there?
+// The answer is announced; a notification lost (a listener reconnecting) costs at most this.
+constexpr auto kRelayLook = std::chrono::milliseconds(100);
 
 }  // namespace
 
-std::optional<storage::RelayedRobotResult> SessionLeases::relay(const std::string& id,
-                                                                const std::string& command_id,
-                                                                const std::string& result) {
+std::optional<storage::RelayedRobotResult> SessionLeases::relay(
+    const std::string& id, const std::string& command_id, const std::string& result,
+    const std::function<void(std::chrono::milliseconds)>& wait_for_news) {
   bool stored = false;
   {
     auto c = db_.acquire();
@@ -62,10 +63,8 @@ std::optional<storage::RelayedRobotResult> SessionLeases::relay(const std::strin
     if (auto earlier = earlier_answer(id, command_id)) return earlier;
   const auto start = std::chrono::steady_clock::now();
   auto checked = start;
-  auto pause = std::chrono::milliseconds(2);
   for (;;) {
-    std::this_thread::sleep_for(pause);
-    pause = std::min(pause * 2, std::chrono::milliseconds(50));
+    wait_for_news(kRelayLook);
     {
       auto c = db_.acquire();
       const auto r = storage::relayed_robot_result(*c, id, command_id);
@@ -103,7 +102,10 @@ std::vector<storage::RelayedRobotResult> SessionLeases::relayed_results(const st
 
 void SessionLeases::answer(const std::string& id, const storage::RelayedRobotResult& answer) {
   auto c = db_.acquire();
+  storage::Transaction tx(*c);
   storage::answer_robot_result(*c, id, answer);
+  storage::announce_session_change(*c, id);  // wakes the server that relayed it
+  tx.commit();
 }
 
 void SessionLeases::record_accepted(const std::string& id, const std::string& command_id,

@@ -5,6 +5,8 @@
 // from the recorded steps, as a restart does); what is a session's own (who runs it, its pending
 // command, robot results relayed to its server) is here. On one server's own SQLite file every
 // lease is its own: nothing here writes to the database.
+#include <chrono>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,15 +42,18 @@ class SessionLeases : public Leases {
   // Relays a client's robot result for `id` to the server running it and waits for that
   // server's answer: nullopt when no answer came (the owner stopped, or gave the run up) and the
   // result was withdrawn. A result accepted before (the same command sent again) is answered at
-  // once with AlreadyAccepted; one refused before is relayed again.
-  std::optional<storage::RelayedRobotResult> relay(const std::string& id,
-                                                   const std::string& command_id,
-                                                   const std::string& result);
+  // once with AlreadyAccepted; one refused before is relayed again. `wait_for_news(t)` returns
+  // when the session's next notification arrives (the owner announces its answer) or after t;
+  // it must be armed before the call, so that no notification falls between.
+  std::optional<storage::RelayedRobotResult> relay(
+      const std::string& id, const std::string& command_id, const std::string& result,
+      const std::function<void(std::chrono::milliseconds)>& wait_for_news);
   // Whether the command's result was accepted before (on any server): AlreadyAccepted, or
   // nullopt.
   std::optional<storage::RelayedRobotResult> earlier_answer(const std::string& id,
                                                             const std::string& command_id);
-  // The owner's side: results relayed to it, its answer to one, and its own acceptance of a
+  // The owner's side: results relayed to it, its answer to one (announced to the servers), and
+  // its own acceptance of a
   // result sent to it directly (so that the same result sent to another server is known).
   std::vector<storage::RelayedRobotResult> relayed_results(const std::string& id);
   void answer(const std::string& id, const storage::RelayedRobotResult& answer);

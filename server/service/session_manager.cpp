@@ -679,6 +679,16 @@ void SessionManager::publish_pending(LiveSession& s) {
   }
 }
 
+struct SessionManager::News {
+  std::mutex m;
+  std::condition_variable cv;
+  bool woken = false, done = false;
+  void finish() {
+    std::lock_guard lock(m);
+    done = true;
+  }
+};
+
 // A result for a session another server runs: checked against the command that server
 // published, stored for it, and its answer awaited (so the client gets the answer the owner
 // gives, as if it had sent the result there).
@@ -693,9 +703,37 @@ std::optional<bool> SessionManager::relay_robot_result(const std::string& id,
                    (pending.empty() ? std::string(" (no command is pending)")
                                     : " (the pending command is '" + pending + "')"));
   }
-  const auto answer = leases_.relay(id, command, result.dump());
+  // Armed before the result is stored: the owner's answer is announced.
+  const auto news = std::make_shared<News>();
+  arm_news(id, news);
+  struct Disarm {  // however the relay ends
+    SessionManager& manager;
+    const std::string& id;
+    News& news;
+    ~Disarm() {
+      news.finish();
+      manager.unwatch(id, &news);
+    }
+  } disarm{*this, id, *news};
+  const auto answer = leases_.relay(id, command, result.dump(), [&](std::chrono::milliseconds t) {
+    std::unique_lock lock(news->m);
+    news->cv.wait_for(lock, t, [&] { return news->woken; });
+    news->woken = false;
+  });
   if (!answer) return std::nullopt;
   return relayed_answer(*answer);
+}
+
+void SessionManager::arm_news(const std::string& id, const std::shared_ptr<News>& news) {
+  watch(id, news.get(), [this, id, news] {  // one-shot: armed again for the next
+    {
+      std::lock_guard lock(news->m);
+      if (news->done) return;
+      news->woken = true;
+    }
+    news->cv.notify_all();
+    arm_news(id, news);
+  });
 }
 
 // The results other servers relayed for a session this server runs, answered as if they had

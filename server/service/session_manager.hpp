@@ -171,6 +171,10 @@ class SessionManager {
   std::optional<bool> relay_robot_result(const std::string& id, const std::string& command_id,
                                          const nlohmann::json& result);
   void deliver_relayed_results(const std::string& id);
+  // A waiter woken by every notification of a session (this server's own changes, or another
+  // server's through the database) until it is done; arm_news watches for the next one.
+  struct News;
+  void arm_news(const std::string& id, const std::shared_ptr<News>& news);
   bool submit_robot_result(LiveSession& s, const std::string& command_id,
                            const nlohmann::json& result);
   void sleep_fleet(double seconds);             // returns early at shutdown
