@@ -173,11 +173,11 @@ std::vector<SessionEventRow> session_events(Connection& c, const std::string& id
 std::optional<SessionLease> session_lease(Connection& c, const std::string& id) {
   auto st = c.prepare(
       "SELECT owner, lease_expires_at, cancel_requested, running, "
-      "CASE WHEN outcome IS NULL THEN 0 ELSE 1 END FROM sessions WHERE id = ?1");
+      "CASE WHEN outcome IS NULL THEN 0 ELSE 1 END, pending_command FROM sessions WHERE id = ?1");
   st.bind(1, id);
   if (!st.step()) return std::nullopt;
-  return SessionLease{st.column_text(0), st.column_text(1), st.column_int(2) != 0,
-                      st.column_int(3) != 0, st.column_int(4) != 0};
+  return SessionLease{st.column_text(0),     st.column_text(1),     st.column_int(2) != 0,
+                      st.column_int(3) != 0, st.column_int(4) != 0, st.column_text(5)};
 }
 
 void announce_session_change(Connection& c, const std::string& id) {

@@ -75,7 +75,8 @@ struct SessionLease {
   std::string expires_at;  // UTC text, as utc_now_text
   bool cancel_requested = false;
   bool running = false;
-  bool ended = false;  // it has an outcome
+  bool ended = false;           // it has an outcome
+  std::string pending_command;  // as session_pending_command
 };
 std::optional<SessionLease> session_lease(Connection& c, const std::string& id);
 // PostgreSQL: tells every server listening on kSessionChannel that session `id` changed (sent

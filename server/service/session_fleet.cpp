@@ -7,14 +7,19 @@
 
 namespace asr::server {
 
-std::optional<std::string> SessionLeases::other_owner(const std::string& id) {
+std::optional<storage::SessionLease> SessionLeases::held_elsewhere(const std::string& id) {
   if (!shared()) return std::nullopt;
   auto c = db_.acquire();
-  const auto lease = storage::session_lease(*c, id);
+  auto lease = storage::session_lease(*c, id);
   if (!lease || lease->owner.empty() || lease->owner == instance_id() ||
       lease->expires_at < storage::utc_now_text())
     return std::nullopt;
-  return lease->owner;
+  return lease;
+}
+
+std::optional<std::string> SessionLeases::other_owner(const std::string& id) {
+  if (auto lease = held_elsewhere(id)) return lease->owner;
+  return std::nullopt;
 }
 
 bool SessionLeases::runs_somewhere(const std::string& id) {

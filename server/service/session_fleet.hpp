@@ -31,6 +31,9 @@ class SessionLeases : public Leases {
   SessionLeases(storage::Database& db, FleetOptions options)
       : Leases(db, storage::LeasedTable::Sessions, std::move(options)) {}
 
+  // The lease of `id` when another server holds it live (who, and the command its robot waits
+  // for: one read shows a session another server runs).
+  std::optional<storage::SessionLease> held_elsewhere(const std::string& id);
   // The server that holds a live lease of `id` if it is not this one.
   std::optional<std::string> other_owner(const std::string& id);
   // Whether `id` is running (on any server) and will go on: a live lease or one due for takeover.

@@ -463,10 +463,10 @@ SessionView SessionManager::summary(const std::string& id) {
   if (!row) throw NotFound("session", id);
   if (auto record = codec_.read_record(*row); record && record->state) {
     SessionView v = stored_view(*row, std::move(*record->state));
-    if (leases_.shared() && leases_.other_owner(id)) {  // another server runs it now
+    if (const auto elsewhere = leases_.held_elsewhere(id)) {  // another server runs it now
       if (v.interrupted) v.running = true;
       v.interrupted = false;
-      v.pending = published_command(leases_.pending_command(id));
+      v.pending = published_command(elsewhere->pending_command);
     }
     return v;
   }
