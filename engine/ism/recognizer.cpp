@@ -406,6 +406,11 @@ class IsmEvaluation {
     std::size_t begin, end;  // range in Bin::groups
     Eigen::Vector3d lo, hi;  // the box around its groups' boxes
   };
+  struct BackProjection {
+    Eigen::Vector3d dir;  // the vote's r2o_dir_x
+    double radius;
+    const CompiledVote* vote;
+  };
   struct Bin {
     BinKey key;
     std::vector<int> votes;    // origin order (the global sort order)
@@ -413,6 +418,9 @@ class IsmEvaluation {
     // The voted positions in `grouped` order, side by side: the neighbourhood test reads them
     // without going through the voted poses (most votes it reads are out of reach).
     std::vector<Eigen::Vector3d> positions;
+    // What the support test reads of each vote in `grouped` order, side by side too: most votes
+    // it back-projects do not support the origin, and their voted poses are not read.
+    std::vector<BackProjection> back;
     std::vector<Group> groups;
     std::vector<MemberRange> members;
   };
@@ -469,7 +477,7 @@ class IsmEvaluation {
       auto [it, inserted] = bin_of_.emplace(k, static_cast<int>(bins_.size()));
       if (inserted) {
         if (bins_.size() >= kBinsPerResult * params_.max_results) too_many(params_, Excess::Bins);
-        bins_.push_back(Bin{k, {}, {}, {}, {}, {}});
+        bins_.push_back(Bin{k, {}, {}, {}, {}, {}, {}});
       }
       bins_[static_cast<std::size_t>(it->second)].votes.push_back(static_cast<int>(i));
     }
@@ -485,7 +493,13 @@ class IsmEvaluation {
       return a < c;
     });
     bin.positions.reserve(bin.grouped.size());
-    for (int v : bin.grouped) bin.positions.push_back(vps[v].p);
+    bin.back.reserve(bin.grouped.size());
+    for (int v : bin.grouped) {
+      bin.positions.push_back(vps[v].p);
+      const CompiledVote& cv = m_.members[static_cast<std::size_t>(vps[v].member)]
+                                   .votes[static_cast<std::size_t>(vps[v].vote)];
+      bin.back.push_back(BackProjection{cv.r2o_dir_x, cv.radius, &cv});
+    }
     for (std::size_t i = 0; i < bin.grouped.size();) {
       const VotedPose& first = vps[bin.grouped[i]];
       std::size_t j = i + 1;
@@ -640,7 +654,7 @@ class IsmEvaluation {
               (grp.weight < claimed || (simple_rater_ && grp.weight <= claimed))) {
             continue;
           }
-          const double score = group_score(o, R_o, k, other, grp);
+          const double score = group_score(o, R_o, other, grp);
           if (score > -std::numeric_limits<double>::infinity()) {
             out.push_back(Support{k, grp.source, score});
             best_k = std::max(best_k, score);
@@ -654,9 +668,9 @@ class IsmEvaluation {
     return true;
   }
 
-  // The best score (§3.4) of the source of `grp` supporting origin o as member k through one of
-  // its votes in `other`; −∞ if none supports it.
-  double group_score(const VotedPose& o, const Eigen::Matrix3d& R_o, int k, const Bin& other,
+  // The best score (§3.4) of the source of `grp` supporting origin o as its member key through one
+  // of its votes in `other`; −∞ if none supports it.
+  double group_score(const VotedPose& o, const Eigen::Matrix3d& R_o, const Bin& other,
                      const Group& grp) {
     const Input& s = inputs_[static_cast<std::size_t>(grp.source)];
     double best = -std::numeric_limits<double>::infinity();
@@ -666,14 +680,12 @@ class IsmEvaluation {
     for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
       const double d2 = (other.positions[idx] - o.p).squaredNorm();
       if (strict ? d2 >= rho2 : d2 > rho2) continue;
-      const VotedPose& u = vps_[other.grouped[idx]];
+      const BackProjection& b = other.back[idx];
       ++stats_.support_tests;
-      const CompiledVote& v =
-          m_.members[static_cast<std::size_t>(k)].votes[static_cast<std::size_t>(u.vote)];
-      const Eigen::Vector3d predicted = o.p + v.radius * (R_o * v.r2o_dir_x);
+      const Eigen::Vector3d predicted = o.p + b.radius * (R_o * b.dir);
       const double e2 = (s.pose.position - predicted).squaredNorm();
       if (e2 > rho2_) continue;
-      const auto angle = support_angle(s, o, R_o, v, !simple_rater_);
+      const auto angle = support_angle(s, o, R_o, *b.vote, !simple_rater_);
       if (!angle) continue;
       if (simple_rater_) {
         best = s.weight;
