@@ -508,9 +508,10 @@ void JobManager::take_orphans() {
     if (!take_over_ || stopping_ || static_cast<int>(queue_.size()) >= options_.max_queued) return;
   }
   std::vector<storage::JobRow> taken;
-  for (const auto& id : leases_.take_orphans(2)) {
+  if (const auto ids = leases_.take_orphans(2); !ids.empty()) {
     auto c = db_.acquire();
-    if (auto row = storage::get_job(*c, id)) taken.push_back(std::move(*row));
+    for (const auto& id : ids)
+      if (auto row = storage::get_job(*c, id)) taken.push_back(std::move(*row));
   }
   for (auto& row : taken) {
     std::cerr << "asr-server: taking over job " << row.id << std::endl;

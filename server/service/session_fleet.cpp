@@ -38,12 +38,6 @@ void SessionLeases::publish_pending(const std::string& id, const std::string& co
   tx.commit();
 }
 
-std::string SessionLeases::pending_command(const std::string& id) {
-  if (!shared()) return {};
-  auto c = db_.acquire();
-  return storage::session_pending_command(*c, id);
-}
-
 namespace {
 
 constexpr auto kRelayPatience = std::chrono::seconds(30);          // then the sender gives up

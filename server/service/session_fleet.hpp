@@ -39,9 +39,8 @@ class SessionLeases : public Leases {
   // Whether `id` is running (on any server) and will go on: a live lease or one due for takeover.
   bool runs_somewhere(const std::string& id);
   // Client-driven robots (adapter external). The server running `id` publishes the command the
-  // session waits for ("" = none) for every server to show; the pending command's JSON text.
+  // session waits for ("" = none) for every server to show (held_elsewhere reads it back).
   void publish_pending(const std::string& id, const std::string& command_json);
-  std::string pending_command(const std::string& id);
   // Relays a client's robot result for `id` to the server running it and waits for that
   // server's answer: nullopt when no answer came (the owner stopped, or gave the run up) and the
   // result was withdrawn. A result accepted before (the same command sent again) is answered at

@@ -633,8 +633,11 @@ bool relayed_answer(const storage::RelayedRobotResult& answer) {
 
 bool SessionManager::robot_result(const std::string& id, const std::string& command,
                                   const nlohmann::json& result) {
-  for (int attempt = 0; attempt < 3 && leases_.other_owner(id); ++attempt) {
-    if (const auto duplicate = relay_robot_result(id, command, result)) return *duplicate;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const auto elsewhere = leases_.held_elsewhere(id);  // its owner and the command it published
+    if (!elsewhere) break;
+    if (const auto duplicate = relay_robot_result(id, elsewhere->pending_command, command, result))
+      return *duplicate;
   }
   return submit_robot_result(*load(id), command, result);
 }
@@ -693,9 +696,10 @@ struct SessionManager::News {
 // published, stored for it, and its answer awaited (so the client gets the answer the owner
 // gives, as if it had sent the result there).
 std::optional<bool> SessionManager::relay_robot_result(const std::string& id,
+                                                       const std::string& published_json,
                                                        const std::string& command,
                                                        const nlohmann::json& result) {
-  const auto published = nlohmann::json::parse(leases_.pending_command(id), nullptr, false);
+  const auto published = nlohmann::json::parse(published_json, nullptr, false);
   const std::string pending = published.is_object() ? published.value("id", "") : "";
   if (pending != command) {  // sent again after its answer, or a conflict
     if (const auto earlier = leases_.earlier_answer(id, command)) return relayed_answer(*earlier);

@@ -168,7 +168,9 @@ class SessionManager {
   // servers; a result for a session another server runs, relayed to it (nullopt: it did not
   // answer); the results relayed to this server, answered.
   void publish_pending(LiveSession& s);
-  std::optional<bool> relay_robot_result(const std::string& id, const std::string& command_id,
+  // `published_json`: the command the owner published (SessionLease::pending_command).
+  std::optional<bool> relay_robot_result(const std::string& id, const std::string& published_json,
+                                         const std::string& command_id,
                                          const nlohmann::json& result);
   void deliver_relayed_results(const std::string& id);
   // A waiter woken by every notification of a session (this server's own changes, or another
