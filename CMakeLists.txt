@@ -57,6 +57,7 @@ add_library(asr_engine STATIC
   engine/scene/cost_grid.cpp
   engine/common/executor.cpp
   engine/nbv/candidates.cpp
+  engine/nbv/orientation_table.cpp
   engine/nbv/view_rating.cpp
   engine/nbv/planner.cpp
   engine/search/world_model.cpp

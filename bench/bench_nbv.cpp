@@ -90,7 +90,7 @@ double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive
     std::snprintf(ratio, sizeof ratio, "%.0fx", c.original_s * 1000.0 / ours_ms);
   }
   std::printf(
-      "| %s | %zu | %.1f | %d | %zu | %.1f | %zu | %s | %s | %s | %.0f | %zu | %.0fx | %.3f |\n",
+      "| %s | %zu | %.1f | %d | %zu | %.1f | %zu | %s | %s | %s | %.0f | %zu | %.2fx | %.3f |\n",
       c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations, ours.candidates_evaluated,
       all_ms, all.candidates_evaluated, same ? "yes" : "NO", original, ratio, ex_ms,
       best.candidates_evaluated, ex_ms / ours_ms, quality);

@@ -571,9 +571,9 @@ NbvResult plan(const NbvRequest& request) {
   const TypedPredictions cloud = with_types(active_predictions(request));
   result.predictions_used = cloud.predictions.size();
   if (cloud.predictions.empty()) return not_found(result, NbvStatus::NoActivePredictions);
-  auto orientations =
-      spiral_orientations(p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad);
-  if (orientations.empty()) return not_found(result, NbvStatus::NoOrientationWithinTiltLimits);
+  auto orientations = OrientationTable::shared(p);
+  if (orientations->orientations().empty())
+    return not_found(result, NbvStatus::NoOrientationWithinTiltLimits);
   const ViewRater rater(cloud, std::move(orientations), p);
   const Eigen::Vector2d a0 = robot::view_pose(p.robot, request.current).position.head<2>();
   const auto area = search_area(cloud.predictions, p.frustum.fcp_m, request.cost_grid, a0);

@@ -5,6 +5,7 @@
 #include <map>
 #include <tuple>
 
+#include "engine/common/check.hpp"
 #include "engine/geometry/kernel.hpp"
 
 namespace asr::nbv {
@@ -79,31 +80,15 @@ std::vector<Eigen::Vector3d> positions_of(const std::vector<NbvPrediction>& pred
 }  // namespace
 
 namespace {
-// Directions are looked up on a cube map: each face of the cube around the camera is split into
-// kFaceCells × kFaceCells cells (≤ 1.7° across), found from the direction's components alone.
-constexpr int kFaceCells = 48;
 // The side of the voxels utility_bound groups predictions in.
 constexpr double kBoundVoxelM = 0.1;
-
-// The direction through (u, v) ∈ [−1, 1]² of a face: 0/1 = ±x, 2/3 = ±y, 4/5 = ±z.
-Eigen::Vector3d face_direction(int face, double u, double v) {
-  const double s = face % 2 == 0 ? 1.0 : -1.0;
-  switch (face / 2) {
-    case 0:
-      return Eigen::Vector3d(s, u, v).normalized();
-    case 1:
-      return Eigen::Vector3d(u, s, v).normalized();
-    default:
-      return Eigen::Vector3d(u, v, s).normalized();
-  }
-}
 }  // namespace
 
-ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaterniond> orientations,
+ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const OrientationTable> table,
                      const NbvParameters& p)
     : cloud_(cloud),
       p_(p),
-      orientations_(std::move(orientations)),
+      table_(std::move(table)),
       reach_(p.frustum.fcp_m + p.robot.stereo_baseline_m),
       cone_(std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2),
       cos_cone_(std::cos(cone_)),
@@ -115,34 +100,7 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaternio
       un_kernel_(p.normal_angle_rad),
       planes_(p.frustum),
       index_(positions_of(cloud.predictions), std::max(0.25, reach_)) {
-  for (const auto& q : orientations_) {
-    const Eigen::Matrix3d R = q.toRotationMatrix();
-    axes_.push_back(R.col(0));
-    ys_.push_back(R.col(1));
-    zs_.push_back(R.col(2));
-  }
-  // Each cell lists the orientations whose axis may lie within the u_a cone of a direction in
-  // it: within the cone plus the cell's angular radius (its farthest corner) of its centre.
-  lookup_.resize(static_cast<std::size_t>(6) * kFaceCells * kFaceCells);
-  const auto edge = [](int i) { return -1.0 + 2.0 * i / kFaceCells; };
-  for (int f = 0; f < 6; ++f) {
-    for (int i = 0; i < kFaceCells; ++i) {
-      for (int j = 0; j < kFaceCells; ++j) {
-        const Eigen::Vector3d centre =
-            face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
-        double radius = 0.0;
-        for (int ci : {i, i + 1})
-          for (int cj : {j, j + 1})
-            radius = std::max(radius, angle_between(centre, face_direction(f, edge(ci), edge(cj))));
-        line_slack_ = std::max(line_slack_, radius + 1e-9);
-        const double cos_margin = std::cos(std::min(kPi, cone_ + radius + 1e-9));
-        auto& cell = lookup_[(static_cast<std::size_t>(f) * kFaceCells + i) * kFaceCells + j];
-        for (std::size_t k = 0; k < axes_.size(); ++k) {
-          if (axes_[k].dot(centre) > cos_margin) cell.push_back(static_cast<int>(k));
-        }
-      }
-    }
-  }
+  ASR_ASSERT(table_->cone() == cone_, "an orientation table built for another cone");
   build_bound_groups();
 }
 
@@ -168,8 +126,8 @@ void ViewRater::build_bound_groups() {
       g.radius = std::max(g.radius, (pr.position - g.centre).norm());
       for (std::size_t l = 0; l < pr.lines.size(); ++l) {
         if (!pr.active[l]) continue;
-        const std::size_t c = direction_cell(pr.lines[l]);
-        if (!cells.count(c)) cells[c] = cell_centre(c);
+        const std::size_t c = table_->direction_cell(pr.lines[l]);
+        if (!cells.count(c)) cells[c] = table_->cell_centre(c);
       }
     }
     for (const auto& [c, dir] : cells) g.lines.push_back(dir);
@@ -179,32 +137,6 @@ void ViewRater::build_bound_groups() {
   std::vector<Eigen::Vector3d> centres;
   for (const auto& g : groups_) centres.push_back(g.centre);
   group_index_ = PointIndex(std::move(centres), std::max(0.25, reach_));
-}
-
-Eigen::Vector3d ViewRater::cell_centre(std::size_t c) const {
-  const int f = static_cast<int>(c / (kFaceCells * kFaceCells));
-  const int i = static_cast<int>((c / kFaceCells) % kFaceCells),
-            j = static_cast<int>(c % kFaceCells);
-  const auto edge = [](int k) { return -1.0 + 2.0 * k / kFaceCells; };
-  return face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
-}
-
-std::size_t ViewRater::direction_cell(const Eigen::Vector3d& d) const {
-  const Eigen::Vector3d a = d.cwiseAbs();
-  int face;
-  double m, u, v;
-  if (a.x() >= a.y() && a.x() >= a.z()) {
-    face = d.x() > 0 ? 0 : 1, m = a.x(), u = d.y(), v = d.z();
-  } else if (a.y() >= a.z()) {
-    face = d.y() > 0 ? 2 : 3, m = a.y(), u = d.x(), v = d.z();
-  } else {
-    face = d.z() > 0 ? 4 : 5, m = a.z(), u = d.x(), v = d.y();
-  }
-  const auto index = [m](double t) {
-    return static_cast<std::size_t>(
-        std::clamp(static_cast<int>((t / m + 1.0) * 0.5 * kFaceCells), 0, kFaceCells - 1));
-  };
-  return (static_cast<std::size_t>(face) * kFaceCells + index(u)) * kFaceCells + index(v);
 }
 
 bool ViewRater::near_predictions(const Eigen::Vector2d& xy) const {
@@ -262,7 +194,7 @@ double ViewRater::group_bound(const BoundGroup& g, const Eigen::Vector3d& camera
   // The direction to a member is within asin(spread / dist) of the direction to the centre.
   double un = 1.0;
   if (dist > spread) {
-    const double slack = std::asin(std::min(1.0, spread / dist)) + line_slack_;
+    const double slack = std::asin(std::min(1.0, spread / dist)) + table_->cell_radius();
     const Eigen::Vector3d to_camera = -d / dist;
     double best = 0.0;
     for (const auto& l : g.lines)
@@ -285,24 +217,27 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
   if (un <= 0) return;
   const bool has_box = !pr.box_half_axes.isZero(0.0);
   const std::size_t types = cloud_.types.size();
-  for (int k : lookup_[direction_cell(dn)]) {
-    const double cos_a = axes_[k].dot(dn);
+  const OrientationTable& t = *table_;
+  for (int k : t.within_cone(t.direction_cell(dn))) {
+    const Eigen::Vector3d& axis = t.axis(static_cast<std::size_t>(k));
+    const Eigen::Vector3d& y = t.y(static_cast<std::size_t>(k));
+    const Eigen::Vector3d& z = t.z(static_cast<std::size_t>(k));
+    const double cos_a = axis.dot(dn);
     if (!(cos_a > cos_cone_)) continue;
     const double ua = ua_kernel_(cos_a);
     if (ua <= 0) continue;
-    const double depth = axes_[k].dot(d);
+    const double depth = axis.dot(d);
     const double ud = kernel(std::abs(depth - best_depth_), depth_range_);
     if (ud <= 0) continue;
     if (!has_box) {
-      if (!stereo_sees(Eigen::Vector3d(depth, ys_[k].dot(d), zs_[k].dot(d)), nullptr)) continue;
+      if (!stereo_sees(Eigen::Vector3d(depth, y.dot(d), z.dot(d)), nullptr)) continue;
     } else {  // the box centre and half axes in the view frame
       const Eigen::Vector3d db = d + pr.box_offset;
       Eigen::Matrix3d box;
-      box.row(0) = axes_[k].transpose() * pr.box_half_axes;
-      box.row(1) = ys_[k].transpose() * pr.box_half_axes;
-      box.row(2) = zs_[k].transpose() * pr.box_half_axes;
-      if (!stereo_sees(Eigen::Vector3d(axes_[k].dot(db), ys_[k].dot(db), zs_[k].dot(db)), &box))
-        continue;
+      box.row(0) = axis.transpose() * pr.box_half_axes;
+      box.row(1) = y.transpose() * pr.box_half_axes;
+      box.row(2) = z.transpose() * pr.box_half_axes;
+      if (!stereo_sees(Eigen::Vector3d(axis.dot(db), y.dot(db), z.dot(db)), &box)) continue;
     }
     scratch.acc[static_cast<std::size_t>(k) * types + cloud_.type_of[i]] += ua * ud * un;
     scratch.touched[static_cast<std::size_t>(k)] = 1;
@@ -312,17 +247,18 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
 void ViewRater::rate_position(const Eigen::Vector2d& xy, std::vector<Candidate>& out,
                               Scratch& scratch) const {
   const std::size_t types = cloud_.types.size();
-  scratch.acc.assign(axes_.size() * types, 0.0);
-  scratch.touched.assign(axes_.size(), 0);
+  const std::size_t orientations = table_->orientations().size();
+  scratch.acc.assign(orientations * types, 0.0);
+  scratch.touched.assign(orientations, 0);
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
   index_.within(camera, reach_,
                 [&](int i) { add_prediction(camera, static_cast<std::size_t>(i), scratch); });
-  for (std::size_t k = 0; k < axes_.size(); ++k) {
+  for (std::size_t k = 0; k < orientations; ++k) {
     if (!scratch.touched[k]) continue;
     Candidate cand;
     cand.xy = xy;
     cand.orientation = static_cast<int>(k);
-    cand.q = orientations_[k];
+    cand.q = table_->orientations()[k];
     cand.utility.assign(scratch.acc.begin() + static_cast<long>(k * types),
                         scratch.acc.begin() + static_cast<long>((k + 1) * types));
     for (double u : cand.utility) cand.total += u;

@@ -7,12 +7,14 @@
 // within the u_a cone of the prediction (a direction lookup table).
 #include <Eigen/Dense>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "engine/geometry/kernel.hpp"
 #include "engine/geometry/pose.hpp"
+#include "engine/nbv/orientation_table.hpp"
 #include "engine/nbv/planner.hpp"
 
 namespace asr::nbv {
@@ -74,11 +76,11 @@ class PointIndex {
 
 class ViewRater {
  public:
-  // `cloud` must outlive the rater.
-  ViewRater(const TypedPredictions& cloud, std::vector<Eigen::Quaterniond> orientations,
+  // `cloud` must outlive the rater; `table` is built for p's cone.
+  ViewRater(const TypedPredictions& cloud, std::shared_ptr<const OrientationTable> table,
             const NbvParameters& p);
 
-  const std::vector<Eigen::Quaterniond>& orientations() const { return orientations_; }
+  const std::vector<Eigen::Quaterniond>& orientations() const { return table_->orientations(); }
   // Whether a prediction lies within the far clipping plane of the camera at xy.
   bool near_predictions(const Eigen::Vector2d& xy) const;
 
@@ -101,23 +103,17 @@ class ViewRater {
   Candidate rate_view(const Eigen::Vector2d& xy, const Eigen::Quaterniond& q) const;
 
  private:
-  std::size_t direction_cell(const Eigen::Vector3d& unit) const;
   bool stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box) const;
   // u_n of prediction i seen from `camera` along the unit direction dn (camera → prediction).
   double normal_utility(const NbvPrediction& pr, const Eigen::Vector3d& dn) const;
   struct BoundGroup;
   void build_bound_groups();
   double group_bound(const BoundGroup& g, const Eigen::Vector3d& camera, double radius) const;
-  Eigen::Vector3d cell_centre(std::size_t cell) const;
   void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch) const;
 
   const TypedPredictions& cloud_;
   const NbvParameters& p_;
-  std::vector<Eigen::Quaterniond> orientations_;
-  std::vector<Eigen::Vector3d> axes_, ys_, zs_;  // the orientations' frames
-  // For the cells of a cube map of directions (view_rating.cpp): the orientations whose axis may
-  // lie within the u_a cone of a direction in the cell.
-  std::vector<std::vector<int>> lookup_;
+  std::shared_ptr<const OrientationTable> table_;
   double reach_, cone_, cos_cone_, best_depth_, depth_range_, half_baseline_, cos_normal_;
   geometry::CosKernel ua_kernel_, un_kernel_;
   geometry::FrustumPlanes planes_;
@@ -131,7 +127,6 @@ class ViewRater {
   };
   std::vector<BoundGroup> groups_;
   PointIndex group_index_;
-  double line_slack_ = 0.0;  // the angular radius of a cube-map cell
 };
 
 template <class F>

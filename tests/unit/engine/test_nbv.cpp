@@ -1,9 +1,11 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <random>
 
 #include "engine/common/error.hpp"
 #include "engine/common/random.hpp"
 #include "engine/nbv/candidates.hpp"
+#include "engine/nbv/orientation_table.hpp"
 #include "engine/nbv/planner.hpp"
 #include "engine/nbv/view_rating.hpp"
 #include "engine/robot/robot_model.hpp"
@@ -60,6 +62,59 @@ TEST_CASE("217 of 384 spiral orientations lie within −45°…25° tilt", "[nbv
     CHECK(std::asin(x.z()) <= deg_to_rad(25) + 1e-9);
     CHECK(std::abs((o * Eigen::Vector3d::UnitY()).z()) < 1e-12);  // no roll
   }
+}
+
+TEST_CASE("the orientation table lists every orientation within the cone of a direction",
+          "[nbv][property]") {
+  // The cube map may list more (the cell's radius), never fewer: a missing one would lose utility.
+  Rng rng(3);
+  for (double cone_deg : {5.0, 10.0, 25.0}) {
+    NbvParameters p;
+    p.frustum.fovx_rad = p.frustum.fovy_rad = deg_to_rad(2 * cone_deg);
+    const auto table = OrientationTable::shared(p);
+    const OrientationTable fresh(
+        spiral_orientations(p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad),
+        deg_to_rad(cone_deg));
+    REQUIRE(table->orientations().size() == 217);
+    int inside = 0;
+    for (int n = 0; n < 20000; ++n) {
+      const double z = 2 * rng.uniform_real() - 1, phi = 2 * geometry::kPi * rng.uniform_real();
+      const double rxy = std::sqrt(1 - z * z);
+      const Eigen::Vector3d d(rxy * std::cos(phi), rxy * std::sin(phi), z);
+      const std::size_t cell = table->direction_cell(d);
+      const auto listed = table->within_cone(cell);
+      const auto again = fresh.within_cone(fresh.direction_cell(d));
+      REQUIRE(std::vector<int>(listed.begin(), listed.end()) ==
+              std::vector<int>(again.begin(), again.end()));
+      for (std::size_t k = 0; k < table->orientations().size(); ++k) {
+        if (geometry::angle_between(table->axis(k), d) >= deg_to_rad(cone_deg)) continue;
+        ++inside;
+        REQUIRE(std::find(listed.begin(), listed.end(), static_cast<int>(k)) != listed.end());
+      }
+      CHECK(geometry::angle_between(table->cell_centre(cell), d) <= table->cell_radius());
+    }
+    CHECK(inside > 1000);
+  }
+}
+
+TEST_CASE("plans share one orientation table per parameter set, and keep a bounded number",
+          "[nbv]") {
+  NbvParameters p;
+  const auto a = OrientationTable::shared(p);
+  CHECK(OrientationTable::shared(p) == a);
+  NbvParameters q = p;
+  q.robot.tilt_max_rad -= 1e-6;  // any difference builds another
+  const auto b = OrientationTable::shared(q);
+  CHECK(b != a);
+  CHECK(b->orientations().size() <= a->orientations().size());
+  // Many large tables (as a client varying its parameters asks for): the kept ones stay bounded.
+  std::size_t built = 0;
+  for (int samples = 20000; samples < 20010; ++samples) {
+    q.orientation_samples = samples;
+    built += OrientationTable::shared(q)->bytes();
+    CHECK(OrientationTable::shared_bytes_kept() <= OrientationTable::kSharedBytes);
+  }
+  CHECK(built > OrientationTable::kSharedBytes);  // so some were given up
 }
 
 TEST_CASE("IK round trip: configuration → view → IK → the same view", "[nbv][robot]") {
@@ -389,8 +444,8 @@ TEST_CASE("the planner's fast rating of a position equals utility() of each of i
     const Eigen::Vector2d xy(rng.uniform_real(), rng.uniform_real());
     const Eigen::Vector3d camera(xy.x(), xy.y(), p.robot.head_height_m);
     const TypedPredictions cloud = with_types(random_cloud(rng, camera, 60));
-    const ViewRater rater(cloud,
-                          spiral_orientations(384, p.robot.tilt_min_rad, p.robot.tilt_max_rad), p);
+    p.orientation_samples = 384;
+    const ViewRater rater(cloud, OrientationTable::shared(p), p);
     std::vector<Candidate> fast;
     ViewRater::Scratch scratch;
     rater.rate_position(xy, fast, scratch);
@@ -425,11 +480,7 @@ TEST_CASE("the planner's reward of a candidate equals reward() of its object set
   const auto res = plan(req);
   REQUIRE(res.found());
   const TypedPredictions cloud = with_types(preds);
-  const ViewRater rater(
-      cloud,
-      spiral_orientations(req.parameters.orientation_samples, req.parameters.robot.tilt_min_rad,
-                          req.parameters.robot.tilt_max_rad),
-      req.parameters);
+  const ViewRater rater(cloud, OrientationTable::shared(req.parameters), req.parameters);
   const Candidate c = rater.rate_view(res.view.position.head<2>(), res.view.orientation);
   std::vector<double> tau;
   for (const auto& t : cloud.types) tau.push_back(req.parameters.detection_seconds.at(t));

@@ -1,0 +1,164 @@
+#include "engine/nbv/orientation_table.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <list>
+#include <mutex>
+
+#include "engine/geometry/kernel.hpp"
+#include "engine/nbv/candidates.hpp"
+
+namespace asr::nbv {
+
+using geometry::angle_between;
+using geometry::kPi;
+
+namespace {
+// Each face of the cube around the camera is split into kFaceCells × kFaceCells cells (≤ 1.7°
+// across).
+constexpr int kFaceCells = 48;
+constexpr std::size_t kCells = static_cast<std::size_t>(6) * kFaceCells * kFaceCells;
+
+// The direction through (u, v) ∈ [−1, 1]² of a face: 0/1 = ±x, 2/3 = ±y, 4/5 = ±z.
+Eigen::Vector3d face_direction(int face, double u, double v) {
+  const double s = face % 2 == 0 ? 1.0 : -1.0;
+  switch (face / 2) {
+    case 0:
+      return Eigen::Vector3d(s, u, v).normalized();
+    case 1:
+      return Eigen::Vector3d(u, s, v).normalized();
+    default:
+      return Eigen::Vector3d(u, v, s).normalized();
+  }
+}
+
+double edge(int i) {
+  return -1.0 + 2.0 * i / kFaceCells;
+}
+}  // namespace
+
+OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations, double cone_rad)
+    : orientations_(std::move(orientations)), cone_(cone_rad) {
+  for (const auto& q : orientations_) {
+    const Eigen::Matrix3d R = q.toRotationMatrix();
+    axes_.push_back(R.col(0));
+    ys_.push_back(R.col(1));
+    zs_.push_back(R.col(2));
+  }
+  // A cell lists the orientations within the cone plus the cell's angular radius (its farthest
+  // corner) of its centre.
+  offsets_.reserve(kCells + 1);
+  offsets_.push_back(0);
+  for (int f = 0; f < 6; ++f) {
+    for (int i = 0; i < kFaceCells; ++i) {
+      for (int j = 0; j < kFaceCells; ++j) {
+        const Eigen::Vector3d centre =
+            face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
+        double radius = 0.0;
+        for (int ci : {i, i + 1})
+          for (int cj : {j, j + 1})
+            radius = std::max(radius, angle_between(centre, face_direction(f, edge(ci), edge(cj))));
+        cell_radius_ = std::max(cell_radius_, radius + 1e-9);
+        const double cos_margin = std::cos(std::min(kPi, cone_ + radius + 1e-9));
+        for (std::size_t k = 0; k < axes_.size(); ++k) {
+          if (axes_[k].dot(centre) > cos_margin) members_.push_back(static_cast<int>(k));
+        }
+        offsets_.push_back(members_.size());
+      }
+    }
+  }
+}
+
+std::size_t OrientationTable::direction_cell(const Eigen::Vector3d& d) const {
+  const Eigen::Vector3d a = d.cwiseAbs();
+  int face;
+  double m, u, v;
+  if (a.x() >= a.y() && a.x() >= a.z()) {
+    face = d.x() > 0 ? 0 : 1, m = a.x(), u = d.y(), v = d.z();
+  } else if (a.y() >= a.z()) {
+    face = d.y() > 0 ? 2 : 3, m = a.y(), u = d.x(), v = d.z();
+  } else {
+    face = d.z() > 0 ? 4 : 5, m = a.z(), u = d.x(), v = d.y();
+  }
+  const auto index = [m](double t) {
+    return static_cast<std::size_t>(
+        std::clamp(static_cast<int>((t / m + 1.0) * 0.5 * kFaceCells), 0, kFaceCells - 1));
+  };
+  return (static_cast<std::size_t>(face) * kFaceCells + index(u)) * kFaceCells + index(v);
+}
+
+Eigen::Vector3d OrientationTable::cell_centre(std::size_t c) const {
+  const int f = static_cast<int>(c / (kFaceCells * kFaceCells));
+  const int i = static_cast<int>((c / kFaceCells) % kFaceCells),
+            j = static_cast<int>(c % kFaceCells);
+  return face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
+}
+
+std::size_t OrientationTable::bytes() const {
+  return sizeof(*this) +
+         orientations_.size() * (sizeof(Eigen::Quaterniond) + 3 * sizeof(Eigen::Vector3d)) +
+         offsets_.size() * sizeof(std::size_t) + members_.size() * sizeof(int);
+}
+
+namespace {
+// What a table is built from, compared bit for bit.
+struct TableKey {
+  int samples;
+  double tilt_min, tilt_max, cone;
+  bool operator==(const TableKey& o) const {
+    return samples == o.samples && std::memcmp(&tilt_min, &o.tilt_min, sizeof(double)) == 0 &&
+           std::memcmp(&tilt_max, &o.tilt_max, sizeof(double)) == 0 &&
+           std::memcmp(&cone, &o.cone, sizeof(double)) == 0;
+  }
+};
+
+// The tables kept for sharing, most recently used first, at most kSharedBytes in all.
+struct SharedTables {
+  std::mutex mutex;
+  std::list<std::pair<TableKey, std::shared_ptr<const OrientationTable>>> kept;
+  std::size_t bytes = 0;
+};
+SharedTables& shared_tables() {
+  static SharedTables tables;
+  return tables;
+}
+}  // namespace
+
+std::shared_ptr<const OrientationTable> OrientationTable::shared(const NbvParameters& p) {
+  const TableKey key{p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad,
+                     std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2};
+  SharedTables& s = shared_tables();
+  {
+    std::lock_guard lock(s.mutex);
+    for (auto it = s.kept.begin(); it != s.kept.end(); ++it) {
+      if (it->first == key) {
+        s.kept.splice(s.kept.begin(), s.kept, it);
+        return it->second;
+      }
+    }
+  }
+  // Built outside the lock: two plans that miss at once each build one, the same.
+  auto table = std::make_shared<const OrientationTable>(
+      spiral_orientations(key.samples, key.tilt_min, key.tilt_max), key.cone);
+  const std::size_t bytes = table->bytes();
+  if (bytes > kSharedBytes) return table;
+  std::lock_guard lock(s.mutex);
+  for (const auto& [k, t] : s.kept)
+    if (k == key) return t;  // another plan built it meanwhile
+  s.kept.emplace_front(key, table);
+  s.bytes += bytes;
+  while (s.bytes > kSharedBytes) {
+    s.bytes -= s.kept.back().second->bytes();
+    s.kept.pop_back();
+  }
+  return table;
+}
+
+std::size_t OrientationTable::shared_bytes_kept() {
+  SharedTables& s = shared_tables();
+  std::lock_guard lock(s.mutex);
+  return s.bytes;
+}
+
+}  // namespace asr::nbv

@@ -1,0 +1,57 @@
+#pragma once
+// The orientations a plan samples at every camera position, with a cube map of directions over
+// them (ALGORITHMS.md as built, "Rating a position"): each cell of the cube lists the
+// orientations whose axis may lie within the u_a cone of a direction in the cell. The table
+// depends on the orientation samples, the tilt range and the cone alone — not on the
+// predictions — so every plan with the same parameters shares one (OrientationTable::shared):
+// a session's steps build it once instead of at every step.
+#include <Eigen/Dense>
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "engine/nbv/planner.hpp"
+
+namespace asr::nbv {
+
+class OrientationTable {
+ public:
+  // The table over `orientations` for a u_a cone of half angle `cone_rad`.
+  OrientationTable(std::vector<Eigen::Quaterniond> orientations, double cone_rad);
+
+  // The table of the spiral orientations (candidates.hpp) within the tilt limits of `p`, for the
+  // cone of its frustum: built once for each set of these parameters and kept while a plan holds
+  // it or while it is among the last few built (kSharedBytes in all).
+  static std::shared_ptr<const OrientationTable> shared(const NbvParameters& p);
+  static constexpr std::size_t kSharedBytes = 64u << 20;
+  // The bytes of the tables the process keeps for sharing (for tests of the bound).
+  static std::size_t shared_bytes_kept();
+
+  const std::vector<Eigen::Quaterniond>& orientations() const { return orientations_; }
+  const Eigen::Vector3d& axis(std::size_t k) const { return axes_[k]; }  // the view's x axis
+  const Eigen::Vector3d& y(std::size_t k) const { return ys_[k]; }
+  const Eigen::Vector3d& z(std::size_t k) const { return zs_[k]; }
+  double cone() const { return cone_; }
+
+  // The cube-map cell of a unit direction, found from its components alone.
+  std::size_t direction_cell(const Eigen::Vector3d& unit) const;
+  Eigen::Vector3d cell_centre(std::size_t cell) const;
+  // The orientations whose axis may lie within the cone of a direction in the cell, in order.
+  std::span<const int> within_cone(std::size_t cell) const {
+    return {members_.data() + offsets_[cell], members_.data() + offsets_[cell + 1]};
+  }
+  // The angular radius of a cube-map cell (its centre to its farthest corner, and a margin).
+  double cell_radius() const { return cell_radius_; }
+  std::size_t bytes() const;
+
+ private:
+  std::vector<Eigen::Quaterniond> orientations_;
+  std::vector<Eigen::Vector3d> axes_, ys_, zs_;  // the orientations' frames
+  double cone_ = 0.0;
+  std::vector<std::size_t> offsets_;  // per cell, into members_ (one more than cells)
+  std::vector<int> members_;
+  double cell_radius_ = 0.0;
+};
+
+}  // namespace asr::nbv
