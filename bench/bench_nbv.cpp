@@ -3,6 +3,7 @@
 // Usage: bench_nbv [DATA_DIR] [repetitions] [exhaustive_hex_radius_m]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
@@ -84,16 +85,37 @@ double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive
   const double ex_ms = ms_since(t1);
   const double quality =
       (ours.found() && best.rating > 0) ? best.extra_ratings.at(0) / best.rating : 0.0;
+  // One exhaustive step at the refinement's finest grid (its last step's hexagon radius): what
+  // the refinement must never cost more than (issue 28; the count is a test, here the time).
+  nbv::NbvRequest fine = req;
+  fine.exhaustive = true;
+  fine.parameters.max_iterations = 1;
+  fine.parameters.hex_radius_m =
+      std::max(nbv::kMinHexRadiusM,
+               req.parameters.hex_radius_m / std::pow(2.0, std::max(0, ours.iterations - 1)));
+  // Timed like ours (median) while the repetitions take under 3 s in all; the large rows once.
+  nbv::NbvResult finest;
+  std::vector<double> fine_times;
+  for (double spent = 0; fine_times.size() < static_cast<std::size_t>(reps) && spent < 3000;) {
+    const auto t2 = std::chrono::steady_clock::now();
+    finest = nbv::plan(fine);
+    fine_times.push_back(ms_since(t2));
+    spent += fine_times.back();
+  }
+  std::sort(fine_times.begin(), fine_times.end());
+  const double fine_ms = fine_times[fine_times.size() / 2];
   char original[32] = "n/a", ratio[32] = "n/a";
   if (c.original_s > 0) {
     std::snprintf(original, sizeof original, "%.2f", c.original_s);
     std::snprintf(ratio, sizeof ratio, "%.0fx", c.original_s * 1000.0 / ours_ms);
   }
   std::printf(
-      "| %s | %zu | %.1f | %d | %zu | %.1f | %zu | %s | %s | %s | %.0f | %zu | %.2fx | %.3f |\n",
+      "| %s | %zu | %.1f | %d | %zu | %.1f | %zu | %s | %s | %s | %.1f | %zu | %.2fx | %.3f | "
+      "%.4f | %.1f | %zu | %.2fx |\n",
       c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations, ours.candidates_evaluated,
       all_ms, all.candidates_evaluated, same ? "yes" : "NO", original, ratio, ex_ms,
-      best.candidates_evaluated, ex_ms / ours_ms, quality);
+      best.candidates_evaluated, ex_ms / ours_ms, quality, fine.parameters.hex_radius_m, fine_ms,
+      finest.candidates_evaluated, fine_ms / ours_ms);
   return quality;
 }
 
@@ -157,12 +179,16 @@ int main(int argc, char** argv) {
   std::printf(
       " unbounded = our refinement rating every position, the baseline of the bounds; candidates = "
       "views rated;\n quality = our view's reward / the exhaustive best, both under the exhaustive "
-      "step's normaliser)\n\n");
+      "step's normaliser;\n finest grid: one exhaustive step at the hexagon radius of our last "
+      "step, median of as many runs as fit in 3 s)\n\n");
   std::printf(
       "| case | predictions | ours ms | iterations | candidates | unbounded ms | unbounded "
       "candidates | same view | original s | vs original | exhaustive ms | exhaustive candidates | "
-      "speed-up vs exhaustive | quality |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|\n");
+      "speed-up vs exhaustive | quality | finest grid m | exhaustive there ms | candidates there "
+      "| speed-up there |\n");
+  std::printf(
+      "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+      "\n");
   std::vector<double> qualities;
   ThreadPool two_threads(2);
   for (const auto& c : cases) {
@@ -197,8 +223,11 @@ int main(int argc, char** argv) {
   std::printf(
       "| case | predictions | ours ms | iterations | candidates | unbounded ms | unbounded "
       "candidates | same view | original s | vs original | exhaustive ms | exhaustive candidates | "
-      "speed-up vs exhaustive | quality |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|\n");
+      "speed-up vs exhaustive | quality | finest grid m | exhaustive there ms | candidates there "
+      "| speed-up there |\n");
+  std::printf(
+      "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+      "\n");
   for (int clusters : {5, 15}) {
     const Case c{"lab map, " + std::to_string(clusters) + " clusters x 400", clusters, 400, 0, 0};
     nbv::NbvRequest req;

@@ -252,7 +252,9 @@ bool position_ok(const PlanContext& ctx, const Eigen::Vector2d& xy, bool first_s
 
 // Pass 1 (§6.4): the candidates (orientations with a utility) of the positions `which` picks,
 // one list per pick. Positions are rated in chunks on the request's executor and kept in pick
-// order, so the result does not depend on the thread count.
+// order, so the result does not depend on the thread count. The chunks are small (two positions
+// or more): a position near the predictions costs many times one at the edge of their reach,
+// and the threads take chunks as they finish.
 std::vector<std::vector<Candidate>> rate_positions(const PlanContext& ctx,
                                                    const std::vector<Eigen::Vector2d>& positions,
                                                    const std::vector<std::size_t>& which,
@@ -260,7 +262,7 @@ std::vector<std::vector<Candidate>> rate_positions(const PlanContext& ctx,
   Executor& executor = ctx.request.executor ? *ctx.request.executor : inline_executor();
   const std::size_t parallel = executor.concurrency();
   const std::size_t chunks =
-      parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(4 * parallel, which.size() / 16));
+      parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(8 * parallel, which.size() / 2));
   std::vector<std::vector<Candidate>> out(which.size());
   executor.run(chunks, [&](std::size_t t) {
     ViewRater::Scratch scratch;

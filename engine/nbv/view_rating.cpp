@@ -140,10 +140,8 @@ void ViewRater::build_bound_groups() {
 }
 
 bool ViewRater::near_predictions(const Eigen::Vector2d& xy) const {
-  bool near = false;
-  index_.within(Eigen::Vector3d(xy.x(), xy.y(), p_.robot.head_height_m), p_.frustum.fcp_m,
-                [&](int) { near = true; });
-  return near;
+  return index_.any_within(Eigen::Vector3d(xy.x(), xy.y(), p_.robot.head_height_m),
+                           p_.frustum.fcp_m);
 }
 
 // Inside the frusta of the cameras at ±B/2 along the view y axis (§6.3): the camera frames are
@@ -196,11 +194,14 @@ double ViewRater::group_bound(const BoundGroup& g, const Eigen::Vector3d& camera
   if (dist > spread) {
     const double slack = std::asin(std::min(1.0, spread / dist)) + table_->cell_radius();
     const Eigen::Vector3d to_camera = -d / dist;
-    double best = 0.0;
-    for (const auto& l : g.lines)
-      best = std::max(
-          best, kernel(std::max(0.0, angle_between(to_camera, l) - slack), p_.normal_angle_rad));
-    un = best;
+    // The kernel falls with the angle: the line nearest the direction to the camera bounds all.
+    const Eigen::Vector3d* nearest = &g.lines.front();
+    double nearest_dot = -2.0;
+    for (const auto& l : g.lines) {
+      const double c = to_camera.dot(l);
+      if (c > nearest_dot) nearest_dot = c, nearest = &l;
+    }
+    un = kernel(std::max(0.0, angle_between(to_camera, *nearest) - slack), p_.normal_angle_rad);
   }
   return g.count * un * ud;
 }

@@ -6,6 +6,7 @@
 // per-prediction work (its direction, u_n) and skipping orientations whose axis cannot lie
 // within the u_a cone of the prediction (a direction lookup table).
 #include <Eigen/Dense>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -61,8 +62,13 @@ class PointIndex {
   // Calls f(i) for each point i within `radius` of c.
   template <class F>
   void within(const Eigen::Vector3d& c, double radius, F&& f) const;
+  // Whether any point lies within `radius` of c (stops at the first).
+  bool any_within(const Eigen::Vector3d& c, double radius) const;
 
  private:
+  // Calls f(i) for each point i within `radius` of c until f returns true; whether it did.
+  template <class F>
+  bool visit(const Eigen::Vector3d& c, double radius, F&& f) const;
   static std::uint64_t pack(long long x, long long y) {
     return (static_cast<std::uint64_t>(x + (1ll << 31)) << 32) ^
            static_cast<std::uint64_t>(y + (1ll << 31));
@@ -129,8 +135,20 @@ class ViewRater {
   PointIndex group_index_;
 };
 
+inline bool PointIndex::any_within(const Eigen::Vector3d& c, double radius) const {
+  return visit(c, radius, [](int) { return true; });
+}
+
 template <class F>
 void PointIndex::within(const Eigen::Vector3d& c, double radius, F&& f) const {
+  visit(c, radius, [&](int i) {
+    f(i);
+    return false;
+  });
+}
+
+template <class F>
+bool PointIndex::visit(const Eigen::Vector3d& c, double radius, F&& f) const {
   const long long cx = cell_of(c.x()), cy = cell_of(c.y());
   const long long reach = static_cast<long long>(std::ceil(radius / cell_));
   const double r2 = radius * radius;
@@ -139,10 +157,11 @@ void PointIndex::within(const Eigen::Vector3d& c, double radius, F&& f) const {
       auto it = cells_.find(pack(cx + dx, cy + dy));
       if (it == cells_.end()) continue;
       for (int i : it->second) {
-        if ((points_[static_cast<std::size_t>(i)] - c).squaredNorm() <= r2) f(i);
+        if ((points_[static_cast<std::size_t>(i)] - c).squaredNorm() <= r2 && f(i)) return true;
       }
     }
   }
+  return false;
 }
 
 }  // namespace asr::nbv
