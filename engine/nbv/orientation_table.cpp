@@ -6,6 +6,7 @@
 #include <list>
 #include <mutex>
 
+#include "engine/common/error.hpp"
 #include "engine/geometry/kernel.hpp"
 #include "engine/nbv/candidates.hpp"
 
@@ -38,7 +39,8 @@ double edge(int i) {
 }
 }  // namespace
 
-OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations, double cone_rad)
+OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations, double cone_rad,
+                                   const std::stop_token& stop)
     : orientations_(std::move(orientations)), cone_(cone_rad) {
   for (const auto& q : orientations_) {
     const Eigen::Matrix3d R = q.toRotationMatrix();
@@ -52,6 +54,7 @@ OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations,
   offsets_.push_back(0);
   for (int f = 0; f < 6; ++f) {
     for (int i = 0; i < kFaceCells; ++i) {
+      stop_if_requested(stop);
       for (int j = 0; j < kFaceCells; ++j) {
         const Eigen::Vector3d centre =
             face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
@@ -125,7 +128,8 @@ SharedTables& shared_tables() {
 }
 }  // namespace
 
-std::shared_ptr<const OrientationTable> OrientationTable::shared(const NbvParameters& p) {
+std::shared_ptr<const OrientationTable> OrientationTable::shared(const NbvParameters& p,
+                                                                 const std::stop_token& stop) {
   const TableKey key{p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad,
                      std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2};
   SharedTables& s = shared_tables();
@@ -140,7 +144,7 @@ std::shared_ptr<const OrientationTable> OrientationTable::shared(const NbvParame
   }
   // Built outside the lock: two plans that miss at once each build one, the same.
   auto table = std::make_shared<const OrientationTable>(
-      spiral_orientations(key.samples, key.tilt_min, key.tilt_max), key.cone);
+      spiral_orientations(key.samples, key.tilt_min, key.tilt_max), key.cone, stop);
   const std::size_t bytes = table->bytes();
   if (bytes > kSharedBytes) return table;
   std::lock_guard lock(s.mutex);

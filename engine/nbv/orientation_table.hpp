@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <memory>
 #include <span>
+#include <stop_token>
 #include <vector>
 
 #include "engine/nbv/planner.hpp"
@@ -17,13 +18,16 @@ namespace asr::nbv {
 
 class OrientationTable {
  public:
-  // The table over `orientations` for a u_a cone of half angle `cone_rad`.
-  OrientationTable(std::vector<Eigen::Quaterniond> orientations, double cone_rad);
+  // The table over `orientations` for a u_a cone of half angle `cone_rad`; throws Cancelled once
+  // `stop` is requested (a client's 100,000 samples take seconds).
+  OrientationTable(std::vector<Eigen::Quaterniond> orientations, double cone_rad,
+                   const std::stop_token& stop = {});
 
   // The table of the spiral orientations (candidates.hpp) within the tilt limits of `p`, for the
   // cone of its frustum: built once for each set of these parameters and kept while a plan holds
   // it or while it is among the last few built (kSharedBytes in all).
-  static std::shared_ptr<const OrientationTable> shared(const NbvParameters& p);
+  static std::shared_ptr<const OrientationTable> shared(const NbvParameters& p,
+                                                        const std::stop_token& stop = {});
   static constexpr std::size_t kSharedBytes = 64u << 20;
   // The bytes of the tables the process keeps for sharing (for tests of the bound).
   static std::size_t shared_bytes_kept();

@@ -573,7 +573,7 @@ NbvResult plan(const NbvRequest& request) {
   const TypedPredictions cloud = with_types(active_predictions(request));
   result.predictions_used = cloud.predictions.size();
   if (cloud.predictions.empty()) return not_found(result, NbvStatus::NoActivePredictions);
-  auto orientations = OrientationTable::shared(p);
+  auto orientations = OrientationTable::shared(p, request.stop);
   if (orientations->orientations().empty())
     return not_found(result, NbvStatus::NoOrientationWithinTiltLimits);
   const ViewRater rater(cloud, std::move(orientations), p);

@@ -117,6 +117,20 @@ TEST_CASE("plans share one orientation table per parameter set, and keep a bound
   CHECK(built > OrientationTable::kSharedBytes);  // so some were given up
 }
 
+TEST_CASE("building an orientation table stops when asked, and a stopped one is not kept",
+          "[nbv]") {
+  std::stop_source source;
+  source.request_stop();
+  CHECK_THROWS_AS(
+      OrientationTable(spiral_orientations(100000, -0.8, 0.4), 0.17, source.get_token()),
+      Cancelled);
+  NbvParameters p;
+  p.orientation_samples = 99999;  // no plan has built this one
+  const std::size_t kept = OrientationTable::shared_bytes_kept();
+  CHECK_THROWS_AS(OrientationTable::shared(p, source.get_token()), Cancelled);
+  CHECK(OrientationTable::shared_bytes_kept() == kept);
+}
+
 TEST_CASE("IK round trip: configuration → view → IK → the same view", "[nbv][robot]") {
   const auto robot = robot::RobotDescription::mild();
   std::mt19937_64 rng(17);
