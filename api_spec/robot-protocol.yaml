@@ -56,6 +56,9 @@ paths:
     post:
       operationId: move
       summary: Move base and PTU to a configuration
+      description: >-
+        A goal whose base pose is where the base stands moves only the PTU: after a base stopped
+        off its goal the server turns the head alone to look where the planned view looked.
       parameters:
         - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:

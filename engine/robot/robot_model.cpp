@@ -61,6 +61,30 @@ Pose view_pose(const RobotDescription& r, const RobotConfiguration& c) {
   return Pose(p, yaw * Eigen::Quaterniond(Eigen::AngleAxisd(-c.tilt, Eigen::Vector3d::UnitY())));
 }
 
+std::optional<RobotConfiguration> aim_head(const RobotDescription& r,
+                                           const RobotConfiguration& base,
+                                           const Eigen::Vector3d& target) {
+  // The view axis has azimuth θ + pan and elevation tilt (view_pose); the camera moves with the
+  // angles only by its offsets, so a few steps settle where it stands.
+  RobotConfiguration c = base;
+  for (int step = 0; step < 20; ++step) {
+    const Eigen::Vector3d d = target - view_pose(r, c).position;
+    const double horizontal = std::hypot(d.x(), d.y());
+    if (horizontal < 1e-9 && std::abs(d.z()) < 1e-9) return std::nullopt;
+    const double pan = geometry::wrap_angle(std::atan2(d.y(), d.x()) - c.theta);
+    const double tilt = std::atan2(d.z(), horizontal);
+    const bool settled =
+        std::abs(geometry::wrap_angle(pan - c.pan)) < 1e-12 && std::abs(tilt - c.tilt) < 1e-12;
+    c.pan = pan;
+    c.tilt = tilt;
+    if (settled) break;
+  }
+  if (c.pan < r.pan_min_rad || c.pan > r.pan_max_rad || c.tilt < r.tilt_min_rad ||
+      c.tilt > r.tilt_max_rad)
+    return std::nullopt;
+  return c;
+}
+
 Pose left_camera_pose(const RobotDescription& r, const Pose& view) {
   return view.compose(
       Pose(Eigen::Vector3d(0, r.stereo_baseline_m / 2, 0), Eigen::Quaterniond::Identity()));

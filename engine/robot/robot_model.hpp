@@ -47,6 +47,14 @@ std::optional<RobotConfiguration> inverse_kinematics(const RobotDescription& r,
                                                      const geometry::Pose& view,
                                                      const RobotConfiguration& current);
 
+// The pan and tilt that point the view axis at `target` with the base where `base` stands (its
+// x, y and θ kept): for a base that stopped off its goal, the head looks where the planned view
+// looked. The camera's offsets from the axes are followed by fixed-point steps of the forward
+// kinematics. nullopt if the angles lie outside the PTU's limits or the target is at the camera.
+std::optional<RobotConfiguration> aim_head(const RobotDescription& r,
+                                           const RobotConfiguration& base,
+                                           const Eigen::Vector3d& target);
+
 // The farthest (horizontally) the base position inverse_kinematics gives for a view at head
 // height (the planner's views) can lie from the view's position, over every such view it can
 // reach: the planner's bound on how far the base must drive to take a view at a given camera

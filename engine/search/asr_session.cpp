@@ -638,6 +638,7 @@ State AsrSession::move_robot_to_view() {
   const MoveResult m = robot_.move_to(planned_->configuration);
   stats_.robot_seconds += m.seconds;
   stats_.distance_m += std::hypot(m.configuration.x - before.x, m.configuration.y - before.y);
+  if (m.reached && config_.aim_head_after_move) aim_head_at_planned_view(m.configuration);
   reached_view_ = robot_.state().view;
   reached_goal_.reset();
   if (m.reached) reached_goal_ = planned_->configuration;
@@ -649,6 +650,24 @@ State AsrSession::move_robot_to_view() {
     return visiting_for_direct_ ? State::DirectSearch : State::UpdatePosePredictions;
   }
   return State::ObjectDetection;
+}
+
+// A base that stopped off its goal (a navigation stack ends near it) turns the head so that the
+// view axis points where the planned view's did (its view centre, at the IK's distance): a 2°
+// heading error would otherwise shift the view by 3 cm per metre.
+void AsrSession::aim_head_at_planned_view(const robot::RobotConfiguration& stands) {
+  const auto& r = config_.nbv.robot;
+  const geometry::Pose& planned = planned_->view;
+  const Eigen::Vector3d target =
+      planned.position + r.view_distance_m * (planned.orientation * Eigen::Vector3d::UnitX());
+  const geometry::Pose now = robot_.state().view;
+  const double off =
+      geometry::angle_between(now.orientation * Eigen::Vector3d::UnitX(), target - now.position);
+  if (off < config_.aim_head_tolerance_rad) return;
+  const auto aimed = robot::aim_head(r, stands, target);
+  if (!aimed) return;
+  const MoveResult h = robot_.move_to(*aimed);
+  stats_.robot_seconds += h.seconds;
 }
 
 State AsrSession::object_detection() {

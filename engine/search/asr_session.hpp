@@ -122,6 +122,10 @@ struct SessionConfig {
   // is in its frustum (nbv::NbvPrediction::box_half_axes). Off by default: measured in
   // bench_session_matrix, it helps the cupboard world and hurts story_1 (docs/PERFORMANCE.md).
   bool box_visibility = false;
+  // Ours: when the base stops off its goal, the head turns to look where the planned view looked
+  // (robot::aim_head; a head-only move) if the view axis is off by aim_head_tolerance_rad or more.
+  bool aim_head_after_move = true;
+  double aim_head_tolerance_rad = 0.5 * geometry::kPi / 180;
   const scene::CostGrid* cost_grid = nullptr;
   CoverageParameters direct;  // uninformed search (§9.2)
   // Ours: partial instances contradicted by the found objects do not enter the buffer (see
@@ -258,6 +262,7 @@ class AsrSession {
   State nbv_set_point_cloud();
   State next_best_view_calc();
   State move_robot_to_view();
+  void aim_head_at_planned_view(const robot::RobotConfiguration& stands);
   State object_detection();
   State update_pose_predictions();
 

@@ -2,6 +2,7 @@
 catkin in a temporary folder, and the environment its devel space sets up; checks that collect
 their failures; free loopback ports."""
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -37,9 +38,21 @@ def check(cond, what):
 
 
 def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A port free now, below the kernel's ephemeral range: a port the kernel hands out for
+    port 0 may be handed out again before our child binds it — roslaunch's own XML-RPC server
+    once took the port chosen for sim-robot. Ports under the range are never handed out so."""
+    with open("/proc/sys/net/ipv4/ip_local_port_range") as f:
+        ephemeral_low = int(f.read().split()[0])
+    pick = random.SystemRandom()
+    for _ in range(200):
+        port = pick.randrange(max(1024, ephemeral_low - 12000), ephemeral_low)
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            return port
+    raise RuntimeError("no free port below %d" % ephemeral_low)
 
 
 class Processes:
@@ -91,7 +104,9 @@ def started(proc, marker, timeout=30):
                     tail = line.strip().rsplit(":", 1)[-1]
                     return int(tail) if tail.isdigit() else None
         if proc.poll() is not None:
-            raise RuntimeError("a process exited early: %s" % proc.args)
+            with open(proc.log, errors="replace") as f:
+                said = f.read()[-3000:]
+            raise RuntimeError("a process exited early: %s; its log ends:\n%s" % (proc.args, said))
         time.sleep(0.05)
     raise RuntimeError("no '%s' from %s" % (marker, proc.args))
 

@@ -94,14 +94,20 @@ def main():
         check(status == 422 and far.get("type") == "urn:asr:robot:unreachable" and far.get("reached") is False,
               "unreachable move: %s %s" % (status, far))
 
+        # A goal where the base stands turns only the head: no move_base goal, answered at once.
+        status, head = http("POST", bridge + "/move",
+                            {"goal": {"x": START[0], "y": START[1], "theta": START[2], "pan": 0.03, "tilt": START[4]}})
+        check(status == 200 and abs(head["configuration"]["pan"] - 0.03) < 0.01
+              and abs(head["configuration"]["x"] - START[0]) < 1e-6, "head-only move: %s %s" % (status, head))
+
         # A move that outlasts its request: 202, then the operation at Location.
-        goal = {"goal": {"x": START[0], "y": START[1], "theta": START[2], "pan": 0.05, "tilt": START[4]}}
+        goal = {"goal": {"x": START[0] + 0.05, "y": START[1], "theta": START[2], "pan": 0.05, "tilt": START[4]}}
         status, op = http("POST", bridge + "/move", goal)
         check(status == 202 and op.get("status") == "running", "long move: %s %s" % (status, op))
         op = finished_operation(bridge, op)
         check(op.get("status") == "succeeded" and abs(op["result"]["configuration"]["pan"] - 0.05) < 0.01,
               "the long move's operation: %s" % op)
-        status, back = http("POST", bridge + "/move", {"goal": dict(goal["goal"], pan=0.0)})
+        status, back = http("POST", bridge + "/move", {"goal": dict(goal["goal"], x=START[0], pan=0.0)})
         if status == 202:
             finished_operation(bridge, back)
 

@@ -155,13 +155,20 @@ TEST_CASE("IK round trip: configuration → view → IK → the same view", "[nb
   CHECK_FALSE(robot::inverse_kinematics(robot, down, {}));
 }
 
-TEST_CASE("IK puts the base no farther from the view than max_base_distance_from_view",
-          "[nbv][robot][property]") {
+namespace {
+// A head whose camera sits off the axes (the MILD's sits on them: the base stands under it).
+robot::RobotDescription off_axis_head() {
   auto robot = robot::RobotDescription::mild();
-  // A head whose camera sits off the axes (the MILD's sits on them: the base stands under it).
   robot.camera_forward_m = 0.12;
   robot.camera_up_m = 0.07;
   robot.pan_axis_offset_m = Eigen::Vector2d(0.05, -0.011);
+  return robot;
+}
+}  // namespace
+
+TEST_CASE("IK puts the base no farther from the view than max_base_distance_from_view",
+          "[nbv][robot][property]") {
+  const auto robot = off_axis_head();
   const double bound = robot::max_base_distance_from_view(robot);
   CHECK(robot::max_base_distance_from_view(robot::RobotDescription::mild()) < 0.01);
   std::mt19937_64 rng(5);
@@ -183,6 +190,44 @@ TEST_CASE("IK puts the base no farther from the view than max_base_distance_from
   }
   CHECK(reached > 1000);
   CHECK(farthest > 0.8 * bound);  // a bound, not a wild overestimate
+}
+
+TEST_CASE("aiming the head points the view axis at the target, the base where it stands",
+          "[nbv][robot][property]") {
+  const auto off_axis = off_axis_head();
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (const auto& robot : {robot::RobotDescription::mild(), off_axis}) {
+    int aimed = 0, refused = 0;
+    for (int i = 0; i < 3000; ++i) {
+      const RobotConfiguration base{3 * u(rng), 3 * u(rng), geometry::kPi * u(rng), 0.3 * u(rng),
+                                    0};
+      // Around the head's reach: azimuth within ±34° of the base's heading, elevation ±46°, 1–3 m.
+      const double az = base.theta + 0.6 * u(rng), el = 0.8 * u(rng), dist = 2.0 + u(rng);
+      const Eigen::Vector3d target =
+          Eigen::Vector3d(base.x, base.y, robot.head_height_m) +
+          dist * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                                 std::sin(el));
+      const auto c = robot::aim_head(robot, base, target);
+      if (!c) {  // only a target near or beyond the limits (the offsets move the camera a little)
+        ++refused;
+        const double pan = geometry::wrap_angle(az - base.theta);
+        CHECK((pan < robot.pan_min_rad + 0.15 || pan > robot.pan_max_rad - 0.15 ||
+               el < robot.tilt_min_rad + 0.15 || el > robot.tilt_max_rad - 0.15));
+        continue;
+      }
+      const Pose v = robot::view_pose(robot, *c);
+      const double off =
+          geometry::angle_between(v.orientation * Eigen::Vector3d::UnitX(), target - v.position);
+      ++aimed;
+      CHECK(off < 1e-6);
+      CHECK(c->x == base.x);
+      CHECK(c->y == base.y);
+      CHECK(c->theta == base.theta);
+    }
+    CHECK(aimed > 800);
+    CHECK(refused > 800);
+  }
 }
 
 TEST_CASE("IK picks the fastest base yaw: no pan value on a 0.1° grid turns less", "[nbv][robot]") {

@@ -5,7 +5,8 @@ The ASR server's `http` adapter calls this node; the node maps each call onto RO
   GET  /capabilities  the `~capabilities` parameter (MILD's numbers by default)
   GET  /state         tf map -> base frame (x, y, yaw) and the PTU's sensor_msgs/JointState
   POST /move          a move_base goal (actionlib) for the base, then a JointState command for
-                      the PTU, waiting until the PTU state is within tolerance
+                      the PTU, waiting until the PTU state is within tolerance; a goal where the
+                      base stands (1 mm, 0.001 rad) only points the PTU
   POST /detect        an asr_ros/DetectionRequest (request id, types, the camera poses from tf
                       when ~frames/cameras names them) to the detector; the asr_ros/DetectionResult
                       with that request id is the answer (poses in its header.frame_id)
@@ -228,6 +229,14 @@ class Bridge:
     def move(self, goal):
         start = time.monotonic()
         frames = self.config["frames"]
+        # A goal where the base stands turns only the head (the server aims the head again after
+        # a base that stopped off its goal): no move_base goal, which might creep the base.
+        x, y, theta = self.base_pose()
+        turn = math.atan2(math.sin(goal["theta"] - theta), math.cos(goal["theta"] - theta))
+        if math.hypot(goal["x"] - x, goal["y"] - y) < 1e-3 and abs(turn) < 1e-3:
+            self.point_ptu(goal["pan"], goal["tilt"])
+            return {"reached": True, "configuration": self.configuration(after=rospy.Time.now()),
+                    "seconds": time.monotonic() - start}
         if not self.move_base.wait_for_server(rospy.Duration(5.0)):
             raise RobotFailure(503, "urn:asr:robot:no-move-base", "no move_base action server")
         g = MoveBaseGoal()
