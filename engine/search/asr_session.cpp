@@ -668,6 +668,12 @@ void AsrSession::aim_head_at_planned_view(const robot::RobotConfiguration& stand
   if (!aimed) return;
   const MoveResult h = robot_.move_to(*aimed);
   stats_.robot_seconds += h.seconds;
+  EventDetails d;
+  d.configuration = h.configuration;
+  emit(EventKind::View,
+       "the base stopped off its goal: the head turned " +
+           std::to_string(off * 180 / geometry::kPi) + " deg to look where the planned view looked",
+       std::move(d));
 }
 
 State AsrSession::object_detection() {
