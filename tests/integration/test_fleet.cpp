@@ -146,13 +146,17 @@ TEST_CASE(
   ASR_SKIP_WITHOUT_POSTGRES();
   Fleet fleet;
   auto &a = fleet.a, &b = fleet.b, &c = fleet.c;
-  const std::string id =
-      a.post_json("/v1/sessions", story_session_request(200).dump()).json()["id"];
+  // A robot the client drives: the session waits on a for its first command's result, so it
+  // cannot end before the cancel does (a simulated robot's session may finish first).
+  json body = story_session_request(200);
+  body["robot"] = {{"adapter", "external"}};
+  const std::string id = a.post_json("/v1/sessions", body.dump()).json()["id"];
   REQUIRE(a.request("POST", "/v1/sessions/" + id + "/run").status == 202);
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (b.get("/v1/sessions/" + id).json()["steps"].get<int>() < 2 &&
+  while (b.get("/v1/sessions/" + id).json()["pending"].is_null() &&
          std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  REQUIRE_FALSE(b.get("/v1/sessions/" + id).json()["pending"].is_null());
   const auto refused = c.del("/v1/sessions/" + id);
   CHECK(refused.status == 409);
   CHECK(refused.json()["detail"].get<std::string>().find("'a'") != std::string::npos);
