@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <list>
 #include <mutex>
 
@@ -37,6 +36,11 @@ Eigen::Vector3d face_direction(int face, double u, double v) {
 double edge(int i) {
   return -1.0 + 2.0 * i / kFaceCells;
 }
+
+// The centre direction of cell (i, j) of a face.
+Eigen::Vector3d centre_of(int face, int i, int j) {
+  return face_direction(face, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
+}
 }  // namespace
 
 OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations, double cone_rad,
@@ -56,8 +60,7 @@ OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations,
     for (int i = 0; i < kFaceCells; ++i) {
       stop_if_requested(stop);
       for (int j = 0; j < kFaceCells; ++j) {
-        const Eigen::Vector3d centre =
-            face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
+        const Eigen::Vector3d centre = centre_of(f, i, j);
         double radius = 0.0;
         for (int ci : {i, i + 1})
           for (int cj : {j, j + 1})
@@ -95,7 +98,7 @@ Eigen::Vector3d OrientationTable::cell_centre(std::size_t c) const {
   const int f = static_cast<int>(c / (kFaceCells * kFaceCells));
   const int i = static_cast<int>((c / kFaceCells) % kFaceCells),
             j = static_cast<int>(c % kFaceCells);
-  return face_direction(f, (edge(i) + edge(i + 1)) / 2, (edge(j) + edge(j + 1)) / 2);
+  return centre_of(f, i, j);
 }
 
 std::size_t OrientationTable::bytes() const {
@@ -105,15 +108,11 @@ std::size_t OrientationTable::bytes() const {
 }
 
 namespace {
-// What a table is built from, compared bit for bit.
+// What a table is built from (validated, finite), compared exactly.
 struct TableKey {
   int samples;
   double tilt_min, tilt_max, cone;
-  bool operator==(const TableKey& o) const {
-    return samples == o.samples && std::memcmp(&tilt_min, &o.tilt_min, sizeof(double)) == 0 &&
-           std::memcmp(&tilt_max, &o.tilt_max, sizeof(double)) == 0 &&
-           std::memcmp(&cone, &o.cone, sizeof(double)) == 0;
-  }
+  bool operator==(const TableKey&) const = default;
 };
 
 // The tables kept for sharing, most recently used first, at most kSharedBytes in all.
@@ -131,7 +130,7 @@ SharedTables& shared_tables() {
 std::shared_ptr<const OrientationTable> OrientationTable::shared(const NbvParameters& p,
                                                                  const std::stop_token& stop) {
   const TableKey key{p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad,
-                     std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2};
+                     p.ua_cone_rad()};
   SharedTables& s = shared_tables();
   {
     std::lock_guard lock(s.mutex);

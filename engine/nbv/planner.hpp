@@ -76,6 +76,8 @@ struct NbvParameters {
   robot::RobotDescription robot = robot::RobotDescription::mild();
   std::map<std::string, double> detection_seconds;  // τ_t per type (default 3 s)
 
+  // The half angle of the u_a cone: a prediction farther than it off the view axis has u_a = 0.
+  double ua_cone_rad() const { return std::min(frustum.fovx_rad, frustum.fovy_rad) / 2; }
   double normalizer() const {
     return w_utility + w_base + std::min(w_pan, w_tilt) + w_rot + w_recog;
   }

@@ -35,8 +35,7 @@ bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters
 
 double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
   const Eigen::Vector3d d = pr.position - g.centre;
-  const double ua =
-      kernel(angle_between(g.axis, d), std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2);
+  const double ua = kernel(angle_between(g.axis, d), p.ua_cone_rad());
   if (ua <= 0) return 0.0;
   const double best_depth = (p.frustum.ncp_m + p.frustum.fcp_m) / 2;
   const double ud =
@@ -90,7 +89,7 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
       p_(p),
       table_(std::move(table)),
       reach_(p.frustum.fcp_m + p.robot.stereo_baseline_m),
-      cone_(std::min(p.frustum.fovx_rad, p.frustum.fovy_rad) / 2),
+      cone_(p.ua_cone_rad()),
       cos_cone_(std::cos(cone_)),
       best_depth_((p.frustum.ncp_m + p.frustum.fcp_m) / 2),
       depth_range_((p.frustum.fcp_m - p.frustum.ncp_m) / 2),

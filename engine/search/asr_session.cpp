@@ -660,7 +660,7 @@ void AsrSession::aim_head_at_planned_view(const robot::RobotConfiguration& stand
   const geometry::Pose& planned = planned_->view;
   const Eigen::Vector3d target =
       planned.position + r.view_distance_m * (planned.orientation * Eigen::Vector3d::UnitX());
-  const geometry::Pose now = robot_.state().view;
+  const geometry::Pose now = robot::view_pose(r, stands);
   const double off =
       geometry::angle_between(now.orientation * Eigen::Vector3d::UnitX(), target - now.position);
   if (off < config_.aim_head_tolerance_rad) return;
