@@ -1,9 +1,11 @@
 // Recognition latency on the real asr-ros data: the accumulator with its bounds against the
 // brute-force evaluation (every voted pose against every other) in the same run.
-// Usage: bench_recognition [SHARED_DATA_DIR] [repetitions]
+// Usage: bench_recognition [SHARED_DATA_DIR] [repetitions]; ASR_BENCH_CASES=text runs only the
+// cases whose name contains it.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -110,7 +112,10 @@ int main(int argc, char** argv) {
       "| case | votes cast | ours median ms | ours p95 ms | support tests | brute force ms | "
       "brute-force tests | speed-up | same best |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  // ASR_BENCH_CASES=text: only the cases whose name contains it (for profiles).
+  const char* only = std::getenv("ASR_BENCH_CASES");
   for (const auto& c : cases) {
+    if (only && c.name.find(only) == std::string::npos) continue;
     const Timing ours = run(c, false, reps);
     const Timing brute = run(c, true, 1);
     std::printf("| %s | %zu | %.3f | %.3f | %zu | %.1f | %zu | %.0fx | %s |\n", c.name.c_str(),

@@ -400,6 +400,11 @@ class IsmEvaluation {
     // The box around the group's voted positions: an origin farther than ρ from it has no
     // vote of the group in its neighbourhood (a source's votes for one key cluster tightly).
     Eigen::Vector3d lo, hi;
+    // The box around where the group's votes put their source in the reference frame
+    // (radius·r2o_dir_x, one point per vote): the back-projection of every vote misses the
+    // source by more than ρ when the source, seen from the origin's frame, lies farther
+    // than ρ from it (see source_out_of_reach).
+    Eigen::Vector3d ref_lo, ref_hi;
   };
   struct MemberRange {
     int member;
@@ -428,6 +433,7 @@ class IsmEvaluation {
   // 1. Voting (§3.1): every source votes with every vote of each member key it can stand for.
   void cast_votes() {
     keys_of_source_.assign(inputs_.size(), 0);
+    max_radius_ = 0.0;
     for (std::size_t s = 0; s < inputs_.size(); ++s) {
       const Input& in = inputs_[s];
       auto it = m_.members_by_type.find(in.type);
@@ -438,6 +444,7 @@ class IsmEvaluation {
         ++keys_of_source_[s];
         for (std::size_t v = 0; v < mem.votes.size(); ++v) {
           const CompiledVote& cv = mem.votes[v];
+          max_radius_ = std::max(max_radius_, cv.radius);
           VotedPose vp;
           vp.p = in.pose.position +
                  cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
@@ -511,10 +518,15 @@ class IsmEvaluation {
         bin.members.push_back(MemberRange{first.member, bin.groups.size(), bin.groups.size(),
                                           bin.positions[i], bin.positions[i]});
       }
-      Group grp{first.member, first.source, first.weight, i, j, bin.positions[i], bin.positions[i]};
+      const Eigen::Vector3d at = bin.back[i].radius * bin.back[i].dir;
+      Group grp{first.member,     first.source,     first.weight, i, j,
+                bin.positions[i], bin.positions[i], at,           at};
       for (std::size_t t = i + 1; t < j; ++t) {
         grp.lo = grp.lo.cwiseMin(bin.positions[t]);
         grp.hi = grp.hi.cwiseMax(bin.positions[t]);
+        const Eigen::Vector3d w = bin.back[t].radius * bin.back[t].dir;
+        grp.ref_lo = grp.ref_lo.cwiseMin(w);
+        grp.ref_hi = grp.ref_hi.cwiseMax(w);
       }
       bin.groups.push_back(grp);
       MemberRange& range = bin.members.back();
@@ -638,6 +650,7 @@ class IsmEvaluation {
   bool collect_supports(const VotedPose& o, double optimistic, double target,
                         std::vector<Support>& out) {
     const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
+    ref_margin_ = reference_margin(o.q);
     const std::vector<double>& bound = exhaustive_ ? max_weight_ : reach_;
     for (int k : member_order_) {
       if (k == o.member || bound[k] == 0.0) continue;
@@ -647,7 +660,9 @@ class IsmEvaluation {
       double claimed = -std::numeric_limits<double>::infinity();
       for (const auto& [nb, r] : member_lists_[k]) {
         const Bin& other = bins_[static_cast<std::size_t>(nb)];
-        for (std::size_t g = other.members[r].begin; g < other.members[r].end; ++g) {
+        const MemberRange& range = other.members[r];
+        if (!exhaustive_ && !near_box(o.p, range.lo, range.hi)) continue;
+        for (std::size_t g = range.begin; g < range.end; ++g) {
           const Group& grp = other.groups[g];
           if (grp.source == o.source) continue;
           if (!exhaustive_ && keys_of_source_[grp.source] == 1 &&
@@ -675,6 +690,7 @@ class IsmEvaluation {
     const Input& s = inputs_[static_cast<std::size_t>(grp.source)];
     double best = -std::numeric_limits<double>::infinity();
     if (!exhaustive_ && !near_box(o.p, grp.lo, grp.hi)) return best;
+    if (!exhaustive_ && source_out_of_reach(o, R_o, s, grp)) return best;
     const bool strict = asr_ros_;
     const double rho2 = rho2_;
     for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
@@ -697,6 +713,26 @@ class IsmEvaluation {
                              std::exp(-e2 / two_sigma2_) * geometry::kernel(*angle, 2.0 * alpha_));
     }
     return best;
+  }
+
+  // Whether no vote of the group can back-project from origin o to within ρ of its source s.
+  // A vote puts s at o.p + r·R_o·d; with y = s.p − o.p, |y − r·R_o·d| = |R_oᵀy − r·d| for an
+  // orthonormal R_o, so s is out of every vote's reach when R_oᵀy lies farther than ρ from the
+  // box of the votes' r·d. R_o comes from a product of quaternions normalised to within 1e-6
+  // and may be off orthonormal by ε: ref_margin_ widens ρ by what that and rounding can move.
+  bool source_out_of_reach(const VotedPose& o, const Eigen::Matrix3d& R_o, const Input& s,
+                           const Group& grp) const {
+    const Eigen::Vector3d x = R_o.transpose() * (s.pose.position - o.p);
+    const Eigen::Vector3d gap = (grp.ref_lo - x).cwiseMax(x - grp.ref_hi).cwiseMax(0.0);
+    const double reach = std::sqrt(rho2_) + ref_margin_;
+    return gap.squaredNorm() > reach * reach;
+  }
+  // For q with |q|² = 1 + δ, Eigen's R(q) = R(q̂) + δ·(R(q̂) − I): off a rotation by at most
+  // 2|δ| (spectral norm). A supporting vote has |y| ≤ (1 + ε)·r + ρ, so the distance seen in the
+  // origin's frame is off by at most ε·(|y| + r) ≤ ε·(2.01·r_max + ρ); 1e-9 m covers rounding.
+  double reference_margin(const Eigen::Quaterniond& q) const {
+    const double eps = 2.0 * std::abs(q.squaredNorm() - 1.0) + 1e-12;
+    return eps * (2.01 * max_radius_ + std::sqrt(rho2_)) + 1e-9;
   }
 
   // Whether the box [lo, hi] may hold a position within ρ of p. The box's distance is at most
@@ -801,6 +837,8 @@ class IsmEvaluation {
 
   std::vector<VotedPose> vps_;
   std::vector<int> keys_of_source_;  // member keys each source can stand for (> 1: wildcard id)
+  double max_radius_ = 0.0;          // of the votes cast
+  double ref_margin_ = 0.0;          // of the origin in hand (reference_margin)
   std::vector<Bin> bins_;
   std::unordered_map<BinKey, int, BinKeyHash> bin_of_;
   // The neighbourhood of the bin being evaluated.
