@@ -37,6 +37,7 @@ struct CompiledMember {
   MemberKey key;
   int child = -1;  // index of the child ISM for a virtual member
   std::vector<CompiledVote> votes;
+  std::vector<int> by_snapshot;  // vote indices by (snapshot index, index): the origin order
 };
 
 struct CompiledIsm {
@@ -268,6 +269,11 @@ struct Recognizer::Impl {
           cv.snapshot_index = v.snapshot_index;
           cm.votes.push_back(cv);
         }
+        cm.by_snapshot.resize(cm.votes.size());
+        for (std::size_t v = 0; v < cm.votes.size(); ++v) cm.by_snapshot[v] = static_cast<int>(v);
+        std::stable_sort(cm.by_snapshot.begin(), cm.by_snapshot.end(), [&](int a, int c) {
+          return cm.votes[a].snapshot_index < cm.votes[c].snapshot_index;
+        });
         m.members.push_back(std::move(cm));
       }
       for (std::size_t k = 0; k < m.members.size(); ++k) {
@@ -378,7 +384,6 @@ class IsmEvaluation {
     cast_votes();
     stats_.votes_cast += vps_.size();
     if (vps_.empty()) return {};
-    sort_in_origin_order();
     fill_bins();
     stats_.bins += bins_.size();
     std::vector<IsmResult> results;
@@ -431,48 +436,81 @@ class IsmEvaluation {
   };
 
   // 1. Voting (§3.1): every source votes with every vote of each member key it can stand for.
+  // The votes are cast in the order origins are tried in within a bin (§3.3): by member key
+  // first for asr-ros models, then heavier sources first, source index, snapshot index, member,
+  // vote — so the voted poses need no sort. Ring copies come last: they are no origins.
   void cast_votes() {
-    keys_of_source_.assign(inputs_.size(), 0);
     max_radius_ = 0.0;
+    std::vector<std::vector<int>> members_of(inputs_.size());  // the keys each source stands for
+    keys_of_source_.assign(inputs_.size(), 0);
     for (std::size_t s = 0; s < inputs_.size(); ++s) {
       const Input& in = inputs_[s];
       auto it = m_.members_by_type.find(in.type);
       if (it == m_.members_by_type.end()) continue;
       for (int k : it->second) {
-        const CompiledMember& mem = m_.members[static_cast<std::size_t>(k)];
-        if (!in.id.empty() && in.id != mem.key.instance_id) continue;
-        ++keys_of_source_[s];
-        for (std::size_t v = 0; v < mem.votes.size(); ++v) {
-          const CompiledVote& cv = mem.votes[v];
-          max_radius_ = std::max(max_radius_, cv.radius);
-          VotedPose vp;
-          vp.p = in.pose.position +
-                 cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
-          vp.q = in.pose.orientation * cv.o2r_rot;
-          vp.member = k;
-          vp.source = static_cast<int>(s);
-          vp.vote = static_cast<int>(v);
-          vp.snapshot = cv.snapshot_index;
-          vp.weight = in.weight;
-          vps_.push_back(vp);
-          if (in.symmetry_axis.squaredNorm() > 0) add_ring(in, cv, vp, rho2_, vps_);
-        }
-        if (vps_.size() > params_.max_votes) too_many(params_, Excess::Votes);
+        if (!in.id.empty() && in.id != m_.members[static_cast<std::size_t>(k)].key.instance_id)
+          continue;
+        members_of[s].push_back(k);
       }
+      keys_of_source_[s] = static_cast<int>(members_of[s].size());
     }
+    std::vector<int> ranked(inputs_.size());  // heavier sources first, then by index
+    for (std::size_t s = 0; s < ranked.size(); ++s) ranked[s] = static_cast<int>(s);
+    std::stable_sort(ranked.begin(), ranked.end(),
+                     [&](int a, int c) { return inputs_[a].weight > inputs_[c].weight; });
+    std::vector<VotedPose> rings;
+    if (asr_ros_) {
+      for (std::size_t k = 0; k < m_.members.size(); ++k) {
+        for (int s : ranked) {
+          const auto& ks = members_of[static_cast<std::size_t>(s)];
+          if (std::find(ks.begin(), ks.end(), static_cast<int>(k)) != ks.end())
+            cast_member(s, static_cast<int>(k), rings);
+        }
+      }
+    } else {
+      for (int s : ranked) cast_source(s, members_of[static_cast<std::size_t>(s)], rings);
+    }
+    vps_.insert(vps_.end(), rings.begin(), rings.end());
   }
-
-  // The order origins are tried in within a bin (ring copies last: they are no origins).
-  void sort_in_origin_order() {
-    std::sort(vps_.begin(), vps_.end(), [&](const VotedPose& a, const VotedPose& c) {
-      if (a.ring != c.ring) return c.ring;
-      if (asr_ros_ && a.member != c.member) return a.member < c.member;
-      if (a.weight != c.weight) return a.weight > c.weight;
-      if (a.source != c.source) return a.source < c.source;
-      if (a.snapshot != c.snapshot) return a.snapshot < c.snapshot;
-      if (a.member != c.member) return a.member < c.member;
-      return a.vote < c.vote;
+  // The votes of source s for the keys it stands for, by (snapshot index, member, vote).
+  void cast_source(int s, const std::vector<int>& keys, std::vector<VotedPose>& rings) {
+    if (keys.size() == 1) return cast_member(s, keys.front(), rings);
+    std::vector<std::pair<int, int>> order;  // (member, vote)
+    for (int k : keys) {
+      for (int v : m_.members[static_cast<std::size_t>(k)].by_snapshot) order.emplace_back(k, v);
+    }
+    auto snapshot = [&](const std::pair<int, int>& mv) {
+      return m_.members[static_cast<std::size_t>(mv.first)]
+          .votes[static_cast<std::size_t>(mv.second)]
+          .snapshot_index;
+    };
+    std::sort(order.begin(), order.end(), [&](const auto& a, const auto& c) {
+      return std::tuple(snapshot(a), a.first, a.second) <
+             std::tuple(snapshot(c), c.first, c.second);
     });
+    for (const auto& [k, v] : order) cast_vote(s, k, v, rings);
+    if (vps_.size() + rings.size() > params_.max_votes) too_many(params_, Excess::Votes);
+  }
+  void cast_member(int s, int k, std::vector<VotedPose>& rings) {
+    for (int v : m_.members[static_cast<std::size_t>(k)].by_snapshot) cast_vote(s, k, v, rings);
+    if (vps_.size() + rings.size() > params_.max_votes) too_many(params_, Excess::Votes);
+  }
+  void cast_vote(int s, int k, int v, std::vector<VotedPose>& rings) {
+    const Input& in = inputs_[static_cast<std::size_t>(s)];
+    const CompiledVote& cv =
+        m_.members[static_cast<std::size_t>(k)].votes[static_cast<std::size_t>(v)];
+    max_radius_ = std::max(max_radius_, cv.radius);
+    VotedPose vp;
+    vp.p = in.pose.position +
+           cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
+    vp.q = in.pose.orientation * cv.o2r_rot;
+    vp.member = k;
+    vp.source = s;
+    vp.vote = v;
+    vp.snapshot = cv.snapshot_index;
+    vp.weight = in.weight;
+    vps_.push_back(vp);
+    if (in.symmetry_axis.squaredNorm() > 0) add_ring(in, cv, vp, rho2_, rings);
   }
 
   // 2. The accumulator over positions (§3.2). Each bin keeps its votes grouped by member, then
@@ -493,12 +531,15 @@ class IsmEvaluation {
   void group_votes(Bin& bin) const {
     const auto& vps = vps_;
     bin.grouped = bin.votes;
-    std::sort(bin.grouped.begin(), bin.grouped.end(), [&](int a, int c) {
+    const auto by_group = [&](int a, int c) {
       if (vps[a].member != vps[c].member) return vps[a].member < vps[c].member;
       if (vps[a].weight != vps[c].weight) return vps[a].weight > vps[c].weight;
       if (vps[a].source != vps[c].source) return vps[a].source < vps[c].source;
       return a < c;
-    });
+    };
+    // Origin order is already this order for asr-ros models (member key first).
+    if (!std::is_sorted(bin.grouped.begin(), bin.grouped.end(), by_group))
+      std::sort(bin.grouped.begin(), bin.grouped.end(), by_group);
     bin.positions.reserve(bin.grouped.size());
     bin.back.reserve(bin.grouped.size());
     for (int v : bin.grouped) {
