@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/nbv/planner.hpp"
+#include "server/cli/allocator.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/import/text_numbers.hpp"
 
@@ -143,6 +144,7 @@ std::vector<nbv::NbvPrediction> world_clusters(const std::vector<scene::ObjectPl
 }  // namespace
 
 int main(int argc, char** argv) {
+  asr::server::keep_freed_memory_for_reuse();  // as the server runs
   // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
   const std::string data_dir = argc > 1 ? argv[1] : "data";
   const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;

@@ -9,6 +9,7 @@
 #include "engine/ism/recognizer.hpp"
 #include "engine/prediction/pose_predictor.hpp"
 #include "engine/prediction/scene_sampler.hpp"
+#include "server/cli/allocator.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/model_store.hpp"
@@ -23,6 +24,7 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  asr::server::keep_freed_memory_for_reuse();  // as the server runs
   // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
   const std::string data_dir = argc > 1 ? argv[1] : "data";
   const std::string data = data_dir + "/asr-ros";

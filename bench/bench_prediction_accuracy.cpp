@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 
+#include "server/cli/allocator.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/object_type_store.hpp"
@@ -67,6 +68,7 @@ void add(Tally& into, const Tally& t) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  asr::server::keep_freed_memory_for_reuse();  // as the server runs
   const std::string data_dir = argc > 1 ? argv[1] : "data";
   ism::TrainerParameters ours;
   ism::TrainerParameters original;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "engine/ism/recognizer.hpp"
+#include "server/cli/allocator.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/model_store.hpp"
@@ -63,6 +64,7 @@ Timing run(const Case& c, bool exhaustive, int reps) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  asr::server::keep_freed_memory_for_reuse();  // as the server runs
   // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
   const std::string data_dir = argc > 1 ? argv[1] : "data";
   const std::string data = data_dir + "/asr-ros";

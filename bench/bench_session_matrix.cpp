@@ -19,6 +19,7 @@
 #include <tuple>
 #include <vector>
 
+#include "server/cli/allocator.hpp"
 #include "tests/support/session_matrix.hpp"
 
 using namespace asr;
@@ -245,6 +246,7 @@ void print_variants(const test::BundledWorlds& bundled, const std::vector<test::
 }  // namespace
 
 int main(int argc, char** argv) {
+  asr::server::keep_freed_memory_for_reuse();  // as the server runs
   const std::string data_dir = argc > 1 ? argv[1] : "data";
   const std::string only = argc > 2 ? argv[2] : "";
   const int only_seed = argc > 3 ? std::atoi(argv[3]) : 0;

@@ -10,6 +10,7 @@
 
 #include "engine/search/asr_session.hpp"
 #include "robot_adapters/sim/sim_robot.hpp"
+#include "server/cli/allocator.hpp"
 #include "storage/database.hpp"
 #include "storage/environment_store.hpp"
 #include "storage/import/importers.hpp"
@@ -113,6 +114,7 @@ void run_modes(const std::string& label, const Models& models, search::SessionCo
 }  // namespace
 
 int main(int argc, char** argv) {
+  asr::server::keep_freed_memory_for_reuse();  // as the server runs
   // argv[1]: the folder holding asr-ros/ and asr-ros-objects/ (the repository's data/).
   const std::string data_dir = argc > 1 ? argv[1] : "data";
   const std::string data = data_dir + "/asr-ros";

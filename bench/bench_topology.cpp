@@ -24,6 +24,7 @@
 #include "engine/ism/trainer.hpp"
 #include "engine/prediction/pose_predictor.hpp"
 #include "engine/topology/combinatorial_trainer.hpp"
+#include "server/cli/allocator.hpp"
 #include "storage/database.hpp"
 #include "storage/import/importers.hpp"
 #include "storage/model_store.hpp"
@@ -286,6 +287,7 @@ void weights(const std::string& category, const scene::Demonstration& demo,
 }  // namespace
 
 int main(int argc, char** argv) {
+  asr::server::keep_freed_memory_for_reuse();  // as the server runs
   std::string data_dir = "data";
   bool do_sweep = false, do_weights = false;
   for (int i = 1; i < argc; ++i) {

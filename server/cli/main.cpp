@@ -18,6 +18,7 @@
 #include "robot_adapters/http/http_transport.hpp"
 #include "server/api/app.hpp"
 #include "server/api/session_record.hpp"
+#include "server/cli/allocator.hpp"
 #include "server/cli/cli.hpp"
 #include "server/http/auth.hpp"
 #include "server/http/digest.hpp"
@@ -358,6 +359,7 @@ int main(int argc, char** argv) {
   // A reader of our output that went away (a pipe closed by a supervisor, `| head`) is no reason
   // to die: the write fails instead of the process.
   ::signal(SIGPIPE, SIG_IGN);
+  asr::server::keep_freed_memory_for_reuse();
   const auto parsed = asr::server::parse_command_line({argv + 1, argv + argc});
   if (const auto* exit = std::get_if<asr::server::CliExit>(&parsed)) {
     (exit->code == 0 ? std::cout : std::cerr) << exit->text << std::flush;
