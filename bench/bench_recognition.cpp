@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/executor.hpp"
 #include "engine/ism/recognizer.hpp"
 #include "server/cli/allocator.hpp"
 #include "storage/database.hpp"
@@ -34,10 +35,11 @@ struct Timing {
   double best = 0;
 };
 
-Timing run(const Case& c, bool exhaustive, int reps) {
+Timing run(const Case& c, bool exhaustive, int reps, Executor* executor = nullptr) {
   ism::RecognitionParameters p;
   p.rater = ism::Rater::Simple;
   p.exhaustive = exhaustive;
+  p.executor = executor;
   std::vector<double> ms;
   Timing t;
   for (int i = 0; i < reps; ++i) {
@@ -111,19 +113,23 @@ int main(int argc, char** argv) {
       "run)\n\n",
       reps);
   std::printf(
-      "| case | votes cast | ours median ms | ours p95 ms | support tests | brute force ms | "
-      "brute-force tests | speed-up | same best |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
+      "| case | votes cast | ours median ms | ours p95 ms | on a pool of 2 ms | support tests | "
+      "brute force ms | brute-force tests | speed-up | same best |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  ThreadPool two_threads(2);  // the pool's caller works too: up to 3 tasks at once
   // ASR_BENCH_CASES=text: only the cases whose name contains it (for profiles).
   const char* only = std::getenv("ASR_BENCH_CASES");
   for (const auto& c : cases) {
     if (only && c.name.find(only) == std::string::npos) continue;
     const Timing ours = run(c, false, reps);
+    const Timing pooled = run(c, false, reps, &two_threads);
     const Timing brute = run(c, true, 1);
-    std::printf("| %s | %zu | %.3f | %.3f | %zu | %.1f | %zu | %.0fx | %s |\n", c.name.c_str(),
-                ours.votes, ours.median_ms, ours.p95_ms, ours.tests, brute.median_ms, brute.tests,
-                brute.median_ms / std::max(1e-9, ours.median_ms),
-                std::abs(ours.best - brute.best) < 1e-12 ? "yes" : "NO");
+    const bool same = std::abs(ours.best - brute.best) < 1e-12 && pooled.best == ours.best &&
+                      pooled.tests == ours.tests;
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %zu | %.1f | %zu | %.0fx | %s |\n",
+                c.name.c_str(), ours.votes, ours.median_ms, ours.p95_ms, pooled.median_ms,
+                ours.tests, brute.median_ms, brute.tests,
+                brute.median_ms / std::max(1e-9, ours.median_ms), same ? "yes" : "NO");
   }
   std::filesystem::remove(db_path);
   return 0;

@@ -335,6 +335,15 @@ void add_ring(const Input& in, const CompiledVote& cv, const VotedPose& vp, doub
 // one vote each, so the bins bound the memory before the results do.
 constexpr std::size_t kBinsPerResult = 4;
 
+// When an ISM's bins are searched side by side (IsmEvaluation::search_bins): after the first
+// kProbeBins bins, if they evaluated at least kHeavyOrigins origins per bin. Handing a light
+// search to a pool costs more than it saves (bench_recognition, "on a pool of 2": slices for
+// every ISM from 10,000 votes up made the 17-level chain, one origin per bin, 115 -> 131 ms;
+// slices for every ISM made the 2-object partial snapshot 0.30 -> 0.52 ms); the full story_1
+// snapshots, ~40 origins per bin in their largest ISM, 14.3 -> 11.5 ms.
+constexpr std::size_t kProbeBins = 32;
+constexpr std::size_t kHeavyOrigins = 4;
+
 enum class Excess { Votes, Bins, Results };
 
 [[noreturn]] void too_many(const RecognitionParameters& p, Excess what) {
@@ -386,10 +395,12 @@ class IsmEvaluation {
     if (vps_.empty()) return {};
     fill_bins();
     stats_.bins += bins_.size();
+    const std::vector<int> order = bins_in_key_order();
+    std::vector<std::optional<IsmResult>> best(order.size());
+    search_bins(order, best);
     std::vector<IsmResult> results;
-    for (int bin_id : bins_in_key_order()) {
-      auto best = best_origin(bins_[static_cast<std::size_t>(bin_id)]);
-      if (best && best->confidence > 0.0) results.push_back(std::move(*best));
+    for (auto& b : best) {
+      if (b && b->confidence > 0.0) results.push_back(std::move(*b));
       if (results.size() > params_.max_results) too_many(params_, Excess::Results);
     }
     return merge_equal(std::move(results));
@@ -585,261 +596,347 @@ class IsmEvaluation {
     return order;
   }
 
-  // The member keys voting in the bins around `here` (all bins when exhaustive), each with its
-  // best weight there, heaviest first: heavy keys first tighten the bound soonest.
-  void gather_neighbourhood(const Bin& here) {
-    std::vector<int> neighbours;
-    if (exhaustive_) {
-      for (std::size_t i = 0; i < bins_.size(); ++i) neighbours.push_back(static_cast<int>(i));
-    } else {
-      for (long long dx = -1; dx <= 1; ++dx)
-        for (long long dy = -1; dy <= 1; ++dy)
-          for (long long dz = -1; dz <= 1; ++dz) {
-            auto it = bin_of_.find(BinKey{here.key.x + dx, here.key.y + dy, here.key.z + dz});
-            if (it != bin_of_.end()) neighbours.push_back(it->second);
-          }
-    }
-    max_weight_.resize(m_.members.size(), 0.0);
-    reach_.resize(m_.members.size(), 0.0);
-    member_lists_.resize(m_.members.size());
-    for (int k : member_order_) {
-      max_weight_[k] = 0.0;
-      member_lists_[k].clear();
-    }
-    member_order_.clear();
-    for (int nb : neighbours) {
-      const Bin& other = bins_[static_cast<std::size_t>(nb)];
-      for (std::size_t r = 0; r < other.members.size(); ++r) {
-        const int k = other.members[r].member;
-        if (member_lists_[k].empty()) member_order_.push_back(k);
-        member_lists_[k].emplace_back(nb, r);
-        max_weight_[k] = std::max(max_weight_[k], other.groups[other.members[r].begin].weight);
-      }
-    }
-    std::sort(member_order_.begin(), member_order_.end(), [&](int a, int c) {
-      if (max_weight_[a] != max_weight_[c]) return max_weight_[a] > max_weight_[c];
-      return a < c;
-    });
-    total_weight_ = 0.0;
-    for (int k : member_order_) total_weight_ += max_weight_[k];
-  }
-  // What origin o could reach at best: its weight plus the best weight of every other member key
-  // nearby (scores never exceed the source weight).
-  double optimistic_weight(const VotedPose& o) const {
-    return o.weight + total_weight_ - max_weight_[o.member];
-  }
-  // The same bound for o alone, from the boxes of the keys' votes: a key counts only with the
-  // best weight of the bins where its votes come within ρ of o (reach_, per member; 0: none).
-  double reach_weight(const VotedPose& o) {
-    double sum = o.weight;
-    for (int k : member_order_) {
-      double best = 0.0;
-      if (k != o.member) {
-        for (const auto& [nb, r] : member_lists_[k]) {
-          const MemberRange& range = bins_[static_cast<std::size_t>(nb)].members[r];
-          const double w = bins_[static_cast<std::size_t>(nb)].groups[range.begin].weight;
-          if (w > best && near_box(o.p, range.lo, range.hi)) best = w;
-        }
-      }
-      reach_[k] = best;
-      sum += best;
-    }
-    return sum;
-  }
+  // 3. The best origin of each bin (§3.3). Bins do not depend on each other: with an executor,
+  // slices of them are searched side by side, each slice with a BinSearch of its own (its work
+  // space and counters); the accumulator is only read.
+  class BinSearch {
+   public:
+    explicit BinSearch(const IsmEvaluation& ev)
+        : m_(ev.m_),
+          inputs_(ev.inputs_),
+          params_(ev.params_),
+          asr_ros_(ev.asr_ros_),
+          simple_rater_(ev.simple_rater_),
+          exhaustive_(ev.exhaustive_),
+          last_tie_(ev.last_tie_),
+          rho2_(ev.rho2_),
+          alpha_(ev.alpha_),
+          cos_alpha_(ev.cos_alpha_),
+          cos_half_alpha_(ev.cos_half_alpha_),
+          two_sigma2_(ev.two_sigma2_),
+          vps_(ev.vps_),
+          keys_of_source_(ev.keys_of_source_),
+          max_radius_(ev.max_radius_),
+          bins_(ev.bins_),
+          bin_of_(ev.bin_of_) {}
+    // Origins evaluated and support tests of this search.
+    const RecognitionStats& stats() const { return stats_; }
 
-  // 3. The best origin of a bin (§3.3), by branch and bound over its origins.
-  std::optional<IsmResult> best_origin(const Bin& here) {
-    gather_neighbourhood(here);
-    double bin_bound = 0.0;
-    for (int o : here.votes)
-      bin_bound = std::max(bin_bound, optimistic_weight(vps_[o]) / m_.expected_max_weight);
-    std::optional<IsmResult> best;
-    const VotedPose* previous = nullptr;
-    for (int oi : here.votes) {
-      stop_if_requested(params_.stop);
-      const VotedPose& o = vps_[oi];
-      if (o.ring) break;  // the rest of the bin are ring copies
-      if (previous && previous->member == o.member &&
-          (previous->p - o.p).norm() < geometry::kPoseEpsM &&
-          geometry::angular_distance(previous->q, o.q) < geometry::kPoseEpsRad) {
-        continue;  // the same origin again: the same result
+    // The member keys voting in the bins around `here` (all bins when exhaustive), each with its
+    // best weight there, heaviest first: heavy keys first tighten the bound soonest.
+    void gather_neighbourhood(const Bin& here) {
+      std::vector<int> neighbours;
+      if (exhaustive_) {
+        for (std::size_t i = 0; i < bins_.size(); ++i) neighbours.push_back(static_cast<int>(i));
+      } else {
+        for (long long dx = -1; dx <= 1; ++dx)
+          for (long long dy = -1; dy <= 1; ++dy)
+            for (long long dz = -1; dz <= 1; ++dz) {
+              auto it = bin_of_.find(BinKey{here.key.x + dx, here.key.y + dy, here.key.z + dz});
+              if (it != bin_of_.end()) neighbours.push_back(it->second);
+            }
       }
-      previous = &o;
-      // An origin must beat the best so far (First) or at least equal it (Last).
-      const double bar =
-          best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0;
-      if (!exhaustive_ && best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
-      const double reach = exhaustive_ ? optimistic_weight(o) : reach_weight(o);
-      if (!exhaustive_ && reach / m_.expected_max_weight <= bar) continue;
-      ++stats_.origins_evaluated;
-      candidates_.clear();
-      if (!collect_supports(o, reach, best ? bar * m_.expected_max_weight : -1.0, candidates_))
-        continue;
-      IsmResult result = assign(o, candidates_);
-      if (!best || result.confidence > bar) best = std::move(result);
-      if (last_tie_) continue;  // a later origin may still tie
-      if (best->confidence >= kEarlyStopConfidence) break;
-      if (!exhaustive_ && best->confidence >= bin_bound - kImprovementEps) break;
-    }
-    return best;
-  }
-
-  // The supporting sources of origin o for each other member key nearby. False as soon as the
-  // bound proves o cannot reach `target` (a weight): `optimistic` starts as what o can reach at
-  // most (reach_weight) and is what it could still reach if every key not yet examined
-  // contributed its best weight.
-  bool collect_supports(const VotedPose& o, double optimistic, double target,
-                        std::vector<Support>& out) {
-    const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
-    ref_margin_ = reference_margin(o.q);
-    const std::vector<double>& bound = exhaustive_ ? max_weight_ : reach_;
-    for (int k : member_order_) {
-      if (k == o.member || bound[k] == 0.0) continue;
-      double best_k = 0.0;
-      // The best score of a supporting source that no other key can claim: lighter sources of
-      // this key cannot win the assignment against it (scores never exceed weights).
-      double claimed = -std::numeric_limits<double>::infinity();
-      for (const auto& [nb, r] : member_lists_[k]) {
+      max_weight_.resize(m_.members.size(), 0.0);
+      reach_.resize(m_.members.size(), 0.0);
+      member_lists_.resize(m_.members.size());
+      for (int k : member_order_) {
+        max_weight_[k] = 0.0;
+        member_lists_[k].clear();
+      }
+      member_order_.clear();
+      for (int nb : neighbours) {
         const Bin& other = bins_[static_cast<std::size_t>(nb)];
-        const MemberRange& range = other.members[r];
-        if (!exhaustive_ && !near_box(o.p, range.lo, range.hi)) continue;
-        for (std::size_t g = range.begin; g < range.end; ++g) {
-          const Group& grp = other.groups[g];
-          if (grp.source == o.source) continue;
-          if (!exhaustive_ && keys_of_source_[grp.source] == 1 &&
-              (grp.weight < claimed || (simple_rater_ && grp.weight <= claimed))) {
-            continue;
-          }
-          const double score = group_score(o, R_o, other, grp);
-          if (score > -std::numeric_limits<double>::infinity()) {
-            out.push_back(Support{k, grp.source, score});
-            best_k = std::max(best_k, score);
-            if (keys_of_source_[grp.source] == 1) claimed = std::max(claimed, score);
-          }
+        for (std::size_t r = 0; r < other.members.size(); ++r) {
+          const int k = other.members[r].member;
+          if (member_lists_[k].empty()) member_order_.push_back(k);
+          member_lists_[k].emplace_back(nb, r);
+          max_weight_[k] = std::max(max_weight_[k], other.groups[other.members[r].begin].weight);
         }
       }
-      optimistic += best_k - bound[k];
-      if (!exhaustive_ && optimistic <= target) return false;
+      std::sort(member_order_.begin(), member_order_.end(), [&](int a, int c) {
+        if (max_weight_[a] != max_weight_[c]) return max_weight_[a] > max_weight_[c];
+        return a < c;
+      });
+      total_weight_ = 0.0;
+      for (int k : member_order_) total_weight_ += max_weight_[k];
     }
-    return true;
-  }
-
-  // The best score (§3.4) of the source of `grp` supporting origin o as its member key through one
-  // of its votes in `other`; −∞ if none supports it.
-  double group_score(const VotedPose& o, const Eigen::Matrix3d& R_o, const Bin& other,
-                     const Group& grp) {
-    const Input& s = inputs_[static_cast<std::size_t>(grp.source)];
-    double best = -std::numeric_limits<double>::infinity();
-    if (!exhaustive_ && !near_box(o.p, grp.lo, grp.hi)) return best;
-    if (!exhaustive_ && source_out_of_reach(o, R_o, s, grp)) return best;
-    const bool strict = asr_ros_;
-    const double rho2 = rho2_;
-    for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
-      const double d2 = (other.positions[idx] - o.p).squaredNorm();
-      if (strict ? d2 >= rho2 : d2 > rho2) continue;
-      const BackProjection& b = other.back[idx];
-      ++stats_.support_tests;
-      const Eigen::Vector3d predicted = o.p + b.radius * (R_o * b.dir);
-      const double e2 = (s.pose.position - predicted).squaredNorm();
-      if (e2 > rho2_) continue;
-      const auto angle = support_angle(s, o, R_o, *b.vote, !simple_rater_);
-      if (!angle) continue;
-      if (simple_rater_) {
-        best = s.weight;
-        if (exhaustive_) continue;
-        break;  // every supporting vote of this source scores the same
+    // What origin o could reach at best: its weight plus the best weight of every other member key
+    // nearby (scores never exceed the source weight).
+    double optimistic_weight(const VotedPose& o) const {
+      return o.weight + total_weight_ - max_weight_[o.member];
+    }
+    // The same bound for o alone, from the boxes of the keys' votes: a key counts only with the
+    // best weight of the bins where its votes come within ρ of o (reach_, per member; 0: none).
+    double reach_weight(const VotedPose& o) {
+      double sum = o.weight;
+      for (int k : member_order_) {
+        double best = 0.0;
+        if (k != o.member) {
+          for (const auto& [nb, r] : member_lists_[k]) {
+            const MemberRange& range = bins_[static_cast<std::size_t>(nb)].members[r];
+            const double w = bins_[static_cast<std::size_t>(nb)].groups[range.begin].weight;
+            if (w > best && near_box(o.p, range.lo, range.hi)) best = w;
+          }
+        }
+        reach_[k] = best;
+        sum += best;
       }
-      best =
-          std::max(best, s.weight - 1.0 +
-                             std::exp(-e2 / two_sigma2_) * geometry::kernel(*angle, 2.0 * alpha_));
+      return sum;
     }
-    return best;
-  }
 
-  // Whether no vote of the group can back-project from origin o to within ρ of its source s.
-  // A vote puts s at o.p + r·R_o·d; with y = s.p − o.p, |y − r·R_o·d| = |R_oᵀy − r·d| for an
-  // orthonormal R_o, so s is out of every vote's reach when R_oᵀy lies farther than ρ from the
-  // box of the votes' r·d. R_o comes from a product of quaternions normalised to within 1e-6
-  // and may be off orthonormal by ε: ref_margin_ widens ρ by what that and rounding can move.
-  bool source_out_of_reach(const VotedPose& o, const Eigen::Matrix3d& R_o, const Input& s,
-                           const Group& grp) const {
-    const Eigen::Vector3d x = R_o.transpose() * (s.pose.position - o.p);
-    const Eigen::Vector3d gap = (grp.ref_lo - x).cwiseMax(x - grp.ref_hi).cwiseMax(0.0);
-    const double reach = std::sqrt(rho2_) + ref_margin_;
-    return gap.squaredNorm() > reach * reach;
-  }
-  // For q with |q|² = 1 + δ, Eigen's R(q) = R(q̂) + δ·(R(q̂) − I): off a rotation by at most
-  // 2|δ| (spectral norm). A supporting vote has |y| ≤ (1 + ε)·r + ρ, so the distance seen in the
-  // origin's frame is off by at most ε·(|y| + r) ≤ ε·(2.01·r_max + ρ); 1e-9 m covers rounding.
-  double reference_margin(const Eigen::Quaterniond& q) const {
-    const double eps = 2.0 * std::abs(q.squaredNorm() - 1.0) + 1e-12;
-    return eps * (2.01 * max_radius_ + std::sqrt(rho2_)) + 1e-9;
-  }
-
-  // Whether the box [lo, hi] may hold a position within ρ of p. The box's distance is at most
-  // any inside position's, operation by operation in floating point too; the slack keeps the
-  // skip exact whatever order the squares are summed in.
-  bool near_box(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
-                const Eigen::Vector3d& hi) const {
-    const Eigen::Vector3d gap = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
-    return gap.squaredNorm() <= rho2_ + kBoxSlackM2;
-  }
-
-  // The angle between the source's orientation and the one vote v predicts from origin o, if
-  // within the projection angle α (only the x axis as asr-ros compares; only the symmetry axis
-  // of a rotation-invariant source; else the whole rotation). Without `with_angle` (the Simple
-  // rater, which does not weigh it) only whether it is within: 0.
-  std::optional<double> support_angle(const Input& s, const VotedPose& o,
-                                      const Eigen::Matrix3d& R_o, const CompiledVote& v,
-                                      bool with_angle) const {
-    if (asr_ros_) {
-      const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
-      if (!(c > cos_alpha_)) return std::nullopt;
-      return with_angle ? std::acos(c) : 0.0;
+    // The best origin of a bin, by branch and bound over its origins.
+    std::optional<IsmResult> best_origin(const Bin& here) {
+      gather_neighbourhood(here);
+      double bin_bound = 0.0;
+      for (int o : here.votes)
+        bin_bound = std::max(bin_bound, optimistic_weight(vps_[o]) / m_.expected_max_weight);
+      std::optional<IsmResult> best;
+      const VotedPose* previous = nullptr;
+      for (int oi : here.votes) {
+        stop_if_requested(params_.stop);
+        const VotedPose& o = vps_[oi];
+        if (o.ring) break;  // the rest of the bin are ring copies
+        if (previous && previous->member == o.member &&
+            (previous->p - o.p).norm() < geometry::kPoseEpsM &&
+            geometry::angular_distance(previous->q, o.q) < geometry::kPoseEpsRad) {
+          continue;  // the same origin again: the same result
+        }
+        previous = &o;
+        // An origin must beat the best so far (First) or at least equal it (Last).
+        const double bar =
+            best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0;
+        if (!exhaustive_ && best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
+        const double reach = exhaustive_ ? optimistic_weight(o) : reach_weight(o);
+        if (!exhaustive_ && reach / m_.expected_max_weight <= bar) continue;
+        ++stats_.origins_evaluated;
+        candidates_.clear();
+        if (!collect_supports(o, reach, best ? bar * m_.expected_max_weight : -1.0, candidates_))
+          continue;
+        IsmResult result = assign(o, candidates_);
+        if (!best || result.confidence > bar) best = std::move(result);
+        if (last_tie_) continue;  // a later origin may still tie
+        if (best->confidence >= kEarlyStopConfidence) break;
+        if (!exhaustive_ && best->confidence >= bin_bound - kImprovementEps) break;
+      }
+      return best;
     }
-    if (s.symmetry_axis.squaredNorm() > 0) {
-      const double c = std::clamp((R_o * v.r2o_rot_y).dot(s.symmetry_axis), -1.0, 1.0);
-      if (!(c > cos_alpha_)) return std::nullopt;
-      return with_angle ? std::acos(c) : 0.0;
-    }
-    const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
-    if (!(w > cos_half_alpha_)) return std::nullopt;
-    return with_angle ? 2.0 * std::acos(std::min(1.0, w)) : 0.0;
-  }
 
-  // The assignment (§3.3): one supporting source per key, one key per source, greedy by score.
-  IsmResult assign(const VotedPose& o, std::vector<Support>& candidates) {
-    std::sort(candidates.begin(), candidates.end(), [](const Support& a, const Support& c) {
-      if (a.score != c.score) return a.score > c.score;
-      if (a.member != c.member) return a.member < c.member;
-      return a.source < c.source;
+    // The supporting sources of origin o for each other member key nearby. False as soon as the
+    // bound proves o cannot reach `target` (a weight): `optimistic` starts as what o can reach at
+    // most (reach_weight) and is what it could still reach if every key not yet examined
+    // contributed its best weight.
+    bool collect_supports(const VotedPose& o, double optimistic, double target,
+                          std::vector<Support>& out) {
+      const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
+      ref_margin_ = reference_margin(o.q);
+      const std::vector<double>& bound = exhaustive_ ? max_weight_ : reach_;
+      for (int k : member_order_) {
+        if (k == o.member || bound[k] == 0.0) continue;
+        double best_k = 0.0;
+        // The best score of a supporting source that no other key can claim: lighter sources of
+        // this key cannot win the assignment against it (scores never exceed weights).
+        double claimed = -std::numeric_limits<double>::infinity();
+        for (const auto& [nb, r] : member_lists_[k]) {
+          const Bin& other = bins_[static_cast<std::size_t>(nb)];
+          const MemberRange& range = other.members[r];
+          if (!exhaustive_ && !near_box(o.p, range.lo, range.hi)) continue;
+          for (std::size_t g = range.begin; g < range.end; ++g) {
+            const Group& grp = other.groups[g];
+            if (grp.source == o.source) continue;
+            if (!exhaustive_ && keys_of_source_[grp.source] == 1 &&
+                (grp.weight < claimed || (simple_rater_ && grp.weight <= claimed))) {
+              continue;
+            }
+            const double score = group_score(o, R_o, other, grp);
+            if (score > -std::numeric_limits<double>::infinity()) {
+              out.push_back(Support{k, grp.source, score});
+              best_k = std::max(best_k, score);
+              if (keys_of_source_[grp.source] == 1) claimed = std::max(claimed, score);
+            }
+          }
+        }
+        optimistic += best_k - bound[k];
+        if (!exhaustive_ && optimistic <= target) return false;
+      }
+      return true;
+    }
+
+    // The best score (§3.4) of the source of `grp` supporting origin o as its member key through
+    // one of its votes in `other`; −∞ if none supports it.
+    double group_score(const VotedPose& o, const Eigen::Matrix3d& R_o, const Bin& other,
+                       const Group& grp) {
+      const Input& s = inputs_[static_cast<std::size_t>(grp.source)];
+      double best = -std::numeric_limits<double>::infinity();
+      if (!exhaustive_ && !near_box(o.p, grp.lo, grp.hi)) return best;
+      if (!exhaustive_ && source_out_of_reach(o, R_o, s, grp)) return best;
+      const bool strict = asr_ros_;
+      const double rho2 = rho2_;
+      for (std::size_t idx = grp.begin; idx < grp.end; ++idx) {
+        const double d2 = (other.positions[idx] - o.p).squaredNorm();
+        if (strict ? d2 >= rho2 : d2 > rho2) continue;
+        const BackProjection& b = other.back[idx];
+        ++stats_.support_tests;
+        const Eigen::Vector3d predicted = o.p + b.radius * (R_o * b.dir);
+        const double e2 = (s.pose.position - predicted).squaredNorm();
+        if (e2 > rho2_) continue;
+        const auto angle = support_angle(s, o, R_o, *b.vote, !simple_rater_);
+        if (!angle) continue;
+        if (simple_rater_) {
+          best = s.weight;
+          if (exhaustive_) continue;
+          break;  // every supporting vote of this source scores the same
+        }
+        best = std::max(
+            best,
+            s.weight - 1.0 + std::exp(-e2 / two_sigma2_) * geometry::kernel(*angle, 2.0 * alpha_));
+      }
+      return best;
+    }
+
+    // Whether no vote of the group can back-project from origin o to within ρ of its source s.
+    // A vote puts s at o.p + r·R_o·d; with y = s.p − o.p, |y − r·R_o·d| = |R_oᵀy − r·d| for an
+    // orthonormal R_o, so s is out of every vote's reach when R_oᵀy lies farther than ρ from the
+    // box of the votes' r·d. R_o comes from a product of quaternions normalised to within 1e-6
+    // and may be off orthonormal by ε: ref_margin_ widens ρ by what that and rounding can move.
+    bool source_out_of_reach(const VotedPose& o, const Eigen::Matrix3d& R_o, const Input& s,
+                             const Group& grp) const {
+      const Eigen::Vector3d x = R_o.transpose() * (s.pose.position - o.p);
+      const Eigen::Vector3d gap = (grp.ref_lo - x).cwiseMax(x - grp.ref_hi).cwiseMax(0.0);
+      const double reach = std::sqrt(rho2_) + ref_margin_;
+      return gap.squaredNorm() > reach * reach;
+    }
+    // For q with |q|² = 1 + δ, Eigen's R(q) = R(q̂) + δ·(R(q̂) − I): off a rotation by at most
+    // 2|δ| (spectral norm). A supporting vote has |y| ≤ (1 + ε)·r + ρ, so the distance seen in the
+    // origin's frame is off by at most ε·(|y| + r) ≤ ε·(2.01·r_max + ρ); 1e-9 m covers rounding.
+    double reference_margin(const Eigen::Quaterniond& q) const {
+      const double eps = 2.0 * std::abs(q.squaredNorm() - 1.0) + 1e-12;
+      return eps * (2.01 * max_radius_ + std::sqrt(rho2_)) + 1e-9;
+    }
+
+    // Whether the box [lo, hi] may hold a position within ρ of p. The box's distance is at most
+    // any inside position's, operation by operation in floating point too; the slack keeps the
+    // skip exact whatever order the squares are summed in.
+    bool near_box(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
+                  const Eigen::Vector3d& hi) const {
+      const Eigen::Vector3d gap = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
+      return gap.squaredNorm() <= rho2_ + kBoxSlackM2;
+    }
+
+    // The angle between the source's orientation and the one vote v predicts from origin o, if
+    // within the projection angle α (only the x axis as asr-ros compares; only the symmetry axis
+    // of a rotation-invariant source; else the whole rotation). Without `with_angle` (the Simple
+    // rater, which does not weigh it) only whether it is within: 0.
+    std::optional<double> support_angle(const Input& s, const VotedPose& o,
+                                        const Eigen::Matrix3d& R_o, const CompiledVote& v,
+                                        bool with_angle) const {
+      if (asr_ros_) {
+        const double c = std::clamp((R_o * v.r2o_rot_x).dot(s.x_axis), -1.0, 1.0);
+        if (!(c > cos_alpha_)) return std::nullopt;
+        return with_angle ? std::acos(c) : 0.0;
+      }
+      if (s.symmetry_axis.squaredNorm() > 0) {
+        const double c = std::clamp((R_o * v.r2o_rot_y).dot(s.symmetry_axis), -1.0, 1.0);
+        if (!(c > cos_alpha_)) return std::nullopt;
+        return with_angle ? std::acos(c) : 0.0;
+      }
+      const double w = std::abs((s.pose.orientation.conjugate() * o.q * v.r2o_rot).w());
+      if (!(w > cos_half_alpha_)) return std::nullopt;
+      return with_angle ? 2.0 * std::acos(std::min(1.0, w)) : 0.0;
+    }
+
+    // The assignment (§3.3): one supporting source per key, one key per source, greedy by score.
+    IsmResult assign(const VotedPose& o, std::vector<Support>& candidates) {
+      std::sort(candidates.begin(), candidates.end(), [](const Support& a, const Support& c) {
+        if (a.score != c.score) return a.score > c.score;
+        if (a.member != c.member) return a.member < c.member;
+        return a.source < c.source;
+      });
+      auto& member_used = member_used_;
+      auto& source_used = source_used_;
+      member_used.assign(m_.members.size(), 0);
+      source_used.assign(inputs_.size(), 0);
+      member_used[static_cast<std::size_t>(o.member)] = 1;
+      source_used[static_cast<std::size_t>(o.source)] = 1;
+      IsmResult r;
+      for (const Support& c : candidates) {
+        if (member_used[c.member] || source_used[c.source]) continue;
+        member_used[c.member] = 1;
+        source_used[c.source] = 1;
+        r.supports.push_back(c);
+      }
+      std::sort(r.supports.begin(), r.supports.end(),
+                [](const Support& a, const Support& c) { return a.member < c.member; });
+      double sum = o.weight;
+      for (const Support& a : r.supports) sum += a.score;
+      r.reference = Pose(o.p, o.q);
+      r.confidence = sum / m_.expected_max_weight;
+      r.weight = sum;
+      r.origin_member = o.member;
+      r.origin_source = o.source;
+      r.origin_snapshot = o.snapshot;
+      r.origin_vote = o.vote;
+      r.origin_weight = o.weight;
+      return r;
+    }
+
+   private:
+    const CompiledIsm& m_;
+    const std::vector<Input>& inputs_;
+    const RecognitionParameters& params_;
+    const bool asr_ros_, simple_rater_, exhaustive_, last_tie_;
+    const double rho2_, alpha_, cos_alpha_, cos_half_alpha_, two_sigma2_;
+    const std::vector<VotedPose>& vps_;
+    const std::vector<int>& keys_of_source_;
+    const double max_radius_;
+    const std::vector<Bin>& bins_;
+    const std::unordered_map<BinKey, int, BinKeyHash>& bin_of_;
+    RecognitionStats stats_;
+    double ref_margin_ = 0.0;  // of the origin in hand (reference_margin)
+    // The neighbourhood of the bin being evaluated.
+    std::vector<double> max_weight_;  // per member
+    std::vector<double> reach_;       // per member, for the origin in hand (reach_weight)
+    std::vector<std::vector<std::pair<int, std::size_t>>> member_lists_;  // (bin, member range)
+    std::vector<int> member_order_;
+    double total_weight_ = 0.0;
+    // Work space of one origin.
+    std::vector<Support> candidates_;
+    std::vector<char> member_used_, source_used_;
+  };
+
+  // Stage 3 over every bin, in `order`. A sample of the bins, spread over the order, is searched
+  // on this thread first; if it shows a heavy search (many origins evaluated per bin), the rest
+  // are handed out in slices to the executor, each slice with a BinSearch of its own. Which
+  // bins run where does not change any bin's result.
+  void search_bins(const std::vector<int>& order, std::vector<std::optional<IsmResult>>& best) {
+    auto search = [&](BinSearch& with, std::size_t i) {
+      best[i] = with.best_origin(bins_[static_cast<std::size_t>(order[i])]);
+    };
+    BinSearch here(*this);
+    const std::size_t stride = std::max<std::size_t>(1, order.size() / kProbeBins);
+    std::vector<std::size_t> rest;
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      if (i % stride == 0) {
+        search(here, i);
+      } else {
+        rest.push_back(i);
+      }
+    }
+    const std::size_t probed = order.size() - rest.size();
+    Executor& executor = params_.executor ? *params_.executor : inline_executor();
+    const bool heavy = here.stats().origins_evaluated >= kHeavyOrigins * probed;
+    const std::size_t slices =
+        heavy && executor.concurrency() > 1 ? std::min(rest.size(), executor.concurrency()) : 1;
+    std::vector<RecognitionStats> slice_stats(slices);
+    executor.run(slices, [&](std::size_t t) {
+      BinSearch mine(*this);
+      for (std::size_t r = t; r < rest.size(); r += slices) search(mine, rest[r]);
+      slice_stats[t] = mine.stats();
     });
-    auto& member_used = member_used_;
-    auto& source_used = source_used_;
-    member_used.assign(m_.members.size(), 0);
-    source_used.assign(inputs_.size(), 0);
-    member_used[static_cast<std::size_t>(o.member)] = 1;
-    source_used[static_cast<std::size_t>(o.source)] = 1;
-    IsmResult r;
-    for (const Support& c : candidates) {
-      if (member_used[c.member] || source_used[c.source]) continue;
-      member_used[c.member] = 1;
-      source_used[c.source] = 1;
-      r.supports.push_back(c);
+    slice_stats.push_back(here.stats());
+    for (const auto& st : slice_stats) {
+      stats_.origins_evaluated += st.origins_evaluated;
+      stats_.support_tests += st.support_tests;
     }
-    std::sort(r.supports.begin(), r.supports.end(),
-              [](const Support& a, const Support& c) { return a.member < c.member; });
-    double sum = o.weight;
-    for (const Support& a : r.supports) sum += a.score;
-    r.reference = Pose(o.p, o.q);
-    r.confidence = sum / m_.expected_max_weight;
-    r.weight = sum;
-    r.origin_member = o.member;
-    r.origin_source = o.source;
-    r.origin_snapshot = o.snapshot;
-    r.origin_vote = o.vote;
-    r.origin_weight = o.weight;
-    return r;
   }
 
   // 4. Results with equal reference poses merge, keeping the higher confidence (§3.5).
@@ -879,18 +976,8 @@ class IsmEvaluation {
   std::vector<VotedPose> vps_;
   std::vector<int> keys_of_source_;  // member keys each source can stand for (> 1: wildcard id)
   double max_radius_ = 0.0;          // of the votes cast
-  double ref_margin_ = 0.0;          // of the origin in hand (reference_margin)
   std::vector<Bin> bins_;
   std::unordered_map<BinKey, int, BinKeyHash> bin_of_;
-  // The neighbourhood of the bin being evaluated.
-  std::vector<double> max_weight_;  // per member
-  std::vector<double> reach_;       // per member, for the origin in hand (reach_weight)
-  std::vector<std::vector<std::pair<int, std::size_t>>> member_lists_;  // (bin, member range)
-  std::vector<int> member_order_;
-  double total_weight_ = 0.0;
-  // Work space of one origin.
-  std::vector<Support> candidates_;
-  std::vector<char> member_used_, source_used_;
 };
 
 std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,

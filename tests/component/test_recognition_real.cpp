@@ -322,7 +322,9 @@ TEST_CASE("incremental recognition with a cache gives what recognition from scra
 
 TEST_CASE("recognition on an executor gives what inline recognition gives",
           "[real][property][executor]") {
-  // The ISMs of one height run side by side; instances, scores and matched inputs are the same.
+  // The ISMs of one height run side by side, and so do slices of the bins of an ISM whose search
+  // is heavy (the full story_1 snapshots' root ISMs); instances, scores and matched inputs are
+  // the same.
   ThreadPool pool(3);
   for (const char* file : {"recordings/story_1.sqlite", "recordings/legacy/experiment_2.sqlite"}) {
     const auto& data = load(file);
@@ -334,10 +336,13 @@ TEST_CASE("recognition on an executor gives what inline recognition gives",
         RecognitionParameters parallel = inline_params;
         parallel.executor = &pool;
         INFO(file << " " << cat << " snapshot " << k);
-        RecognitionStats a, b;
-        check_same_instances(r.recognize(without(snap, snap.front().type), parallel, &b),
-                             r.recognize(without(snap, snap.front().type), inline_params, &a));
-        CHECK(a.support_tests == b.support_tests);
+        for (const auto& objects : {without(snap, snap.front().type), snap}) {
+          RecognitionStats a, b;
+          check_same_instances(r.recognize(objects, parallel, &b),
+                               r.recognize(objects, inline_params, &a));
+          CHECK(a.support_tests == b.support_tests);
+          CHECK(a.origins_evaluated == b.origins_evaluated);
+        }
       }
     }
   }
