@@ -162,7 +162,10 @@ struct HttpServer::Impl {
   // Held-open responses (event streams) do their I/O here, on a thread of their own.
   net::io_context stream_ioc;
   net::executor_work_guard<net::io_context::executor_type> stream_work{stream_ioc.get_executor()};
-  tcp::acceptor acceptor{ioc};
+  // The acceptor and its retry timer are used from one strand: an accept completing on one io
+  // thread while the drain closes the acceptor on another would be concurrent use of one object.
+  net::strand<net::io_context::executor_type> accept_strand{net::make_strand(ioc)};
+  tcp::acceptor acceptor{accept_strand};
   net::signal_set signals{ioc};
   net::steady_timer drain_timer{ioc};
   std::chrono::steady_clock::time_point drain_deadline;
@@ -217,7 +220,7 @@ struct HttpServer::Impl {
     stream_enders.erase(id);
   }
 
-  net::steady_timer accept_timer{ioc};
+  net::steady_timer accept_timer{accept_strand};
   std::uint64_t mark_idle(std::weak_ptr<Connection> c) {
     std::lock_guard lock(idle_mutex);
     idle.emplace(++next_idle, std::move(c));
@@ -830,7 +833,7 @@ void HttpServer::Impl::begin_stop() {
     for (const auto& [id, end] : stream_enders) enders.push_back(end);
   }
   for (const auto& end : enders) end();
-  net::post(ioc, [this] {
+  net::post(accept_strand, [this] {
     beast::error_code ec;
     acceptor.close(ec);
     accept_timer.cancel();

@@ -468,3 +468,18 @@ TEST_CASE("stopping with hundreds of connections open exits cleanly, every time"
     CHECK(s.stop() == 0);  // a double free in the connections' teardown aborted it (-6)
   }
 }
+
+TEST_CASE("stopping while clients keep connecting exits cleanly, every time",
+          "[reliability][connections]") {
+  // Connections are accepted on io threads while the drain closes the acceptor: both go through
+  // one strand (before, an accept completing during the close was concurrent use of the
+  // acceptor; CI saw the server die of SIGSEGV on SIGTERM once).
+  for (int round = 0; round < 30; ++round) {
+    TestServer s;
+    BackgroundLoad load(s.port(), {"GET /livez", "GET /v1/scene-categories"}, 4);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20 + 5 * (round % 7)));
+    INFO("round " << round);
+    CHECK(s.stop() == 0);
+    load.stop();
+  }
+}
