@@ -187,10 +187,10 @@ int serve(const asr::server::ServeConfig& cfg) {
   asr::server::HttpServer server(
       http_options(cfg, app), [&app](const asr::server::HttpRequest& r) { return app.handle(r); });
   app.set_http_counters([&server] { return server.counters(); });
-  announce(cfg, options, server.start());
+  announce(cfg, options, server.start(/*handle_signals=*/true));
   app.jobs().recover(cfg.resume);
   app.sessions().resume_interrupted(cfg.resume);
-  server.run(/*handle_signals=*/true);
+  server.run();
   std::cerr << "asr-server: stopped" << std::endl;
   return 0;
 }
@@ -273,10 +273,10 @@ int sim_robot(const asr::server::SimRobotConfig& cfg) {
   };
   asr::server::HttpServer server(
       opt, [&service](const asr::server::HttpRequest& r) { return service.handle(r); });
-  const unsigned short port = server.start();
+  const unsigned short port = server.start(/*handle_signals=*/true);
   std::cout << "sim-robot: environment " << cfg.environment << ", listening on " << cfg.host << ":"
             << port << std::endl;
-  server.run(/*handle_signals=*/true);
+  server.run();
   return 0;
 }
 

@@ -862,7 +862,7 @@ HttpServer::HttpServer(HttpServerOptions options, Handler handler)
 
 HttpServer::~HttpServer() = default;
 
-unsigned short HttpServer::start() {
+unsigned short HttpServer::start(bool handle_signals) {
   auto& im = *impl_;
   beast::error_code ec;
   const auto address = net::ip::make_address(im.opt.host, ec);
@@ -877,18 +877,18 @@ unsigned short HttpServer::start() {
                              ": " + ec.message());
   }
   im.do_accept();
-  return im.acceptor.local_endpoint().port();
-}
-
-void HttpServer::run(bool handle_signals) {
-  auto& im = *impl_;
   if (handle_signals) {
     im.signals.add(SIGTERM);
     im.signals.add(SIGINT);
-    im.signals.async_wait([this](beast::error_code ec, int) {
-      if (!ec) stop();
+    im.signals.async_wait([this](beast::error_code wait, int) {
+      if (!wait) stop();
     });
   }
+  return im.acceptor.local_endpoint().port();
+}
+
+void HttpServer::run() {
+  auto& im = *impl_;
   std::vector<std::thread> threads;
   for (int i = 1; i < std::max(1, im.opt.io_threads); ++i) {
     threads.emplace_back([&im] { im.ioc.run(); });

@@ -110,9 +110,11 @@ class HttpServer {
   HttpServer& operator=(const HttpServer&) = delete;
 
   // Binds and starts accepting; returns the bound port. Throws std::runtime_error on failure.
-  unsigned short start();
-  // Blocks until the server has stopped (after stop() or SIGTERM/SIGINT when handle_signals).
-  void run(bool handle_signals);
+  // With handle_signals, SIGTERM and SIGINT mean stop() from here on: one that arrives before
+  // run() (while the caller still prepares, say) stops the server as soon as it runs.
+  unsigned short start(bool handle_signals = false);
+  // Blocks until the server has stopped (after stop() or a handled signal).
+  void run();
   // Graceful stop: stop accepting, answer new requests with 503, let in-flight requests
   // finish (up to the grace period), then ask them to stop (their stop tokens) and stop; run()
   // exits the process if they have not finished `hard_stop` later. Thread-safe, idempotent.

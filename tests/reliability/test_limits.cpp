@@ -473,11 +473,13 @@ TEST_CASE("stopping while clients keep connecting exits cleanly, every time",
           "[reliability][connections]") {
   // Connections are accepted on io threads while the drain closes the acceptor: both go through
   // one strand (before, an accept completing during the close was concurrent use of the
-  // acceptor; CI saw the server die of SIGSEGV on SIGTERM once).
-  for (int round = 0; round < 30; ++round) {
+  // acceptor; CI saw the server die of SIGSEGV on SIGTERM once). Every eighth stop comes right
+  // after the server says it listens, before it runs its loop: the signal is handled from there
+  // on (before, SIGTERM's default action ended it with -15).
+  for (int round = 0; round < 32; ++round) {
     TestServer s;
     BackgroundLoad load(s.port(), {"GET /livez", "GET /v1/scene-categories"}, 4);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20 + 5 * (round % 7)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5 * (round % 8)));
     INFO("round " << round);
     CHECK(s.stop() == 0);
     load.stop();

@@ -69,7 +69,7 @@ RobotProxy::RobotProxy(unsigned short upstream_port) : state_(std::make_shared<S
   server_ = std::make_unique<server::HttpServer>(
       o, [st](const server::HttpRequest& r) { return forward(*st, r); });
   port_ = server_->start();
-  runner_ = std::thread([this] { server_->run(/*handle_signals=*/false); });
+  runner_ = std::thread([this] { server_->run(); });
 }
 
 RobotProxy::~RobotProxy() {
