@@ -434,7 +434,7 @@ class IsmEvaluation {
   };
   struct Bin {
     BinKey key;
-    std::vector<int> votes;    // origin order (the global sort order)
+    std::vector<int> votes;    // origin order (the order the votes were cast in)
     std::vector<int> grouped;  // by member, weight desc, source
     // The voted positions in `grouped` order, side by side: the neighbourhood test reads them
     // without going through the voted poses (most votes it reads are out of reach).
