@@ -58,6 +58,17 @@ class FrustumPlanes {
     return std::min({x.x() - ncp_, fcp_ - x.x(), x.x() * sx_ - std::abs(x.y()) * cx_,
                      x.x() * sy_ - std::abs(x.z()) * cy_});
   }
+  // Whether x, in the frame of a view whose two cameras sit at ±half_baseline along its y axis,
+  // lies inside the frusta `mode` asks for: seen_by(mode, room(x − b) ≥ 0, room(x + b) ≥ 0) with
+  // b = (0, half_baseline, 0), each plane the two cameras share (near, far, top, bottom) tested
+  // once. The planner's test for every orientation of every prediction.
+  bool stereo_contains(const Eigen::Vector3d& x, double half_baseline, FrustumMode mode) const {
+    if (x.x() - ncp_ < 0 || fcp_ - x.x() < 0 || x.x() * sy_ - std::abs(x.z()) * cy_ < 0)
+      return false;
+    const double side = x.x() * sx_;
+    return seen_by(mode, side - std::abs(x.y() - half_baseline) * cx_ >= 0,
+                   side - std::abs(x.y() + half_baseline) * cx_ >= 0);
+  }
   double room(const Eigen::Vector3d& x, const Eigen::Matrix3d& half_axes) const {
     // Extent of the box along the inward normal n of a plane: Σ_k |n·b_k|.
     auto extent = [&half_axes](double nx, double ny, double nz) {

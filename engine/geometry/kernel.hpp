@@ -13,32 +13,43 @@ inline double kernel(double x, double max) {
 }
 
 // f(∠, m) from the cosine of the angle: ½ + ½·cos(π·acos(c)/m) for acos(c) < m, else 0. When
-// π/m is an integer n (10° → 18, 45° → 4) this is ½ + ½·T_n(c) with the Chebyshev recurrence,
-// exact up to rounding and much cheaper than acos + cos. Built once per m for many evaluations.
+// π/m is an integer n (10° → 18, 45° → 4) this is ½ + ½·T_n(c), exact up to rounding and much
+// cheaper than acos + cos. T_n is composed from its factors, T_ab = T_a ∘ T_b: n = 2^i·3^j·r
+// takes i + j short polynomials and r − 1 steps of the Chebyshev recurrence (18 = 2·3·3: three
+// polynomials instead of 17 dependent steps). Built once per m for many evaluations.
 class CosKernel {
  public:
   explicit CosKernel(double max) : max_(max), cos_max_(std::cos(max)) {
     const double n = kPi / max;
     const double rounded = std::round(n);
-    if (max > 0.0 && std::abs(n - rounded) < 1e-9 && rounded >= 1 && rounded <= 64)
-      degree_ = static_cast<int>(rounded);
+    if (!(max > 0.0) || std::abs(n - rounded) >= 1e-9 || rounded < 1 || rounded > 64) return;
+    int r = static_cast<int>(rounded);
+    for (; r % 3 == 0; r /= 3) ++threes_;
+    for (; r % 2 == 0; r /= 2) ++twos_;
+    remainder_ = r;
   }
   double operator()(double c) const {
     c = std::min(1.0, std::max(-1.0, c));
     if (!(max_ > 0.0) || !(c > cos_max_)) return 0.0;
-    if (degree_ == 0) return kernel(std::acos(c), max_);
-    double t0 = 1.0, t1 = c;
-    for (int k = 1; k < degree_; ++k) {
-      const double t2 = 2.0 * c * t1 - t0;
-      t0 = t1;
-      t1 = t2;
+    if (remainder_ == 0) return kernel(std::acos(c), max_);
+    double t = c;  // T_r(c) by the recurrence, then T_3 and T_2 applied to it
+    if (remainder_ > 1) {
+      double t0 = 1.0;
+      for (int k = 1; k < remainder_; ++k) {
+        const double t2 = 2.0 * c * t - t0;
+        t0 = t;
+        t = t2;
+      }
     }
-    return 0.5 + 0.5 * t1;
+    for (int k = 0; k < threes_; ++k) t = t * (4.0 * t * t - 3.0);
+    for (int k = 0; k < twos_; ++k) t = 2.0 * t * t - 1.0;
+    return 0.5 + 0.5 * t;
   }
 
  private:
   double max_, cos_max_;
-  int degree_ = 0;  // 0: π/m is no integer, acos + cos
+  int remainder_ = 0;  // 0: π/m is no integer, acos + cos
+  int threes_ = 0, twos_ = 0;
 };
 
 inline double kernel_of_cos(double c, double max) {

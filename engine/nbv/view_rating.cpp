@@ -146,9 +146,9 @@ bool ViewRater::near_predictions(const Eigen::Vector2d& xy) const {
 // Inside the frusta of the cameras at ±B/2 along the view y axis (§6.3): the camera frames are
 // the view frame shifted along y. `x` is the box centre in the view frame, `box` its half axes.
 bool ViewRater::stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box) const {
+  if (!box) return planes_.stereo_contains(x, half_baseline_, p_.frustum_mode);
   const Eigen::Vector3d l = x - Eigen::Vector3d(0, half_baseline_, 0),
                         r = x + Eigen::Vector3d(0, half_baseline_, 0);
-  if (!box) return seen_by(p_.frustum_mode, planes_.room(l) >= 0, planes_.room(r) >= 0);
   return seen_by(p_.frustum_mode, planes_.room(l, *box) >= 0, planes_.room(r, *box) >= 0);
 }
 
@@ -205,30 +205,32 @@ double ViewRater::group_bound(const BoundGroup& g, const Eigen::Vector3d& camera
   return g.count * un * ud;
 }
 
-// Adds prediction i's utility to every orientation at `camera` that sees it.
+// Adds prediction i's utility to every orientation at `camera` that sees it. The tests run
+// cheapest first; u_n (over the prediction's lines) is computed once an orientation sees it.
 void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
                                Scratch& scratch) const {
   const NbvPrediction& pr = cloud_.predictions[i];
   const Eigen::Vector3d d = pr.position - camera;
   const double dist = d.norm();
-  if (dist < 1e-12) return;
+  // Every orientation visited has its axis within the cone, so the depth along it lies in
+  // [dist·cos(cone), dist]: outside (ncp, fcp) for all of them, u_d = 0 (1e-9 m far above
+  // rounding).
+  if (dist * cos_cone_ > best_depth_ + depth_range_ + 1e-9 ||
+      dist < best_depth_ - depth_range_ - 1e-9)
+    return;
   const Eigen::Vector3d dn = d / dist;
-  const double un = normal_utility(pr, dn);
-  if (un <= 0) return;
+  double un = -1.0;  // not computed yet
   const bool has_box = !pr.box_half_axes.isZero(0.0);
   const std::size_t types = cloud_.types.size();
   const OrientationTable& t = *table_;
   for (int k : t.within_cone(t.direction_cell(dn))) {
     const Eigen::Vector3d& axis = t.axis(static_cast<std::size_t>(k));
-    const Eigen::Vector3d& y = t.y(static_cast<std::size_t>(k));
-    const Eigen::Vector3d& z = t.z(static_cast<std::size_t>(k));
     const double cos_a = axis.dot(dn);
     if (!(cos_a > cos_cone_)) continue;
-    const double ua = ua_kernel_(cos_a);
-    if (ua <= 0) continue;
     const double depth = axis.dot(d);
-    const double ud = kernel(std::abs(depth - best_depth_), depth_range_);
-    if (ud <= 0) continue;
+    if (!(std::abs(depth - best_depth_) < depth_range_)) continue;  // u_d = 0
+    const Eigen::Vector3d& y = t.y(static_cast<std::size_t>(k));
+    const Eigen::Vector3d& z = t.z(static_cast<std::size_t>(k));
     if (!has_box) {
       if (!stereo_sees(Eigen::Vector3d(depth, y.dot(d), z.dot(d)), nullptr)) continue;
     } else {  // the box centre and half axes in the view frame
@@ -239,6 +241,12 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
       box.row(2) = z.transpose() * pr.box_half_axes;
       if (!stereo_sees(Eigen::Vector3d(axis.dot(db), y.dot(db), z.dot(db)), &box)) continue;
     }
+    if (un < 0) un = normal_utility(pr, dn);
+    if (un <= 0) return;  // no line faces the camera: no orientation here sees it
+    const double ua = ua_kernel_(cos_a);
+    if (ua <= 0) continue;
+    const double ud = kernel(std::abs(depth - best_depth_), depth_range_);
+    if (ud <= 0) continue;
     scratch.acc[static_cast<std::size_t>(k) * types + cloud_.type_of[i]] += ua * ud * un;
     scratch.touched[static_cast<std::size_t>(k)] = 1;
   }

@@ -115,7 +115,8 @@ TEST_CASE("world-file Euler angles compose X*Y*Z", "[geometry]") {
 }
 
 TEST_CASE("kernel from the cosine equals the kernel of the angle", "[geometry]") {
-  for (double max_deg : {10.0, 45.0, 60.0, 33.3}) {
+  // 18 = 2·3·3, 4, 3, 30 = 2·3·5, 40 = 2³·5, 7 (the recurrence alone), and no integer.
+  for (double max_deg : {10.0, 45.0, 60.0, 6.0, 4.5, 180.0 / 7, 33.3}) {
     const double m = deg_to_rad(max_deg);
     for (double a = 0.0; a < deg_to_rad(90.0); a += 0.0037) {
       CHECK(kernel_of_cos(std::cos(a), m) == Approx(kernel(a, m)).margin(1e-9));

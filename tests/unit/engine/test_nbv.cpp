@@ -438,6 +438,38 @@ TEST_CASE("frustum room with a box is ≥ 0 exactly when all eight corners are i
   CHECK(outside > 500);
 }
 
+TEST_CASE("the stereo test of a point equals the test of each camera's frustum",
+          "[nbv][property]") {
+  // Points near every border of both cameras' frusta (the baseline of the MILD and a wide one).
+  const Frustum f;
+  const FrustumPlanes planes(f);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> depth(0.3, 1.6), side(-0.6, 0.6);
+  std::size_t seen[4] = {0, 0, 0, 0}, total = 0;
+  for (double half_baseline : {0.0, 0.085, 0.3}) {
+    for (int n = 0; n < 20000; ++n) {
+      const Eigen::Vector3d x(depth(rng), side(rng), side(rng) * 0.5);
+      const Eigen::Vector3d b(0, half_baseline, 0);
+      const bool left = planes.room(x - b) >= 0, right = planes.room(x + b) >= 0;
+      int m = 0;
+      for (FrustumMode mode :
+           {FrustumMode::Intersection, FrustumMode::Left, FrustumMode::Right, FrustumMode::Union}) {
+        const bool fast = planes.stereo_contains(x, half_baseline, mode);
+        CHECK(fast == seen_by(mode, left, right));
+        seen[m++] += fast;
+      }
+      ++total;
+    }
+  }
+  // Every mode answers both ways, and the modes differ (union ⊋ one camera ⊋ intersection).
+  for (std::size_t m = 0; m < 4; ++m) {
+    CHECK(seen[m] > total / 20);
+    CHECK(seen[m] < total);
+  }
+  CHECK(seen[0] < seen[1]);
+  CHECK(seen[1] < seen[3]);
+}
+
 TEST_CASE("a prediction with its box counts as seen only where the whole box fits", "[nbv]") {
   // A 30 cm plate on a table 1.4 m ahead of a robot at the origin: centred it is seen; shifted
   // sideways until its centre is just inside the frustum, the point test still sees it, the box
