@@ -12,6 +12,30 @@ inline double kernel(double x, double max) {
   return 0.5 + 0.5 * std::cos(kPi * x / max);
 }
 
+// f(x, m) as kernel() with its cosine from a polynomial instead of std::cos: the planner's u_d,
+// evaluated for every orientation of every prediction it rates (std::cos was an eighth of a
+// plan). f = ½ + ½·cos(π·t) = cos²(2φ) = (2·cos²φ − 1)² with t = x/m, φ = π·t/4 ∈ [0, π/4);
+// cos φ by its Taylor series to φ¹⁴ (the first term left out is below 1e-15 there), evaluated
+// in pairs of terms (Estrin) rather than one long chain.
+class DistanceKernel {
+ public:
+  explicit DistanceKernel(double max) : max_(max) {}
+  double operator()(double x) const {
+    if (!(max_ > 0.0) || x < 0.0 || x >= max_) return 0.0;
+    const double phi = 0.25 * kPi * (x / max_);
+    const double u = phi * phi, u2 = u * u, u4 = u2 * u2;
+    const double p01 = 1.0 - u * (1.0 / 2), p23 = 1.0 / 24 - u * (1.0 / 720),
+                 p45 = 1.0 / 40320 - u * (1.0 / 3628800),
+                 p67 = 1.0 / 479001600 - u * (1.0 / 87178291200.0);
+    const double c = p01 + u2 * p23 + u4 * (p45 + u2 * p67);  // cos φ
+    const double c2 = 2.0 * c * c - 1.0;                      // cos 2φ
+    return c2 * c2;
+  }
+
+ private:
+  double max_;
+};
+
 // f(∠, m) from the cosine of the angle: ½ + ½·cos(π·acos(c)/m) for acos(c) < m, else 0. When
 // π/m is an integer n (10° → 18, 45° → 4) this is ½ + ½·T_n(c), exact up to rounding and much
 // cheaper than acos + cos. T_n is composed from its factors, T_ab = T_a ∘ T_b: n = 2^i·3^j·r

@@ -15,9 +15,7 @@ using geometry::angle_between;
 using geometry::kPi;
 
 namespace {
-// Each face of the cube around the camera is split into kFaceCells × kFaceCells cells (≤ 1.7°
-// across).
-constexpr int kFaceCells = 48;
+constexpr int kFaceCells = OrientationTable::kFaceCells;
 constexpr std::size_t kCells = static_cast<std::size_t>(6) * kFaceCells * kFaceCells;
 
 // The direction through (u, v) ∈ [−1, 1]² of a face: 0/1 = ±x, 2/3 = ±y, 4/5 = ±z.
@@ -48,9 +46,7 @@ OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations,
     : orientations_(std::move(orientations)), cone_(cone_rad) {
   for (const auto& q : orientations_) {
     const Eigen::Matrix3d R = q.toRotationMatrix();
-    axes_.push_back(R.col(0));
-    ys_.push_back(R.col(1));
-    zs_.push_back(R.col(2));
+    frames_.push_back(Frame{R.col(0), R.col(1), R.col(2)});
   }
   // A cell lists the orientations within the cone plus the cell's angular radius (its farthest
   // corner) of its centre.
@@ -67,31 +63,13 @@ OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations,
             radius = std::max(radius, angle_between(centre, face_direction(f, edge(ci), edge(cj))));
         cell_radius_ = std::max(cell_radius_, radius + 1e-9);
         const double cos_margin = std::cos(std::min(kPi, cone_ + radius + 1e-9));
-        for (std::size_t k = 0; k < axes_.size(); ++k) {
-          if (axes_[k].dot(centre) > cos_margin) members_.push_back(static_cast<int>(k));
+        for (std::size_t k = 0; k < frames_.size(); ++k) {
+          if (frames_[k].axis.dot(centre) > cos_margin) members_.push_back(static_cast<int>(k));
         }
         offsets_.push_back(members_.size());
       }
     }
   }
-}
-
-std::size_t OrientationTable::direction_cell(const Eigen::Vector3d& d) const {
-  const Eigen::Vector3d a = d.cwiseAbs();
-  int face;
-  double m, u, v;
-  if (a.x() >= a.y() && a.x() >= a.z()) {
-    face = d.x() > 0 ? 0 : 1, m = a.x(), u = d.y(), v = d.z();
-  } else if (a.y() >= a.z()) {
-    face = d.y() > 0 ? 2 : 3, m = a.y(), u = d.x(), v = d.z();
-  } else {
-    face = d.z() > 0 ? 4 : 5, m = a.z(), u = d.x(), v = d.y();
-  }
-  const auto index = [m](double t) {
-    return static_cast<std::size_t>(
-        std::clamp(static_cast<int>((t / m + 1.0) * 0.5 * kFaceCells), 0, kFaceCells - 1));
-  };
-  return (static_cast<std::size_t>(face) * kFaceCells + index(u)) * kFaceCells + index(v);
 }
 
 Eigen::Vector3d OrientationTable::cell_centre(std::size_t c) const {
@@ -102,8 +80,7 @@ Eigen::Vector3d OrientationTable::cell_centre(std::size_t c) const {
 }
 
 std::size_t OrientationTable::bytes() const {
-  return sizeof(*this) +
-         orientations_.size() * (sizeof(Eigen::Quaterniond) + 3 * sizeof(Eigen::Vector3d)) +
+  return sizeof(*this) + orientations_.size() * (sizeof(Eigen::Quaterniond) + sizeof(Frame)) +
          offsets_.size() * sizeof(std::size_t) + members_.size() * sizeof(int);
 }
 

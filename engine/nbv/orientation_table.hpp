@@ -6,6 +6,7 @@
 // predictions — so every plan with the same parameters shares one (OrientationTable::shared):
 // a session's steps build it once instead of at every step.
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cstddef>
 #include <memory>
 #include <span>
@@ -33,11 +34,17 @@ class OrientationTable {
   static std::size_t shared_bytes_kept();
 
   const std::vector<Eigen::Quaterniond>& orientations() const { return orientations_; }
-  const Eigen::Vector3d& axis(std::size_t k) const { return axes_[k]; }  // the view's x axis
-  const Eigen::Vector3d& y(std::size_t k) const { return ys_[k]; }
-  const Eigen::Vector3d& z(std::size_t k) const { return zs_[k]; }
+  // An orientation's frame: its view axis (x), y and z, together for the rating's many reads.
+  struct Frame {
+    Eigen::Vector3d axis, y, z;
+  };
+  const Frame& frame(std::size_t k) const { return frames_[k]; }
+  const Eigen::Vector3d& axis(std::size_t k) const { return frames_[k].axis; }
   double cone() const { return cone_; }
 
+  // Each face of the cube around the camera is split into kFaceCells × kFaceCells cells (≤ 1.7°
+  // across).
+  static constexpr int kFaceCells = 48;
   // The cube-map cell of a unit direction, found from its components alone.
   std::size_t direction_cell(const Eigen::Vector3d& unit) const;
   Eigen::Vector3d cell_centre(std::size_t cell) const;
@@ -51,11 +58,32 @@ class OrientationTable {
 
  private:
   std::vector<Eigen::Quaterniond> orientations_;
-  std::vector<Eigen::Vector3d> axes_, ys_, zs_;  // the orientations' frames
+  std::vector<Frame> frames_;
   double cone_ = 0.0;
   std::vector<std::size_t> offsets_;  // per cell, into members_ (one more than cells)
   std::vector<int> members_;
   double cell_radius_ = 0.0;
 };
+
+// Inline: called for every prediction a plan rates at every position.
+inline std::size_t OrientationTable::direction_cell(const Eigen::Vector3d& d) const {
+  const Eigen::Vector3d a = d.cwiseAbs();
+  int face;
+  double m, u, v;
+  if (a.x() >= a.y() && a.x() >= a.z()) {
+    face = d.x() > 0 ? 0 : 1, m = a.x(), u = d.y(), v = d.z();
+  } else if (a.y() >= a.z()) {
+    face = d.y() > 0 ? 2 : 3, m = a.y(), u = d.x(), v = d.z();
+  } else {
+    face = d.z() > 0 ? 4 : 5, m = a.z(), u = d.x(), v = d.y();
+  }
+  // A direction on a cell's border may land in either cell: each lists its cone with a margin.
+  const double scale = 0.5 * kFaceCells / m;
+  const auto index = [scale](double t) {
+    return static_cast<std::size_t>(
+        std::clamp(static_cast<int>(t * scale + 0.5 * kFaceCells), 0, kFaceCells - 1));
+  };
+  return (static_cast<std::size_t>(face) * kFaceCells + index(u)) * kFaceCells + index(v);
+}
 
 }  // namespace asr::nbv

@@ -38,8 +38,8 @@ double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParamete
   const double ua = kernel(angle_between(g.axis, d), p.ua_cone_rad());
   if (ua <= 0) return 0.0;
   const double best_depth = (p.frustum.ncp_m + p.frustum.fcp_m) / 2;
-  const double ud =
-      kernel(std::abs(g.axis.dot(d) - best_depth), (p.frustum.fcp_m - p.frustum.ncp_m) / 2);
+  const double ud = geometry::DistanceKernel((p.frustum.fcp_m - p.frustum.ncp_m) /
+                                             2)(std::abs(g.axis.dot(d) - best_depth));
   if (ud <= 0) return 0.0;
   double un = 0.0;
   const Eigen::Vector3d to_camera = -d;
@@ -97,9 +97,16 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
       cos_normal_(std::cos(p.normal_angle_rad)),
       ua_kernel_(cone_),
       un_kernel_(p.normal_angle_rad),
+      ud_kernel_(depth_range_),
       planes_(p.frustum),
       index_(positions_of(cloud.predictions), std::max(0.25, reach_)) {
   ASR_ASSERT(table_->cone() == cone_, "an orientation table built for another cone");
+  line_offsets_.push_back(0);
+  for (const auto& pr : cloud_.predictions) {
+    for (std::size_t l = 0; l < pr.lines.size(); ++l)
+      if (pr.active[l]) reversed_lines_.push_back(-pr.lines[l]);
+    line_offsets_.push_back(reversed_lines_.size());
+  }
   build_bound_groups();
 }
 
@@ -145,19 +152,17 @@ bool ViewRater::near_predictions(const Eigen::Vector2d& xy) const {
 
 // Inside the frusta of the cameras at ±B/2 along the view y axis (§6.3): the camera frames are
 // the view frame shifted along y. `x` is the box centre in the view frame, `box` its half axes.
-bool ViewRater::stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box) const {
-  if (!box) return planes_.stereo_contains(x, half_baseline_, p_.frustum_mode);
+bool ViewRater::stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d& box) const {
   const Eigen::Vector3d l = x - Eigen::Vector3d(0, half_baseline_, 0),
                         r = x + Eigen::Vector3d(0, half_baseline_, 0);
-  return seen_by(p_.frustum_mode, planes_.room(l, *box) >= 0, planes_.room(r, *box) >= 0);
+  return seen_by(p_.frustum_mode, planes_.room(l, box) >= 0, planes_.room(r, box) >= 0);
 }
 
-double ViewRater::normal_utility(const NbvPrediction& pr, const Eigen::Vector3d& dn) const {
+double ViewRater::normal_utility(std::size_t i, const Eigen::Vector3d& dn) const {
   // u_n: the best active line towards the camera.
   double best_dot = -2.0;
-  for (std::size_t l = 0; l < pr.lines.size(); ++l) {
-    if (pr.active[l]) best_dot = std::max(best_dot, -dn.dot(pr.lines[l]));
-  }
+  for (std::size_t l = line_offsets_[i]; l < line_offsets_[i + 1]; ++l)
+    best_dot = std::max(best_dot, dn.dot(reversed_lines_[l]));
   if (!(best_dot > cos_normal_)) return 0.0;
   return un_kernel_(best_dot);
 }
@@ -186,7 +191,7 @@ double ViewRater::group_bound(const BoundGroup& g, const Eigen::Vector3d& camera
   // their depth lies in [that·cos(cone), that].
   const double near = std::max(0.0, dist - spread), far = dist + spread;
   const double gap = std::max({0.0, best_depth_ - far, near * cos_cone_ - best_depth_});
-  const double ud = kernel(gap, depth_range_);
+  const double ud = ud_kernel_(gap);
   if (ud <= 0) return 0.0;
   // The direction to a member is within asin(spread / dist) of the direction to the centre.
   double un = 1.0;
@@ -224,28 +229,29 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
   const std::size_t types = cloud_.types.size();
   const OrientationTable& t = *table_;
   for (int k : t.within_cone(t.direction_cell(dn))) {
-    const Eigen::Vector3d& axis = t.axis(static_cast<std::size_t>(k));
+    const OrientationTable::Frame& f = t.frame(static_cast<std::size_t>(k));
+    const Eigen::Vector3d& axis = f.axis;
     const double cos_a = axis.dot(dn);
     if (!(cos_a > cos_cone_)) continue;
     const double depth = axis.dot(d);
     if (!(std::abs(depth - best_depth_) < depth_range_)) continue;  // u_d = 0
-    const Eigen::Vector3d& y = t.y(static_cast<std::size_t>(k));
-    const Eigen::Vector3d& z = t.z(static_cast<std::size_t>(k));
+    const Eigen::Vector3d &y = f.y, &z = f.z;
     if (!has_box) {
-      if (!stereo_sees(Eigen::Vector3d(depth, y.dot(d), z.dot(d)), nullptr)) continue;
+      const Eigen::Vector3d x(depth, y.dot(d), z.dot(d));
+      if (!planes_.stereo_contains(x, half_baseline_, p_.frustum_mode)) continue;
     } else {  // the box centre and half axes in the view frame
       const Eigen::Vector3d db = d + pr.box_offset;
       Eigen::Matrix3d box;
       box.row(0) = axis.transpose() * pr.box_half_axes;
       box.row(1) = y.transpose() * pr.box_half_axes;
       box.row(2) = z.transpose() * pr.box_half_axes;
-      if (!stereo_sees(Eigen::Vector3d(axis.dot(db), y.dot(db), z.dot(db)), &box)) continue;
+      if (!stereo_sees(Eigen::Vector3d(axis.dot(db), y.dot(db), z.dot(db)), box)) continue;
     }
-    if (un < 0) un = normal_utility(pr, dn);
+    if (un < 0) un = normal_utility(i, dn);
     if (un <= 0) return;  // no line faces the camera: no orientation here sees it
     const double ua = ua_kernel_(cos_a);
     if (ua <= 0) continue;
-    const double ud = kernel(std::abs(depth - best_depth_), depth_range_);
+    const double ud = ud_kernel_(std::abs(depth - best_depth_));
     if (ud <= 0) continue;
     scratch.acc[static_cast<std::size_t>(k) * types + cloud_.type_of[i]] += ua * ud * un;
     scratch.touched[static_cast<std::size_t>(k)] = 1;

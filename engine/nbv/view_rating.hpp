@@ -109,9 +109,10 @@ class ViewRater {
   Candidate rate_view(const Eigen::Vector2d& xy, const Eigen::Quaterniond& q) const;
 
  private:
-  bool stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d* box) const;
+  // Whether a box (centre x, half axes, in the view frame) is inside the frusta the mode asks for.
+  bool stereo_sees(const Eigen::Vector3d& x, const Eigen::Matrix3d& box) const;
   // u_n of prediction i seen from `camera` along the unit direction dn (camera → prediction).
-  double normal_utility(const NbvPrediction& pr, const Eigen::Vector3d& dn) const;
+  double normal_utility(std::size_t i, const Eigen::Vector3d& dn) const;
   struct BoundGroup;
   void build_bound_groups();
   double group_bound(const BoundGroup& g, const Eigen::Vector3d& camera, double radius) const;
@@ -122,8 +123,14 @@ class ViewRater {
   std::shared_ptr<const OrientationTable> table_;
   double reach_, cone_, cos_cone_, best_depth_, depth_range_, half_baseline_, cos_normal_;
   geometry::CosKernel ua_kernel_, un_kernel_;
+  geometry::DistanceKernel ud_kernel_;
   geometry::FrustumPlanes planes_;
   PointIndex index_;  // of the predictions
+  // The active lines of all predictions, reversed (object → camera becomes camera → object, so
+  // that u_n's cosine is one dot product with the direction to the prediction), and where each
+  // prediction's begin.
+  std::vector<Eigen::Vector3d> reversed_lines_;
+  std::vector<std::size_t> line_offsets_;
   // Groups of predictions for utility_bound, and an index of their centres.
   struct BoundGroup {
     Eigen::Vector3d centre;

@@ -114,6 +114,19 @@ TEST_CASE("world-file Euler angles compose X*Y*Z", "[geometry]") {
   CHECK((q * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitZ()).norm() < 1e-12);
 }
 
+TEST_CASE("the kernel with a polynomial cosine equals the kernel", "[geometry]") {
+  for (double max : {0.55, 1.0, 3.0, 1e-3}) {
+    const DistanceKernel f(max);
+    for (double t = -0.1; t < 1.2; t += 0.00031) {
+      CHECK(f(t * max) == Approx(kernel(t * max, max)).margin(1e-13));
+    }
+    CHECK(f(0.0) == 1.0);
+    CHECK(f(max) == 0.0);
+    CHECK(f(std::nextafter(max, 0.0)) < 1e-12);
+  }
+  CHECK(DistanceKernel(0.0)(0.0) == 0.0);
+}
+
 TEST_CASE("kernel from the cosine equals the kernel of the angle", "[geometry]") {
   // 18 = 2·3·3, 4, 3, 30 = 2·3·5, 40 = 2³·5, 7 (the recurrence alone), and no integer.
   for (double max_deg : {10.0, 45.0, 60.0, 6.0, 4.5, 180.0 / 7, 33.3}) {
