@@ -88,9 +88,13 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
     : cloud_(cloud),
       p_(p),
       table_(std::move(table)),
-      reach_(p.frustum.fcp_m + p.robot.stereo_baseline_m),
       cone_(p.ua_cone_rad()),
       cos_cone_(std::cos(cone_)),
+      // A prediction a view rates lies within the u_a cone (depth ≥ dist·cos(cone)) and before
+      // the far plane (depth < fcp): within fcp / cos(cone) of the camera (the cone is below 90°;
+      // 1e-9 m for rounding). The index's cells are as large, so that a query reads 3 × 3 cells
+      // however wide the field of view.
+      reach_((p.frustum.fcp_m + 1e-9) / cos_cone_ + 1e-9),
       best_depth_((p.frustum.ncp_m + p.frustum.fcp_m) / 2),
       depth_range_((p.frustum.fcp_m - p.frustum.ncp_m) / 2),
       half_baseline_(p.robot.stereo_baseline_m / 2),
@@ -101,13 +105,34 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
       planes_(p.frustum),
       index_(positions_of(cloud.predictions), std::max(0.25, reach_)) {
   ASR_ASSERT(table_->cone() == cone_, "an orientation table built for another cone");
+  build_line_cones();
+  build_bound_groups();
+}
+
+void ViewRater::build_line_cones() {
   line_offsets_.push_back(0);
   for (const auto& pr : cloud_.predictions) {
+    const std::size_t begin = reversed_lines_.size();
     for (std::size_t l = 0; l < pr.lines.size(); ++l)
       if (pr.active[l]) reversed_lines_.push_back(-pr.lines[l]);
     line_offsets_.push_back(reversed_lines_.size());
+    // The cone around the lines' mean (by the triangle inequality, a camera direction farther
+    // than the normal angle from every line is farther than it + the cone's radius from the
+    // mean; 1e-9 rad far above the rounding of the dot product).
+    LineCone cone;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (std::size_t l = begin; l < reversed_lines_.size(); ++l) sum += reversed_lines_[l];
+    if (begin < reversed_lines_.size() && sum.norm() > 1e-6) {
+      cone.axis = sum.normalized();
+      double radius = 0.0;
+      for (std::size_t l = begin; l < reversed_lines_.size(); ++l)
+        radius = std::max(radius, angle_between(cone.axis, reversed_lines_[l]));
+      cone.cos_limit = std::cos(std::min(kPi, p_.normal_angle_rad + radius + 1e-9));
+    } else if (begin < reversed_lines_.size()) {
+      cone.cos_limit = -2.0;  // lines in all directions: never ruled out
+    }
+    line_cones_.push_back(cone);
   }
-  build_bound_groups();
 }
 
 void ViewRater::build_bound_groups() {
@@ -224,7 +249,9 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
       dist < best_depth_ - depth_range_ - 1e-9)
     return;
   const Eigen::Vector3d dn = d / dist;
-  double un = -1.0;  // not computed yet
+  const LineCone& lines = line_cones_[i];
+  if (!(dn.dot(lines.axis) > lines.cos_limit)) return;  // u_n = 0 from this camera
+  double un = -1.0;                                     // not computed yet
   const bool has_box = !pr.box_half_axes.isZero(0.0);
   const std::size_t types = cloud_.types.size();
   const OrientationTable& t = *table_;

@@ -121,7 +121,7 @@ class ViewRater {
   const TypedPredictions& cloud_;
   const NbvParameters& p_;
   std::shared_ptr<const OrientationTable> table_;
-  double reach_, cone_, cos_cone_, best_depth_, depth_range_, half_baseline_, cos_normal_;
+  double cone_, cos_cone_, reach_, best_depth_, depth_range_, half_baseline_, cos_normal_;
   geometry::CosKernel ua_kernel_, un_kernel_;
   geometry::DistanceKernel ud_kernel_;
   geometry::FrustumPlanes planes_;
@@ -131,6 +131,15 @@ class ViewRater {
   // prediction's begin.
   std::vector<Eigen::Vector3d> reversed_lines_;
   std::vector<std::size_t> line_offsets_;
+  // Per prediction, a cone around its reversed active lines: a direction to the prediction whose
+  // cosine with the axis is at most cos_limit is beyond the normal angle of every line (u_n = 0).
+  // No active line: never within (2).
+  struct LineCone {
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+    double cos_limit = 2.0;
+  };
+  std::vector<LineCone> line_cones_;
+  void build_line_cones();
   // Groups of predictions for utility_bound, and an index of their centres.
   struct BoundGroup {
     Eigen::Vector3d centre;

@@ -494,8 +494,8 @@ TEST_CASE("a prediction with its box counts as seen only where the whole box fit
 }
 
 namespace {
-// A random cloud around `camera`: 3 types, 1–6 lines each (some inactive), every third with a
-// box of up to 10 cm half-edges.
+// A random cloud around `camera`: 3 types, 1–6 lines each (some inactive; every other one's in
+// a narrow cone), every third with a box of up to 10 cm half-edges.
 std::vector<NbvPrediction> random_cloud(Rng& rng, const Eigen::Vector3d& camera, int n) {
   const auto u = [&rng](double lo, double hi) { return lo + (hi - lo) * rng.uniform_real(); };
   const auto unit = [&u] { return Eigen::Vector3d(u(-1, 1), u(-1, 1), u(-1, 1)).normalized(); };
@@ -503,10 +503,16 @@ std::vector<NbvPrediction> random_cloud(Rng& rng, const Eigen::Vector3d& camera,
   for (int i = 0; i < n; ++i) {
     NbvPrediction p;
     p.type = std::string("T") + std::to_string(rng.uniform_index(3));
-    p.position = camera + unit() * u(0.2, 2.0);
+    p.position = camera + unit() * u(0.2, 3.0);
     const int lines = 1 + static_cast<int>(rng.uniform_index(6));
+    // Every other prediction's lines within a cone of up to 40° (an object seen from one side),
+    // the rest in any direction.
+    const Eigen::Vector3d axis = unit();
+    const double spread = i % 2 == 0 ? u(0.0, 0.7) : 4.0;
     for (int l = 0; l < lines; ++l) {
-      p.lines.push_back(unit());
+      Eigen::Vector3d line = unit();
+      if (spread < 4.0) line = (axis + std::tan(spread) * u(0, 1) * line).normalized();
+      p.lines.push_back(line);
       p.active.push_back(rng.uniform_index(4) == 0 ? 0 : 1);
     }
     if (i % 3 == 0) {
@@ -532,6 +538,10 @@ TEST_CASE("the planner's fast rating of a position equals utility() of each of i
     p.frustum_mode = modes[seed % 4];
     p.normal_angle_rad = deg_to_rad(30 + 30 * rng.uniform_real());
     p.frustum.fovx_rad = deg_to_rad(25 + 30 * rng.uniform_real());
+    if (seed % 3 == 0) {  // a wide field of view: views see predictions well beyond fcp + B
+      p.frustum.fovy_rad = deg_to_rad(80 + 60 * rng.uniform_real());
+      p.frustum.fovx_rad = p.frustum.fovy_rad + deg_to_rad(10);
+    }
     const Eigen::Vector2d xy(rng.uniform_real(), rng.uniform_real());
     const Eigen::Vector3d camera(xy.x(), xy.y(), p.robot.head_height_m);
     const TypedPredictions cloud = with_types(random_cloud(rng, camera, 60));
