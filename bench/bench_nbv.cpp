@@ -1,10 +1,12 @@
 // Next-best-view planning time and quality on the performance scenario of the original
 // asr-ros NBV calculator, against an exhaustive baseline in the same run.
-// Usage: bench_nbv [DATA_DIR] [repetitions] [exhaustive_hex_radius_m]
+// Usage: bench_nbv [DATA_DIR] [repetitions] [exhaustive_hex_radius_m]; ASR_BENCH_CASES=text runs
+// only the cases whose name contains it (for profiles).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
@@ -193,7 +195,12 @@ int main(int argc, char** argv) {
       "\n");
   std::vector<double> qualities;
   ThreadPool two_threads(2);
+  const char* only = std::getenv("ASR_BENCH_CASES");
+  const auto skipped = [only](const std::string& name) {
+    return only && name.find(only) == std::string::npos;
+  };
   for (const auto& c : cases) {
+    if (skipped(c.name)) continue;
     nbv::NbvRequest req;
     req.predictions = scenario(c, lines, 1);
     req.current = start;
@@ -202,7 +209,8 @@ int main(int argc, char** argv) {
     qualities.push_back(print_row(c, std::move(req), reps, exhaustive_r));
   }
   std::sort(qualities.begin(), qualities.end());
-  std::printf("\nmedian quality ratio: %.3f\n", qualities[qualities.size() / 2]);
+  if (!qualities.empty())
+    std::printf("\nmedian quality ratio: %.3f\n", qualities[qualities.size() / 2]);
 
   // The bundled lab map (walls, furniture, unknown space) with clusters at the story_1
   // placements, the robot where the lab's sessions start.
@@ -232,6 +240,7 @@ int main(int argc, char** argv) {
       "\n");
   for (int clusters : {5, 15}) {
     const Case c{"lab map, " + std::to_string(clusters) + " clusters x 400", clusters, 400, 0, 0};
+    if (skipped(c.name)) continue;
     nbv::NbvRequest req;
     req.predictions = world_clusters(world, clusters, 400, lines, 1);
     req.current = lab_start;

@@ -304,6 +304,22 @@ bool reaches_minimum(const Rated& r, double min_utility) {
   return chosen_utility >= min_utility;
 }
 
+// An upper bound of the rating of every view at a camera position within `radius` of xy (§6.7's
+// reward with U(S) ≤ the utility bound, i_rec ≤ 1, i_R ≤ 1, P ≤ min(ω_pan, ω_tilt), and i_B for
+// the shortest drive the base can make: it stands within max_base_distance_from_view of the
+// camera position).
+double rating_bound(const PlanContext& ctx, const Eigen::Vector2d& xy, double radius,
+                    double utility_bound, double u_max) {
+  const NbvParameters& p = ctx.p;
+  const auto& c = ctx.request.current;
+  const double reach = ctx.base_reach + radius;
+  const double drive = std::max(0.0, std::hypot(xy.x() - c.x, xy.y() - c.y) - reach);
+  const double i_b = std::exp(-drive * drive / (2.0 * p.sigma_m * p.sigma_m));
+  const double movement = p.w_base * i_b + std::max(0.0, std::min(p.w_pan, p.w_tilt)) + p.w_rot;
+  const double u = u_max > 0 ? p.w_utility * utility_bound / u_max : 0.0;
+  return ((u + movement + p.w_recog) / p.normalizer()) * (1.0 + 1e-9) + 1e-12;
+}
+
 // What one step of the refinement finds among its candidate views: whether any has a utility,
 // U_max, and the best by rating, first in candidate order on a tie (grid positions in order,
 // each position's orientations in order, then the previous best rated again).
@@ -328,9 +344,36 @@ struct StepOutcome {
       best = std::move(r);
       best_rank = rank;
     }
-  }  // Every candidate of grid position i.
+  }
+  // Every candidate of grid position i.
   void offer_position(const PlanContext& ctx, const std::vector<Candidate>& cands, std::size_t i) {
     for (std::size_t k = 0; k < cands.size(); ++k) offer(ctx, cands[k], {i, k});
+  }
+  // The candidates of the grid positions `which` (into `rated`) that can still win, positions
+  // by their best rating bound first: a candidate whose bound (its own utility, the best
+  // movement terms its position allows) is below the best so far is not rated (no inverse
+  // kinematics). The same outcome as offering every one: ties go by rank, not by the order of
+  // offers, and a skipped candidate could not have reached the best.
+  void offer_bounded(const PlanContext& ctx, const std::vector<std::vector<Candidate>>& rated,
+                     const std::vector<std::size_t>& which) {
+    const auto bound = [&](const Candidate& c) {
+      return rating_bound(ctx, c.xy, 0.0, c.total, u_max);
+    };
+    std::vector<std::pair<double, std::size_t>> order;  // (the position's best bound, position)
+    for (std::size_t i : which) {
+      double top = -std::numeric_limits<double>::infinity();
+      for (const auto& c : rated[i]) top = std::max(top, c.total);
+      if (!rated[i].empty())
+        order.emplace_back(rating_bound(ctx, rated[i].front().xy, 0.0, top, u_max), i);
+    }
+    std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    });
+    for (const auto& [top, i] : order) {
+      if (best && top < best->choice.rating) break;
+      for (std::size_t k = 0; k < rated[i].size(); ++k)
+        if (!best || !(bound(rated[i][k]) < best->choice.rating)) offer(ctx, rated[i][k], {i, k});
+    }
   }
 };
 
@@ -375,22 +418,6 @@ StepOutcome rate_step_exhaustive(const PlanContext& ctx,
 // bounds until none can raise U_max, then by their rating bounds until none can beat the best.
 constexpr double kCellHexRadii = 3.0;
 constexpr std::size_t kCellsPerBatch = 8;
-
-// An upper bound of the rating of every view at a camera position within `radius` of xy (§6.7's
-// reward with U(S) ≤ the utility bound, i_rec ≤ 1, i_R ≤ 1, P ≤ min(ω_pan, ω_tilt), and i_B for
-// the shortest drive the base can make: it stands within max_base_distance_from_view of the
-// camera position).
-double rating_bound(const PlanContext& ctx, const Eigen::Vector2d& xy, double radius,
-                    double utility_bound, double u_max) {
-  const NbvParameters& p = ctx.p;
-  const auto& c = ctx.request.current;
-  const double reach = ctx.base_reach + radius;
-  const double drive = std::max(0.0, std::hypot(xy.x() - c.x, xy.y() - c.y) - reach);
-  const double i_b = std::exp(-drive * drive / (2.0 * p.sigma_m * p.sigma_m));
-  const double movement = p.w_base * i_b + std::max(0.0, std::min(p.w_pan, p.w_tilt)) + p.w_rot;
-  const double u = u_max > 0 ? p.w_utility * utility_bound / u_max : 0.0;
-  return ((u + movement + p.w_recog) / p.normalizer()) * (1.0 + 1e-9) + 1e-12;
-}
 
 struct PositionCell {
   Eigen::Vector2d centre;
@@ -466,8 +493,13 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
   }
   if (!out.any_candidate) return out;
   // 2. The best view: what is rated competes; then cells by their rating bound.
-  for (std::size_t i = 0; i < positions.size(); ++i) out.offer_position(ctx, rated[i], i);
   if (again) out.offer(ctx, *again, {positions.size(), 0});
+  {
+    std::vector<std::size_t> all;
+    for (const auto& cell : cells)
+      if (cell.rated) all.insert(all.end(), cell.positions.begin(), cell.positions.end());
+    out.offer_bounded(ctx, rated, all);
+  }
   std::vector<double> rb(cells.size(), -std::numeric_limits<double>::infinity());
   for (std::size_t c = 0; c < cells.size(); ++c)
     if (ub[c] > 1e-12)
@@ -484,8 +516,10 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
     const double u_max_before = out.u_max;
     rate_cells(group);
     ASR_ASSERT(out.u_max == u_max_before, "a cell rated for its rating bound raised U_max");
+    std::vector<std::size_t> batch;
     for (std::size_t c : group)
-      for (std::size_t i : cells[c].positions) out.offer_position(ctx, rated[i], i);
+      batch.insert(batch.end(), cells[c].positions.begin(), cells[c].positions.end());
+    out.offer_bounded(ctx, rated, batch);
   }
   return out;
 }

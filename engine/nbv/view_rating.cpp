@@ -105,6 +105,8 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
       planes_(p.frustum),
       index_(positions_of(cloud.predictions), std::max(0.25, reach_)) {
   ASR_ASSERT(table_->cone() == cone_, "an orientation table built for another cone");
+  cos_cell_ = std::cos(table_->cell_radius());
+  sin_cell_ = std::sin(table_->cell_radius());
   build_line_cones();
   build_bound_groups();
 }
@@ -218,19 +220,24 @@ double ViewRater::group_bound(const BoundGroup& g, const Eigen::Vector3d& camera
   const double gap = std::max({0.0, best_depth_ - far, near * cos_cone_ - best_depth_});
   const double ud = ud_kernel_(gap);
   if (ud <= 0) return 0.0;
-  // The direction to a member is within asin(spread / dist) of the direction to the centre.
+  // The direction to a member is within asin(spread / dist) of the direction to the centre, and
+  // a line within the cube cell's radius of the cell's centre: u_n ≤ f(a − slack) for the angle a
+  // of the line nearest the direction to the camera (the kernel falls with the angle), with
+  // slack = asin(spread / dist) + the cell's radius, all from cosines and sines (no inverse
+  // trigonometry: this runs for every group near every cell of positions).
   double un = 1.0;
   if (dist > spread) {
-    const double slack = std::asin(std::min(1.0, spread / dist)) + table_->cell_radius();
+    const double s = spread / dist, cs = std::sqrt(1.0 - s * s);
+    const double cos_slack = cs * cos_cell_ - s * sin_cell_,
+                 sin_slack = s * cos_cell_ + cs * sin_cell_;
     const Eigen::Vector3d to_camera = -d / dist;
-    // The kernel falls with the angle: the line nearest the direction to the camera bounds all.
-    const Eigen::Vector3d* nearest = &g.lines.front();
-    double nearest_dot = -2.0;
-    for (const auto& l : g.lines) {
-      const double c = to_camera.dot(l);
-      if (c > nearest_dot) nearest_dot = c, nearest = &l;
+    double c = -1.0;  // cos a
+    for (const auto& l : g.lines) c = std::max(c, to_camera.dot(l));
+    c = std::min(1.0, c);
+    if (c < cos_slack) {  // a > slack: cos(a − slack)
+      const double sin_a = std::sqrt(std::max(0.0, 1.0 - c * c));
+      un = un_kernel_(c * cos_slack + sin_a * sin_slack);
     }
-    un = kernel(std::max(0.0, angle_between(to_camera, *nearest) - slack), p_.normal_angle_rad);
   }
   return g.count * un * ud;
 }

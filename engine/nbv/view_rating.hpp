@@ -122,6 +122,7 @@ class ViewRater {
   const NbvParameters& p_;
   std::shared_ptr<const OrientationTable> table_;
   double cone_, cos_cone_, reach_, best_depth_, depth_range_, half_baseline_, cos_normal_;
+  double cos_cell_ = 1.0, sin_cell_ = 0.0;  // of the direction table's cell radius
   geometry::CosKernel ua_kernel_, un_kernel_;
   geometry::DistanceKernel ud_kernel_;
   geometry::FrustumPlanes planes_;
