@@ -250,6 +250,36 @@ bool position_ok(const PlanContext& ctx, const Eigen::Vector2d& xy, bool first_s
   return free_to_stand(ctx, xy.x(), xy.y()) && ctx.rater.near_predictions(xy);
 }
 
+// f(i) for i in [0, n), in slices on the request's executor (each i written by one task); on
+// this thread below kMinSliced items, where handing them out costs more than they take.
+constexpr std::size_t kMinSliced = 256;
+template <class F>
+void for_slices(const PlanContext& ctx, std::size_t n, F&& f) {
+  Executor& executor = ctx.request.executor ? *ctx.request.executor : inline_executor();
+  const std::size_t slices =
+      executor.concurrency() <= 1 || n < kMinSliced ? 1 : 4 * executor.concurrency();
+  if (slices == 0) return;
+  executor.run(slices, [&](std::size_t t) {
+    for (std::size_t i = n * t / slices; i < n * (t + 1) / slices; ++i) {
+      if ((i & 15) == 0) stop_if_requested(ctx.request.stop);
+      f(i);
+    }
+  });
+}
+
+// The grid positions of one step that position_ok keeps, in grid order (tested on the executor).
+std::vector<Eigen::Vector2d> step_positions(const PlanContext& ctx, const Eigen::Vector2d& a,
+                                            double r, double half_extent, bool first) {
+  const auto grid = hex_positions(
+      a, r, half_extent, [](const Eigen::Vector2d&) { return true; }, ctx.request.stop);
+  std::vector<char> ok(grid.size(), 0);
+  for_slices(ctx, grid.size(), [&](std::size_t i) { ok[i] = position_ok(ctx, grid[i], first); });
+  std::vector<Eigen::Vector2d> kept;
+  for (std::size_t i = 0; i < grid.size(); ++i)
+    if (ok[i]) kept.push_back(grid[i]);
+  return kept;
+}
+
 // Pass 1 (§6.4): the candidates (orientations with a utility) of the positions `which` picks,
 // one list per pick. Positions are rated in chunks on the request's executor and kept in pick
 // order, so the result does not depend on the thread count. The chunks are small (two positions
@@ -451,10 +481,9 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
   rate_fixed_views(ctx, previous, again, out);
   auto cells = position_cells(positions, kCellHexRadii * hex_radius);
   std::vector<double> ub(cells.size());  // each cell's utility bound
-  for (std::size_t c = 0; c < cells.size(); ++c) {
-    if ((c & 15) == 0) stop_if_requested(ctx.request.stop);
+  for_slices(ctx, cells.size(), [&](std::size_t c) {
     ub[c] = ctx.rater.utility_bound(cells[c].centre, cells[c].radius);
-  }
+  });
   std::vector<std::vector<Candidate>> rated(positions.size());
   // Rates the positions of the cells together (on the executor).
   const auto rate_cells = [&](const std::vector<std::size_t>& which) {
@@ -534,9 +563,7 @@ std::optional<Rated> refine(const PlanContext& ctx, Eigen::Vector2d a, NbvResult
   int step = 0;
   for (; step < p.max_iterations; ++step) {
     const bool first = step == 0;
-    const auto positions = hex_positions(
-        a, r, half_extent, [&](const Eigen::Vector2d& xy) { return position_ok(ctx, xy, first); },
-        ctx.request.stop);
+    const auto positions = step_positions(ctx, a, r, half_extent, first);
     StepOutcome o =
         ctx.request.exhaustive
             ? rate_step_exhaustive(ctx, positions, previous, result.candidates_evaluated)

@@ -132,15 +132,17 @@ class ViewRater {
   // prediction's begin.
   std::vector<Eigen::Vector3d> reversed_lines_;
   std::vector<std::size_t> line_offsets_;
-  // Per prediction, a cone around its reversed active lines: a direction to the prediction whose
-  // cosine with the axis is at most cos_limit is beyond the normal angle of every line (u_n = 0).
-  // No active line: never within (2).
-  struct LineCone {
-    Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
-    double cos_limit = 2.0;
+  // What add_prediction tests first about each prediction: a cone around its reversed active
+  // lines (a direction to the prediction whose cosine with the axis is at most the limit is
+  // beyond the normal angle of every line: u_n = 0; no active line: never within, 2), and
+  // whether it has a box.
+  struct Prefilter {
+    Eigen::Vector3d line_axis = Eigen::Vector3d::UnitX();
+    double line_cos_limit = 2.0;
+    bool has_box = false;
   };
-  std::vector<LineCone> line_cones_;
-  void build_line_cones();
+  std::vector<Prefilter> prefilters_;
+  void build_prefilters();
   // Groups of predictions for utility_bound, and an index of their centres.
   struct BoundGroup {
     Eigen::Vector3d centre;
