@@ -285,15 +285,15 @@ std::vector<Eigen::Vector2d> step_positions(const PlanContext& ctx, const Eigen:
 // order, so the result does not depend on the thread count. The chunks are small (two positions
 // or more): a position near the predictions costs many times one at the edge of their reach,
 // and the threads take chunks as they finish.
-std::vector<std::vector<Candidate>> rate_positions(const PlanContext& ctx,
-                                                   const std::vector<Eigen::Vector2d>& positions,
-                                                   const std::vector<std::size_t>& which,
-                                                   std::size_t& evaluated) {
+std::vector<PositionRating> rate_positions(const PlanContext& ctx,
+                                           const std::vector<Eigen::Vector2d>& positions,
+                                           const std::vector<std::size_t>& which,
+                                           std::size_t& evaluated) {
   Executor& executor = ctx.request.executor ? *ctx.request.executor : inline_executor();
   const std::size_t parallel = executor.concurrency();
   const std::size_t chunks =
       parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(8 * parallel, which.size() / 2));
-  std::vector<std::vector<Candidate>> out(which.size());
+  std::vector<PositionRating> out(which.size());
   executor.run(chunks, [&](std::size_t t) {
     ViewRater::Scratch scratch;
     const std::size_t begin = which.size() * t / chunks, end = which.size() * (t + 1) / chunks;
@@ -376,33 +376,35 @@ struct StepOutcome {
     }
   }
   // Every candidate of grid position i.
-  void offer_position(const PlanContext& ctx, const std::vector<Candidate>& cands, std::size_t i) {
-    for (std::size_t k = 0; k < cands.size(); ++k) offer(ctx, cands[k], {i, k});
+  void offer_position(const PlanContext& ctx, const PositionRating& rated, std::size_t i) {
+    for (std::size_t k = 0; k < rated.size(); ++k)
+      offer(ctx, ctx.rater.candidate(rated, k), {i, k});
   }
   // The candidates of the grid positions `which` (into `rated`) that can still win, positions
   // by their best rating bound first: a candidate whose bound (its own utility, the best
   // movement terms its position allows) is below the best so far is not rated (no inverse
   // kinematics). The same outcome as offering every one: ties go by rank, not by the order of
   // offers, and a skipped candidate could not have reached the best.
-  void offer_bounded(const PlanContext& ctx, const std::vector<std::vector<Candidate>>& rated,
+  void offer_bounded(const PlanContext& ctx, const std::vector<PositionRating>& rated,
                      const std::vector<std::size_t>& which) {
-    const auto bound = [&](const Candidate& c) {
-      return rating_bound(ctx, c.xy, 0.0, c.total, u_max);
+    const auto bound = [&](const PositionRating& r, double total) {
+      return rating_bound(ctx, r.xy, 0.0, total, u_max);
     };
     std::vector<std::pair<double, std::size_t>> order;  // (the position's best bound, position)
     for (std::size_t i : which) {
-      double top = -std::numeric_limits<double>::infinity();
-      for (const auto& c : rated[i]) top = std::max(top, c.total);
-      if (!rated[i].empty())
-        order.emplace_back(rating_bound(ctx, rated[i].front().xy, 0.0, top, u_max), i);
+      if (rated[i].empty()) continue;
+      const double top = *std::max_element(rated[i].totals.begin(), rated[i].totals.end());
+      order.emplace_back(bound(rated[i], top), i);
     }
     std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
       return a.first != b.first ? a.first > b.first : a.second < b.second;
     });
     for (const auto& [top, i] : order) {
       if (best && top < best->choice.rating) break;
-      for (std::size_t k = 0; k < rated[i].size(); ++k)
-        if (!best || !(bound(rated[i][k]) < best->choice.rating)) offer(ctx, rated[i][k], {i, k});
+      const PositionRating& r = rated[i];
+      for (std::size_t k = 0; k < r.size(); ++k)
+        if (!best || !(bound(r, r.totals[k]) < best->choice.rating))
+          offer(ctx, ctx.rater.candidate(r, k), {i, k});
     }
   }
 };
@@ -432,9 +434,9 @@ StepOutcome rate_step_exhaustive(const PlanContext& ctx,
   std::vector<std::size_t> all(positions.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
   const auto rated = rate_positions(ctx, positions, all, evaluated);
-  for (const auto& cands : rated) {
-    out.any_candidate = out.any_candidate || !cands.empty();
-    for (const auto& c : cands) out.u_max = std::max(out.u_max, c.total);
+  for (const auto& r : rated) {
+    out.any_candidate = out.any_candidate || !r.empty();
+    for (double total : r.totals) out.u_max = std::max(out.u_max, total);
   }
   for (std::size_t i = 0; i < rated.size(); ++i) out.offer_position(ctx, rated[i], i);
   if (again) out.offer(ctx, *again, {positions.size(), 0});
@@ -484,7 +486,7 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
   for_slices(ctx, cells.size(), [&](std::size_t c) {
     ub[c] = ctx.rater.utility_bound(cells[c].centre, cells[c].radius);
   });
-  std::vector<std::vector<Candidate>> rated(positions.size());
+  std::vector<PositionRating> rated(positions.size());
   // Rates the positions of the cells together (on the executor).
   const auto rate_cells = [&](const std::vector<std::size_t>& which) {
     std::vector<std::size_t> batch;
@@ -494,7 +496,7 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
     }
     auto got = rate_positions(ctx, positions, batch, evaluated);
     for (std::size_t j = 0; j < batch.size(); ++j) {
-      for (const auto& c : got[j]) out.u_max = std::max(out.u_max, c.total);
+      for (double total : got[j].totals) out.u_max = std::max(out.u_max, total);
       out.any_candidate = out.any_candidate || !got[j].empty();
       rated[batch[j]] = std::move(got[j]);
     }

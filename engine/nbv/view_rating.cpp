@@ -294,7 +294,7 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
   }
 }
 
-void ViewRater::rate_position(const Eigen::Vector2d& xy, std::vector<Candidate>& out,
+void ViewRater::rate_position(const Eigen::Vector2d& xy, PositionRating& out,
                               Scratch& scratch) const {
   const std::size_t types = cloud_.types.size();
   const std::size_t orientations = table_->orientations().size();
@@ -303,19 +303,33 @@ void ViewRater::rate_position(const Eigen::Vector2d& xy, std::vector<Candidate>&
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
   index_.within(camera, reach_,
                 [&](int i) { add_prediction(camera, static_cast<std::size_t>(i), scratch); });
-  out.reserve(out.size() + static_cast<std::size_t>(std::count(scratch.touched.begin(),
-                                                               scratch.touched.end(), char{1})));
+  out.xy = xy;
+  out.types = types;
+  out.orientations.clear();
+  out.totals.clear();
+  out.utilities.clear();
   for (std::size_t k = 0; k < orientations; ++k) {
     if (!scratch.touched[k]) continue;
-    Candidate cand;
-    cand.xy = xy;
-    cand.orientation = static_cast<int>(k);
-    cand.q = table_->orientations()[k];
-    cand.utility.assign(scratch.acc.begin() + static_cast<long>(k * types),
-                        scratch.acc.begin() + static_cast<long>((k + 1) * types));
-    for (double u : cand.utility) cand.total += u;
-    if (cand.total > 0) out.push_back(std::move(cand));
+    const auto begin = scratch.acc.begin() + static_cast<long>(k * types);
+    const auto end = begin + static_cast<long>(types);
+    double total = 0.0;
+    for (auto u = begin; u != end; ++u) total += *u;
+    if (!(total > 0)) continue;
+    out.orientations.push_back(static_cast<int>(k));
+    out.totals.push_back(total);
+    out.utilities.insert(out.utilities.end(), begin, end);
   }
+}
+
+Candidate ViewRater::candidate(const PositionRating& rating, std::size_t k) const {
+  Candidate cand;
+  cand.xy = rating.xy;
+  cand.orientation = rating.orientations[k];
+  cand.q = table_->orientations()[static_cast<std::size_t>(cand.orientation)];
+  const auto begin = rating.utilities.begin() + static_cast<long>(k * rating.types);
+  cand.utility.assign(begin, begin + static_cast<long>(rating.types));
+  cand.total = rating.totals[k];
+  return cand;
 }
 
 Candidate ViewRater::rate_view(const Eigen::Vector2d& xy, const Eigen::Quaterniond& q) const {

@@ -53,6 +53,20 @@ struct Candidate {
   double total = 0.0;
 };
 
+// What rating one camera position gives (ViewRater::rate_position): each orientation with a
+// utility > 0, in orientation order, with its total; their per-type utilities side by side
+// (`types` each). A Candidate is made of one only when it is offered (ViewRater::candidate):
+// most never are, and a Candidate per rated view was an allocation each.
+struct PositionRating {
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  std::size_t types = 0;
+  std::vector<int> orientations;
+  std::vector<double> totals;
+  std::vector<double> utilities;
+  std::size_t size() const { return orientations.size(); }
+  bool empty() const { return orientations.empty(); }
+};
+
 // Points (the predictions' positions, the bound groups' centres) bucketed on xy cells of size
 // `cell` for range queries.
 class PointIndex {
@@ -95,9 +109,10 @@ class ViewRater {
     std::vector<double> acc;  // orientation × type
     std::vector<char> touched;
   };
-  // The candidates of every orientation at xy with a utility > 0, in orientation order.
-  void rate_position(const Eigen::Vector2d& xy, std::vector<Candidate>& out,
-                     Scratch& scratch) const;
+  // Every orientation at xy with a utility > 0, in orientation order (`out` is overwritten).
+  void rate_position(const Eigen::Vector2d& xy, PositionRating& out, Scratch& scratch) const;
+  // Candidate k of a position's rating.
+  Candidate candidate(const PositionRating& rating, std::size_t k) const;
   // An upper bound of the total utility any orientation at xy can reach (the bounded search,
   // ALGORITHMS.md as built), from groups of predictions (a voxel of side kBoundVoxelM, with the
   // directions of its active lines on a cube map): per group its count times a bound of u_n

@@ -547,9 +547,11 @@ TEST_CASE("the planner's fast rating of a position equals utility() of each of i
     const TypedPredictions cloud = with_types(random_cloud(rng, camera, 60));
     p.orientation_samples = 384;
     const ViewRater rater(cloud, OrientationTable::shared(p), p);
-    std::vector<Candidate> fast;
+    PositionRating rating;
     ViewRater::Scratch scratch;
-    rater.rate_position(xy, fast, scratch);
+    rater.rate_position(xy, rating, scratch);
+    std::vector<Candidate> fast;
+    for (std::size_t k = 0; k < rating.size(); ++k) fast.push_back(rater.candidate(rating, k));
     std::map<int, const Candidate*> by_orientation;
     for (const auto& c : fast) by_orientation[c.orientation] = &c;
     int rated = 0;
