@@ -449,7 +449,12 @@ StepOutcome rate_step_exhaustive(const PlanContext& ctx,
 // together (so the work done does not depend on the thread count): first by the cells' utility
 // bounds until none can raise U_max, then by their rating bounds until none can beat the best.
 constexpr double kCellHexRadii = 3.0;
+// Cells rated together: 8, and in the search for U_max twice as many in each next batch up to
+// 64. U_max is mostly found in the first batches, so larger ones later rate few cells more (on
+// every bench_nbv row the same cells) in fewer hand-offs to the executor: 15 x 400 188 -> 179
+// ms, the lab's 52 -> 51 ms. The batches do not depend on the thread count.
 constexpr std::size_t kCellsPerBatch = 8;
+constexpr std::size_t kMaxCellsPerBatch = 64;
 
 struct PositionCell {
   Eigen::Vector2d centre;
@@ -515,12 +520,13 @@ StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::V
   const auto can_raise = [&](std::size_t c) {
     return ub[c] > 1e-12 && (ub[c] > out.u_max || !out.any_candidate);
   };
+  std::size_t batch_cells = kCellsPerBatch;
   for (std::size_t next = 0; next < cells.size() && can_raise(by_utility[next]);) {
     std::vector<std::size_t> group;
-    for (; next < cells.size() && group.size() < kCellsPerBatch && can_raise(by_utility[next]);
-         ++next)
+    for (; next < cells.size() && group.size() < batch_cells && can_raise(by_utility[next]); ++next)
       group.push_back(by_utility[next]);
     rate_cells(group);
+    batch_cells = std::min(2 * batch_cells, kMaxCellsPerBatch);
   }
   if (!out.any_candidate) return out;
   // 2. The best view: what is rated competes; then cells by their rating bound.
