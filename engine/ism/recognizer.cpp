@@ -367,6 +367,21 @@ enum class Excess { Votes, Bins, Results };
           (small_bins ? "use a larger bin_size (the default is 0.1 m)" : "send fewer objects"));
 }
 
+// At most the votes an ISM's evaluation casts over `inputs` (every member key of each input's
+// type, ids aside): a level of ISMs casting fewer in all is evaluated on the calling thread.
+std::size_t votes_to_cast(const CompiledIsm& m, const std::vector<Input>& inputs) {
+  std::size_t votes = 0;
+  for (const Input& in : inputs) {
+    auto it = m.members_by_type.find(in.type);
+    if (it == m.members_by_type.end()) continue;
+    for (int k : it->second) votes += m.members[static_cast<std::size_t>(k)].votes.size();
+  }
+  return votes;
+}
+// Handing the ISMs of one height to a pool costs more than it saves below this many votes
+// (bench_recognition, "on a pool of 2").
+constexpr std::size_t kMinPooledVotes = 4096;
+
 // One evaluation of one ISM over the current inputs (§3), in stages: the votes (§3.1), the
 // accumulator of bins (§3.2), the best origin of each bin with its supports (§3.3–3.4) and the
 // merge of equal results (§3.5).
@@ -1138,10 +1153,17 @@ std::vector<SceneInstance> Recognizer::recognize(
     std::size_t end = begin + 1;
     while (end < isms.size() && isms[end].height == isms[begin].height) ++end;
     std::vector<RecognitionStats> level_stats(end - begin);
-    executor.run(end - begin, [&](std::size_t j) {
+    const auto evaluate = [&](std::size_t j) {
       stop_if_requested(params.stop);
       results[begin + j] = impl_->evaluate_voters(begin + j, inputs, params, level_stats[j], memo);
-    });
+    };
+    std::size_t level_votes = 0;
+    for (std::size_t i = begin; i < end; ++i) level_votes += votes_to_cast(isms[i], inputs);
+    if (end - begin > 1 && level_votes >= kMinPooledVotes) {
+      executor.run(end - begin, evaluate);
+    } else {
+      for (std::size_t j = 0; j < end - begin; ++j) evaluate(j);
+    }
     for (std::size_t j = 0; j < level_stats.size(); ++j) {
       const auto& st = level_stats[j];
       local.votes_cast += st.votes_cast;
