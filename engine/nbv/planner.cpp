@@ -267,16 +267,31 @@ void for_slices(const PlanContext& ctx, std::size_t n, F&& f) {
   });
 }
 
-// The grid positions of one step that position_ok keeps, in grid order (tested on the executor).
+// The grid positions of one step that position_ok keeps, in grid order. They are tested in
+// blocks on the executor while the grid is laid out, so that only a block and the kept
+// positions are ever stored (a fine grid over a large map holds millions that see nothing).
+constexpr std::size_t kPositionBlock = 4096;
 std::vector<Eigen::Vector2d> step_positions(const PlanContext& ctx, const Eigen::Vector2d& a,
                                             double r, double half_extent, bool first) {
-  const auto grid = hex_positions(
-      a, r, half_extent, [](const Eigen::Vector2d&) { return true; }, ctx.request.stop);
-  std::vector<char> ok(grid.size(), 0);
-  for_slices(ctx, grid.size(), [&](std::size_t i) { ok[i] = position_ok(ctx, grid[i], first); });
-  std::vector<Eigen::Vector2d> kept;
-  for (std::size_t i = 0; i < grid.size(); ++i)
-    if (ok[i]) kept.push_back(grid[i]);
+  std::vector<Eigen::Vector2d> kept, block;
+  std::vector<char> ok;
+  const auto test_block = [&] {
+    ok.assign(block.size(), 0);
+    for_slices(ctx, block.size(),
+               [&](std::size_t i) { ok[i] = position_ok(ctx, block[i], first); });
+    for (std::size_t i = 0; i < block.size(); ++i)
+      if (ok[i]) kept.push_back(block[i]);
+    block.clear();
+  };
+  hex_positions(
+      a, r, half_extent,
+      [&](const Eigen::Vector2d& xy) {
+        block.push_back(xy);
+        if (block.size() == kPositionBlock) test_block();
+        return false;  // kept by test_block
+      },
+      ctx.request.stop);
+  test_block();
   return kept;
 }
 
