@@ -250,17 +250,28 @@ bool position_ok(const PlanContext& ctx, const Eigen::Vector2d& xy, bool first_s
   return free_to_stand(ctx, xy.x(), xy.y()) && ctx.rater.near_predictions(xy);
 }
 
+Executor& executor_of(const PlanContext& ctx) {
+  return ctx.request.executor ? *ctx.request.executor : inline_executor();
+}
+
+// slice(begin, end) for `slices` contiguous slices of [0, n), side by side on `executor`. Which
+// item lands in which slice changes nothing that is computed.
+template <class Slice>
+void run_slices(Executor& executor, std::size_t n, std::size_t slices, Slice&& slice) {
+  if (slices == 0) return;
+  executor.run(slices, [&](std::size_t t) { slice(n * t / slices, n * (t + 1) / slices); });
+}
+
 // f(i) for i in [0, n), in slices on the request's executor (each i written by one task); on
 // this thread below kMinSliced items, where handing them out costs more than they take.
 constexpr std::size_t kMinSliced = 256;
 template <class F>
 void for_slices(const PlanContext& ctx, std::size_t n, F&& f) {
-  Executor& executor = ctx.request.executor ? *ctx.request.executor : inline_executor();
+  Executor& executor = executor_of(ctx);
   const std::size_t slices =
       executor.concurrency() <= 1 || n < kMinSliced ? 1 : 4 * executor.concurrency();
-  if (slices == 0) return;
-  executor.run(slices, [&](std::size_t t) {
-    for (std::size_t i = n * t / slices; i < n * (t + 1) / slices; ++i) {
+  run_slices(executor, n, slices, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
       if ((i & 15) == 0) stop_if_requested(ctx.request.stop);
       f(i);
     }
@@ -304,14 +315,13 @@ std::vector<PositionRating> rate_positions(const PlanContext& ctx,
                                            const std::vector<Eigen::Vector2d>& positions,
                                            const std::vector<std::size_t>& which,
                                            std::size_t& evaluated) {
-  Executor& executor = ctx.request.executor ? *ctx.request.executor : inline_executor();
+  Executor& executor = executor_of(ctx);
   const std::size_t parallel = executor.concurrency();
   const std::size_t chunks =
       parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(8 * parallel, which.size() / 2));
   std::vector<PositionRating> out(which.size());
-  executor.run(chunks, [&](std::size_t t) {
+  run_slices(executor, which.size(), chunks, [&](std::size_t begin, std::size_t end) {
     ViewRater::Scratch scratch;
-    const std::size_t begin = which.size() * t / chunks, end = which.size() * (t + 1) / chunks;
     for (std::size_t i = begin; i < end; ++i) {
       if ((i & 63) == 0) stop_if_requested(ctx.request.stop);
       ctx.rater.rate_position(positions[which[i]], out[i], scratch);

@@ -252,11 +252,9 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
   const Eigen::Vector3d d = pr.position - camera;
   const double dist = d.norm();
   // Every orientation visited has its axis within the cone, so the depth along it lies in
-  // [dist·cos(cone), dist]: outside (ncp, fcp) for all of them, u_d = 0 (1e-9 m far above
-  // rounding).
-  if (dist * cos_cone_ > best_depth_ + depth_range_ + 1e-9 ||
-      dist < best_depth_ - depth_range_ - 1e-9)
-    return;
+  // [dist·cos(cone), dist]: nearer than ncp for all of them, u_d = 0 (1e-9 m far above
+  // rounding). Beyond fcp for all of them is beyond reach_, which the index does not return.
+  if (dist < best_depth_ - depth_range_ - 1e-9) return;
   const Eigen::Vector3d dn = d / dist;
   const Prefilter& pf = prefilters_[i];
   if (!(dn.dot(pf.line_axis) > pf.line_cos_limit)) return;  // u_n = 0 from this camera
