@@ -231,9 +231,7 @@ std::vector<NbvPrediction> active_predictions(const NbvRequest& request) {
 
 bool free_to_stand(const PlanContext& ctx, double x, double y) {
   const scene::CostGrid* grid = ctx.request.cost_grid;
-  if (!grid) return true;
-  const int v = grid->value_at(x, y);
-  return v >= 0 && v <= ctx.p.occupancy_threshold;
+  return !grid || grid->standable(x, y, ctx.p.occupancy_threshold);
 }
 
 // A camera position worth rating: in the first step within R0, always within the map, where the

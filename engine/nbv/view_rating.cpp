@@ -24,11 +24,12 @@ ViewGeometry view_geometry(const geometry::Pose& view, const NbvParameters& p) {
                       geometry::FrustumPlanes(p.frustum)};
 }
 
-bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p) {
+bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p,
+             double margin_m) {
   const Eigen::Vector3d centre = pr.position + pr.box_offset;
   const Eigen::Matrix3d box = g.R.transpose() * pr.box_half_axes;
   auto inside = [&](const Eigen::Vector3d& camera) {
-    return g.planes.room(g.R.transpose() * (centre - camera), box) >= 0;
+    return g.planes.room(g.R.transpose() * (centre - camera), box) >= margin_m;
   };
   return seen_by(p.frustum_mode, inside(g.left), inside(g.right));
 }

@@ -30,8 +30,10 @@ struct ViewGeometry {
 };
 ViewGeometry view_geometry(const geometry::Pose& view, const NbvParameters& p);
 
-// The prediction (its whole box) inside the frusta the mode asks for.
-bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p);
+// The prediction (its whole box) inside the frusta the mode asks for, at least `margin_m` from
+// every border.
+bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p,
+             double margin_m = 0.0);
 
 // u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
 double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p);

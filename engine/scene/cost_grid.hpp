@@ -13,6 +13,11 @@ class CostGrid {
            double inflation_m);
   // −1 outside the map or unknown.
   int value_at(double x, double y) const;
+  // Whether the robot may stand at (x, y): a known cell of cost at most `occupancy_threshold`.
+  bool standable(double x, double y, int occupancy_threshold) const {
+    const int v = value_at(x, y);
+    return v >= 0 && v <= occupancy_threshold;
+  }
   // The occupancy value the grid was built from (0…100, −1 unknown or outside the map).
   int occupancy_at(double x, double y) const;
   const OccupancyGrid& occupancy() const { return occupancy_; }

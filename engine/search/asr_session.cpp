@@ -279,6 +279,19 @@ int AsrSession::unconfirmed_seen(const Pose& view, const std::vector<Unconfirmed
   }));
 }
 
+int AsrSession::unconfirmed_surely_seen(const Pose& view,
+                                        const std::vector<Unconfirmed>& open) const {
+  const auto g = nbv::view_geometry(view, config_.nbv);
+  return static_cast<int>(std::count_if(open.begin(), open.end(), [&](const Unconfirmed& u) {
+    const auto p = to_nbv(u.key.type, u.key.instance_id, u.pose, true);
+    const Eigen::Vector3d to_camera = view.position - p.position;
+    const bool facing = std::any_of(p.lines.begin(), p.lines.end(), [&](const auto& line) {
+      return geometry::angle_between(to_camera, line) < config_.nbv.normal_angle_rad;
+    });
+    return facing && nbv::in_view(g, p, config_.nbv, kGroupViewMarginM);
+  }));
+}
+
 bool AsrSession::looks_back_at(const robot::RobotConfiguration& from, const Pose& view,
                                const Unconfirmed& u) const {
   const auto& s = u.seen_from;
@@ -307,7 +320,68 @@ std::optional<AsrSession::LookBack> AsrSession::best_look_back(
   return best;
 }
 
+std::optional<AsrSession::LookBack> AsrSession::best_group_view(
+    const std::vector<Unconfirmed>& open) const {
+  if (!config_.confirm_groups) return std::nullopt;
+  // Bounded work: the groups come from the kMaxGroupObjects unconfirmed objects nearest the robot.
+  const auto here = robot_.state().configuration;
+  std::vector<Eigen::Vector3d> centres;
+  for (const auto& u : open) {
+    const auto p = to_nbv(u.key.type, u.key.instance_id, u.pose, true);
+    centres.push_back(p.position + p.box_offset);
+  }
+  std::vector<std::size_t> order(open.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const auto distance = [&](std::size_t i) {
+    return std::hypot(centres[i].x() - here.x, centres[i].y() - here.y);
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return distance(a) < distance(b); });
+  if (order.size() > kMaxGroupObjects) order.resize(kMaxGroupObjects);
+  std::vector<Eigen::Vector3d> targets;
+  Eigen::Vector3d all = Eigen::Vector3d::Zero();
+  for (std::size_t i : order) all += centres[i] / static_cast<double>(order.size());
+  if (!order.empty()) targets.push_back(all);
+  for (std::size_t a = 0; a < order.size(); ++a) {
+    for (std::size_t b = a + 1; b < order.size(); ++b)
+      targets.push_back((centres[order[a]] + centres[order[b]]) / 2);
+    targets.push_back(centres[order[a]]);
+  }
+  std::vector<robot::RobotConfiguration> bases{here};
+  for (std::size_t i : order) bases.push_back(open[i].seen_from);
+  std::optional<LookBack> best;
+  double best_travel = 0.0;
+  for (const auto& base : bases) {
+    if (config_.cost_grid &&
+        !config_.cost_grid->standable(base.x, base.y, config_.nbv.occupancy_threshold))
+      continue;  // the base would be sent where it may not stand
+    const double travel = std::hypot(base.x - here.x, base.y - here.y);
+    for (const auto& target : targets) {
+      const auto aimed = robot::aim_head(config_.nbv.robot, base, target);
+      if (!aimed) continue;
+      const Pose view = robot::view_pose(config_.nbv.robot, *aimed);
+      const int sees = unconfirmed_surely_seen(view, open);
+      if (sees > 0 &&
+          (!best || sees > best->sees || (sees == best->sees && travel < best_travel))) {
+        best = LookBack{*aimed, view, sees};
+        best_travel = travel;
+      }
+    }
+  }
+  return best;
+}
+
 State AsrSession::look_back(const LookBack& back, const std::string& why) {
+  return confirm_from(back, why + ": back to where " + std::to_string(back.sees) +
+                                " unconfirmed objects were seen");
+}
+
+State AsrSession::aim_at_group(const LookBack& group, const std::string& why) {
+  return confirm_from(group, why + ": the head aimed at a group, " + std::to_string(group.sees) +
+                                 " unconfirmed objects in view");
+}
+
+State AsrSession::confirm_from(const LookBack& back, const std::string& message) {
   nbv::NbvResult res;
   for (const auto& u : world_.unconfirmed()) {
     if (!looks_back_at(back.from, back.view, u)) continue;
@@ -320,17 +394,18 @@ State AsrSession::look_back(const LookBack& back, const std::string& why) {
   res.configuration = back.from;
   res.view = back.view;
   EventDetails d = view_details(res);
-  emit(EventKind::View,
-       why + ": back to where " + std::to_string(back.sees) + " unconfirmed objects were seen",
-       std::move(d));
+  emit(EventKind::View, message, std::move(d));
   planned_ = res;
   visiting_for_direct_ = false;
   return State::MoveRobotToView;
 }
 
 State AsrSession::look_again() {
-  if (const auto back = best_look_back(world_.unconfirmed()))
-    return look_back(*back, "no view planned");
+  const auto open = world_.unconfirmed();
+  const auto group = best_group_view(open);
+  const auto back = best_look_back(open);
+  if (group && (!back || group->sees >= back->sees)) return aim_at_group(*group, "no view planned");
+  if (back) return look_back(*back, "no view planned");
   set_aside_unconfirmed("not seen again");
   return State::SceneRecognition;
 }
@@ -602,12 +677,15 @@ State AsrSession::next_best_view_calc() {
     return State::ObjectPosePrediction;
   }
   if (confirming_) {
-    // A confirmation goes where it sees the most unconfirmed objects: the planned view, or a
-    // place one of them was found from when that sees more.
+    // A confirmation goes where it sees the most unconfirmed objects: the planned view, the
+    // head aimed at a group of them, or a place one of them was found from when that sees more.
     const auto open = world_.unconfirmed();
+    const int planned = unconfirmed_seen(res.view, open);
+    const auto group = best_group_view(open);
     const auto back = best_look_back(open);
-    if (back && back->sees > unconfirmed_seen(res.view, open))
-      return look_back(*back, "the planned view sees fewer");
+    if (group && group->sees > planned && (!back || group->sees >= back->sees))
+      return aim_at_group(*group, "the planned view sees fewer");
+    if (back && back->sees > planned) return look_back(*back, "the planned view sees fewer");
   }
   // A confirmation searches the objects again where they were found.
   const auto remaining =

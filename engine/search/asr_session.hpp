@@ -126,6 +126,10 @@ struct SessionConfig {
   // (robot::aim_head; a head-only move) if the view axis is off by aim_head_tolerance_rad or more.
   bool aim_head_after_move = true;
   double aim_head_tolerance_rad = 0.5 * geometry::kPi / 180;
+  // Ours: a confirmation may aim the head at a group of unconfirmed objects (all, a pair, one)
+  // from where the base stands or stood when one of them was found, when that view sees more of
+  // them than the planned view (AsrSession::best_group_view; docs/ALGORITHMS.md).
+  bool confirm_groups = true;
   const scene::CostGrid* cost_grid = nullptr;
   CoverageParameters direct;  // uninformed search (§9.2)
   // Ours: partial instances contradicted by the found objects do not enter the buffer (see
@@ -299,13 +303,25 @@ class AsrSession {
   // Of the places the unconfirmed objects not yet looked back at were first seen from, the one
   // whose view sees the most of them (the nearest of those); none when each was looked back at.
   std::optional<LookBack> best_look_back(const std::vector<Unconfirmed>& open) const;
+  // The view that should see the most unconfirmed objects with the head aimed at a group of
+  // them (all, each pair, each one) from where the base stands or stood when one was found (the
+  // base that moves least among those that see as many); none when no such view sees any.
+  std::optional<LookBack> best_group_view(const std::vector<Unconfirmed>& open) const;
   // Moves there to detect again; the objects its view should see count as looked back at.
   State look_back(const LookBack& back, const std::string& why);
+  State aim_at_group(const LookBack& group, const std::string& why);
+  State confirm_from(const LookBack& view, const std::string& message);  // both of them
+  static constexpr std::size_t kMaxGroupObjects = 12;
   // Whether looking back from `from` (whose view is `view`) looks at `u`: it was first seen
   // there, or the view should see it.
   bool looks_back_at(const robot::RobotConfiguration& from, const geometry::Pose& view,
                      const Unconfirmed& u) const;
   int unconfirmed_seen(const geometry::Pose& view, const std::vector<Unconfirmed>& open) const;
+  // Those the view sees with kGroupViewMarginM to the frustum's borders and a line of sight
+  // within the normal angle: what a view aimed at a group counts, robust to pose noise.
+  int unconfirmed_surely_seen(const geometry::Pose& view,
+                              const std::vector<Unconfirmed>& open) const;
+  static constexpr double kGroupViewMarginM = 0.03;
   // Sets the unconfirmed found objects aside (WorldModel::suspend_unconfirmed: their keys are
   // missing again, one more detection confirms them); whether there were any.
   bool set_aside_unconfirmed(const std::string& why);

@@ -157,10 +157,8 @@ void CoverageSearch::prepare_heights(double z_min, double z_max) {
 // on a fine lattice, each kept unless a kept position lies within the spacing: every standable
 // region gets positions, narrow corridors included.
 void CoverageSearch::place_positions_on_map(const scene::CostGrid& grid) {
-  const int thr = nbv_.occupancy_threshold;
   auto standable = [&](double x, double y) {
-    const int v = grid.value_at(x, y);
-    return v >= 0 && v <= thr;
+    return grid.standable(x, y, nbv_.occupancy_threshold);
   };
   if (!params_.positions.empty()) {
     for (const auto& p : params_.positions) {

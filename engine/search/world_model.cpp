@@ -20,11 +20,14 @@ bool WorldModel::add_detection(const scene::ObjectObservation& d) {
   Hypothesis* nearest = nullptr;
   double best = params_.instance_separation_m;
   const Eigen::Vector3d z = d.pose.orientation * Eigen::Vector3d::UnitZ();
+  std::vector<Hypothesis*> contradicted;  // where the detection is, with another orientation
   for (auto& h : hyps) {
     const double dist = (h.pose.position - d.pose.position).norm();
     if (geometry::angle_between(h.pose.orientation * Eigen::Vector3d::UnitZ(), z) >
-        params_.orientation_gate_rad)
+        params_.orientation_gate_rad) {
+      if (dist <= params_.instance_separation_m) contradicted.push_back(&h);
       continue;
+    }
     if (dist <= best) {
       best = dist;
       nearest = &h;
@@ -44,6 +47,17 @@ bool WorldModel::add_detection(const scene::ObjectObservation& d) {
     nearest->suspended = false;
     if (nearest->count == params_.confirmations) confirmed_in_view_ = true;
   } else {
+    // A detection that agrees with none of the key's hypotheses contradicts them without
+    // outweighing them: no miss of theirs in this view. Of an object expected once, all of them
+    // (the detector saw it, elsewhere); of one expected more often, those where it lies with
+    // another orientation (another instance may stand farther off). All stay until detections
+    // that agree with one confirm it.
+    const auto e = expected_.find(key);
+    if (e == expected_.end() || e->second <= 1) {
+      for (auto& h : hyps) h.touched = true;
+    } else {
+      for (Hypothesis* h : contradicted) h->touched = true;
+    }
     hyps.push_back(Hypothesis{d.pose, 1, 0, true, view_from_, false, false});
   }
   return found_count(key) > before;

@@ -8,6 +8,23 @@
 
 using namespace asr;
 
+namespace {
+// The default rater's cells of the worlds `keep` accepts, under the original's detector noise.
+std::vector<test::MatrixCell> original_noise_cells(const test::BundledWorlds& bundled,
+                                                   bool (*keep)(const std::string& world)) {
+  test::Sensing original;
+  original.name = "original";
+  original.detector = robot_adapters::detector_preset(robot_adapters::DetectorPreset::Original);
+  std::vector<test::MatrixCell> cells;
+  for (auto c : test::full_matrix(bundled)) {
+    if (c.rater != search::SessionConfig{}.recognition.rater || !keep(c.world)) continue;
+    c.sensing = original;
+    cells.push_back(c);
+  }
+  return cells;
+}
+}  // namespace
+
 TEST_CASE("session matrix, default rater: every run succeeds", "[real][session][matrix]") {
   const test::BundledWorlds bundled(ASR_DATA_DIR);
   std::vector<test::MatrixCell> cells;
@@ -29,15 +46,7 @@ TEST_CASE(
     "confirmed): every run succeeds, truly, with found objects within 3 cm",
     "[real][session][matrix][sensing]") {
   const test::BundledWorlds bundled(ASR_DATA_DIR);
-  std::vector<test::MatrixCell> cells;
-  test::Sensing original;
-  original.name = "original";
-  original.detector = robot_adapters::detector_preset(robot_adapters::DetectorPreset::Original);
-  for (auto c : test::full_matrix(bundled)) {
-    if (c.rater != search::SessionConfig{}.recognition.rater) continue;
-    c.sensing = original;
-    cells.push_back(c);
-  }
+  const auto cells = original_noise_cells(bundled, [](const std::string&) { return true; });
   REQUIRE(cells.size() == 40);
   double worst = 0;
   for (const auto& r : test::run_cells(bundled, cells)) {
@@ -105,4 +114,25 @@ TEST_CASE(
     CHECK(r.success());
     CHECK_FALSE(r.false_success());
   }
+}
+
+TEST_CASE(
+    "session matrix under the original's noise, the breakfast worlds: confirmations that aim the "
+    "head at groups of unconfirmed objects take fewer views in all than those without",
+    "[real][session][matrix][sensing]") {
+  const test::BundledWorlds bundled(ASR_DATA_DIR);
+  const auto cells = original_noise_cells(
+      bundled, [](const std::string& w) { return w == "scene_a" || w == "scene_b"; });
+  REQUIRE(cells.size() == 20);
+  const auto without = [](search::SessionConfig& c) { c.confirm_groups = false; };
+  int views = 0, views_without = 0;
+  for (const auto& r : test::run_cells(bundled, cells)) {
+    INFO(r.describe());
+    CHECK(r.success());
+    CHECK_FALSE(r.false_success());
+    views += r.views;
+  }
+  for (const auto& r : test::run_cells(bundled, cells, without)) views_without += r.views;
+  INFO(views << " views with groups, " << views_without << " without");
+  CHECK(views < views_without);
 }

@@ -71,6 +71,7 @@ struct RunOptions {
   robot_adapters::DetectorModel detector;     // perfect unless set
   std::optional<double> demonstrated_weight;  // the uninformed search's; unset: the default
   bool demonstrated_missing_objects = true;   // the uninformed search's places (its default)
+  bool confirm_groups = true;                 // SessionConfig::confirm_groups
 };
 
 Run run_session(const std::string& recordings, const World& w,
@@ -104,6 +105,7 @@ Run run_session(const std::string& recordings, const World& w,
   cfg.incremental_recognition = opt.incremental_recognition;
   if (opt.demonstrated_weight) cfg.direct.demonstrated_weight = *opt.demonstrated_weight;
   cfg.direct.demonstrated_missing_objects = opt.demonstrated_missing_objects;
+  cfg.confirm_groups = opt.confirm_groups;
   search::apply_object_types(cfg, w.types);
   std::optional<scene::CostGrid> grid;
   if (w.map) {
@@ -402,8 +404,8 @@ TEST_CASE("breakfast worlds: every placed object is found", "[real][session]") {
 }
 
 TEST_CASE(
-    "breakfast worlds under the original's noise: looking back at a place searches every "
-    "unconfirmed object first seen there",
+    "breakfast worlds under the original's noise: a confirmation that looks back at a place or "
+    "aims the head at a group searches every unconfirmed object it counts",
     "[real][session][sensing]") {
   const Eigen::Vector3d lift(0, 0, robot::RobotDescription::mild().head_height_m);
   const robot::RobotConfiguration start{0, 0, 0, 0, geometry::deg_to_rad(-30)};
@@ -413,34 +415,41 @@ TEST_CASE(
     World w = load_world(world, false);
     for (auto& o : w.objects) o.pose.position += lift;
     for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-      RunOptions opt;
-      opt.demo_offset = lift;
-      opt.rater = ism::Rater::Apo;
-      opt.required = {{{category}, 0.85}};
-      opt.seed = seed;
-      opt.detector = robot_adapters::detector_preset(robot_adapters::DetectorPreset::Original);
-      const auto r = run_session("recordings/breakfast_merge.sqlite", w, start,
-                                 search::SearchMode::Combined, opt);
-      INFO(world << " seed " << seed << ": " << describe(r));
-      CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
-      check_found_where_placed(r, w);
-      // Each look back announces how many unconfirmed objects its view looks at; the detection
-      // there searches at least as many types (each type stands once in these worlds).
-      for (std::size_t i = 0; i < r.events.size(); ++i) {
-        int announced = 0, searched = 0;
-        if (std::sscanf(r.events[i].c_str(), "view %*[^:]: back to where %d", &announced) != 1)
-          continue;
-        several += announced >= 2;
-        std::size_t j = i + 1;
-        while (j < r.events.size() && r.events[j].rfind("detection ", 0) != 0) ++j;
-        REQUIRE(j < r.events.size());
-        REQUIRE(std::sscanf(r.events[j].c_str(), "detection searched %d", &searched) == 1);
-        INFO(r.events[i] << " / " << r.events[j]);
-        CHECK(searched >= announced);
+      for (const bool groups : {true, false}) {  // each kind of confirmation view
+        RunOptions opt;
+        opt.demo_offset = lift;
+        opt.rater = ism::Rater::Apo;
+        opt.required = {{{category}, 0.85}};
+        opt.seed = seed;
+        opt.detector = robot_adapters::detector_preset(robot_adapters::DetectorPreset::Original);
+        opt.confirm_groups = groups;
+        const auto r = run_session("recordings/breakfast_merge.sqlite", w, start,
+                                   search::SearchMode::Combined, opt);
+        INFO(world << " seed " << seed << (groups ? "" : " without groups") << ": " << describe(r));
+        CHECK(r.outcome == search::Outcome::FoundAllRequiredScenes);
+        check_found_where_placed(r, w);
+        // Each confirmation view announces how many unconfirmed objects it looks at; the
+        // detection there searches at least as many types (each type stands once here).
+        for (std::size_t i = 0; i < r.events.size(); ++i) {
+          int announced = 0, searched = 0;
+          const char* text = r.events[i].c_str();
+          const bool back = std::sscanf(text, "view %*[^:]: back to where %d", &announced) == 1;
+          const bool group =
+              std::sscanf(text, "view %*[^:]: the head aimed at a group, %d", &announced) == 1;
+          if (!back && !group) continue;
+          CHECK((groups || !group));
+          several += announced >= 2;
+          std::size_t j = i + 1;
+          while (j < r.events.size() && r.events[j].rfind("detection ", 0) != 0) ++j;
+          REQUIRE(j < r.events.size());
+          REQUIRE(std::sscanf(r.events[j].c_str(), "detection searched %d", &searched) == 1);
+          INFO(r.events[i] << " / " << r.events[j]);
+          CHECK(searched >= announced);
+        }
       }
     }
   }
-  // Objects found together are confirmed together: some look back covers several.
+  // Objects found together are confirmed together: some confirmation view covers several.
   CHECK(several > 0);
 }
 

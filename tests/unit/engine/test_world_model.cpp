@@ -20,15 +20,26 @@ Pose view_at(double x, double yaw_deg) {
               Eigen::Quaterniond(
                   Eigen::AngleAxisd(geometry::deg_to_rad(yaw_deg), Eigen::Vector3d::UnitZ())));
 }
-// Two confirmations; a demonstration of a cup at x = 0 and a plate at x = 1.
-WorldModel confirming_cup_and_plate() {
+// Two confirmations; a demonstration of one snapshot.
+WorldModel confirming(std::vector<scene::ObjectObservation> snapshot) {
   WorldModelParameters p;
   p.confirmations = 2;
   WorldModel wm(p);
   scene::Demonstration demo;
-  demo.snapshots.push_back({at("Cup", 0.0), at("Plate", 1.0)});
+  demo.snapshots.push_back(std::move(snapshot));
   wm.expect_from(demo);
   return wm;
+}
+// Two confirmations; a demonstration of a cup at x = 0 and a plate at x = 1.
+WorldModel confirming_cup_and_plate() {
+  return confirming({at("Cup", 0.0), at("Plate", 1.0)});
+}
+// One view that searches `types`, should see every place, and detects `found`.
+void view_detecting(WorldModel& wm, const std::vector<scene::ObjectObservation>& found,
+                    const std::vector<std::string>& types = {"Cup"}) {
+  wm.begin_view();
+  for (const auto& o : found) wm.add_detection(o);
+  wm.end_view(types, [](const std::string&, const Pose&) { return true; });
 }
 }  // namespace
 
@@ -164,6 +175,51 @@ TEST_CASE(
   seed.end_view({"Cup"}, everywhere);
   CHECK(seed.found_count({"Cup", "1"}) == 1);
   CHECK(seed.unconfirmed().empty());
+}
+
+TEST_CASE(
+    "with two confirmations, a detection where an unconfirmed object is but tilted beyond the "
+    "gate is no miss of it: both stay until a detection that agrees with one confirms it",
+    "[world_model]") {
+  WorldModel wm = confirming_cup_and_plate();
+  view_detecting(wm, {at("Cup", 0.0)});
+  // A wrong pose of the cup where it stands: its own hypothesis, the first one seen, not missed.
+  auto tilted = at("Cup", 0.01);
+  tilted.pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(1.2, Eigen::Vector3d::UnitY()));
+  view_detecting(wm, {tilted});
+  CHECK(wm.found_count({"Cup", "1"}) == 2);
+  CHECK(wm.unconfirmed().size() == 2);
+  // The next view agrees with the first: it is confirmed, and the tilted one is missed there and
+  // dropped (the confirmed one fills the need).
+  view_detecting(wm, {at("Cup", 0.003)});
+  REQUIRE(wm.found_count({"Cup", "1"}) == 1);
+  CHECK(wm.unconfirmed().empty());
+  const auto found = wm.found_objects();
+  REQUIRE(found.size() == 1);
+  CHECK(found[0].pose.position.x() == Approx(0.0015));
+  CHECK(geometry::angle_between(found[0].pose.orientation * Eigen::Vector3d::UnitZ(),
+                                Eigen::Vector3d::UnitZ()) < 1e-9);
+}
+
+TEST_CASE(
+    "with two confirmations, a detection of an object expected once 0.2 m from where it was "
+    "found is no miss of it; of one expected twice it is another instance, and the first one is "
+    "missed",
+    "[world_model]") {
+  WorldModel once = confirming_cup_and_plate();
+  view_detecting(once, {at("Cup", 0.0)});
+  view_detecting(once, {at("Cup", 0.2)});  // a wrong pose, or the first one was
+  CHECK(once.found_count({"Cup", "1"}) == 2);
+  view_detecting(once, {at("Cup", 0.201)});  // agrees with the second: the first is missed
+  REQUIRE(once.found_count({"Cup", "1"}) == 1);
+  CHECK(once.found_objects().front().pose.position.x() == Approx(0.2005));
+  CHECK(once.unconfirmed().empty());
+
+  WorldModel twice = confirming({at("Cup", 0.0), at("Cup", 0.5)});
+  view_detecting(twice, {at("Cup", 0.0)});
+  view_detecting(twice, {at("Cup", 0.2)});
+  REQUIRE(twice.found_count({"Cup", "1"}) == 1);
+  CHECK(twice.found_objects().front().pose.position.x() == Approx(0.2));
 }
 
 TEST_CASE(
