@@ -258,6 +258,16 @@ bool AsrSession::should_see(const Pose& view, const std::string& type, const Pos
                       config_.nbv);
 }
 
+bool AsrSession::surely_sees(const Pose& view, const std::string& type, const Pose& pose) const {
+  const auto p = to_nbv(type, "", pose, true);
+  const Eigen::Vector3d to_camera = view.position - p.position;
+  const bool facing = std::any_of(p.lines.begin(), p.lines.end(), [&](const auto& line) {
+    return geometry::angle_between(to_camera, line) < config_.nbv.normal_angle_rad;
+  });
+  return facing &&
+         nbv::in_view(nbv::view_geometry(view, config_.nbv), p, config_.nbv, kSeenMarginM);
+}
+
 std::optional<State> AsrSession::confirm_found() {
   if (config_.world_model.confirmations <= 1) return std::nullopt;
   world_.drop_redundant();
@@ -275,20 +285,7 @@ std::optional<State> AsrSession::confirm_found() {
 
 int AsrSession::unconfirmed_seen(const Pose& view, const std::vector<Unconfirmed>& open) const {
   return static_cast<int>(std::count_if(open.begin(), open.end(), [&](const Unconfirmed& u) {
-    return should_see(view, u.key.type, u.pose);
-  }));
-}
-
-int AsrSession::unconfirmed_surely_seen(const Pose& view,
-                                        const std::vector<Unconfirmed>& open) const {
-  const auto g = nbv::view_geometry(view, config_.nbv);
-  return static_cast<int>(std::count_if(open.begin(), open.end(), [&](const Unconfirmed& u) {
-    const auto p = to_nbv(u.key.type, u.key.instance_id, u.pose, true);
-    const Eigen::Vector3d to_camera = view.position - p.position;
-    const bool facing = std::any_of(p.lines.begin(), p.lines.end(), [&](const auto& line) {
-      return geometry::angle_between(to_camera, line) < config_.nbv.normal_angle_rad;
-    });
-    return facing && nbv::in_view(g, p, config_.nbv, kGroupViewMarginM);
+    return surely_sees(view, u.key.type, u.pose);
   }));
 }
 
@@ -297,7 +294,7 @@ bool AsrSession::looks_back_at(const robot::RobotConfiguration& from, const Pose
   const auto& s = u.seen_from;
   const bool seen_there = s.x == from.x && s.y == from.y && s.theta == from.theta &&
                           s.pan == from.pan && s.tilt == from.tilt;
-  return seen_there || should_see(view, u.key.type, u.pose);
+  return seen_there || surely_sees(view, u.key.type, u.pose);
 }
 
 std::optional<AsrSession::LookBack> AsrSession::best_look_back(
@@ -352,15 +349,17 @@ std::optional<AsrSession::LookBack> AsrSession::best_group_view(
   std::optional<LookBack> best;
   double best_travel = 0.0;
   for (const auto& base : bases) {
+    const double travel = std::hypot(base.x - here.x, base.y - here.y);
+    // Only where the map lets the base stand: a robot may refuse a goal elsewhere, even one that
+    // turns only the head where the base stopped (the simulator does).
     if (config_.cost_grid &&
         !config_.cost_grid->standable(base.x, base.y, config_.nbv.occupancy_threshold))
-      continue;  // the base would be sent where it may not stand
-    const double travel = std::hypot(base.x - here.x, base.y - here.y);
+      continue;
     for (const auto& target : targets) {
       const auto aimed = robot::aim_head(config_.nbv.robot, base, target);
       if (!aimed) continue;
       const Pose view = robot::view_pose(config_.nbv.robot, *aimed);
-      const int sees = unconfirmed_surely_seen(view, open);
+      const int sees = unconfirmed_seen(view, open);
       if (sees > 0 &&
           (!best || sees > best->sees || (sees == best->sees && travel < best_travel))) {
         best = LookBack{*aimed, view, sees};
@@ -481,7 +480,7 @@ bool AsrSession::detect_here(const std::vector<std::string>& searched) {
   }
   // Found objects confirmed, or dropped as missed where this view should have seen them.
   const bool changed = world_.end_view(types, [&](const std::string& type, const Pose& pose) {
-    return should_see(s.view, type, pose);
+    return surely_sees(s.view, type, pose);
   });
   if (confirming_) confirm_stalls_ = changed || found_new ? 0 : confirm_stalls_ + 1;
   found_new = found_new || changed;

@@ -316,19 +316,22 @@ class AsrSession {
   // there, or the view should see it.
   bool looks_back_at(const robot::RobotConfiguration& from, const geometry::Pose& view,
                      const Unconfirmed& u) const;
+  // How many of `open` the view surely sees (surely_sees).
   int unconfirmed_seen(const geometry::Pose& view, const std::vector<Unconfirmed>& open) const;
-  // Those the view sees with kGroupViewMarginM to the frustum's borders and a line of sight
-  // within the normal angle: what a view aimed at a group counts, robust to pose noise.
-  int unconfirmed_surely_seen(const geometry::Pose& view,
-                              const std::vector<Unconfirmed>& open) const;
-  static constexpr double kGroupViewMarginM = 0.03;
   // Sets the unconfirmed found objects aside (WorldModel::suspend_unconfirmed: their keys are
   // missing again, one more detection confirms them); whether there were any.
   bool set_aside_unconfirmed(const std::string& why);
   bool oracle_prediction();  // the cloud from SessionConfig::oracle; whether it holds any
-  // Whether the view `view` should have seen an object of `type` at `pose` (its whole box).
+  // Whether the view `view` should have seen an object of `type` at `pose` (its whole box): the
+  // unconfirmed objects a detection searches for besides its own types.
   bool should_see(const geometry::Pose& view, const std::string& type,
                   const geometry::Pose& pose) const;
+  // The same with the box kSeenMarginM inside the frustum and a line of sight within the normal
+  // angle: robust to the pose noise of the estimate and to a detector that needs the object to
+  // face it. What confirmations count, and what a miss needs.
+  bool surely_sees(const geometry::Pose& view, const std::string& type,
+                   const geometry::Pose& pose) const;
+  static constexpr double kSeenMarginM = 0.03;
   std::optional<CoverageView> next_uninformed_view();
   std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>> demonstrated_facing_lines()
       const;

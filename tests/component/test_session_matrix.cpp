@@ -136,3 +136,19 @@ TEST_CASE(
   INFO(views << " views with groups, " << views_without << " without");
   CHECK(views < views_without);
 }
+
+TEST_CASE(
+    "session matrix under the original's noise, the breakfast worlds searched uninformed: every "
+    "run succeeds (a found object at the border of a view is no miss of that view)",
+    "[real][session][matrix][sensing]") {
+  const test::BundledWorlds bundled(ASR_DATA_DIR);
+  auto cells = original_noise_cells(
+      bundled, [](const std::string& w) { return w == "scene_a" || w == "scene_b"; });
+  REQUIRE(cells.size() == 20);
+  for (auto& c : cells) c.informant = test::Informant::Uninformed;
+  for (const auto& r : test::run_cells(bundled, cells)) {
+    INFO(r.describe());
+    CHECK(r.success());
+    CHECK_FALSE(r.false_success());
+  }
+}

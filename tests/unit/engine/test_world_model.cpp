@@ -203,8 +203,8 @@ TEST_CASE(
 
 TEST_CASE(
     "with two confirmations, a detection of an object expected once 0.2 m from where it was "
-    "found is no miss of it; of one expected twice it is another instance, and the first one is "
-    "missed",
+    "found is no miss of it, but of one expected twice it is another instance, and the first one "
+    "is missed",
     "[world_model]") {
   WorldModel once = confirming_cup_and_plate();
   view_detecting(once, {at("Cup", 0.0)});
