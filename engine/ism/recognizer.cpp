@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <optional>
+#include <string_view>
 #include <tuple>
 #include <unordered_map>
 
@@ -123,9 +125,18 @@ bool pose_equal(const Pose& a, const Pose& b) {
 
 }  // namespace
 
+namespace {
+// v in units of 0.1 mm (or 1e-4 of a quaternion component), in decimal, appended to s.
+void append_rounded(std::string& s, double v) {
+  char digits[24];
+  const auto end = std::to_chars(digits, digits + sizeof digits, std::llround(v * 1e4)).ptr;
+  s.append(digits, end);
+}
+}  // namespace
+
 std::string instance_value_id(const SceneInstance& inst) {
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64
-  auto mix = [&](const std::string& s) {
+  auto mix = [&](std::string_view s) {
     for (unsigned char c : s) {
       h ^= c;
       h *= 1099511628211ull;
@@ -133,23 +144,31 @@ std::string instance_value_id(const SceneInstance& inst) {
     h ^= 0xff;
     h *= 1099511628211ull;
   };
-  auto rounded = [](double v) { return std::to_string(std::llround(v * 1e4)); };
+  std::string number;
+  auto mix_rounded = [&](double v) {
+    number.clear();
+    append_rounded(number, v);
+    mix(number);
+  };
   auto mix_pose = [&](const Pose& p) {
     const Eigen::Quaterniond q = geometry::canonical(p.orientation);
-    for (int k = 0; k < 3; ++k) mix(rounded(p.position[k]));
-    mix(rounded(q.w()));
-    mix(rounded(q.x()));
-    mix(rounded(q.y()));
-    mix(rounded(q.z()));
+    for (int k = 0; k < 3; ++k) mix_rounded(p.position[k]);
+    mix_rounded(q.w());
+    mix_rounded(q.x());
+    mix_rounded(q.y());
+    mix_rounded(q.z());
   };
   mix(inst.category);
   mix_pose(inst.reference_pose);
   std::vector<std::string> leaves;
+  leaves.reserve(inst.objects.size());
   for (const auto& o : inst.objects) {
-    std::string s = o.key.type + "\x1f" + o.key.instance_id;
+    std::string s;
+    s.reserve(o.key.type.size() + o.key.instance_id.size() + 64);
+    s.append(o.key.type).append("\x1f").append(o.key.instance_id);
     const Eigen::Quaterniond q = geometry::canonical(o.pose.orientation);
-    for (int k = 0; k < 3; ++k) s += "," + rounded(o.pose.position[k]);
-    s += "," + rounded(q.w()) + "," + rounded(q.x()) + "," + rounded(q.y()) + "," + rounded(q.z());
+    for (int k = 0; k < 3; ++k) append_rounded(s.append(","), o.pose.position[k]);
+    for (double c : {q.w(), q.x(), q.y(), q.z()}) append_rounded(s.append(","), c);
     leaves.push_back(std::move(s));
   }
   std::sort(leaves.begin(), leaves.end());
@@ -727,8 +746,8 @@ class IsmEvaluation {
         candidates_.clear();
         if (!collect_supports(o, reach, best ? bar * m_.expected_max_weight : -1.0, candidates_))
           continue;
-        IsmResult result = assign(o, candidates_);
-        if (!best || result.confidence > bar) best = std::move(result);
+        const double weight = assign(o, candidates_);
+        if (!best || weight / m_.expected_max_weight > bar) best = result_of(o, weight);
         if (last_tie_) continue;  // a later origin may still tie
         if (best->confidence >= kEarlyStopConfidence) break;
         if (!exhaustive_ && best->confidence >= bin_bound - kImprovementEps) break;
@@ -859,8 +878,10 @@ class IsmEvaluation {
       return with_angle ? 2.0 * std::acos(std::min(1.0, w)) : 0.0;
     }
 
-    // The assignment (§3.3): one supporting source per key, one key per source, greedy by score.
-    IsmResult assign(const VotedPose& o, std::vector<Support>& candidates) {
+    // The assignment (§3.3): one supporting source per key, one key per source, greedy by score;
+    // its weight (o's and the chosen supports' scores, summed in member order), the supports in
+    // chosen_ (a result is made of them only when it is the best so far: result_of).
+    double assign(const VotedPose& o, std::vector<Support>& candidates) {
       std::sort(candidates.begin(), candidates.end(), [](const Support& a, const Support& c) {
         if (a.score != c.score) return a.score > c.score;
         if (a.member != c.member) return a.member < c.member;
@@ -872,17 +893,22 @@ class IsmEvaluation {
       source_used.assign(inputs_.size(), 0);
       member_used[static_cast<std::size_t>(o.member)] = 1;
       source_used[static_cast<std::size_t>(o.source)] = 1;
-      IsmResult r;
+      chosen_.clear();
       for (const Support& c : candidates) {
         if (member_used[c.member] || source_used[c.source]) continue;
         member_used[c.member] = 1;
         source_used[c.source] = 1;
-        r.supports.push_back(c);
+        chosen_.push_back(c);
       }
-      std::sort(r.supports.begin(), r.supports.end(),
+      std::sort(chosen_.begin(), chosen_.end(),
                 [](const Support& a, const Support& c) { return a.member < c.member; });
       double sum = o.weight;
-      for (const Support& a : r.supports) sum += a.score;
+      for (const Support& a : chosen_) sum += a.score;
+      return sum;
+    }
+    IsmResult result_of(const VotedPose& o, double sum) const {
+      IsmResult r;
+      r.supports = chosen_;
       r.reference = Pose(o.p, o.q);
       r.confidence = sum / m_.expected_max_weight;
       r.weight = sum;
@@ -914,7 +940,7 @@ class IsmEvaluation {
     std::vector<int> member_order_;
     double total_weight_ = 0.0;
     // Work space of one origin.
-    std::vector<Support> candidates_;
+    std::vector<Support> candidates_, chosen_;
     std::vector<char> member_used_, source_used_;
   };
 
