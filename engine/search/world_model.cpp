@@ -58,6 +58,13 @@ bool WorldModel::add_detection(const scene::ObjectObservation& d) {
     } else {
       for (Hypothesis* h : contradicted) h->touched = true;
     }
+    // Bounded, whatever a detector reports: the hypothesis with the fewest detections (the
+    // oldest of those) makes room.
+    if (hyps.size() >= kMaxHypothesesPerKey) {
+      const auto weakest = std::min_element(
+          hyps.begin(), hyps.end(), [](const auto& a, const auto& b) { return a.count < b.count; });
+      hyps.erase(weakest);
+    }
     hyps.push_back(Hypothesis{d.pose, 1, 0, true, view_from_, false, false});
   }
   return found_count(key) > before;

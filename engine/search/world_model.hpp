@@ -16,6 +16,8 @@
 namespace asr::search {
 
 inline constexpr int kConfirmationsForErringDetectors = 2;
+// The hypotheses one key may hold at once (detections that agree with none of them add one).
+inline constexpr std::size_t kMaxHypothesesPerKey = 16;
 
 struct WorldModelParameters {
   double instance_separation_m = 0.1;  // wm.instance_separation_m

@@ -203,8 +203,8 @@ TEST_CASE(
 
 TEST_CASE(
     "with two confirmations, a detection of an object expected once 0.2 m from where it was "
-    "found is no miss of it, but of one expected twice it is another instance, and the first one "
-    "is missed",
+    "found is no miss of it (its hypotheses bounded in number), but of one expected twice it is "
+    "another instance, and the first one is missed",
     "[world_model]") {
   WorldModel once = confirming_cup_and_plate();
   view_detecting(once, {at("Cup", 0.0)});
@@ -214,6 +214,13 @@ TEST_CASE(
   REQUIRE(once.found_count({"Cup", "1"}) == 1);
   CHECK(once.found_objects().front().pose.position.x() == Approx(0.2005));
   CHECK(once.unconfirmed().empty());
+  // A detector that reports it somewhere else in every view leaves a bounded number of
+  // hypotheses, and the confirmed one stays.
+  for (int i = 1; i <= 500; ++i) view_detecting(once, {at("Cup", 0.3 * i, 0.5)});
+  CHECK(once.found_count({"Cup", "1"}) == static_cast<int>(kMaxHypothesesPerKey));
+  once.drop_redundant();
+  REQUIRE(once.found_count({"Cup", "1"}) == 1);
+  CHECK(once.found_objects().front().pose.position.x() == Approx(0.2005));
 
   WorldModel twice = confirming({at("Cup", 0.0), at("Cup", 0.5)});
   view_detecting(twice, {at("Cup", 0.0)});
