@@ -259,13 +259,30 @@ bool AsrSession::should_see(const Pose& view, const std::string& type, const Pos
 }
 
 bool AsrSession::surely_sees(const Pose& view, const std::string& type, const Pose& pose) const {
-  const auto p = to_nbv(type, "", pose, true);
+  return surely_sees(nbv::view_geometry(view, config_.nbv), view, to_nbv(type, "", pose, true));
+}
+
+bool AsrSession::surely_sees(const nbv::ViewGeometry& g, const Pose& view,
+                             const nbv::NbvPrediction& p) const {
   const Eigen::Vector3d to_camera = view.position - p.position;
   const bool facing = std::any_of(p.lines.begin(), p.lines.end(), [&](const auto& line) {
     return geometry::angle_between(to_camera, line) < config_.nbv.normal_angle_rad;
   });
-  return facing &&
-         nbv::in_view(nbv::view_geometry(view, config_.nbv), p, config_.nbv, kSeenMarginM);
+  return facing && nbv::in_view(g, p, config_.nbv, kSeenMarginM);
+}
+
+std::vector<nbv::NbvPrediction> AsrSession::whole_boxes(
+    const std::vector<Unconfirmed>& open) const {
+  std::vector<nbv::NbvPrediction> out;
+  out.reserve(open.size());
+  for (const auto& u : open) out.push_back(to_nbv(u.key.type, u.key.instance_id, u.pose, true));
+  return out;
+}
+
+int AsrSession::surely_seen(const Pose& view, const std::vector<nbv::NbvPrediction>& boxes) const {
+  const auto g = nbv::view_geometry(view, config_.nbv);
+  return static_cast<int>(std::count_if(boxes.begin(), boxes.end(),
+                                        [&](const auto& p) { return surely_sees(g, view, p); }));
 }
 
 std::optional<State> AsrSession::confirm_found() {
@@ -284,9 +301,7 @@ std::optional<State> AsrSession::confirm_found() {
 }
 
 int AsrSession::unconfirmed_seen(const Pose& view, const std::vector<Unconfirmed>& open) const {
-  return static_cast<int>(std::count_if(open.begin(), open.end(), [&](const Unconfirmed& u) {
-    return surely_sees(view, u.key.type, u.pose);
-  }));
+  return surely_seen(view, whole_boxes(open));
 }
 
 bool AsrSession::looks_back_at(const robot::RobotConfiguration& from, const Pose& view,
@@ -322,11 +337,9 @@ std::optional<AsrSession::LookBack> AsrSession::best_group_view(
   if (!config_.confirm_groups) return std::nullopt;
   // Bounded work: the groups come from the kMaxGroupObjects unconfirmed objects nearest the robot.
   const auto here = robot_.state().configuration;
+  const auto boxes = whole_boxes(open);
   std::vector<Eigen::Vector3d> centres;
-  for (const auto& u : open) {
-    const auto p = to_nbv(u.key.type, u.key.instance_id, u.pose, true);
-    centres.push_back(p.position + p.box_offset);
-  }
+  for (const auto& p : boxes) centres.push_back(p.position + p.box_offset);
   std::vector<std::size_t> order(open.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   const auto distance = [&](std::size_t i) {
@@ -359,7 +372,7 @@ std::optional<AsrSession::LookBack> AsrSession::best_group_view(
       const auto aimed = robot::aim_head(config_.nbv.robot, base, target);
       if (!aimed) continue;
       const Pose view = robot::view_pose(config_.nbv.robot, *aimed);
-      const int sees = unconfirmed_seen(view, open);
+      const int sees = surely_seen(view, boxes);
       if (sees > 0 &&
           (!best || sees > best->sees || (sees == best->sees && travel < best_travel))) {
         best = LookBack{*aimed, view, sees};
@@ -399,12 +412,18 @@ State AsrSession::confirm_from(const LookBack& back, const std::string& message)
   return State::MoveRobotToView;
 }
 
-State AsrSession::look_again() {
-  const auto open = world_.unconfirmed();
+std::optional<State> AsrSession::confirm_elsewhere(const std::vector<Unconfirmed>& open,
+                                                   int planned, const std::string& why) {
   const auto group = best_group_view(open);
   const auto back = best_look_back(open);
-  if (group && (!back || group->sees >= back->sees)) return aim_at_group(*group, "no view planned");
-  if (back) return look_back(*back, "no view planned");
+  if (group && group->sees > planned && (!back || group->sees >= back->sees))
+    return aim_at_group(*group, why);
+  if (back && back->sees > planned) return look_back(*back, why);
+  return std::nullopt;
+}
+
+State AsrSession::look_again() {
+  if (const auto next = confirm_elsewhere(world_.unconfirmed(), 0, "no view planned")) return *next;
   set_aside_unconfirmed("not seen again");
   return State::SceneRecognition;
 }
@@ -680,11 +699,8 @@ State AsrSession::next_best_view_calc() {
     // head aimed at a group of them, or a place one of them was found from when that sees more.
     const auto open = world_.unconfirmed();
     const int planned = unconfirmed_seen(res.view, open);
-    const auto group = best_group_view(open);
-    const auto back = best_look_back(open);
-    if (group && group->sees > planned && (!back || group->sees >= back->sees))
-      return aim_at_group(*group, "the planned view sees fewer");
-    if (back && back->sees > planned) return look_back(*back, "the planned view sees fewer");
+    if (const auto next = confirm_elsewhere(open, planned, "the planned view sees fewer"))
+      return *next;
   }
   // A confirmation searches the objects again where they were found.
   const auto remaining =

@@ -14,6 +14,7 @@
 #include "engine/common/enum_names.hpp"
 #include "engine/ism/recognizer.hpp"
 #include "engine/nbv/planner.hpp"
+#include "engine/nbv/view_rating.hpp"
 #include "engine/prediction/scene_sampler.hpp"
 #include "engine/scene/object_type.hpp"
 #include "engine/search/coverage_search.hpp"
@@ -311,6 +312,10 @@ class AsrSession {
   State look_back(const LookBack& back, const std::string& why);
   State aim_at_group(const LookBack& group, const std::string& why);
   State confirm_from(const LookBack& view, const std::string& message);  // both of them
+  // The group view or the look back, whichever sees more, when it sees more than `planned`
+  // unconfirmed objects (the group view on a tie); none when neither does.
+  std::optional<State> confirm_elsewhere(const std::vector<Unconfirmed>& open, int planned,
+                                         const std::string& why);
   static constexpr std::size_t kMaxGroupObjects = 12;
   // Whether looking back from `from` (whose view is `view`) looks at `u`: it was first seen
   // there, or the view should see it.
@@ -331,6 +336,12 @@ class AsrSession {
   // face it. What confirmations count, and what a miss needs.
   bool surely_sees(const geometry::Pose& view, const std::string& type,
                    const geometry::Pose& pose) const;
+  bool surely_sees(const nbv::ViewGeometry& g, const geometry::Pose& view,
+                   const nbv::NbvPrediction& whole_box) const;
+  // The unconfirmed objects as predictions with their whole boxes, and how many of those a view
+  // surely sees (the view's geometry built once).
+  std::vector<nbv::NbvPrediction> whole_boxes(const std::vector<Unconfirmed>& open) const;
+  int surely_seen(const geometry::Pose& view, const std::vector<nbv::NbvPrediction>& boxes) const;
   static constexpr double kSeenMarginM = 0.03;
   std::optional<CoverageView> next_uninformed_view();
   std::map<std::string, std::vector<std::vector<Eigen::Vector3d>>> demonstrated_facing_lines()
