@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <tuple>
 #include <unordered_map>
@@ -118,6 +120,56 @@ long long bin_index(double x, double b) {
   if (std::abs(t - r) < 1e-6) return static_cast<long long>(r);
   return static_cast<long long>(std::floor(t));
 }
+
+// Bin keys to bin numbers: open addressing with linear probing, grown at half load (one array,
+// no node per bin).
+class BinIndex {
+ public:
+  // The number of `key`; `next` and true if it had none.
+  std::pair<int, bool> insert(const BinKey& key, int next) {
+    if (2 * (used_ + 1) > slots_.size()) grow();
+    for (std::size_t i = home(key);; i = (i + 1) & (slots_.size() - 1)) {
+      Slot& slot = slots_[i];
+      if (slot.bin < 0) {
+        slot = Slot{key, next};
+        ++used_;
+        return {next, true};
+      }
+      if (slot.key == key) return {slot.bin, false};
+    }
+  }
+  // The number of `key`, −1 if none.
+  int find(const BinKey& key) const {
+    if (slots_.empty()) return -1;
+    for (std::size_t i = home(key);; i = (i + 1) & (slots_.size() - 1)) {
+      const Slot& slot = slots_[i];
+      if (slot.bin < 0) return -1;
+      if (slot.key == key) return slot.bin;
+    }
+  }
+
+ private:
+  struct Slot {
+    BinKey key{0, 0, 0};
+    int bin = -1;
+  };
+  std::size_t home(const BinKey& key) const {
+    return static_cast<std::size_t>((BinKeyHash{}(key)*0x9E3779B97F4A7C15ull) >> shift_);
+  }
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    const std::size_t size = std::max<std::size_t>(64, 2 * old.size());
+    slots_.assign(size, Slot{});
+    shift_ = 64 - std::countr_zero(size);
+    used_ = 0;
+    for (const Slot& slot : old) {
+      if (slot.bin >= 0) insert(slot.key, slot.bin);
+    }
+  }
+  std::vector<Slot> slots_;
+  std::size_t used_ = 0;
+  int shift_ = 64;
+};
 
 bool pose_equal(const Pose& a, const Pose& b) {
   return a.is_approx(b, geometry::kPoseEpsM, geometry::kPoseEpsRad);
@@ -323,10 +375,14 @@ struct Recognizer::Impl {
                                          const RecognitionParameters& params,
                                          RecognitionStats& stats,
                                          RecognitionCache::Impl* cache) const;
+  // The instance of result `result` of ISM `ism`; its sub-instances are built once per
+  // recognition (`built`, per ISM and result) however many instances hold them.
+  using BuiltInstances = std::vector<std::vector<std::optional<SceneInstance>>>;
   SceneInstance build_instance(int ism, int result,
                                const std::vector<std::vector<IsmResult>>& results,
                                const std::vector<Input>& inputs,
-                               const std::vector<scene::ObjectObservation>& observations) const;
+                               const std::vector<scene::ObjectObservation>& observations,
+                               BuiltInstances& built) const;
 };
 
 // The copies of a rotation-invariant source's voted pose for the other twists about its symmetry
@@ -362,6 +418,17 @@ constexpr std::size_t kBinsPerResult = 4;
 // snapshots, ~40 origins per bin in their largest ISM, 14.3 -> 11.5 ms.
 constexpr std::size_t kProbeBins = 32;
 constexpr std::size_t kHeavyOrigins = 4;
+
+// Origin clusters (IsmEvaluation::BinSearch::form_clusters): an origin joins a cluster of its
+// bin, key and source whose first origin lies within kClusterRadiusM and whose rotation matrix
+// within kClusterTurn (Frobenius) of its own, among the kClusterScan clusters formed last
+// (bench_recognition, the full story_1 snapshots: 0.002-0.02 m and 0.02-0.2 all within 10 %,
+// 0.01 m and 0.1 the fastest). The groups the clusters of one bin keep are at most
+// kMaxReachable (16 MB); beyond, the others are narrowed again when asked.
+constexpr double kClusterRadiusM = 0.01;
+constexpr double kClusterTurn = 0.1;
+constexpr std::size_t kClusterScan = 16;
+constexpr std::size_t kMaxReachable = std::size_t{1} << 20;
 
 enum class Excess { Votes, Bins, Results };
 
@@ -455,6 +522,7 @@ class IsmEvaluation {
     // source by more than ρ when the source, seen from the origin's frame, lies farther
     // than ρ from it (see source_out_of_reach).
     Eigen::Vector3d ref_lo, ref_hi;
+    Eigen::Vector3d at;  // the source's position (read side by side with the boxes)
   };
   struct MemberRange {
     int member;
@@ -466,18 +534,19 @@ class IsmEvaluation {
     double radius;
     const CompiledVote* vote;
   };
+  // A bin's parts lie side by side with every other bin's (IsmEvaluation's flat arrays).
   struct Bin {
     BinKey key;
-    std::vector<int> votes;    // origin order (the order the votes were cast in)
-    std::vector<int> grouped;  // by member, weight desc, source
-    // The voted positions in `grouped` order, side by side: the neighbourhood test reads them
-    // without going through the voted poses (most votes it reads are out of reach).
-    std::vector<Eigen::Vector3d> positions;
-    // What the support test reads of each vote in `grouped` order, side by side too: most votes
-    // it back-projects do not support the origin, and their voted poses are not read.
-    std::vector<BackProjection> back;
-    std::vector<Group> groups;
-    std::vector<MemberRange> members;
+    std::span<const int> votes;    // origin order (the order the votes were cast in)
+    std::span<const int> grouped;  // by member, weight desc, source
+    // The voted positions in `grouped` order: the neighbourhood test reads them without going
+    // through the voted poses (most votes it reads are out of reach).
+    std::span<const Eigen::Vector3d> positions;
+    // What the support test reads of each vote in `grouped` order: most votes it back-projects
+    // do not support the origin, and their voted poses are not read.
+    std::span<const BackProjection> back;
+    std::span<const Group> groups;         // Group::begin/end index `grouped`
+    std::span<const MemberRange> members;  // MemberRange::begin/end index `groups`
   };
 
   // 1. Voting (§3.1): every source votes with every vote of each member key it can stand for.
@@ -559,23 +628,69 @@ class IsmEvaluation {
   }
 
   // 2. The accumulator over positions (§3.2). Each bin keeps its votes grouped by member, then
-  // by source (heavier sources first), computed once.
+  // by source (heavier sources first), computed once; the bins' parts in flat arrays, bin after
+  // bin (numbered in the order the bins were first voted into).
   void fill_bins() {
-    for (std::size_t i = 0; i < vps_.size(); ++i) {
+    const std::size_t n = vps_.size();
+    std::vector<int> bin_of_vote(n);
+    std::vector<BinKey> keys;
+    std::vector<std::size_t> start;  // votes per bin, then where each bin's begin
+    for (std::size_t i = 0; i < n; ++i) {
       const BinKey k{bin_index(vps_[i].p.x(), b_), bin_index(vps_[i].p.y(), b_),
                      bin_index(vps_[i].p.z(), b_)};
-      auto [it, inserted] = bin_of_.emplace(k, static_cast<int>(bins_.size()));
+      const auto [bin, inserted] = bin_of_.insert(k, static_cast<int>(keys.size()));
       if (inserted) {
-        if (bins_.size() >= kBinsPerResult * params_.max_results) too_many(params_, Excess::Bins);
-        bins_.push_back(Bin{k, {}, {}, {}, {}, {}, {}});
+        if (keys.size() >= kBinsPerResult * params_.max_results) too_many(params_, Excess::Bins);
+        keys.push_back(k);
+        start.push_back(0);
       }
-      bins_[static_cast<std::size_t>(it->second)].votes.push_back(static_cast<int>(i));
+      bin_of_vote[i] = bin;
+      ++start[static_cast<std::size_t>(bin)];
     }
-    for (Bin& bin : bins_) group_votes(bin);
+    std::size_t sum = 0;
+    for (std::size_t& c : start) sum += std::exchange(c, sum);
+    start.push_back(n);
+    std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
+    votes_.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      votes_[cursor[static_cast<std::size_t>(bin_of_vote[i])]++] = static_cast<int>(i);
+    grouped_.resize(n);
+    positions_.resize(n);
+    back_.resize(n);
+    groups_.clear();
+    members_.clear();
+    std::vector<std::pair<std::size_t, std::size_t>> group_start, member_start;
+    for (std::size_t b = 0; b < keys.size(); ++b) {
+      group_start.emplace_back(groups_.size(), 0);
+      member_start.emplace_back(members_.size(), 0);
+      group_votes(start[b], start[b + 1]);
+      group_start.back().second = groups_.size();
+      member_start.back().second = members_.size();
+    }
+    bins_.resize(keys.size());
+    for (std::size_t b = 0; b < keys.size(); ++b) {
+      const std::size_t begin = start[b], size = start[b + 1] - start[b];
+      Bin& bin = bins_[b];
+      bin.key = keys[b];
+      bin.votes = std::span<const int>(votes_).subspan(begin, size);
+      bin.grouped = std::span<const int>(grouped_).subspan(begin, size);
+      bin.positions = std::span<const Eigen::Vector3d>(positions_).subspan(begin, size);
+      bin.back = std::span<const BackProjection>(back_).subspan(begin, size);
+      const auto [g0, g1] = group_start[b];
+      const auto [m0, m1] = member_start[b];
+      bin.groups = std::span<const Group>(groups_).subspan(g0, g1 - g0);
+      bin.members = std::span<const MemberRange>(members_).subspan(m0, m1 - m0);
+    }
   }
-  void group_votes(Bin& bin) const {
+  // The grouped votes, positions, back-projections, groups and member ranges of the bin whose
+  // votes are votes_[begin, end).
+  void group_votes(std::size_t begin, std::size_t end) {
     const auto& vps = vps_;
-    bin.grouped = bin.votes;
+    const auto grouped = std::span<int>(grouped_).subspan(begin, end - begin);
+    const auto positions = std::span<Eigen::Vector3d>(positions_).subspan(begin, end - begin);
+    const auto back = std::span<BackProjection>(back_).subspan(begin, end - begin);
+    std::copy(votes_.begin() + static_cast<std::ptrdiff_t>(begin),
+              votes_.begin() + static_cast<std::ptrdiff_t>(end), grouped.begin());
     const auto by_group = [&](int a, int c) {
       if (vps[a].member != vps[c].member) return vps[a].member < vps[c].member;
       if (vps[a].weight != vps[c].weight) return vps[a].weight > vps[c].weight;
@@ -583,40 +698,47 @@ class IsmEvaluation {
       return a < c;
     };
     // Origin order is already this order for asr-ros models (member key first).
-    if (!std::is_sorted(bin.grouped.begin(), bin.grouped.end(), by_group))
-      std::sort(bin.grouped.begin(), bin.grouped.end(), by_group);
-    bin.positions.reserve(bin.grouped.size());
-    bin.back.reserve(bin.grouped.size());
-    for (int v : bin.grouped) {
-      bin.positions.push_back(vps[v].p);
-      const CompiledVote& cv = m_.members[static_cast<std::size_t>(vps[v].member)]
-                                   .votes[static_cast<std::size_t>(vps[v].vote)];
-      bin.back.push_back(BackProjection{cv.r2o_dir_x, cv.radius, &cv});
+    if (!std::is_sorted(grouped.begin(), grouped.end(), by_group))
+      std::sort(grouped.begin(), grouped.end(), by_group);
+    for (std::size_t i = 0; i < grouped.size(); ++i) {
+      const VotedPose& vp = vps[grouped[i]];
+      positions[i] = vp.p;
+      const CompiledVote& cv =
+          m_.members[static_cast<std::size_t>(vp.member)].votes[static_cast<std::size_t>(vp.vote)];
+      back[i] = BackProjection{cv.r2o_dir_x, cv.radius, &cv};
     }
-    for (std::size_t i = 0; i < bin.grouped.size();) {
-      const VotedPose& first = vps[bin.grouped[i]];
+    const std::size_t group_base = groups_.size(), member_base = members_.size();
+    for (std::size_t i = 0; i < grouped.size();) {
+      const VotedPose& first = vps[grouped[i]];
       std::size_t j = i + 1;
-      while (j < bin.grouped.size() && vps[bin.grouped[j]].member == first.member &&
-             vps[bin.grouped[j]].source == first.source) {
+      while (j < grouped.size() && vps[grouped[j]].member == first.member &&
+             vps[grouped[j]].source == first.source) {
         ++j;
       }
-      if (bin.members.empty() || bin.members.back().member != first.member) {
-        bin.members.push_back(MemberRange{first.member, bin.groups.size(), bin.groups.size(),
-                                          bin.positions[i], bin.positions[i]});
-      }
-      const Eigen::Vector3d at = bin.back[i].radius * bin.back[i].dir;
-      Group grp{first.member,     first.source,     first.weight, i, j,
-                bin.positions[i], bin.positions[i], at,           at};
+      const std::size_t g = groups_.size() - group_base;  // the bin's group number
+      if (members_.size() == member_base || members_.back().member != first.member)
+        members_.push_back(MemberRange{first.member, g, g, positions[i], positions[i]});
+      const Eigen::Vector3d at = back[i].radius * back[i].dir;
+      Group grp{first.member,
+                first.source,
+                first.weight,
+                i,
+                j,
+                positions[i],
+                positions[i],
+                at,
+                at,
+                inputs_[static_cast<std::size_t>(first.source)].pose.position};
       for (std::size_t t = i + 1; t < j; ++t) {
-        grp.lo = grp.lo.cwiseMin(bin.positions[t]);
-        grp.hi = grp.hi.cwiseMax(bin.positions[t]);
-        const Eigen::Vector3d w = bin.back[t].radius * bin.back[t].dir;
+        grp.lo = grp.lo.cwiseMin(positions[t]);
+        grp.hi = grp.hi.cwiseMax(positions[t]);
+        const Eigen::Vector3d w = back[t].radius * back[t].dir;
         grp.ref_lo = grp.ref_lo.cwiseMin(w);
         grp.ref_hi = grp.ref_hi.cwiseMax(w);
       }
-      bin.groups.push_back(grp);
-      MemberRange& range = bin.members.back();
-      range.end = bin.groups.size();
+      groups_.push_back(grp);
+      MemberRange& range = members_.back();
+      range.end = g + 1;
       range.lo = range.lo.cwiseMin(grp.lo);
       range.hi = range.hi.cwiseMax(grp.hi);
       i = j;
@@ -659,15 +781,17 @@ class IsmEvaluation {
     // The member keys voting in the bins around `here` (all bins when exhaustive), each with its
     // best weight there, heaviest first: heavy keys first tighten the bound soonest.
     void gather_neighbourhood(const Bin& here) {
-      std::vector<int> neighbours;
+      std::vector<int>& neighbours = neighbours_;
+      neighbours.clear();
       if (exhaustive_) {
         for (std::size_t i = 0; i < bins_.size(); ++i) neighbours.push_back(static_cast<int>(i));
       } else {
         for (long long dx = -1; dx <= 1; ++dx)
           for (long long dy = -1; dy <= 1; ++dy)
             for (long long dz = -1; dz <= 1; ++dz) {
-              auto it = bin_of_.find(BinKey{here.key.x + dx, here.key.y + dy, here.key.z + dz});
-              if (it != bin_of_.end()) neighbours.push_back(it->second);
+              const int nb =
+                  bin_of_.find(BinKey{here.key.x + dx, here.key.y + dy, here.key.z + dz});
+              if (nb >= 0) neighbours.push_back(nb);
             }
       }
       max_weight_.resize(m_.members.size(), 0.0);
@@ -699,36 +823,20 @@ class IsmEvaluation {
     double optimistic_weight(const VotedPose& o) const {
       return o.weight + total_weight_ - max_weight_[o.member];
     }
-    // The same bound for o alone, from the boxes of the keys' votes: a key counts only with the
-    // best weight of the bins where its votes come within ρ of o (reach_, per member; 0: none).
-    double reach_weight(const VotedPose& o) {
-      double sum = o.weight;
-      for (int k : member_order_) {
-        double best = 0.0;
-        if (k != o.member) {
-          for (const auto& [nb, r] : member_lists_[k]) {
-            const MemberRange& range = bins_[static_cast<std::size_t>(nb)].members[r];
-            const double w = bins_[static_cast<std::size_t>(nb)].groups[range.begin].weight;
-            if (w > best && near_box(o.p, range.lo, range.hi)) best = w;
-          }
-        }
-        reach_[k] = best;
-        sum += best;
-      }
-      return sum;
-    }
 
-    // The best origin of a bin, by branch and bound over its origins.
+    // The best origin of a bin, by branch and bound over its origins (every origin scored alone
+    // when exhaustive).
     std::optional<IsmResult> best_origin(const Bin& here) {
       gather_neighbourhood(here);
+      if (!exhaustive_) form_clusters(here);
       double bin_bound = 0.0;
       for (int o : here.votes)
         bin_bound = std::max(bin_bound, optimistic_weight(vps_[o]) / m_.expected_max_weight);
       std::optional<IsmResult> best;
       const VotedPose* previous = nullptr;
-      for (int oi : here.votes) {
+      for (std::size_t i = 0; i < here.votes.size(); ++i) {
         stop_if_requested(params_.stop);
-        const VotedPose& o = vps_[oi];
+        const VotedPose& o = vps_[here.votes[i]];
         if (o.ring) break;  // the rest of the bin are ring copies
         if (previous && previous->member == o.member &&
             (previous->p - o.p).norm() < geometry::kPoseEpsM &&
@@ -739,13 +847,21 @@ class IsmEvaluation {
         // An origin must beat the best so far (First) or at least equal it (Last).
         const double bar =
             best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0;
-        if (!exhaustive_ && best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
-        const double reach = exhaustive_ ? optimistic_weight(o) : reach_weight(o);
-        if (!exhaustive_ && reach / m_.expected_max_weight <= bar) continue;
-        ++stats_.origins_evaluated;
         candidates_.clear();
-        if (!collect_supports(o, reach, best ? bar * m_.expected_max_weight : -1.0, candidates_))
-          continue;
+        if (exhaustive_) {
+          ++stats_.origins_evaluated;
+          collect_all_supports(o, candidates_);
+        } else {
+          if (best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
+          Cluster& cluster = clusters_[static_cast<std::size_t>(cluster_of_[i])];
+          if (!narrow(cluster, bar)) continue;
+          const double reach = reach_weight(cluster, o);
+          if (reach / m_.expected_max_weight <= bar) continue;
+          ++stats_.origins_evaluated;
+          if (!collect_supports(cluster, o, reach, best ? bar * m_.expected_max_weight : -1.0,
+                                candidates_))
+            continue;
+        }
         const double weight = assign(o, candidates_);
         if (!best || weight / m_.expected_max_weight > bar) best = result_of(o, weight);
         if (last_tie_) continue;  // a later origin may still tie
@@ -755,42 +871,231 @@ class IsmEvaluation {
       return best;
     }
 
-    // The supporting sources of origin o for each other member key nearby. False as soon as the
-    // bound proves o cannot reach `target` (a weight): `optimistic` starts as what o can reach at
-    // most (reach_weight) and is what it could still reach if every key not yet examined
-    // contributed its best weight.
-    bool collect_supports(const VotedPose& o, double optimistic, double target,
-                          std::vector<Support>& out) {
+    // Every supporting source of origin o for each other member key (the exhaustive search).
+    void collect_all_supports(const VotedPose& o, std::vector<Support>& out) {
       const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
-      ref_margin_ = reference_margin(o.q);
-      const std::vector<double>& bound = exhaustive_ ? max_weight_ : reach_;
       for (int k : member_order_) {
-        if (k == o.member || bound[k] == 0.0) continue;
-        double best_k = 0.0;
-        // The best score of a supporting source that no other key can claim: lighter sources of
-        // this key cannot win the assignment against it (scores never exceed weights).
-        double claimed = -std::numeric_limits<double>::infinity();
+        if (k == o.member || max_weight_[k] == 0.0) continue;
         for (const auto& [nb, r] : member_lists_[k]) {
           const Bin& other = bins_[static_cast<std::size_t>(nb)];
           const MemberRange& range = other.members[r];
-          if (!exhaustive_ && !near_box(o.p, range.lo, range.hi)) continue;
           for (std::size_t g = range.begin; g < range.end; ++g) {
             const Group& grp = other.groups[g];
             if (grp.source == o.source) continue;
-            if (!exhaustive_ && keys_of_source_[grp.source] == 1 &&
-                (grp.weight < claimed || (simple_rater_ && grp.weight <= claimed))) {
-              continue;
-            }
             const double score = group_score(o, R_o, other, grp);
-            if (score > -std::numeric_limits<double>::infinity()) {
+            if (score > -std::numeric_limits<double>::infinity())
               out.push_back(Support{k, grp.source, score});
-              best_k = std::max(best_k, score);
-              if (keys_of_source_[grp.source] == 1) claimed = std::max(claimed, score);
+          }
+        }
+      }
+    }
+
+    // 3a. Origin clusters. The origins of one bin with the same member key and source differ
+    // only by the demonstration their vote came from, and most lie within millimetres and a few
+    // degrees of each other. Such a cluster keeps, key by key, the groups of votes that may
+    // support one of its origins (near enough and with the source within reach in the origin's
+    // frame, for every origin of the cluster at once: cluster_may_support), found once for all
+    // of them and only as far as a bar asks (narrow); each origin then tests only those.
+    struct Reachable {
+      int bin;
+      std::size_t group;
+    };
+    struct ClusterKey {
+      int member;
+      std::size_t begin, end;  // range in Cluster::reachable
+      double weight;           // the best weight there (0: no group)
+    };
+    struct Cluster {
+      int member = -1, source = -1;
+      double weight = 0.0;
+      Eigen::Vector3d centre;    // the first origin's position
+      Eigen::Matrix3d rotation;  // and rotation matrix
+      double radius = 0.0;       // of every origin's position from the centre (m)
+      double turn = 0.0;         // of every origin's rotation matrix from `rotation` (Frobenius)
+      double stretch = 0.0;      // max |‖q‖² − 1| of its origins' quaternions
+      std::vector<ClusterKey> keys;      // the keys narrowed so far, in member_order_
+      std::vector<Reachable> reachable;  // their groups, key by key, in the search's order
+      double known = 0.0;                // Σ of their best weights
+    };
+    void form_clusters(const Bin& here) {
+      used_clusters_ = 0;
+      reachable_kept_ = 0;
+      cluster_of_.assign(here.votes.size(), -1);
+      for (std::size_t i = 0; i < here.votes.size(); ++i) {
+        const VotedPose& o = vps_[here.votes[i]];
+        if (o.ring) break;
+        const Eigen::Matrix3d R = o.q.toRotationMatrix();
+        const double stretch = std::abs(o.q.squaredNorm() - 1.0);
+        int joined = -1;
+        for (std::size_t c = used_clusters_; c-- > 0 && used_clusters_ - c <= kClusterScan;) {
+          Cluster& cl = clusters_[c];
+          if (cl.member != o.member || cl.source != o.source) continue;
+          const double d = (o.p - cl.centre).norm();
+          const double t = (R - cl.rotation).norm();
+          if (d > kClusterRadiusM || t > kClusterTurn) continue;
+          cl.radius = std::max(cl.radius, d);
+          cl.turn = std::max(cl.turn, t);
+          cl.stretch = std::max(cl.stretch, stretch);
+          joined = static_cast<int>(c);
+          break;
+        }
+        if (joined < 0) {
+          if (used_clusters_ == clusters_.size()) clusters_.emplace_back();
+          Cluster& cl = clusters_[used_clusters_];
+          cl.member = o.member;
+          cl.source = o.source;
+          cl.weight = o.weight;
+          cl.centre = o.p;
+          cl.rotation = R;
+          cl.radius = cl.turn = 0.0;
+          cl.stretch = stretch;
+          cl.keys.clear();
+          cl.reachable.clear();
+          cl.known = 0.0;
+          joined = static_cast<int>(used_clusters_++);
+        }
+        cluster_of_[i] = joined;
+      }
+      // What the keys not narrowed yet may add at most, from the j-th key of member_order_ on.
+      rest_weight_.assign(member_order_.size() + 1, 0.0);
+      for (std::size_t j = member_order_.size(); j-- > 0;)
+        rest_weight_[j] = rest_weight_[j + 1] + max_weight_[member_order_[j]];
+    }
+    // What any origin of the cluster could reach at most.
+    double cluster_bound(const Cluster& cl) const {
+      const std::size_t j = cl.keys.size();
+      double rest = rest_weight_[j];
+      for (std::size_t t = j; t < member_order_.size(); ++t) {
+        if (member_order_[t] == cl.member) rest -= max_weight_[cl.member];
+      }
+      return cl.weight + cl.known + rest;
+    }
+    // Narrows the cluster key by key until no origin of it can pass `bar` (a confidence) or
+    // every key is narrowed; whether one still may.
+    bool narrow(Cluster& cl, double bar) {
+      while (cluster_bound(cl) / m_.expected_max_weight > bar) {
+        if (cl.keys.size() == member_order_.size()) return true;
+        if (reachable_kept_ > kMaxReachable) forget_others(cl);
+        const std::size_t before = cl.reachable.size();
+        add_cluster_key(cl, member_order_[cl.keys.size()]);
+        reachable_kept_ += cl.reachable.size() - before;
+      }
+      return false;
+    }
+    // Drops what every cluster but `keep` found (a bin with very many clusters and groups).
+    void forget_others(const Cluster& keep) {
+      for (std::size_t c = 0; c < used_clusters_; ++c) {
+        Cluster& cl = clusters_[c];
+        if (&cl == &keep) continue;
+        cl.keys.clear();
+        cl.reachable.clear();
+        cl.reachable.shrink_to_fit();
+        cl.known = 0.0;
+      }
+      reachable_kept_ = keep.reachable.size();
+    }
+    void add_cluster_key(Cluster& cl, int k) {
+      ClusterKey key{k, cl.reachable.size(), cl.reachable.size(), 0.0};
+      if (k != cl.member) {
+        const ClusterReach reach = cluster_reach(cl);
+        for (const auto& [nb, r] : member_lists_[k]) {
+          const Bin& other = bins_[static_cast<std::size_t>(nb)];
+          const MemberRange& range = other.members[r];
+          if (!near_box(cl.centre, range.lo, range.hi, reach.near)) continue;
+          for (std::size_t g = range.begin; g < range.end; ++g) {
+            const Group& grp = other.groups[g];
+            if (grp.source == cl.source || !cluster_may_support(cl, reach, grp)) continue;
+            cl.reachable.push_back(Reachable{nb, g});
+            key.weight = std::max(key.weight, grp.weight);
+          }
+        }
+      }
+      key.end = cl.reachable.size();
+      cl.known += key.weight;
+      cl.keys.push_back(key);
+    }
+    // How far the cluster's centre may be from what supports one of its origins.
+    struct ClusterReach {
+      double near;   // from a group's voted positions
+      double frame;  // from a group's source seen from the centre's frame, without the turn
+    };
+    ClusterReach cluster_reach(const Cluster& cl) const {
+      const double rho = std::sqrt(rho2_ + kBoxSlackM2);
+      const double norm = 1.0 + 2.0 * cl.stretch + 1e-12;  // of any origin's rotation matrix
+      const double margin = (2.0 * cl.stretch + 1e-12) * (2.01 * max_radius_ + std::sqrt(rho2_));
+      return ClusterReach{rho + cl.radius + 1e-9,
+                          std::sqrt(rho2_) + margin + 1e-9 + norm * (cl.radius + 1e-12) + 1e-9};
+    }
+    // Whether a vote of `grp` may support some origin o of the cluster: o lies within `radius`
+    // of the centre c, and R_o within `turn` of R_c (Frobenius, at least the spectral norm), so
+    // for the group's source s, R_oᵀ(s − o) lies within turn·|s − c| + ‖R_o‖·radius of
+    // R_cᵀ(s − c); source_out_of_reach's test for o, widened by that, for all of them at once.
+    bool cluster_may_support(const Cluster& cl, const ClusterReach& reach, const Group& grp) const {
+      if (!near_box(cl.centre, grp.lo, grp.hi, reach.near)) return false;
+      const Eigen::Vector3d y = grp.at - cl.centre;
+      const Eigen::Vector3d x = cl.rotation.transpose() * y;
+      const Eigen::Vector3d gap = (grp.ref_lo - x).cwiseMax(x - grp.ref_hi).cwiseMax(0.0);
+      const double within = reach.frame + (cl.turn + 1e-12) * y.norm() * (1.0 + 1e-12);
+      return gap.norm() <= within;
+    }
+
+    // 3b. One origin against its cluster's groups: what it could reach at best, each key
+    // counted with the best weight of the groups whose votes come within ρ of it (reach_, per
+    // member; 0: none).
+    double reach_weight(const Cluster& cl, const VotedPose& o) {
+      double sum = o.weight;
+      for (const ClusterKey& key : cl.keys) {
+        double best = 0.0;
+        for (std::size_t t = key.begin; t < key.end; ++t) {
+          const Reachable& at = cl.reachable[t];
+          const Group& grp = bins_[static_cast<std::size_t>(at.bin)].groups[at.group];
+          if (grp.weight > best && near_box(o.p, grp.lo, grp.hi)) best = grp.weight;
+        }
+        reach_[key.member] = best;
+        sum += best;
+      }
+      return sum;
+    }
+
+    // The supporting sources of origin o for each other member key, among its cluster's groups.
+    // False as soon as the bound proves o cannot reach `target` (a weight): `optimistic` starts
+    // as what o can reach at most (reach_weight) and is what it could still reach if every key
+    // not yet examined contributed its best weight.
+    bool collect_supports(const Cluster& cl, const VotedPose& o, double optimistic, double target,
+                          std::vector<Support>& out) {
+      const Eigen::Matrix3d R_o = o.q.toRotationMatrix();
+      ref_margin_ = reference_margin(o.q);
+      for (const ClusterKey& key : cl.keys) {
+        const int k = key.member;
+        if (reach_[k] == 0.0) continue;
+        double best_k = 0.0;
+        // The best score of a supporting source that no other key can claim (the lowest source
+        // index among equal ones): a source of this key scoring less cannot win the assignment
+        // against it (scores never exceed weights), nor one scoring the same with a higher index
+        // (the Simple rater, whose scores are the weights).
+        double claimed = -std::numeric_limits<double>::infinity();
+        int claimed_by = -1;
+        for (std::size_t t = key.begin; t < key.end; ++t) {
+          const Bin& other = bins_[static_cast<std::size_t>(cl.reachable[t].bin)];
+          const Group& grp = other.groups[cl.reachable[t].group];
+          if (keys_of_source_[grp.source] == 1 &&
+              (grp.weight < claimed ||
+               (simple_rater_ && grp.weight == claimed && grp.source > claimed_by))) {
+            continue;
+          }
+          const double score = group_score(o, R_o, other, grp);
+          if (score > -std::numeric_limits<double>::infinity()) {
+            out.push_back(Support{k, grp.source, score});
+            best_k = std::max(best_k, score);
+            if (keys_of_source_[grp.source] == 1 &&
+                (score > claimed || (score == claimed && grp.source < claimed_by))) {
+              claimed = score;
+              claimed_by = grp.source;
             }
           }
         }
-        optimistic += best_k - bound[k];
-        if (!exhaustive_ && optimistic <= target) return false;
+        optimistic += best_k - reach_[k];
+        if (optimistic <= target) return false;
       }
       return true;
     }
@@ -854,6 +1159,12 @@ class IsmEvaluation {
                   const Eigen::Vector3d& hi) const {
       const Eigen::Vector3d gap = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
       return gap.squaredNorm() <= rho2_ + kBoxSlackM2;
+    }
+    // Whether the box may hold a position within `reach` of p.
+    static bool near_box(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
+                         const Eigen::Vector3d& hi, double reach) {
+      const Eigen::Vector3d gap = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
+      return gap.norm() <= reach;
     }
 
     // The angle between the source's orientation and the one vote v predicts from origin o, if
@@ -930,15 +1241,23 @@ class IsmEvaluation {
     const std::vector<int>& keys_of_source_;
     const double max_radius_;
     const std::vector<Bin>& bins_;
-    const std::unordered_map<BinKey, int, BinKeyHash>& bin_of_;
+    const BinIndex& bin_of_;
     RecognitionStats stats_;
     double ref_margin_ = 0.0;  // of the origin in hand (reference_margin)
     // The neighbourhood of the bin being evaluated.
     std::vector<double> max_weight_;  // per member
     std::vector<double> reach_;       // per member, for the origin in hand (reach_weight)
     std::vector<std::vector<std::pair<int, std::size_t>>> member_lists_;  // (bin, member range)
+    std::vector<int> neighbours_;                                         // the bins around it
     std::vector<int> member_order_;
     double total_weight_ = 0.0;
+    std::vector<double> rest_weight_;  // suffix sums of max_weight_ over member_order_
+    // The origin clusters of the bin (the first used_clusters_ of clusters_, kept for their
+    // memory) and the cluster of each origin, by its index in Bin::votes.
+    std::vector<Cluster> clusters_;
+    std::size_t used_clusters_ = 0;
+    std::size_t reachable_kept_ = 0;  // Σ of their reachable groups
+    std::vector<int> cluster_of_;
     // Work space of one origin.
     std::vector<Support> candidates_, chosen_;
     std::vector<char> member_used_, source_used_;
@@ -1018,7 +1337,13 @@ class IsmEvaluation {
   std::vector<int> keys_of_source_;  // member keys each source can stand for (> 1: wildcard id)
   double max_radius_ = 0.0;          // of the votes cast
   std::vector<Bin> bins_;
-  std::unordered_map<BinKey, int, BinKeyHash> bin_of_;
+  BinIndex bin_of_;
+  // The bins' parts (Bin's spans point into them).
+  std::vector<int> votes_, grouped_;
+  std::vector<Eigen::Vector3d> positions_;
+  std::vector<BackProjection> back_;
+  std::vector<Group> groups_;
+  std::vector<MemberRange> members_;
 };
 
 std::vector<IsmResult> Recognizer::Impl::evaluate(const CompiledIsm& m,
@@ -1064,8 +1389,8 @@ std::vector<IsmResult> Recognizer::Impl::evaluate_voters(std::size_t i,
 
 SceneInstance Recognizer::Impl::build_instance(
     int ism, int result, const std::vector<std::vector<IsmResult>>& results,
-    const std::vector<Input>& inputs,
-    const std::vector<scene::ObjectObservation>& observations) const {
+    const std::vector<Input>& inputs, const std::vector<scene::ObjectObservation>& observations,
+    BuiltInstances& built) const {
   const CompiledIsm& m = isms[ism];
   const IsmResult& r = results[ism][result];
   SceneInstance out;
@@ -1087,7 +1412,9 @@ SceneInstance Recognizer::Impl::build_instance(
             MatchedObject{key, obs.type, obs.instance_id, obs.pose, score, in.real_index});
       }
     } else {
-      SceneInstance sub = build_instance(in.ism, in.result, results, inputs, observations);
+      auto& slot = built[static_cast<std::size_t>(in.ism)][static_cast<std::size_t>(in.result)];
+      if (!slot) slot = build_instance(in.ism, in.result, results, inputs, observations, built);
+      const SceneInstance& sub = *slot;
       for (const auto& o : sub.objects) {
         ++matched[o.key];
         if (!seen[o.input_index]) {
@@ -1095,7 +1422,7 @@ SceneInstance Recognizer::Impl::build_instance(
           out.objects.push_back(o);
         }
       }
-      out.sub_instances.push_back(std::move(sub));
+      out.sub_instances.push_back(sub);
     }
   };
   add(r.origin_member, r.origin_source, r.origin_weight);
@@ -1232,12 +1559,14 @@ std::vector<SceneInstance> Recognizer::recognize(
            std::tie(y.origin_source, y.origin_snapshot, y.origin_member, y.origin_vote);
   });
   std::vector<SceneInstance> out;
+  Impl::BuiltInstances built(isms.size());
+  for (std::size_t i = 0; i < isms.size(); ++i) built[i].resize(results[i].size());
   for (int r : ranked) {
     if (params.max_results_per_category > 0 &&
         out.size() >= static_cast<std::size_t>(params.max_results_per_category))
       break;
     if (std::min(1.0, root_results[r].confidence) < params.min_confidence) continue;
-    out.push_back(impl_->build_instance(root, r, results, inputs, objects));
+    out.push_back(impl_->build_instance(root, r, results, inputs, objects, built));
   }
   if (stats) {
     stats->votes_cast += local.votes_cast;

@@ -277,6 +277,35 @@ void check_same_instances(const std::vector<SceneInstance>& a,
 }
 }  // namespace
 
+TEST_CASE("story_1: supporters that score the same are chosen as brute force chooses them",
+          "[real][property][exhaustive]") {
+  // Under the Simple rater every supporter of a key scores its weight, so ties are common; the
+  // assignment takes the lowest source index among them, and the bounded search must not skip
+  // one for an equally scored supporter it found first (a search that did matched other objects
+  // than brute force in some of these partial snapshots: 13 failed checks).
+  const auto& s1 = load("recordings/story_1.sqlite");
+  std::size_t compared = 0;
+  for (const auto& [cat, tree] : s1.imported) {
+    const Recognizer r(tree, Compatibility::AsrRos);
+    std::mt19937_64 rng(1);
+    auto objects = s1.demos.at(cat).snapshots.at(1);
+    std::shuffle(objects.begin(), objects.end(), rng);
+    RecognitionParameters fast;
+    fast.rater = Rater::Simple;
+    RecognitionParameters brute = fast;
+    brute.exhaustive = true;
+    std::vector<scene::ObjectObservation> found;
+    for (std::size_t k = 0; k < objects.size(); ++k) {
+      found.push_back(objects[k]);
+      if (k + 1 < objects.size() && k % 2 == 0) continue;
+      INFO(cat << " with " << found.size() << " objects");
+      check_same_instances(r.recognize(found, fast), r.recognize(found, brute));
+      ++compared;
+    }
+  }
+  CHECK(compared > 8);
+}
+
 TEST_CASE("incremental recognition with a cache gives what recognition from scratch gives",
           "[real][property][incremental]") {
   // Objects arrive a few at a time in a seeded random order, as in a session; every call with

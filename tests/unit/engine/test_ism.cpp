@@ -31,9 +31,10 @@ Pose jitter(const Pose& p, std::mt19937_64& rng, double pos, double rot) {
 }
 
 // A table scene: `n` objects placed rigidly relative to a moving scene frame, with small
-// per-snapshot noise.
+// per-snapshot noise (σ `pos_noise` m, `rot_noise` rad).
 scene::Demonstration rigid_demo(const std::string& category, int n, int snapshots,
-                                std::uint64_t seed) {
+                                std::uint64_t seed, double pos_noise = 0.002,
+                                double rot_noise = 0.005) {
   std::mt19937_64 rng(seed);
   std::vector<Pose> relative;
   for (int i = 0; i < n; ++i) relative.push_back(random_pose(rng, 0.4));
@@ -47,7 +48,41 @@ scene::Demonstration rigid_demo(const std::string& category, int n, int snapshot
       scene::ObjectObservation o;
       o.type = "Obj" + std::to_string(i);
       o.instance_id = "id" + std::to_string(i);
-      o.pose = jitter(frame.compose(relative[i]), rng, 0.002, 0.005);
+      o.pose = jitter(frame.compose(relative[i]), rng, pos_noise, rot_noise);
+      s.push_back(o);
+    }
+    d.snapshots.push_back(s);
+  }
+  return d;
+}
+
+// A reference object, a second one 0.8 m from it turning by σ `turn` rad from snapshot to
+// snapshot about the line between them (so that its votes put the reference at one place, in
+// many orientations), and `far` static objects 1–1.5 m away.
+scene::Demonstration turning_demo(int far, int snapshots, double turn, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<Pose> relative{Pose(Eigen::Vector3d::Zero(), random_rotation(rng)),
+                             Pose(Eigen::Vector3d(0.8, 0.0, 0.0), random_rotation(rng))};
+  for (int i = 0; i < far; ++i) {
+    const Eigen::Vector3d dir = Eigen::Vector3d(u(rng), u(rng), 0.3 * u(rng)).normalized();
+    relative.emplace_back((1.0 + 0.25 * (u(rng) + 1.0)) * dir, random_rotation(rng));
+  }
+  scene::Demonstration d;
+  d.category = "turning";
+  for (int t = 0; t < snapshots; ++t) {
+    scene::Snapshot s;
+    for (std::size_t i = 0; i < relative.size(); ++i) {
+      scene::ObjectObservation o;
+      o.type = "Obj" + std::to_string(i);
+      o.instance_id = "id" + std::to_string(i);
+      o.pose = relative[i];
+      if (i == 1) {
+        o.pose.orientation =
+            Eigen::Quaterniond(Eigen::AngleAxisd(turn * n(rng), Eigen::Vector3d::UnitX())) *
+            o.pose.orientation;
+      }
       s.push_back(o);
     }
     d.snapshots.push_back(s);
@@ -274,6 +309,95 @@ TEST_CASE("recognition parameters are validated", "[ism][recognize]") {
   CHECK_THROWS_AS(r.recognize(d.snapshots[0], p), InvalidArgument);
 }
 
+namespace {
+// Recognizes `input` with the bounds and by brute force, under both raters: the same instances
+// (value ids, confidences, matched objects), never more support tests. The instances found.
+std::size_t check_bounded_equals_brute_force(const Recognizer& r,
+                                             const std::vector<scene::ObjectObservation>& input) {
+  std::size_t instances = 0;
+  for (auto rater : {Rater::Simple, Rater::Apo}) {
+    RecognitionParameters fast;
+    fast.rater = rater;
+    RecognitionParameters brute = fast;
+    brute.exhaustive = true;
+    RecognitionStats fs, bs;
+    const auto a = r.recognize(input, fast, &fs);
+    const auto e = r.recognize(input, brute, &bs);
+    INFO("apo " << (rater == Rater::Apo));
+    REQUIRE(a.size() == e.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      CHECK(a[i].id == e[i].id);
+      CHECK(a[i].confidence == e[i].confidence);
+      CHECK(a[i].objects.size() == e[i].objects.size());
+    }
+    CHECK(fs.support_tests <= bs.support_tests);
+    instances += a.size();
+  }
+  return instances;
+}
+}  // namespace
+
+TEST_CASE("origins bounded together give what brute force gives, when a key's votes spread",
+          "[ism][recognize][property][exhaustive]") {
+  // Demonstrations that wobble (σ 6 mm, 0.04 rad per snapshot) spread a source's votes for one
+  // key over millimetres and degrees: the origins of a bin that the search bounds together (one
+  // key, one source, within 1 cm and a turn of the first) differ, and a group of votes that
+  // supports one of them may miss the first by more than the neighbourhood. Inputs as noisy as
+  // ρ: the instances must come out bit for bit as without any bound.
+  std::mt19937_64 rng(91);
+  std::size_t instances = 0;
+  for (int scene = 0; scene < 8; ++scene) {
+    const auto d = rigid_demo("table", 4 + scene % 3, 30, 300 + static_cast<std::uint64_t>(scene),
+                              0.006, 0.04);
+    const IsmTree tree = learn_tree(d, {});
+    for (auto compat : {Compatibility::Spec, Compatibility::AsrRos}) {
+      const Recognizer r(tree, compat);
+      for (int trial = 0; trial < 5; ++trial) {
+        const Pose T = random_pose(rng, 3.0);
+        std::vector<scene::ObjectObservation> input;
+        for (const auto& o : d.snapshots[static_cast<std::size_t>(5 * trial)]) {
+          auto copy = o;
+          copy.pose = jitter(T.compose(o.pose), rng, 0.02 + 0.01 * trial, 0.03 * trial);
+          input.push_back(copy);
+        }
+        INFO("scene " << scene << " trial " << trial << " asr-ros "
+                      << (compat == Compatibility::AsrRos));
+        instances += check_bounded_equals_brute_force(r, input);
+      }
+    }
+  }
+  CHECK(instances > 0);
+}
+
+TEST_CASE("origins bounded together give what brute force gives, when a near object turns",
+          "[ism][recognize][property][exhaustive]") {
+  // The turning object's origins lie at one place in many orientations, so the search bounds
+  // them together; the far objects' back-projections from them swing by the turn times their
+  // distance, more than the neighbourhood: the same instances as without any bound.
+  std::mt19937_64 rng(5);
+  std::size_t instances = 0;
+  for (int scene = 0; scene < 10; ++scene) {
+    const auto d = turning_demo(2 + scene % 3, 40, 0.03 + 0.005 * scene,
+                                700 + static_cast<std::uint64_t>(scene));
+    TrainerParameters star;  // one ISM: the far objects support the turning one's origins
+    star.use_clustering = false;
+    const IsmTree tree = learn_tree(d, star);
+    for (auto compat : {Compatibility::Spec, Compatibility::AsrRos}) {
+      const Recognizer r(tree, compat);
+      for (int trial = 0; trial < 8; ++trial) {
+        const Pose T = random_pose(rng, 3.0);
+        std::vector<scene::ObjectObservation> input;
+        for (const auto& o : d.snapshots[static_cast<std::size_t>(5 * trial)])
+          input.push_back({o.type, o.instance_id, jitter(T.compose(o.pose), rng, 0.04, 0.05)});
+        INFO("scene " << scene << " trial " << trial << " asr-ros "
+                      << (compat == Compatibility::AsrRos));
+        instances += check_bounded_equals_brute_force(r, input);
+      }
+    }
+  }
+  CHECK(instances > 0);
+}
+
 TEST_CASE("the bounded accumulator gives what brute force gives, on noisy cluttered inputs",
           "[ism][recognize][property][exhaustive]") {
   // Noise of the order of the neighbourhood radius puts votes on both sides of every test the
@@ -300,24 +424,9 @@ TEST_CASE("the bounded accumulator gives what brute force gives, on noisy clutte
             input.push_back(other);
           }
         }
-        for (auto rater : {Rater::Simple, Rater::Apo}) {
-          RecognitionParameters fast;
-          fast.rater = rater;
-          RecognitionParameters brute = fast;
-          brute.exhaustive = true;
-          RecognitionStats fs, bs;
-          const auto a = r.recognize(input, fast, &fs);
-          const auto e = r.recognize(input, brute, &bs);
-          INFO("scene " << scene << " trial " << trial << " asr-ros "
-                        << (compat == Compatibility::AsrRos) << " apo " << (rater == Rater::Apo));
-          REQUIRE(a.size() == e.size());
-          for (std::size_t i = 0; i < a.size(); ++i) {
-            CHECK(a[i].id == e[i].id);
-            CHECK(a[i].confidence == e[i].confidence);
-            CHECK(a[i].objects.size() == e[i].objects.size());
-          }
-          CHECK(fs.support_tests <= bs.support_tests);
-        }
+        INFO("scene " << scene << " trial " << trial << " asr-ros "
+                      << (compat == Compatibility::AsrRos));
+        check_bounded_equals_brute_force(r, input);
       }
     }
   }
