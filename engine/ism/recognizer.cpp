@@ -1035,8 +1035,9 @@ class IsmEvaluation {
       const Eigen::Vector3d y = grp.at - cl.centre;
       const Eigen::Vector3d x = cl.rotation.transpose() * y;
       const Eigen::Vector3d gap = (grp.ref_lo - x).cwiseMax(x - grp.ref_hi).cwiseMax(0.0);
-      const double within = reach.frame + (cl.turn + 1e-12) * y.norm() * (1.0 + 1e-12);
-      return gap.norm() <= within;
+      double within = reach.frame;  // a cluster of one rotation (most hold one origin): no turn
+      if (cl.turn > 0.0) within += (cl.turn + 1e-12) * y.norm() * (1.0 + 1e-12);
+      return gap.squaredNorm() <= within * within;
     }
 
     // 3b. One origin against its cluster's groups: what it could reach at best, each key
@@ -1164,7 +1165,7 @@ class IsmEvaluation {
     static bool near_box(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
                          const Eigen::Vector3d& hi, double reach) {
       const Eigen::Vector3d gap = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
-      return gap.norm() <= reach;
+      return gap.squaredNorm() <= reach * reach;
     }
 
     // The angle between the source's orientation and the one vote v predicts from origin o, if
