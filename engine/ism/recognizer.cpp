@@ -424,11 +424,10 @@ constexpr std::size_t kHeavyOrigins = 4;
 // within kClusterTurn (Frobenius) of its own, among the kClusterScan clusters formed last
 // (bench_recognition, the full story_1 snapshots: 0.002-0.02 m and 0.02-0.2 all within 10 %,
 // 0.01 m and 0.1 the fastest). The groups the clusters of one bin keep are at most
-// kMaxReachable (16 MB); beyond, the others are narrowed again when asked.
+// RecognitionParameters::max_kept_groups; beyond, the others are narrowed again when asked.
 constexpr double kClusterRadiusM = 0.01;
 constexpr double kClusterTurn = 0.1;
 constexpr std::size_t kClusterScan = 16;
-constexpr std::size_t kMaxReachable = std::size_t{1} << 20;
 
 enum class Excess { Votes, Bins, Results };
 
@@ -975,7 +974,7 @@ class IsmEvaluation {
     bool narrow(Cluster& cl, double bar) {
       while (cluster_bound(cl) / m_.expected_max_weight > bar) {
         if (cl.keys.size() == member_order_.size()) return true;
-        if (reachable_kept_ > kMaxReachable) forget_others(cl);
+        if (reachable_kept_ > params_.max_kept_groups) forget_others(cl);
         const std::size_t before = cl.reachable.size();
         add_cluster_key(cl, member_order_[cl.keys.size()]);
         reachable_kept_ += cl.reachable.size() - before;

@@ -51,6 +51,10 @@ struct RecognitionParameters {
   // per ISM, 1000 objects (the request limit) ~5,400 and ~300,000.
   std::size_t max_results = 20000;
   std::size_t max_votes = 1000000;
+  // At most this many groups of votes kept by the origin clusters of one bin (16 bytes each);
+  // beyond it the clusters forget what they found and find it again when asked. Bounds the
+  // memory, not the result (tests set it tiny).
+  std::size_t max_kept_groups = std::size_t{1} << 20;
   double min_confidence = 0.0;  // acceptance threshold ε (0 returns every instance)
   // Types symmetric about their y axis (scene::kSymmetryAxis), sorted: for learned models the
   // back-projection compares only their axis, so a match holds at any rotation about it.

@@ -398,6 +398,35 @@ TEST_CASE("origins bounded together give what brute force gives, when a near obj
   CHECK(instances > 0);
 }
 
+TEST_CASE("origin clusters that must forget what they found give the same instances",
+          "[ism][recognize][property]") {
+  // With room for 8 kept groups per bin, clusters forget and narrow again all the time.
+  std::mt19937_64 rng(13);
+  std::size_t instances = 0;
+  for (int scene = 0; scene < 4; ++scene) {
+    const auto d = rigid_demo("table", 5, 30, 500 + static_cast<std::uint64_t>(scene), 0.006, 0.04);
+    const Recognizer r(learn_tree(d, {}));
+    for (int trial = 0; trial < 4; ++trial) {
+      const Pose T = random_pose(rng, 3.0);
+      std::vector<scene::ObjectObservation> input;
+      for (const auto& o : d.snapshots[static_cast<std::size_t>(7 * trial)])
+        input.push_back({o.type, "", jitter(T.compose(o.pose), rng, 0.03, 0.05)});
+      RecognitionParameters roomy = simple(), tight = simple();
+      tight.max_kept_groups = 8;
+      const auto a = r.recognize(input, roomy);
+      const auto e = r.recognize(input, tight);
+      INFO("scene " << scene << " trial " << trial);
+      REQUIRE(a.size() == e.size());
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        CHECK(a[i].id == e[i].id);
+        CHECK(a[i].confidence == e[i].confidence);
+      }
+      instances += a.size();
+    }
+  }
+  CHECK(instances > 0);
+}
+
 TEST_CASE("the bounded accumulator gives what brute force gives, on noisy cluttered inputs",
           "[ism][recognize][property][exhaustive]") {
   // Noise of the order of the neighbourhood radius puts votes on both sides of every test the
