@@ -90,7 +90,9 @@ TEST_CASE("a combinatorial model is learnt as a job, and the model says how it w
   CHECK(job["error"].is_null());
   CHECK(job["progress"]["phase"] == "ended");
   CHECK(job["progress"]["evaluated"].get<int>() >= 1);
-  CHECK(job["progress"]["evaluated"].get<int>() <= 30);
+  // The budget ends the search between steps: a step under way finishes its neighbours (at most
+  // max_neighbours, 20).
+  CHECK(job["progress"]["evaluated"].get<int>() < 30 + 20);
   const json m = model(s, "Spuelkorb_3");
   CHECK(m["source"] == "learned");
   CHECK(m["trainer"] == "combinatorial");
