@@ -335,6 +335,7 @@ void JobManager::work() {
       job->row.attempts += 1;
       job->started = job->last_persisted = std::chrono::steady_clock::now();
       json progress = {{"phase", "starting"}, {"elapsed_s", 0.0}};
+      job->latest_progress = nullptr;  // this run's reports only
       if (job->interrupted) progress["interrupted"] = true;
       job->row.progress = progress.dump();
       changed(job);
@@ -355,6 +356,7 @@ void JobManager::on_progress(const std::shared_ptr<Job>& job, json progress) {
   std::optional<storage::JobRow> to_persist;
   {
     std::lock_guard lock(mutex_);
+    job->latest_progress = progress;
     const std::string phase = progress.value("phase", "");
     const bool new_phase = phase != job->phase;
     if (!new_phase && now - job->last_shown < options_.progress_interval) return;
@@ -433,7 +435,8 @@ void JobManager::finish(const std::shared_ptr<Job>& job) {
     if (!job_ended(state_of(job->row)))
       job->row.state = std::string(kJobStateNames.name(JobState::Cancelled));
     job->row.finished_at = codec::utc_timestamp();
-    json progress = parsed_or(job->row.progress, json::object());
+    json progress = job->latest_progress.is_object() ? job->latest_progress
+                                                     : parsed_or(job->row.progress, json::object());
     progress["phase"] = "ended";
     progress.erase("remaining_s_at_most");
     if (!job->row.started_at.empty())

@@ -107,7 +107,10 @@ class JobManager {
     // LeaseLost: another server took the job over (this one was cut off from the database).
     enum class Why { None, Cancel, Deadline, Shutdown, LeaseLost } why = Why::None;
     std::uint64_t version = 1;
-    std::string phase;         // of the progress shown last (a new phase is shown at once)
+    std::string phase;  // of the progress shown last (a new phase is shown at once)
+    // The progress reported last, shown or not: the job's end shows it (a run's last reports
+    // fall within the interval of the one shown before them).
+    json latest_progress;
     bool interrupted = false;  // a restart cut a run of it short: every progress says so
     std::chrono::steady_clock::time_point started, last_shown, last_persisted;
   };

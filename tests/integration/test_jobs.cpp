@@ -94,6 +94,10 @@ TEST_CASE("a combinatorial model is learnt as a job, and the model says how it w
   // max_neighbours, 20).
   CHECK(job["progress"]["evaluated"].get<int>() < 30 + 20);
   const json m = model(s, "Spuelkorb_3");
+  // The end shows the search's last progress, not the last one shown while it ran (a fast search
+  // reports many times within the 200 ms between shown ones).
+  CHECK(job["progress"]["evaluated"] == m["optimisation"]["topologies_evaluated"]);
+  CHECK(job["progress"]["steps"] == m["optimisation"]["steps"]);
   CHECK(m["source"] == "learned");
   CHECK(m["trainer"] == "combinatorial");
   CHECK(m["parameters"]["seed"] == 5);
