@@ -62,13 +62,21 @@ OrientationTable::OrientationTable(std::vector<Eigen::Quaterniond> orientations,
           for (int cj : {j, j + 1})
             radius = std::max(radius, angle_between(centre, face_direction(f, edge(ci), edge(cj))));
         cell_radius_ = std::max(cell_radius_, radius + 1e-9);
+        if (!lists_cells_) continue;
         const double cos_margin = std::cos(std::min(kPi, cone_ + radius + 1e-9));
         for (std::size_t k = 0; k < frames_.size(); ++k) {
           if (frames_[k].axis.dot(centre) > cos_margin) members_.push_back(static_cast<int>(k));
         }
         offsets_.push_back(members_.size());
+        if (members_.size() > kMaxListed) lists_cells_ = false;
       }
     }
+  }
+  if (!lists_cells_) {  // every cell lists every orientation: one list, shared
+    offsets_.clear();
+    members_.clear();
+    members_.shrink_to_fit();
+    for (std::size_t k = 0; k < frames_.size(); ++k) members_.push_back(static_cast<int>(k));
   }
 }
 
@@ -106,8 +114,13 @@ SharedTables& shared_tables() {
 
 std::shared_ptr<const OrientationTable> OrientationTable::shared(const NbvParameters& p,
                                                                  const std::stop_token& stop) {
+  return shared_widened(p, 0.0, stop);
+}
+
+std::shared_ptr<const OrientationTable> OrientationTable::shared_widened(
+    const NbvParameters& p, double widen_rad, const std::stop_token& stop) {
   const TableKey key{p.orientation_samples, p.robot.tilt_min_rad, p.robot.tilt_max_rad,
-                     p.ua_cone_rad()};
+                     p.ua_cone_rad() + widen_rad};
   SharedTables& s = shared_tables();
   {
     std::lock_guard lock(s.mutex);

@@ -29,6 +29,11 @@ class OrientationTable {
   // it or while it is among the last few built (kSharedBytes in all).
   static std::shared_ptr<const OrientationTable> shared(const NbvParameters& p,
                                                         const std::stop_token& stop = {});
+  // The same orientations listed for a cone `widen_rad` wider than p's (ViewRater's bounds of
+  // groups of predictions, whose directions spread by up to that angle), shared the same way.
+  static std::shared_ptr<const OrientationTable> shared_widened(const NbvParameters& p,
+                                                                double widen_rad,
+                                                                const std::stop_token& stop = {});
   static constexpr std::size_t kSharedBytes = 64u << 20;
   // The bytes of the tables the process keeps for sharing (for tests of the bound).
   static std::size_t shared_bytes_kept();
@@ -48,10 +53,15 @@ class OrientationTable {
   // The cube-map cell of a unit direction, found from its components alone.
   std::size_t direction_cell(const Eigen::Vector3d& unit) const;
   Eigen::Vector3d cell_centre(std::size_t cell) const;
-  // The orientations whose axis may lie within the cone of a direction in the cell, in order.
+  // The orientations whose axis may lie within the cone of a direction in the cell, in order:
+  // every orientation if the lists would hold more than kMaxListed entries (many samples and a
+  // wide cone: 100,000 samples and a 179° field of view would list 1.5 GB).
   std::span<const int> within_cone(std::size_t cell) const {
+    if (!lists_cells_) return {members_.data(), members_.size()};
     return {members_.data() + offsets_[cell], members_.data() + offsets_[cell + 1]};
   }
+  static constexpr std::size_t kMaxListed = std::size_t{1} << 24;  // 64 MB
+  bool lists_cells() const { return lists_cells_; }
   // The angular radius of a cube-map cell (its centre to its farthest corner, and a margin).
   double cell_radius() const { return cell_radius_; }
   std::size_t bytes() const;
@@ -62,6 +72,7 @@ class OrientationTable {
   double cone_ = 0.0;
   std::vector<std::size_t> offsets_;  // per cell, into members_ (one more than cells)
   std::vector<int> members_;
+  bool lists_cells_ = true;
   double cell_radius_ = 0.0;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <set>
@@ -304,26 +305,34 @@ std::vector<Eigen::Vector2d> step_positions(const PlanContext& ctx, const Eigen:
   return kept;
 }
 
+// f(j, scratch) for j in [0, n), in chunks on the request's executor, each chunk with its own
+// scratch of the rater. The chunks are small (two positions or more): a position near the
+// predictions costs many times one at the edge of their reach, and the threads take chunks as
+// they finish.
+template <class F>
+void for_positions(const PlanContext& ctx, std::size_t n, F&& f) {
+  Executor& executor = executor_of(ctx);
+  const std::size_t parallel = executor.concurrency();
+  const std::size_t chunks =
+      parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(8 * parallel, n / 2));
+  run_slices(executor, n, chunks, [&](std::size_t begin, std::size_t end) {
+    ViewRater::Scratch scratch;
+    for (std::size_t j = begin; j < end; ++j) {
+      if ((j & 63) == 0) stop_if_requested(ctx.request.stop);
+      f(j, scratch);
+    }
+  });
+}
+
 // Pass 1 (§6.4): the candidates (orientations with a utility) of the positions `which` picks,
-// one list per pick. Positions are rated in chunks on the request's executor and kept in pick
-// order, so the result does not depend on the thread count. The chunks are small (two positions
-// or more): a position near the predictions costs many times one at the edge of their reach,
-// and the threads take chunks as they finish.
+// one list per pick, kept in pick order, so the result does not depend on the thread count.
 std::vector<PositionRating> rate_positions(const PlanContext& ctx,
                                            const std::vector<Eigen::Vector2d>& positions,
                                            const std::vector<std::size_t>& which,
                                            std::size_t& evaluated) {
-  Executor& executor = executor_of(ctx);
-  const std::size_t parallel = executor.concurrency();
-  const std::size_t chunks =
-      parallel <= 1 ? 1 : std::max<std::size_t>(1, std::min(8 * parallel, which.size() / 2));
   std::vector<PositionRating> out(which.size());
-  run_slices(executor, which.size(), chunks, [&](std::size_t begin, std::size_t end) {
-    ViewRater::Scratch scratch;
-    for (std::size_t i = begin; i < end; ++i) {
-      if ((i & 63) == 0) stop_if_requested(ctx.request.stop);
-      ctx.rater.rate_position(positions[which[i]], out[i], scratch);
-    }
+  for_positions(ctx, which.size(), [&](std::size_t j, ViewRater::Scratch& scratch) {
+    ctx.rater.rate_position(positions[which[j]], out[j], scratch);
   });
   evaluated += which.size() * ctx.rater.orientations().size();
   return out;
@@ -466,18 +475,8 @@ StepOutcome rate_step_exhaustive(const PlanContext& ctx,
   return out;
 }
 
-// The bounded step: the same outcome as rating every position, from fewer. The positions are
-// grouped in square cells (side kCellHexRadii × the step's hexagon radius) with one bound for
-// all of a cell's positions; cells are taken best bound first, a cell's positions rated
-// together (so the work done does not depend on the thread count): first by the cells' utility
-// bounds until none can raise U_max, then by their rating bounds until none can beat the best.
+// The side of the bounded step's cells of positions, in hexagon radii (BoundedStep).
 constexpr double kCellHexRadii = 3.0;
-// Cells rated together: 8, and in the search for U_max twice as many in each next batch up to
-// 64. U_max is mostly found in the first batches, so larger ones later rate few cells more (on
-// every bench_nbv row the same cells) in fewer hand-offs to the executor: 15 x 400 188 -> 179
-// ms, the lab's 52 -> 51 ms. The batches do not depend on the thread count.
-constexpr std::size_t kCellsPerBatch = 8;
-constexpr std::size_t kMaxCellsPerBatch = 64;
 
 struct PositionCell {
   Eigen::Vector2d centre;
@@ -503,86 +502,208 @@ std::vector<PositionCell> position_cells(const std::vector<Eigen::Vector2d>& pos
   return cells;
 }
 
-StepOutcome rate_step_bounded(const PlanContext& ctx, const std::vector<Eigen::Vector2d>& positions,
-                              double hex_radius, const std::optional<Rated>& previous,
-                              std::size_t& evaluated) {
-  StepOutcome out;
-  std::optional<Candidate> again;
-  rate_fixed_views(ctx, previous, again, out);
-  auto cells = position_cells(positions, kCellHexRadii * hex_radius);
-  std::vector<double> ub(cells.size());  // each cell's utility bound
-  for_slices(ctx, cells.size(), [&](std::size_t c) {
-    ub[c] = ctx.rater.utility_bound(cells[c].centre, cells[c].radius);
-  });
-  std::vector<PositionRating> rated(positions.size());
-  // Rates the positions of the cells together (on the executor).
-  const auto rate_cells = [&](const std::vector<std::size_t>& which) {
+// What the bounded step knows of a grid position: nothing yet, a coarse or a fine bound of its
+// best utility (ViewRater::orientation_bound), or its rating.
+enum class PositionState : std::uint8_t { Unseen, CoarseBound, FineBound, Rated };
+
+// The bounded step: the same outcome as rating every position, from fewer. The positions are
+// grouped in square cells (side kCellHexRadii × the step's hexagon radius) with one bound for
+// all of a cell's positions; cells are taken best bound first, in batches, and each position of
+// a batch is bounded on its own, coarse then fine, and rated only while its bound says it
+// matters (each position is handled by one task and each batch's bar is fixed before it starts,
+// so nothing depends on the thread count). Stage 1 finds U_max: cells by their utility bounds
+// until none can raise it; stage 2 the best view: what is rated competes, then the positions
+// stage 1 only bounded, then the cells, by their rating bounds until none can beat the best.
+class BoundedStep {
+ public:
+  BoundedStep(const PlanContext& ctx, const std::vector<Eigen::Vector2d>& positions,
+              double hex_radius, std::size_t& evaluated)
+      : ctx_(ctx),
+        positions_(positions),
+        evaluated_(evaluated),
+        cells_(position_cells(positions, kCellHexRadii * hex_radius)),
+        utility_bound_(cells_.size()),
+        rated_(positions.size()),
+        bound_(positions.size(), 0.0),
+        state_(positions.size(), PositionState::Unseen) {
+    for_slices(ctx, cells_.size(), [&](std::size_t c) {
+      utility_bound_[c] = ctx.rater.utility_bound(cells_[c].centre, cells_[c].radius);
+    });
+  }
+
+  StepOutcome run(const std::optional<Rated>& previous) {
+    std::optional<Candidate> again;
+    rate_fixed_views(ctx_, previous, again, out_);
+    find_u_max();
+    if (!out_.any_candidate) return std::move(out_);
+    if (again) out_.offer(ctx_, *again, {positions_.size(), 0});
+    offer_rated();
+    offer_bounded_positions();
+    offer_cells();
+    return std::move(out_);
+  }
+
+ private:
+  // Cells rated together: 8, and in the search for U_max twice as many in each next batch up to
+  // 64. U_max is mostly found in the first batches, so larger ones later rate few cells more (on
+  // every bench_nbv row the same cells) in fewer hand-offs to the executor: 15 x 400 188 -> 179
+  // ms, the lab's 52 -> 51 ms. Positions that stage 1 only bounded go in batches of 32.
+  static constexpr std::size_t kCellsPerBatch = 8, kMaxCellsPerBatch = 64, kPositionsPerBatch = 32;
+
+  // Stage 1. A cell whose utility bound is at most U_max cannot raise it (one whose bound is the
+  // bare margin sees nothing at all), nor can a position whose own bound is. U_max may come from
+  // an extra view alone: then whether the grid has a candidate at all is found by rating on
+  // until one has.
+  void find_u_max() {
+    const auto order = best_first(utility_bound_);
+    const auto can_raise = [&](std::size_t c) {
+      return utility_bound_[c] > 1e-12 && (utility_bound_[c] > out_.u_max || !out_.any_candidate);
+    };
+    std::size_t batch_cells = kCellsPerBatch;
+    for (std::size_t next = 0; next < order.size() && can_raise(order[next]);) {
+      std::vector<std::size_t> group;
+      for (; next < order.size() && group.size() < batch_cells && can_raise(order[next]); ++next)
+        group.push_back(order[next]);
+      const double u_max = out_.u_max;
+      const bool any = out_.any_candidate;
+      rate(positions_of(group),
+           [u_max, any](const Eigen::Vector2d&, double bound) { return !any || bound > u_max; });
+      batch_cells = std::min(2 * batch_cells, kMaxCellsPerBatch);
+    }
+  }
+
+  // Stage 2: every position stage 1 rated competes.
+  void offer_rated() {
+    std::vector<std::size_t> rated;
+    for (std::size_t i = 0; i < positions_.size(); ++i)
+      if (state_[i] == PositionState::Rated) rated.push_back(i);
+    out_.offer_bounded(ctx_, rated_, rated);
+  }
+
+  // The positions stage 1 bounded without rating, by their rating bounds, while one may win.
+  void offer_bounded_positions() {
+    std::vector<std::size_t> bounded;
+    std::vector<double> bar;
+    for (std::size_t i = 0; i < positions_.size(); ++i) {
+      if (state_[i] != PositionState::CoarseBound && state_[i] != PositionState::FineBound)
+        continue;
+      bounded.push_back(i);
+      bar.push_back(rating_bound(ctx_, positions_[i], 0.0, bound_[i], out_.u_max));
+    }
+    const auto order = best_first(bar);
+    const auto may_win = [&](std::size_t k) { return !(bar[k] < best_rating()); };
+    for (std::size_t next = 0; next < order.size() && may_win(order[next]);) {
+      std::vector<std::size_t> batch;
+      for (; next < order.size() && batch.size() < kPositionsPerBatch && may_win(order[next]);
+           ++next)
+        batch.push_back(bounded[order[next]]);
+      rate_and_offer(batch);
+    }
+  }
+
+  // The cells stage 1 left, by their rating bounds, while one may win.
+  void offer_cells() {
+    std::vector<double> bar(cells_.size(), -std::numeric_limits<double>::infinity());
+    for (std::size_t c = 0; c < cells_.size(); ++c)
+      if (utility_bound_[c] > 1e-12)
+        bar[c] =
+            rating_bound(ctx_, cells_[c].centre, cells_[c].radius, utility_bound_[c], out_.u_max);
+    const auto order = best_first(bar);
+    const auto may_win = [&](std::size_t c) {
+      return bar[c] != -std::numeric_limits<double>::infinity() && !(bar[c] < best_rating());
+    };
+    for (std::size_t next = 0; next < order.size() && may_win(order[next]);) {
+      std::vector<std::size_t> group;
+      for (; next < order.size() && group.size() < kCellsPerBatch && may_win(order[next]); ++next)
+        if (!cells_[order[next]].rated) group.push_back(order[next]);
+      rate_and_offer(positions_of(group));
+    }
+  }
+
+  // Rates what of `batch` may beat the best so far and offers it. Nothing rated in stage 2 can
+  // raise U_max: a cell left by stage 1 has a utility bound of at most U_max, and so has a
+  // position stage 1 bounded.
+  void rate_and_offer(const std::vector<std::size_t>& batch) {
+    const double u_max = out_.u_max, bar = best_rating();
+    const PlanContext& ctx = ctx_;
+    rate(batch, [&ctx, u_max, bar](const Eigen::Vector2d& xy, double bound) {
+      return !(rating_bound(ctx, xy, 0.0, bound, u_max) < bar);
+    });
+    ASR_ASSERT(out_.u_max == u_max, "a position rated for its rating bound raised U_max");
+    out_.offer_bounded(ctx_, rated_, batch);
+  }
+
+  // Bounds the positions of `batch` and rates those for which matters(xy, bound) holds, on the
+  // request's executor (each position by one task); then their ratings count towards U_max.
+  template <class Matters>
+  void rate(const std::vector<std::size_t>& batch, const Matters& matters) {
+    for_positions(ctx_, batch.size(), [&](std::size_t j, ViewRater::Scratch& scratch) {
+      bound_or_rate(batch[j], matters, scratch);
+    });
+    for (std::size_t i : batch) {
+      if (state_[i] != PositionState::Rated) continue;
+      evaluated_ += ctx_.rater.orientations().size();
+      for (double total : rated_[i].totals) out_.u_max = std::max(out_.u_max, total);
+      out_.any_candidate = out_.any_candidate || !rated_[i].empty();
+    }
+  }
+
+  // Position i: the coarse bound, the fine one while it matters, the rating while it still does.
+  template <class Matters>
+  void bound_or_rate(std::size_t i, const Matters& matters, ViewRater::Scratch& scratch) {
+    using Level = ViewRater::BoundLevel;
+    const Eigen::Vector2d& xy = positions_[i];
+    if (!ctx_.rater.bounds_orientations()) {  // no bound: every position is rated
+      ctx_.rater.rate_position(xy, rated_[i], scratch);
+      state_[i] = PositionState::Rated;
+      return;
+    }
+    if (state_[i] == PositionState::Unseen) {
+      bound_[i] = ctx_.rater.orientation_bound(xy, scratch, Level::Coarse);
+      state_[i] = PositionState::CoarseBound;
+    }
+    if (state_[i] == PositionState::CoarseBound && matters(xy, bound_[i])) {
+      bound_[i] = std::min(bound_[i], ctx_.rater.orientation_bound(xy, scratch, Level::Fine));
+      state_[i] = PositionState::FineBound;
+    }
+    if (state_[i] == PositionState::FineBound && matters(xy, bound_[i])) {
+      ctx_.rater.rate_position(xy, rated_[i], scratch);
+      state_[i] = PositionState::Rated;
+    }
+  }
+
+  std::vector<std::size_t> positions_of(const std::vector<std::size_t>& cells) {
     std::vector<std::size_t> batch;
-    for (std::size_t c : which) {
-      batch.insert(batch.end(), cells[c].positions.begin(), cells[c].positions.end());
-      cells[c].rated = true;
+    for (std::size_t c : cells) {
+      batch.insert(batch.end(), cells_[c].positions.begin(), cells_[c].positions.end());
+      cells_[c].rated = true;
     }
-    auto got = rate_positions(ctx, positions, batch, evaluated);
-    for (std::size_t j = 0; j < batch.size(); ++j) {
-      for (double total : got[j].totals) out.u_max = std::max(out.u_max, total);
-      out.any_candidate = out.any_candidate || !got[j].empty();
-      rated[batch[j]] = std::move(got[j]);
-    }
-  };
-  const auto by = [&](const std::vector<double>& key) {
-    std::vector<std::size_t> order(cells.size());
+    return batch;
+  }
+
+  double best_rating() const {
+    return out_.best ? out_.best->choice.rating : -std::numeric_limits<double>::infinity();
+  }
+
+  // Indices of `key`, largest first (ties in index order).
+  static std::vector<std::size_t> best_first(const std::vector<double>& key) {
+    std::vector<std::size_t> order(key.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::stable_sort(order.begin(), order.end(),
                      [&](std::size_t a, std::size_t b) { return key[a] > key[b]; });
     return order;
-  };
-  // 1. U_max: a cell whose utility bound is at most U_max cannot raise it (one whose bound is
-  // the bare margin sees nothing at all). U_max may come from an extra view alone: then whether
-  // the grid has a candidate at all is found by rating on until one has.
-  const auto by_utility = by(ub);
-  const auto can_raise = [&](std::size_t c) {
-    return ub[c] > 1e-12 && (ub[c] > out.u_max || !out.any_candidate);
-  };
-  std::size_t batch_cells = kCellsPerBatch;
-  for (std::size_t next = 0; next < cells.size() && can_raise(by_utility[next]);) {
-    std::vector<std::size_t> group;
-    for (; next < cells.size() && group.size() < batch_cells && can_raise(by_utility[next]); ++next)
-      group.push_back(by_utility[next]);
-    rate_cells(group);
-    batch_cells = std::min(2 * batch_cells, kMaxCellsPerBatch);
   }
-  if (!out.any_candidate) return out;
-  // 2. The best view: what is rated competes; then cells by their rating bound.
-  if (again) out.offer(ctx, *again, {positions.size(), 0});
-  {
-    std::vector<std::size_t> all;
-    for (const auto& cell : cells)
-      if (cell.rated) all.insert(all.end(), cell.positions.begin(), cell.positions.end());
-    out.offer_bounded(ctx, rated, all);
-  }
-  std::vector<double> rb(cells.size(), -std::numeric_limits<double>::infinity());
-  for (std::size_t c = 0; c < cells.size(); ++c)
-    if (ub[c] > 1e-12)
-      rb[c] = rating_bound(ctx, cells[c].centre, cells[c].radius, ub[c], out.u_max);
-  const auto by_rating = by(rb);
-  const auto may_win = [&](std::size_t c) {
-    return rb[c] != -std::numeric_limits<double>::infinity() &&
-           !(out.best && rb[c] < out.best->choice.rating);
-  };
-  for (std::size_t next = 0; next < cells.size() && may_win(by_rating[next]);) {
-    std::vector<std::size_t> group;
-    for (; next < cells.size() && group.size() < kCellsPerBatch && may_win(by_rating[next]); ++next)
-      if (!cells[by_rating[next]].rated) group.push_back(by_rating[next]);
-    const double u_max_before = out.u_max;
-    rate_cells(group);
-    ASR_ASSERT(out.u_max == u_max_before, "a cell rated for its rating bound raised U_max");
-    std::vector<std::size_t> batch;
-    for (std::size_t c : group)
-      batch.insert(batch.end(), cells[c].positions.begin(), cells[c].positions.end());
-    out.offer_bounded(ctx, rated, batch);
-  }
-  return out;
-}
+
+  const PlanContext& ctx_;
+  const std::vector<Eigen::Vector2d>& positions_;
+  std::size_t& evaluated_;
+  std::vector<PositionCell> cells_;
+  std::vector<double> utility_bound_;  // per cell
+  std::vector<PositionRating> rated_;  // per position: its rating where Rated, else empty
+  std::vector<double> bound_;          // per position: its bound once bounded
+  std::vector<PositionState> state_;
+  StepOutcome out_;
+};
 
 // The refinement (§6.9): rate a hexagonal grid around the alignment point, move the point to the
 // best view and halve the grid, until the rating changes by less than ε or the radius or the
@@ -598,7 +719,7 @@ std::optional<Rated> refine(const PlanContext& ctx, Eigen::Vector2d a, NbvResult
     StepOutcome o =
         ctx.request.exhaustive
             ? rate_step_exhaustive(ctx, positions, previous, result.candidates_evaluated)
-            : rate_step_bounded(ctx, positions, r, previous, result.candidates_evaluated);
+            : BoundedStep(ctx, positions, r, result.candidates_evaluated).run(previous);
     if (!o.any_candidate) {
       if (first) result.status = NbvStatus::NoViewWithUtility;
       break;
@@ -668,7 +789,7 @@ NbvResult plan(const NbvRequest& request) {
   auto orientations = OrientationTable::shared(p, request.stop);
   if (orientations->orientations().empty())
     return not_found(result, NbvStatus::NoOrientationWithinTiltLimits);
-  const ViewRater rater(cloud, std::move(orientations), p);
+  const ViewRater rater(cloud, std::move(orientations), p, request.stop);
   const Eigen::Vector2d a0 = robot::view_pose(p.robot, request.current).position.head<2>();
   const auto area = search_area(cloud.predictions, p.frustum.fcp_m, request.cost_grid, a0);
   if (!area) return not_found(result, NbvStatus::PredictionsOutsideMap);

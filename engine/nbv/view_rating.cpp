@@ -80,12 +80,13 @@ std::vector<Eigen::Vector3d> positions_of(const std::vector<NbvPrediction>& pred
 }  // namespace
 
 namespace {
-// The side of the voxels utility_bound groups predictions in.
+// The side of the voxels utility_bound groups predictions in, and of orientation_bound's.
 constexpr double kBoundVoxelM = 0.1;
+constexpr double kFineVoxelM = 0.05;
 }  // namespace
 
 ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const OrientationTable> table,
-                     const NbvParameters& p)
+                     const NbvParameters& p, const std::stop_token& stop)
     : cloud_(cloud),
       p_(p),
       table_(std::move(table)),
@@ -109,8 +110,22 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
   ASR_ASSERT(table_->cone() == cone_, "an orientation table built for another cone");
   cos_cell_ = std::cos(table_->cell_radius());
   sin_cell_ = std::sin(table_->cell_radius());
+  sin_cone_ = std::sin(cone_);
   build_prefilters();
-  build_bound_groups();
+  const auto index_of = [](const std::vector<BoundGroup>& groups, double cell) {
+    std::vector<Eigen::Vector3d> centres;
+    for (const auto& g : groups) centres.push_back(g.centre);
+    return PointIndex(std::move(centres), cell);
+  };
+  groups_ = voxel_groups(kBoundVoxelM);
+  group_index_ = index_of(groups_, std::max(0.25, reach_));
+  fine_groups_ = voxel_groups(kFineVoxelM);
+  fine_index_ = index_of(fine_groups_, std::max(0.25, reach_ / 2));
+  for (std::size_t t = 0; t < kWidenRad.size(); ++t) {
+    widened_[t] = OrientationTable::shared_widened(p, kWidenRad[t], stop);
+    sin_widen_[t] = std::sin(kWidenRad[t]);
+    bounds_orientations_ = bounds_orientations_ && widened_[t]->lists_cells();
+  }
 }
 
 void ViewRater::build_prefilters() {
@@ -140,9 +155,8 @@ void ViewRater::build_prefilters() {
   }
 }
 
-void ViewRater::build_bound_groups() {
+std::vector<ViewRater::BoundGroup> ViewRater::voxel_groups(double side) const {
   // Voxels of predictions; within each, the active lines as cube-map cell centres.
-  const double side = kBoundVoxelM;
   std::map<std::tuple<long long, long long, long long>, std::vector<std::size_t>> voxels;
   for (std::size_t i = 0; i < cloud_.predictions.size(); ++i) {
     const Eigen::Vector3d& x = cloud_.predictions[i].position;
@@ -151,10 +165,17 @@ void ViewRater::build_bound_groups() {
             static_cast<long long>(std::floor(x.z() / side))}]
         .push_back(i);
   }
+  std::vector<BoundGroup> groups;
   for (const auto& [key, members] : voxels) {
     BoundGroup g;
-    const auto& [vx, vy, vz] = key;
-    g.centre = Eigen::Vector3d((vx + 0.5) * side, (vy + 0.5) * side, (vz + 0.5) * side);
+    // The centre of the members' bounding box (a voxel's cloud is often flat: the radius about
+    // it is smaller than about the voxel's centre).
+    Eigen::Vector3d lo = cloud_.predictions[members.front()].position, hi = lo;
+    for (std::size_t i : members) {
+      lo = lo.cwiseMin(cloud_.predictions[i].position);
+      hi = hi.cwiseMax(cloud_.predictions[i].position);
+    }
+    g.centre = (lo + hi) / 2;
     g.count = static_cast<double>(members.size());
     std::map<std::size_t, Eigen::Vector3d> cells;
     for (std::size_t i : members) {
@@ -168,11 +189,19 @@ void ViewRater::build_bound_groups() {
     }
     for (const auto& [c, dir] : cells) g.lines.push_back(dir);
     if (g.lines.empty()) continue;  // no active line: u_n = 0 everywhere
-    groups_.push_back(std::move(g));
+    // The cone around the lines' mean beyond which u_n = 0 (group_normal_bound).
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const auto& l : g.lines) sum += l;
+    if (sum.norm() > 1e-6) {
+      g.line_axis = sum.normalized();
+      double radius = 0.0;
+      for (const auto& l : g.lines) radius = std::max(radius, angle_between(g.line_axis, l));
+      const double far = p_.normal_angle_rad + radius + table_->cell_radius() + 1e-9;
+      if (far < kPi) g.cos_far = std::cos(far), g.sin_far = std::sin(far);
+    }
+    groups.push_back(std::move(g));
   }
-  std::vector<Eigen::Vector3d> centres;
-  for (const auto& g : groups_) centres.push_back(g.centre);
-  group_index_ = PointIndex(std::move(centres), std::max(0.25, reach_));
+  return groups;
 }
 
 bool ViewRater::near_predictions(const Eigen::Vector2d& xy) const {
@@ -230,19 +259,90 @@ double ViewRater::group_bound(const BoundGroup& g, const Eigen::Vector3d& camera
   // trigonometry: this runs for every group near every cell of positions).
   double un = 1.0;
   if (dist > spread) {
-    const double s = spread / dist, cs = std::sqrt(1.0 - s * s);
-    const double cos_slack = cs * cos_cell_ - s * sin_cell_,
-                 sin_slack = s * cos_cell_ + cs * sin_cell_;
-    const Eigen::Vector3d to_camera = -d / dist;
-    double c = -1.0;  // cos a
-    for (const auto& l : g.lines) c = std::max(c, to_camera.dot(l));
-    c = std::min(1.0, c);
-    if (c < cos_slack) {  // a > slack: cos(a − slack)
-      const double sin_a = std::sqrt(std::max(0.0, 1.0 - c * c));
-      un = un_kernel_(c * cos_slack + sin_a * sin_slack);
-    }
+    const double s = spread / dist;
+    un = group_normal_bound(g, -d / dist, s, std::sqrt(1.0 - s * s));
   }
   return g.count * un * ud;
+}
+
+double ViewRater::group_normal_bound(const BoundGroup& g, const Eigen::Vector3d& to_camera,
+                                     double s, double cs) const {
+  // Beyond the cone around the lines widened by α: no line within the normal angle + the slack
+  // (by the triangle inequality), u_n = 0 — one dot product instead of one per line. Only while
+  // the widened cone's angle stays below π (sin α < sin of the cone's angle beyond π/2).
+  if ((g.cos_far >= 0 || s < g.sin_far) &&
+      to_camera.dot(g.line_axis) < g.cos_far * cs - g.sin_far * s)
+    return 0.0;
+  const double cos_slack = cs * cos_cell_ - s * sin_cell_,
+               sin_slack = s * cos_cell_ + cs * sin_cell_;
+  double c = -1.0;  // cos a
+  for (const auto& l : g.lines) c = std::max(c, to_camera.dot(l));
+  c = std::min(1.0, c);
+  if (!(c < cos_slack)) return 1.0;  // a ≤ slack
+  const double sin_a = std::sqrt(std::max(0.0, 1.0 - c * c));
+  return un_kernel_(c * cos_slack + sin_a * sin_slack);  // cos(a − slack)
+}
+
+double ViewRater::orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch,
+                                    BoundLevel level) const {
+  const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
+  std::vector<double>& acc = scratch.bound;
+  acc.assign(table_->orientations().size(), 0.0);
+  // A group with a member in reach has its centre within reach + the voxel's diagonal.
+  const bool fine = level == BoundLevel::Fine;
+  const auto& groups = fine ? fine_groups_ : groups_;
+  (fine ? fine_index_ : group_index_)
+      .within(camera, reach_ + std::sqrt(3.0) * (fine ? kFineVoxelM : kBoundVoxelM), [&](int gi) {
+        add_orientation_bounds(groups[static_cast<std::size_t>(gi)], camera, acc);
+      });
+  double best = 0.0;
+  for (double a : acc) best = std::max(best, a);
+  // Summed in another order than the ratings: a margin far above rounding.
+  return best * (1.0 + 1e-9) + 1e-12;
+}
+
+void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3d& camera,
+                                       std::vector<double>& acc) const {
+  const Eigen::Vector3d d = g.centre - camera;
+  const double dist = d.norm();
+  const double rho = g.radius;
+  if (dist - rho > reach_) return;
+  // Each member's depth along an axis is that of the centre ± the radius: u_d's bound.
+  const auto add = [&](std::size_t k, double weight, double depth) {
+    const double ud = ud_kernel_(std::max(0.0, std::abs(depth - best_depth_) - rho));
+    acc[k] += weight * ud;
+  };
+  const std::size_t all = acc.size();
+  if (!(dist > rho)) {  // the camera within the group's sphere: any direction, u_a ≤ 1
+    for (std::size_t k = 0; k < all; ++k) add(k, g.count, table_->frame(k).axis.dot(d));
+    return;
+  }
+  // The members' directions lie within α of the centre's, sin α = s.
+  const double s = rho / dist, cs = std::sqrt(1.0 - s * s);
+  const Eigen::Vector3d dn = d / dist;
+  const double weight = g.count * group_normal_bound(g, -dn, s, cs);
+  if (!(weight > 0)) return;
+  // u_a ≤ f(θ − α) for an axis at θ from the centre's direction: 0 beyond the cone + α (a margin
+  // of 1e-12 on the cosine, far above rounding).
+  const double cos_limit = cos_cone_ * cs - sin_cone_ * s - 1e-12;
+  const auto visit = [&](std::size_t k) {
+    const double c = table_->frame(k).axis.dot(dn);
+    if (!(c > cos_limit)) return;
+    double ua = 1.0;
+    if (c < cs) {  // θ > α: cos(θ − α)
+      ua = ua_kernel_(c * cs + std::sqrt(std::max(0.0, 1.0 - c * c)) * s);
+      if (!(ua > 0)) return;
+    }
+    add(k, weight * ua, c * dist);
+  };
+  for (std::size_t t = 0; t < kWidenRad.size(); ++t) {
+    if (s <= sin_widen_[t]) {
+      for (int k : widened_[t]->within_cone(table_->direction_cell(dn)))
+        visit(static_cast<std::size_t>(k));
+      return;
+    }
+  }
+  for (std::size_t k = 0; k < all; ++k) visit(k);
 }
 
 // Adds prediction i's utility to every orientation at `camera` that sees it. The tests run

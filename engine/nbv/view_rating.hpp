@@ -6,9 +6,11 @@
 // per-prediction work (its direction, u_n) and skipping orientations whose axis cannot lie
 // within the u_a cone of the prediction (a direction lookup table).
 #include <Eigen/Dense>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <stop_token>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -98,9 +100,11 @@ class PointIndex {
 
 class ViewRater {
  public:
-  // `cloud` must outlive the rater; `table` is built for p's cone.
+  // `cloud` must outlive the rater; `table` is built for p's cone. The rater fetches the widened
+  // tables of its orientation bound (OrientationTable::shared_widened); `stop` cancels building
+  // them.
   ViewRater(const TypedPredictions& cloud, std::shared_ptr<const OrientationTable> table,
-            const NbvParameters& p);
+            const NbvParameters& p, const std::stop_token& stop = {});
 
   const std::vector<Eigen::Quaterniond>& orientations() const { return table_->orientations(); }
   // Whether a prediction lies within the far clipping plane of the camera at xy.
@@ -110,6 +114,7 @@ class ViewRater {
   struct Scratch {
     std::vector<double> acc;  // orientation × type
     std::vector<char> touched;
+    std::vector<double> bound;  // orientation_bound's, per orientation
   };
   // Every orientation at xy with a utility > 0, in orientation order (`out` is overwritten).
   void rate_position(const Eigen::Vector2d& xy, PositionRating& out, Scratch& scratch) const;
@@ -122,6 +127,18 @@ class ViewRater {
   // times the best u_d the group's distance range allows along an axis within the u_a cone
   // (u_a ≤ 1, frustum tests dropped). Holds for every camera position within `radius` of xy.
   double utility_bound(const Eigen::Vector2d& xy, double radius = 0.0) const;
+  // An upper bound of the total utility of each orientation at xy, and so of the best one
+  // rate_position finds there (ALGORITHMS.md as built, "Bounds inside a position"): per
+  // orientation, the sum over groups of predictions (voxels of side kBoundVoxelM for the coarse
+  // level, kFineVoxelM for the fine one) of the group's count times bounds of u_a (the axis's
+  // angle to the group's centre less the group's angular radius), u_d (the depth of the centre
+  // less the group's radius) and u_n (as utility_bound's); frustum tests dropped. Their maximum.
+  enum class BoundLevel { Coarse, Fine };
+  double orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch, BoundLevel level) const;
+  // Whether orientation_bound is worth its cost: not when a widened table lists every
+  // orientation in every cell (OrientationTable::kMaxListed), where it would visit them all for
+  // every group.
+  bool bounds_orientations() const { return bounds_orientations_; }
   // One view by the plain path: utility() of every prediction in reach, summed per type.
   Candidate rate_view(const Eigen::Vector2d& xy, const Eigen::Quaterniond& q) const;
 
@@ -131,8 +148,15 @@ class ViewRater {
   // u_n of prediction i seen from `camera` along the unit direction dn (camera → prediction).
   double normal_utility(std::size_t i, const Eigen::Vector3d& dn) const;
   struct BoundGroup;
-  void build_bound_groups();
+  std::vector<BoundGroup> voxel_groups(double side) const;
   double group_bound(const BoundGroup& g, const Eigen::Vector3d& camera, double radius) const;
+  // A bound of u_n for every member of g seen from a camera in the unit direction `to_camera`
+  // from g's centre, the members' directions within the angle of sine s (cosine cs) of it.
+  double group_normal_bound(const BoundGroup& g, const Eigen::Vector3d& to_camera, double s,
+                            double cs) const;
+  // Adds g's bound of each orientation's utility at `camera` to `acc`.
+  void add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3d& camera,
+                              std::vector<double>& acc) const;
   void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch) const;
 
   const TypedPredictions& cloud_;
@@ -140,6 +164,7 @@ class ViewRater {
   std::shared_ptr<const OrientationTable> table_;
   double cone_, cos_cone_, reach_, best_depth_, depth_range_, half_baseline_, cos_normal_;
   double cos_cell_ = 1.0, sin_cell_ = 0.0;  // of the direction table's cell radius
+  double sin_cone_ = 0.0;
   geometry::CosKernel ua_kernel_, un_kernel_;
   geometry::DistanceKernel ud_kernel_;
   geometry::FrustumPlanes planes_;
@@ -162,13 +187,27 @@ class ViewRater {
   void build_prefilters();
   // Groups of predictions for utility_bound, and an index of their centres.
   struct BoundGroup {
-    Eigen::Vector3d centre;
-    double radius = 0.0;  // every member within it of the centre
+    Eigen::Vector3d centre;  // of the members' bounding box
+    double radius = 0.0;     // every member within it of the centre
     double count = 0.0;
     std::vector<Eigen::Vector3d> lines;  // cube-map cell centres of the members' active lines
+    // A direction to the camera farther than `far` from line_axis has u_n = 0 (far = the normal
+    // angle + the lines' angle from their mean + the cell radius); cos_far = -1 if far ≥ π.
+    Eigen::Vector3d line_axis = Eigen::Vector3d::UnitX();
+    double cos_far = -1.0, sin_far = 0.0;
   };
   std::vector<BoundGroup> groups_;
   PointIndex group_index_;
+  // The smaller groups of orientation_bound, and the orientation tables it reads: an orientation
+  // can see a member of a group whose directions spread by up to α only if its axis lies within
+  // the cone + α of the group's direction, which the table widened by the first of kWidenRad at
+  // least α lists (larger α: every orientation).
+  std::vector<BoundGroup> fine_groups_;
+  PointIndex fine_index_;
+  static constexpr std::array<double, 3> kWidenRad = {0.05, 0.1, 0.2};
+  std::array<std::shared_ptr<const OrientationTable>, kWidenRad.size()> widened_;
+  std::array<double, kWidenRad.size()> sin_widen_{};
+  bool bounds_orientations_ = true;
 };
 
 inline bool PointIndex::any_within(const Eigen::Vector3d& c, double radius) const {

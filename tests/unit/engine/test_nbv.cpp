@@ -97,6 +97,22 @@ TEST_CASE("the orientation table lists every orientation within the cone of a di
   }
 }
 
+TEST_CASE("an orientation table whose lists would be too large lists every orientation instead",
+          "[nbv]") {
+  // 100,000 samples and a cone of 89°: each cell would list about half of the 56,000
+  // orientations within the tilt range (1.5 GB in all).
+  const auto orientations = spiral_orientations(100000, deg_to_rad(-45), deg_to_rad(25));
+  const OrientationTable wide(orientations, deg_to_rad(89));
+  CHECK_FALSE(wide.lists_cells());
+  CHECK(wide.bytes() < 8 * orientations.size() * sizeof(Eigen::Quaterniond));
+  const auto all = wide.within_cone(wide.direction_cell(Eigen::Vector3d::UnitX()));
+  CHECK(all.size() == orientations.size());
+  const OrientationTable narrow(orientations, deg_to_rad(10));
+  CHECK(narrow.lists_cells());
+  CHECK(narrow.within_cone(narrow.direction_cell(Eigen::Vector3d::UnitX())).size() <
+        orientations.size() / 20);
+}
+
 TEST_CASE("plans share one orientation table per parameter set, and keep a bounded number",
           "[nbv]") {
   NbvParameters p;
@@ -526,6 +542,20 @@ std::vector<NbvPrediction> random_cloud(Rng& rng, const Eigen::Vector3d& camera,
   }
   return out;
 }
+
+// Rating parameters of a property test: a random normal angle and field of view (a wide one if
+// asked), the frustum mode given.
+NbvParameters random_rating_parameters(Rng& rng, FrustumMode mode, bool wide) {
+  NbvParameters p;
+  p.frustum_mode = mode;
+  p.normal_angle_rad = deg_to_rad(30 + 30 * rng.uniform_real());
+  p.frustum.fovx_rad = deg_to_rad(25 + 30 * rng.uniform_real());
+  if (wide) {
+    p.frustum.fovy_rad = deg_to_rad(80 + 60 * rng.uniform_real());
+    p.frustum.fovx_rad = p.frustum.fovy_rad + deg_to_rad(10);
+  }
+  return p;
+}
 }  // namespace
 
 TEST_CASE("the planner's fast rating of a position equals utility() of each of its views",
@@ -534,14 +564,8 @@ TEST_CASE("the planner's fast rating of a position equals utility() of each of i
                                FrustumMode::Union};
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     Rng rng(seed);
-    NbvParameters p;
-    p.frustum_mode = modes[seed % 4];
-    p.normal_angle_rad = deg_to_rad(30 + 30 * rng.uniform_real());
-    p.frustum.fovx_rad = deg_to_rad(25 + 30 * rng.uniform_real());
-    if (seed % 3 == 0) {  // a wide field of view: views see predictions well beyond fcp + B
-      p.frustum.fovy_rad = deg_to_rad(80 + 60 * rng.uniform_real());
-      p.frustum.fovx_rad = p.frustum.fovy_rad + deg_to_rad(10);
-    }
+    // Every third with a wide field of view: views see predictions well beyond fcp + B.
+    NbvParameters p = random_rating_parameters(rng, modes[seed % 4], seed % 3 == 0);
     const Eigen::Vector2d xy(rng.uniform_real(), rng.uniform_real());
     const Eigen::Vector3d camera(xy.x(), xy.y(), p.robot.head_height_m);
     const TypedPredictions cloud = with_types(random_cloud(rng, camera, 60));
@@ -718,4 +742,35 @@ TEST_CASE("the bounded refinement rates no more views than one exhaustive step a
   const auto c = plan(all);
   CHECK(c.view.is_approx(a.view, 0.0, 0.0));
   CHECK(a.candidates_evaluated < c.candidates_evaluated);
+}
+
+TEST_CASE("a position's orientation bound is at least the utility of each of its views",
+          "[nbv][property]") {
+  const FrustumMode modes[] = {FrustumMode::Intersection, FrustumMode::Left, FrustumMode::Right,
+                               FrustumMode::Union};
+  int tight = 0, positions = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    Rng rng(seed);
+    const NbvParameters p = random_rating_parameters(rng, modes[seed % 4], seed % 5 == 0);
+    const Eigen::Vector3d centre(0, 0, p.robot.head_height_m);
+    const TypedPredictions cloud = with_types(random_cloud(rng, centre, 200));
+    const ViewRater rater(cloud, OrientationTable::shared(p), p);
+    ViewRater::Scratch scratch;
+    PositionRating rating;
+    for (int k = 0; k < 10; ++k) {  // camera positions near and inside the cloud
+      const Eigen::Vector2d xy(2 * rng.uniform_real() - 1, 2 * rng.uniform_real() - 1);
+      rater.rate_position(xy, rating, scratch);
+      double best = 0.0;
+      for (double t : rating.totals) best = std::max(best, t);
+      const double coarse = rater.orientation_bound(xy, scratch, ViewRater::BoundLevel::Coarse);
+      const double fine = rater.orientation_bound(xy, scratch, ViewRater::BoundLevel::Fine);
+      INFO("seed " << seed << " position " << xy.transpose());
+      CHECK(best <= coarse);
+      CHECK(best <= fine);
+      ++positions;
+      // Tighter than the bound that ignores the view's direction, where that one says anything.
+      if (fine < rater.utility_bound(xy)) ++tight;
+    }
+  }
+  CHECK(tight > positions / 2);
 }
