@@ -1021,9 +1021,9 @@ class IsmEvaluation {
     ClusterReach cluster_reach(const Cluster& cl) const {
       const double rho = std::sqrt(rho2_ + kBoxSlackM2);
       const double norm = 1.0 + 2.0 * cl.stretch + 1e-12;  // of any origin's rotation matrix
-      const double margin = (2.0 * cl.stretch + 1e-12) * (2.01 * max_radius_ + std::sqrt(rho2_));
-      return ClusterReach{rho + cl.radius + 1e-9,
-                          std::sqrt(rho2_) + margin + 1e-9 + norm * (cl.radius + 1e-12) + 1e-9};
+      const double frame = std::sqrt(rho2_) + frame_margin(2.0 * cl.stretch + 1e-12) +
+                           norm * (cl.radius + 1e-12) + 1e-9;
+      return ClusterReach{rho + cl.radius + 1e-9, frame};
     }
     // Whether a vote of `grp` may support some origin o of the cluster: o lies within `radius`
     // of the centre c, and R_o within `turn` of R_c (Frobenius, at least the spectral norm), so
@@ -1148,7 +1148,11 @@ class IsmEvaluation {
     // 2|δ| (spectral norm). A supporting vote has |y| ≤ (1 + ε)·r + ρ, so the distance seen in the
     // origin's frame is off by at most ε·(|y| + r) ≤ ε·(2.01·r_max + ρ); 1e-9 m covers rounding.
     double reference_margin(const Eigen::Quaterniond& q) const {
-      const double eps = 2.0 * std::abs(q.squaredNorm() - 1.0) + 1e-12;
+      return frame_margin(2.0 * std::abs(q.squaredNorm() - 1.0) + 1e-12);
+    }
+    // ε·(2.01·r_max + ρ) + 1e-9: how far a supporting vote's distance, seen in a frame whose
+    // rotation matrix is off a rotation by at most ε (spectral norm), may be off.
+    double frame_margin(double eps) const {
       return eps * (2.01 * max_radius_ + std::sqrt(rho2_)) + 1e-9;
     }
 
