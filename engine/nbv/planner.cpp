@@ -370,16 +370,34 @@ bool reaches_minimum(const Rated& r, double min_utility) {
 // reward with U(S) ≤ the utility bound, i_rec ≤ 1, i_R ≤ 1, P ≤ min(ω_pan, ω_tilt), and i_B for
 // the shortest drive the base can make: it stands within max_base_distance_from_view of the
 // camera position).
-double rating_bound(const PlanContext& ctx, const Eigen::Vector2d& xy, double radius,
-                    double utility_bound, double u_max) {
+double movement_bound(const PlanContext& ctx, const Eigen::Vector2d& xy, double radius) {
   const NbvParameters& p = ctx.p;
   const auto& c = ctx.request.current;
   const double reach = ctx.base_reach + radius;
   const double drive = std::max(0.0, std::hypot(xy.x() - c.x, xy.y() - c.y) - reach);
   const double i_b = std::exp(-drive * drive / (2.0 * p.sigma_m * p.sigma_m));
-  const double movement = p.w_base * i_b + std::max(0.0, std::min(p.w_pan, p.w_tilt)) + p.w_rot;
+  return p.w_base * i_b + std::max(0.0, std::min(p.w_pan, p.w_tilt)) + p.w_rot;
+}
+
+double rating_bound(const PlanContext& ctx, const Eigen::Vector2d& xy, double radius,
+                    double utility_bound, double u_max) {
+  const NbvParameters& p = ctx.p;
   const double u = u_max > 0 ? p.w_utility * utility_bound / u_max : 0.0;
-  return ((u + movement + p.w_recog) / p.normalizer()) * (1.0 + 1e-9) + 1e-12;
+  return ((u + movement_bound(ctx, xy, radius) + p.w_recog) / p.normalizer()) * (1.0 + 1e-9) +
+         1e-12;
+}
+
+// The utility a view at xy needs for its rating bound to reach `bar`: a view with less has a
+// rating bound below it (rating_bound solved for the utility, less a margin far above
+// rounding); −∞ when every utility may reach it.
+double utility_needed(const PlanContext& ctx, const Eigen::Vector2d& xy, double bar, double u_max) {
+  const NbvParameters& p = ctx.p;
+  constexpr double kAny = -std::numeric_limits<double>::infinity();
+  if (!std::isfinite(bar) || !(u_max > 0) || !(p.w_utility > 0)) return kAny;
+  const double rest =
+      (bar - 1e-12) / (1.0 + 1e-9) * p.normalizer() - movement_bound(ctx, xy, 0.0) - p.w_recog;
+  const double u = rest * u_max / p.w_utility;
+  return u - 1e-9 * std::abs(u) - 1e-12;
 }
 
 // What one step of the refinement finds among its candidate views: whether any has a utility,
@@ -389,7 +407,7 @@ struct StepOutcome {
   bool any_candidate = false;
   double u_max = 0.0;
   std::optional<Rated> best;
-  std::pair<std::size_t, std::size_t> best_rank{0, 0};  // (position, candidate), for ties
+  std::pair<std::size_t, std::size_t> best_rank{0, 0};  // (position, orientation), for ties
   bool below_minimum = false;  // a reachable view was passed over for min_utility
   std::vector<Candidate> extras;
 
@@ -410,7 +428,13 @@ struct StepOutcome {
   // Every candidate of grid position i.
   void offer_position(const PlanContext& ctx, const PositionRating& rated, std::size_t i) {
     for (std::size_t k = 0; k < rated.size(); ++k)
-      offer(ctx, ctx.rater.candidate(rated, k), {i, k});
+      offer(ctx, ctx.rater.candidate(rated, k), rank(rated, i, k));
+  }
+  // A candidate's rank: its grid position, then its orientation (a position rated for some of its
+  // orientations ranks them as a position rated for all).
+  static std::pair<std::size_t, std::size_t> rank(const PositionRating& rated, std::size_t i,
+                                                  std::size_t k) {
+    return {i, static_cast<std::size_t>(rated.orientations[k])};
   }
   // The candidates of the grid positions `which` (into `rated`) that can still win, positions
   // by their best rating bound first: a candidate whose bound (its own utility, the best
@@ -436,7 +460,7 @@ struct StepOutcome {
       const PositionRating& r = rated[i];
       for (std::size_t k = 0; k < r.size(); ++k)
         if (!best || !(bound(r, r.totals[k]) < best->choice.rating))
-          offer(ctx, ctx.rater.candidate(r, k), {i, k});
+          offer(ctx, ctx.rater.candidate(r, k), rank(r, i, k));
     }
   }
 };
@@ -502,18 +526,21 @@ std::vector<PositionCell> position_cells(const std::vector<Eigen::Vector2d>& pos
   return cells;
 }
 
-// What the bounded step knows of a grid position: nothing yet, a coarse or a fine bound of its
-// best utility (ViewRater::orientation_bound), or its rating.
-enum class PositionState : std::uint8_t { Unseen, CoarseBound, FineBound, Rated };
+// What the bounded step knows of a grid position: nothing yet, a bound of each orientation's
+// utility there (ViewRater::orientation_bound, tighten_bound), or a rating of the orientations
+// whose bound says they matter.
+enum class PositionState : std::uint8_t { Unseen, Bounded, Rated };
 
 // The bounded step: the same outcome as rating every position, from fewer. The positions are
 // grouped in square cells (side kCellHexRadii × the step's hexagon radius) with one bound for
 // all of a cell's positions; cells are taken best bound first, in batches, and each position of
-// a batch is bounded on its own, coarse then fine, and rated only while its bound says it
-// matters (each position is handled by one task and each batch's bar is fixed before it starts,
-// so nothing depends on the thread count). Stage 1 finds U_max: cells by their utility bounds
-// until none can raise it; stage 2 the best view: what is rated competes, then the positions
-// stage 1 only bounded, then the cells, by their rating bounds until none can beat the best.
+// a batch is bounded on its own, per orientation, coarse then fine, and rated for the
+// orientations whose bound exceeds what the batch needs (each position is handled by one task
+// and each batch's bar is fixed before it starts, so nothing depends on the thread count).
+// Stage 1 finds U_max: cells by their utility bounds until none can raise it, a batch needing
+// more than U_max as it started; stage 2 the best view: what is rated competes, then what stage
+// 1 left unrated (positions and orientations), then the cells, by their rating bounds until
+// none can beat the best, a batch needing what beats the best as it started.
 class BoundedStep {
  public:
   BoundedStep(const PlanContext& ctx, const std::vector<Eigen::Vector2d>& positions,
@@ -525,6 +552,8 @@ class BoundedStep {
         utility_bound_(cells_.size()),
         rated_(positions.size()),
         bound_(positions.size(), 0.0),
+        unrated_(positions.size(), kNone),
+        views_(positions.size(), 0),
         state_(positions.size(), PositionState::Unseen) {
     for_slices(ctx, cells_.size(), [&](std::size_t c) {
       utility_bound_[c] = ctx.rater.utility_bound(cells_[c].centre, cells_[c].radius);
@@ -538,22 +567,23 @@ class BoundedStep {
     if (!out_.any_candidate) return std::move(out_);
     if (again) out_.offer(ctx_, *again, {positions_.size(), 0});
     offer_rated();
-    offer_bounded_positions();
+    offer_unrated();
     offer_cells();
     return std::move(out_);
   }
 
  private:
+  static constexpr double kNone = -std::numeric_limits<double>::infinity();
   // Cells rated together: 8, and in the search for U_max twice as many in each next batch up to
   // 64. U_max is mostly found in the first batches, so larger ones later rate few cells more (on
   // every bench_nbv row the same cells) in fewer hand-offs to the executor: 15 x 400 188 -> 179
-  // ms, the lab's 52 -> 51 ms. Positions that stage 1 only bounded go in batches of 32.
+  // ms, the lab's 52 -> 51 ms. Positions that stage 1 left unrated go in batches of 32.
   static constexpr std::size_t kCellsPerBatch = 8, kMaxCellsPerBatch = 64, kPositionsPerBatch = 32;
 
   // Stage 1. A cell whose utility bound is at most U_max cannot raise it (one whose bound is the
-  // bare margin sees nothing at all), nor can a position whose own bound is. U_max may come from
-  // an extra view alone: then whether the grid has a candidate at all is found by rating on
-  // until one has.
+  // bare margin sees nothing at all), nor can an orientation whose own bound is. U_max may come
+  // from an extra view alone: then whether the grid has a candidate at all is found by rating
+  // on until one has.
   void find_u_max() {
     const auto order = best_first(utility_bound_);
     const auto can_raise = [&](std::size_t c) {
@@ -564,10 +594,8 @@ class BoundedStep {
       std::vector<std::size_t> group;
       for (; next < order.size() && group.size() < batch_cells && can_raise(order[next]); ++next)
         group.push_back(order[next]);
-      const double u_max = out_.u_max;
-      const bool any = out_.any_candidate;
-      rate(positions_of(group),
-           [u_max, any](const Eigen::Vector2d&, double bound) { return !any || bound > u_max; });
+      const double need = out_.any_candidate ? out_.u_max : kNone;
+      rate(positions_of(group), [need](const Eigen::Vector2d&) { return need; });
       batch_cells = std::min(2 * batch_cells, kMaxCellsPerBatch);
     }
   }
@@ -580,15 +608,18 @@ class BoundedStep {
     out_.offer_bounded(ctx_, rated_, rated);
   }
 
-  // The positions stage 1 bounded without rating, by their rating bounds, while one may win.
-  void offer_bounded_positions() {
-    std::vector<std::size_t> bounded;
+  // What stage 1 left unrated — positions it only bounded, orientations of rated positions whose
+  // bound was below its bar — by their rating bounds, while one may win.
+  void offer_unrated() {
+    std::vector<std::size_t> left;
     std::vector<double> bar;
     for (std::size_t i = 0; i < positions_.size(); ++i) {
-      if (state_[i] != PositionState::CoarseBound && state_[i] != PositionState::FineBound)
-        continue;
-      bounded.push_back(i);
-      bar.push_back(rating_bound(ctx_, positions_[i], 0.0, bound_[i], out_.u_max));
+      const double u = state_[i] == PositionState::Bounded ? bound_[i]
+                       : state_[i] == PositionState::Rated ? unrated_[i]
+                                                           : kNone;
+      if (u == kNone) continue;
+      left.push_back(i);
+      bar.push_back(rating_bound(ctx_, positions_[i], 0.0, u, out_.u_max));
     }
     const auto order = best_first(bar);
     const auto may_win = [&](std::size_t k) { return !(bar[k] < best_rating()); };
@@ -596,21 +627,21 @@ class BoundedStep {
       std::vector<std::size_t> batch;
       for (; next < order.size() && batch.size() < kPositionsPerBatch && may_win(order[next]);
            ++next)
-        batch.push_back(bounded[order[next]]);
+        batch.push_back(left[order[next]]);
       rate_and_offer(batch);
     }
   }
 
   // The cells stage 1 left, by their rating bounds, while one may win.
   void offer_cells() {
-    std::vector<double> bar(cells_.size(), -std::numeric_limits<double>::infinity());
+    std::vector<double> bar(cells_.size(), kNone);
     for (std::size_t c = 0; c < cells_.size(); ++c)
       if (utility_bound_[c] > 1e-12)
         bar[c] =
             rating_bound(ctx_, cells_[c].centre, cells_[c].radius, utility_bound_[c], out_.u_max);
     const auto order = best_first(bar);
     const auto may_win = [&](std::size_t c) {
-      return bar[c] != -std::numeric_limits<double>::infinity() && !(bar[c] < best_rating());
+      return bar[c] != kNone && !(bar[c] < best_rating());
     };
     for (std::size_t next = 0; next < order.size() && may_win(order[next]);) {
       std::vector<std::size_t> group;
@@ -620,56 +651,62 @@ class BoundedStep {
     }
   }
 
-  // Rates what of `batch` may beat the best so far and offers it. Nothing rated in stage 2 can
-  // raise U_max: a cell left by stage 1 has a utility bound of at most U_max, and so has a
-  // position stage 1 bounded.
+  // Rates what of `batch` may beat the best so far and offers it (a position rated in stage 1
+  // again, for the orientations stage 1 left). Nothing rated in stage 2 can raise U_max: a cell
+  // left by stage 1 has a utility bound of at most U_max, and so has an orientation it left.
   void rate_and_offer(const std::vector<std::size_t>& batch) {
     const double u_max = out_.u_max, bar = best_rating();
     const PlanContext& ctx = ctx_;
-    rate(batch, [&ctx, u_max, bar](const Eigen::Vector2d& xy, double bound) {
-      return !(rating_bound(ctx, xy, 0.0, bound, u_max) < bar);
+    rate(batch, [&ctx, u_max, bar](const Eigen::Vector2d& xy) {
+      return utility_needed(ctx, xy, bar, u_max);
     });
     ASR_ASSERT(out_.u_max == u_max, "a position rated for its rating bound raised U_max");
     out_.offer_bounded(ctx_, rated_, batch);
   }
 
-  // Bounds the positions of `batch` and rates those for which matters(xy, bound) holds, on the
-  // request's executor (each position by one task); then their ratings count towards U_max.
-  template <class Matters>
-  void rate(const std::vector<std::size_t>& batch, const Matters& matters) {
+  // Bounds the positions of `batch` and rates each for the orientations whose bound exceeds
+  // need(xy), on the request's executor (each position by one task); then their ratings count
+  // towards U_max.
+  template <class Need>
+  void rate(const std::vector<std::size_t>& batch, const Need& need) {
     for_positions(ctx_, batch.size(), [&](std::size_t j, ViewRater::Scratch& scratch) {
-      bound_or_rate(batch[j], matters, scratch);
+      bound_or_rate(batch[j], need(positions_[batch[j]]), scratch);
     });
     for (std::size_t i : batch) {
       if (state_[i] != PositionState::Rated) continue;
-      evaluated_ += ctx_.rater.orientations().size();
+      evaluated_ += views_[i];
       for (double total : rated_[i].totals) out_.u_max = std::max(out_.u_max, total);
       out_.any_candidate = out_.any_candidate || !rated_[i].empty();
     }
   }
 
-  // Position i: the coarse bound, the fine one while it matters, the rating while it still does.
-  template <class Matters>
-  void bound_or_rate(std::size_t i, const Matters& matters, ViewRater::Scratch& scratch) {
-    using Level = ViewRater::BoundLevel;
+  // Position i: the coarse bound of each orientation, the fine one while the best exceeds
+  // `need`, and the rating of the orientations whose bound does. Bounds once more if called
+  // again (a position's bounds are not kept, only their maximum).
+  void bound_or_rate(std::size_t i, double need, ViewRater::Scratch& scratch) {
     const Eigen::Vector2d& xy = positions_[i];
-    if (!ctx_.rater.bounds_orientations()) {  // no bound: every position is rated
-      ctx_.rater.rate_position(xy, rated_[i], scratch);
-      state_[i] = PositionState::Rated;
+    views_[i] = 0;
+    if (!ctx_.rater.bounds_orientations()) {  // no bound: every orientation is rated
+      rate_at(i, nullptr, scratch);
       return;
     }
-    if (state_[i] == PositionState::Unseen) {
-      bound_[i] = ctx_.rater.orientation_bound(xy, scratch, Level::Coarse);
-      state_[i] = PositionState::CoarseBound;
-    }
-    if (state_[i] == PositionState::CoarseBound && matters(xy, bound_[i])) {
-      bound_[i] = std::min(bound_[i], ctx_.rater.orientation_bound(xy, scratch, Level::Fine));
-      state_[i] = PositionState::FineBound;
-    }
-    if (state_[i] == PositionState::FineBound && matters(xy, bound_[i])) {
-      ctx_.rater.rate_position(xy, rated_[i], scratch);
-      state_[i] = PositionState::Rated;
-    }
+    double best = ctx_.rater.orientation_bound(xy, scratch);
+    if (best > need) best = ctx_.rater.tighten_bound(xy, scratch, need);
+    bound_[i] = state_[i] == PositionState::Bounded ? std::min(bound_[i], best) : best;
+    if (state_[i] != PositionState::Rated) state_[i] = PositionState::Bounded;
+    if (!(best > need)) return;
+    rate_at(i, &scratch.live, scratch);
+    unrated_[i] = kNone;
+    for (std::size_t k = 0; k < scratch.live.size(); ++k)
+      if (!scratch.live[k]) unrated_[i] = std::max(unrated_[i], scratch.bound[k]);
+  }
+
+  void rate_at(std::size_t i, const std::vector<char>* live, ViewRater::Scratch& scratch) {
+    ctx_.rater.rate_position(positions_[i], rated_[i], scratch, live);
+    views_[i] = live ? static_cast<std::size_t>(std::count(live->begin(), live->end(), 1))
+                     : ctx_.rater.orientations().size();
+    unrated_[i] = kNone;
+    state_[i] = PositionState::Rated;
   }
 
   std::vector<std::size_t> positions_of(const std::vector<std::size_t>& cells) {
@@ -681,9 +718,7 @@ class BoundedStep {
     return batch;
   }
 
-  double best_rating() const {
-    return out_.best ? out_.best->choice.rating : -std::numeric_limits<double>::infinity();
-  }
+  double best_rating() const { return out_.best ? out_.best->choice.rating : kNone; }
 
   // Indices of `key`, largest first (ties in index order).
   static std::vector<std::size_t> best_first(const std::vector<double>& key) {
@@ -699,8 +734,12 @@ class BoundedStep {
   std::size_t& evaluated_;
   std::vector<PositionCell> cells_;
   std::vector<double> utility_bound_;  // per cell
-  std::vector<PositionRating> rated_;  // per position: its rating where Rated, else empty
-  std::vector<double> bound_;          // per position: its bound once bounded
+  // Per position: its rating where Rated (of the orientations whose bound mattered), else empty;
+  // the best bound of its orientations once bounded; where Rated, the best bound of the
+  // orientations it left unrated (kNone: none); the views rated.
+  std::vector<PositionRating> rated_;
+  std::vector<double> bound_, unrated_;
+  std::vector<std::size_t> views_;
   std::vector<PositionState> state_;
   StepOutcome out_;
 };

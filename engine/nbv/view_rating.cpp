@@ -111,6 +111,7 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
   cos_cell_ = std::cos(table_->cell_radius());
   sin_cell_ = std::sin(table_->cell_radius());
   sin_cone_ = std::sin(cone_);
+  for (std::size_t k = 0; k < table_->orientations().size(); ++k) axes_.push_back(table_->axis(k));
   build_prefilters();
   const auto index_of = [](const std::vector<BoundGroup>& groups, double cell) {
     std::vector<Eigen::Vector3d> centres;
@@ -283,30 +284,50 @@ double ViewRater::group_normal_bound(const BoundGroup& g, const Eigen::Vector3d&
   return un_kernel_(c * cos_slack + sin_a * sin_slack);  // cos(a − slack)
 }
 
-double ViewRater::orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch,
-                                    BoundLevel level) const {
+void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
+                                       const PointIndex& index, double side,
+                                       const Eigen::Vector2d& xy, std::vector<double>& acc,
+                                       const char* live) const {
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
-  std::vector<double>& acc = scratch.bound;
   acc.assign(table_->orientations().size(), 0.0);
   // A group with a member in reach has its centre within reach + the voxel's diagonal.
-  const bool fine = level == BoundLevel::Fine;
-  const auto& groups = fine ? fine_groups_ : groups_;
-  (fine ? fine_index_ : group_index_)
-      .within(camera, reach_ + std::sqrt(3.0) * (fine ? kFineVoxelM : kBoundVoxelM), [&](int gi) {
-        add_orientation_bounds(groups[static_cast<std::size_t>(gi)], camera, acc);
-      });
-  double best = 0.0;
-  for (double a : acc) best = std::max(best, a);
+  index.within(camera, reach_ + std::sqrt(3.0) * side, [&](int gi) {
+    add_orientation_bounds(groups[static_cast<std::size_t>(gi)], camera, acc, live);
+  });
   // Summed in another order than the ratings: a margin far above rounding.
-  return best * (1.0 + 1e-9) + 1e-12;
+  for (double& a : acc) a = a * (1.0 + 1e-9) + 1e-12;
+}
+
+double ViewRater::orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch) const {
+  sum_orientation_bounds(groups_, group_index_, kBoundVoxelM, xy, scratch.bound, nullptr);
+  return *std::max_element(scratch.bound.begin(), scratch.bound.end());
+}
+
+void ViewRater::flag_live(Scratch& scratch, double need) const {
+  scratch.live.resize(scratch.bound.size());
+  for (std::size_t k = 0; k < scratch.bound.size(); ++k) scratch.live[k] = scratch.bound[k] > need;
+}
+
+double ViewRater::tighten_bound(const Eigen::Vector2d& xy, Scratch& scratch, double need) const {
+  flag_live(scratch, need);
+  sum_orientation_bounds(fine_groups_, fine_index_, kFineVoxelM, xy, scratch.fine,
+                         scratch.live.data());
+  double best = 0.0;
+  for (std::size_t k = 0; k < scratch.bound.size(); ++k) {
+    if (scratch.live[k]) scratch.bound[k] = std::min(scratch.bound[k], scratch.fine[k]);
+    best = std::max(best, scratch.bound[k]);
+  }
+  flag_live(scratch, need);
+  return best;
 }
 
 void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3d& camera,
-                                       std::vector<double>& acc) const {
+                                       std::vector<double>& acc, const char* live) const {
   const Eigen::Vector3d d = g.centre - camera;
   const double dist = d.norm();
   const double rho = g.radius;
-  if (dist - rho > reach_) return;
+  // Beyond the reach, or nearer than ncp along every axis (u_d = 0).
+  if (dist - rho > reach_ || dist + rho < best_depth_ - depth_range_) return;
   // Each member's depth along an axis is that of the centre ± the radius: u_d's bound.
   const auto add = [&](std::size_t k, double weight, double depth) {
     const double ud = ud_kernel_(std::max(0.0, std::abs(depth - best_depth_) - rho));
@@ -314,7 +335,8 @@ void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3
   };
   const std::size_t all = acc.size();
   if (!(dist > rho)) {  // the camera within the group's sphere: any direction, u_a ≤ 1
-    for (std::size_t k = 0; k < all; ++k) add(k, g.count, table_->frame(k).axis.dot(d));
+    for (std::size_t k = 0; k < all; ++k)
+      if (!live || live[k]) add(k, g.count, axes_[k].dot(d));
     return;
   }
   // The members' directions lie within α of the centre's, sin α = s.
@@ -326,7 +348,8 @@ void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3
   // of 1e-12 on the cosine, far above rounding).
   const double cos_limit = cos_cone_ * cs - sin_cone_ * s - 1e-12;
   const auto visit = [&](std::size_t k) {
-    const double c = table_->frame(k).axis.dot(dn);
+    if (live && !live[k]) return;
+    const double c = axes_[k].dot(dn);
     if (!(c > cos_limit)) return;
     double ua = 1.0;
     if (c < cs) {  // θ > α: cos(θ − α)
@@ -347,8 +370,8 @@ void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3
 
 // Adds prediction i's utility to every orientation at `camera` that sees it. The tests run
 // cheapest first; u_n (over the prediction's lines) is computed once an orientation sees it.
-void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
-                               Scratch& scratch) const {
+void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch,
+                               const char* live) const {
   const NbvPrediction& pr = cloud_.predictions[i];
   const Eigen::Vector3d d = pr.position - camera;
   const double dist = d.norm();
@@ -364,6 +387,7 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
   const std::size_t types = cloud_.types.size();
   const OrientationTable& t = *table_;
   for (int k : t.within_cone(t.direction_cell(dn))) {
+    if (live && !live[k]) continue;
     const OrientationTable::Frame& f = t.frame(static_cast<std::size_t>(k));
     const Eigen::Vector3d& axis = f.axis;
     const double cos_a = axis.dot(dn);
@@ -393,15 +417,17 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i,
   }
 }
 
-void ViewRater::rate_position(const Eigen::Vector2d& xy, PositionRating& out,
-                              Scratch& scratch) const {
+void ViewRater::rate_position(const Eigen::Vector2d& xy, PositionRating& out, Scratch& scratch,
+                              const std::vector<char>* live) const {
   const std::size_t types = cloud_.types.size();
   const std::size_t orientations = table_->orientations().size();
   scratch.acc.assign(orientations * types, 0.0);
   scratch.touched.assign(orientations, 0);
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
-  index_.within(camera, reach_,
-                [&](int i) { add_prediction(camera, static_cast<std::size_t>(i), scratch); });
+  const char* flags = live ? live->data() : nullptr;
+  index_.within(camera, reach_, [&](int i) {
+    add_prediction(camera, static_cast<std::size_t>(i), scratch, flags);
+  });
   out.xy = xy;
   out.types = types;
   out.orientations.clear();

@@ -115,9 +115,13 @@ class ViewRater {
     std::vector<double> acc;  // orientation × type
     std::vector<char> touched;
     std::vector<double> bound;  // orientation_bound's, per orientation
+    std::vector<double> fine;   // tighten_bound's sums
+    std::vector<char> live;     // the orientations whose bound exceeds what is needed
   };
-  // Every orientation at xy with a utility > 0, in orientation order (`out` is overwritten).
-  void rate_position(const Eigen::Vector2d& xy, PositionRating& out, Scratch& scratch) const;
+  // Every orientation at xy with a utility > 0, in orientation order (`out` is overwritten); with
+  // `live` (one flag per orientation), only the orientations it flags.
+  void rate_position(const Eigen::Vector2d& xy, PositionRating& out, Scratch& scratch,
+                     const std::vector<char>* live = nullptr) const;
   // Candidate k of a position's rating.
   Candidate candidate(const PositionRating& rating, std::size_t k) const;
   // An upper bound of the total utility any orientation at xy can reach (the bounded search,
@@ -127,14 +131,19 @@ class ViewRater {
   // times the best u_d the group's distance range allows along an axis within the u_a cone
   // (u_a ≤ 1, frustum tests dropped). Holds for every camera position within `radius` of xy.
   double utility_bound(const Eigen::Vector2d& xy, double radius = 0.0) const;
-  // An upper bound of the total utility of each orientation at xy, and so of the best one
-  // rate_position finds there (ALGORITHMS.md as built, "Bounds inside a position"): per
-  // orientation, the sum over groups of predictions (voxels of side kBoundVoxelM for the coarse
-  // level, kFineVoxelM for the fine one) of the group's count times bounds of u_a (the axis's
-  // angle to the group's centre less the group's angular radius), u_d (the depth of the centre
-  // less the group's radius) and u_n (as utility_bound's); frustum tests dropped. Their maximum.
-  enum class BoundLevel { Coarse, Fine };
-  double orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch, BoundLevel level) const;
+  // An upper bound of the total utility of each orientation at xy (in scratch.bound), and their
+  // maximum, so of the best one rate_position finds there (ALGORITHMS.md as built, "Bounds
+  // inside a position"): per orientation, the sum over groups of predictions (voxels of side
+  // kBoundVoxelM) of the group's count times bounds of u_a (the axis's angle to the group's
+  // centre less the group's angular radius), u_d (the depth of the centre less the group's
+  // radius) and u_n (as utility_bound's); frustum tests dropped.
+  double orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch) const;
+  // Tightens the bounds orientation_bound left in scratch for xy with smaller groups (voxels of
+  // side kFineVoxelM), for the orientations whose bound exceeds `need` (the others keep theirs);
+  // flags in scratch.live those whose bound still does. The new maximum.
+  double tighten_bound(const Eigen::Vector2d& xy, Scratch& scratch, double need) const;
+  // Flags in scratch.live the orientations whose bound in scratch exceeds `need`.
+  void flag_live(Scratch& scratch, double need) const;
   // Whether orientation_bound is worth its cost: not when a widened table lists every
   // orientation in every cell (OrientationTable::kMaxListed), where it would visit them all for
   // every group.
@@ -154,10 +163,16 @@ class ViewRater {
   // from g's centre, the members' directions within the angle of sine s (cosine cs) of it.
   double group_normal_bound(const BoundGroup& g, const Eigen::Vector3d& to_camera, double s,
                             double cs) const;
-  // Adds g's bound of each orientation's utility at `camera` to `acc`.
+  // Adds g's bound of each orientation's utility at `camera` to `acc`, of the orientations
+  // `live` flags (all without).
   void add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3d& camera,
-                              std::vector<double>& acc) const;
-  void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch) const;
+                              std::vector<double>& acc, const char* live) const;
+  // Sums the bounds of `groups` (indexed by `index`, voxels of side `side`) at xy into acc.
+  void sum_orientation_bounds(const std::vector<BoundGroup>& groups, const PointIndex& index,
+                              double side, const Eigen::Vector2d& xy, std::vector<double>& acc,
+                              const char* live) const;
+  void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch,
+                      const char* live) const;
 
   const TypedPredictions& cloud_;
   const NbvParameters& p_;
@@ -208,6 +223,7 @@ class ViewRater {
   std::array<std::shared_ptr<const OrientationTable>, kWidenRad.size()> widened_;
   std::array<double, kWidenRad.size()> sin_widen_{};
   bool bounds_orientations_ = true;
+  std::vector<Eigen::Vector3d> axes_;  // the orientations' view axes, side by side
 };
 
 inline bool PointIndex::any_within(const Eigen::Vector3d& c, double radius) const {

@@ -744,7 +744,7 @@ TEST_CASE("the bounded refinement rates no more views than one exhaustive step a
   CHECK(a.candidates_evaluated < c.candidates_evaluated);
 }
 
-TEST_CASE("a position's orientation bound is at least the utility of each of its views",
+TEST_CASE("a position's orientation bounds are at least the utility of each of its views",
           "[nbv][property]") {
   const FrustumMode modes[] = {FrustumMode::Intersection, FrustumMode::Left, FrustumMode::Right,
                                FrustumMode::Union};
@@ -757,16 +757,39 @@ TEST_CASE("a position's orientation bound is at least the utility of each of its
     const ViewRater rater(cloud, OrientationTable::shared(p), p);
     ViewRater::Scratch scratch;
     PositionRating rating;
-    for (int k = 0; k < 10; ++k) {  // camera positions near and inside the cloud
+    for (int n = 0; n < 10; ++n) {  // camera positions near and inside the cloud
       const Eigen::Vector2d xy(2 * rng.uniform_real() - 1, 2 * rng.uniform_real() - 1);
       rater.rate_position(xy, rating, scratch);
       double best = 0.0;
       for (double t : rating.totals) best = std::max(best, t);
-      const double coarse = rater.orientation_bound(xy, scratch, ViewRater::BoundLevel::Coarse);
-      const double fine = rater.orientation_bound(xy, scratch, ViewRater::BoundLevel::Fine);
       INFO("seed " << seed << " position " << xy.transpose());
+      const double coarse = rater.orientation_bound(xy, scratch);
       CHECK(best <= coarse);
+      for (std::size_t k = 0; k < rating.size(); ++k)
+        CHECK(rating.totals[k] <= scratch.bound[static_cast<std::size_t>(rating.orientations[k])]);
+      // Tightened for the orientations above a third of the best (the others keep the coarse
+      // bound), and the rating of just the orientations still above it.
+      const double need = best / 3;
+      const double fine = rater.tighten_bound(xy, scratch, need);
       CHECK(best <= fine);
+      CHECK(fine <= coarse);
+      PositionRating live;
+      ViewRater::Scratch other;
+      rater.rate_position(xy, live, other, &scratch.live);
+      std::size_t next = 0;
+      for (std::size_t k = 0; k < rating.size(); ++k) {
+        const auto o = static_cast<std::size_t>(rating.orientations[k]);
+        CHECK(rating.totals[k] <= scratch.bound[o]);
+        if (!scratch.live[o]) {
+          CHECK(rating.totals[k] <= need);  // left out: it could not have mattered
+          continue;
+        }
+        REQUIRE(next < live.size());
+        CHECK(live.orientations[next] == rating.orientations[k]);
+        CHECK(live.totals[next] == rating.totals[k]);  // the same sums, bit for bit
+        ++next;
+      }
+      CHECK(next == live.size());
       ++positions;
       // Tighter than the bound that ignores the view's direction, where that one says anything.
       if (fine < rater.utility_bound(xy)) ++tight;
