@@ -3570,6 +3570,9 @@ components:
           type: integer
         candidates_evaluated:
           type: integer
+          description: >-
+            views (camera position × orientation) rated over all refinement steps; views whose
+            upper bound could not change the result are not rated and not counted
         predictions_used:
           type: integer
         elapsed_ms:
