@@ -300,7 +300,9 @@ void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
 
 double ViewRater::orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch) const {
   sum_orientation_bounds(groups_, group_index_, kBoundVoxelM, xy, scratch.bound, nullptr);
-  return *std::max_element(scratch.bound.begin(), scratch.bound.end());
+  double best = 0.0;
+  for (double b : scratch.bound) best = std::max(best, b);
+  return best;
 }
 
 void ViewRater::flag_live(Scratch& scratch, double need) const {

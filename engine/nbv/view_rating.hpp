@@ -200,7 +200,8 @@ class ViewRater {
   };
   std::vector<Prefilter> prefilters_;
   void build_prefilters();
-  // Groups of predictions for utility_bound, and an index of their centres.
+  // Groups of predictions for utility_bound and the coarse orientation_bound, and an index of
+  // their centres.
   struct BoundGroup {
     Eigen::Vector3d centre;  // of the members' bounding box
     double radius = 0.0;     // every member within it of the centre
@@ -213,10 +214,10 @@ class ViewRater {
   };
   std::vector<BoundGroup> groups_;
   PointIndex group_index_;
-  // The smaller groups of orientation_bound, and the orientation tables it reads: an orientation
-  // can see a member of a group whose directions spread by up to α only if its axis lies within
-  // the cone + α of the group's direction, which the table widened by the first of kWidenRad at
-  // least α lists (larger α: every orientation).
+  // The smaller groups of tighten_bound, and the orientation tables both bounds read: an
+  // orientation can see a member of a group whose directions spread by up to α only if its axis
+  // lies within the cone + α of the group's direction, which the table widened by the first of
+  // kWidenRad at least α lists (larger α: every orientation).
   std::vector<BoundGroup> fine_groups_;
   PointIndex fine_index_;
   static constexpr std::array<double, 3> kWidenRad = {0.05, 0.1, 0.2};
