@@ -71,7 +71,9 @@ Eigen::Quaterniond shortest_arc(const Eigen::Vector3d& a, const Eigen::Vector3d&
 }
 
 double wrap_angle(double a) {
-  double r = std::fmod(a, 2.0 * kPi);  // (−2π, 2π)
+  // fmod(a, 2π) is a itself for |a| < 2π (exactly): skipped there, where nearly every call lands
+  // (std::fmod was an eighth of a session's compute, through the coverage search's sectors).
+  double r = std::abs(a) < 2.0 * kPi ? a : std::fmod(a, 2.0 * kPi);  // (−2π, 2π)
   if (r <= -kPi) r += 2.0 * kPi;
   if (r > kPi) r -= 2.0 * kPi;
   return r;

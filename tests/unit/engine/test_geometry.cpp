@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <random>
+#include <vector>
 
 #include "engine/geometry/kernel.hpp"
 #include "engine/geometry/pose.hpp"
@@ -105,6 +107,34 @@ TEST_CASE("planar angle wrap stays above -pi and at most pi", "[geometry]") {
     CHECK(w > -kPi);
     CHECK(w <= kPi);
     CHECK(std::cos(w) == Approx(std::cos(a)).margin(1e-12));
+  }
+}
+
+TEST_CASE("planar angle wrap equals its definition by fmod, bit for bit", "[geometry][property]") {
+  // wrap_angle skips fmod where it would return its argument; the result must not move by a bit
+  // (the coverage search's sectors compare it against a threshold).
+  const auto by_fmod = [](double a) {
+    double r = std::fmod(a, 2.0 * kPi);
+    if (r <= -kPi) r += 2.0 * kPi;
+    if (r > kPi) r -= 2.0 * kPi;
+    return r;
+  };
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-8 * kPi, 8 * kPi);
+  std::vector<double> angles = {0.0,
+                                kPi,
+                                -kPi,
+                                2 * kPi,
+                                -2 * kPi,
+                                std::nextafter(2 * kPi, 0.0),
+                                std::nextafter(-2 * kPi, 0.0),
+                                3 * kPi,
+                                -3 * kPi,
+                                1e300};
+  for (int i = 0; i < 100000; ++i) angles.push_back(u(rng));
+  for (double a : angles) {
+    INFO(a);
+    CHECK(wrap_angle(a) == by_fmod(a));
   }
 }
 
