@@ -224,7 +224,9 @@ class ViewRater {
   std::array<std::shared_ptr<const OrientationTable>, kWidenRad.size()> widened_;
   std::array<double, kWidenRad.size()> sin_widen_{};
   bool bounds_orientations_ = true;
-  std::vector<Eigen::Vector3d> axes_;  // the orientations' view axes, side by side
+  // The orientations' view axes, side by side (the bounds read only the axis; through the
+  // table's frames, 72 bytes apart, 15 x 400 took 3 % longer).
+  std::vector<Eigen::Vector3d> axes_;
 };
 
 inline bool PointIndex::any_within(const Eigen::Vector3d& c, double radius) const {
