@@ -96,16 +96,21 @@ NbvPrediction make_prediction(const std::string& type, const std::string& instan
   return p;
 }
 
+namespace {
+// Whether a prediction stays in the cloud: it has lines and fewer than `ratio` of them are
+// inactive.
+bool stays_active(const NbvPrediction& pr, double ratio) {
+  const auto inactive = std::count(pr.active.begin(), pr.active.end(), 0);
+  return !pr.active.empty() &&
+         static_cast<double>(inactive) < ratio * static_cast<double>(pr.active.size());
+}
+}  // namespace
+
 std::vector<NbvPrediction> remove_invalidated(std::vector<NbvPrediction> predictions,
                                               double ratio) {
   std::vector<NbvPrediction> kept;
-  for (auto& pr : predictions) {
-    const auto inactive = std::count(pr.active.begin(), pr.active.end(), 0);
-    if (pr.active.empty() ||
-        static_cast<double>(inactive) >= ratio * static_cast<double>(pr.active.size()))
-      continue;
-    kept.push_back(std::move(pr));
-  }
+  for (auto& pr : predictions)
+    if (stays_active(pr, ratio)) kept.push_back(std::move(pr));
   return kept;
 }
 
@@ -222,12 +227,18 @@ struct PlanContext {
   double base_reach;  // robot::max_base_distance_from_view, for the rating bound
 };
 
-// §6.2: earlier views count against the cloud; objects with most lines gone drop out.
-std::vector<NbvPrediction> active_predictions(const NbvRequest& request) {
+// §6.2: earlier views count against the cloud; objects with most lines gone drop out. The
+// request's own predictions (not copied: a cloud holds thousands) where that changes nothing.
+TypedPredictions active_predictions(const NbvRequest& request) {
+  const double ratio = request.parameters.deactivated_ratio_remove;
+  if (request.used_views.empty() &&
+      std::all_of(request.predictions.begin(), request.predictions.end(),
+                  [ratio](const NbvPrediction& pr) { return stays_active(pr, ratio); }))
+    return with_types_of(request.predictions);
   std::vector<NbvPrediction> preds = request.predictions;
   for (const auto& uv : request.used_views)
     invalidate(preds, uv.view, uv.object_types, request.parameters);
-  return remove_invalidated(std::move(preds), request.parameters.deactivated_ratio_remove);
+  return with_types(remove_invalidated(std::move(preds), ratio));
 }
 
 bool free_to_stand(const PlanContext& ctx, double x, double y) {
@@ -822,15 +833,15 @@ NbvResult plan(const NbvRequest& request) {
   p.validate();
   ASR_REQUIRE(!request.predictions.empty(), "/predictions", "must hold at least one prediction");
   NbvResult result;
-  const TypedPredictions cloud = with_types(active_predictions(request));
-  result.predictions_used = cloud.predictions.size();
-  if (cloud.predictions.empty()) return not_found(result, NbvStatus::NoActivePredictions);
+  const TypedPredictions cloud = active_predictions(request);
+  result.predictions_used = cloud.predictions().size();
+  if (cloud.predictions().empty()) return not_found(result, NbvStatus::NoActivePredictions);
   auto orientations = OrientationTable::shared(p, request.stop);
   if (orientations->orientations().empty())
     return not_found(result, NbvStatus::NoOrientationWithinTiltLimits);
   const ViewRater rater(cloud, std::move(orientations), p, request.stop);
   const Eigen::Vector2d a0 = robot::view_pose(p.robot, request.current).position.head<2>();
-  const auto area = search_area(cloud.predictions, p.frustum.fcp_m, request.cost_grid, a0);
+  const auto area = search_area(cloud.predictions(), p.frustum.fcp_m, request.cost_grid, a0);
   if (!area) return not_found(result, NbvStatus::PredictionsOutsideMap);
   std::vector<double> tau;
   for (const auto& t : cloud.types) tau.push_back(tau_of(p, t));

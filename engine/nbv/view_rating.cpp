@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <string_view>
 #include <tuple>
+#include <unordered_map>
 
 #include "engine/common/check.hpp"
 #include "engine/geometry/kernel.hpp"
@@ -55,14 +57,28 @@ double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParamete
 
 TypedPredictions with_types(std::vector<NbvPrediction> predictions) {
   TypedPredictions out;
-  out.predictions = std::move(predictions);
-  for (const auto& pr : out.predictions) out.types.push_back(pr.type);
-  std::sort(out.types.begin(), out.types.end());
-  out.types.erase(std::unique(out.types.begin(), out.types.end()), out.types.end());
-  std::map<std::string, std::size_t> index;
-  for (std::size_t i = 0; i < out.types.size(); ++i) index[out.types[i]] = i;
-  for (const auto& pr : out.predictions) out.type_of.push_back(index[pr.type]);
+  out.owned_ = std::move(predictions);
+  out.index_types();
   return out;
+}
+
+TypedPredictions with_types_of(const std::vector<NbvPrediction>& predictions) {
+  TypedPredictions out;
+  out.borrowed_ = &predictions;
+  out.index_types();
+  return out;
+}
+
+void TypedPredictions::index_types() {
+  // The distinct types first (a cloud holds thousands of predictions of a few types), then each
+  // prediction's index among them sorted.
+  std::unordered_map<std::string_view, std::size_t> index;
+  for (const auto& pr : predictions()) index.emplace(pr.type, 0);
+  for (const auto& [type, i] : index) types.emplace_back(type);
+  std::sort(types.begin(), types.end());
+  for (std::size_t i = 0; i < types.size(); ++i) index[types[i]] = i;
+  type_of.reserve(predictions().size());
+  for (const auto& pr : predictions()) type_of.push_back(index.find(pr.type)->second);
 }
 
 PointIndex::PointIndex(std::vector<Eigen::Vector3d> points, double cell)
@@ -106,7 +122,7 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
       un_kernel_(p.normal_angle_rad),
       ud_kernel_(depth_range_),
       planes_(p.frustum),
-      index_(positions_of(cloud.predictions), std::max(0.25, reach_ / 2)) {
+      index_(positions_of(cloud.predictions()), std::max(0.25, reach_ / 2)) {
   ASR_ASSERT(table_->cone() == cone_, "an orientation table built for another cone");
   cos_cell_ = std::cos(table_->cell_radius());
   sin_cell_ = std::sin(table_->cell_radius());
@@ -131,10 +147,13 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
 
 void ViewRater::build_prefilters() {
   line_offsets_.push_back(0);
-  for (const auto& pr : cloud_.predictions) {
+  for (const auto& pr : cloud_.predictions()) {
     const std::size_t begin = reversed_lines_.size();
-    for (std::size_t l = 0; l < pr.lines.size(); ++l)
-      if (pr.active[l]) reversed_lines_.push_back(-pr.lines[l]);
+    for (std::size_t l = 0; l < pr.lines.size(); ++l) {
+      if (!pr.active[l]) continue;
+      reversed_lines_.push_back(-pr.lines[l]);
+      line_cells_.push_back(table_->direction_cell(pr.lines[l]));
+    }
     line_offsets_.push_back(reversed_lines_.size());
     // The cone around the lines' mean: by the triangle inequality, a direction farther than the
     // normal angle + the cone's radius from the mean is farther than the normal angle from every
@@ -145,9 +164,13 @@ void ViewRater::build_prefilters() {
     for (std::size_t l = begin; l < reversed_lines_.size(); ++l) sum += reversed_lines_[l];
     if (begin < reversed_lines_.size() && sum.norm() > 1e-6) {
       pf.line_axis = sum.normalized();
-      double radius = 0.0;
+      // The line farthest from the axis by cosine (unit lines: the largest angle, up to rounding
+      // far below the margin), its angle computed once.
+      std::size_t farthest = begin;
       for (std::size_t l = begin; l < reversed_lines_.size(); ++l)
-        radius = std::max(radius, angle_between(pf.line_axis, reversed_lines_[l]));
+        if (pf.line_axis.dot(reversed_lines_[l]) < pf.line_axis.dot(reversed_lines_[farthest]))
+          farthest = l;
+      const double radius = angle_between(pf.line_axis, reversed_lines_[farthest]);
       pf.line_cos_limit = std::cos(std::min(kPi, p_.normal_angle_rad + radius + 1e-9));
     } else if (begin < reversed_lines_.size()) {
       pf.line_cos_limit = -2.0;  // lines in all directions: never ruled out
@@ -157,38 +180,46 @@ void ViewRater::build_prefilters() {
 }
 
 std::vector<ViewRater::BoundGroup> ViewRater::voxel_groups(double side) const {
-  // Voxels of predictions; within each, the active lines as cube-map cell centres.
-  std::map<std::tuple<long long, long long, long long>, std::vector<std::size_t>> voxels;
-  for (std::size_t i = 0; i < cloud_.predictions.size(); ++i) {
-    const Eigen::Vector3d& x = cloud_.predictions[i].position;
-    voxels[{static_cast<long long>(std::floor(x.x() / side)),
-            static_cast<long long>(std::floor(x.y() / side)),
-            static_cast<long long>(std::floor(x.z() / side))}]
-        .push_back(i);
+  // Voxels of predictions in key order, each one's members in index order; within each, the
+  // active lines as cube-map cell centres (line_cells_), in cell order.
+  const auto& preds = cloud_.predictions();
+  using Key = std::tuple<long long, long long, long long>;
+  std::vector<std::pair<Key, std::size_t>> keyed(preds.size());
+  for (std::size_t i = 0; i < preds.size(); ++i) {
+    const Eigen::Vector3d& x = preds[i].position;
+    keyed[i] = {Key{static_cast<long long>(std::floor(x.x() / side)),
+                    static_cast<long long>(std::floor(x.y() / side)),
+                    static_cast<long long>(std::floor(x.z() / side))},
+                i};
   }
+  std::sort(keyed.begin(), keyed.end());
   std::vector<BoundGroup> groups;
-  for (const auto& [key, members] : voxels) {
+  std::vector<std::size_t> members, cells;
+  for (std::size_t first = 0; first < keyed.size();) {
+    members.clear();
+    std::size_t next = first;
+    for (; next < keyed.size() && keyed[next].first == keyed[first].first; ++next)
+      members.push_back(keyed[next].second);
+    first = next;
     BoundGroup g;
     // The centre of the members' bounding box (a voxel's cloud is often flat: the radius about
     // it is smaller than about the voxel's centre).
-    Eigen::Vector3d lo = cloud_.predictions[members.front()].position, hi = lo;
+    Eigen::Vector3d lo = preds[members.front()].position, hi = lo;
     for (std::size_t i : members) {
-      lo = lo.cwiseMin(cloud_.predictions[i].position);
-      hi = hi.cwiseMax(cloud_.predictions[i].position);
+      lo = lo.cwiseMin(preds[i].position);
+      hi = hi.cwiseMax(preds[i].position);
     }
     g.centre = (lo + hi) / 2;
     g.count = static_cast<double>(members.size());
-    std::map<std::size_t, Eigen::Vector3d> cells;
+    cells.clear();
     for (std::size_t i : members) {
-      const NbvPrediction& pr = cloud_.predictions[i];
-      g.radius = std::max(g.radius, (pr.position - g.centre).norm());
-      for (std::size_t l = 0; l < pr.lines.size(); ++l) {
-        if (!pr.active[l]) continue;
-        const std::size_t c = table_->direction_cell(pr.lines[l]);
-        if (!cells.count(c)) cells[c] = table_->cell_centre(c);
-      }
+      g.radius = std::max(g.radius, (preds[i].position - g.centre).norm());
+      cells.insert(cells.end(), line_cells_.begin() + static_cast<long>(line_offsets_[i]),
+                   line_cells_.begin() + static_cast<long>(line_offsets_[i + 1]));
     }
-    for (const auto& [c, dir] : cells) g.lines.push_back(dir);
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    for (std::size_t c : cells) g.lines.push_back(table_->cell_centre(c));
     if (g.lines.empty()) continue;  // no active line: u_n = 0 everywhere
     // The cone around the lines' mean beyond which u_n = 0 (group_normal_bound).
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -374,7 +405,7 @@ void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3
 // cheapest first; u_n (over the prediction's lines) is computed once an orientation sees it.
 void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch,
                                const char* live) const {
-  const NbvPrediction& pr = cloud_.predictions[i];
+  const NbvPrediction& pr = cloud_.predictions()[i];
   const Eigen::Vector3d d = pr.position - camera;
   const double dist = d.norm();
   // Every orientation visited has its axis within the cone, so the depth along it lies in
@@ -468,7 +499,7 @@ Candidate ViewRater::rate_view(const Eigen::Vector2d& xy, const Eigen::Quaternio
   const ViewGeometry g = view_geometry(geometry::Pose(camera, q), p_);
   index_.within(camera, reach_, [&](int i) {
     const auto k = static_cast<std::size_t>(i);
-    cand.utility[cloud_.type_of[k]] += utility(g, cloud_.predictions[k], p_);
+    cand.utility[cloud_.type_of[k]] += utility(g, cloud_.predictions()[k], p_);
   });
   for (double u : cand.utility) cand.total += u;
   return cand;

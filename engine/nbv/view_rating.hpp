@@ -40,13 +40,25 @@ bool in_view(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters
 // u = u_a·u_d·u_n of one prediction for one view (§6.4); 0 outside the frustum.
 double utility(const ViewGeometry& g, const NbvPrediction& pr, const NbvParameters& p);
 
-// The predictions of one plan with their object types (sorted by name) and each one's type.
-struct TypedPredictions {
-  std::vector<NbvPrediction> predictions;
+// The predictions of one plan with their object types (sorted by name) and each one's type. The
+// predictions are its own or, to spare a copy of a large cloud, the caller's (which must then
+// outlive it).
+class TypedPredictions {
+ public:
+  const std::vector<NbvPrediction>& predictions() const { return borrowed_ ? *borrowed_ : owned_; }
   std::vector<std::string> types;
   std::vector<std::size_t> type_of;  // per prediction, an index into types
+
+ private:
+  friend TypedPredictions with_types(std::vector<NbvPrediction> predictions);
+  friend TypedPredictions with_types_of(const std::vector<NbvPrediction>& predictions);
+  void index_types();
+  std::vector<NbvPrediction> owned_;
+  const std::vector<NbvPrediction>* borrowed_ = nullptr;
 };
 TypedPredictions with_types(std::vector<NbvPrediction> predictions);
+// The same over the caller's predictions, not copied.
+TypedPredictions with_types_of(const std::vector<NbvPrediction>& predictions);
 
 // A candidate view: camera position (at head height), orientation, utility per type.
 struct Candidate {
@@ -189,6 +201,7 @@ class ViewRater {
   // prediction's begin.
   std::vector<Eigen::Vector3d> reversed_lines_;
   std::vector<std::size_t> line_offsets_;
+  std::vector<std::size_t> line_cells_;  // beside them: each line's (not reversed) cube-map cell
   // What add_prediction tests first about each prediction: a cone around its reversed active
   // lines (a direction to the prediction whose cosine with the axis is at most the limit is
   // beyond the normal angle of every line: u_n = 0; no active line: never within, 2), and

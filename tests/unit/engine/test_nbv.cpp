@@ -420,6 +420,35 @@ TEST_CASE("NBV results do not depend on the thread count", "[nbv]") {
   CHECK(a.candidates_evaluated == b.candidates_evaluated);
 }
 
+TEST_CASE("a plan over the request's predictions as given equals one over a copy it changed",
+          "[nbv]") {
+  // Without used views and with nothing to drop, the planner reads the request's predictions in
+  // place; otherwise it plans over its own copy. Both must give the same plan.
+  auto preds =
+      cluster("Cup", Eigen::Vector3d(2.0, 0.5, 0.8), Eigen::Vector3d(-1, -0.2, 0.3), 60, 21, 0.1);
+  auto more =
+      cluster("Plate", Eigen::Vector3d(1.0, -2.0, 0.7), Eigen::Vector3d(-0.3, 1, 0.3), 60, 22, 0.1);
+  preds.insert(preds.end(), more.begin(), more.end());
+  const NbvRequest in_place = request_at({0.2, 0.1, 0.3, 0, 0}, preds);
+  // A prediction without lines is dropped, and a view far off (facing away) invalidates nothing.
+  NbvRequest copied = in_place;
+  NbvPrediction lineless = preds.front();
+  lineless.lines.clear();
+  lineless.active.clear();
+  copied.predictions.insert(copied.predictions.begin() + 7, lineless);
+  copied.used_views.push_back(
+      {Pose(Eigen::Vector3d(-30, -30, 1.3), Eigen::Quaterniond::Identity()), {"Cup", "Plate"}});
+  const auto a = plan(in_place), b = plan(copied);
+  REQUIRE(a.found());
+  CHECK(b.found());
+  CHECK(a.predictions_used == preds.size());
+  CHECK(b.predictions_used == preds.size());
+  CHECK(a.view.is_approx(b.view, 0.0, 0.0));
+  CHECK(a.rating == b.rating);
+  CHECK(a.object_types == b.object_types);
+  CHECK(a.candidates_evaluated == b.candidates_evaluated);
+}
+
 TEST_CASE("frustum room with a box is ≥ 0 exactly when all eight corners are inside",
           "[nbv][property]") {
   // The plane-support test against the plain corner test, on random boxes near the borders.
@@ -583,8 +612,8 @@ TEST_CASE("the planner's fast rating of a position equals utility() of each of i
       // The plain sum over every prediction, without the index or the direction table.
       const ViewGeometry g = view_geometry(Pose(camera, rater.orientations()[k]), p);
       std::vector<double> plain(cloud.types.size(), 0.0);
-      for (std::size_t i = 0; i < cloud.predictions.size(); ++i)
-        plain[cloud.type_of[i]] += utility(g, cloud.predictions[i], p);
+      for (std::size_t i = 0; i < cloud.predictions().size(); ++i)
+        plain[cloud.type_of[i]] += utility(g, cloud.predictions()[i], p);
       const auto it = by_orientation.find(static_cast<int>(k));
       for (std::size_t t = 0; t < plain.size(); ++t) {
         const double f = it == by_orientation.end() ? 0.0 : it->second->utility[t];
