@@ -1,6 +1,7 @@
 #include "engine/nbv/view_rating.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <map>
 #include <string_view>
@@ -81,10 +82,33 @@ void TypedPredictions::index_types() {
   for (const auto& pr : predictions()) type_of.push_back(index.find(pr.type)->second);
 }
 
-PointIndex::PointIndex(std::vector<Eigen::Vector3d> points, double cell)
-    : points_(std::move(points)), cell_(cell) {
-  for (std::size_t i = 0; i < points_.size(); ++i)
-    cells_[pack(cell_of(points_[i].x()), cell_of(points_[i].y()))].push_back(static_cast<int>(i));
+PointIndex::PointIndex(std::vector<Eigen::Vector3d> points, double cell) : cell_(cell) {
+  std::vector<std::pair<std::uint64_t, int>> keyed(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    keyed[i] = {pack(cell_of(points[i].x()), cell_of(points[i].y())), static_cast<int>(i)};
+  std::sort(keyed.begin(), keyed.end());
+  std::size_t cells = 0;
+  for (std::size_t j = 0; j < keyed.size(); ++j) {
+    if (j == 0 || keyed[j].first != keyed[j - 1].first) ++cells;
+    points_.push_back(points[static_cast<std::size_t>(keyed[j].second)]);
+    ids_.push_back(keyed[j].second);
+  }
+  if (cells == 0) return;
+  const std::size_t size = std::bit_ceil(std::max<std::size_t>(16, 2 * cells));
+  slots_.assign(size, Slot{});
+  shift_ = 64 - std::countr_zero(size);
+  for (std::size_t j = 0; j < keyed.size();) {
+    std::size_t next = j + 1;
+    while (next < keyed.size() && keyed[next].first == keyed[j].first) ++next;
+    const std::uint64_t key = keyed[j].first;
+    for (std::size_t i = (key * 0x9E3779B97F4A7C15ull) >> shift_;; i = (i + 1) & (size - 1)) {
+      if (slots_[i].end == 0) {
+        slots_[i] = Slot{key, j, next};
+        break;
+      }
+    }
+    j = next;
+  }
 }
 
 namespace {

@@ -104,10 +104,21 @@ class PointIndex {
            static_cast<std::uint64_t>(y + (1ll << 31));
   }
   long long cell_of(double v) const { return static_cast<long long>(std::floor(v / cell_)); }
+  // The range in points_/ids_ of the cell `key` (empty if it holds none).
+  std::pair<std::size_t, std::size_t> find(std::uint64_t key) const;
 
-  std::vector<Eigen::Vector3d> points_;
   double cell_ = 1.0;
-  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+  // The points cell by cell, each cell's in index order, and their indices: a cell's points are
+  // read side by side.
+  std::vector<Eigen::Vector3d> points_;
+  std::vector<int> ids_;
+  // The non-empty cells by key: open addressing with linear probing, at most half full.
+  struct Slot {
+    std::uint64_t key = 0;
+    std::size_t begin = 0, end = 0;  // end == 0: empty
+  };
+  std::vector<Slot> slots_;
+  int shift_ = 64;
 };
 
 class ViewRater {
@@ -254,6 +265,16 @@ void PointIndex::within(const Eigen::Vector3d& c, double radius, F&& f) const {
   });
 }
 
+inline std::pair<std::size_t, std::size_t> PointIndex::find(std::uint64_t key) const {
+  if (slots_.empty()) return {0, 0};
+  const std::size_t mask = slots_.size() - 1;
+  for (std::size_t i = (key * 0x9E3779B97F4A7C15ull) >> shift_;; i = (i + 1) & mask) {
+    const Slot& slot = slots_[i];
+    if (slot.end == 0) return {0, 0};
+    if (slot.key == key) return {slot.begin, slot.end};
+  }
+}
+
 template <class F>
 bool PointIndex::visit(const Eigen::Vector3d& c, double radius, F&& f) const {
   const long long cx = cell_of(c.x()), cy = cell_of(c.y());
@@ -261,10 +282,9 @@ bool PointIndex::visit(const Eigen::Vector3d& c, double radius, F&& f) const {
   const double r2 = radius * radius;
   for (long long dx = -reach; dx <= reach; ++dx) {
     for (long long dy = -reach; dy <= reach; ++dy) {
-      auto it = cells_.find(pack(cx + dx, cy + dy));
-      if (it == cells_.end()) continue;
-      for (int i : it->second) {
-        if ((points_[static_cast<std::size_t>(i)] - c).squaredNorm() <= r2 && f(i)) return true;
+      const auto [begin, end] = find(pack(cx + dx, cy + dy));
+      for (std::size_t j = begin; j < end; ++j) {
+        if ((points_[j] - c).squaredNorm() <= r2 && f(ids_[j])) return true;
       }
     }
   }
