@@ -31,6 +31,7 @@ struct CompiledVote {
   Eigen::Quaterniond o2r_dir;
   Eigen::Quaterniond o2r_rot;
   Eigen::Quaterniond r2o_rot;
+  Eigen::Vector3d o2r_dir_x;  // R(o2r_dir)·e_x
   Eigen::Vector3d r2o_dir_x;  // R(r2o_dir)·e_x
   Eigen::Vector3d r2o_rot_x;  // R(r2o_rot)·e_x
   Eigen::Vector3d r2o_rot_y;  // R(r2o_rot)·e_y
@@ -59,6 +60,7 @@ struct Input {
   std::string type;
   std::string id;
   Pose pose;
+  Eigen::Matrix3d rotation;                                 // R(q)
   Eigen::Vector3d x_axis;                                   // R(q)·e_x
   Eigen::Vector3d symmetry_axis = Eigen::Vector3d::Zero();  // R(q)·e_y if rotation-invariant
   double weight = 1.0;
@@ -334,6 +336,7 @@ struct Recognizer::Impl {
           cv.o2r_dir = v.o2r_dir;
           cv.o2r_rot = v.o2r_rot;
           cv.r2o_rot = v.r2o_rot;
+          cv.o2r_dir_x = v.o2r_dir * Eigen::Vector3d::UnitX();
           cv.r2o_dir_x = v.r2o_dir * Eigen::Vector3d::UnitX();
           cv.r2o_rot_x = v.r2o_rot * Eigen::Vector3d::UnitX();
           cv.r2o_rot_y = v.r2o_rot * Eigen::Vector3d::UnitY();
@@ -614,8 +617,8 @@ class IsmEvaluation {
         m_.members[static_cast<std::size_t>(k)].votes[static_cast<std::size_t>(v)];
     max_radius_ = std::max(max_radius_, cv.radius);
     VotedPose vp;
-    vp.p = in.pose.position +
-           cv.radius * ((in.pose.orientation * cv.o2r_dir) * Eigen::Vector3d::UnitX());
+    // R(q_s·q_dir)·e_x = R(q_s)·(R(q_dir)·e_x): one matrix product per vote.
+    vp.p = in.pose.position + cv.radius * (in.rotation * cv.o2r_dir_x);
     vp.q = in.pose.orientation * cv.o2r_rot;
     vp.member = k;
     vp.source = s;
@@ -1488,6 +1491,7 @@ std::vector<SceneInstance> Recognizer::recognize(
     in.type = o.type;
     in.id = o.instance_id;
     in.pose = o.pose;
+    in.rotation = o.pose.orientation.toRotationMatrix();
     in.x_axis = o.pose.orientation * Eigen::Vector3d::UnitX();
     // Rotation invariance applies to learned models; imported ones are evaluated as asr-ros does.
     if (impl_->compat == Compatibility::Spec &&
@@ -1538,6 +1542,7 @@ std::vector<SceneInstance> Recognizer::recognize(
         Input v;
         v.type = isms[i].name;
         v.pose = res.reference;
+        v.rotation = res.reference.orientation.toRotationMatrix();
         v.x_axis = res.reference.orientation * Eigen::Vector3d::UnitX();
         v.weight = res.weight;
         v.confidence = std::min(1.0, res.confidence);

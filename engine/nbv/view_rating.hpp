@@ -12,7 +12,6 @@
 #include <memory>
 #include <stop_token>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "engine/geometry/kernel.hpp"
