@@ -839,7 +839,7 @@ NbvResult plan(const NbvRequest& request) {
   auto orientations = OrientationTable::shared(p, request.stop);
   if (orientations->orientations().empty())
     return not_found(result, NbvStatus::NoOrientationWithinTiltLimits);
-  const ViewRater rater(cloud, std::move(orientations), p, request.stop);
+  const ViewRater rater(cloud, std::move(orientations), p, request.stop, request.executor);
   const Eigen::Vector2d a0 = robot::view_pose(p.robot, request.current).position.head<2>();
   const auto area = search_area(cloud.predictions(), p.frustum.fcp_m, request.cost_grid, a0);
   if (!area) return not_found(result, NbvStatus::PredictionsOutsideMap);

@@ -126,7 +126,7 @@ constexpr double kFineVoxelM = 0.05;
 }  // namespace
 
 ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const OrientationTable> table,
-                     const NbvParameters& p, const std::stop_token& stop)
+                     const NbvParameters& p, const std::stop_token& stop, Executor* executor)
     : cloud_(cloud),
       p_(p),
       table_(std::move(table)),
@@ -158,18 +158,32 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
     for (const auto& g : groups) centres.push_back(g.centre);
     return PointIndex(std::move(centres), cell);
   };
-  groups_ = voxel_groups(kBoundVoxelM);
-  group_index_ = index_of(groups_, std::max(0.25, reach_));
-  fine_groups_ = voxel_groups(kFineVoxelM);
-  fine_index_ = index_of(fine_groups_, std::max(0.25, reach_ / 2));
-  for (std::size_t t = 0; t < kWidenRad.size(); ++t) {
-    widened_[t] = OrientationTable::shared_widened(p, kWidenRad[t], stop);
-    sin_widen_[t] = std::sin(kWidenRad[t]);
-    bounds_orientations_ = bounds_orientations_ && widened_[t]->lists_cells();
-  }
+  // The coarse groups, the fine ones (each with its index) and the widened tables side by side.
+  (executor ? *executor : inline_executor()).run(3, [&](std::size_t part) {
+    if (part == 0) {
+      groups_ = voxel_groups(kBoundVoxelM);
+      group_index_ = index_of(groups_, std::max(0.25, reach_));
+    } else if (part == 1) {
+      fine_groups_ = voxel_groups(kFineVoxelM);
+      fine_index_ = index_of(fine_groups_, std::max(0.25, reach_ / 2));
+    } else {
+      for (std::size_t t = 0; t < kWidenRad.size(); ++t) {
+        widened_[t] = OrientationTable::shared_widened(p, kWidenRad[t], stop);
+        sin_widen_[t] = std::sin(kWidenRad[t]);
+      }
+    }
+  });
+  for (const auto& table : widened_)
+    bounds_orientations_ = bounds_orientations_ && table->lists_cells();
 }
 
 void ViewRater::build_prefilters() {
+  std::size_t lines = 0;
+  for (const auto& pr : cloud_.predictions()) lines += pr.lines.size();
+  reversed_lines_.reserve(lines);
+  line_cells_.reserve(lines);
+  line_offsets_.reserve(cloud_.predictions().size() + 1);
+  prefilters_.reserve(cloud_.predictions().size());
   line_offsets_.push_back(0);
   for (const auto& pr : cloud_.predictions()) {
     const std::size_t begin = reversed_lines_.size();

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/common/executor.hpp"
 #include "engine/geometry/kernel.hpp"
 #include "engine/geometry/pose.hpp"
 #include "engine/nbv/orientation_table.hpp"
@@ -124,9 +125,10 @@ class ViewRater {
  public:
   // `cloud` must outlive the rater; `table` is built for p's cone. The rater fetches the widened
   // tables of its orientation bound (OrientationTable::shared_widened); `stop` cancels building
-  // them.
+  // them. With an executor it builds its groups of predictions and fetches the tables side by
+  // side.
   ViewRater(const TypedPredictions& cloud, std::shared_ptr<const OrientationTable> table,
-            const NbvParameters& p, const std::stop_token& stop = {});
+            const NbvParameters& p, const std::stop_token& stop = {}, Executor* executor = nullptr);
 
   const std::vector<Eigen::Quaterniond>& orientations() const { return table_->orientations(); }
   // Whether a prediction lies within the far clipping plane of the camera at xy.
