@@ -35,7 +35,10 @@ struct Timing {
   double best = 0;
 };
 
-Timing run(const Case& c, bool exhaustive, int reps, Executor* executor = nullptr) {
+// `together`: the trees side by side (ism::recognize_all, as the server's recognize does), else
+// one after the other.
+Timing run(const Case& c, bool exhaustive, int reps, Executor* executor = nullptr,
+           bool together = false) {
   ism::RecognitionParameters p;
   p.rater = ism::Rater::Simple;
   p.exhaustive = exhaustive;
@@ -46,9 +49,14 @@ Timing run(const Case& c, bool exhaustive, int reps, Executor* executor = nullpt
     ism::RecognitionStats st;
     double best = 0;
     const auto t0 = std::chrono::steady_clock::now();
-    for (const auto* r : c.recognizers) {
-      const auto res = r->recognize(c.input, p, &st);
-      if (!res.empty()) best = std::max(best, res.front().confidence);
+    if (together) {
+      const auto res = ism::recognize_all(c.recognizers, c.input, p, &st);
+      if (!res.empty()) best = res.front().confidence;
+    } else {
+      for (const auto* r : c.recognizers) {
+        const auto res = r->recognize(c.input, p, &st);
+        if (!res.empty()) best = std::max(best, res.front().confidence);
+      }
     }
     ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
@@ -113,9 +121,9 @@ int main(int argc, char** argv) {
       "run)\n\n",
       reps);
   std::printf(
-      "| case | votes cast | ours median ms | ours p95 ms | on a pool of 2 ms | support tests | "
-      "brute force ms | brute-force tests | speed-up | same best |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+      "| case | votes cast | ours median ms | ours p95 ms | on a pool of 2 ms | trees side by side "
+      "on it ms | support tests | brute force ms | brute-force tests | speed-up | same best |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   ThreadPool two_threads(2);  // the pool's caller works too: up to 3 tasks at once
   // ASR_BENCH_CASES=text: only the cases whose name contains it (for profiles).
   const char* only = std::getenv("ASR_BENCH_CASES");
@@ -123,12 +131,14 @@ int main(int argc, char** argv) {
     if (only && c.name.find(only) == std::string::npos) continue;
     const Timing ours = run(c, false, reps);
     const Timing pooled = run(c, false, reps, &two_threads);
+    const Timing together = run(c, false, reps, &two_threads, true);
     const Timing brute = run(c, true, 1);
     const bool same = std::abs(ours.best - brute.best) < 1e-12 && pooled.best == ours.best &&
-                      pooled.tests == ours.tests;
-    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %zu | %.1f | %zu | %.0fx | %s |\n",
+                      pooled.tests == ours.tests && together.best == ours.best &&
+                      together.tests == ours.tests;
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %zu | %.1f | %zu | %.0fx | %s |\n",
                 c.name.c_str(), ours.votes, ours.median_ms, ours.p95_ms, pooled.median_ms,
-                ours.tests, brute.median_ms, brute.tests,
+                together.median_ms, ours.tests, brute.median_ms, brute.tests,
                 brute.median_ms / std::max(1e-9, ours.median_ms), same ? "yes" : "NO");
   }
   std::filesystem::remove(db_path);

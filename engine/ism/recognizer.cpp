@@ -1446,6 +1446,17 @@ SceneInstance Recognizer::Impl::build_instance(
   return out;
 }
 
+namespace {
+void add_stats(RecognitionStats& into, const RecognitionStats& s) {
+  into.votes_cast += s.votes_cast;
+  into.bins += s.bins;
+  into.origins_evaluated += s.origins_evaluated;
+  into.support_tests += s.support_tests;
+  into.results += s.results;
+  into.most_ism_results = std::max(into.most_ism_results, s.most_ism_results);
+}
+}  // namespace
+
 Recognizer::Recognizer(IsmTree tree, Compatibility compatibility)
     : impl_(std::make_unique<Impl>(std::move(tree), compatibility)) {}
 Recognizer::~Recognizer() = default;
@@ -1462,6 +1473,18 @@ bool Recognizer::is_relevant(const std::vector<scene::ObjectObservation>& object
     }
   }
   return false;
+}
+
+std::size_t Recognizer::votes_for(const std::vector<scene::ObjectObservation>& objects) const {
+  std::size_t votes = 0;
+  for (const auto& m : impl_->isms) {
+    for (const auto& o : objects) {
+      const auto it = m.members_by_type.find(o.type);
+      if (it == m.members_by_type.end()) continue;
+      for (int k : it->second) votes += m.members[static_cast<std::size_t>(k)].votes.size();
+    }
+  }
+  return votes;
 }
 
 std::vector<SceneInstance> Recognizer::recognize(
@@ -1577,15 +1600,33 @@ std::vector<SceneInstance> Recognizer::recognize(
     if (std::min(1.0, root_results[r].confidence) < params.min_confidence) continue;
     out.push_back(impl_->build_instance(root, r, results, inputs, objects, built));
   }
-  if (stats) {
-    stats->votes_cast += local.votes_cast;
-    stats->bins += local.bins;
-    stats->origins_evaluated += local.origins_evaluated;
-    stats->support_tests += local.support_tests;
-    stats->results += local.results;
-    stats->most_ism_results = std::max(stats->most_ism_results, local.most_ism_results);
-  }
+  if (stats) add_stats(*stats, local);
   return out;
+}
+
+std::vector<SceneInstance> recognize_all(const std::vector<const Recognizer*>& recognizers,
+                                         const std::vector<scene::ObjectObservation>& objects,
+                                         const RecognitionParameters& params,
+                                         RecognitionStats* stats) {
+  std::vector<std::vector<SceneInstance>> found(recognizers.size());
+  std::vector<RecognitionStats> each(recognizers.size());
+  std::size_t votes = 0;
+  for (const auto* r : recognizers) votes += r->votes_for(objects);
+  Executor& executor =
+      params.executor && votes >= kMinPooledVotes ? *params.executor : inline_executor();
+  executor.run(recognizers.size(), [&](std::size_t i) {
+    found[i] = recognizers[i]->recognize(objects, params, &each[i]);
+  });
+  std::vector<SceneInstance> instances;
+  for (std::size_t i = 0; i < recognizers.size(); ++i) {
+    instances.insert(instances.end(), std::make_move_iterator(found[i].begin()),
+                     std::make_move_iterator(found[i].end()));
+    if (stats) add_stats(*stats, each[i]);
+  }
+  std::stable_sort(
+      instances.begin(), instances.end(),
+      [](const SceneInstance& a, const SceneInstance& b) { return a.confidence > b.confidence; });
+  return instances;
 }
 
 }  // namespace asr::ism

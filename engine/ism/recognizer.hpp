@@ -142,6 +142,9 @@ class Recognizer {
   const IsmTree& tree() const;
   // True if some member of the tree has the type of one of the objects.
   bool is_relevant(const std::vector<scene::ObjectObservation>& objects) const;
+  // The votes the objects cast in the ISMs of the tree (those of sub-ISM results left out): how
+  // much work a recognition of them is, at least.
+  std::size_t votes_for(const std::vector<scene::ObjectObservation>& objects) const;
 
   // Instances of this category, by confidence descending (then reference position).
   // With a cache, ISMs whose inputs did not change since its last call are not evaluated again.
@@ -154,5 +157,15 @@ class Recognizer {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// The instances of several categories: each recognizer's recognize() as a task of
+// params.executor (side by side when their votes_for add up to enough work to share; inline when
+// null), their instances joined in the order of
+// `recognizers` and then sorted by confidence (stable), their statistics summed. The result does
+// not depend on the executor.
+std::vector<SceneInstance> recognize_all(const std::vector<const Recognizer*>& recognizers,
+                                         const std::vector<scene::ObjectObservation>& objects,
+                                         const RecognitionParameters& params,
+                                         RecognitionStats* stats = nullptr);
 
 }  // namespace asr::ism

@@ -90,24 +90,19 @@ std::vector<scene::ObjectObservation> read_objects(const json& body) {
   return objects;
 }
 
-// Recognition over the models; instances by confidence (stable over the model order).
+// Recognition over the models, side by side on params.executor; instances by confidence (stable
+// over the model order).
 std::vector<ism::SceneInstance> run_recognition(
     const ModelList& models, const std::vector<scene::ObjectObservation>& objects,
     const ism::RecognitionParameters& params, ism::RecognitionStats& stats,
     std::vector<std::string>* evaluated) {
-  std::vector<ism::SceneInstance> instances;
+  std::vector<const ism::Recognizer*> relevant;
   for (const auto& [name, r] : models) {
     if (objects.empty() || !r->recognizer.is_relevant(objects)) continue;
     if (evaluated) evaluated->push_back(name);
-    auto found = r->recognizer.recognize(objects, params, &stats);
-    instances.insert(instances.end(), std::make_move_iterator(found.begin()),
-                     std::make_move_iterator(found.end()));
+    relevant.push_back(&r->recognizer);
   }
-  std::stable_sort(instances.begin(), instances.end(),
-                   [](const ism::SceneInstance& a, const ism::SceneInstance& b) {
-                     return a.confidence > b.confidence;
-                   });
-  return instances;
+  return ism::recognize_all(relevant, objects, params, &stats);
 }
 
 double ms_since(std::chrono::steady_clock::time_point t0) {

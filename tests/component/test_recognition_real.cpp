@@ -377,6 +377,47 @@ TEST_CASE("recognition on an executor gives what inline recognition gives",
   }
 }
 
+TEST_CASE("several categories side by side give what recognizing each in turn gives",
+          "[real][property][executor]") {
+  // recognize_all runs each category's recognition as a task of the executor: the instances
+  // (joined in category order, then stably by confidence) and the summed statistics equal those
+  // of recognizing the categories one after the other, inline.
+  const auto& d = load("recordings/story_1.sqlite");
+  std::vector<Recognizer> recognizers;
+  for (const auto& [cat, tree] : d.imported) recognizers.emplace_back(tree, Compatibility::AsrRos);
+  std::vector<const Recognizer*> all;
+  for (const auto& r : recognizers) all.push_back(&r);
+  ThreadPool pool(3);
+  for (const auto& [cat, demo] : d.demos) {
+    const auto& snap = demo.snapshots.at(0);
+    INFO(cat);
+    for (const auto& objects : {without(snap, snap.front().type), snap}) {
+      RecognitionParameters one;
+      RecognitionStats in_turn;
+      std::vector<SceneInstance> expected;
+      for (const auto& r : recognizers) {
+        auto found = r.recognize(objects, one, &in_turn);
+        expected.insert(expected.end(), found.begin(), found.end());
+      }
+      std::stable_sort(expected.begin(), expected.end(),
+                       [](const SceneInstance& a, const SceneInstance& b) {
+                         return a.confidence > b.confidence;
+                       });
+      RecognitionParameters side_by_side;
+      side_by_side.executor = &pool;
+      RecognitionStats together;
+      const auto got = recognize_all(all, objects, side_by_side, &together);
+      REQUIRE(!got.empty());
+      check_same_instances(got, expected);
+      for (std::size_t i = 0; i < got.size(); ++i) CHECK(got[i].category == expected[i].category);
+      CHECK(together.votes_cast == in_turn.votes_cast);
+      CHECK(together.support_tests == in_turn.support_tests);
+      CHECK(together.results == in_turn.results);
+      CHECK(together.most_ism_results == in_turn.most_ism_results);
+    }
+  }
+}
+
 TEST_CASE("story_1: a cross-category confidence that hinges on a tie among a sub-ISM's origins",
           "[real][story_1][reference]") {
   // gedeck's snapshot 8 rated against Gedeck_Schrank_2 (issue 28: ours 0.3125, asr-ros 0.25).
