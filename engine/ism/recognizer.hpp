@@ -160,9 +160,8 @@ class Recognizer {
 
 // The instances of several categories: each recognizer's recognize() as a task of
 // params.executor (side by side when their votes_for add up to enough work to share; inline when
-// null), their instances joined in the order of
-// `recognizers` and then sorted by confidence (stable), their statistics summed. The result does
-// not depend on the executor.
+// null), their instances joined in the order of `recognizers` and then sorted by confidence
+// (stable), their statistics summed. The result does not depend on the executor.
 std::vector<SceneInstance> recognize_all(const std::vector<const Recognizer*>& recognizers,
                                          const std::vector<scene::ObjectObservation>& objects,
                                          const RecognitionParameters& params,
