@@ -53,6 +53,42 @@ NbvRequest request_at(const RobotConfiguration& c, std::vector<NbvPrediction> pr
 
 }  // namespace
 
+TEST_CASE("a point index visits exactly the points within the radius, once each",
+          "[nbv][property]") {
+  // Against a scan of every point: clustered and scattered points (negative coordinates, points
+  // on cell borders, duplicates), radii from zero to several cells, an empty index.
+  CHECK_FALSE(PointIndex({}, 0.5).any_within(Eigen::Vector3d::Zero(), 10.0));
+  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+    Rng rng(seed);
+    const double cell = 0.1 + rng.uniform_real();
+    std::vector<Eigen::Vector3d> points;
+    const auto n = static_cast<int>(rng.uniform_index(400));
+    for (int i = 0; i < n; ++i) {
+      const double spread = i % 3 == 0 ? 20.0 : 2.0;
+      Eigen::Vector3d p(spread * (rng.uniform_real() - 0.5), spread * (rng.uniform_real() - 0.5),
+                        rng.uniform_real());
+      if (i % 7 == 0) p.x() = cell * std::round(p.x() / cell);  // on a cell border
+      points.push_back(p);
+      if (i % 11 == 0) points.push_back(p);  // the same point twice
+    }
+    const PointIndex index(points, cell);
+    for (int q = 0; q < 20; ++q) {
+      const Eigen::Vector3d c(12 * (rng.uniform_real() - 0.5), 12 * (rng.uniform_real() - 0.5),
+                              rng.uniform_real());
+      const double radius = q == 0 ? 0.0 : 4 * cell * rng.uniform_real();
+      std::vector<int> expected, visited;
+      for (std::size_t i = 0; i < points.size(); ++i)
+        if ((points[i] - c).squaredNorm() <= radius * radius)
+          expected.push_back(static_cast<int>(i));
+      index.within(c, radius, [&](int i) { visited.push_back(i); });
+      INFO("seed " << seed << " query " << q);
+      CHECK(index.any_within(c, radius) == !expected.empty());
+      std::sort(visited.begin(), visited.end());
+      CHECK(visited == expected);
+    }
+  }
+}
+
 TEST_CASE("217 of 384 spiral orientations lie within −45°…25° tilt", "[nbv]") {
   const auto q = spiral_orientations(384, deg_to_rad(-45), deg_to_rad(25));
   CHECK(q.size() == 217);
