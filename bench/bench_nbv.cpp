@@ -59,25 +59,34 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // whole area at `exhaustive_r`, our view rated alongside); prints a table row, returns the
 // quality (our view's reward / the exhaustive best's).
 double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive_r) {
-  // Ours, and the same refinement rating every position (the search before its bounds), run
-  // alternately so that both see the same load; medians.
-  nbv::NbvRequest unbounded = req;
+  // Ours (on the request's pool, and on one thread), and the same refinement rating every
+  // position (the search before its bounds), run alternately so that all see the same load;
+  // medians.
+  nbv::NbvRequest unbounded = req, one_thread = req;
   unbounded.exhaustive = true;
-  std::vector<double> times, all_times;
-  nbv::NbvResult ours, all;
+  one_thread.executor = nullptr;
+  std::vector<double> times, one_times, all_times;
+  nbv::NbvResult ours, alone, all;
   for (int i = 0; i < reps; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     ours = nbv::plan(req);
     times.push_back(ms_since(t0));
+    const auto t_one = std::chrono::steady_clock::now();
+    alone = nbv::plan(one_thread);
+    one_times.push_back(ms_since(t_one));
     const auto t_all = std::chrono::steady_clock::now();
     all = nbv::plan(unbounded);
     all_times.push_back(ms_since(t_all));
   }
-  std::sort(times.begin(), times.end());
-  std::sort(all_times.begin(), all_times.end());
-  const double ours_ms = times[times.size() / 2], all_ms = all_times[all_times.size() / 2];
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double ours_ms = median(times), one_ms = median(one_times), all_ms = median(all_times);
   const bool same = all.status == ours.status && all.rating == ours.rating &&
-                    all.view.is_approx(ours.view, 0.0, 0.0);
+                    all.view.is_approx(ours.view, 0.0, 0.0) && alone.rating == ours.rating &&
+                    alone.view.is_approx(ours.view, 0.0, 0.0) &&
+                    alone.candidates_evaluated == ours.candidates_evaluated;
   nbv::NbvRequest ex = req;
   ex.exhaustive = true;
   ex.parameters.max_iterations = 1;
@@ -113,12 +122,13 @@ double print_row(const Case& c, nbv::NbvRequest req, int reps, double exhaustive
     std::snprintf(ratio, sizeof ratio, "%.0fx", c.original_s * 1000.0 / ours_ms);
   }
   std::printf(
-      "| %s | %zu | %.1f | %d | %zu | %.1f | %zu | %s | %s | %s | %.1f | %zu | %.2fx | %.3f | "
+      "| %s | %zu | %.1f | %.1f | %d | %zu | %.1f | %zu | %s | %s | %s | %.1f | %zu | %.2fx | %.3f "
+      "| "
       "%.4f | %.1f | %zu | %.2fx |\n",
-      c.name.c_str(), req.predictions.size(), ours_ms, ours.iterations, ours.candidates_evaluated,
-      all_ms, all.candidates_evaluated, same ? "yes" : "NO", original, ratio, ex_ms,
-      best.candidates_evaluated, ex_ms / ours_ms, quality, fine.parameters.hex_radius_m, fine_ms,
-      finest.candidates_evaluated, fine_ms / ours_ms);
+      c.name.c_str(), req.predictions.size(), ours_ms, one_ms, ours.iterations,
+      ours.candidates_evaluated, all_ms, all.candidates_evaluated, same ? "yes" : "NO", original,
+      ratio, ex_ms, best.candidates_evaluated, ex_ms / ours_ms, quality,
+      fine.parameters.hex_radius_m, fine_ms, finest.candidates_evaluated, fine_ms / ours_ms);
   return quality;
 }
 
@@ -181,17 +191,20 @@ int main(int argc, char** argv) {
       "orientations;\n",
       exhaustive_r);
   std::printf(
+      " ours on the pool of 2 and on one thread (the same view: \"same view\" checks both);\n"
       " unbounded = our refinement rating every position, the baseline of the bounds; candidates = "
       "views rated;\n quality = our view's reward / the exhaustive best, both under the exhaustive "
       "step's normaliser;\n finest grid: one exhaustive step at the hexagon radius of our last "
       "step, median of as many runs as fit in 3 s)\n\n");
   std::printf(
-      "| case | predictions | ours ms | iterations | candidates | unbounded ms | unbounded "
+      "| case | predictions | ours ms | ours, one thread ms | iterations | candidates | unbounded "
+      "ms | unbounded "
       "candidates | same view | original s | vs original | exhaustive ms | exhaustive candidates | "
       "speed-up vs exhaustive | quality | finest grid m | exhaustive there ms | candidates there "
       "| speed-up there |\n");
   std::printf(
-      "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---"
+      ":|"
       "\n");
   std::vector<double> qualities;
   ThreadPool two_threads(2);
@@ -231,12 +244,14 @@ int main(int argc, char** argv) {
       "\nNBV first call in the bundled lab map (robot at (0.9, -1.04)), clusters of 400 at the "
       "placements of the story_1 worlds\n\n");
   std::printf(
-      "| case | predictions | ours ms | iterations | candidates | unbounded ms | unbounded "
+      "| case | predictions | ours ms | ours, one thread ms | iterations | candidates | unbounded "
+      "ms | unbounded "
       "candidates | same view | original s | vs original | exhaustive ms | exhaustive candidates | "
       "speed-up vs exhaustive | quality | finest grid m | exhaustive there ms | candidates there "
       "| speed-up there |\n");
   std::printf(
-      "|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---"
+      ":|"
       "\n");
   for (int clusters : {5, 15}) {
     const Case c{"lab map, " + std::to_string(clusters) + " clusters x 400", clusters, 400, 0, 0};
