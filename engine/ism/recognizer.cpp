@@ -1610,11 +1610,20 @@ std::vector<SceneInstance> recognize_all(const std::vector<const Recognizer*>& r
                                          RecognitionStats* stats) {
   std::vector<std::vector<SceneInstance>> found(recognizers.size());
   std::vector<RecognitionStats> each(recognizers.size());
-  std::size_t votes = 0;
-  for (const auto* r : recognizers) votes += r->votes_for(objects);
+  // The heaviest categories are handed out first (the longest tasks start soonest).
+  std::vector<std::size_t> votes(recognizers.size()), order(recognizers.size());
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < recognizers.size(); ++i) {
+    votes[i] = recognizers[i]->votes_for(objects);
+    total += votes[i];
+    order[i] = i;
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return votes[a] > votes[b]; });
   Executor& executor =
-      params.executor && votes >= kMinPooledVotes ? *params.executor : inline_executor();
-  executor.run(recognizers.size(), [&](std::size_t i) {
+      params.executor && total >= kMinPooledVotes ? *params.executor : inline_executor();
+  executor.run(recognizers.size(), [&](std::size_t t) {
+    const std::size_t i = order[t];
     found[i] = recognizers[i]->recognize(objects, params, &each[i]);
   });
   std::vector<SceneInstance> instances;

@@ -379,12 +379,15 @@ TEST_CASE("recognition on an executor gives what inline recognition gives",
 
 TEST_CASE("several categories side by side give what recognizing each in turn gives",
           "[real][property][executor]") {
-  // recognize_all runs each category's recognition as a task of the executor: the instances
-  // (joined in category order, then stably by confidence) and the summed statistics equal those
-  // of recognizing the categories one after the other, inline.
+  // recognize_all runs each category's recognition as a task of the executor, the heaviest
+  // first: the instances (joined in the given category order, then stably by confidence) and the
+  // summed statistics equal those of recognizing the categories one after the other, inline. The
+  // categories are given in reverse name order, so the heaviest (Gedeck_Ende) is handed out first
+  // but joined last.
   const auto& d = load("recordings/story_1.sqlite");
   std::vector<Recognizer> recognizers;
-  for (const auto& [cat, tree] : d.imported) recognizers.emplace_back(tree, Compatibility::AsrRos);
+  for (auto it = d.imported.rbegin(); it != d.imported.rend(); ++it)
+    recognizers.emplace_back(it->second, Compatibility::AsrRos);
   std::vector<const Recognizer*> all;
   for (const auto& r : recognizers) all.push_back(&r);
   ThreadPool pool(3);
