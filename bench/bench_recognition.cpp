@@ -27,6 +27,7 @@ struct Case {
   std::string name;
   std::vector<const ism::Recognizer*> recognizers;
   scene::Snapshot input;
+  double min_confidence = 0.0;  // the acceptance threshold (0: every instance)
 };
 
 struct Timing {
@@ -41,6 +42,7 @@ Timing run(const Case& c, bool exhaustive, int reps, Executor* executor = nullpt
            bool together = false) {
   ism::RecognitionParameters p;
   p.rater = ism::Rater::Simple;
+  p.min_confidence = c.min_confidence;
   p.exhaustive = exhaustive;
   p.executor = executor;
   std::vector<double> ms;
@@ -103,6 +105,9 @@ int main(int argc, char** argv) {
                    demo["Gedeck_Ende"].snapshots[0]});
   cases.push_back({"story_1 full snapshot (Gedeck_Schrank_2 #0) vs 4 trees", story,
                    demo["Gedeck_Schrank_2"].snapshots[0]});
+  // Only the instances of confidence 0.9 or more: the root ISMs skip what cannot reach it.
+  cases.push_back({"story_1 full snapshot (Gedeck_Ende #0) vs 4 trees, min_confidence 0.9", story,
+                   demo["Gedeck_Ende"].snapshots[0], 0.9});
   for (std::size_t n : {2u, 4u, 6u}) {
     scene::Snapshot partial(demo["Gedeck_Ende"].snapshots[0].begin(),
                             demo["Gedeck_Ende"].snapshots[0].begin() + static_cast<long>(n));

@@ -25,6 +25,7 @@ using geometry::Pose;
 constexpr double kEarlyStopConfidence = 1.0 - 1e-6;  // ism.early_stop_confidence
 constexpr double kImprovementEps = 1e-12;  // an origin replaces the best only if better by more
 constexpr double kBoxSlackM2 = 1e-12;      // m², far above the rounding of a squared distance
+constexpr double kThresholdMargin = 1e-9;  // of a confidence bound against min_confidence
 
 struct CompiledVote {
   double radius;
@@ -260,6 +261,7 @@ struct RecognitionCache::Impl {
   };
   const void* owner = nullptr;  // the recognizer the entries belong to
   double bin_size_m = 0.0, max_projection_angle_deg = 0.0;
+  double min_confidence = 0.0;  // the root ISM's results depend on it (its threshold bound)
   Rater rater = Rater::Apo;
   bool exhaustive = false;
   TieBreak tie_break = TieBreak::First;
@@ -269,13 +271,15 @@ struct RecognitionCache::Impl {
   // Forgets everything if the recognizer or the parameters that shape an evaluation changed.
   void prepare(const void* recognizer, std::size_t isms, const RecognitionParameters& p) {
     const bool same = owner == recognizer && bin_size_m == p.bin_size_m &&
-                      max_projection_angle_deg == p.max_projection_angle_deg && rater == p.rater &&
+                      max_projection_angle_deg == p.max_projection_angle_deg &&
+                      min_confidence == p.min_confidence && rater == p.rater &&
                       exhaustive == p.exhaustive && tie_break == p.tie_break &&
                       entries.size() == isms;
     if (same) return;
     owner = recognizer;
     bin_size_m = p.bin_size_m;
     max_projection_angle_deg = p.max_projection_angle_deg;
+    min_confidence = p.min_confidence;
     rater = p.rater;
     exhaustive = p.exhaustive;
     tie_break = p.tie_break;
@@ -776,7 +780,10 @@ class IsmEvaluation {
           keys_of_source_(ev.keys_of_source_),
           max_radius_(ev.max_radius_),
           bins_(ev.bins_),
-          bin_of_(ev.bin_of_) {}
+          bin_of_(ev.bin_of_),
+          floor_(ev.exhaustive_ || ev.m_.parent >= 0 || !(ev.params_.min_confidence > 0.0)
+                     ? -1.0
+                     : ev.params_.min_confidence - kThresholdMargin) {}
     // Origins evaluated and support tests of this search.
     const RecognitionStats& stats() const { return stats_; }
 
@@ -834,6 +841,7 @@ class IsmEvaluation {
       double bin_bound = 0.0;
       for (int o : here.votes)
         bin_bound = std::max(bin_bound, optimistic_weight(vps_[o]) / m_.expected_max_weight);
+      if (bin_bound < floor_) return std::nullopt;  // no origin reaches the acceptance threshold
       std::optional<IsmResult> best;
       const VotedPose* previous = nullptr;
       for (std::size_t i = 0; i < here.votes.size(); ++i) {
@@ -846,22 +854,23 @@ class IsmEvaluation {
           continue;  // the same origin again: the same result
         }
         previous = &o;
-        // An origin must beat the best so far (First) or at least equal it (Last).
-        const double bar =
-            best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0;
+        // An origin must beat the best so far (First) or at least equal it (Last), and reach the
+        // acceptance threshold where one applies (floor_).
+        const double bar = std::max(
+            floor_,
+            best ? best->confidence + (last_tie_ ? -kImprovementEps : kImprovementEps) : -1.0);
         candidates_.clear();
         if (exhaustive_) {
           ++stats_.origins_evaluated;
           collect_all_supports(o, candidates_);
         } else {
-          if (best && optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
+          if (optimistic_weight(o) / m_.expected_max_weight <= bar) continue;
           Cluster& cluster = clusters_[static_cast<std::size_t>(cluster_of_[i])];
           if (!narrow(cluster, bar)) continue;
           const double reach = reach_weight(cluster, o);
           if (reach / m_.expected_max_weight <= bar) continue;
           ++stats_.origins_evaluated;
-          if (!collect_supports(cluster, o, reach, best ? bar * m_.expected_max_weight : -1.0,
-                                candidates_))
+          if (!collect_supports(cluster, o, reach, bar * m_.expected_max_weight, candidates_))
             continue;
         }
         const double weight = assign(o, candidates_);
@@ -1249,6 +1258,9 @@ class IsmEvaluation {
     const double max_radius_;
     const std::vector<Bin>& bins_;
     const BinIndex& bin_of_;
+    // The root ISM's results below the acceptance threshold are dropped (min_confidence): its
+    // origins must reach it less a margin far above the rounding of a bound (-1: none).
+    const double floor_;
     RecognitionStats stats_;
     double ref_margin_ = 0.0;  // of the origin in hand (reference_margin)
     // The neighbourhood of the bin being evaluated.

@@ -349,6 +349,48 @@ TEST_CASE("incremental recognition with a cache gives what recognition from scra
   }
 }
 
+TEST_CASE("an acceptance threshold gives the instances above it that no threshold gives",
+          "[real][property][bounds]") {
+  // With min_confidence, the root ISM skips the bins and origins whose bound cannot reach it
+  // (less 1e-9); the instances it answers are exactly those of a recognition without the
+  // threshold that reach it, also through a cache used with several thresholds in turn.
+  const auto& d = load("recordings/story_1.sqlite");
+  std::size_t compared = 0, dropped = 0;
+  for (const auto& [cat, tree] : d.imported) {
+    const Recognizer r(tree, Compatibility::AsrRos);
+    RecognitionCache cache;
+    for (const auto& [demo_cat, demo] : d.demos) {
+      for (std::size_t k : {0u, 5u}) {
+        if (k >= demo.snapshots.size()) continue;
+        const auto& snap = demo.snapshots[k];
+        for (const auto& objects : {without(snap, snap.front().type), snap}) {
+          RecognitionParameters all;
+          all.rater = Rater::Simple;
+          const auto every = r.recognize(objects, all);
+          for (double m : {1.0, 0.9, 0.75, 0.5, 0.3}) {
+            INFO(cat << " against " << demo_cat << " snapshot " << k << " min_confidence " << m);
+            std::vector<SceneInstance> expected;
+            for (const auto& inst : every)
+              if (inst.confidence >= m) expected.push_back(inst);
+            RecognitionParameters p = all;
+            p.min_confidence = m;
+            RecognitionStats bounded, unbounded;
+            check_same_instances(r.recognize(objects, p, &bounded), expected);
+            check_same_instances(r.recognize(objects, p, nullptr, &cache), expected);
+            r.recognize(objects, all, &unbounded);
+            CHECK(bounded.support_tests <= unbounded.support_tests);
+            dropped += every.size() - expected.size();
+            ++compared;
+          }
+          check_same_instances(r.recognize(objects, all, nullptr, &cache), every);
+        }
+      }
+    }
+  }
+  CHECK(compared > 100);
+  CHECK(dropped > 0);
+}
+
 TEST_CASE("recognition on an executor gives what inline recognition gives",
           "[real][property][executor]") {
   // The ISMs of one height run side by side, and so do slices of the bins of an ISM whose search
