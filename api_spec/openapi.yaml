@@ -3123,6 +3123,9 @@ components:
           minimum: 0
           maximum: 1
           default: 0
+          description: >-
+            acceptance threshold: only instances of at least this confidence are answered, and the
+            search skips what cannot reach it (0 = every instance)
     SceneInstance:
       type: object
       required: [id, category, confidence, complete, reference_pose, objects, missing, sub_instances]
@@ -3204,7 +3207,9 @@ components:
               type: integer
             results:
               type: integer
-              description: results of all ISMs of the trees (instances and sub-instances)
+              description: >-
+                results of all ISMs of the trees (instances and sub-instances; with
+                `min_confidence`, a root ISM's bins that cannot reach it are not searched)
             most_ism_results:
               type: integer
               description: the most results one ISM had (bounded, see `bin_size`)
