@@ -214,6 +214,55 @@ TEST_CASE("recognition work is bounded: tiny bins and huge answers are a 422 nam
   CHECK(s.post_json("/v1/recognize", R"({"objects": )" + few + "}").status == 200);
 }
 
+TEST_CASE("recognitions fanned out over the compute pool, thousands of connections: health answers",
+          "[reliability][recognition]") {
+  // Each recognize recognizes its categories side by side on the shared compute pool. Clients
+  // that send many at once — 500 complete requests on their own connections, 1,500 that declare
+  // a body and stop half-way, and a steady load of recognitions with and without a threshold —
+  // must not crash the server, starve its health checks or change an answer.
+  const long fds = raise_fd_limit(8192);
+  const int slow = fds >= 2600 ? 1500 : static_cast<int>(fds / 2 - 300);
+  TempDir dir;
+  TestServer s({"--db", import_story_db(dir), "--access-log", "off"});
+  const std::string objects = story_objects(s, 11);
+  const std::string body = R"({"objects": )" + objects + "}";
+  const auto before = s.post_json("/v1/recognize", body);
+  REQUIRE(before.status == 200);
+  const auto raw = [](const std::string& b, std::size_t sent) {
+    return "POST /v1/recognize HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+           "Content-Length: " +
+           std::to_string(b.size()) + "\r\n\r\n" + b.substr(0, sent);
+  };
+  BackgroundLoad load(s.port(),
+                      {"POST /v1/recognize " + body,
+                       R"(POST /v1/recognize {"min_confidence": 0.9, "objects": )" + objects + "}"},
+                      8);
+  int health_answers = 0;
+  {
+    RawConnections complete(s.port(), 500, raw(body, body.size()));
+    RawConnections stalled(s.port(), slow, raw(body, body.size() / 2));
+    CHECK(complete.failed() + stalled.failed() == 0);
+    for (int k = 0; k < 10; ++k) {
+      for (const char* path : {"/livez", "/readyz"}) {
+        if (http_get_within(s.port(), path, 5000).status == 200) ++health_answers;
+      }
+      REQUIRE(alive(s.pid()));
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
+  load.stop();
+  CHECK(health_answers == 20);
+  CHECK(load.answered() > 0);
+  CHECK(load.server_errors() == 0);
+  CHECK(load.failures() == 0);
+  CHECK(peak_rss_kib(s.pid()) < 1024 * 1024);
+  // The same answer as before the flood.
+  const auto after = s.post_json("/v1/recognize", body);
+  REQUIRE(after.status == 200);
+  CHECK(after.json()["instances"] == before.json()["instances"]);
+  CHECK(s.stop() == 0);
+}
+
 TEST_CASE("crafted SQLite uploads: no unbounded value is computed, echoed or waited for",
           "[reliability][imports]") {
   TempDir dir;
