@@ -461,9 +461,11 @@ enum class Excess { Votes, Bins, Results };
 
 // At most the votes an ISM's evaluation casts over `inputs` (every member key of each input's
 // type, ids aside): a level of ISMs casting fewer in all is evaluated on the calling thread.
-std::size_t votes_to_cast(const CompiledIsm& m, const std::vector<Input>& inputs) {
+// The votes `objects` (inputs or observations: anything with a type) cast in ISM m, at most.
+template <class Objects>
+std::size_t votes_to_cast(const CompiledIsm& m, const Objects& objects) {
   std::size_t votes = 0;
-  for (const Input& in : inputs) {
+  for (const auto& in : objects) {
     auto it = m.members_by_type.find(in.type);
     if (it == m.members_by_type.end()) continue;
     for (int k : it->second) votes += m.members[static_cast<std::size_t>(k)].votes.size();
@@ -1489,13 +1491,7 @@ bool Recognizer::is_relevant(const std::vector<scene::ObjectObservation>& object
 
 std::size_t Recognizer::votes_for(const std::vector<scene::ObjectObservation>& objects) const {
   std::size_t votes = 0;
-  for (const auto& m : impl_->isms) {
-    for (const auto& o : objects) {
-      const auto it = m.members_by_type.find(o.type);
-      if (it == m.members_by_type.end()) continue;
-      for (int k : it->second) votes += m.members[static_cast<std::size_t>(k)].votes.size();
-    }
-  }
+  for (const auto& m : impl_->isms) votes += votes_to_cast(m, objects);
   return votes;
 }
 
