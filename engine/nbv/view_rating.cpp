@@ -138,6 +138,12 @@ ViewRater::ViewRater(const TypedPredictions& cloud, std::shared_ptr<const Orient
       // cells however wide the field of view (3 × 3 larger ones held twice the points outside the
       // reach: the lab's 15 × 400 57 -> 53 ms).
       reach_((p.frustum.fcp_m + 1e-9) / cos_cone_ + 1e-9),
+      // A prediction an orientation rates has depth in (ncp, fcp) and lies within the cone
+      // (off the axis by less than depth·tan(cone) ≤ fcp·tan(cone)): within this of the point at
+      // the best depth along the axis (1e-6 m far above rounding).
+      view_radius_(
+          std::hypot((p.frustum.fcp_m - p.frustum.ncp_m) / 2, p.frustum.fcp_m * std::tan(cone_)) +
+          1e-6),
       best_depth_((p.frustum.ncp_m + p.frustum.fcp_m) / 2),
       depth_range_((p.frustum.fcp_m - p.frustum.ncp_m) / 2),
       half_baseline_(p.robot.stereo_baseline_m / 2),
@@ -358,11 +364,29 @@ void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
                                        const Eigen::Vector2d& xy, std::vector<double>& acc,
                                        const char* live) const {
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
-  acc.assign(table_->orientations().size(), 0.0);
-  // A group with a member in reach has its centre within reach + the voxel's diagonal.
-  index.within(camera, reach_ + std::sqrt(3.0) * side, [&](int gi) {
-    add_orientation_bounds(groups[static_cast<std::size_t>(gi)], camera, acc, live);
-  });
+  const std::size_t all = table_->orientations().size();
+  acc.assign(all, 0.0);
+  if (live && static_cast<std::size_t>(std::count(live, live + all, 1)) <= kFewOrientations) {
+    // The few orientations one by one: the groups near each one's view, in the index's order,
+    // so every sum is the one of the pass over all groups. A group that adds to an orientation's
+    // bound has its centre's depth within ρ of (ncp, fcp) and its offset from the axis below
+    // fcp·tan(cone) + 2ρ: within view_radius_ + √5·ρ of the view's sphere's centre (a camera
+    // inside the group's sphere: within view_radius_ + 3ρ), and ρ ≤ ½·√3·side.
+    for (std::size_t k = 0; k < all; ++k) {
+      if (!live[k]) continue;
+      index.within(camera + axes_[k] * best_depth_, view_radius_ + 3 * side, [&](int gi) {
+        GroupSight v;
+        if (!sight(groups[static_cast<std::size_t>(gi)], camera, v)) return;
+        const double b = sight_bound(v, k);
+        if (b >= 0) acc[k] += b;
+      });
+    }
+  } else {
+    // A group with a member in reach has its centre within reach + the voxel's diagonal.
+    index.within(camera, reach_ + std::sqrt(3.0) * side, [&](int gi) {
+      add_orientation_bounds(groups[static_cast<std::size_t>(gi)], camera, acc, live);
+    });
+  }
   // Summed in another order than the ratings: a margin far above rounding.
   for (double& a : acc) a = a * (1.0 + 1e-9) + 1e-12;
 }
@@ -392,55 +416,102 @@ double ViewRater::tighten_bound(const Eigen::Vector2d& xy, Scratch& scratch, dou
   return best;
 }
 
-void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3d& camera,
-                                       std::vector<double>& acc, const char* live) const {
-  const Eigen::Vector3d d = g.centre - camera;
-  const double dist = d.norm();
-  const double rho = g.radius;
+bool ViewRater::sight(const BoundGroup& g, const Eigen::Vector3d& camera, GroupSight& v) const {
+  v.d = g.centre - camera;
+  v.dist = v.d.norm();
+  v.rho = g.radius;
   // Beyond the reach, or nearer than ncp along every axis (u_d = 0).
-  if (dist - rho > reach_ || dist + rho < best_depth_ - depth_range_) return;
-  // Each member's depth along an axis is that of the centre ± the radius: u_d's bound.
-  const auto add = [&](std::size_t k, double weight, double depth) {
-    const double ud = ud_kernel_(std::max(0.0, std::abs(depth - best_depth_) - rho));
-    acc[k] += weight * ud;
-  };
-  const std::size_t all = acc.size();
-  if (!(dist > rho)) {  // the camera within the group's sphere: any direction, u_a ≤ 1
-    for (std::size_t k = 0; k < all; ++k)
-      if (!live || live[k]) add(k, g.count, axes_[k].dot(d));
-    return;
+  if (v.dist - v.rho > reach_ || v.dist + v.rho < best_depth_ - depth_range_) return false;
+  v.around = !(v.dist > v.rho);
+  if (v.around) {  // the camera within the group's sphere: any direction, u_a ≤ 1
+    v.weight = g.count;
+    return true;
   }
   // The members' directions lie within α of the centre's, sin α = s.
-  const double s = rho / dist, cs = std::sqrt(1.0 - s * s);
-  const Eigen::Vector3d dn = d / dist;
-  const double weight = g.count * group_normal_bound(g, -dn, s, cs);
-  if (!(weight > 0)) return;
+  v.s = v.rho / v.dist;
+  v.cs = std::sqrt(1.0 - v.s * v.s);
+  v.dn = v.d / v.dist;
+  v.weight = g.count * group_normal_bound(g, -v.dn, v.s, v.cs);
   // u_a ≤ f(θ − α) for an axis at θ from the centre's direction: 0 beyond the cone + α (a margin
   // of 1e-12 on the cosine, far above rounding).
-  const double cos_limit = cos_cone_ * cs - sin_cone_ * s - 1e-12;
+  v.cos_limit = cos_cone_ * v.cs - sin_cone_ * v.s - 1e-12;
+  return v.weight > 0;
+}
+
+inline double ViewRater::sight_bound(const GroupSight& v, std::size_t k) const {
+  // Each member's depth along an axis is that of the centre ± the radius: u_d's bound.
+  const auto with_ud = [&](double weight, double depth) {
+    return weight * ud_kernel_(std::max(0.0, std::abs(depth - best_depth_) - v.rho));
+  };
+  if (v.around) return with_ud(v.weight, axes_[k].dot(v.d));
+  const double c = axes_[k].dot(v.dn);
+  if (!(c > v.cos_limit)) return -1.0;
+  double ua = 1.0;
+  if (c < v.cs) {  // θ > α: cos(θ − α)
+    ua = ua_kernel_(c * v.cs + std::sqrt(std::max(0.0, 1.0 - c * c)) * v.s);
+    if (!(ua > 0)) return -1.0;
+  }
+  return with_ud(v.weight * ua, c * v.dist);
+}
+
+void ViewRater::add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3d& camera,
+                                       std::vector<double>& acc, const char* live) const {
+  GroupSight v;
+  if (!sight(g, camera, v)) return;
+  const std::size_t all = acc.size();
   const auto visit = [&](std::size_t k) {
     if (live && !live[k]) return;
-    const double c = axes_[k].dot(dn);
-    if (!(c > cos_limit)) return;
-    double ua = 1.0;
-    if (c < cs) {  // θ > α: cos(θ − α)
-      ua = ua_kernel_(c * cs + std::sqrt(std::max(0.0, 1.0 - c * c)) * s);
-      if (!(ua > 0)) return;
-    }
-    add(k, weight * ua, c * dist);
+    const double b = sight_bound(v, k);
+    if (b >= 0) acc[k] += b;
   };
-  for (std::size_t t = 0; t < kWidenRad.size(); ++t) {
-    if (s <= sin_widen_[t]) {
-      for (int k : widened_[t]->within_cone(table_->direction_cell(dn)))
-        visit(static_cast<std::size_t>(k));
-      return;
+  if (!v.around) {
+    for (std::size_t t = 0; t < kWidenRad.size(); ++t) {
+      if (v.s <= sin_widen_[t]) {
+        for (int k : widened_[t]->within_cone(table_->direction_cell(v.dn)))
+          visit(static_cast<std::size_t>(k));
+        return;
+      }
     }
   }
   for (std::size_t k = 0; k < all; ++k) visit(k);
 }
 
-// Adds prediction i's utility to every orientation at `camera` that sees it. The tests run
-// cheapest first; u_n (over the prediction's lines) is computed once an orientation sees it.
+// What prediction i (at offset d from the camera, unit direction dn) adds to the utility of
+// orientation k there, or −1 if k does not see it; `un` is i's u_n from the camera, computed by
+// the first call that needs it (< 0 until then; 0: no line faces the camera). The tests run
+// cheapest first. One formula for the rating of whole positions and of single orientations.
+inline double ViewRater::seen_utility(std::size_t k, std::size_t i, const Eigen::Vector3d& d,
+                                      const Eigen::Vector3d& dn, double& un) const {
+  const OrientationTable::Frame& f = table_->frame(k);
+  const Eigen::Vector3d& axis = f.axis;
+  const double cos_a = axis.dot(dn);
+  if (!(cos_a > cos_cone_)) return -1.0;
+  const double depth = axis.dot(d);
+  if (!(std::abs(depth - best_depth_) < depth_range_)) return -1.0;  // u_d = 0
+  const Eigen::Vector3d &y = f.y, &z = f.z;
+  const NbvPrediction& pr = cloud_.predictions()[i];
+  if (!prefilters_[i].has_box) {
+    const Eigen::Vector3d x(depth, y.dot(d), z.dot(d));
+    if (!planes_.stereo_contains(x, half_baseline_, p_.frustum_mode)) return -1.0;
+  } else {  // the box centre and half axes in the view frame
+    const Eigen::Vector3d db = d + pr.box_offset;
+    Eigen::Matrix3d box;
+    box.row(0) = axis.transpose() * pr.box_half_axes;
+    box.row(1) = y.transpose() * pr.box_half_axes;
+    box.row(2) = z.transpose() * pr.box_half_axes;
+    if (!stereo_sees(Eigen::Vector3d(axis.dot(db), y.dot(db), z.dot(db)), box)) return -1.0;
+  }
+  if (un < 0) un = normal_utility(i, dn);
+  if (un <= 0) return -1.0;
+  const double ua = ua_kernel_(cos_a);
+  if (ua <= 0) return -1.0;
+  const double ud = ud_kernel_(std::abs(depth - best_depth_));
+  if (ud <= 0) return -1.0;
+  return ua * ud * un;
+}
+
+// Adds prediction i's utility to every orientation at `camera` that sees it, of those `live`
+// flags (all without); u_n (over the prediction's lines) is computed once an orientation sees it.
 void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch,
                                const char* live) const {
   const NbvPrediction& pr = cloud_.predictions()[i];
@@ -454,38 +525,36 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scr
   const Prefilter& pf = prefilters_[i];
   if (!(dn.dot(pf.line_axis) > pf.line_cos_limit)) return;  // u_n = 0 from this camera
   double un = -1.0;                                         // not computed yet
-  const bool has_box = pf.has_box;
   const std::size_t types = cloud_.types.size();
   const OrientationTable& t = *table_;
   for (int k : t.within_cone(t.direction_cell(dn))) {
     if (live && !live[k]) continue;
-    const OrientationTable::Frame& f = t.frame(static_cast<std::size_t>(k));
-    const Eigen::Vector3d& axis = f.axis;
-    const double cos_a = axis.dot(dn);
-    if (!(cos_a > cos_cone_)) continue;
-    const double depth = axis.dot(d);
-    if (!(std::abs(depth - best_depth_) < depth_range_)) continue;  // u_d = 0
-    const Eigen::Vector3d &y = f.y, &z = f.z;
-    if (!has_box) {
-      const Eigen::Vector3d x(depth, y.dot(d), z.dot(d));
-      if (!planes_.stereo_contains(x, half_baseline_, p_.frustum_mode)) continue;
-    } else {  // the box centre and half axes in the view frame
-      const Eigen::Vector3d db = d + pr.box_offset;
-      Eigen::Matrix3d box;
-      box.row(0) = axis.transpose() * pr.box_half_axes;
-      box.row(1) = y.transpose() * pr.box_half_axes;
-      box.row(2) = z.transpose() * pr.box_half_axes;
-      if (!stereo_sees(Eigen::Vector3d(axis.dot(db), y.dot(db), z.dot(db)), box)) continue;
-    }
-    if (un < 0) un = normal_utility(i, dn);
-    if (un <= 0) return;  // no line faces the camera: no orientation here sees it
-    const double ua = ua_kernel_(cos_a);
-    if (ua <= 0) continue;
-    const double ud = ud_kernel_(std::abs(depth - best_depth_));
-    if (ud <= 0) continue;
-    scratch.acc[static_cast<std::size_t>(k) * types + cloud_.type_of[i]] += ua * ud * un;
+    const double u = seen_utility(static_cast<std::size_t>(k), i, d, dn, un);
+    if (un == 0) return;  // no line faces the camera: no orientation here sees it
+    if (u < 0) continue;
+    scratch.acc[static_cast<std::size_t>(k) * types + cloud_.type_of[i]] += u;
     scratch.touched[static_cast<std::size_t>(k)] = 1;
   }
+}
+
+// Adds to orientation k at `camera` the utility of every prediction it sees: those within
+// view_radius_ of the point at the best depth along its axis (a cone of depths in (ncp, fcp)
+// lies within it), visited in the order the rating of the whole position visits them (the
+// index's order), so every sum is the same.
+void ViewRater::add_orientation(const Eigen::Vector3d& camera, std::size_t k,
+                                Scratch& scratch) const {
+  const std::size_t types = cloud_.types.size();
+  index_.within(camera + axes_[k] * best_depth_, view_radius_, [&](int id) {
+    const auto i = static_cast<std::size_t>(id);
+    const Eigen::Vector3d d = cloud_.predictions()[i].position - camera;
+    const double dist = d.norm();
+    const Eigen::Vector3d dn = d / dist;
+    double un = -1.0;
+    const double u = seen_utility(k, i, d, dn, un);
+    if (u < 0) return;
+    scratch.acc[k * types + cloud_.type_of[i]] += u;
+    scratch.touched[k] = 1;
+  });
 }
 
 void ViewRater::rate_position(const Eigen::Vector2d& xy, PositionRating& out, Scratch& scratch,
@@ -495,10 +564,17 @@ void ViewRater::rate_position(const Eigen::Vector2d& xy, PositionRating& out, Sc
   scratch.acc.assign(orientations * types, 0.0);
   scratch.touched.assign(orientations, 0);
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
-  const char* flags = live ? live->data() : nullptr;
-  index_.within(camera, reach_, [&](int i) {
-    add_prediction(camera, static_cast<std::size_t>(i), scratch, flags);
-  });
+  const std::size_t flagged =
+      live ? static_cast<std::size_t>(std::count(live->begin(), live->end(), 1)) : orientations;
+  if (flagged <= kFewOrientations) {  // the few orientations one by one
+    for (std::size_t k = 0; k < orientations; ++k)
+      if ((*live)[k]) add_orientation(camera, k, scratch);
+  } else {
+    const char* flags = live ? live->data() : nullptr;
+    index_.within(camera, reach_, [&](int i) {
+      add_prediction(camera, static_cast<std::size_t>(i), scratch, flags);
+    });
+  }
   out.xy = xy;
   out.types = types;
   out.orientations.clear();

@@ -187,6 +187,19 @@ class ViewRater {
   // from g's centre, the members' directions within the angle of sine s (cosine cs) of it.
   double group_normal_bound(const BoundGroup& g, const Eigen::Vector3d& to_camera, double s,
                             double cs) const;
+  // How a group looks from a camera, for the bounds of the orientations there: its offset,
+  // distance and radius; whether the camera is within its sphere; else the direction, the sine
+  // and cosine of its angular radius α and the cosine beyond which no axis gets anything; the
+  // group's count times its bound of u_n.
+  struct GroupSight {
+    Eigen::Vector3d d, dn;
+    double dist = 0, rho = 0, s = 0, cs = 1, cos_limit = 1, weight = 0;
+    bool around = false;
+  };
+  // Whether any orientation at `camera` may get something from g (then `v` describes it).
+  bool sight(const BoundGroup& g, const Eigen::Vector3d& camera, GroupSight& v) const;
+  // The bound of orientation k's utility from the group `v` describes, −1 if it gets nothing.
+  double sight_bound(const GroupSight& v, std::size_t k) const;
   // Adds g's bound of each orientation's utility at `camera` to `acc`, of the orientations
   // `live` flags (all without).
   void add_orientation_bounds(const BoundGroup& g, const Eigen::Vector3d& camera,
@@ -195,13 +208,24 @@ class ViewRater {
   void sum_orientation_bounds(const std::vector<BoundGroup>& groups, const PointIndex& index,
                               double side, const Eigen::Vector2d& xy, std::vector<double>& acc,
                               const char* live) const;
+  // What prediction i adds to orientation k's utility at a camera (offset d, unit direction dn;
+  // u_n computed once into `un`), −1 if k does not see it.
+  double seen_utility(std::size_t k, std::size_t i, const Eigen::Vector3d& d,
+                      const Eigen::Vector3d& dn, double& un) const;
   void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch,
                       const char* live) const;
+  // Adds orientation k's utility at `camera` from the predictions near its view.
+  void add_orientation(const Eigen::Vector3d& camera, std::size_t k, Scratch& scratch) const;
+  // Up to this many orientations of a position are rated (add_orientation) and fine-bounded
+  // (sum_orientation_bounds) one by one, more in one pass over what is in reach: 2 measured best
+  // of 1, 2, 4, 8 on bench_nbv's 15 × 400 rows (the lab's dense clusters lose from 4 on).
+  static constexpr std::size_t kFewOrientations = 2;
 
   const TypedPredictions& cloud_;
   const NbvParameters& p_;
   std::shared_ptr<const OrientationTable> table_;
-  double cone_, cos_cone_, reach_, best_depth_, depth_range_, half_baseline_, cos_normal_;
+  double cone_, cos_cone_, reach_, view_radius_, best_depth_, depth_range_, half_baseline_,
+      cos_normal_;
   double cos_cell_ = 1.0, sin_cell_ = 0.0;  // of the direction table's cell radius
   double sin_cone_ = 0.0;
   geometry::CosKernel ua_kernel_, un_kernel_;

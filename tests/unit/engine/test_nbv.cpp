@@ -621,6 +621,31 @@ NbvParameters random_rating_parameters(Rng& rng, FrustumMode mode, bool wide) {
   }
   return p;
 }
+
+// A rater of a random cloud of n predictions around the origin at head height, with random
+// rating parameters (by the seed: the frustum mode, every fifth a wide field of view).
+struct RandomRater {
+  RandomRater(Rng& rng, std::uint64_t seed, int n)
+      : p(random_rating_parameters(rng, kModes[seed % 4], seed % 5 == 0)),
+        cloud(with_types(random_cloud(rng, Eigen::Vector3d(0, 0, p.robot.head_height_m), n))),
+        rater(cloud, OrientationTable::shared(p), p) {}
+  static constexpr FrustumMode kModes[] = {FrustumMode::Intersection, FrustumMode::Left,
+                                           FrustumMode::Right, FrustumMode::Union};
+  const NbvParameters p;
+  const TypedPredictions cloud;
+  const ViewRater rater;
+};
+
+// f(rng, rater) for the RandomRater of n predictions of each seed from 1 to `seeds`.
+template <class F>
+void for_random_raters(std::uint64_t seeds, int n, F&& f) {
+  for (std::uint64_t seed = 1; seed <= seeds; ++seed) {
+    Rng rng(seed);
+    const RandomRater random(rng, seed, n);
+    INFO("seed " << seed);
+    f(rng, random.rater);
+  }
+}
 }  // namespace
 
 TEST_CASE("the planner's fast rating of a position equals utility() of each of its views",
@@ -809,17 +834,70 @@ TEST_CASE("the bounded refinement rates no more views than one exhaustive step a
   CHECK(a.candidates_evaluated < c.candidates_evaluated);
 }
 
+TEST_CASE("a few orientations rated or bounded one by one give the sums of the pass over all",
+          "[nbv][property]") {
+  // ViewRater takes up to kFewOrientations orientations of a position one by one, each from the
+  // predictions (or groups) near its own view; the sums must be those of one pass over all.
+  int rated = 0, bounded = 0;
+  for_random_raters(30, 300, [&](Rng& rng, const ViewRater& rater) {
+    const std::size_t all = rater.orientations().size();
+    REQUIRE(all > 10);
+    ViewRater::Scratch scratch, few, many;
+    PositionRating rating, picked;
+    for (int n = 0; n < 10; ++n) {
+      const Eigen::Vector2d xy(2 * rng.uniform_real() - 1, 2 * rng.uniform_real() - 1);
+      INFO("position " << xy.transpose());
+      rater.rate_position(xy, rating, scratch);
+      if (rating.size() < 2) continue;
+      // One orientation with a utility, two, and one with one picked at random.
+      const auto seen = [&] {
+        return static_cast<std::size_t>(rating.orientations[rng.uniform_index(rating.size())]);
+      };
+      const std::size_t a = seen(), b = seen(), r = rng.uniform_index(all);
+      for (const auto& picks : {std::vector<std::size_t>{a}, std::vector<std::size_t>{a, b},
+                                std::vector<std::size_t>{a, r}}) {
+        std::vector<char> live(all, 0);
+        for (std::size_t k : picks) live[k] = 1;
+        rater.rate_position(xy, picked, few, &live);
+        std::size_t next = 0;
+        for (std::size_t k = 0; k < rating.size(); ++k) {
+          if (!live[static_cast<std::size_t>(rating.orientations[k])]) continue;
+          REQUIRE(next < picked.size());
+          CHECK(picked.orientations[next] == rating.orientations[k]);
+          CHECK(picked.totals[next] == rating.totals[k]);  // bit for bit
+          for (std::size_t t = 0; t < rating.types; ++t)
+            CHECK(picked.utilities[next * picked.types + t] ==
+                  rating.utilities[k * rating.types + t]);
+          ++next;
+        }
+        CHECK(next == picked.size());  // and nothing an orientation does not see
+        ++rated;
+      }
+      // The fine bounds of the two orientations with the best coarse bounds: alone, and among
+      // the best ten (one pass over all groups).
+      rater.orientation_bound(xy, few);
+      rater.orientation_bound(xy, many);
+      const std::vector<double> coarse = few.bound;
+      std::vector<double> sorted = coarse;
+      std::sort(sorted.begin(), sorted.end(), std::greater<>());
+      rater.tighten_bound(xy, few, sorted[2]);
+      rater.tighten_bound(xy, many, sorted[10]);
+      for (std::size_t k = 0; k < all; ++k) {
+        if (!(coarse[k] > sorted[2])) continue;
+        CHECK(few.fine[k] == many.fine[k]);
+        CHECK(few.bound[k] == many.bound[k]);
+        ++bounded;
+      }
+    }
+  });
+  CHECK(rated > 300);
+  CHECK(bounded > 200);
+}
+
 TEST_CASE("a position's orientation bounds are at least the utility of each of its views",
           "[nbv][property]") {
-  const FrustumMode modes[] = {FrustumMode::Intersection, FrustumMode::Left, FrustumMode::Right,
-                               FrustumMode::Union};
   int tight = 0, positions = 0;
-  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
-    Rng rng(seed);
-    const NbvParameters p = random_rating_parameters(rng, modes[seed % 4], seed % 5 == 0);
-    const Eigen::Vector3d centre(0, 0, p.robot.head_height_m);
-    const TypedPredictions cloud = with_types(random_cloud(rng, centre, 200));
-    const ViewRater rater(cloud, OrientationTable::shared(p), p);
+  for_random_raters(40, 200, [&](Rng& rng, const ViewRater& rater) {
     ViewRater::Scratch scratch;
     PositionRating rating;
     for (int n = 0; n < 10; ++n) {  // camera positions near and inside the cloud
@@ -827,7 +905,7 @@ TEST_CASE("a position's orientation bounds are at least the utility of each of i
       rater.rate_position(xy, rating, scratch);
       double best = 0.0;
       for (double t : rating.totals) best = std::max(best, t);
-      INFO("seed " << seed << " position " << xy.transpose());
+      INFO("position " << xy.transpose());
       const double coarse = rater.orientation_bound(xy, scratch);
       CHECK(best <= coarse);
       for (std::size_t k = 0; k < rating.size(); ++k)
@@ -859,6 +937,6 @@ TEST_CASE("a position's orientation bounds are at least the utility of each of i
       // Tighter than the bound that ignores the view's direction, where that one says anything.
       if (fine < rater.utility_bound(xy)) ++tight;
     }
-  }
+  });
   CHECK(tight > positions / 2);
 }
