@@ -518,10 +518,11 @@ struct PositionCell {
   double radius;
   std::vector<std::size_t> positions;
   bool rated = false;
+  std::vector<int> near;  // the groups that may add to a utility here (ViewRater::utility_bound)
 };
 
-std::vector<PositionCell> position_cells(const std::vector<Eigen::Vector2d>& positions,
-                                         double side) {
+std::vector<PositionCell> position_cells(const std::vector<Eigen::Vector2d>& positions, double side,
+                                         std::vector<std::size_t>& cell_of) {
   std::map<std::pair<long long, long long>, std::size_t> index;
   std::vector<PositionCell> cells;
   for (std::size_t i = 0; i < positions.size(); ++i) {
@@ -530,9 +531,10 @@ std::vector<PositionCell> position_cells(const std::vector<Eigen::Vector2d>& pos
     auto [it, inserted] = index.emplace(key, cells.size());
     if (inserted) {
       const Eigen::Vector2d centre((key.first + 0.5) * side, (key.second + 0.5) * side);
-      cells.push_back(PositionCell{centre, side * std::sqrt(0.5) + 1e-9, {}, false});
+      cells.push_back(PositionCell{centre, side * std::sqrt(0.5) + 1e-9, {}, false, {}});
     }
     cells[it->second].positions.push_back(i);
+    cell_of[i] = it->second;
   }
   return cells;
 }
@@ -559,7 +561,8 @@ class BoundedStep {
       : ctx_(ctx),
         positions_(positions),
         evaluated_(evaluated),
-        cells_(position_cells(positions, kCellHexRadii * hex_radius)),
+        cell_of_(positions.size()),
+        cells_(position_cells(positions, kCellHexRadii * hex_radius, cell_of_)),
         utility_bound_(cells_.size()),
         rated_(positions.size()),
         bound_(positions.size(), 0.0),
@@ -567,7 +570,8 @@ class BoundedStep {
         views_(positions.size(), 0),
         state_(positions.size(), PositionState::Unseen) {
     for_slices(ctx, cells_.size(), [&](std::size_t c) {
-      utility_bound_[c] = ctx.rater.utility_bound(cells_[c].centre, cells_[c].radius);
+      utility_bound_[c] =
+          ctx.rater.utility_bound(cells_[c].centre, cells_[c].radius, &cells_[c].near);
     });
   }
 
@@ -701,7 +705,7 @@ class BoundedStep {
       rate_at(i, nullptr, scratch);
       return;
     }
-    double best = ctx_.rater.orientation_bound(xy, scratch);
+    double best = ctx_.rater.orientation_bound(xy, scratch, &cells_[cell_of_[i]].near);
     if (best > need) best = ctx_.rater.tighten_bound(xy, scratch, need);
     bound_[i] = state_[i] == PositionState::Bounded ? std::min(bound_[i], best) : best;
     if (state_[i] != PositionState::Rated) state_[i] = PositionState::Bounded;
@@ -743,6 +747,7 @@ class BoundedStep {
   const PlanContext& ctx_;
   const std::vector<Eigen::Vector2d>& positions_;
   std::size_t& evaluated_;
+  std::vector<std::size_t> cell_of_;  // per position
   std::vector<PositionCell> cells_;
   std::vector<double> utility_bound_;  // per cell
   // Per position: its rating where Rated (of the orientations whose bound mattered), else empty;

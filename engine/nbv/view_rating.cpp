@@ -302,13 +302,17 @@ double ViewRater::normal_utility(std::size_t i, const Eigen::Vector3d& dn) const
   return un_kernel_(best_dot);
 }
 
-double ViewRater::utility_bound(const Eigen::Vector2d& xy, double radius) const {
+double ViewRater::utility_bound(const Eigen::Vector2d& xy, double radius,
+                                std::vector<int>* near) const {
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
   double bound = 0.0;
+  if (near) near->clear();
   // A group with a member in reach of a camera within `radius` of xy has its centre within
   // reach + the voxel's radius + `radius` (group_bound tests it exactly).
   group_index_.within(camera, reach_ + kBoundVoxelM + radius, [&](int gi) {
-    bound += group_bound(groups_[static_cast<std::size_t>(gi)], camera, radius);
+    const double b = group_bound(groups_[static_cast<std::size_t>(gi)], camera, radius);
+    bound += b;
+    if (near && b > 0) near->push_back(gi);
   });
   // Summed in another order than the ratings: a margin far above rounding.
   return bound * (1.0 + 1e-9) + 1e-12;
@@ -362,7 +366,7 @@ double ViewRater::group_normal_bound(const BoundGroup& g, const Eigen::Vector3d&
 void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
                                        const PointIndex& index, double side,
                                        const Eigen::Vector2d& xy, std::vector<double>& acc,
-                                       const char* live) const {
+                                       const char* live, const std::vector<int>* near) const {
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
   const std::size_t all = table_->orientations().size();
   acc.assign(all, 0.0);
@@ -381,6 +385,9 @@ void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
         if (b >= 0) acc[k] += b;
       });
     }
+  } else if (near) {  // the groups that may add anything near xy (utility_bound)
+    for (int gi : *near)
+      add_orientation_bounds(groups[static_cast<std::size_t>(gi)], camera, acc, live);
   } else {
     // A group with a member in reach has its centre within reach + the voxel's diagonal.
     index.within(camera, reach_ + std::sqrt(3.0) * side, [&](int gi) {
@@ -391,8 +398,9 @@ void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
   for (double& a : acc) a = a * (1.0 + 1e-9) + 1e-12;
 }
 
-double ViewRater::orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch) const {
-  sum_orientation_bounds(groups_, group_index_, kBoundVoxelM, xy, scratch.bound, nullptr);
+double ViewRater::orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch,
+                                    const std::vector<int>* near) const {
+  sum_orientation_bounds(groups_, group_index_, kBoundVoxelM, xy, scratch.bound, nullptr, near);
   double best = 0.0;
   for (double b : scratch.bound) best = std::max(best, b);
   return best;
@@ -406,7 +414,7 @@ void ViewRater::flag_live(Scratch& scratch, double need) const {
 double ViewRater::tighten_bound(const Eigen::Vector2d& xy, Scratch& scratch, double need) const {
   flag_live(scratch, need);
   sum_orientation_bounds(fine_groups_, fine_index_, kFineVoxelM, xy, scratch.fine,
-                         scratch.live.data());
+                         scratch.live.data(), nullptr);
   double best = 0.0;
   for (std::size_t k = 0; k < scratch.bound.size(); ++k) {
     if (scratch.live[k]) scratch.bound[k] = std::min(scratch.bound[k], scratch.fine[k]);

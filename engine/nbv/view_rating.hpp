@@ -154,14 +154,19 @@ class ViewRater {
   // (each line's angle to the camera less the voxel's and the direction cell's angular radius)
   // times the best u_d the group's distance range allows along an axis within the u_a cone
   // (u_a ≤ 1, frustum tests dropped). Holds for every camera position within `radius` of xy.
-  double utility_bound(const Eigen::Vector2d& xy, double radius = 0.0) const;
+  // With `near`, the groups whose bound there is not 0 (the only ones that may add to any
+  // orientation's utility at those positions) go into it, for orientation_bound.
+  double utility_bound(const Eigen::Vector2d& xy, double radius = 0.0,
+                       std::vector<int>* near = nullptr) const;
   // An upper bound of the total utility of each orientation at xy (in scratch.bound), and their
   // maximum, so of the best one rate_position finds there (ALGORITHMS.md as built, "Bounds
   // inside a position"): per orientation, the sum over groups of predictions (voxels of side
   // kBoundVoxelM) of the group's count times bounds of u_a (the axis's angle to the group's
   // centre less the group's angular radius), u_d (the depth of the centre less the group's
   // radius) and u_n (as utility_bound's); frustum tests dropped.
-  double orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch) const;
+  // With `near` (utility_bound's for a disc that holds xy), from those groups only.
+  double orientation_bound(const Eigen::Vector2d& xy, Scratch& scratch,
+                           const std::vector<int>* near = nullptr) const;
   // Tightens the bounds orientation_bound left in scratch for xy with smaller groups (voxels of
   // side kFineVoxelM), for the orientations whose bound exceeds `need` (the others keep theirs);
   // flags in scratch.live those whose bound still does. The new maximum.
@@ -207,7 +212,7 @@ class ViewRater {
   // Sums the bounds of `groups` (indexed by `index`, voxels of side `side`) at xy into acc.
   void sum_orientation_bounds(const std::vector<BoundGroup>& groups, const PointIndex& index,
                               double side, const Eigen::Vector2d& xy, std::vector<double>& acc,
-                              const char* live) const;
+                              const char* live, const std::vector<int>* near) const;
   // What prediction i adds to orientation k's utility at a camera (offset d, unit direction dn;
   // u_n computed once into `un`), −1 if k does not see it.
   double seen_utility(std::size_t k, std::size_t i, const Eigen::Vector3d& d,

@@ -908,6 +908,19 @@ TEST_CASE("a position's orientation bounds are at least the utility of each of i
       INFO("position " << xy.transpose());
       const double coarse = rater.orientation_bound(xy, scratch);
       CHECK(best <= coarse);
+      {  // From the groups near a disc around xy only (a cell of positions in the planner).
+        const double radius = 0.05 + 0.5 * rng.uniform_real(), angle = 6.3 * rng.uniform_real();
+        const Eigen::Vector2d centre =
+            xy + radius * rng.uniform_real() * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+        std::vector<int> near;
+        rater.utility_bound(centre, radius, &near);
+        ViewRater::Scratch cell;
+        const double from_near = rater.orientation_bound(xy, cell, &near);
+        CHECK(best <= from_near);
+        CHECK(from_near <= coarse * (1 + 1e-12));
+        for (std::size_t k = 0; k < rating.size(); ++k)
+          CHECK(rating.totals[k] <= cell.bound[static_cast<std::size_t>(rating.orientations[k])]);
+      }
       for (std::size_t k = 0; k < rating.size(); ++k)
         CHECK(rating.totals[k] <= scratch.bound[static_cast<std::size_t>(rating.orientations[k])]);
       // Tightened for the orientations above a third of the best (the others keep the coarse
