@@ -103,7 +103,12 @@ PointIndex::PointIndex(std::vector<Eigen::Vector3d> points, double cell) : cell_
     const std::uint64_t key = keyed[j].first;
     for (std::size_t i = (key * 0x9E3779B97F4A7C15ull) >> shift_;; i = (i + 1) & (size - 1)) {
       if (slots_[i].end == 0) {
-        slots_[i] = Slot{key, j, next};
+        Slot slot{key, j, next, points_[j], points_[j]};
+        for (std::size_t k = j; k < next; ++k) {
+          slot.lo = slot.lo.cwiseMin(points_[k]);
+          slot.hi = slot.hi.cwiseMax(points_[k]);
+        }
+        slots_[i] = slot;
         break;
       }
     }

@@ -104,18 +104,22 @@ class PointIndex {
            static_cast<std::uint64_t>(y + (1ll << 31));
   }
   long long cell_of(double v) const { return static_cast<long long>(std::floor(v / cell_)); }
-  // The range in points_/ids_ of the cell `key` (empty if it holds none).
-  std::pair<std::size_t, std::size_t> find(std::uint64_t key) const;
+  struct Slot;
+  // The cell `key`, or nullptr if it holds no point.
+  const Slot* find(std::uint64_t key) const;
 
   double cell_ = 1.0;
   // The points cell by cell, each cell's in index order, and their indices: a cell's points are
   // read side by side.
   std::vector<Eigen::Vector3d> points_;
   std::vector<int> ids_;
-  // The non-empty cells by key: open addressing with linear probing, at most half full.
+  // The non-empty cells by key: open addressing with linear probing, at most half full. Each
+  // holds the range of its points in points_/ids_ and their bounding box (a query skips a cell
+  // whose box lies beyond its radius: clustered clouds leave most of a cell empty).
   struct Slot {
     std::uint64_t key = 0;
     std::size_t begin = 0, end = 0;  // end == 0: empty
+    Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
   };
   std::vector<Slot> slots_;
   int shift_ = 64;
@@ -295,13 +299,13 @@ void PointIndex::within(const Eigen::Vector3d& c, double radius, F&& f) const {
   });
 }
 
-inline std::pair<std::size_t, std::size_t> PointIndex::find(std::uint64_t key) const {
-  if (slots_.empty()) return {0, 0};
+inline const PointIndex::Slot* PointIndex::find(std::uint64_t key) const {
+  if (slots_.empty()) return nullptr;
   const std::size_t mask = slots_.size() - 1;
   for (std::size_t i = (key * 0x9E3779B97F4A7C15ull) >> shift_;; i = (i + 1) & mask) {
     const Slot& slot = slots_[i];
-    if (slot.end == 0) return {0, 0};
-    if (slot.key == key) return {slot.begin, slot.end};
+    if (slot.end == 0) return nullptr;
+    if (slot.key == key) return &slot;
   }
 }
 
@@ -310,10 +314,16 @@ bool PointIndex::visit(const Eigen::Vector3d& c, double radius, F&& f) const {
   const long long cx = cell_of(c.x()), cy = cell_of(c.y());
   const long long reach = static_cast<long long>(std::ceil(radius / cell_));
   const double r2 = radius * radius;
+  // A cell whose box is farther than the radius holds no point within it (a margin of 1e-9
+  // relative, far above the rounding of either distance).
+  const double box_r2 = r2 * (1 + 1e-9) + 1e-12;
   for (long long dx = -reach; dx <= reach; ++dx) {
     for (long long dy = -reach; dy <= reach; ++dy) {
-      const auto [begin, end] = find(pack(cx + dx, cy + dy));
-      for (std::size_t j = begin; j < end; ++j) {
+      const Slot* slot = find(pack(cx + dx, cy + dy));
+      if (!slot) continue;
+      const Eigen::Vector3d gap = (slot->lo - c).cwiseMax(c - slot->hi).cwiseMax(0.0);
+      if (gap.squaredNorm() > box_r2) continue;
+      for (std::size_t j = slot->begin; j < slot->end; ++j) {
         if ((points_[j] - c).squaredNorm() <= r2 && f(ids_[j])) return true;
       }
     }
