@@ -579,7 +579,7 @@ void ViewRater::rate_position(const Eigen::Vector2d& xy, PositionRating& out, Sc
   const Eigen::Vector3d camera(xy.x(), xy.y(), p_.robot.head_height_m);
   const std::size_t flagged =
       live ? static_cast<std::size_t>(std::count(live->begin(), live->end(), 1)) : orientations;
-  if (flagged <= kFewOrientations) {  // the few orientations one by one
+  if (live && flagged <= kFewOrientations) {  // the few orientations one by one
     for (std::size_t k = 0; k < orientations; ++k)
       if ((*live)[k]) add_orientation(camera, k, scratch);
   } else {

@@ -802,6 +802,27 @@ TEST_CASE("the bounded search finds what rating every candidate finds", "[nbv][p
   CHECK(found > 75);
 }
 
+TEST_CASE("a table of one, two or three orientations plans as the exhaustive search does",
+          "[nbv]") {
+  // As few orientations as a request may ask for (orientation_samples ≥ 1): every position's
+  // rating then has no more orientations than the ones rated one by one.
+  const auto preds =
+      cluster("Cup", Eigen::Vector3d(1.2, 0.4, 1.1), Eigen::Vector3d(-1, -0.3, 0), 60, 5, 0.05);
+  for (int samples = 1; samples <= 3; ++samples) {
+    INFO(samples << " samples");
+    NbvRequest bounded = request_at({0.2, 0.1, 0.3, 0, 0}, preds);
+    bounded.parameters.orientation_samples = samples;
+    bounded.parameters.robot.tilt_min_rad = deg_to_rad(-80);
+    bounded.parameters.robot.tilt_max_rad = deg_to_rad(80);
+    NbvRequest all = bounded;
+    all.exhaustive = true;
+    const NbvResult a = plan(bounded), b = plan(all);
+    CHECK(a.status == b.status);
+    CHECK(a.rating == b.rating);
+    CHECK(a.view.is_approx(b.view, 0.0, 0.0));
+  }
+}
+
 TEST_CASE("the bounded refinement rates no more views than one exhaustive step at its finest grid",
           "[nbv]") {
   // Two clusters 1.5 m and 3 m from the robot; the default 0.15 m grid halved down to 0.01875 m.
