@@ -61,6 +61,26 @@ TEST_CASE("next-best-view over HTTP: a cluster ahead, then invalidation moves it
   CHECK(used.json()["found"] == next.json()["found"]);
 }
 
+TEST_CASE("next-best-view with the fewest orientations a client may ask for answers",
+          "[http][nbv]") {
+  // orientation_samples may be 1: a table of one or two orientations, which every position's
+  // masked rating and fine bound take one by one.
+  TestServer s;
+  const json preds = cluster("Cup", 1.2, 0.3, 1.1, {-1, 0, 0}, 12);
+  const json robot = {{"x", 0}, {"y", 0}, {"theta", 0}, {"pan", 0}, {"tilt", 0}};
+  for (int samples = 1; samples <= 3; ++samples) {
+    INFO(samples << " samples");
+    const json parameters = {
+        {"orientation_samples", samples}, {"tilt_min_deg", -80}, {"tilt_max_deg", 80}};
+    auto r = s.post_json(
+        "/v1/next-best-view",
+        json{{"predictions", preds}, {"robot", robot}, {"parameters", parameters}}.dump());
+    REQUIRE(r.status == 200);
+    CHECK(r.json()["found"].is_boolean());
+  }
+  CHECK(s.get("/livez").status == 200);
+}
+
 TEST_CASE("next-best-view: bad inputs are 422, nothing to see is found:false", "[http][nbv]") {
   TestServer s;
   const json robot = {{"x", 0}, {"y", 0}, {"theta", 0}};
