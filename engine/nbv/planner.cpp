@@ -593,9 +593,9 @@ class BoundedStep {
   // 64. U_max is mostly found in the first batches, so larger ones later rate few cells more (on
   // every bench_nbv row the same cells) in fewer hand-offs to the executor: 15 x 400 188 -> 179
   // ms, the lab's 52 -> 51 ms. While no candidate is known (the first step: no previous best),
-  // one cell at a time, since such a batch rates every orientation of its positions (8 cells
-  // rated 11,718 views of 12,588 on the original's 15 x 400: 57.8 -> 55.9 ms). Positions that
-  // stage 1 left unrated go in batches of 32.
+  // one cell, then twice as many up to 8, since such a batch rates every orientation of its
+  // positions (8 cells rated 11,718 views of 12,588 on the original's 15 x 400: 57.8 -> 55.9
+  // ms). Positions that stage 1 left unrated go in batches of 32.
   static constexpr std::size_t kCellsPerBatch = 8, kMaxCellsPerBatch = 64, kPositionsPerBatch = 32;
 
   // Stage 1. A cell whose utility bound is at most U_max cannot raise it (one whose bound is the
@@ -607,17 +607,22 @@ class BoundedStep {
     const auto can_raise = [&](std::size_t c) {
       return utility_bound_[c] > 1e-12 && (utility_bound_[c] > out_.u_max || !out_.any_candidate);
     };
-    std::size_t batch_cells = kCellsPerBatch;
+    std::size_t batch_cells = kCellsPerBatch, blind_cells = 1;
     for (std::size_t next = 0; next < order.size() && can_raise(order[next]);) {
       // Before any candidate is known a batch rates every orientation of its positions: one
-      // cell, whose best gives the next batch its bar.
-      const std::size_t size = out_.any_candidate ? batch_cells : 1;
+      // cell, whose best gives the next batch its bar (then 2, 4, … up to kCellsPerBatch while
+      // none has a candidate).
+      const bool blind = !out_.any_candidate;
+      const std::size_t size = blind ? blind_cells : batch_cells;
       std::vector<std::size_t> group;
       for (; next < order.size() && group.size() < size && can_raise(order[next]); ++next)
         group.push_back(order[next]);
-      const double need = out_.any_candidate ? out_.u_max : kNone;
+      const double need = blind ? kNone : out_.u_max;
       rate(positions_of(group), [need](const Eigen::Vector2d&) { return need; });
-      if (size > 1) batch_cells = std::min(2 * batch_cells, kMaxCellsPerBatch);
+      if (blind)
+        blind_cells = std::min(2 * blind_cells, kCellsPerBatch);
+      else
+        batch_cells = std::min(2 * batch_cells, kMaxCellsPerBatch);
     }
   }
 
