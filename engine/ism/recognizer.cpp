@@ -459,9 +459,9 @@ enum class Excess { Votes, Bins, Results };
           (small_bins ? "use a larger bin_size (the default is 0.1 m)" : "send fewer objects"));
 }
 
-// At most the votes an ISM's evaluation casts over `inputs` (every member key of each input's
-// type, ids aside): a level of ISMs casting fewer in all is evaluated on the calling thread.
-// The votes `objects` (inputs or observations: anything with a type) cast in ISM m, at most.
+// At most the votes ISM m's evaluation casts over `objects` (inputs or observations: anything
+// with a type; every member key of each one's type, ids aside): a level of ISMs casting fewer in
+// all is evaluated on the calling thread.
 template <class Objects>
 std::size_t votes_to_cast(const CompiledIsm& m, const Objects& objects) {
   std::size_t votes = 0;

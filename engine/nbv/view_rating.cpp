@@ -368,6 +368,12 @@ double ViewRater::group_normal_bound(const BoundGroup& g, const Eigen::Vector3d&
   return un_kernel_(c * cos_slack + sin_a * sin_slack);  // cos(a − slack)
 }
 
+template <class F>
+void ViewRater::within_view(const PointIndex& index, const Eigen::Vector3d& camera, std::size_t k,
+                            double widen, F&& f) const {
+  index.within(camera + axes_[k] * best_depth_, view_radius_ + widen, f);
+}
+
 void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
                                        const PointIndex& index, double side,
                                        const Eigen::Vector2d& xy, std::vector<double>& acc,
@@ -383,7 +389,7 @@ void ViewRater::sum_orientation_bounds(const std::vector<BoundGroup>& groups,
     // inside the group's sphere: within view_radius_ + 3ρ), and ρ ≤ ½·√3·side.
     for (std::size_t k = 0; k < all; ++k) {
       if (!live[k]) continue;
-      index.within(camera + axes_[k] * best_depth_, view_radius_ + 3 * side, [&](int gi) {
+      within_view(index, camera, k, 3 * side, [&](int gi) {
         GroupSight v;
         if (!sight(groups[static_cast<std::size_t>(gi)], camera, v)) return;
         const double b = sight_bound(v, k);
@@ -557,7 +563,7 @@ void ViewRater::add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scr
 void ViewRater::add_orientation(const Eigen::Vector3d& camera, std::size_t k,
                                 Scratch& scratch) const {
   const std::size_t types = cloud_.types.size();
-  index_.within(camera + axes_[k] * best_depth_, view_radius_, [&](int id) {
+  within_view(index_, camera, k, 0.0, [&](int id) {
     const auto i = static_cast<std::size_t>(id);
     const Eigen::Vector3d d = cloud_.predictions()[i].position - camera;
     const double dist = d.norm();

@@ -223,6 +223,12 @@ class ViewRater {
                       const Eigen::Vector3d& dn, double& un) const;
   void add_prediction(const Eigen::Vector3d& camera, std::size_t i, Scratch& scratch,
                       const char* live) const;
+  // f(i) for each point i of `index` within view_radius_ + `widen` of the point at the best depth
+  // along orientation k's axis from `camera` (all that k can see, points or group centres within
+  // `widen` of them), in the index's order.
+  template <class F>
+  void within_view(const PointIndex& index, const Eigen::Vector3d& camera, std::size_t k,
+                   double widen, F&& f) const;
   // Adds orientation k's utility at `camera` from the predictions near its view.
   void add_orientation(const Eigen::Vector3d& camera, std::size_t k, Scratch& scratch) const;
   // Up to this many orientations of a position are rated (add_orientation) and fine-bounded
